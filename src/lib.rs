@@ -1,0 +1,16 @@
+//! # graspbench
+//!
+//! A testbench for grasp synthesis after V.-D. Nguyen, *The Synthesis of Stable
+//! Force-Closure Grasps* (MIT AI-TR 905, 1986): force closure and independent regions of
+//! contact, virtual-spring stiffness and its synthesis, slip — and a simulated tendon-driven
+//! three-finger hand that measures what the theory predicts.
+//!
+//! Conventions (fixed for the whole crate; see `screw`): SI units, wrench `W = (f, m)`,
+//! twist `t = (δ, d)`, stiffness acting on `x = (d, δ)` with `W = −K·x`.
+//!
+//! ## Bibliography
+//! - \[Nguyen 1986\] V.-D. Nguyen, *The Synthesis of Stable Force-Closure Grasps*, MIT AI-TR 905.
+//! - \[Cutkosky & Kao 1989\] M. R. Cutkosky, I. Kao, *Computing and controlling the compliance
+//!   of a robotic hand*, IEEE Trans. Robotics and Automation 5(2).
+//! - \[Ferrari & Canny 1992\] C. Ferrari, J. Canny, *Planning optimal grasps*, ICRA 1992.
+#![warn(missing_docs)]
