@@ -1,0 +1,25 @@
+//! Object geometry: planar polygons (with holes) and convex polyhedra, with the mass
+//! properties, face frames and the circumscribed-sphere "size" the rest of the pipeline needs.
+//!
+//! - [`Polygon`], [`PolygonWithHoles`]: planar objects of thesis §2.3 (Fig. 1.1, 2.10–2.12) and
+//!   the triangular ring of Fig. 3.6. Edges carry outward unit normals (pointing away from the
+//!   material, i.e. at the finger).
+//! - [`Polyhedron`]: convex 3D objects of thesis §2.4 (Fig. 2.15, 2.17), built from points via
+//!   parry's quickhull with coplanar triangles merged into planar convex faces, or from an explicit
+//!   face list ([`Polyhedron::from_faces`], used by the [`primitives`]).
+//! - [`primitives`]: validated constructors (box, regular prism, tetrahedron, peg, ring) with
+//!   stable, named faces ([`Polyhedron::face_by_name`]).
+//!
+//! Vectors are `nalgebra` `Vector2<f64>` / `Vector3<f64>`, in meters, expressed in the object
+//! frame O unless a name says otherwise (`p_OV`: position of vertex V from O's origin).
+
+mod error;
+mod polygon;
+mod polyhedron;
+pub mod primitives;
+mod sphere;
+
+pub use error::GeometryError;
+pub use polygon::{Edge2, Polygon, PolygonWithHoles};
+pub use polyhedron::{Face, FaceFrame, MassProperties, Polyhedron, PolyhedronEdge, TriangleMesh};
+pub use sphere::{Sphere, min_enclosing_sphere};
