@@ -114,7 +114,7 @@ impl Polygon {
         let scale = (hi - lo).norm();
         for i in 0..n {
             let length = (vertices[(i + 1) % n] - vertices[i]).norm();
-            if !(length > REL_TOL * scale) {
+            if length <= REL_TOL * scale {
                 return Err(GeometryError::DegenerateEdge {
                     field,
                     index: i,
@@ -123,7 +123,7 @@ impl Polygon {
             }
         }
         let signed_area = signed_area(&vertices);
-        if !(signed_area > REL_TOL * scale * scale) {
+        if signed_area <= REL_TOL * scale * scale {
             return Err(GeometryError::NotCounterClockwise { field, signed_area });
         }
         // O(n²) test of non-adjacent edge pairs; polygons here have tens of vertices.

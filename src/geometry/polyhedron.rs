@@ -457,7 +457,7 @@ fn check_dimension(points: &[Vector3<f64>], field: &'static str) -> Result<(), G
             )
     };
     let (d1, p1) = far(&|p| (p - p0).norm());
-    if !(d1 > tol) {
+    if d1 <= tol {
         return Err(GeometryError::Degenerate {
             field,
             dimension: 0,
@@ -469,7 +469,7 @@ fn check_dimension(points: &[Vector3<f64>], field: &'static str) -> Result<(), G
         let d = p - p0;
         (d - t * d.dot(&t)).norm()
     });
-    if !(d2 > tol) {
+    if d2 <= tol {
         return Err(GeometryError::Degenerate {
             field,
             dimension: 1,
@@ -478,7 +478,7 @@ fn check_dimension(points: &[Vector3<f64>], field: &'static str) -> Result<(), G
     }
     let n = t.cross(&(p2 - p0)).normalize();
     let (d3, _) = far(&|p| (p - p0).dot(&n).abs());
-    if !(d3 > tol) {
+    if d3 <= tol {
         return Err(GeometryError::Degenerate {
             field,
             dimension: 2,
@@ -604,7 +604,7 @@ fn build_face(
         first += w.norm() * (p[0] + p[k] + p[k + 1]) / 3.0;
     }
     let area = 0.5 * twice_area.norm();
-    if !(area > AREA_TOL * size * size) {
+    if area.is_nan() || area <= AREA_TOL * size * size {
         return Err(GeometryError::DegenerateFace { face: f, area });
     }
     let normal = twice_area.normalize();

@@ -89,9 +89,9 @@ fn with_two(p: &[Vector3<f64>], q1: Vector3<f64>, q2: Vector3<f64>) -> Sphere {
 
 fn with_three(p: &[Vector3<f64>], q1: Vector3<f64>, q2: Vector3<f64>, q3: Vector3<f64>) -> Sphere {
     let mut ball = circle(q1, q2, q3);
-    for l in 0..p.len() {
-        if !ball.contains(&p[l]) {
-            ball = sphere4(q1, q2, q3, p[l]);
+    for &q4 in p {
+        if !ball.contains(&q4) {
+            ball = sphere4(q1, q2, q3, q4);
         }
     }
     ball
@@ -136,15 +136,15 @@ fn sphere4(q1: Vector3<f64>, q2: Vector3<f64>, q3: Vector3<f64>, q4: Vector3<f64
     let m = Matrix3::from_rows(&[a.transpose(), b.transpose(), c.transpose()]);
     let det = m.determinant();
     let scale = a.norm().max(b.norm()).max(c.norm());
-    if det.abs() > 1e-12 * scale * scale * scale {
-        if let Some(inv) = m.try_inverse() {
-            let rhs = 0.5 * Vector3::new(a.norm_squared(), b.norm_squared(), c.norm_squared());
-            let x = inv * rhs;
-            return Sphere {
-                center: q1 + x,
-                radius: x.norm(),
-            };
-        }
+    if det.abs() > 1e-12 * scale * scale * scale
+        && let Some(inv) = m.try_inverse()
+    {
+        let rhs = 0.5 * Vector3::new(a.norm_squared(), b.norm_squared(), c.norm_squared());
+        let x = inv * rhs;
+        return Sphere {
+            center: q1 + x,
+            radius: x.norm(),
+        };
     }
     let all = [q1, q2, q3, q4];
     let mut best: Option<Sphere> = None;
