@@ -18,4 +18,6 @@
 pub mod contact;
 pub mod geometry;
 pub mod hand;
+pub mod harness;
+pub mod scenario;
 pub mod screw;

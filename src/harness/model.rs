@@ -1,0 +1,489 @@
+#![allow(non_snake_case)]
+//! Predicted object stiffness of the simulated grasp: the *full* quasi-static model of the hand
+//! holding the object, and the *thesis* model (ideal springs glued at the contacts).
+//!
+//! # The full model
+//! A quasi-static linearization of the rigid system — computed from the hand model and the
+//! control law alone, never from the simulator's contact solver (FIDELITY.md): for a small
+//! displacement `x = (d, δ)` of the object about the reference point Q (in O axes), each finger
+//! `i` settles to a posture θᵢ, a contact location sᵢ on the face and a contact force Fᵢ (on the
+//! object, in H) satisfying, per finger (8 equations, 8 unknowns):
+//! 1. **Contact geometry** (3): the fingertip sphere (centre c(θ), radius r) touches the
+//!    displaced face at the displaced material point `p(s)`, with series normal compliance
+//!    `k_c`: `c(θ) = p(s) + (r − (f_n − f_n0)/k_c)·n(x)`.
+//! 2. **Sticking with rolling** (2): the finger material point that was in contact and the
+//!    object material point that was in contact have no relative *tangential* displacement.
+//!    This holonomic statement agrees with rolling without slipping to first order, which is
+//!    all a stiffness needs; the contact point itself migrates (`s ≠ 0`) as the sphere rolls.
+//! 3. **Finger statics under the controller** (3): `K_θ(θ_d − θ) = J_q(θ)ᵀ·F`, with `J_q` the
+//!    Jacobian of the finger material point at the current contact (the geometric term
+//!    ∂(Jᵀf)/∂θ of Cutkosky & Kao is therefore included exactly, not linearized away).
+//!
+//! The object wrench is `W = Σ (Fᵢ, (qᵢ − Q') × Fᵢ)` about the displaced reference point,
+//! expressed in the displaced O axes, and `K = −∂W/∂x` by central differences of converged
+//! Newton solves (per-finger 8×8 systems, Jacobians by central differences).
+//!
+//! # The thesis model
+//! Nguyen's model (thesis §3.3.1–3.3.2, Eq. 3.30–3.35): at each contact point a spring set with
+//! the fingertip's Cartesian stiffness `K_F`, glued to the object, its base fixed in space,
+//! preloaded with the equilibrium force. Its `K = Ks − Kp` (sticking fingers). It ignores the
+//! finger kinematics under load, rolling and contact compliance: the difference between the two
+//! is what those terms buy.
+
+use crate::hand::Finger;
+use crate::screw::Wrench;
+use nalgebra::{
+    Isometry3, Matrix3, Point3, SMatrix, SVector, Translation3, UnitQuaternion, Vector3, Vector6,
+};
+
+/// Errors of the quasi-static model.
+#[derive(Debug, Clone, thiserror::Error)]
+#[non_exhaustive]
+pub enum ModelError {
+    /// Newton did not converge for a finger at a displacement.
+    #[error(
+        "full model: finger {finger} did not converge at displacement {x:?} (residual {residual:e})"
+    )]
+    NoConvergence {
+        /// Finger index.
+        finger: usize,
+        /// The displacement (d, δ).
+        x: [f64; 6],
+        /// Final residual norm.
+        residual: f64,
+    },
+    /// A finger Jacobian is singular at the equilibrium.
+    #[error("full model: finger {finger} is at a singular posture (σ_min = {sigma:e})")]
+    Singular {
+        /// Finger index.
+        finger: usize,
+        /// Smallest singular value of J_q, m/rad.
+        sigma: f64,
+    },
+}
+
+/// One finger of the grasp as the model sees it.
+#[derive(Debug, Clone)]
+pub struct ModelFinger {
+    /// The finger's kinematics.
+    pub finger: Finger,
+    /// Equilibrium posture, rad.
+    pub theta0: Vector3<f64>,
+    /// Joint stiffness of the controller, N·m/rad.
+    pub K_theta: Matrix3<f64>,
+    /// Controller set-point θ_d, rad.
+    pub theta_d: Vector3<f64>,
+    /// Outward normal of the touched face, in O.
+    pub n_O: Vector3<f64>,
+    /// Series normal contact stiffness, N/m (`f64::INFINITY` for rigid contact).
+    pub k_contact: f64,
+}
+
+/// Per-finger equilibrium quantities derived by the model.
+#[derive(Debug, Clone, Copy)]
+pub struct FingerEquilibrium {
+    /// Fingertip centre, in H.
+    pub c_H: Vector3<f64>,
+    /// Contact point (finger material point facing the face), in H.
+    pub q_H: Vector3<f64>,
+    /// The same point in O.
+    pub p_O: Point3<f64>,
+    /// Contact force on the object, N, in H.
+    pub F_H: Vector3<f64>,
+}
+
+/// The full quasi-static model of a grasp.
+#[derive(Debug, Clone)]
+pub struct FullModel {
+    fingers: Vec<ModelFinger>,
+    eq: Vec<FingerEquilibrium>,
+    /// Object pose in H at equilibrium.
+    pub X_HO0: Isometry3<f64>,
+    /// Reference point Q, in O.
+    pub reference_O: Point3<f64>,
+}
+
+type Y = SVector<f64, 8>;
+
+impl FullModel {
+    /// Builds the model about the equilibrium (`X_HO0`, each finger's θ0); the equilibrium
+    /// contact forces follow from the controller law and the finger statics.
+    pub fn new(
+        fingers: Vec<ModelFinger>,
+        X_HO0: Isometry3<f64>,
+        reference_O: Point3<f64>,
+    ) -> Result<Self, ModelError> {
+        let mut eq = Vec::with_capacity(fingers.len());
+        for (i, f) in fingers.iter().enumerate() {
+            let k = f.finger.forward(&f.theta0);
+            let n_H = X_HO0.rotation * f.n_O;
+            let c_H = k.tip_centre;
+            let q_H = c_H - f.finger.tip_radius * n_H;
+            let J = k.jacobian_point_h(&q_H);
+            let sigma = J.singular_values().min();
+            let tau = f.K_theta * (f.theta_d - f.theta0);
+            let F_H = J
+                .transpose()
+                .try_inverse()
+                .filter(|_| sigma > 1e-9)
+                .ok_or(ModelError::Singular { finger: i, sigma })?
+                * tau;
+            eq.push(FingerEquilibrium {
+                c_H,
+                q_H,
+                p_O: X_HO0.inverse() * Point3::from(q_H),
+                F_H,
+            });
+        }
+        Ok(Self {
+            fingers,
+            eq,
+            X_HO0,
+            reference_O,
+        })
+    }
+
+    /// The equilibrium quantities per finger.
+    pub fn equilibrium(&self) -> &[FingerEquilibrium] {
+        &self.eq
+    }
+
+    /// Object pose in H after the displacement `x = (d, δ)` about Q (in O axes):
+    /// `p ↦ Q + R(δ)(p − Q) + d` in O coordinates.
+    pub fn displaced_pose(&self, x: &Vector6<f64>) -> Isometry3<f64> {
+        displaced(&self.X_HO0, &self.reference_O, x)
+    }
+
+    fn residual(&self, i: usize, y: &Y, X: &Isometry3<f64>) -> Y {
+        let f = &self.fingers[i];
+        let e = &self.eq[i];
+        let theta = Vector3::new(y[0], y[1], y[2]);
+        let F = Vector3::new(y[5], y[6], y[7]);
+        let n = X.rotation * f.n_O;
+        let (t1o, t2o) = crate::contact::tangent_basis(&f.n_O);
+        let (t1, t2) = (X.rotation * t1o, X.rotation * t2o);
+        let k = f.finger.forward(&theta);
+        let c = k.tip_centre;
+        let r = f.finger.tip_radius;
+        let fn0 = -e.F_H.dot(&(self.X_HO0.rotation * f.n_O));
+        let fnn = -F.dot(&n);
+        let comp = if f.k_contact.is_finite() {
+            (fnn - fn0) / f.k_contact
+        } else {
+            0.0
+        };
+        let p = X * (e.p_O + t1o * y[3] + t2o * y[4]);
+        let geo = c - p.coords - n * (r - comp);
+        // Sticking: material points that were in contact keep their tangential coincidence.
+        let k0 = f.finger.forward(&f.theta0);
+        let q0_D = k0.X_H_D().inverse() * Point3::from(e.q_H);
+        let u_f = (k.X_H_D() * q0_D).coords - e.q_H;
+        let u_o = (X * e.p_O).coords - e.q_H;
+        let rel = u_f - u_o;
+        // Statics at the current contact material point.
+        let q = c - n * r;
+        let J = k.jacobian_point_h(&q);
+        let stat = f.K_theta * (f.theta_d - theta) - J.transpose() * F;
+        // Scale rows to comparable magnitudes: metres vs newton-metres.
+        let fs = 1.0 / (1.0 + e.F_H.norm());
+        Y::from_column_slice(&[
+            geo.x,
+            geo.y,
+            geo.z,
+            t1.dot(&rel),
+            t2.dot(&rel),
+            stat.x * fs,
+            stat.y * fs,
+            stat.z * fs,
+        ])
+    }
+
+    fn solve_finger(
+        &self,
+        i: usize,
+        X: &Isometry3<f64>,
+        x: &Vector6<f64>,
+    ) -> Result<Y, ModelError> {
+        let e = &self.eq[i];
+        let f = &self.fingers[i];
+        let mut y = Y::zeros();
+        y.fixed_rows_mut::<3>(0).copy_from(&f.theta0);
+        y.fixed_rows_mut::<3>(5).copy_from(&e.F_H);
+        let scale = Y::from_column_slice(&[1e-6, 1e-6, 1e-6, 1e-9, 1e-9, 1e-6, 1e-6, 1e-6]);
+        let mut res = self.residual(i, &y, X);
+        for _ in 0..30 {
+            if res.norm() < 1e-15 {
+                break;
+            }
+            let mut jac = SMatrix::<f64, 8, 8>::zeros();
+            for j in 0..8 {
+                let h = scale[j] * (1.0 + y[j].abs());
+                let mut yp = y;
+                let mut ym = y;
+                yp[j] += h;
+                ym[j] -= h;
+                let col = (self.residual(i, &yp, X) - self.residual(i, &ym, X)) / (2.0 * h);
+                jac.set_column(j, &col);
+            }
+            let step = jac.lu().solve(&(-res)).ok_or(ModelError::NoConvergence {
+                finger: i,
+                x: x.as_slice().try_into().unwrap_or([f64::NAN; 6]),
+                residual: res.norm(),
+            })?;
+            y += step;
+            res = self.residual(i, &y, X);
+        }
+        if !(res.norm() < 1e-12) {
+            return Err(ModelError::NoConvergence {
+                finger: i,
+                x: x.as_slice().try_into().unwrap_or([f64::NAN; 6]),
+                residual: res.norm(),
+            });
+        }
+        Ok(y)
+    }
+
+    /// The contact wrench on the object after displacement `x`, about the displaced reference
+    /// point, in the displaced O axes.
+    pub fn wrench(&self, x: &Vector6<f64>) -> Result<Wrench, ModelError> {
+        let X = self.displaced_pose(x);
+        let Q = X * self.reference_O;
+        let mut w = Wrench::zero();
+        for i in 0..self.fingers.len() {
+            let y = self.solve_finger(i, &X, x)?;
+            let theta = Vector3::new(y[0], y[1], y[2]);
+            let F = Vector3::new(y[5], y[6], y[7]);
+            let n = X.rotation * self.fingers[i].n_O;
+            let q = self.fingers[i].finger.forward(&theta).tip_centre
+                - n * self.fingers[i].finger.tip_radius;
+            w = w + Wrench::from_force_at(F, &Point3::from(q)).about(&Q);
+        }
+        let Rt = X.rotation.inverse();
+        Ok(Wrench::new(Rt * w.force, Rt * w.moment))
+    }
+
+    /// `K = −∂W/∂x` (6×6, blocks N/m, N/rad, N·m/m, N·m/rad) by central differences with steps
+    /// `h_t` (m) and `h_r` (rad).
+    pub fn stiffness(&self, h_t: f64, h_r: f64) -> Result<nalgebra::Matrix6<f64>, ModelError> {
+        central_stiffness(|x| self.wrench(x), h_t, h_r)
+    }
+}
+
+/// `p ↦ Q + R(δ)(p − Q) + d` composed after `X_HO0` (displacement in O axes about Q).
+pub fn displaced(X_HO0: &Isometry3<f64>, Q: &Point3<f64>, x: &Vector6<f64>) -> Isometry3<f64> {
+    let d = Vector3::new(x[0], x[1], x[2]);
+    let delta = Vector3::new(x[3], x[4], x[5]);
+    let D = Translation3::from(Q.coords + d)
+        * UnitQuaternion::from_scaled_axis(delta)
+        * Translation3::from(-Q.coords);
+    X_HO0 * D
+}
+
+/// Central-difference stiffness `K = −∂W/∂x` of a wrench function of the displacement.
+pub fn central_stiffness<E>(
+    mut w: impl FnMut(&Vector6<f64>) -> Result<Wrench, E>,
+    h_t: f64,
+    h_r: f64,
+) -> Result<nalgebra::Matrix6<f64>, E> {
+    let mut K = nalgebra::Matrix6::zeros();
+    for a in 0..6 {
+        let h = if a < 3 { h_t } else { h_r };
+        let mut xp = Vector6::zeros();
+        xp[a] = h;
+        let wp = w(&xp)?.to_vector();
+        let wm = w(&(-xp))?.to_vector();
+        K.set_column(a, &(-(wp - wm) / (2.0 * h)));
+    }
+    Ok(K)
+}
+
+/// One ideal spring set of the thesis model: Cartesian stiffness `K_F` (N/m, in O axes) at a
+/// point glued to the object, base fixed in space, preloaded with the force `F0` (N, on the
+/// object, in O axes).
+#[derive(Debug, Clone, Copy)]
+pub struct GluedSpring {
+    /// Contact point in O.
+    pub p_O: Point3<f64>,
+    /// Cartesian stiffness in O axes.
+    pub K_F: Matrix3<f64>,
+    /// Preload force on the object, in O axes.
+    pub F0: Vector3<f64>,
+}
+
+/// The thesis model's contact wrench for displacement `x` (about the displaced reference, in the
+/// displaced O axes): `Fᵢ = F0ᵢ − K_Fᵢ·(pᵢ(x) − pᵢ)` at the displaced material points — the exact
+/// potential of sticking springs (thesis Eq. 3.19 with tips glued to the object).
+pub fn glued_wrench(springs: &[GluedSpring], Q: &Point3<f64>, x: &Vector6<f64>) -> Wrench {
+    let X = displaced(&Isometry3::identity(), Q, x);
+    let Qd = X * Q;
+    let mut w = Wrench::zero();
+    for s in springs {
+        let p = X * s.p_O;
+        let F = s.F0 - s.K_F * (p - s.p_O);
+        w = w + Wrench::from_force_at(F, &p).about(&Qd);
+    }
+    let Rt = X.rotation.inverse();
+    Wrench::new(Rt * w.force, Rt * w.moment)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::screw::skew;
+
+    #[test]
+    fn glued_springs_match_ks_minus_kp_closed_form() {
+        // Three springs with preloads in equilibrium; compare the numeric stiffness with
+        // Ks − Kp (DESIGN.md) about Q.
+        let Q = Point3::new(0.01, -0.02, 0.005);
+        let pts = [
+            Point3::new(0.02, 0.0, 0.0),
+            Point3::new(-0.02, 0.0, 0.0),
+            Point3::new(0.0, 0.02, 0.01),
+        ];
+        let F0 = [
+            Vector3::new(-1.0, 0.2, 0.0),
+            Vector3::new(1.0, 0.3, 0.0),
+            Vector3::new(0.0, -0.5, 0.0),
+        ];
+        let Ks_f = [
+            Matrix3::from_diagonal(&Vector3::new(1000.0, 800.0, 600.0)),
+            Matrix3::from_diagonal(&Vector3::new(900.0, 700.0, 500.0)),
+            Matrix3::new(1000.0, 100.0, 0.0, 100.0, 500.0, 50.0, 0.0, 50.0, 700.0),
+        ];
+        let springs: Vec<_> = (0..3)
+            .map(|i| GluedSpring {
+                p_O: pts[i],
+                K_F: Ks_f[i],
+                F0: F0[i],
+            })
+            .collect();
+        let K =
+            central_stiffness(|x| Ok::<_, ()>(glued_wrench(&springs, &Q, x)), 1e-6, 1e-6).unwrap();
+        // Closed form (displaced axes, displaced reference): Ks = Σ Sᵢ K_F Sᵢᵀ with
+        // Sᵢ = [I; [rᵢ]×]; the preloads add −[rᵢ]×[Fᵢ]× to the rotational block (whose symmetric
+        // part is DESIGN.md's sticking Kp term) and −[Fᵢ]× to the force/rotation block (the
+        // force seen in rotated axes).
+        let mut Kexp = nalgebra::Matrix6::zeros();
+        for i in 0..3 {
+            let r = pts[i] - Q;
+            let mut S = SMatrix::<f64, 6, 3>::zeros();
+            S.fixed_view_mut::<3, 3>(0, 0)
+                .copy_from(&Matrix3::identity());
+            S.fixed_view_mut::<3, 3>(3, 0).copy_from(&skew(&r));
+            Kexp += S * Ks_f[i] * S.transpose();
+            let mut rr = Kexp.fixed_view_mut::<3, 3>(3, 3);
+            rr -= skew(&r) * skew(&F0[i]);
+            let mut fr = Kexp.fixed_view_mut::<3, 3>(0, 3);
+            fr -= skew(&F0[i]);
+        }
+        let err = (K - Kexp).norm() / Kexp.norm();
+        assert!(
+            err < 1e-8,
+            "numeric vs closed form: rel err {err:e}\n{K}\n{Kexp}"
+        );
+    }
+
+    fn finger_setup(radius: f64, geometric_correction: bool) -> (ModelFinger, GluedSpring) {
+        let hand = crate::hand::HandModel::graspbench_hand().expect("shipped hand loads");
+        let mut finger = hand.finger(0).expect("finger 0").clone();
+        finger.tip_radius = radius;
+        let theta0 = (finger.lower + finger.upper) * 0.5 + Vector3::new(0.05, 0.1, 0.2);
+        let k = finger.forward(&theta0);
+        // Face normal: pointing from the grasp centre at the fingertip.
+        let n = (k.tip_centre - hand.nominal_grasp_centre).normalize();
+        let q = k.tip_centre - n * radius;
+        let (t1, _) = crate::contact::tangent_basis(&n);
+        let F0 = -n * 1.5 + t1 * 0.3;
+        let K_F = Matrix3::new(900.0, 50.0, 0.0, 50.0, 700.0, -40.0, 0.0, -40.0, 1100.0);
+        let J = k.jacobian_point_h(&q);
+        let p_D = (k.X_H_D().inverse() * Point3::from(q)).coords;
+        let H = finger.jt_f_derivative(&theta0, &p_D, &F0);
+        let K_theta = J.transpose() * K_F * J
+            - if geometric_correction {
+                H
+            } else {
+                Matrix3::zeros()
+            };
+        let theta_d = theta0 + K_theta.try_inverse().expect("PD") * (J.transpose() * F0);
+        (
+            ModelFinger {
+                finger,
+                theta0,
+                K_theta,
+                theta_d,
+                n_O: n,
+                k_contact: f64::INFINITY,
+            },
+            GluedSpring {
+                p_O: Point3::from(q),
+                K_F,
+                F0,
+            },
+        )
+    }
+
+    #[test]
+    fn full_model_with_point_tip_equals_glued_springs() {
+        // With a zero-radius tip (no rolling), rigid contact and the Cutkosky–Kao correction,
+        // the finger realizes exactly the Cartesian spring K_F: both models must agree.
+        let (mf, spring) = finger_setup(0.0, true);
+        let Q = Point3::new(0.0, 0.0, 0.08);
+        let model = FullModel::new(vec![mf], Isometry3::identity(), Q).expect("model");
+        let F = model.equilibrium()[0].F_H;
+        assert!(
+            (F - spring.F0).norm() < 1e-9,
+            "equilibrium force {F:?} vs {:?}",
+            spring.F0
+        );
+        let K = model.stiffness(1e-6, 1e-5).expect("converges");
+        let Kg =
+            central_stiffness(|x| Ok::<_, ()>(glued_wrench(&[spring], &Q, x)), 1e-6, 1e-5).unwrap();
+        let err = (K - Kg).norm() / Kg.norm();
+        assert!(
+            err < 1e-6,
+            "full vs glued: rel err {err:e}\nfull {K}\nglued {Kg}"
+        );
+    }
+
+    #[test]
+    fn without_the_geometric_correction_the_models_differ() {
+        let (mf, spring) = finger_setup(0.0, false);
+        let Q = Point3::new(0.0, 0.0, 0.08);
+        let model = FullModel::new(vec![mf], Isometry3::identity(), Q).expect("model");
+        let K = model.stiffness(1e-6, 1e-5).expect("converges");
+        let Kg =
+            central_stiffness(|x| Ok::<_, ()>(glued_wrench(&[spring], &Q, x)), 1e-6, 1e-5).unwrap();
+        let err = (K - Kg).norm() / Kg.norm();
+        assert!(
+            err > 1e-4,
+            "the uncorrected finger should not realize K_F exactly: {err:e}"
+        );
+    }
+
+    #[test]
+    fn rolling_effect_vanishes_with_the_tip_radius() {
+        // Rolling moves the point where the contact force acts on the finger by r·φ × n as the
+        // distal link turns by φ: Check that the model's departure from the glued springs is
+        // non-zero, shrinks with r and vanishes for a point tip.
+        let dev = |r: f64| {
+            let (mf, spring) = finger_setup(r, true);
+            let Q = Point3::new(0.0, 0.0, 0.08);
+            let model = FullModel::new(vec![mf], Isometry3::identity(), Q).expect("model");
+            let K = model.stiffness(1e-6, 1e-5).expect("converges");
+            let Kg = central_stiffness(|x| Ok::<_, ()>(glued_wrench(&[spring], &Q, x)), 1e-6, 1e-5)
+                .unwrap();
+            (K - Kg).norm() / Kg.norm()
+        };
+        let (a, b, c) = (dev(0.008), dev(0.004), dev(1e-5));
+        assert!(a > 1e-4, "rolling should change the stiffness: {a:e}");
+        assert!(
+            a > b && b > c,
+            "deviation must shrink with r: {a:e} (8 mm) {b:e} (4 mm) {c:e} (10 µm)"
+        );
+        assert!(
+            c < 2e-5,
+            "at r = 10 µm the sphere is a point: deviation {c:e}"
+        );
+    }
+}

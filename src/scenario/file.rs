@@ -1,0 +1,426 @@
+//! The raw scenario file (`scenarios/*.ron`) as serde reads it.
+//!
+//! Every struct denies unknown fields, so a typo (`frction: 0.5`) is an error with its line and
+//! column, not a silently ignored setting. Units are SI unless a field's name says otherwise
+//! (`*_deg`, `*_hz`). Validation into the typed [`super::Scenario`] happens in `super::validate`.
+
+use serde::Deserialize;
+
+/// Top level of a scenario file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// Scenario name; used for output file names (`out/<name>/<name>.rrd`).
+    pub name: String,
+    /// One paragraph saying what the scenario shows.
+    #[serde(default)]
+    pub description: String,
+    /// The grasped object.
+    pub object: ObjectFile,
+    /// Contact model between fingertips and object.
+    pub contact: ContactFile,
+    /// The hand (URDF and tendon routing), paths relative to the repository root or absolute.
+    #[serde(default)]
+    pub hand: HandFile,
+    /// The grasps to execute, in order (usually one; the triangular ring runs an outside-in and
+    /// an inside-out grasp). Each is synthesized, executed and measured on its own.
+    pub grasps: Vec<GraspFile>,
+    /// The joint-space stiffness controller.
+    #[serde(default)]
+    pub control: ControlFile,
+    /// Physics settings.
+    #[serde(default)]
+    pub sim: SimFile,
+    /// Which protocols to run and their amplitudes.
+    #[serde(default)]
+    pub protocols: ProtocolsFile,
+    /// Pass criteria.
+    #[serde(default)]
+    pub pass: PassFile,
+    /// Outputs.
+    #[serde(default)]
+    pub outputs: OutputsFile,
+}
+
+/// The grasped object.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectFile {
+    /// Its shape.
+    pub shape: ShapeFile,
+    /// Pose of the object frame O in the palm frame H.
+    #[serde(default)]
+    pub pose: PoseFile,
+    /// Mass, kg.
+    pub mass: f64,
+    /// Constrain the object to planar motion (x, y translation and rotation about z of O):
+    /// used for the planar triangular-ring scenario.
+    #[serde(default)]
+    pub planar: bool,
+}
+
+/// Object shapes (SI metres).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum ShapeFile {
+    /// Box with full side lengths (x, y, z).
+    Box {
+        /// Side lengths, m.
+        size: (f64, f64, f64),
+    },
+    /// Cube with side `side`.
+    Cube {
+        /// Side length, m.
+        side: f64,
+    },
+    /// Square peg: a `side × side × length` box along z.
+    SquarePeg {
+        /// Cross-section side, m.
+        side: f64,
+        /// Length along z, m.
+        length: f64,
+    },
+    /// Regular n-prism along z.
+    Prism {
+        /// Number of sides (≥ 3).
+        sides: usize,
+        /// Circumradius of the cross-section, m.
+        circumradius: f64,
+        /// Height along z, m.
+        height: f64,
+    },
+    /// Regular tetrahedron.
+    Tetrahedron {
+        /// Edge length, m.
+        edge: f64,
+    },
+    /// Triangular prism (equilateral cross-section) along z.
+    TriangularPrism {
+        /// Edge of the triangle, m.
+        edge: f64,
+        /// Height along z, m.
+        height: f64,
+    },
+    /// Triangular ring (Fig. 3.6): an equilateral triangle with a concentric triangular hole,
+    /// extruded along z. Grasps name the outer faces `outer0..2` and the hole faces `inner0..2`.
+    TriangularRing {
+        /// Outer triangle edge, m.
+        outer_edge: f64,
+        /// Hole triangle edge, m.
+        inner_edge: f64,
+        /// Thickness along z, m.
+        height: f64,
+    },
+    /// A convex polyhedron given by points (its convex hull), in O, m.
+    Points {
+        /// Hull points.
+        points: Vec<(f64, f64, f64)>,
+    },
+}
+
+/// A pose: position (m) and XYZ Euler angles (degrees, applied as Rz·Ry·Rx).
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PoseFile {
+    /// Position, m.
+    #[serde(default)]
+    pub position: (f64, f64, f64),
+    /// Roll, pitch, yaw, degrees.
+    #[serde(default)]
+    pub rpy_deg: (f64, f64, f64),
+}
+
+/// Contact model.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContactFile {
+    /// `Frictionless`, `HardFinger` or `SoftFinger`.
+    pub model: ContactModelName,
+    /// Coulomb friction coefficient (ignored for frictionless).
+    #[serde(default)]
+    pub mu: f64,
+    /// Torsional friction coefficient for soft fingers, m.
+    #[serde(default)]
+    pub mu_t: f64,
+}
+
+/// Contact model names.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+pub enum ContactModelName {
+    /// Frictionless point contacts.
+    Frictionless,
+    /// Point contacts with friction.
+    HardFinger,
+    /// Soft fingers (friction + torsion).
+    SoftFinger,
+}
+
+/// The hand.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HandFile {
+    /// URDF path.
+    pub urdf: String,
+    /// Tendon routing path.
+    pub tendons: String,
+    /// Pose of the palm frame H in the world, m / degrees.
+    #[serde(default)]
+    pub pose: PoseFile,
+}
+
+impl Default for HandFile {
+    fn default() -> Self {
+        Self {
+            urdf: "assets/hand/graspbench_hand.urdf".into(),
+            tendons: "assets/hand/graspbench_hand.tendons.ron".into(),
+            pose: PoseFile::default(),
+        }
+    }
+}
+
+/// Grasp choice.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraspFile {
+    /// A label for reports (`outside-in`, …).
+    #[serde(default = "default_label")]
+    pub label: String,
+    /// Grasp points, one per finger (finger index = position in the list).
+    pub points: Vec<GraspPointFile>,
+    /// Total normal force the fingers squeeze with (the internal grasp force), N.
+    pub internal_force: f64,
+    /// The virtual springs.
+    pub springs: SpringsFile,
+    /// Approach back-off along the normal before closing, m.
+    #[serde(default = "default_backoff")]
+    pub approach_backoff: f64,
+}
+
+fn default_label() -> String {
+    "grasp".into()
+}
+
+fn default_backoff() -> f64 {
+    0.01
+}
+
+/// A grasp point on a named face, in the face's 2D frame (m from the face centroid).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GraspPointFile {
+    /// Face name (`+x`, `side0`, `outer1`, …).
+    pub face: String,
+    /// Offset from the face centroid along the face's (u, v) axes, m.
+    #[serde(default)]
+    pub uv: (f64, f64),
+}
+
+/// Virtual spring synthesis.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum SpringsFile {
+    /// Each contact gets a normal spring and (with friction) two tangential springs.
+    PerContact {
+        /// Normal stiffness, N/m.
+        k_normal: f64,
+        /// Tangential stiffness, N/m (hard/soft fingers).
+        #[serde(default)]
+        k_tangent: f64,
+    },
+    /// Springs synthesized so that the grasp has the desired stiffness, decoupled about a
+    /// compliance center (thesis §3.3.3, Eq. 3.37; Fig. 3.7).
+    ComplianceCenter {
+        /// The desired compliance center, in O, m.
+        center_O: (f64, f64, f64),
+        /// Desired translational stiffness (isotropic), N/m.
+        k_translation: f64,
+        /// Desired rotational stiffness (isotropic), N·m/rad.
+        k_rotation: f64,
+    },
+}
+
+/// Controller settings.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlFile {
+    /// Servo rate, Hz (50–1000).
+    pub servo_rate_hz: f64,
+    /// Scale applied to all synthesized stiffnesses.
+    pub stiffness_scale: f64,
+    /// Joint damping ratio used to choose D from K_θ and the link inertia.
+    pub damping_ratio: f64,
+    /// Apply the geometric correction ∂(Jᵀf)/∂θ (Cutkosky & Kao 1989).
+    pub geometric_correction: bool,
+}
+
+impl Default for ControlFile {
+    fn default() -> Self {
+        Self {
+            servo_rate_hz: 1000.0,
+            stiffness_scale: 1.0,
+            damping_ratio: 1.0,
+            geometric_correction: true,
+        }
+    }
+}
+
+/// Physics settings.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimFile {
+    /// Time step, s (≤ 1e-3).
+    pub dt: f64,
+    /// Gravity in the world frame, m/s².
+    pub gravity: (f64, f64, f64),
+    /// Solver substeps per step.
+    pub substeps: usize,
+    /// Contact natural frequency, Hz.
+    pub contact_hz: f64,
+}
+
+impl Default for SimFile {
+    fn default() -> Self {
+        Self {
+            dt: 1e-3,
+            gravity: (0.0, 0.0, 0.0),
+            substeps: 4,
+            contact_hz: 2000.0,
+        }
+    }
+}
+
+/// Protocols.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProtocolsFile {
+    /// The stiffness protocol (None to skip).
+    pub stiffness: Option<StiffnessProtocolFile>,
+    /// The stability protocol (None to skip).
+    pub stability: Option<StabilityProtocolFile>,
+    /// The slip protocol (None to skip).
+    pub slip: Option<SlipProtocolFile>,
+}
+
+impl Default for ProtocolsFile {
+    fn default() -> Self {
+        Self {
+            stiffness: Some(StiffnessProtocolFile::default()),
+            stability: None,
+            slip: None,
+        }
+    }
+}
+
+/// Stiffness protocol: ± ramps along each of the six axes.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StiffnessProtocolFile {
+    /// Translation amplitudes, m.
+    pub translation: Vec<f64>,
+    /// Rotation amplitudes, rad.
+    pub rotation: Vec<f64>,
+    /// Ramp duration, s.
+    pub ramp_s: f64,
+    /// Settle duration, s.
+    pub settle_s: f64,
+    /// Averaging window, s.
+    pub average_s: f64,
+    /// Reference point for K, in O, m (default: the compliance center if one is asked, else
+    /// the object's centroid).
+    #[serde(default)]
+    pub reference_O: Option<(f64, f64, f64)>,
+}
+
+impl Default for StiffnessProtocolFile {
+    fn default() -> Self {
+        Self {
+            translation: vec![2e-5],
+            rotation: vec![4e-4],
+            ramp_s: 0.05,
+            settle_s: 0.1,
+            average_s: 0.05,
+            reference_O: None,
+        }
+    }
+}
+
+/// Stability protocol: displace, release, watch.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StabilityProtocolFile {
+    /// Initial translation amplitude, m.
+    pub translation: f64,
+    /// Initial rotation amplitude, rad.
+    pub rotation: f64,
+    /// Observation time after release, s.
+    pub observe_s: f64,
+    /// Only these axes (0..6 = x, y, z, rx, ry, rz); empty = all.
+    #[serde(default)]
+    pub axes: Vec<usize>,
+}
+
+/// Slip protocol: a ramped external force on the object until a finger slips.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SlipProtocolFile {
+    /// Direction of the ramped force, in O.
+    pub direction_O: (f64, f64, f64),
+    /// Ramp rate, N/s.
+    pub rate_n_per_s: f64,
+    /// Maximum force, N.
+    pub max_force: f64,
+}
+
+/// Pass criteria.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PassFile {
+    /// Relative tolerance measured vs the full model, per eigenvalue of K̃.
+    pub eigen_rel_tol: f64,
+    /// Expected sign of the rotational stiffness (for the ring): `Positive`, `Negative` or `Any`.
+    #[serde(default)]
+    pub rotational_sign: SignExpectation,
+}
+
+impl Default for PassFile {
+    fn default() -> Self {
+        Self {
+            eigen_rel_tol: 0.02,
+            rotational_sign: SignExpectation::Any,
+        }
+    }
+}
+
+/// Expected sign of a quantity.
+#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
+pub enum SignExpectation {
+    /// No expectation.
+    #[default]
+    Any,
+    /// Strictly positive.
+    Positive,
+    /// Strictly negative.
+    Negative,
+}
+
+/// Outputs.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputsFile {
+    /// Write MCAP and Rerun recordings.
+    pub record: bool,
+    /// Write SVG figures.
+    pub svg: bool,
+    /// Log every Nth physics step to the recordings.
+    pub decimation: usize,
+}
+
+impl Default for OutputsFile {
+    fn default() -> Self {
+        Self {
+            record: true,
+            svg: true,
+            decimation: 10,
+        }
+    }
+}
