@@ -17,3 +17,4 @@
 
 pub mod contact;
 pub mod screw;
+pub mod sim;

@@ -1,0 +1,193 @@
+//! Erosion of a convex hull so that rounding it restores the nominal faces.
+//!
+//! Rapier's `round_convex_hull(points, r)` is the Minkowski sum of the hull with a ball of
+//! radius r: it grows the object by r. To keep the object's faces where the caller put them we
+//! round the hull's *erosion* `P ⊖ B_r = { x : nᵢ·x ≤ dᵢ − r }` instead: `(P ⊖ B_r) ⊕ B_r` has
+//! exactly the faces of P (for every face that survives the erosion) and rounded edges and
+//! corners of radius r.
+
+use super::convert::{p, to_na};
+use super::SimError;
+use nalgebra::{Matrix3, Point3, Vector3};
+use rapier3d_f64::math::Vector;
+use rapier3d_f64::parry::transformation::try_convex_hull;
+
+/// At most this many distinct face planes are eroded (the vertex enumeration is O(F⁴)).
+pub const MAX_ERODED_PLANES: usize = 128;
+
+/// The distinct face planes `(n, d)` (outward unit normal, `n·x = d` on the face) of the hull.
+pub(crate) fn hull_planes(points: &[Point3<f64>]) -> Result<Vec<(Vector3<f64>, f64)>, SimError> {
+    let pts: Vec<Vector> = points.iter().map(p).collect();
+    let degenerate = |reason: &'static str| SimError::InvalidObject {
+        field: "vertices_O".into(),
+        value: points.len() as f64,
+        reason,
+    };
+    let (verts, tris) =
+        try_convex_hull(&pts).map_err(|_| degenerate("the convex hull is degenerate"))?;
+    let verts: Vec<Vector3<f64>> = verts.into_iter().map(to_na).collect();
+    if verts.len() < 4 {
+        return Err(degenerate("the convex hull is degenerate"));
+    }
+    let centroid = verts.iter().sum::<Vector3<f64>>() / verts.len() as f64;
+    let scale = verts
+        .iter()
+        .map(|q| (q - centroid).norm())
+        .fold(0.0, f64::max);
+    let mut planes: Vec<(Vector3<f64>, f64)> = Vec::new();
+    for t in &tris {
+        let [a, b, c] = t.map(|i| verts[i as usize]);
+        let cr = (b - a).cross(&(c - a));
+        let area2 = cr.norm();
+        if area2 <= 1e-14 * scale * scale {
+            continue; // sliver triangle: its plane is carried by its neighbours
+        }
+        let mut n = cr / area2;
+        if n.dot(&(centroid - a)) > 0.0 {
+            n = -n;
+        }
+        let d = n.dot(&a);
+        let dup = planes
+            .iter()
+            .any(|(m, e)| m.dot(&n) > 1.0 - 1e-10 && (e - d).abs() <= 1e-10 * scale);
+        if !dup {
+            planes.push((n, d));
+        }
+    }
+    if planes.len() < 4 {
+        return Err(degenerate("the convex hull is degenerate"));
+    }
+    Ok(planes)
+}
+
+/// Vertices of the hull of `points` eroded by `r ≥ 0` (module docs).
+pub(crate) fn eroded_vertices(points: &[Point3<f64>], r: f64) -> Result<Vec<Vector>, SimError> {
+    if r == 0.0 {
+        return Ok(points.iter().map(p).collect());
+    }
+    let planes = hull_planes(points)?;
+    if planes.len() > MAX_ERODED_PLANES {
+        return Err(SimError::InvalidObject {
+            field: "vertices_O".into(),
+            value: planes.len() as f64,
+            reason: "the hull has more face planes than can be eroded for rounding \
+                     (MAX_ERODED_PLANES); set round_radius = 0",
+        });
+    }
+    let scale = planes.iter().map(|(_, d)| d.abs()).fold(0.0, f64::max).max(r);
+    let tol = 1e-10 * scale;
+    let shifted: Vec<(Vector3<f64>, f64)> = planes.iter().map(|(n, d)| (*n, d - r)).collect();
+    let mut out: Vec<Vector3<f64>> = Vec::new();
+    let f = shifted.len();
+    for i in 0..f {
+        for j in (i + 1)..f {
+            for k in (j + 1)..f {
+                let m = Matrix3::from_rows(&[
+                    shifted[i].0.transpose(),
+                    shifted[j].0.transpose(),
+                    shifted[k].0.transpose(),
+                ]);
+                if m.determinant().abs() < 1e-9 {
+                    continue;
+                }
+                let Some(x) = m
+                    .try_inverse()
+                    .map(|mi| mi * Vector3::new(shifted[i].1, shifted[j].1, shifted[k].1))
+                else {
+                    continue;
+                };
+                let inside = shifted.iter().all(|(n, d)| n.dot(&x) <= d + tol);
+                if inside && !out.iter().any(|y| (y - x).norm() <= tol) {
+                    out.push(x);
+                }
+            }
+        }
+    }
+    let err = SimError::InvalidObject {
+        field: "round_radius".into(),
+        value: r,
+        reason: "the rounding radius erodes the hull to nothing (must be well below the \
+                 object's inradius)",
+    };
+    if out.len() < 4 {
+        return Err(err);
+    }
+    let pts: Vec<Vector> = out.iter().map(|x| Vector::new(x.x, x.y, x.z)).collect();
+    // The eroded polytope must still be a solid.
+    try_convex_hull(&pts).map_err(|_| err)?;
+    Ok(pts)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rapier3d_f64::parry::shape::RoundShape;
+
+    fn cube(h: f64) -> Vec<Point3<f64>> {
+        (0..8)
+            .map(|k| {
+                let s = |b: usize| if k & b == 0 { -h } else { h };
+                Point3::new(s(1), s(2), s(4))
+            })
+            .collect()
+    }
+
+    #[test]
+    fn eroded_cube_is_smaller_cube() {
+        let v = eroded_vertices(&cube(0.02), 0.001).expect("erodes");
+        assert_eq!(v.len(), 8, "{v:?}");
+        for q in &v {
+            for c in [q.x, q.y, q.z] {
+                assert!((c.abs() - 0.019).abs() < 1e-12, "vertex coordinate {c}");
+            }
+        }
+    }
+
+    /// Rounding the eroded hull restores the nominal faces: the support distance along every
+    /// face normal equals the original one, for a cube and an irregular tetrahedron.
+    #[test]
+    fn rounded_eroded_hull_keeps_faces() {
+        use rapier3d_f64::parry::shape::ConvexPolyhedron;
+        let tet = vec![
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(0.05, 0.0, 0.0),
+            Point3::new(0.01, 0.04, 0.0),
+            Point3::new(0.02, 0.01, 0.03),
+        ];
+        for pts in [cube(0.02), tet] {
+            let r = 0.0015;
+            let eroded = eroded_vertices(&pts, r).expect("erodes");
+            let inner = ConvexPolyhedron::from_convex_hull(&eroded).expect("hull");
+            let shape = RoundShape {
+                inner_shape: inner,
+                border_radius: r,
+            };
+            for (n, d) in hull_planes(&pts).expect("planes") {
+                let sup = rapier3d_f64::parry::shape::SupportMap::local_support_point(
+                    &shape,
+                    Vector::new(n.x, n.y, n.z),
+                );
+                let h = n.dot(&to_na(sup));
+                assert!((h - d).abs() < 1e-12, "face n {n:?}: support {h} vs nominal {d}");
+            }
+        }
+    }
+
+    #[test]
+    fn too_large_radius_is_an_error() {
+        assert!(matches!(
+            eroded_vertices(&cube(0.02), 0.03),
+            Err(SimError::InvalidObject { .. })
+        ));
+        let flat = vec![
+            Point3::new(0.0, 0.0, 0.0),
+            Point3::new(1.0, 0.0, 0.0),
+            Point3::new(0.0, 1.0, 0.0),
+            Point3::new(1.0, 1.0, 0.0),
+        ];
+        assert!(matches!(
+            hull_planes(&flat),
+            Err(SimError::InvalidObject { .. })
+        ));
+    }
+}

@@ -1,0 +1,667 @@
+//! [`Sim`]: the Rapier world of the hand and the object, and its joint-space interface.
+
+use super::config::SimConfig;
+use super::convert::{iso, mat, p, pose, to_na, to_na_point, v};
+use super::hull::eroded_vertices;
+use super::spec::{ArticulationSpec, ObjectSpec, Primitive, isometry_is_finite};
+use super::SimError;
+use crate::screw::{Twist, Wrench};
+use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+use rapier3d_f64::dynamics::{FrictionModel, SpringCoefficients};
+use rapier3d_f64::prelude::{
+    CoefficientCombineRule, ColliderBuilder, ColliderHandle, GenericJointBuilder, Group,
+    ImpulseJointHandle, InteractionGroups, InteractionTestMode, JointAxesMask, JointAxis,
+    MassProperties, MotorModel, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle, RigidBodyType,
+};
+use rapier3d_f64::math::{Pose, Rotation, Vector};
+
+/// Collision group of the palm's colliders.
+const G_PALM: Group = Group::GROUP_1;
+/// Collision group of non-fingertip finger links.
+const G_FINGER: Group = Group::GROUP_2;
+/// Collision group of fingertip links.
+const G_TIP: Group = Group::GROUP_3;
+/// Collision group of the object.
+const G_OBJECT: Group = Group::GROUP_4;
+
+/// `user_data` of the object's collider (hand colliders store their link index).
+pub(crate) const OBJECT_USER_DATA: u128 = u128::MAX;
+
+#[derive(Debug, Clone)]
+pub(crate) struct LinkRt {
+    pub(crate) name: String,
+    pub(crate) body: RigidBodyHandle,
+    pub(crate) mass: f64,
+    pub(crate) com_L: Point3<f64>,
+    pub(crate) inertia_L: nalgebra::Matrix3<f64>,
+}
+
+#[derive(Debug, Clone)]
+pub(crate) struct JointRt {
+    pub(crate) handle: ImpulseJointHandle,
+    pub(crate) parent: usize,
+    pub(crate) child: usize,
+    /// X_PJ as a Rapier pose.
+    pub(crate) X_PJ: Pose,
+    /// Joint axis in the parent link frame P.
+    pub(crate) axis_P: Vector,
+    pub(crate) axis_J: Vector,
+    pub(crate) lower: f64,
+    pub(crate) upper: f64,
+    pub(crate) damping: f64,
+}
+
+/// A running simulation of one hand and one object (module docs of [`crate::sim`]).
+///
+/// # Example
+/// ```
+/// use graspbench::sim::{ArticulationSpec, LinkSpec, ObjectSpec, Sim, SimConfig};
+/// use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
+/// let palm = LinkSpec {
+///     name: "palm".into(),
+///     mass: 0.5,
+///     com_L: Point3::origin(),
+///     inertia_L: Matrix3::from_diagonal_element(1e-3),
+///     shapes: vec![],
+///     finger: None,
+///     is_fingertip: false,
+/// };
+/// let hand = ArticulationSpec { links: vec![palm], joints: vec![] };
+/// let cube = ObjectSpec::cuboid(Vector3::repeat(0.02), 0.1, Isometry3::translation(0.0, 0.0, 0.1));
+/// let mut sim = Sim::new(SimConfig::default(), &hand, Isometry3::identity(), &cube)?;
+/// sim.step()?;
+/// assert!(sim.object_pose().translation.vector.z < 0.1); // it falls
+/// # Ok::<(), graspbench::sim::SimError>(())
+/// ```
+pub struct Sim {
+    pub(crate) cfg: SimConfig,
+    pub(crate) world: PhysicsWorld,
+    pub(crate) links: Vec<LinkRt>,
+    pub(crate) joints: Vec<JointRt>,
+    /// Link indices, parents first.
+    order: Vec<usize>,
+    /// For every link, the joint whose child it is.
+    parent_joint: Vec<Option<usize>>,
+    palm_target: Pose,
+    pub(crate) object_body: RigidBodyHandle,
+    pub(crate) object_collider: ColliderHandle,
+    pub(crate) object: ObjectSpec,
+    object_target: Pose,
+    torques: Vec<f64>,
+    steps: u64,
+}
+
+fn check_len(what: &'static str, got: usize, expected: usize) -> Result<(), SimError> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(SimError::WrongLength {
+            what,
+            got,
+            expected,
+        })
+    }
+}
+
+fn check_finite(what: &str, xs: &[f64]) -> Result<(), SimError> {
+    match xs.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+        None => Ok(()),
+        Some((i, x)) => Err(SimError::InvalidInput {
+            what: format!("{what}[{i}]"),
+            value: *x,
+            reason: "must be finite",
+        }),
+    }
+}
+
+fn check_pose(what: &str, x: &Isometry3<f64>) -> Result<(), SimError> {
+    if isometry_is_finite(x) {
+        Ok(())
+    } else {
+        Err(SimError::InvalidInput {
+            what: what.into(),
+            value: f64::NAN,
+            reason: "must be finite",
+        })
+    }
+}
+
+fn groups(member: Group, filter: Group) -> InteractionGroups {
+    InteractionGroups::new(member, filter, InteractionTestMode::And)
+}
+
+impl Sim {
+    /// Builds the world: a kinematic palm at `X_WH`, the fingers at joint angle 0 (clamped into
+    /// their limits), and the object at `object.X_WO`.
+    ///
+    /// Validates the configuration, the articulation and the object (`SimError` names the
+    /// offending field), and builds the object's collider as the hull of `vertices_O` eroded
+    /// and rounded by `cfg.round_radius` (faces stay where they are, see `SimConfig`).
+    pub fn new(
+        cfg: SimConfig,
+        spec: &ArticulationSpec,
+        X_WH: Isometry3<f64>,
+        object: &ObjectSpec,
+    ) -> Result<Sim, SimError> {
+        cfg.validate()?;
+        spec.validate()?;
+        object.validate()?;
+        check_pose("X_WH", &X_WH)?;
+        let parent_joint = spec.parent_joints()?;
+        let order = spec.topological_order(&parent_joint);
+
+        let mut world = PhysicsWorld::new();
+        world.gravity = v(&cfg.gravity_W);
+        let ip = &mut world.integration_parameters;
+        ip.dt = cfg.dt;
+        ip.num_solver_iterations = cfg.substeps;
+        ip.num_internal_pgs_iterations = cfg.pgs_iterations;
+        ip.num_internal_stabilization_iterations = cfg.stabilization_iterations;
+        ip.friction_model = FrictionModel::Coulomb;
+        ip.contact_recycling = false;
+        ip.length_unit = cfg.length_unit;
+        ip.contact_softness = SpringCoefficients::new(
+            cfg.contact_softness.natural_frequency,
+            cfg.contact_softness.damping_ratio,
+        );
+        ip.static_contact_softness = SpringCoefficients::new(
+            cfg.static_contact_softness.natural_frequency,
+            cfg.static_contact_softness.damping_ratio,
+        );
+
+        // Joint frames. The Rapier joint frame's x axis is the joint axis: frame1 = X_PJ·R_a in
+        // the parent, frame2 = R_a in the child (the child frame is J rotated by θ).
+        let joint_frames: Vec<(Pose, Pose)> = spec
+            .joints
+            .iter()
+            .map(|j| {
+                let r_a = Rotation::from_rotation_arc(Vector::X, v(j.axis_J.as_ref()));
+                (pose(&j.X_PJ) * Pose::from_rotation(r_a), Pose::from_rotation(r_a))
+            })
+            .collect();
+
+        // Initial link poses: forward kinematics at θ = clamp(0, lower, upper).
+        let mut X_WL = vec![pose(&X_WH); spec.links.len()];
+        for &l in order.iter().skip(1) {
+            if let Some(j) = parent_joint[l] {
+                let js = &spec.joints[j];
+                let theta = 0.0_f64.clamp(js.lower, js.upper);
+                X_WL[l] = X_WL[js.parent]
+                    * pose(&js.X_PJ)
+                    * Pose::from_rotation(Rotation::from_axis_angle(v(js.axis_J.as_ref()), theta));
+            }
+        }
+
+        let mut links = Vec::with_capacity(spec.links.len());
+        for (i, ls) in spec.links.iter().enumerate() {
+            let builder = if i == 0 {
+                RigidBodyBuilder::kinematic_position_based()
+            } else {
+                RigidBodyBuilder::dynamic()
+            };
+            let mprops = MassProperties::with_inertia_matrix(p(&ls.com_L), ls.mass, mat(&ls.inertia_L));
+            let body = world.insert_body(
+                builder
+                    .pose(X_WL[i])
+                    .additional_mass_properties(mprops)
+                    .can_sleep(false),
+            );
+            let (member, enabled) = if i == 0 {
+                (G_PALM, cfg.collide.palm)
+            } else if ls.is_fingertip {
+                (G_TIP, true)
+            } else {
+                (G_FINGER, cfg.collide.finger_links)
+            };
+            let filter = if enabled { G_OBJECT } else { Group::NONE };
+            for s in &ls.shapes {
+                let (b, extra) = match s.shape {
+                    Primitive::Sphere { radius } => (ColliderBuilder::ball(radius), None),
+                    Primitive::Box { half_extents: h } => {
+                        (ColliderBuilder::cuboid(h.x, h.y, h.z), None)
+                    }
+                    Primitive::Capsule {
+                        half_height,
+                        radius,
+                    } => (ColliderBuilder::capsule_z(half_height, radius), None),
+                    // Rapier's cylinder axis is y; rotate +90° about x to put it on S's z.
+                    Primitive::Cylinder {
+                        half_height,
+                        radius,
+                    } => (
+                        ColliderBuilder::cylinder(half_height, radius),
+                        Some(Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2)),
+                    ),
+                };
+                let X_LS = pose(&s.X_LS) * Pose::from_rotation(extra.unwrap_or(Rotation::IDENTITY));
+                let c = b
+                    .position(X_LS)
+                    .density(0.0)
+                    .friction(cfg.friction)
+                    .friction_combine_rule(CoefficientCombineRule::Max)
+                    .restitution(0.0)
+                    .collision_groups(groups(member, filter))
+                    .user_data(i as u128);
+                world.insert_collider(c, Some(body));
+            }
+            links.push(LinkRt {
+                name: ls.name.clone(),
+                body,
+                mass: ls.mass,
+                com_L: ls.com_L,
+                inertia_L: ls.inertia_L,
+            });
+        }
+
+        let mut joints = Vec::with_capacity(spec.joints.len());
+        for (j, js) in spec.joints.iter().enumerate() {
+            let (f1, f2) = joint_frames[j];
+            let mut b = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+                .local_frame1(f1)
+                .local_frame2(f2)
+                .limits(JointAxis::AngX, [js.lower, js.upper])
+                .contacts_enabled(false);
+            b = b
+                .motor_model(JointAxis::AngX, MotorModel::ForceBased)
+                .motor_velocity(JointAxis::AngX, 0.0, js.damping);
+            let handle =
+                world.insert_impulse_joint(links[js.parent].body, links[js.child].body, b.build());
+            let axis_J = v(js.axis_J.as_ref());
+            joints.push(JointRt {
+                handle,
+                parent: js.parent,
+                child: js.child,
+                X_PJ: pose(&js.X_PJ),
+                axis_P: pose(&js.X_PJ).rotation * axis_J,
+                axis_J,
+                lower: js.lower,
+                upper: js.upper,
+                damping: js.damping,
+            });
+        }
+
+        // The object.
+        let verts = eroded_vertices(&object.vertices_O, cfg.round_radius)?;
+        let hull = if cfg.round_radius > 0.0 {
+            ColliderBuilder::round_convex_hull(&verts, cfg.round_radius)
+        } else {
+            ColliderBuilder::convex_hull(&verts)
+        }
+        .ok_or_else(|| SimError::InvalidObject {
+            field: "vertices_O".into(),
+            value: object.vertices_O.len() as f64,
+            reason: "the convex hull is degenerate",
+        })?;
+        let object_filter = G_TIP
+            | if cfg.collide.finger_links { G_FINGER } else { Group::NONE }
+            | if cfg.collide.palm { G_PALM } else { Group::NONE };
+        let object_body = world.insert_body(
+            RigidBodyBuilder::dynamic()
+                .pose(pose(&object.X_WO))
+                .additional_mass_properties(MassProperties::with_inertia_matrix(
+                    p(&object.com_O),
+                    object.mass,
+                    mat(&object.inertia_O),
+                ))
+                .can_sleep(false),
+        );
+        let object_collider = world.insert_collider(
+            hull.density(0.0)
+                .friction(cfg.friction)
+                .friction_combine_rule(CoefficientCombineRule::Max)
+                .restitution(0.0)
+                .collision_groups(groups(G_OBJECT, object_filter))
+                .user_data(OBJECT_USER_DATA),
+            Some(object_body),
+        );
+
+        let n_joints = joints.len();
+        Ok(Sim {
+            palm_target: pose(&X_WH),
+            object_target: pose(&object.X_WO),
+            cfg,
+            world,
+            links,
+            joints,
+            order,
+            parent_joint,
+            object_body,
+            object_collider,
+            object: object.clone(),
+            torques: vec![0.0; n_joints],
+            steps: 0,
+        })
+    }
+
+    /// The configuration this simulation was built with.
+    pub fn config(&self) -> &SimConfig {
+        &self.cfg
+    }
+
+    /// Number of joints (the length of every joint-space vector).
+    pub fn num_joints(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// Simulated time, s (`steps · dt`).
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.cfg.dt
+    }
+
+    /// Number of steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    fn body_pose(&self, h: RigidBodyHandle) -> Pose {
+        self.world.bodies[h].position().to_owned()
+    }
+
+    /// World axis of joint j, from its parent's current pose.
+    fn axis_W(&self, j: usize) -> Vector {
+        let jr = &self.joints[j];
+        self.world.bodies[self.links[jr.parent].body].rotation() * jr.axis_P
+    }
+
+    // ----------------------------------------------------------------------------------------
+    // Joint space
+    // ----------------------------------------------------------------------------------------
+
+    /// Teleports the fingers to the joint configuration `q` (rad, spec joint order) with zero
+    /// velocity, by forward kinematics from the palm's current pose: `X_WC = X_WP·X_PJ·Rot(a, θ)`.
+    /// For initialization: teleporting into contact is an impact.
+    pub fn set_joint_positions(&mut self, q: &[f64]) -> Result<(), SimError> {
+        check_len("q", q.len(), self.joints.len())?;
+        check_finite("q", q)?;
+        for (j, (jr, &theta)) in self.joints.iter().zip(q).enumerate() {
+            if theta < jr.lower || theta > jr.upper {
+                return Err(SimError::InvalidInput {
+                    what: format!("q[{j}]"),
+                    value: theta,
+                    reason: "outside the joint limits",
+                });
+            }
+        }
+        let mut X_WL = vec![self.body_pose(self.links[0].body); self.links.len()];
+        for &l in self.order.iter().skip(1) {
+            if let Some(j) = self.parent_joint[l] {
+                let jr = &self.joints[j];
+                X_WL[l] = X_WL[jr.parent]
+                    * jr.X_PJ
+                    * Pose::from_rotation(Rotation::from_axis_angle(jr.axis_J, q[j]));
+            }
+        }
+        for (l, link) in self.links.iter().enumerate().skip(1) {
+            let rb = &mut self.world.bodies[link.body];
+            rb.set_position(X_WL[l], true);
+            rb.set_linvel(Vector::ZERO, true);
+            rb.set_angvel(Vector::ZERO, true);
+        }
+        Ok(())
+    }
+
+    /// Joint angles, rad, in spec joint order (Rapier's revolute angle between the joint frames).
+    pub fn joint_positions(&self) -> Vec<f64> {
+        self.joints
+            .iter()
+            .map(|jr| {
+                let joint = &self.world.impulse_joints.get(jr.handle);
+                let r1 = self.world.bodies[self.links[jr.parent].body].rotation();
+                let r2 = self.world.bodies[self.links[jr.child].body].rotation();
+                joint
+                    .and_then(|j| j.data.as_revolute())
+                    .map_or(f64::NAN, |rev| rev.angle(r1, r2))
+            })
+            .collect()
+    }
+
+    /// Joint rates, rad/s, in spec joint order: `(ω_child − ω_parent)·a_W`.
+    pub fn joint_velocities(&self) -> Vec<f64> {
+        (0..self.joints.len())
+            .map(|j| {
+                let jr = &self.joints[j];
+                let w1 = self.world.bodies[self.links[jr.parent].body].angvel();
+                let w2 = self.world.bodies[self.links[jr.child].body].angvel();
+                (w2 - w1).dot(self.axis_W(j))
+            })
+            .collect()
+    }
+
+    /// Joint torques τ (N·m, spec joint order) applied during the **next step only**: `+τ·a` on
+    /// the child, `−τ·a` on the parent, `a` the joint axis in the world. Call it every step.
+    pub fn set_joint_torques(&mut self, tau: &[f64]) -> Result<(), SimError> {
+        check_len("tau", tau.len(), self.joints.len())?;
+        check_finite("tau", tau)?;
+        self.torques.copy_from_slice(tau);
+        Ok(())
+    }
+
+    /// Switches every joint's implicit motor to a position servo (persistent until
+    /// [`Sim::clear_joint_position_targets`]): torque `kp·(θ* − θ) − (kd + damping)·θ̇`, solved
+    /// implicitly by Rapier (`MotorModel::ForceBased`: `kp` in N·m/rad, `kd` in N·m·s/rad), so
+    /// it is stable at any gain. For the approach phase.
+    pub fn set_joint_position_targets(
+        &mut self,
+        targets: &[f64],
+        kp: f64,
+        kd: f64,
+    ) -> Result<(), SimError> {
+        check_len("targets", targets.len(), self.joints.len())?;
+        check_finite("targets", targets)?;
+        for (what, g) in [("kp", kp), ("kd", kd)] {
+            if !(g.is_finite() && g >= 0.0) {
+                return Err(SimError::InvalidInput {
+                    what: what.into(),
+                    value: g,
+                    reason: "gain must be finite and ≥ 0",
+                });
+            }
+        }
+        for (jr, &t) in self.joints.iter().zip(targets) {
+            if let Some(j) = self.world.impulse_joints.get_mut(jr.handle, true) {
+                j.data
+                    .set_motor_position(JointAxis::AngX, t, kp, kd + jr.damping);
+            }
+        }
+        Ok(())
+    }
+
+    /// Back to torque mode: every joint motor is the pure implicit damper again.
+    pub fn clear_joint_position_targets(&mut self) {
+        for jr in &self.joints {
+            if let Some(j) = self.world.impulse_joints.get_mut(jr.handle, true) {
+                j.data.set_motor_velocity(JointAxis::AngX, 0.0, jr.damping);
+            }
+        }
+    }
+
+    // ----------------------------------------------------------------------------------------
+    // Stepping
+    // ----------------------------------------------------------------------------------------
+
+    /// Advances by one step `dt`: applies the joint torques and the object wrench set since the
+    /// last step, moves kinematic bodies to their targets, solves, then clears the one-step
+    /// inputs. Fails with [`SimError::Diverged`] if any body's state is non-finite or faster
+    /// than the configured bounds.
+    pub fn step(&mut self) -> Result<(), SimError> {
+        let palm = self.links[0].body;
+        self.world.bodies[palm].set_next_kinematic_position(self.palm_target);
+        let target = self.object_target;
+        let obj = &mut self.world.bodies[self.object_body];
+        if obj.is_kinematic() {
+            obj.set_next_kinematic_position(target);
+        }
+        for j in 0..self.joints.len() {
+            let tau = self.torques[j];
+            if tau == 0.0 {
+                continue;
+            }
+            let t = self.axis_W(j) * tau;
+            let (pb, cb) = (
+                self.links[self.joints[j].parent].body,
+                self.links[self.joints[j].child].body,
+            );
+            self.world.bodies[cb].add_torque(t, true);
+            self.world.bodies[pb].add_torque(-t, true);
+        }
+        self.world.step();
+        for (_, rb) in self.world.bodies.iter_mut() {
+            rb.reset_forces(false);
+            rb.reset_torques(false);
+        }
+        self.torques.fill(0.0);
+        self.steps += 1;
+        self.check_divergence()
+    }
+
+    fn check_divergence(&self) -> Result<(), SimError> {
+        let bodies = self
+            .links
+            .iter()
+            .map(|l| (l.name.as_str(), l.body))
+            .chain(std::iter::once(("object", self.object_body)));
+        for (name, h) in bodies {
+            let rb = &self.world.bodies[h];
+            let x = rb.position();
+            let reason = if !(x.translation.is_finite() && x.rotation.is_finite()) {
+                Some("non-finite pose".to_string())
+            } else {
+                let (lv, av) = (rb.linvel().length(), rb.angvel().length());
+                if !(lv <= self.cfg.max_linear_speed) {
+                    Some(format!("speed {lv} m/s"))
+                } else if !(av <= self.cfg.max_angular_speed) {
+                    Some(format!("angular speed {av} rad/s"))
+                } else {
+                    None
+                }
+            };
+            if let Some(reason) = reason {
+                return Err(SimError::Diverged {
+                    step: self.steps,
+                    body: name.to_string(),
+                    reason,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    // ----------------------------------------------------------------------------------------
+    // Palm and links
+    // ----------------------------------------------------------------------------------------
+
+    /// Moves the palm to `X_WH` over the next step (kinematic; it stays there afterwards).
+    /// A jump is an impact: ramp the pose.
+    pub fn set_palm_pose(&mut self, X_WH: &Isometry3<f64>) -> Result<(), SimError> {
+        check_pose("X_WH", X_WH)?;
+        self.palm_target = pose(X_WH);
+        Ok(())
+    }
+
+    /// `X_WL` for every link, in spec link order (the link frame, not the centre of mass).
+    pub fn link_poses(&self) -> Vec<Isometry3<f64>> {
+        self.links
+            .iter()
+            .map(|l| iso(self.world.bodies[l.body].position()))
+            .collect()
+    }
+
+    // ----------------------------------------------------------------------------------------
+    // Object
+    // ----------------------------------------------------------------------------------------
+
+    /// The object's pose `X_WO`.
+    pub fn object_pose(&self) -> Isometry3<f64> {
+        iso(self.world.bodies[self.object_body].position())
+    }
+
+    /// The object's velocity twist in W about O's origin: `rotation` = ω (rad/s),
+    /// `translation` = velocity of O's origin (m/s).
+    pub fn object_velocity(&self) -> Twist {
+        let rb = &self.world.bodies[self.object_body];
+        let o = rb.position().translation;
+        Twist::new(to_na(rb.angvel()), to_na(rb.velocity_at_point(o)))
+    }
+
+    /// Whether the object is currently kinematic.
+    pub fn object_is_kinematic(&self) -> bool {
+        self.world.bodies[self.object_body].is_kinematic()
+    }
+
+    /// Switches the object between dynamic and kinematic (position-based) without moving it.
+    /// Going kinematic, its target becomes its current pose; going dynamic, its velocity is
+    /// zeroed.
+    pub fn set_object_kinematic(&mut self, kinematic: bool) {
+        let current = self.body_pose(self.object_body);
+        let rb = &mut self.world.bodies[self.object_body];
+        if kinematic {
+            rb.set_body_type(RigidBodyType::KinematicPositionBased, true);
+            rb.set_linvel(Vector::ZERO, true);
+            rb.set_angvel(Vector::ZERO, true);
+            self.object_target = current;
+        } else {
+            rb.set_body_type(RigidBodyType::Dynamic, true);
+            rb.set_linvel(Vector::ZERO, true);
+            rb.set_angvel(Vector::ZERO, true);
+        }
+    }
+
+    /// The pose the kinematic object reaches at the end of the next step (and holds after).
+    /// Ignored while the object is dynamic. A jump is an impact: ramp it.
+    pub fn set_object_target_pose(&mut self, X_WO: &Isometry3<f64>) -> Result<(), SimError> {
+        check_pose("X_WO", X_WO)?;
+        self.object_target = pose(X_WO);
+        Ok(())
+    }
+
+    /// Adds an external wrench on the object for the next step only; `wrench.moment` is about
+    /// the world point `about_W`, both in W. No effect while the object is kinematic.
+    pub fn apply_object_wrench(
+        &mut self,
+        wrench: &Wrench,
+        about_W: &Point3<f64>,
+    ) -> Result<(), SimError> {
+        check_finite("wrench.force", wrench.force.as_slice())?;
+        check_finite("wrench.moment", wrench.moment.as_slice())?;
+        check_finite("about_W", about_W.coords.as_slice())?;
+        let rb = &mut self.world.bodies[self.object_body];
+        let com = to_na_point(rb.center_of_mass());
+        // The same wrench about the centre of mass: m_c = m_a + (a − c) × f.
+        let m_com = wrench.moment + (about_W - com).cross(&wrench.force);
+        rb.add_force(v(&wrench.force), true);
+        rb.add_torque(v(&m_com), true);
+        Ok(())
+    }
+
+    /// The object's mass properties as given (mass kg, centre of mass in O, inertia in O).
+    pub fn object_spec(&self) -> &ObjectSpec {
+        &self.object
+    }
+
+    /// World centre of mass and world rotational inertia of link `l` (for effective masses).
+    pub(crate) fn link_world_inertia(&self, l: usize) -> (f64, Point3<f64>, nalgebra::Matrix3<f64>) {
+        let link = &self.links[l];
+        let x = iso(self.world.bodies[link.body].position());
+        let r = x.rotation.to_rotation_matrix();
+        (link.mass, x * link.com_L, r.matrix() * link.inertia_L * r.matrix().transpose())
+    }
+
+    pub(crate) fn object_world_inertia(&self) -> (f64, Point3<f64>, nalgebra::Matrix3<f64>) {
+        let x = self.object_pose();
+        let r: UnitQuaternion<f64> = x.rotation;
+        let r = r.to_rotation_matrix();
+        (
+            self.object.mass,
+            x * self.object.com_O,
+            r.matrix() * self.object.inertia_O * r.matrix().transpose(),
+        )
+    }
+
+    pub(crate) fn link_is_dynamic(&self, l: usize) -> bool {
+        self.world.bodies[self.links[l].body].is_dynamic()
+    }
+
+    pub(crate) fn velocity_of(&self, h: RigidBodyHandle, p_W: &Point3<f64>) -> Vector3<f64> {
+        to_na(self.world.bodies[h].velocity_at_point(p(p_W)))
+    }
+}
