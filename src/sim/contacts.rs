@@ -66,6 +66,8 @@ impl Sim {
             let link = co_other.user_data as usize;
             let X_W_obj = co_obj.position();
             let link_body = self.links[link].body;
+            let link_com = self.link_world_inertia(link).1;
+            let obj_com = self.object_world_inertia().1;
             for m in pair.solver_manifolds() {
                 let normal = m.data.normal;
                 let dir1 = -normal;
@@ -95,8 +97,8 @@ impl Sim {
                     let p_W = to_na_point(X_W_obj * local_p);
                     let f_n = -f.dot(&n);
                     let f_t = f + n.as_ref() * f_n;
-                    let v_rel = self.velocity_of(link_body, &p_W)
-                        - self.velocity_of(self.object_body, &p_W);
+                    let v_rel = self.velocity_of(link_body, &link_com, &p_W)
+                        - self.velocity_of(self.object_body, &obj_com, &p_W);
                     let v_t = v_rel - n.as_ref() * v_rel.dot(&n);
                     out.push(SimContact {
                         link,

@@ -1,7 +1,7 @@
 //! [`Sim`]: the Rapier world of the hand and the object, and its joint-space interface.
 
 use super::config::SimConfig;
-use super::convert::{iso, mat, p, pose, to_na, to_na_point, v};
+use super::convert::{iso, mat, p, pose, to_na, v};
 use super::hull::eroded_vertices;
 use super::spec::{ArticulationSpec, ObjectSpec, Primitive, isometry_is_finite};
 use super::SimError;
@@ -261,9 +261,12 @@ impl Sim {
                 .local_frame2(f2)
                 .limits(JointAxis::AngX, [js.lower, js.upper])
                 .contacts_enabled(false);
-            b = b
-                .motor_model(JointAxis::AngX, MotorModel::ForceBased)
-                .motor_velocity(JointAxis::AngX, 0.0, js.damping);
+            b = b.motor_model(JointAxis::AngX, MotorModel::ForceBased);
+            if js.damping > 0.0 {
+                // A motor with zero gains is a rigid velocity lock in Rapier: only add it when
+                // there is damping to apply.
+                b = b.motor_velocity(JointAxis::AngX, 0.0, js.damping);
+            }
             let handle =
                 world.insert_impulse_joint(links[js.parent].body, links[js.child].body, b.build());
             let axis_J = v(js.axis_J.as_ref());
@@ -459,8 +462,12 @@ impl Sim {
         }
         for (jr, &t) in self.joints.iter().zip(targets) {
             if let Some(j) = self.world.impulse_joints.get_mut(jr.handle, true) {
-                j.data
-                    .set_motor_position(JointAxis::AngX, t, kp, kd + jr.damping);
+                if kp == 0.0 && kd + jr.damping == 0.0 {
+                    j.data.motor_axes.remove(JointAxesMask::ANG_X);
+                } else {
+                    j.data
+                        .set_motor_position(JointAxis::AngX, t, kp, kd + jr.damping);
+                }
             }
         }
         Ok(())
@@ -470,7 +477,12 @@ impl Sim {
     pub fn clear_joint_position_targets(&mut self) {
         for jr in &self.joints {
             if let Some(j) = self.world.impulse_joints.get_mut(jr.handle, true) {
-                j.data.set_motor_velocity(JointAxis::AngX, 0.0, jr.damping);
+                if jr.damping > 0.0 {
+                    j.data.set_motor_velocity(JointAxis::AngX, 0.0, jr.damping);
+                } else {
+                    // Zero gains would be a rigid lock (see `Sim::new`).
+                    j.data.motor_axes.remove(JointAxesMask::ANG_X);
+                }
             }
         }
     }
@@ -578,9 +590,12 @@ impl Sim {
     /// The object's velocity twist in W about O's origin: `rotation` = ω (rad/s),
     /// `translation` = velocity of O's origin (m/s).
     pub fn object_velocity(&self) -> Twist {
-        let rb = &self.world.bodies[self.object_body];
-        let o = rb.position().translation;
-        Twist::new(to_na(rb.angvel()), to_na(rb.velocity_at_point(o)))
+        let x = self.object_pose();
+        let o = Point3::from(x.translation.vector);
+        Twist::new(
+            to_na(self.world.bodies[self.object_body].angvel()),
+            self.velocity_of(self.object_body, &(x * self.object.com_O), &o),
+        )
     }
 
     /// Whether the object is currently kinematic.
@@ -624,10 +639,11 @@ impl Sim {
         check_finite("wrench.force", wrench.force.as_slice())?;
         check_finite("wrench.moment", wrench.moment.as_slice())?;
         check_finite("about_W", about_W.coords.as_slice())?;
-        let rb = &mut self.world.bodies[self.object_body];
-        let com = to_na_point(rb.center_of_mass());
+        // Rapier's world centre of mass is only refreshed during a step: use the spec's.
+        let com = self.object_pose() * self.object.com_O;
         // The same wrench about the centre of mass: m_c = m_a + (a − c) × f.
         let m_com = wrench.moment + (about_W - com).cross(&wrench.force);
+        let rb = &mut self.world.bodies[self.object_body];
         rb.add_force(v(&wrench.force), true);
         rb.add_torque(v(&m_com), true);
         Ok(())
@@ -661,7 +677,414 @@ impl Sim {
         self.world.bodies[self.links[l].body].is_dynamic()
     }
 
-    pub(crate) fn velocity_of(&self, h: RigidBodyHandle, p_W: &Point3<f64>) -> Vector3<f64> {
-        to_na(self.world.bodies[h].velocity_at_point(p(p_W)))
+    /// Velocity of the material point at `p_W` of body `h` whose centre of mass is at `com_W`:
+    /// `v_c + ω × (p − c)` (Rapier's `linvel` is the centre-of-mass velocity).
+    pub(crate) fn velocity_of(
+        &self,
+        h: RigidBodyHandle,
+        com_W: &Point3<f64>,
+        p_W: &Point3<f64>,
+    ) -> Vector3<f64> {
+        let rb = &self.world.bodies[h];
+        to_na(rb.linvel()) + to_na(rb.angvel()).cross(&(p_W - com_W))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::fixtures::{palm, three_finger_hand};
+    use crate::sim::spec::{JointSpec, LinkSpec, ShapeSpec};
+    use nalgebra::{Matrix3, Translation3};
+
+    fn no_gravity() -> SimConfig {
+        SimConfig {
+            gravity_W: Vector3::zeros(),
+            ..SimConfig::default()
+        }
+    }
+
+    /// A cube far from the hand (never touched).
+    fn far_cube() -> ObjectSpec {
+        ObjectSpec::cuboid(Vector3::repeat(0.02), 0.1, Isometry3::translation(1.0, 1.0, 1.0))
+    }
+
+    /// Palm + one link on a z hinge at the palm origin; COM at `(d, 0, 0)`, inertia `i_com`
+    /// about the COM (z axis), mass `m`.
+    fn single_link(m: f64, d: f64, i_com: f64, lower: f64, upper: f64, damping: f64) -> ArticulationSpec {
+        ArticulationSpec {
+            links: vec![
+                palm(vec![]),
+                LinkSpec {
+                    name: "link".into(),
+                    mass: m,
+                    com_L: Point3::new(d, 0.0, 0.0),
+                    inertia_L: Matrix3::from_diagonal(&Vector3::new(i_com, i_com, i_com)),
+                    shapes: vec![],
+                    finger: Some(0),
+                    is_fingertip: false,
+                },
+            ],
+            joints: vec![JointSpec {
+                name: "hinge".into(),
+                parent: 0,
+                child: 1,
+                X_PJ: Isometry3::new(Vector3::new(0.01, -0.02, 0.03), Vector3::new(0.3, -0.2, 0.1)),
+                axis_J: Vector3::z_axis(),
+                lower,
+                upper,
+                damping,
+            }],
+        }
+    }
+
+    /// θ̈ = τ/I about the joint (I = I_com + m·d²), both signs: the velocity after n steps is
+    /// α·n·dt and the angle follows the semi-implicit Euler sum α·dt²·n(n+1)/2, to 1%.
+    #[test]
+    fn joint_torque_gives_angular_acceleration() {
+        let (m, d, i_com) = (0.01, 0.02, 2e-5);
+        let i_joint = i_com + m * d * d;
+        for tau in [1e-3, -2e-3] {
+            let spec = single_link(m, d, i_com, -3.0, 3.0, 0.0);
+            let mut sim = Sim::new(no_gravity(), &spec, Isometry3::identity(), &far_cube()).unwrap();
+            let n = 100;
+            for _ in 0..n {
+                sim.set_joint_torques(&[tau]).unwrap();
+                sim.step().unwrap();
+            }
+            let alpha = tau / i_joint;
+            let dt = sim.config().dt;
+            let w = sim.joint_velocities()[0];
+            let q = sim.joint_positions()[0];
+            let w_ref = alpha * n as f64 * dt;
+            let q_ref = alpha * dt * dt * (n * (n + 1)) as f64 / 2.0;
+            assert!((w - w_ref).abs() < 0.01 * w_ref.abs(), "τ {tau}: θ̇ {w} vs τt/I {w_ref}");
+            assert!((q - q_ref).abs() < 0.01 * q_ref.abs(), "τ {tau}: θ {q} vs {q_ref}");
+        }
+    }
+
+    /// Torques are one-step inputs: without a new call the link coasts at constant speed.
+    #[test]
+    fn joint_torques_do_not_accumulate() {
+        let spec = single_link(0.01, 0.0, 2e-5, -3.0, 3.0, 0.0);
+        let mut sim = Sim::new(no_gravity(), &spec, Isometry3::identity(), &far_cube()).unwrap();
+        sim.set_joint_torques(&[1e-3]).unwrap();
+        sim.step().unwrap();
+        let w1 = sim.joint_velocities()[0];
+        for _ in 0..10 {
+            sim.step().unwrap();
+        }
+        let w2 = sim.joint_velocities()[0];
+        assert!((w1 - 0.05).abs() < 1e-6, "one-step θ̇ {w1} vs τ dt / I = 0.05");
+        assert!((w2 - w1).abs() < 1e-9 * w1, "coasting θ̇ {w2} vs {w1}");
+    }
+
+    /// The angle readout equals the teleported configuration, and link poses equal the
+    /// forward kinematics X_WC = X_WP·X_PJ·Rot(a, θ) computed here with nalgebra.
+    #[test]
+    fn teleport_and_readout_agree_with_forward_kinematics() {
+        let spec = three_finger_hand(0.05);
+        let X_WH = Isometry3::new(Vector3::new(0.1, 0.2, -0.05), Vector3::new(0.2, 0.1, -0.4));
+        let mut sim = Sim::new(no_gravity(), &spec, X_WH, &far_cube()).unwrap();
+        let q: Vec<f64> = (0..9).map(|j| -1.2 + 0.29 * j as f64).collect();
+        sim.set_joint_positions(&q).unwrap();
+        let got = sim.joint_positions();
+        for (j, (a, b)) in got.iter().zip(&q).enumerate() {
+            assert!((a - b).abs() < 1e-12, "joint {j}: read {a} vs set {b}");
+        }
+        let mut X_WL = vec![X_WH; spec.links.len()];
+        for js in &spec.joints {
+            X_WL[js.child] = X_WL[js.parent]
+                * js.X_PJ
+                * UnitQuaternion::from_axis_angle(&js.axis_J, q[js.child - 1]);
+        }
+        for (l, (a, b)) in sim.link_poses().iter().zip(&X_WL).enumerate() {
+            let e = (a.to_homogeneous() - b.to_homogeneous()).amax();
+            assert!(e < 1e-12, "link {l}: pose error {e}");
+        }
+        // Out-of-limit and wrong-length inputs are errors.
+        let mut bad = q.clone();
+        bad[4] = 2.0;
+        assert!(matches!(
+            sim.set_joint_positions(&bad),
+            Err(SimError::InvalidInput { ref what, .. }) if what == "q[4]"
+        ));
+        assert!(matches!(
+            sim.set_joint_positions(&q[..3]),
+            Err(SimError::WrongLength { got: 3, expected: 9, .. })
+        ));
+        // At rest without torques or gravity the configuration holds.
+        for _ in 0..20 {
+            sim.step().unwrap();
+        }
+        for (j, (a, b)) in sim.joint_positions().iter().zip(&q).enumerate() {
+            assert!((a - b).abs() < 1e-9, "joint {j} drifted: {a} vs {b}");
+        }
+    }
+
+    /// A large torque drives the joint to its limit and not (materially) past it.
+    #[test]
+    fn limits_are_respected() {
+        let spec = single_link(0.01, 0.02, 2e-6, -0.3, 0.5, 1e-4);
+        let mut sim = Sim::new(no_gravity(), &spec, Isometry3::identity(), &far_cube()).unwrap();
+        for (tau, limit) in [(0.005, 0.5), (-0.005, -0.3)] {
+            let mut extreme: f64 = 0.0;
+            let mut w_max: f64 = 0.0;
+            for _ in 0..400 {
+                sim.set_joint_torques(&[tau]).unwrap();
+                sim.step().unwrap();
+                let q = sim.joint_positions()[0];
+                extreme = if tau > 0.0 { extreme.max(q) } else { extreme.min(q) };
+                w_max = w_max.max(sim.joint_velocities()[0].abs());
+            }
+            let q = sim.joint_positions()[0];
+            assert!((q - limit).abs() < 2e-3, "τ {tau}: rests at {q}, limit {limit}");
+            // The limit is not speculative: an impact overshoots by a fraction of one step's
+            // travel (measured ≈ 15%).
+            let travel = w_max * sim.config().dt;
+            assert!(
+                (extreme - limit) * tau.signum() < 0.25 * travel,
+                "τ {tau}: overshoot to {extreme}, limit {limit}, step travel {travel}"
+            );
+        }
+    }
+
+    /// High-gain PD on a very light link (ω·dt = √(kp/I)·dt ≈ 3.2, above the explicit bound 2):
+    /// the implicit position servo converges; the same law applied as explicit torques does not.
+    #[test]
+    fn implicit_position_servo_is_stable_where_explicit_pd_is_not() {
+        let (i, kp, kd) = (1e-7, 1.0, 1e-4);
+        let spec = single_link(1e-3, 0.0, i, -1.5, 1.5, 0.0);
+        let target = 0.3;
+        let dt = SimConfig::default().dt;
+        assert!((kp / i).sqrt() * dt > 2.0, "test must be above the explicit bound");
+
+        let mut sim = Sim::new(no_gravity(), &spec, Isometry3::identity(), &far_cube()).unwrap();
+        sim.set_joint_position_targets(&[target], kp, kd).unwrap();
+        let mut max_abs: f64 = 0.0;
+        for _ in 0..200 {
+            sim.step().unwrap();
+            max_abs = max_abs.max(sim.joint_positions()[0].abs());
+        }
+        let q = sim.joint_positions()[0];
+        assert!((q - target).abs() < 1e-6, "implicit servo ends at {q}, target {target}");
+        assert!(max_abs < 1.5 * target, "implicit servo overshoots to {max_abs}");
+
+        let mut sim = Sim::new(no_gravity(), &spec, Isometry3::identity(), &far_cube()).unwrap();
+        let mut worst: f64 = 0.0;
+        for _ in 0..200 {
+            let (q, w) = (sim.joint_positions()[0], sim.joint_velocities()[0]);
+            sim.set_joint_torques(&[kp * (target - q) - kd * w]).unwrap();
+            if sim.step().is_err() {
+                worst = f64::INFINITY;
+                break;
+            }
+            worst = (sim.joint_positions()[0] - target).abs();
+        }
+        assert!(worst > 0.05, "explicit PD unexpectedly converged (final error {worst})");
+    }
+
+    /// Position-servo gains are in N·m/rad: a constant torque τ offsets the equilibrium by τ/kp.
+    #[test]
+    fn position_servo_gain_is_force_based() {
+        let spec = single_link(0.01, 0.02, 2e-6, -1.5, 1.5, 1e-3);
+        let mut sim = Sim::new(no_gravity(), &spec, Isometry3::identity(), &far_cube()).unwrap();
+        let (kp, tau) = (0.5, 0.01);
+        sim.set_joint_position_targets(&[0.0], kp, 1e-3).unwrap();
+        for _ in 0..1000 {
+            sim.set_joint_torques(&[tau]).unwrap();
+            sim.step().unwrap();
+        }
+        let q = sim.joint_positions()[0];
+        assert!((q - tau / kp).abs() < 0.01 * tau / kp, "offset {q} vs τ/kp {}", tau / kp);
+        // Back to torque mode: the servo no longer pulls.
+        sim.clear_joint_position_targets();
+        for _ in 0..100 {
+            sim.set_joint_torques(&[tau]).unwrap();
+            sim.step().unwrap();
+        }
+        assert!(sim.joint_positions()[0] > 2.0 * tau / kp, "servo still active");
+    }
+
+    /// Joint damping with c·dt/I = 10 (explicit bound 2): the speed decays monotonically,
+    /// without sign flips, at the implicit-Euler rate.
+    #[test]
+    fn joint_damping_is_implicit() {
+        let (i, c) = (1e-7, 1e-3);
+        let spec = single_link(1e-3, 0.0, i, -3.0, 3.0, c);
+        let mut sim = Sim::new(no_gravity(), &spec, Isometry3::identity(), &far_cube()).unwrap();
+        sim.set_joint_torques(&[1e-5]).unwrap();
+        sim.step().unwrap();
+        let w0 = sim.joint_velocities()[0];
+        assert!(w0 > 0.0);
+        let mut prev = w0;
+        for _ in 0..20 {
+            sim.step().unwrap();
+            let w = sim.joint_velocities()[0];
+            if prev < 1e-12 * w0 {
+                break; // rounding level
+            }
+            assert!(w >= 0.0 && w < prev, "damped speed went from {prev} to {w}");
+            prev = w;
+        }
+        assert!(prev < 1e-6 * w0, "speed {prev} did not decay from {w0}");
+    }
+
+    /// Two identical runs of the hand closing on a falling cube give bit-identical states.
+    #[test]
+    fn stepping_is_deterministic() {
+        let run = || {
+            let spec = three_finger_hand(0.045);
+            let cube = ObjectSpec::cuboid(
+                Vector3::repeat(0.02),
+                0.1,
+                Isometry3::translation(0.0, 0.0, 0.03),
+            );
+            let mut sim = Sim::new(SimConfig::default(), &spec, Isometry3::identity(), &cube).unwrap();
+            let tau = [0.02, 0.01, 0.005].repeat(3);
+            for _ in 0..1000 {
+                sim.set_joint_torques(&tau).unwrap();
+                sim.step().unwrap();
+            }
+            let mut poses = sim.link_poses();
+            poses.push(sim.object_pose());
+            (poses, sim.contacts().len())
+        };
+        let (a, na) = run();
+        let (b, nb) = run();
+        assert!(na > 0, "the scene must be in contact");
+        assert_eq!(na, nb);
+        for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+            assert_eq!(x.to_homogeneous(), y.to_homogeneous(), "body {k} differs");
+        }
+    }
+
+    /// Kinematic object: follows its target exactly; switching back to dynamic keeps the pose
+    /// and zeroes the velocity.
+    #[test]
+    fn object_kinematic_path() {
+        let spec = ArticulationSpec {
+            links: vec![palm(vec![])],
+            joints: vec![],
+        };
+        let X0 = Isometry3::translation(0.0, 0.0, 0.1);
+        let cube = ObjectSpec::cuboid(Vector3::repeat(0.02), 0.1, X0);
+        let mut sim = Sim::new(SimConfig::default(), &spec, Isometry3::identity(), &cube).unwrap();
+        sim.set_object_kinematic(true);
+        assert!(sim.object_is_kinematic());
+        for k in 1..=100 {
+            let s = k as f64 / 100.0;
+            let X = Isometry3::from_parts(
+                Translation3::new(2e-5 * s, 0.0, 0.1),
+                UnitQuaternion::from_axis_angle(&Vector3::y_axis(), 4e-4 * s),
+            );
+            sim.set_object_target_pose(&X).unwrap();
+            sim.step().unwrap();
+            let e = (sim.object_pose().to_homogeneous() - X.to_homogeneous()).amax();
+            assert!(e < 1e-15, "step {k}: kinematic pose error {e}");
+        }
+        // Held (gravity acts on nothing kinematic).
+        let held = sim.object_pose();
+        sim.step().unwrap();
+        assert_eq!(sim.object_pose(), held);
+        sim.set_object_kinematic(false);
+        let v = sim.object_velocity();
+        assert_eq!((v.rotation.norm(), v.translation.norm()), (0.0, 0.0));
+        assert_eq!(sim.object_pose(), held);
+        sim.step().unwrap();
+        let vz = sim.object_velocity().translation.z;
+        assert!((vz + 9.81e-3).abs() < 1e-9, "falls again: v_z {vz}");
+    }
+
+    /// An external wrench about an arbitrary point changes the momentum by W·dt:
+    /// Δv = f·dt/m, Δω = I_W⁻¹·(m_a + (a − c) × f)·dt.
+    #[test]
+    fn object_wrench_changes_momentum() {
+        let spec = ArticulationSpec {
+            links: vec![palm(vec![])],
+            joints: vec![],
+        };
+        let X_WO = Isometry3::new(Vector3::new(0.0, 0.0, 0.5), Vector3::new(0.3, 0.2, 0.1));
+        let mut cube = ObjectSpec::cuboid(Vector3::new(0.02, 0.03, 0.04), 0.2, X_WO);
+        cube.com_O = Point3::new(0.001, -0.002, 0.003);
+        let mut sim = Sim::new(no_gravity(), &spec, Isometry3::identity(), &cube).unwrap();
+        let a = Point3::new(0.01, 0.02, 0.49);
+        let w = Wrench::new(Vector3::new(0.3, -0.2, 1.0), Vector3::new(1e-3, 0.0, -2e-3));
+        sim.apply_object_wrench(&w, &a).unwrap();
+        sim.step().unwrap();
+        let dt = sim.config().dt;
+        let c = X_WO * cube.com_O;
+        let r = X_WO.rotation.to_rotation_matrix();
+        let i_w = r.matrix() * cube.inertia_O * r.matrix().transpose();
+        let dw = i_w.try_inverse().unwrap() * (w.moment + (a - c).cross(&w.force)) * dt;
+        let v = sim.object_velocity();
+        // 1e-4: Rapier integrates the gyroscopic term ω × Iω while ω grows within the step.
+        assert!((v.rotation - dw).norm() < 1e-4 * dw.norm(), "Δω {} vs {}", v.rotation, dw);
+        // Velocity of O's origin = v_com + ω × (o − c).
+        let X1 = sim.object_pose();
+        let dv = w.force * dt / cube.mass
+            + v.rotation.cross(&(X1.translation.vector - (X1 * cube.com_O).coords));
+        assert!((v.translation - dv).norm() < 1e-4 * dv.norm(), "Δv {} vs {}", v.translation, dv);
+        // One step only.
+        sim.step().unwrap();
+        let v2 = sim.object_velocity();
+        assert!((v2.rotation - v.rotation).norm() < 1e-3 * dw.norm(), "ω changed without wrench");
+    }
+
+    /// A speed above the configured bound is reported, naming the body.
+    #[test]
+    fn divergence_is_detected() {
+        let spec = ArticulationSpec {
+            links: vec![palm(vec![])],
+            joints: vec![],
+        };
+        let cfg = SimConfig {
+            max_linear_speed: 0.015,
+            ..SimConfig::default()
+        };
+        let cube = ObjectSpec::cuboid(Vector3::repeat(0.02), 0.1, Isometry3::translation(0.0, 0.0, 1.0));
+        let mut sim = Sim::new(cfg, &spec, Isometry3::identity(), &cube).unwrap();
+        sim.step().unwrap(); // 9.8 mm/s
+        match sim.step() {
+            Err(SimError::Diverged { step, body, .. }) => assert_eq!((step, body.as_str()), (2, "object")),
+            other => panic!("expected Diverged, got {other:?}"),
+        }
+    }
+
+    /// Hand links never collide with one another: two overlapping fingertip spheres stay put.
+    #[test]
+    fn links_do_not_collide_with_each_other() {
+        let tip = |name: &str| LinkSpec {
+            name: name.into(),
+            mass: 0.01,
+            com_L: Point3::origin(),
+            inertia_L: Matrix3::from_diagonal_element(1e-6),
+            shapes: vec![ShapeSpec {
+                X_LS: Isometry3::translation(0.03, 0.0, 0.0),
+                shape: Primitive::Sphere { radius: 0.01 },
+            }],
+            finger: Some(0),
+            is_fingertip: true,
+        };
+        let joint = |child: usize| JointSpec {
+            name: format!("j{child}"),
+            parent: 0,
+            child,
+            X_PJ: Isometry3::identity(),
+            axis_J: Vector3::z_axis(),
+            lower: -1.0,
+            upper: 1.0,
+            damping: 0.0,
+        };
+        let spec = ArticulationSpec {
+            links: vec![palm(vec![]), tip("a"), tip("b")],
+            joints: vec![joint(1), joint(2)],
+        };
+        let mut sim = Sim::new(no_gravity(), &spec, Isometry3::identity(), &far_cube()).unwrap();
+        for _ in 0..50 {
+            sim.step().unwrap();
+        }
+        assert_eq!(sim.joint_velocities(), vec![0.0, 0.0]);
+        assert!(sim.contacts().is_empty());
     }
 }
