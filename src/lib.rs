@@ -21,3 +21,4 @@ pub mod hand;
 pub mod harness;
 pub mod scenario;
 pub mod screw;
+pub mod sim;
