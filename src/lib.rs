@@ -16,4 +16,5 @@
 #![warn(missing_docs)]
 
 pub mod contact;
+pub mod equilibrium;
 pub mod screw;
