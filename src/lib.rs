@@ -18,3 +18,4 @@
 pub mod contact;
 pub mod equilibrium;
 pub mod screw;
+pub mod stiffness;

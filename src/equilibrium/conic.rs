@@ -23,6 +23,7 @@ pub(crate) struct Conic {
 }
 
 /// What the solver concluded.
+#[allow(dead_code)] // `z`/`obj` are read by some callers only.
 #[derive(Debug, Clone)]
 pub(crate) enum Outcome {
     /// Optimal (or almost optimal) primal `x`, duals `z` and objective value.
@@ -100,6 +101,7 @@ impl Conic {
     }
 
     /// Number of constraint rows so far (the index of the next row's dual in `z`).
+    #[allow(dead_code)]
     pub fn rows(&self) -> usize {
         self.rows.len()
     }
