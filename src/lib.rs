@@ -16,9 +16,11 @@
 #![warn(missing_docs)]
 
 pub mod contact;
+pub mod equilibrium;
 pub mod geometry;
 pub mod hand;
 pub mod harness;
 pub mod scenario;
 pub mod screw;
 pub mod sim;
+pub mod stiffness;
