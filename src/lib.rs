@@ -15,11 +15,13 @@
 //! - \[Ferrari & Canny 1992\] C. Ferrari, J. Canny, *Planning optimal grasps*, ICRA 1992.
 #![warn(missing_docs)]
 
+pub mod cli;
 pub mod contact;
 pub mod equilibrium;
 pub mod geometry;
 pub mod hand;
 pub mod harness;
+pub mod report;
 pub mod scenario;
 pub mod screw;
 pub mod sim;

@@ -1,4 +1,489 @@
-//! The perturbation harness: predicted stiffness models and the protocols that measure the
-//! simulated grasp (stiffness, stability, slip, disturbances).
+//! The perturbation harness: plans a scenario's grasps, executes them in the simulator,
+//! measures the object's stiffness (and stability, slip), and compares with the predictions of
+//! the full quasi-static model and of Nguyen's Ks ± Kp.
+
+#![allow(non_snake_case)]
 
 pub mod model;
+pub mod run;
+pub mod setup;
+pub mod synthesis;
+
+use crate::contact::ContactModel;
+use crate::report::*;
+use crate::scenario::{Scenario, SignExpectation};
+use model::{FullModel, GluedSpring, ModelFinger};
+use nalgebra::{DMatrix, Matrix6, Point3, SymmetricEigen};
+use std::time::Instant;
+
+/// Errors of a run. Input errors name the scenario field.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RunError {
+    /// A scenario value that cannot be used.
+    #[error("{field}: {message}")]
+    Input {
+        /// Dotted field path in the scenario.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// Degenerate geometry.
+    #[error("object geometry: {0}")]
+    Geometry(#[from] crate::geometry::GeometryError),
+    /// The hand cannot do it (unreachable point, joint limit, bad model).
+    #[error("hand: {0}")]
+    Hand(#[from] crate::hand::HandError),
+    /// No equilibrium / springs can be synthesized.
+    #[error("infeasible: {0}")]
+    Infeasible(String),
+    /// Synthesis failed numerically.
+    #[error("synthesis: {0}")]
+    Synthesis(String),
+    /// The simulator rejected its input.
+    #[error("simulator: {0}")]
+    Sim(#[from] crate::sim::SimError),
+    /// The grasp failed during execution.
+    #[error("execution failed at step {step}: {reason}")]
+    Execution {
+        /// Physics step.
+        step: u64,
+        /// Why.
+        reason: String,
+    },
+    /// The prediction model failed.
+    #[error("model: {0}")]
+    Model(#[from] model::ModelError),
+}
+
+/// Options of a run.
+#[derive(Debug, Clone)]
+pub struct RunOptions {
+    /// Short protocols (CI).
+    pub quick: bool,
+    /// Synthesis only, no simulation.
+    pub no_sim: bool,
+    /// Seed for anything random (none of the protocols is random today; kept for the CLI).
+    pub seed: u64,
+}
+
+/// Eigenvalues of the length-normalized symmetric part `K̃ = T·sym(K)·T`, ascending, with
+/// values below 1e-6·λ_max reported as zero (DESIGN.md).
+pub fn normalized_eigenvalues(K: &Matrix6<f64>, size: f64, axes: &[usize]) -> Vec<f64> {
+    let mut t = Matrix6::identity();
+    for i in 3..6 {
+        t[(i, i)] = 1.0 / size;
+    }
+    let kn = t * (K + K.transpose()) * 0.5 * t;
+    let sub = DMatrix::from_fn(axes.len(), axes.len(), |r, c| kn[(axes[r], axes[c])]);
+    let e = SymmetricEigen::new(sub);
+    let mut v: Vec<f64> = e.eigenvalues.iter().copied().collect();
+    v.sort_by(f64::total_cmp);
+    let lmax = v.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    v.iter()
+        .map(|&x| if x.abs() < 1e-6 * lmax { 0.0 } else { x })
+        .collect()
+}
+
+/// Relative errors of measured vs predicted eigenvalues; predicted zeros (|λ| < 1e-6 λ_max)
+/// are compared in absolute terms against λ_max.
+pub fn eigen_errors(measured: &[f64], predicted: &[f64]) -> Vec<f64> {
+    let lmax = predicted.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    measured
+        .iter()
+        .zip(predicted)
+        .map(|(m, p)| {
+            if p.abs() < 1e-6 * lmax || *p == 0.0 {
+                (m - p).abs() / lmax
+            } else {
+                (m - p).abs() / p.abs()
+            }
+        })
+        .collect()
+}
+
+fn p3(p: &Point3<f64>) -> [f64; 3] {
+    [p.x, p.y, p.z]
+}
+
+fn v3(v: &nalgebra::Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+/// Runs a scenario end to end and returns its report (execution failures are recorded in the
+/// report and make it fail; input errors are `Err`).
+pub fn run_scenario(
+    scn: &Scenario,
+    opts: &RunOptions,
+    obs: &mut dyn run::Observer,
+) -> Result<Report, RunError> {
+    let t_start = Instant::now();
+    let object = setup::build_object(&scn.shape)?;
+    let hand = crate::hand::HandModel::load(&scn.urdf, &scn.tendons)?;
+    let axes: Vec<usize> = if scn.planar {
+        vec![0, 1, 5]
+    } else {
+        (0..6).collect()
+    };
+    let mut grasps = Vec::new();
+    let mut synthesis_s = 0.0;
+    let mut sim_s = 0.0;
+    let mut steps = 0u64;
+    for gi in 0..scn.grasps.len() {
+        let t0 = Instant::now();
+        let plan = setup::plan_grasp(scn, gi, &object, &hand)?;
+        let Q = plan.reference_O;
+        let thesis = plan
+            .springs
+            .stiffness(&Q)
+            .map_err(|e| RunError::Synthesis(e.to_string()))?;
+        let contacts: Vec<ContactReport> = plan
+            .fingers
+            .iter()
+            .map(|f| ContactReport {
+                finger: f.index,
+                face: f.face.0.clone(),
+                p_O: p3(&f.contact.p),
+                n_O: v3(&f.contact.n),
+                model: f.contact.model.name().into(),
+                mu: f.contact.model.mu(),
+            })
+            .collect();
+        let springs: Vec<SpringReport> = plan
+            .springs
+            .linear
+            .iter()
+            .map(|s| SpringReport {
+                kind: if s.k_hat.dot(&plan.contacts[s.contact.unwrap_or(0)].n) > 1.0 - 1e-9 {
+                    "normal".into()
+                } else {
+                    "tangent".into()
+                },
+                finger: s.contact.unwrap_or(0),
+                p_O: p3(&s.p),
+                k_O: v3(&s.k_hat),
+                stiffness: s.stiffness,
+                compression: s.compression,
+            })
+            .collect();
+        let force_closure = synthesis::closure_report(&plan.contacts, object.size);
+        let thesis_eigs = normalized_eigenvalues(&thesis.k, object.size, &axes);
+        synthesis_s += t0.elapsed().as_secs_f64();
+        let mut failures = Vec::new();
+        let mut predicted = PredictedReport {
+            reference_O: p3(&Q),
+            K: rows6(&thesis.k),
+            Ks: rows6(&thesis.ks),
+            Kp: rows6(&thesis.kp),
+            K_finger: rows6(&Matrix6::zeros()),
+            eigenvalues: thesis_eigs.clone(),
+            thesis_eigenvalues: thesis_eigs.clone(),
+            compliance_center_O: synthesis::compliance_center(&thesis.k, &Q).map(|c| p3(&c)),
+        };
+        let mut measured = None;
+        let mut comparison = None;
+        if !opts.no_sim {
+            if matches!(scn.contact, ContactModel::SoftFinger { .. }) {
+                failures.push("soft fingers cannot be simulated: Rapier has no torsional friction; synthesis only".into());
+            } else {
+                let t1 = Instant::now();
+                let r = simulate(scn, opts, &object, &hand, plan.clone(), &axes, obs);
+                sim_s += t1.elapsed().as_secs_f64();
+                match r {
+                    Ok(sim) => {
+                        steps += sim.steps;
+                        let full_eigs = normalized_eigenvalues(&sim.K_full, object.size, &axes);
+                        predicted.K = rows6(&sim.K_full);
+                        predicted.K_finger = rows6(&(sim.K_full - thesis.k));
+                        predicted.eigenvalues = full_eigs.clone();
+                        let m_eigs = normalized_eigenvalues(&sim.K_measured[0], object.size, &axes);
+                        let errs = eigen_errors(&m_eigs, &full_eigs);
+                        let max = errs.iter().fold(0.0f64, |a, b| a.max(*b));
+                        let tol = scn.pass.eigen_rel_tol;
+                        comparison = Some(ComparisonReport {
+                            thesis_rel_err: eigen_errors(&m_eigs, &thesis_eigs),
+                            eigen_rel_err: errs,
+                            max_rel_err: max,
+                            tolerance: tol,
+                            pass: max <= tol,
+                        });
+                        if max > tol {
+                            failures.push(format!(
+                                "grasp `{}`: measured eigenvalues differ from the full model by {:.2}% > {:.2}%",
+                                plan.label,
+                                max * 100.0,
+                                tol * 100.0
+                            ));
+                        }
+                        let Km = &sim.K_measured[0];
+                        measured = Some(MeasuredReport {
+                            K: rows6(Km),
+                            eigenvalues: m_eigs.clone(),
+                            asymmetry: (Km - Km.transpose()).norm() / Km.norm(),
+                            amplitudes: sim.amplitudes.iter().map(|(a, b)| [*a, *b]).collect(),
+                            eigenvalues_per_amplitude: sim
+                                .K_measured
+                                .iter()
+                                .map(|k| normalized_eigenvalues(k, object.size, &axes))
+                                .collect(),
+                            hysteresis: sim.hysteresis,
+                        });
+                        let rot = sim_rotational_sign(&m_eigs, &full_eigs, scn);
+                        if let Some(msg) = rot {
+                            failures.push(format!("grasp `{}`: {msg}", plan.label));
+                        }
+                    }
+                    Err(e @ RunError::Execution { .. }) => {
+                        failures.push(format!("grasp `{}`: {e}", plan.label))
+                    }
+                    Err(e) => return Err(e),
+                }
+            }
+        }
+        grasps.push(GraspReport {
+            label: plan.label.clone(),
+            contacts,
+            force_closure,
+            springs,
+            predicted,
+            measured,
+            comparison,
+            stability: None,
+            slip: Vec::new(),
+            failures,
+        });
+    }
+    let _ = t_start;
+    let first = grasps[0].clone();
+    let failures: Vec<String> = grasps.iter().flat_map(|g| g.failures.clone()).collect();
+    let pass = failures.is_empty();
+    Ok(Report {
+        scenario: scn.name.clone(),
+        object: ObjectReport {
+            name: object.name.clone(),
+            size_m: object.size,
+        },
+        contacts: first.contacts,
+        force_closure: first.force_closure,
+        springs: first.springs,
+        predicted: first.predicted,
+        measured: first.measured,
+        comparison: first.comparison,
+        slip: first.slip,
+        stability: first.stability,
+        timing: TimingReport {
+            synthesis_s,
+            sim_s,
+            steps,
+            steps_per_s: if sim_s > 0.0 {
+                steps as f64 / sim_s
+            } else {
+                0.0
+            },
+        },
+        grasps,
+        pass,
+        failures,
+    })
+}
+
+fn sim_rotational_sign(measured: &[f64], _full: &[f64], scn: &Scenario) -> Option<String> {
+    let min = measured.iter().copied().fold(f64::INFINITY, f64::min);
+    match scn.pass.rotational_sign {
+        SignExpectation::Any => None,
+        SignExpectation::Positive if min > 0.0 => None,
+        SignExpectation::Negative if min < 0.0 => None,
+        s => Some(format!(
+            "expected a {s:?} smallest stiffness, measured {min:.4e} N/m"
+        )),
+    }
+}
+
+/// Results of simulating one grasp.
+pub struct SimResult {
+    /// Measured K per amplitude pair.
+    pub K_measured: Vec<Matrix6<f64>>,
+    /// Amplitude pairs.
+    pub amplitudes: Vec<(f64, f64)>,
+    /// Hysteresis.
+    pub hysteresis: f64,
+    /// Full model K at the settled equilibrium.
+    pub K_full: Matrix6<f64>,
+    /// Thesis model (glued springs) at the settled equilibrium.
+    pub K_glued: Matrix6<f64>,
+    /// Physics steps.
+    pub steps: u64,
+}
+
+fn simulate(
+    scn: &Scenario,
+    opts: &RunOptions,
+    object: &setup::Object,
+    hand: &crate::hand::HandModel,
+    plan: setup::PlannedGrasp,
+    axes: &[usize],
+    obs: &mut dyn run::Observer,
+) -> Result<SimResult, RunError> {
+    let cfg = crate::sim::SimConfig {
+        dt: scn.sim.dt,
+        substeps: scn.sim.substeps,
+        pgs_iterations: scn.sim.pgs_iterations,
+        gravity_W: run::gravity(scn.sim.gravity),
+        friction: scn.contact.mu(),
+        contact_softness: crate::sim::ContactSoftness {
+            natural_frequency: scn.sim.contact_hz,
+            damping_ratio: 1.0,
+        },
+        static_contact_softness: crate::sim::ContactSoftness {
+            natural_frequency: scn.sim.contact_hz,
+            damping_ratio: 1.0,
+        },
+        ..Default::default()
+    };
+    let X_WO = scn.X_WH * scn.X_HO;
+    let ospec = run::object_spec(&object.poly, scn.mass, X_WO);
+    let mut ex = run::Execution::new(
+        cfg,
+        hand,
+        plan.clone(),
+        scn.X_WH,
+        ospec,
+        scn.control.servo_rate_hz,
+        object.size,
+    )?;
+    ex.grasp(opts.quick, obs)?;
+    // Full model about the settled equilibrium.
+    let X_HO_eq = scn.X_WH.inverse() * ex.sim.object_pose();
+    let q = ex.sim.joint_positions();
+    let contacts = ex.sim.contacts();
+    let mut fingers = Vec::new();
+    for (f, pf) in hand.fingers.iter().zip(&plan.fingers) {
+        let theta0 = nalgebra::Vector3::from_fn(|k, _| q[f.joints[k]]);
+        let kc: Vec<f64> = contacts
+            .iter()
+            .filter(|c| c.link == f.links[2] && c.normal_force > 0.0)
+            .map(|c| ex.sim.contact_normal_stiffness(c))
+            .collect();
+        // Several solver contacts of one manifold act in parallel.
+        let k_contact = if kc.is_empty() {
+            f64::INFINITY
+        } else {
+            kc.iter().sum::<f64>()
+        };
+        fingers.push(ModelFinger {
+            finger: f.clone(),
+            theta0,
+            K_theta: pf.K_theta,
+            theta_d: pf.theta_d,
+            n_O: pf.contact.n.into_inner(),
+            k_contact,
+            sticking: !matches!(scn.contact, ContactModel::Frictionless),
+        });
+    }
+    let full = FullModel::new(fingers, X_HO_eq, plan.reference_O)?;
+    let K_full = full.stiffness(1e-7 * object.size.max(1e-3) * 10.0, 1e-5)?;
+    let glued: Vec<GluedSpring> = plan
+        .fingers
+        .iter()
+        .zip(full.equilibrium())
+        .map(|(pf, e)| GluedSpring {
+            p_O: e.p_O,
+            K_F: pf.K_F_O,
+            F0: X_HO_eq.rotation.inverse() * e.F_H,
+        })
+        .collect();
+    let K_glued = model::central_stiffness(
+        |x| Ok::<_, ()>(model::glued_wrench(&glued, &plan.reference_O, x)),
+        1e-6,
+        1e-5,
+    )
+    .unwrap_or_else(|_| Matrix6::zeros());
+    // Measure.
+    let st = scn.protocols.stiffness.clone().unwrap_or_default();
+    let (ramp, settle, avg) = if opts.quick {
+        (
+            st.ramp_s.min(0.03),
+            st.settle_s.min(0.06),
+            st.average_s.min(0.03),
+        )
+    } else {
+        (st.ramp_s, st.settle_s, st.average_s)
+    };
+    let mut amps: Vec<(f64, f64)> = st
+        .translation
+        .iter()
+        .zip(&st.rotation)
+        .map(|(a, b)| (*a, *b))
+        .collect();
+    if opts.quick {
+        amps.truncate(1);
+    }
+    if std::env::var_os("GRASPBENCH_DEBUG").is_some() {
+        for c in ex.sim.contacts() {
+            eprintln!(
+                "contact link {} p {:?} n {:?} f {:?} fn {:.4} ft {:.4}",
+                c.link,
+                c.p_W.coords.as_slice(),
+                c.n_W.as_slice(),
+                c.force_on_object_W.as_slice(),
+                c.normal_force,
+                c.tangential_force
+            );
+        }
+        for (pf, e) in plan.fingers.iter().zip(full.equilibrium()) {
+            eprintln!(
+                "finger {} planned F_O {:?} model F_H {:?}",
+                pf.index,
+                pf.F_O.as_slice(),
+                e.F_H.as_slice()
+            );
+        }
+        eprintln!("wrench at hold {:?}", ex.wrench_O().to_vector().as_slice());
+        for (f, pf) in hand.fingers.iter().zip(&plan.fingers) {
+            let th = nalgebra::Vector3::from_fn(|k, _| q[f.joints[k]]);
+            let qd = ex.sim.joint_velocities();
+            let kf = f.forward(&th);
+            let mut jtf = nalgebra::Vector3::zeros();
+            for c in ex.sim.contacts().iter().filter(|c| c.link == f.links[2]) {
+                let pH = scn.X_WH.inverse() * c.p_W;
+                jtf += kf.jacobian_point_h(&pH.coords).transpose()
+                    * (scn.X_WH.rotation.inverse() * c.force_on_object_W);
+            }
+            eprintln!(
+                "finger {}: J^T F_sim {:?} held tau {:?}",
+                pf.index,
+                jtf.as_slice(),
+                [
+                    ex.servo.held[f.joints[0]],
+                    ex.servo.held[f.joints[1]],
+                    ex.servo.held[f.joints[2]]
+                ]
+            );
+            eprintln!(
+                "finger {}: theta {:?} touch {:?} approach {:?} theta_d {:?} tau {:?} qd {:?} limits {:?} {:?}",
+                pf.index,
+                th.as_slice(),
+                pf.theta_touch.as_slice(),
+                pf.theta_approach.as_slice(),
+                pf.theta_d.as_slice(),
+                (pf.K_theta * (pf.theta_d - th)).as_slice(),
+                [qd[f.joints[0]], qd[f.joints[1]], qd[f.joints[2]]],
+                f.lower.as_slice(),
+                f.upper.as_slice()
+            );
+        }
+        eprintln!("K_full {K_full:.1}\nK_glued {K_glued:.1}");
+    }
+    let (K_measured, hysteresis) = ex.measure_stiffness(&amps, axes, ramp, settle, avg, obs)?;
+    if std::env::var_os("GRASPBENCH_DEBUG").is_some() {
+        eprintln!("K_measured {:.1}", K_measured[0]);
+    }
+    Ok(SimResult {
+        K_measured,
+        amplitudes: amps,
+        hysteresis,
+        K_full,
+        K_glued,
+        steps: ex.sim.steps(),
+    })
+}

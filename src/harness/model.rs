@@ -77,6 +77,9 @@ pub struct ModelFinger {
     pub n_O: Vector3<f64>,
     /// Series normal contact stiffness, N/m (`f64::INFINITY` for rigid contact).
     pub k_contact: f64,
+    /// Whether the tip sticks (friction). A frictionless tip instead carries no tangential
+    /// force and slides: equations 2 become `F·tⱼ = 0`.
+    pub sticking: bool,
 }
 
 /// Per-finger equilibrium quantities derived by the model.
@@ -179,7 +182,12 @@ impl FullModel {
         let q0_D = k0.X_H_D().inverse() * Point3::from(e.q_H);
         let u_f = (k.X_H_D() * q0_D).coords - e.q_H;
         let u_o = (X * e.p_O).coords - e.q_H;
-        let rel = u_f - u_o;
+        let rel = if f.sticking {
+            u_f - u_o
+        } else {
+            // Frictionless: no tangential force (scaled to metres like the sticking rows).
+            F * (1e-3 / (1.0 + e.F_H.norm()))
+        };
         // Statics at the current contact material point.
         let q = c - n * r;
         let J = k.jacobian_point_h(&q);

@@ -274,6 +274,9 @@ pub struct SimFile {
     pub gravity: (f64, f64, f64),
     /// Solver substeps per step.
     pub substeps: usize,
+    /// Gauss–Seidel iterations per substep. Impulse-joint chains under load need many: with 1
+    /// the joints of a loaded finger drift by milliradians and leak torque (measured here).
+    pub pgs_iterations: usize,
     /// Contact natural frequency, Hz.
     pub contact_hz: f64,
 }
@@ -283,7 +286,8 @@ impl Default for SimFile {
         Self {
             dt: 1e-3,
             gravity: (0.0, 0.0, 0.0),
-            substeps: 4,
+            substeps: 8,
+            pgs_iterations: 16,
             contact_hz: 2000.0,
         }
     }

@@ -358,6 +358,12 @@ impl Validator<'_> {
                 format!("must be in 1..=64, got {}", s.substeps),
             ));
         }
+        if s.pgs_iterations == 0 || s.pgs_iterations > 256 {
+            return Err(self.err(
+                "sim.pgs_iterations",
+                format!("must be in 1..=256, got {}", s.pgs_iterations),
+            ));
+        }
         self.positive("sim.contact_hz", s.contact_hz)?;
         if let Some(st) = &f.protocols.stiffness {
             if st.translation.is_empty() || st.rotation.is_empty() {

@@ -1,0 +1,595 @@
+//! Executing a planned grasp in the simulator and running the protocols.
+//!
+//! # Grasp execution (thesis Fig. 3.12: move-fingers-to, then grasp-at)
+//! 1. `approach`: the fingers start at the approach postures (fingertips backed off along the
+//!    face normals) and are position-controlled to the touch postures (sphere tangent to the
+//!    face at the grasp point) while the object is held in its fixture (kinematic).
+//! 2. `close`: switch to joint-space stiffness control `τ = K_θ(θ_d − θ) + τ_g`; the set-point
+//!    ramps from the touch posture to θ_d, which loads the planned contact forces.
+//! 3. `release`: the fixture lets go (the object becomes dynamic) and the grasp settles.
+//!    **Equilibrium criterion**: every joint slower than 1e-4 rad/s, the object slower than
+//!    1e-5 m/s and 1e-3 rad/s (about Q), for 20 consecutive steps; failing that within the
+//!    time limit is reported, not hidden.
+//! 4. `hold`: the object is held kinematically at the settled pose for the protocols.
+//!
+//! Failures are reported with the step and the reason: object dropped (moved more than a
+//! tenth of its size), finger missed its face (no contact, or contact on another face), NaN or
+//! explosion (the simulator's divergence check), tendon saturation (the controller's verdict).
+
+use super::RunError;
+use super::setup::PlannedGrasp;
+use crate::hand::HandModel;
+use crate::screw::Wrench;
+use crate::sim::{
+    ArticulationSpec, JointSpec, LinkSpec, ObjectSpec, Primitive as SimPrimitive, ShapeSpec, Sim,
+    SimConfig,
+};
+use nalgebra::{Isometry3, Matrix6, Point3, Vector3, Vector6};
+
+/// One sample of the run for observers (recorders): plain data, world frame.
+#[derive(Debug, Clone)]
+pub struct StepSample<'a> {
+    /// Physics step index.
+    pub step: u64,
+    /// Simulated time, s.
+    pub time: f64,
+    /// Object pose X_WO.
+    pub X_WO: Isometry3<f64>,
+    /// Link poses X_WL, in the hand's link order.
+    pub link_poses: &'a [Isometry3<f64>],
+    /// Joint angles, rad, in the hand's joint order.
+    pub joints: &'a [f64],
+    /// Joint torques applied, N·m.
+    pub torques: &'a [f64],
+    /// Tendon tensions per finger (4 each), N.
+    pub tensions: &'a [f64],
+    /// Contacts.
+    pub contacts: &'a [crate::sim::SimContact],
+    /// Contact wrench on the object about Q, in O axes (the restoring wrench during protocols).
+    pub wrench_O: Wrench,
+}
+
+/// Receives the run as it happens (the recorder implements it; `()` ignores everything).
+pub trait Observer {
+    /// A protocol phase starts.
+    fn phase(&mut self, _name: &str, _step: u64, _time: f64) {}
+    /// A physics step finished.
+    fn step(&mut self, _s: &StepSample<'_>) {}
+}
+
+impl Observer for () {}
+
+/// Builds the simulator's articulation from the hand model, with per-joint damping.
+pub fn articulation(hand: &HandModel, damping: &[f64]) -> ArticulationSpec {
+    use crate::hand::Primitive as HP;
+    let mut finger_of = vec![None; hand.links.len()];
+    let mut tip = vec![false; hand.links.len()];
+    for f in &hand.fingers {
+        for &l in &f.links {
+            finger_of[l] = Some(f.index);
+        }
+        tip[f.links[2]] = true;
+    }
+    let links = hand
+        .links
+        .iter()
+        .enumerate()
+        .map(|(i, l)| LinkSpec {
+            name: l.name.clone(),
+            mass: l.mass,
+            com_L: Point3::from(l.com),
+            inertia_L: l.inertia,
+            shapes: l
+                .collisions
+                .iter()
+                .map(|c| ShapeSpec {
+                    X_LS: c.pose,
+                    shape: match c.shape {
+                        HP::Box { half_extents } => SimPrimitive::Box { half_extents },
+                        HP::Cylinder {
+                            radius,
+                            half_length,
+                        } => SimPrimitive::Cylinder {
+                            half_height: half_length,
+                            radius,
+                        },
+                        HP::Capsule {
+                            radius,
+                            half_length,
+                        } => SimPrimitive::Capsule {
+                            half_height: half_length,
+                            radius,
+                        },
+                        HP::Sphere { radius } => SimPrimitive::Sphere { radius },
+                    },
+                })
+                .collect(),
+            finger: finger_of[i],
+            is_fingertip: tip[i],
+        })
+        .collect();
+    let joints = hand
+        .joints
+        .iter()
+        .enumerate()
+        .map(|(j, jt)| JointSpec {
+            name: jt.name.clone(),
+            parent: jt.parent_link,
+            child: jt.child_link,
+            X_PJ: jt.origin,
+            axis_J: jt.axis,
+            lower: jt.lower,
+            upper: jt.upper,
+            damping: damping[j],
+        })
+        .collect();
+    ArticulationSpec { links, joints }
+}
+
+/// The joint-space stiffness servo: τ = K_θ(θ_d − θ) + τ_g(θ), evaluated at the servo rate and
+/// held (zero-order hold) between ticks.
+#[derive(Debug, Clone)]
+pub struct Servo {
+    /// Physics steps per servo tick.
+    pub every: u64,
+    /// Held torques per joint (hand order).
+    pub held: Vec<f64>,
+    /// Set-point interpolation 0..1 from the touch posture to θ_d.
+    pub blend: f64,
+    /// Gravity in H, m/s².
+    pub g_H: Vector3<f64>,
+}
+
+impl Servo {
+    /// The torque command for the current measured state (pure in (θ, blend)).
+    pub fn command(&self, hand: &HandModel, plan: &PlannedGrasp, q: &[f64]) -> Vec<f64> {
+        let mut tau = vec![0.0; q.len()];
+        for (f, pf) in hand.fingers.iter().zip(&plan.fingers) {
+            let th = Vector3::from_fn(|k, _| q[f.joints[k]]);
+            let target = pf.theta_touch + (pf.theta_d - pf.theta_touch) * self.blend;
+            let t = pf.K_theta * (target - th) + f.gravity_torque(&th, &self.g_H);
+            for k in 0..3 {
+                tau[f.joints[k]] = t[k];
+            }
+        }
+        tau
+    }
+}
+
+/// A grasp being executed.
+pub struct Execution<'h> {
+    /// The simulator.
+    pub sim: Sim,
+    /// The hand.
+    pub hand: &'h HandModel,
+    /// The plan.
+    pub plan: PlannedGrasp,
+    /// Palm pose.
+    pub X_WH: Isometry3<f64>,
+    /// Servo state.
+    pub servo: Servo,
+    /// Stiffness control active (else position control or passive).
+    pub stiffness_mode: bool,
+    /// Reference point Q in O.
+    pub Q_O: Point3<f64>,
+    /// Object size, m.
+    pub size: f64,
+    last_tau: Vec<f64>,
+}
+
+impl<'h> Execution<'h> {
+    /// Builds the world with the fingers at their approach postures and the object in its
+    /// fixture (kinematic).
+    pub fn new(
+        cfg: SimConfig,
+        hand: &'h HandModel,
+        plan: PlannedGrasp,
+        X_WH: Isometry3<f64>,
+        object: ObjectSpec,
+        servo_rate_hz: f64,
+        size: f64,
+    ) -> Result<Self, RunError> {
+        let mut damping = vec![0.0; hand.joints.len()];
+        let mut q0 = vec![0.0; hand.joints.len()];
+        for (f, pf) in hand.fingers.iter().zip(&plan.fingers) {
+            for k in 0..3 {
+                damping[f.joints[k]] = pf.damping[k];
+                q0[f.joints[k]] = pf.theta_approach[k];
+            }
+        }
+        let every = ((1.0 / (servo_rate_hz * cfg.dt)).round() as u64).max(1);
+        let g_H = X_WH.rotation.inverse() * cfg.gravity_W;
+        let spec = articulation(hand, &damping);
+        let mut sim = Sim::new(cfg, &spec, X_WH, &object).map_err(RunError::Sim)?;
+        sim.set_object_kinematic(true);
+        sim.set_joint_positions(&q0).map_err(RunError::Sim)?;
+        let n = hand.joints.len();
+        let Q_O = plan.reference_O;
+        Ok(Self {
+            sim,
+            hand,
+            plan,
+            X_WH,
+            servo: Servo {
+                every,
+                held: vec![0.0; n],
+                blend: 0.0,
+                g_H,
+            },
+            stiffness_mode: false,
+            Q_O,
+            size,
+            last_tau: vec![0.0; n],
+        })
+    }
+
+    fn tensions(&self) -> Vec<f64> {
+        // Tension distribution of the held torques (for observers): minimal-norm consistent
+        // tensions are computed by the hand's controller when present; here the torques.
+        Vec::new()
+    }
+
+    /// Contact wrench on the object about the (current) reference point, in the current O axes.
+    pub fn wrench_O(&self) -> Wrench {
+        let X = self.sim.object_pose();
+        let Q_W = X * self.Q_O;
+        let w = self.sim.object_contact_wrench(&Q_W);
+        let r = X.rotation.inverse();
+        Wrench::new(r * w.force, r * w.moment)
+    }
+
+    /// One physics step with the servo.
+    pub fn step(&mut self, obs: &mut dyn Observer) -> Result<(), RunError> {
+        if self.stiffness_mode {
+            if self.sim.steps() % self.servo.every == 0 {
+                let q = self.sim.joint_positions();
+                self.servo.held = self.servo.command(self.hand, &self.plan, &q);
+            }
+            self.last_tau.clone_from(&self.servo.held);
+            self.sim
+                .set_joint_torques(&self.servo.held)
+                .map_err(RunError::Sim)?;
+        }
+        self.sim.step().map_err(|e| RunError::Execution {
+            step: self.sim.steps(),
+            reason: format!("simulation diverged: {e}"),
+        })?;
+        let links = self.sim.link_poses();
+        let joints = self.sim.joint_positions();
+        let contacts = self.sim.contacts();
+        let tensions = self.tensions();
+        obs.step(&StepSample {
+            step: self.sim.steps(),
+            time: self.sim.time(),
+            X_WO: self.sim.object_pose(),
+            link_poses: &links,
+            joints: &joints,
+            torques: &self.last_tau,
+            tensions: &tensions,
+            contacts: &contacts,
+            wrench_O: self.wrench_O(),
+        });
+        Ok(())
+    }
+
+    fn run_for(&mut self, seconds: f64, obs: &mut dyn Observer) -> Result<(), RunError> {
+        let n = (seconds / self.sim.config().dt).round() as u64;
+        for _ in 0..n {
+            self.step(obs)?;
+        }
+        Ok(())
+    }
+
+    /// Executes approach, close, release and settle; returns the settle time, s.
+    pub fn grasp(&mut self, quick: bool, obs: &mut dyn Observer) -> Result<f64, RunError> {
+        let dt = self.sim.config().dt;
+        let (t_move, t_hold, t_ramp, t_settle) = if quick {
+            (0.08, 0.02, 0.06, 0.05)
+        } else {
+            (0.15, 0.05, 0.1, 0.1)
+        };
+        obs.phase("approach", self.sim.steps(), self.sim.time());
+        let n = self.hand.joints.len();
+        let mut from = vec![0.0; n];
+        let mut to = vec![0.0; n];
+        for (f, pf) in self.hand.fingers.iter().zip(&self.plan.fingers) {
+            for k in 0..3 {
+                from[f.joints[k]] = pf.theta_approach[k];
+                to[f.joints[k]] = pf.theta_touch[k];
+            }
+        }
+        let (kp, kd) = (50.0, 0.5);
+        let steps = (t_move / dt).round() as u64;
+        for i in 0..=steps {
+            let s = smoothstep(i as f64 / steps as f64);
+            let target: Vec<f64> = from.iter().zip(&to).map(|(a, b)| a + (b - a) * s).collect();
+            self.sim
+                .set_joint_position_targets(&target, kp, kd)
+                .map_err(RunError::Sim)?;
+            self.step(obs)?;
+        }
+        self.run_for(t_hold, obs)?;
+        obs.phase("close", self.sim.steps(), self.sim.time());
+        self.sim.clear_joint_position_targets();
+        self.stiffness_mode = true;
+        let steps = (t_ramp / dt).round() as u64;
+        for i in 0..=steps {
+            self.servo.blend = smoothstep(i as f64 / steps as f64);
+            self.step(obs)?;
+        }
+        self.run_for(t_settle, obs)?;
+        self.check_contacts("close")?;
+        if std::env::var_os("GRASPBENCH_HOLD").is_some() {
+            self.run_for(0.5, obs)?;
+        }
+        if std::env::var_os("GRASPBENCH_DEBUG").is_some() {
+            let q = self.sim.joint_positions();
+            for (f, pf) in self.hand.fingers.iter().zip(&self.plan.fingers) {
+                let th = Vector3::from_fn(|k, _| q[f.joints[k]]);
+                eprintln!(
+                    "after close finger {}: dtheta from touch {:?} fn {:?}",
+                    pf.index,
+                    (th - pf.theta_touch).as_slice(),
+                    self.sim
+                        .contacts()
+                        .iter()
+                        .filter(|c| c.link == f.links[2])
+                        .map(|c| c.normal_force)
+                        .collect::<Vec<_>>()
+                );
+                let kf = f.forward(&th);
+                let mut jtf = Vector3::zeros();
+                for c in self.sim.contacts().iter().filter(|c| c.link == f.links[2]) {
+                    let pH = self.X_WH.inverse() * c.p_W;
+                    jtf += kf.jacobian_point_h(&pH.coords).transpose()
+                        * (self.X_WH.rotation.inverse() * c.force_on_object_W);
+                }
+                for c in self.sim.contacts().iter().filter(|c| c.link == f.links[2]) {
+                    let X = self.sim.object_pose();
+                    let pO = X.inverse() * c.p_W;
+                    let n = pf.contact.n.into_inner();
+                    let tipc = self.X_WH * nalgebra::Point3::from(kf.tip_centre);
+                    let cO = X.inverse() * tipc;
+                    eprintln!(
+                        "   contact sep {:.3e} p·n−face {:.3e} centre·n−face {:.3e} r {:.4}",
+                        c.separation,
+                        (pO - pf.contact.p).dot(&n),
+                        (cO - pf.contact.p).dot(&n),
+                        f.tip_radius
+                    );
+                }
+                let lp = self.sim.link_poses();
+                for l in 0..3 {
+                    let sim_X = lp[f.links[l]];
+                    let fk_X = self.X_WH * kf.X_H_L[l];
+                    eprintln!(
+                        "   link {l}: sim−FK translation {:.3e} m, rotation {:.3e} rad",
+                        (sim_X.translation.vector - fk_X.translation.vector).norm(),
+                        (sim_X.rotation.inverse() * fk_X.rotation).angle()
+                    );
+                }
+                eprintln!(
+                    "   J^T F_sim {:?} held tau {:?}",
+                    jtf.as_slice(),
+                    [
+                        self.servo.held[f.joints[0]],
+                        self.servo.held[f.joints[1]],
+                        self.servo.held[f.joints[2]]
+                    ]
+                );
+            }
+            eprintln!(
+                "after close: wrench {:?}",
+                self.wrench_O().to_vector().as_slice()
+            );
+        }
+        obs.phase("release", self.sim.steps(), self.sim.time());
+        let X0 = self.sim.object_pose();
+        self.sim.set_object_kinematic(false);
+        let t0 = self.sim.time();
+        let max_t = if quick { 0.4 } else { 1.0 };
+        let mut calm = 0;
+        let mut q_prev = self.sim.joint_positions();
+        while self.sim.time() - t0 < max_t {
+            self.step(obs)?;
+            if std::env::var_os("GRASPBENCH_DEBUG").is_some() && (self.sim.steps() % 50 < 2) {
+                let q = self.sim.joint_positions();
+                let fd: Vec<f64> = q
+                    .iter()
+                    .zip(&q_prev)
+                    .map(|(a, b)| ((a - b) / dt * 1000.0).round() / 1000.0)
+                    .collect();
+                eprintln!("fd qd {fd:?}");
+            }
+            q_prev = self.sim.joint_positions();
+            let X = self.sim.object_pose();
+            let moved = (X.translation.vector - X0.translation.vector).norm();
+            if moved > 0.1 * self.size {
+                return Err(RunError::Execution {
+                    step: self.sim.steps(),
+                    reason: format!(
+                        "object dropped: moved {:.1} mm from the fixture",
+                        moved * 1e3
+                    ),
+                });
+            }
+            let v = self.sim.object_velocity();
+            let qd = self.sim.joint_velocities();
+            let qmax = qd.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+            if std::env::var_os("GRASPBENCH_DEBUG").is_some() && (self.sim.steps() % 50 < 4) {
+                let fns: Vec<String> = self
+                    .sim
+                    .contacts()
+                    .iter()
+                    .map(|c| format!("{}:{:.3}", c.link, c.normal_force))
+                    .collect();
+                eprintln!(
+                    "t {:.3} qd_max {qmax:.2e} qd {:?} v {:.2e} w {:.2e} contacts {}",
+                    self.sim.time(),
+                    qd.iter()
+                        .map(|x| (x * 1000.0).round() / 1000.0)
+                        .collect::<Vec<_>>(),
+                    v.translation.norm(),
+                    v.rotation.norm(),
+                    fns.join(" ")
+                );
+            }
+            if qmax < 1e-4 && v.translation.norm() < 1e-5 && v.rotation.norm() < 1e-3 {
+                calm += 1;
+                if calm >= 20 && self.sim.time() - t0 > 0.05 {
+                    break;
+                }
+            } else {
+                calm = 0;
+            }
+        }
+        let settle = self.sim.time() - t0;
+        self.check_contacts("release")?;
+        obs.phase("hold", self.sim.steps(), self.sim.time());
+        self.sim.set_object_kinematic(true);
+        let X = self.sim.object_pose();
+        self.sim.set_object_target_pose(&X).map_err(RunError::Sim)?;
+        Ok(settle)
+    }
+
+    /// Checks that every finger touches its planned face.
+    pub fn check_contacts(&self, phase: &str) -> Result<(), RunError> {
+        let contacts = self.sim.contacts();
+        let X = self.sim.object_pose();
+        for (f, pf) in self.hand.fingers.iter().zip(&self.plan.fingers) {
+            let tip = f.links[2];
+            let mine: Vec<_> = contacts
+                .iter()
+                .filter(|c| c.link == tip && c.normal_force > 0.0)
+                .collect();
+            if mine.is_empty() {
+                return Err(RunError::Execution {
+                    step: self.sim.steps(),
+                    reason: format!(
+                        "after {phase}: finger {} missed its face `{}` (no contact)",
+                        pf.index, pf.face.0
+                    ),
+                });
+            }
+            let n_W = X.rotation * pf.contact.n.into_inner();
+            if let Some(c) = mine.iter().find(|c| c.n_W.dot(&n_W) < 0.99) {
+                return Err(RunError::Execution {
+                    step: self.sim.steps(),
+                    reason: format!(
+                        "after {phase}: finger {} touches the object with normal {:?}, not its face `{}`",
+                        pf.index,
+                        c.n_W.into_inner().as_slice(),
+                        pf.face.0
+                    ),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Moves the held object to displacement `x` (about Q, O axes of the hold pose) along a
+    /// smooth ramp from `x_from`.
+    fn ramp_to(
+        &mut self,
+        X_hold: &Isometry3<f64>,
+        x_from: &Vector6<f64>,
+        x_to: &Vector6<f64>,
+        t: f64,
+        obs: &mut dyn Observer,
+    ) -> Result<(), RunError> {
+        let steps = (t / self.sim.config().dt).round().max(1.0) as u64;
+        for i in 1..=steps {
+            let s = smoothstep(i as f64 / steps as f64);
+            let x = x_from + (x_to - x_from) * s;
+            let X = super::model::displaced(X_hold, &self.Q_O, &x);
+            self.sim.set_object_target_pose(&X).map_err(RunError::Sim)?;
+            self.step(obs)?;
+        }
+        Ok(())
+    }
+
+    fn average_wrench(&mut self, t: f64, obs: &mut dyn Observer) -> Result<Vector6<f64>, RunError> {
+        let steps = (t / self.sim.config().dt).round().max(1.0) as u64;
+        let mut acc = Vector6::zeros();
+        for _ in 0..steps {
+            self.step(obs)?;
+            acc += self.wrench_O().to_vector();
+        }
+        Ok(acc / steps as f64)
+    }
+
+    /// The stiffness protocol: ± ramps along each axis about Q, for each amplitude pair;
+    /// central differences. Returns one K per amplitude pair and the loading/unloading
+    /// hysteresis.
+    #[allow(clippy::too_many_arguments)]
+    pub fn measure_stiffness(
+        &mut self,
+        amplitudes: &[(f64, f64)],
+        axes: &[usize],
+        ramp: f64,
+        settle: f64,
+        average: f64,
+        obs: &mut dyn Observer,
+    ) -> Result<(Vec<Matrix6<f64>>, f64), RunError> {
+        let X_hold = self.sim.object_pose();
+        let mut Ks = Vec::new();
+        let mut hyst: f64 = 0.0;
+        for &(at, ar) in amplitudes {
+            let mut K = Matrix6::zeros();
+            for &a in axes {
+                obs.phase(
+                    &format!("stiffness axis {a} ±{}", if a < 3 { at } else { ar }),
+                    self.sim.steps(),
+                    self.sim.time(),
+                );
+                let amp = if a < 3 { at } else { ar };
+                let zero = Vector6::zeros();
+                let mut xp = Vector6::zeros();
+                xp[a] = amp;
+                let w0 = self.average_wrench(average, obs)?;
+                self.ramp_to(&X_hold, &zero, &xp, ramp, obs)?;
+                self.run_for(settle, obs)?;
+                let wp = self.average_wrench(average, obs)?;
+                self.ramp_to(&X_hold, &xp, &(-xp), 2.0 * ramp, obs)?;
+                self.run_for(settle, obs)?;
+                let wm = self.average_wrench(average, obs)?;
+                self.ramp_to(&X_hold, &(-xp), &zero, ramp, obs)?;
+                self.run_for(settle, obs)?;
+                let w1 = self.average_wrench(average, obs)?;
+                K.set_column(a, &(-(wp - wm) / (2.0 * amp)));
+                let span = (wp - wm).norm().max(1e-300);
+                hyst = hyst.max((w1 - w0).norm() / span);
+            }
+            Ks.push(K);
+        }
+        Ok((Ks, hyst))
+    }
+}
+
+/// C¹ ramp 0 → 1.
+pub fn smoothstep(s: f64) -> f64 {
+    let s = s.clamp(0.0, 1.0);
+    s * s * (3.0 - 2.0 * s)
+}
+
+/// The object's simulator description from its polyhedron.
+pub fn object_spec(
+    poly: &crate::geometry::Polyhedron,
+    mass: f64,
+    X_WO: Isometry3<f64>,
+) -> ObjectSpec {
+    let mp = poly.mass_properties();
+    let density = mass / poly.volume();
+    ObjectSpec {
+        vertices_O: poly.vertices().iter().map(|v| Point3::from(*v)).collect(),
+        X_WO,
+        mass,
+        com_O: Point3::from(poly.centroid()),
+        inertia_O: mp.inertia(density),
+    }
+}
+
+/// The world-frame gravity vector from a scenario tuple.
+pub fn gravity(g: (f64, f64, f64)) -> Vector3<f64> {
+    Vector3::new(g.0, g.1, g.2)
+}

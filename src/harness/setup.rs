@@ -1,0 +1,316 @@
+//! Synthesis side of a run: object geometry, contacts, equilibrium forces, springs, and the
+//! hand's postures and joint-space stiffness that realize them (thesis Eq. 3.14 with the
+//! Cutkosky–Kao correction). No simulator here.
+
+use super::RunError;
+use crate::contact::{ContactModel, PointContact};
+use crate::equilibrium::{self, EquilibriumForces, EquilibriumOptions, InternalForce};
+use crate::geometry::{Polyhedron, primitives};
+use crate::hand::{Finger, HandModel};
+use crate::scenario::file::SpringsFile;
+use crate::scenario::{Grasp, Scenario, Shape};
+use crate::screw::Wrench;
+use crate::stiffness::{ContactStiffness, SpringSet};
+use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
+
+/// The object as built from the scenario.
+#[derive(Debug, Clone)]
+pub struct Object {
+    /// Shape name for reports.
+    pub name: String,
+    /// Convex geometry in O.
+    pub poly: Polyhedron,
+    /// Size L (circumscribed-sphere diameter), m.
+    pub size: f64,
+}
+
+/// Builds the object's polyhedron.
+pub fn build_object(shape: &Shape) -> Result<Object, RunError> {
+    let g = |e| RunError::Geometry(e);
+    let (name, poly) = match shape {
+        Shape::Box { size } => (
+            "box",
+            primitives::cuboid(size.0, size.1, size.2).map_err(g)?,
+        ),
+        Shape::Cube { side } => ("cube", primitives::cuboid(*side, *side, *side).map_err(g)?),
+        Shape::SquarePeg { side, length } => (
+            "square_peg",
+            primitives::square_peg(*side, *length).map_err(g)?,
+        ),
+        Shape::Prism {
+            sides,
+            circumradius,
+            height,
+        } => (
+            "prism",
+            primitives::regular_prism(*sides, *circumradius, *height).map_err(g)?,
+        ),
+        Shape::Tetrahedron { edge } => (
+            "tetrahedron",
+            primitives::regular_tetrahedron(*edge).map_err(g)?,
+        ),
+        Shape::TriangularPrism { edge, height } => (
+            "triangular_prism",
+            primitives::triangular_prism(*edge, *height).map_err(g)?,
+        ),
+        Shape::TriangularRing {
+            outer_edge, height, ..
+        } => (
+            "triangular_ring",
+            primitives::triangular_ring_prism(*outer_edge, *height).map_err(g)?,
+        ),
+        Shape::Points { points } => {
+            let pts: Vec<Vector3<f64>> =
+                points.iter().map(|p| Vector3::new(p.0, p.1, p.2)).collect();
+            ("points", Polyhedron::from_points(&pts).map_err(g)?)
+        }
+    };
+    let size = poly.size();
+    Ok(Object {
+        name: name.into(),
+        poly,
+        size,
+    })
+}
+
+/// One planned finger placement.
+#[derive(Debug, Clone)]
+pub struct PlannedFinger {
+    /// Finger index.
+    pub index: usize,
+    /// Face name and index.
+    pub face: (String, usize),
+    /// The contact in O.
+    pub contact: PointContact,
+    /// Cartesian stiffness of the fingertip material point at the contact, in O axes, N/m.
+    pub K_F_O: Matrix3<f64>,
+    /// Planned contact force on the object, in O, N.
+    pub F_O: Vector3<f64>,
+    /// Posture touching the face at the grasp point (sphere tangent), rad.
+    pub theta_touch: Vector3<f64>,
+    /// Approach posture, backed off along the normal, rad.
+    pub theta_approach: Vector3<f64>,
+    /// The contact point in the distal link frame D, m.
+    pub p_D: Vector3<f64>,
+    /// Joint stiffness, N·m/rad.
+    pub K_theta: Matrix3<f64>,
+    /// Joint set-point, rad.
+    pub theta_d: Vector3<f64>,
+    /// Joint damping, N·m·s/rad (diagonal).
+    pub damping: Vector3<f64>,
+}
+
+/// A planned grasp.
+#[derive(Debug, Clone)]
+pub struct PlannedGrasp {
+    /// Label.
+    pub label: String,
+    /// Contacts in finger order.
+    pub contacts: Vec<PointContact>,
+    /// Equilibrium forces.
+    pub forces: EquilibriumForces,
+    /// The virtual springs (thesis model).
+    pub springs: SpringSet,
+    /// Per finger.
+    pub fingers: Vec<PlannedFinger>,
+    /// Reference point for K, in O.
+    pub reference_O: Point3<f64>,
+}
+
+/// Relative tangential stiffness given to a frictionless finger so that its controller holds
+/// it in place along the face (it transmits nothing to the object: the contact is frictionless).
+pub const FRICTIONLESS_TANGENT_FRACTION: f64 = 0.3;
+
+/// Plans one grasp: contacts, forces, springs, postures, joint stiffness.
+pub fn plan_grasp(
+    scn: &Scenario,
+    gi: usize,
+    object: &Object,
+    hand: &HandModel,
+) -> Result<PlannedGrasp, RunError> {
+    let grasp: &Grasp = &scn.grasps[gi];
+    let field = |j: usize, f: &str| format!("grasps[{gi}].points[{j}].{f}");
+    // Contacts on named faces.
+    let mut contacts = Vec::new();
+    let mut faces = Vec::new();
+    for (j, (face, uv)) in grasp.points.iter().enumerate() {
+        let fi = object
+            .poly
+            .face_by_name(face)
+            .ok_or_else(|| RunError::Input {
+                field: field(j, "face"),
+                message: format!(
+                    "no face `{face}` on the {}; faces: {}",
+                    object.name,
+                    object
+                        .poly
+                        .faces()
+                        .iter()
+                        .filter_map(|f| f.name())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            })?;
+        let f = object.poly.face(fi).expect("index from face_by_name");
+        let q = nalgebra::Vector2::new(uv[0], uv[1]);
+        let margin = f.polygon().boundary_distance(&q);
+        if !f.polygon().contains(&q) {
+            return Err(RunError::Input {
+                field: field(j, "uv"),
+                message: format!(
+                    "point {uv:?} is outside face `{face}` (by {:.2e} m)",
+                    margin.abs()
+                ),
+            });
+        }
+        let p = f.frame().to_3d(&q);
+        let c = PointContact::new(Point3::from(p), f.normal(), scn.contact).map_err(|e| {
+            RunError::Input {
+                field: "contact".into(),
+                message: e.to_string(),
+            }
+        })?;
+        contacts.push(c);
+        faces.push((face.clone(), fi));
+    }
+    // Equilibrium forces with the internal force; gravity on the object if any.
+    let g_W = Vector3::new(scn.sim.gravity.0, scn.sim.gravity.1, scn.sim.gravity.2);
+    let X_WO = scn.X_WH * scn.X_HO;
+    let com = Point3::from(object.poly.centroid());
+    let weight_O = Wrench::from_force_at(X_WO.rotation.inverse() * (g_W * scn.mass), &com);
+    let opts = EquilibriumOptions {
+        internal: InternalForce::TotalNormal(grasp.internal_force),
+        external: weight_O,
+        // Every finger presses: at least half its share of the squeeze (otherwise the
+        // min–max friction optimum may leave a finger unloaded, and it would lose contact).
+        min_normal: grasp.internal_force / (2.0 * contacts.len() as f64),
+        ..Default::default()
+    };
+    let verdict =
+        equilibrium::solve(&contacts, &opts).map_err(|e| RunError::Synthesis(e.to_string()))?;
+    let forces = verdict.forces().cloned().ok_or_else(|| {
+        RunError::Infeasible(format!(
+            "grasp `{}`: no equilibrium contact forces: {verdict:?}",
+            grasp.label
+        ))
+    })?;
+    if forces.worst_ratio > 1.0 + 1e-9 {
+        return Err(RunError::Infeasible(format!(
+            "grasp `{}`: equilibrium needs |f_t|/(μ f_n) = {:.3} > 1",
+            grasp.label, forces.worst_ratio
+        )));
+    }
+    // Springs.
+    let reference_O = match scn.protocols.stiffness.as_ref().and_then(|s| s.reference_O) {
+        Some(r) => Point3::new(r.0, r.1, r.2),
+        None => match &grasp.springs {
+            SpringsFile::ComplianceCenter { center_O, .. } => {
+                Point3::new(center_O.0, center_O.1, center_O.2)
+            }
+            _ => com,
+        },
+    };
+    let stiff: Vec<ContactStiffness> = match &grasp.springs {
+        SpringsFile::PerContact {
+            k_normal,
+            k_tangent,
+        } => contacts
+            .iter()
+            .map(|_| ContactStiffness {
+                normal: *k_normal * scn.control.stiffness_scale,
+                tangential: [*k_tangent * scn.control.stiffness_scale; 2],
+                torsional: 0.0,
+                frame: None,
+            })
+            .collect(),
+        SpringsFile::ComplianceCenter { .. } => {
+            super::synthesis::compliance_center_springs(scn, gi, &contacts, &forces, &reference_O)?
+        }
+    };
+    let springs = SpringSet::from_contacts(&contacts, &forces.contacts, &stiff)
+        .map_err(|e| RunError::Synthesis(e.to_string()))?;
+    // Hand postures and joint stiffness.
+    let R_HO = scn.X_HO.rotation;
+    let mut fingers = Vec::new();
+    for (i, c) in contacts.iter().enumerate() {
+        let finger: &Finger = hand.finger(i).map_err(RunError::Hand)?;
+        let mut K_F_O = Matrix3::zeros();
+        for s in springs.linear.iter().filter(|s| s.contact == Some(i)) {
+            K_F_O += s.k_hat.into_inner() * s.k_hat.transpose() * s.stiffness;
+        }
+        if matches!(c.model, ContactModel::Frictionless) {
+            let n = c.n.into_inner();
+            let kn = (n.transpose() * K_F_O * n)[0];
+            K_F_O +=
+                (Matrix3::identity() - n * n.transpose()) * (FRICTIONLESS_TANGENT_FRACTION * kn);
+        }
+        let F_O = forces.contacts[i].force_O;
+        let p_H = (scn.X_HO * c.p).coords;
+        let n_H = R_HO * c.n.into_inner();
+        let touch = finger.ik_tangent(&p_H, &n_H, 0.0).map_err(RunError::Hand)?;
+        let approach = finger
+            .ik_tangent(&p_H, &n_H, grasp.approach_backoff)
+            .map_err(RunError::Hand)?;
+        let J = finger.jacobian_point(&touch.theta, &touch.p_D_contact);
+        let F_H = R_HO * F_O;
+        let K_F_H = R_HO.to_rotation_matrix() * K_F_O * R_HO.to_rotation_matrix().transpose();
+        let H = if scn.control.geometric_correction {
+            finger.jt_f_derivative(&touch.theta, &touch.p_D_contact, &F_H)
+        } else {
+            Matrix3::zeros()
+        };
+        let K_theta = J.transpose() * K_F_H * J - H;
+        let K_theta = (K_theta + K_theta.transpose()) * 0.5;
+        let theta_d = touch.theta
+            + K_theta.try_inverse().ok_or_else(|| {
+                RunError::Synthesis(format!("finger {i}: joint stiffness is singular"))
+            })? * (J.transpose() * F_H);
+        let damping = joint_damping(finger, &touch.theta, &K_theta, scn.control.damping_ratio);
+        fingers.push(PlannedFinger {
+            index: i,
+            face: faces[i].clone(),
+            contact: *c,
+            K_F_O,
+            F_O,
+            theta_touch: touch.theta,
+            theta_approach: approach.theta,
+            p_D: touch.p_D_contact,
+            K_theta,
+            theta_d,
+            damping,
+        });
+    }
+    Ok(PlannedGrasp {
+        label: grasp.label.clone(),
+        contacts,
+        forces,
+        springs,
+        fingers,
+        reference_O,
+    })
+}
+
+/// Diagonal joint damping `2ζ√(K_jj·I_j)` with `I_j` the inertia of the links distal to joint j
+/// about its axis (point masses at the link COMs: a lower bound, fine for choosing a damping).
+pub fn joint_damping(
+    finger: &Finger,
+    theta: &Vector3<f64>,
+    K: &Matrix3<f64>,
+    zeta: f64,
+) -> Vector3<f64> {
+    let k = finger.forward(theta);
+    Vector3::from_fn(|j, _| {
+        let mut inertia = 0.0;
+        for l in j..3 {
+            let c = (k.X_H_L[l] * Point3::from(finger.coms[l])).coords;
+            let r = (c - k.origins[j]).cross(&k.axes[j]);
+            inertia += finger.masses[l] * r.norm_squared();
+        }
+        2.0 * zeta * (K[(j, j)].abs() * inertia).sqrt()
+    })
+}
+
+/// The pose of O in H and in W.
+pub fn poses(scn: &Scenario) -> (Isometry3<f64>, Isometry3<f64>) {
+    (scn.X_HO, scn.X_WH * scn.X_HO)
+}

@@ -1,0 +1,237 @@
+#![allow(non_snake_case)]
+//! `report.json`: the machine-readable result of a scenario run (field names fixed by
+//! DESIGN.md; tests and users parse them). Matrices are row-major arrays of rows; eigenvalues
+//! ascending, of the length-normalized `K̃ = T K T` (N/m).
+
+use nalgebra::Matrix6;
+use serde::{Deserialize, Serialize};
+
+/// Row-major rows of a 6×6 matrix.
+pub fn rows6(m: &Matrix6<f64>) -> Vec<Vec<f64>> {
+    (0..6)
+        .map(|r| (0..6).map(|c| m[(r, c)]).collect())
+        .collect()
+}
+
+/// The whole report.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Report {
+    /// Scenario name.
+    pub scenario: String,
+    /// The object.
+    pub object: ObjectReport,
+    /// Contacts of the first grasp.
+    pub contacts: Vec<ContactReport>,
+    /// Force-closure verdict of the first grasp.
+    pub force_closure: ClosureReport,
+    /// Springs of the first grasp.
+    pub springs: Vec<SpringReport>,
+    /// Predicted stiffness of the first grasp.
+    pub predicted: PredictedReport,
+    /// Measured stiffness of the first grasp (absent with `--no-sim` or without the protocol).
+    pub measured: Option<MeasuredReport>,
+    /// Predicted vs measured.
+    pub comparison: Option<ComparisonReport>,
+    /// Slip protocol results.
+    pub slip: Vec<SlipReport>,
+    /// Stability protocol results.
+    pub stability: Option<StabilityReport>,
+    /// Timings.
+    pub timing: TimingReport,
+    /// Every grasp of the scenario (the first one is also reported at the top level).
+    pub grasps: Vec<GraspReport>,
+    /// Overall pass/fail of the scenario's criteria.
+    pub pass: bool,
+    /// Failures (execution or criteria), human-readable.
+    pub failures: Vec<String>,
+}
+
+/// The object.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ObjectReport {
+    /// Shape name.
+    pub name: String,
+    /// Size L: diameter of the circumscribed sphere, m.
+    pub size_m: f64,
+}
+
+/// One contact.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ContactReport {
+    /// Finger index.
+    pub finger: usize,
+    /// Face name.
+    pub face: String,
+    /// Contact point, in O, m.
+    pub p_O: [f64; 3],
+    /// Outward normal, in O.
+    pub n_O: [f64; 3],
+    /// Contact model name.
+    pub model: String,
+    /// Friction coefficient.
+    pub mu: f64,
+}
+
+/// Force-closure verdict.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ClosureReport {
+    /// `force_closure`, `not_closure`, or `unknown` (no test for this model).
+    pub verdict: String,
+    /// Exact-cone margin (see `closure`), when force closure.
+    pub margin: Option<f64>,
+    /// Ferrari–Canny ε (L1, torques scaled by the size), when computed.
+    pub epsilon: Option<f64>,
+}
+
+/// One virtual spring.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SpringReport {
+    /// `normal`, `tangent`, `oriented`, `angular`.
+    pub kind: String,
+    /// Finger index.
+    pub finger: usize,
+    /// Tip point, in O, m.
+    pub p_O: [f64; 3],
+    /// Unit direction, in O.
+    pub k_O: [f64; 3],
+    /// Stiffness, N/m (N·m/rad for angular).
+    pub stiffness: f64,
+    /// Compression σ₀ = f/k, m (rad).
+    pub compression: f64,
+}
+
+/// Predicted stiffness.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct PredictedReport {
+    /// Reference point Q, in O, m.
+    pub reference_O: [f64; 3],
+    /// Full model K (6×6, about Q, O axes).
+    pub K: Vec<Vec<f64>>,
+    /// Thesis Ks (configuration stiffness, Eq. 3.30).
+    pub Ks: Vec<Vec<f64>>,
+    /// Thesis Kp (position-dependent, sticking sign, Eq. 3.31–3.35).
+    pub Kp: Vec<Vec<f64>>,
+    /// What the hand adds beyond the thesis springs: K_full − (Ks + Kp).
+    pub K_finger: Vec<Vec<f64>>,
+    /// Eigenvalues of K̃ of the full model, ascending, N/m.
+    pub eigenvalues: Vec<f64>,
+    /// Eigenvalues of K̃ of Nguyen's Ks ± Kp alone, ascending, N/m.
+    pub thesis_eigenvalues: Vec<f64>,
+    /// Compliance center of the thesis K (least squares, Eq. 3.38), in O, m.
+    pub compliance_center_O: Option<[f64; 3]>,
+}
+
+/// Measured stiffness.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct MeasuredReport {
+    /// Measured K (6×6, about Q, O axes), first amplitude pair.
+    pub K: Vec<Vec<f64>>,
+    /// Eigenvalues of K̃ of the symmetric part, ascending, N/m.
+    pub eigenvalues: Vec<f64>,
+    /// ‖K − Kᵀ‖/‖K‖ (Frobenius).
+    pub asymmetry: f64,
+    /// Amplitude pairs used (translation m, rotation rad).
+    pub amplitudes: Vec<[f64; 2]>,
+    /// Eigenvalues per amplitude pair (creep / nonlinearity check).
+    pub eigenvalues_per_amplitude: Vec<Vec<f64>>,
+    /// Loading vs unloading hysteresis: max relative difference of the restoring wrench
+    /// between the two visits of each displaced pose.
+    pub hysteresis: f64,
+}
+
+/// Predicted vs measured.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct ComparisonReport {
+    /// Per eigenvalue: relative error of measured vs full model (zero eigenvalues: absolute
+    /// error over λ_max).
+    pub eigen_rel_err: Vec<f64>,
+    /// Max of `eigen_rel_err`.
+    pub max_rel_err: f64,
+    /// Per eigenvalue: error of Nguyen's model vs measured (same convention).
+    pub thesis_rel_err: Vec<f64>,
+    /// Tolerance used.
+    pub tolerance: f64,
+    /// Whether `max_rel_err ≤ tolerance`.
+    pub pass: bool,
+}
+
+/// Slip protocol result for one direction.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct SlipReport {
+    /// Direction of the ramped force, in O.
+    pub direction_O: [f64; 3],
+    /// Predicted external force magnitude at which the first finger slips, N.
+    pub predicted_onset_n: Option<f64>,
+    /// Which finger the prediction says slips first.
+    pub predicted_finger: Option<usize>,
+    /// Measured onset force, N (None if no slip up to the max force).
+    pub measured_onset_n: Option<f64>,
+    /// Which finger slipped first.
+    pub measured_finger: Option<usize>,
+    /// Integrated tangential slip per finger at the end, m.
+    pub slip_m: Vec<f64>,
+    /// Max |f_t|/(μ f_n) per finger over the protocol.
+    pub max_ratio: Vec<f64>,
+}
+
+/// Stability protocol.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct StabilityReport {
+    /// Per axis tried.
+    pub axes: Vec<StabilityAxis>,
+}
+
+/// Stability along one axis.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct StabilityAxis {
+    /// Axis 0..6 (x, y, z, rx, ry, rz about Q).
+    pub axis: usize,
+    /// Initial displacement (m or rad).
+    pub amplitude: f64,
+    /// Whether the object returned to within 10% of the initial displacement and stayed.
+    pub returned: bool,
+    /// Residual displacement along the axis at the end, same unit.
+    pub residual: f64,
+    /// Time to get within 10%, s.
+    pub settle_time_s: Option<f64>,
+    /// Predicted sign of the stiffness along this axis (eigen-direction-free diagonal term).
+    pub predicted_stiffness: f64,
+}
+
+/// Timings.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+pub struct TimingReport {
+    /// Synthesis (geometry → springs → IK), s.
+    pub synthesis_s: f64,
+    /// Simulation and protocols, s.
+    pub sim_s: f64,
+    /// Physics steps.
+    pub steps: u64,
+    /// Physics steps per wall-clock second (including the controller).
+    pub steps_per_s: f64,
+}
+
+/// Everything about one grasp.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct GraspReport {
+    /// Label.
+    pub label: String,
+    /// Contacts.
+    pub contacts: Vec<ContactReport>,
+    /// Closure verdict.
+    pub force_closure: ClosureReport,
+    /// Springs.
+    pub springs: Vec<SpringReport>,
+    /// Predicted.
+    pub predicted: PredictedReport,
+    /// Measured.
+    pub measured: Option<MeasuredReport>,
+    /// Comparison.
+    pub comparison: Option<ComparisonReport>,
+    /// Stability.
+    pub stability: Option<StabilityReport>,
+    /// Slip.
+    pub slip: Vec<SlipReport>,
+    /// Failures during execution of this grasp.
+    pub failures: Vec<String>,
+}
