@@ -474,6 +474,16 @@ fn simulate(
         }
         eprintln!("K_full {K_full:.1}\nK_glued {K_glued:.1}");
     }
+    if std::env::var_os("GRASPBENCH_DRIFT").is_some() {
+        for k in 0..20 {
+            let w = ex.wrench_O().to_vector();
+            let q = ex.sim.joint_positions();
+            let slide: Vec<String> = ex.sim.contacts().iter().map(|c| format!("{}:{:.1e}/{:.3}", c.link, c.sliding_velocity_W.norm(), c.tangential_force / c.normal_force.max(1e-12))).collect();
+            eprintln!("drift t {:.2} W {:?} q0 {:.6} q1 {:.6} slide {}", ex.sim.time(), w.iter().map(|x| (x * 1e4).round() / 1e4).collect::<Vec<_>>(), q[0], q[1], slide.join(" "));
+            for _ in 0..50 { ex.step(obs)?; }
+            let _ = k;
+        }
+    }
     let (K_measured, hysteresis) = ex.measure_stiffness(&amps, axes, ramp, settle, avg, obs)?;
     if std::env::var_os("GRASPBENCH_DEBUG").is_some() {
         eprintln!("K_measured {:.1}", K_measured[0]);
