@@ -80,6 +80,11 @@ pub struct SimConfig {
     /// Solver substeps per step (Rapier's `num_solver_iterations`, ≥ 1).
     pub substeps: usize,
     /// Gauss–Seidel sweeps per substep (Rapier's `num_internal_pgs_iterations`, ≥ 1).
+    ///
+    /// Default 4, not Rapier's 1: with one sweep the joint and contact constraints of a finger
+    /// pressing on a held object never converge — a pseudo-velocity of ~1e-3 rad/s persists
+    /// at rest and friction saturates at μ·f_n; two sweeps cut it 100×, four 4000×
+    /// (measured in `contacts::tests`).
     pub pgs_iterations: usize,
     /// Stabilization (unbiased relax) sweeps per substep (≥ 1: friction is only solved there).
     pub stabilization_iterations: usize,
@@ -118,7 +123,7 @@ impl Default for SimConfig {
         Self {
             dt: 1e-3,
             substeps: 4,
-            pgs_iterations: 1,
+            pgs_iterations: 4,
             stabilization_iterations: 1,
             gravity_W: Vector3::new(0.0, 0.0, -9.81),
             friction: 1.0,

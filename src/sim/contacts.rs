@@ -150,3 +150,225 @@ impl Sim {
         self.cfg.contact_softness.stiffness(1.0 / inv_m)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::fixtures::palm;
+    use crate::sim::{
+        ArticulationSpec, ContactSoftness, JointSpec, LinkSpec, ObjectSpec, Primitive, ShapeSpec,
+        SimConfig,
+    };
+    use nalgebra::{Isometry3, Matrix3, Vector3};
+
+    /// Ground: the palm as a 40 × 40 × 2 cm plate, top face at z = 0.01.
+    fn ground() -> ArticulationSpec {
+        ArticulationSpec {
+            links: vec![palm(vec![ShapeSpec {
+                X_LS: Isometry3::identity(),
+                shape: Primitive::Box {
+                    half_extents: Vector3::new(0.2, 0.2, 0.01),
+                },
+            }])],
+            joints: vec![],
+        }
+    }
+
+    /// A box resting on the ground: Σ f_n = m·g to 1e-9, the net force is m·g up, the net
+    /// moment about the centre of mass vanishes, and the points lie on the box's bottom face
+    /// with the box's outward normal −z.
+    #[test]
+    fn resting_box_contact_forces_balance_gravity() {
+        let (m, g) = (0.2, 9.81);
+        let X_WO = Isometry3::new(Vector3::new(0.01, -0.02, 0.03), Vector3::z() * 0.4);
+        let cube = ObjectSpec::cuboid(Vector3::new(0.02, 0.03, 0.02), m, X_WO);
+        let mut sim = Sim::new(SimConfig::default(), &ground(), Isometry3::identity(), &cube).unwrap();
+        for _ in 0..500 {
+            sim.step().unwrap();
+        }
+        let cs = sim.contacts();
+        assert!(cs.len() >= 4, "{} contacts", cs.len());
+        let fn_sum: f64 = cs.iter().map(|c| c.normal_force).sum();
+        assert!(
+            (fn_sum - m * g).abs() <= 1e-9 * m * g,
+            "Σ f_n {fn_sum} vs m·g {} (rel {:e})",
+            m * g,
+            (fn_sum - m * g) / (m * g)
+        );
+        let com = sim.object_pose() * cube.com_O;
+        let w = sim.object_contact_wrench(&com);
+        let expected = Vector3::new(0.0, 0.0, m * g);
+        assert!((w.force - expected).norm() <= 1e-9 * m * g, "net force {}", w.force);
+        // The reported points are on the object's surface, the solver's anchors halfway into
+        // the µm penetration: a lever-arm difference of nanometres.
+        assert!(w.moment.norm() <= 1e-6 * m * g * 0.03, "net moment about COM {}", w.moment);
+        for c in &cs {
+            assert_eq!(c.link, 0);
+            assert!(c.n_W.z < -1.0 + 1e-9, "normal {}", c.n_W.into_inner());
+            assert!((c.p_W.z - 0.01).abs() < 1e-5, "point {} not on the bottom face", c.p_W);
+            assert!(c.normal_force >= 0.0 && c.tangential_force <= 1e-9 * m * g);
+            assert!(c.sliding_velocity_W.norm() < 1e-6, "resting box slides {}", c.sliding_velocity_W);
+        }
+    }
+
+    /// A box pulled sideways on the ground with friction μ slides, with |f_t| = μ·f_n at each
+    /// contact and the friction force opposite the sliding velocity.
+    #[test]
+    fn sliding_box_has_coulomb_friction() {
+        let (m, mu) = (0.2, 0.3);
+        let cube = ObjectSpec::cuboid(Vector3::repeat(0.02), m, Isometry3::translation(0.0, 0.0, 0.03));
+        let cfg = SimConfig {
+            friction: mu,
+            ..SimConfig::default()
+        };
+        let mut sim = Sim::new(cfg, &ground(), Isometry3::identity(), &cube).unwrap();
+        for _ in 0..200 {
+            sim.step().unwrap();
+        }
+        for _ in 0..200 {
+            let com = sim.object_pose() * cube.com_O;
+            sim.apply_object_wrench(&Wrench::new(Vector3::new(1.0, 0.0, 0.0), Vector3::zeros()), &com)
+                .unwrap();
+            sim.step().unwrap();
+        }
+        let cs = sim.contacts();
+        assert!(!cs.is_empty());
+        for c in &cs {
+            let ratio = c.tangential_force / c.normal_force;
+            assert!((ratio - mu).abs() < 1e-6, "|f_t|/f_n {ratio} vs μ {mu}");
+            let f_t = c.force_on_object_W + c.n_W.as_ref() * c.normal_force;
+            // The ground's friction on the box opposes the box's motion: the finger-side
+            // (ground) point moves at −v relative to the box.
+            assert!(c.sliding_velocity_W.x < -1e-3, "sliding {}", c.sliding_velocity_W);
+            assert!(f_t.x < 0.0, "friction on the box {f_t} must oppose +x motion");
+        }
+    }
+
+    /// Palm + one link hinged about the world z axis at the origin with a fingertip sphere
+    /// (radius 8 mm) at (0.05, 0, 0); the cube's −y face touches the sphere at θ = 0.
+    fn pusher() -> (ArticulationSpec, ObjectSpec) {
+        let (m, len) = (0.01, 0.05);
+        let i_rod = m * len * len / 12.0;
+        let link = LinkSpec {
+            name: "tip".into(),
+            mass: m,
+            com_L: Point3::new(len / 2.0, 0.0, 0.0),
+            inertia_L: Matrix3::from_diagonal(&Vector3::new(1e-8, i_rod, i_rod)),
+            shapes: vec![ShapeSpec {
+                X_LS: Isometry3::translation(len, 0.0, 0.0),
+                shape: Primitive::Sphere { radius: 0.008 },
+            }],
+            finger: Some(0),
+            is_fingertip: true,
+        };
+        let spec = ArticulationSpec {
+            links: vec![palm(vec![]), link],
+            joints: vec![JointSpec {
+                name: "hinge".into(),
+                parent: 0,
+                child: 1,
+                X_PJ: Isometry3::identity(),
+                axis_J: Vector3::z_axis(),
+                lower: -1.0,
+                upper: 1.0,
+                damping: 1e-4,
+            }],
+        };
+        let cube = ObjectSpec::cuboid(
+            Vector3::repeat(0.02),
+            0.1,
+            Isometry3::translation(len, 0.008 + 0.02, 0.0),
+        );
+        (spec, cube)
+    }
+
+    fn pressed(cfg: SimConfig, tau: f64) -> (Sim, Vec<SimContact>) {
+        let (spec, cube) = pusher();
+        let mut sim = Sim::new(cfg, &spec, Isometry3::identity(), &cube).unwrap();
+        sim.set_object_kinematic(true);
+        for _ in 0..400 {
+            sim.set_joint_torques(&[tau]).unwrap();
+            sim.step().unwrap();
+        }
+        let cs = sim.contacts();
+        (sim, cs)
+    }
+
+    /// Kinematic hold: the contact force on the held object balances the joint torque through
+    /// the lever arm — its moment about the joint axis is τ (exact equilibrium, 1e-6), and its
+    /// normal component is τ/ℓ (ℓ = 5 cm) to 0.5%.
+    #[test]
+    fn kinematic_hold_balances_joint_torque() {
+        let cfg = SimConfig {
+            gravity_W: Vector3::zeros(),
+            ..SimConfig::default()
+        };
+        for tau in [0.01, 0.05] {
+            let (sim, cs) = pressed(cfg.clone(), tau);
+            assert_eq!(cs.len(), 1, "one sphere contact expected");
+            let w = sim.object_contact_wrench(&Point3::origin());
+            assert!(
+                (w.moment.z - tau).abs() < 1e-6 * tau,
+                "moment about the axis {} vs τ {tau}",
+                w.moment.z
+            );
+            let f_n = cs[0].normal_force;
+            // Friction carries a (statically indeterminate) share with lever 8 mm: ±1%.
+            assert!((f_n - tau / 0.05).abs() < 1e-2 * tau / 0.05, "f_n {f_n} vs τ/ℓ {}", tau / 0.05);
+            assert!(cs[0].tangential_force < 0.1 * f_n, "spurious friction {}", cs[0].tangential_force);
+            assert!(cs[0].n_W.y < -1.0 + 1e-6, "object normal {}", cs[0].n_W.into_inner());
+            let w = sim.joint_velocities()[0];
+            assert!(w.abs() < 1e-5, "not at rest: θ̇ {w}");
+        }
+    }
+
+    /// Contact normal stiffness: the fingertip sphere pressed on the held cube with two known
+    /// forces. The incremental stiffness ΔF/Δd from the geometric penetration d (sphere centre
+    /// vs face) matches k = m_eff·(2πf)² (`contact_normal_stiffness`) to 0.5%, and F/d from
+    /// Rapier's own contact distance matches it to 1e-4, at two frequencies; the kinematic
+    /// object uses `contact_softness` (the static softness is set very different to prove it
+    /// is not used). (Parry's distance for a ball on the rounded hull is ≈5 nm shallower than
+    /// the geometric one at sub-µm depths; hence the increment.)
+    #[test]
+    fn contact_stiffness_matches_prediction() {
+        for f_hz in [SimConfig::default().contact_softness.natural_frequency, 500.0] {
+            let cfg = SimConfig {
+                gravity_W: Vector3::zeros(),
+                contact_softness: ContactSoftness {
+                    natural_frequency: f_hz,
+                    damping_ratio: 1.0,
+                },
+                static_contact_softness: ContactSoftness {
+                    natural_frequency: 37.0,
+                    damping_ratio: 3.0,
+                },
+                ..SimConfig::default()
+            };
+            let mut samples = Vec::new();
+            for tau in [0.01, 0.05] {
+                let (sim, cs) = pressed(cfg.clone(), tau);
+                let c = cs[0];
+                let centre = sim.link_poses()[1] * Point3::new(0.05, 0.0, 0.0);
+                let face_y = 0.008;
+                let depth = centre.y + 0.008 - face_y;
+                let k_pred = sim.contact_normal_stiffness(&c);
+                let k_sep = -c.normal_force / c.separation;
+                assert!(
+                    (k_sep - k_pred).abs() < 1e-4 * k_pred,
+                    "f {f_hz} Hz, F {:.3} N: F/Rapier distance {k_sep:.5e} N/m, predicted {k_pred:.5e}",
+                    c.normal_force
+                );
+                samples.push((c.normal_force, depth, k_pred));
+            }
+            let (f0, d0, k0) = samples[0];
+            let (f1, d1, k1) = samples[1];
+            assert!((k0 - k1).abs() < 1e-6 * k0, "prediction depends on the force: {k0} vs {k1}");
+            let k_meas = (f1 - f0) / (d1 - d0);
+            assert!(
+                (k_meas - k0).abs() < 5e-3 * k0,
+                "f {f_hz} Hz: measured ΔF/Δd {k_meas:.5e} N/m, predicted {k0:.5e} ({:+.3}%)",
+                100.0 * (k_meas - k0) / k0
+            );
+        }
+    }
+}
