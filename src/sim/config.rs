@@ -37,7 +37,7 @@ pub struct ContactSoftness {
 impl ContactSoftness {
     /// Normal stiffness of a contact of effective mass `m_eff` (kg): `k = m_eff·(2πf)²`, N/m
     /// (module docs). Valid while the penetration-correction velocity `k·d·erp/dt/k` stays
-    /// below Rapier's `max_corrective_velocity` (0.3 m/s with the default length unit), i.e.
+    /// below Rapier's `max_corrective_velocity` (3 m/s with the default length unit), i.e.
     /// for any realistic grasp force.
     pub fn stiffness(&self, m_eff: f64) -> f64 {
         let omega = 2.0 * std::f64::consts::PI * self.natural_frequency;
@@ -106,7 +106,11 @@ pub struct SimConfig {
     /// Which hand links collide with the object.
     pub collide: CollisionFilter,
     /// Rapier's length unit, m: scales its internal tolerances (prediction distance
-    /// `0.02·length_unit`, maximal corrective velocity `3·length_unit` m/s). Hand scale: 0.1.
+    /// `0.02·length_unit`, maximal corrective velocity `3·length_unit` m/s).
+    ///
+    /// Default 1 (SI). Not smaller: Rapier also caps the *angular* joint-limit correction at
+    /// `3·length_unit` rad/s, and with 0.1 a fully curled finger pushed by its torques was
+    /// measured to sit 0.2 rad past a limit.
     pub length_unit: f64,
     /// A body faster than this (m/s) is reported as [`SimError::Diverged`].
     pub max_linear_speed: f64,
@@ -117,7 +121,7 @@ pub struct SimConfig {
 impl Default for SimConfig {
     fn default() -> Self {
         let contact = ContactSoftness {
-            natural_frequency: 2000.0,
+            natural_frequency: 4000.0,
             damping_ratio: 1.0,
         };
         Self {
@@ -134,7 +138,7 @@ impl Default for SimConfig {
                 palm: true,
                 finger_links: true,
             },
-            length_unit: 0.1,
+            length_unit: 1.0,
             max_linear_speed: 50.0,
             max_angular_speed: 1e4,
         }

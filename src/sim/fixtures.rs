@@ -44,15 +44,15 @@ pub(crate) fn rod(name: &str, finger: usize, mass: f64, len: f64, tip: Option<f6
     }
 }
 
-/// A revolute joint about J's −y (positive angles curl a finger whose J x points at the
-/// object), limits ±`lim`.
+/// A revolute joint about J's +y (positive angles tilt the link's z towards J's x, i.e. curl
+/// a finger whose J x points at the object), limits ±1.5 rad.
 pub(crate) fn hinge(name: &str, parent: usize, child: usize, X_PJ: Isometry3<f64>) -> JointSpec {
     JointSpec {
         name: name.into(),
         parent,
         child,
         X_PJ,
-        axis_J: -Vector3::y_axis(),
+        axis_J: Vector3::y_axis(),
         lower: -1.5,
         upper: 1.5,
         damping: 1e-3,
