@@ -112,6 +112,10 @@ pub struct SimConfig {
     /// `3·length_unit` rad/s, and with 0.1 a fully curled finger pushed by its torques was
     /// measured to sit 0.2 rad past a limit.
     pub length_unit: f64,
+    /// Distance below which Rapier creates speculative contacts, m (> 0). They carry no force
+    /// until touching and are dropped by [`Sim::contacts`](super::Sim::contacts); a smaller
+    /// value is cheaper. Fingertips closing at v need `prediction_distance > v·dt`.
+    pub prediction_distance: f64,
     /// A body faster than this (m/s) is reported as [`SimError::Diverged`].
     pub max_linear_speed: f64,
     /// A body spinning faster than this (rad/s) is reported as [`SimError::Diverged`].
@@ -139,6 +143,7 @@ impl Default for SimConfig {
                 finger_links: true,
             },
             length_unit: 1.0,
+            prediction_distance: 2e-3,
             max_linear_speed: 50.0,
             max_angular_speed: 1e4,
         }
@@ -185,6 +190,13 @@ impl SimConfig {
         }
         if !(self.length_unit.is_finite() && self.length_unit > 0.0) {
             return err("length_unit", self.length_unit, "must be finite and > 0 m");
+        }
+        if !(self.prediction_distance.is_finite() && self.prediction_distance > 0.0) {
+            return err(
+                "prediction_distance",
+                self.prediction_distance,
+                "must be finite and > 0 m",
+            );
         }
         if !(self.max_linear_speed > 0.0) {
             return err("max_linear_speed", self.max_linear_speed, "must be > 0 m/s");

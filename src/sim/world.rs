@@ -160,6 +160,7 @@ impl Sim {
         ip.friction_model = FrictionModel::Coulomb;
         ip.contact_recycling = false;
         ip.length_unit = cfg.length_unit;
+        ip.normalized_prediction_distance = cfg.prediction_distance / cfg.length_unit;
         ip.contact_softness = SpringCoefficients::new(
             cfg.contact_softness.natural_frequency,
             cfg.contact_softness.damping_ratio,
