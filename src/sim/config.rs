@@ -186,7 +186,11 @@ impl SimConfig {
         self.static_contact_softness
             .validate("static_contact_softness")?;
         if !(self.round_radius.is_finite() && self.round_radius >= 0.0) {
-            return err("round_radius", self.round_radius, "must be finite and ≥ 0 m");
+            return err(
+                "round_radius",
+                self.round_radius,
+                "must be finite and ≥ 0 m",
+            );
         }
         if !(self.length_unit.is_finite() && self.length_unit > 0.0) {
             return err("length_unit", self.length_unit, "must be finite and > 0 m");
@@ -198,10 +202,10 @@ impl SimConfig {
                 "must be finite and > 0 m",
             );
         }
-        if !(self.max_linear_speed > 0.0) {
+        if self.max_linear_speed.is_nan() || self.max_linear_speed <= 0.0 {
             return err("max_linear_speed", self.max_linear_speed, "must be > 0 m/s");
         }
-        if !(self.max_angular_speed > 0.0) {
+        if self.max_angular_speed.is_nan() || self.max_angular_speed <= 0.0 {
             return err(
                 "max_angular_speed",
                 self.max_angular_speed,
@@ -223,7 +227,8 @@ mod tests {
 
     #[test]
     fn invalid_fields_are_named() {
-        let cases: Vec<(Box<dyn Fn(&mut SimConfig)>, &str)> = vec![
+        type Mutation = Box<dyn Fn(&mut SimConfig)>;
+        let cases: Vec<(Mutation, &str)> = vec![
             (Box::new(|c| c.dt = 2e-3), "dt"),
             (Box::new(|c| c.dt = 0.0), "dt"),
             (Box::new(|c| c.substeps = 0), "substeps"),
@@ -255,7 +260,11 @@ mod tests {
     #[test]
     fn stiffness_matches_rapier_soft_constraint_fixed_point() {
         use rapier3d_f64::dynamics::SpringCoefficients;
-        for &(f, zeta, h) in &[(2000.0, 1.0, 2.5e-4), (60.0, 10.0, 1e-3), (500.0, 0.3, 1.25e-4)] {
+        for &(f, zeta, h) in &[
+            (2000.0, 1.0, 2.5e-4),
+            (60.0, 10.0, 1e-3),
+            (500.0, 0.3, 1.25e-4),
+        ] {
             let s = SpringCoefficients::new(f, zeta);
             let m = 0.013;
             let fixed_point = m * s.erp_inv_dt(h) / (h * s.cfm_coeff(h));

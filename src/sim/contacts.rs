@@ -9,9 +9,9 @@
 
 #![allow(non_snake_case)]
 
+use super::Sim;
 use super::convert::{to_na, to_na_point};
 use super::world::OBJECT_USER_DATA;
-use super::Sim;
 use crate::screw::Wrench;
 use nalgebra::{Point3, Unit, Vector3};
 use rapier3d_f64::geometry::NEW_CONTACT_BIT;
@@ -134,7 +134,9 @@ impl Sim {
         let n = c.n_W.into_inner();
         let term = |(m, com, inertia): (f64, Point3<f64>, nalgebra::Matrix3<f64>)| -> f64 {
             let rn = (c.p_W - com).cross(&n);
-            let iinv = inertia.try_inverse().unwrap_or_else(nalgebra::Matrix3::zeros);
+            let iinv = inertia
+                .try_inverse()
+                .unwrap_or_else(nalgebra::Matrix3::zeros);
             1.0 / m + rn.dot(&(iinv * rn))
         };
         let mut inv_m = 0.0;
@@ -182,7 +184,13 @@ mod tests {
         let (m, g) = (0.2, 9.81);
         let X_WO = Isometry3::new(Vector3::new(0.01, -0.02, 0.03), Vector3::z() * 0.4);
         let cube = ObjectSpec::cuboid(Vector3::new(0.02, 0.03, 0.02), m, X_WO);
-        let mut sim = Sim::new(SimConfig::default(), &ground(), Isometry3::identity(), &cube).unwrap();
+        let mut sim = Sim::new(
+            SimConfig::default(),
+            &ground(),
+            Isometry3::identity(),
+            &cube,
+        )
+        .unwrap();
         for _ in 0..500 {
             sim.step().unwrap();
         }
@@ -198,16 +206,32 @@ mod tests {
         let com = sim.object_pose() * cube.com_O;
         let w = sim.object_contact_wrench(&com);
         let expected = Vector3::new(0.0, 0.0, m * g);
-        assert!((w.force - expected).norm() <= 1e-9 * m * g, "net force {}", w.force);
+        assert!(
+            (w.force - expected).norm() <= 1e-9 * m * g,
+            "net force {}",
+            w.force
+        );
         // The reported points are on the object's surface, the solver's anchors halfway into
         // the µm penetration: a lever-arm difference of nanometres.
-        assert!(w.moment.norm() <= 1e-6 * m * g * 0.03, "net moment about COM {}", w.moment);
+        assert!(
+            w.moment.norm() <= 1e-6 * m * g * 0.03,
+            "net moment about COM {}",
+            w.moment
+        );
         for c in &cs {
             assert_eq!(c.link, 0);
             assert!(c.n_W.z < -1.0 + 1e-9, "normal {}", c.n_W.into_inner());
-            assert!((c.p_W.z - 0.01).abs() < 1e-5, "point {} not on the bottom face", c.p_W);
+            assert!(
+                (c.p_W.z - 0.01).abs() < 1e-5,
+                "point {} not on the bottom face",
+                c.p_W
+            );
             assert!(c.normal_force >= 0.0 && c.tangential_force <= 1e-9 * m * g);
-            assert!(c.sliding_velocity_W.norm() < 1e-6, "resting box slides {}", c.sliding_velocity_W);
+            assert!(
+                c.sliding_velocity_W.norm() < 1e-6,
+                "resting box slides {}",
+                c.sliding_velocity_W
+            );
         }
     }
 
@@ -216,7 +240,11 @@ mod tests {
     #[test]
     fn sliding_box_has_coulomb_friction() {
         let (m, mu) = (0.2, 0.3);
-        let cube = ObjectSpec::cuboid(Vector3::repeat(0.02), m, Isometry3::translation(0.0, 0.0, 0.03));
+        let cube = ObjectSpec::cuboid(
+            Vector3::repeat(0.02),
+            m,
+            Isometry3::translation(0.0, 0.0, 0.03),
+        );
         let cfg = SimConfig {
             friction: mu,
             ..SimConfig::default()
@@ -227,8 +255,11 @@ mod tests {
         }
         for _ in 0..200 {
             let com = sim.object_pose() * cube.com_O;
-            sim.apply_object_wrench(&Wrench::new(Vector3::new(1.0, 0.0, 0.0), Vector3::zeros()), &com)
-                .unwrap();
+            sim.apply_object_wrench(
+                &Wrench::new(Vector3::new(1.0, 0.0, 0.0), Vector3::zeros()),
+                &com,
+            )
+            .unwrap();
             sim.step().unwrap();
         }
         let cs = sim.contacts();
@@ -239,8 +270,15 @@ mod tests {
             let f_t = c.force_on_object_W + c.n_W.as_ref() * c.normal_force;
             // The ground's friction on the box opposes the box's motion: the finger-side
             // (ground) point moves at −v relative to the box.
-            assert!(c.sliding_velocity_W.x < -1e-3, "sliding {}", c.sliding_velocity_W);
-            assert!(f_t.x < 0.0, "friction on the box {f_t} must oppose +x motion");
+            assert!(
+                c.sliding_velocity_W.x < -1e-3,
+                "sliding {}",
+                c.sliding_velocity_W
+            );
+            assert!(
+                f_t.x < 0.0,
+                "friction on the box {f_t} must oppose +x motion"
+            );
         }
     }
 
@@ -314,9 +352,21 @@ mod tests {
             );
             let f_n = cs[0].normal_force;
             // Friction carries a (statically indeterminate) share with lever 8 mm: ±1%.
-            assert!((f_n - tau / 0.05).abs() < 1e-2 * tau / 0.05, "f_n {f_n} vs τ/ℓ {}", tau / 0.05);
-            assert!(cs[0].tangential_force < 0.1 * f_n, "spurious friction {}", cs[0].tangential_force);
-            assert!(cs[0].n_W.y < -1.0 + 1e-6, "object normal {}", cs[0].n_W.into_inner());
+            assert!(
+                (f_n - tau / 0.05).abs() < 1e-2 * tau / 0.05,
+                "f_n {f_n} vs τ/ℓ {}",
+                tau / 0.05
+            );
+            assert!(
+                cs[0].tangential_force < 0.1 * f_n,
+                "spurious friction {}",
+                cs[0].tangential_force
+            );
+            assert!(
+                cs[0].n_W.y < -1.0 + 1e-6,
+                "object normal {}",
+                cs[0].n_W.into_inner()
+            );
             let w = sim.joint_velocities()[0];
             assert!(w.abs() < 1e-5, "not at rest: θ̇ {w}");
         }
@@ -331,7 +381,10 @@ mod tests {
     /// the geometric one at sub-µm depths; hence the increment.)
     #[test]
     fn contact_stiffness_matches_prediction() {
-        for f_hz in [SimConfig::default().contact_softness.natural_frequency, 500.0] {
+        for f_hz in [
+            SimConfig::default().contact_softness.natural_frequency,
+            500.0,
+        ] {
             let cfg = SimConfig {
                 gravity_W: Vector3::zeros(),
                 contact_softness: ContactSoftness {
@@ -362,7 +415,10 @@ mod tests {
             }
             let (f0, d0, k0) = samples[0];
             let (f1, d1, k1) = samples[1];
-            assert!((k0 - k1).abs() < 1e-6 * k0, "prediction depends on the force: {k0} vs {k1}");
+            assert!(
+                (k0 - k1).abs() < 1e-6 * k0,
+                "prediction depends on the force: {k0} vs {k1}"
+            );
             let k_meas = (f1 - f0) / (d1 - d0);
             assert!(
                 (k_meas - k0).abs() < 5e-3 * k0,
