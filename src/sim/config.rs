@@ -15,9 +15,17 @@
 //! with `r_b` the contact point from body b's centre of mass. The solver's coefficients are
 //! `erp/dt = ω/(hω + 2ζ)` and `cfm = 1/(hω(hω + 2ζ))` (h the substep); at a static equilibrium
 //! its fixed point gives a penetration `d = F·h·cfm/(m_eff·erp/dt) = F/(m_eff·ω²)`, independent
-//! of h and ζ. [`ContactSoftness::stiffness`] returns this `k`; it is measured in this module's
-//! tests. In series with a grasp's virtual springs it is negligible once `k ≫` the spring
+//! of h and ζ. [`ContactSoftness::stiffness`] returns this `k`,
+//! [`Sim::contact_normal_stiffness`](super::Sim::contact_normal_stiffness) evaluates it for a
+//! contact. In series with a grasp's virtual springs it is negligible once `k ≫` the spring
 //! stiffness (FIDELITY.md: ≤ 0.06% at 1000×).
+//!
+//! Measured (`contacts::tests::contact_stiffness_matches_prediction`): an 8 mm fingertip sphere
+//! at the end of a 10 g, 5 cm link (m_eff = m/4 = 2.5 g) pressed on a held cube with 0.2 and
+//! 1 N: ΔF/Δd = 1.5791e6 N/m at the default 4 kHz (predicted 1.5791e6, 6e-6 apart) — 1580× a
+//! 1000 N/m fingertip spring; 2.468e4 N/m at 500 Hz (predicted 2.467e4). Rapier's own contact
+//! distance for a ball on the rounded hull is ≈5 nm shallower than the geometric penetration
+//! at sub-µm depths (a constant offset, invisible in ΔF/Δd).
 
 #![allow(non_snake_case)]
 
@@ -94,7 +102,8 @@ pub struct SimConfig {
     /// colliders carry it with the `Max` combine rule), ≥ 0.
     pub friction: f64,
     /// Softness of contacts between two non-fixed bodies (fingertip–object, also when the object
-    /// is kinematic).
+    /// is kinematic). Default 4 kHz, ζ = 1: `k ≈ 1.6e6 N/m` for a 10 g fingertip link
+    /// (module docs).
     pub contact_softness: ContactSoftness,
     /// Softness of contacts with a fixed body (unused by the hand scene, whose palm is
     /// kinematic; kept equal to `contact_softness` by default).

@@ -427,4 +427,66 @@ mod tests {
             );
         }
     }
+
+    /// End to end: the hand closes with constant torques on a cube resting on the palm (the
+    /// fingers keep sliding over it: this is a dynamic check). Over every step the contact
+    /// forces plus gravity equal the cube's rate of momentum, `m·Δv_c/dt = Σ f + m·g`, to 1e-9;
+    /// all forces lie in the friction cone.
+    #[test]
+    fn contact_forces_account_for_the_object_momentum() {
+        let (m, g) = (0.1, 9.81);
+        let cfg = SimConfig::default();
+        let spec = crate::sim::fixtures::three_finger_hand(0.045);
+        let cube = ObjectSpec::cuboid(
+            Vector3::repeat(0.02),
+            m,
+            Isometry3::translation(0.0, 0.0, 0.0255),
+        );
+        let mut sim = Sim::new(cfg.clone(), &spec, Isometry3::identity(), &cube).unwrap();
+        let tau = [0.02, 0.01, 0.005].repeat(3);
+        let v_com = |sim: &Sim| {
+            let x = sim.object_pose();
+            let t = sim.object_velocity();
+            t.translation + t.rotation.cross(&(x.rotation * cube.com_O.coords))
+        };
+        let mut checked = 0;
+        for k in 0..1500 {
+            let v0 = v_com(&sim);
+            sim.set_joint_torques(&tau).unwrap();
+            sim.step().unwrap();
+            if k % 50 != 49 {
+                continue;
+            }
+            let cs = sim.contacts();
+            let fingers = cs
+                .iter()
+                .filter(|c| spec.links[c.link].finger.is_some())
+                .count();
+            if fingers == 0 {
+                continue;
+            }
+            checked += 1;
+            for c in &cs {
+                assert!(
+                    c.tangential_force <= cfg.friction * c.normal_force * (1.0 + 1e-9) + 1e-12,
+                    "outside the cone: f_t {} f_n {}",
+                    c.tangential_force,
+                    c.normal_force
+                );
+            }
+            let f = sim.object_contact_wrench(&Point3::origin()).force;
+            let rate = (v_com(&sim) - v0) * m / cfg.dt;
+            let residual = rate - (f + cfg.gravity_W * m);
+            assert!(
+                residual.norm() < 1e-9 * m * g,
+                "step {k}: m·Δv/dt {rate} vs Σf + m·g {} (residual {:e} N)",
+                f + cfg.gravity_W * m,
+                residual.norm()
+            );
+        }
+        assert!(
+            checked > 10,
+            "fingers touched the cube at only {checked} checks"
+        );
+    }
 }

@@ -22,6 +22,15 @@
 //!   finger, §2.3.1), no contact recycling, soft normal with the compliance
 //!   `k = m_eff·(2πf)²` of [`config`] (measured in the tests).
 //!
+//! # Limitations (measured)
+//! - Joint limits are not speculative: a link hitting its limit at speed overshoots by up to
+//!   ≈15% of one step's travel before it is pushed back (`limits_are_respected`).
+//! - A pressed contact at rest shows a small solver pseudo-velocity in
+//!   [`Sim::joint_velocities`] (≈2e-7 rad/s with the default 4 Gauss–Seidel sweeps, 1e-3 rad/s
+//!   with Rapier's default of 1 — see [`SimConfig::pgs_iterations`]).
+//! - Contact compliance is only normal (`k = m_eff·ω²`); friction is a rigid sticking
+//!   constraint with no tangential compliance, torsional or rolling friction (hard finger).
+//!
 //! # Determinism
 //! Stepping is deterministic on one machine (identical runs give bit-identical states; tested).
 //! Cross-platform determinism would need Rapier's `enhanced-determinism` feature.

@@ -1183,4 +1183,45 @@ mod tests {
         assert_eq!(sim.joint_velocities(), vec![0.0, 0.0]);
         assert!(sim.contacts().is_empty());
     }
+
+    /// Moving the kinematic palm along a ramp carries the fingers, held by their position
+    /// servos (no gravity): every link ends at its pose relative to the palm to 1 µm.
+    #[test]
+    fn palm_motion_carries_the_fingers() {
+        let spec = three_finger_hand(0.05);
+        let mut sim = Sim::new(no_gravity(), &spec, Isometry3::identity(), &far_cube()).unwrap();
+        let q: Vec<f64> = (0..9).map(|j| 0.1 * (j % 3) as f64).collect();
+        sim.set_joint_positions(&q).unwrap();
+        sim.set_joint_position_targets(&q, 1.0, 0.01).unwrap();
+        let before = sim.link_poses();
+        let n = 200;
+        let end = Isometry3::new(
+            Vector3::new(1e-3, -2e-3, 5e-4),
+            Vector3::new(0.0, 0.0, 0.01),
+        );
+        for k in 1..=n {
+            let s = k as f64 / n as f64;
+            let X = Isometry3::new(end.translation.vector * s, end.rotation.scaled_axis() * s);
+            sim.set_palm_pose(&X).unwrap();
+            sim.step().unwrap();
+        }
+        for _ in 0..200 {
+            sim.step().unwrap();
+        }
+        let after = sim.link_poses();
+        let palm = after[0];
+        assert!(
+            (palm.to_homogeneous() - end.to_homogeneous()).amax() < 1e-12,
+            "palm {palm}"
+        );
+        for l in 1..after.len() {
+            let rel_before = before[l];
+            let rel_after = palm.inverse() * after[l];
+            let e = (rel_before.translation.vector - rel_after.translation.vector).norm();
+            assert!(e < 1e-6, "link {l} moved {e} m relative to the palm");
+        }
+        for (j, (a, b)) in sim.joint_positions().iter().zip(&q).enumerate() {
+            assert!((a - b).abs() < 1e-6, "joint {j}: {a} vs {b}");
+        }
+    }
 }
