@@ -6,7 +6,7 @@ use super::convert::{iso, mat, p, pose, to_na, v};
 use super::hull::eroded_vertices;
 use super::spec::{ArticulationSpec, ObjectSpec, Primitive, isometry_is_finite};
 use crate::screw::{Twist, Wrench};
-use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d_f64::dynamics::{FrictionModel, SpringCoefficients};
 use rapier3d_f64::math::{Pose, Rotation, Vector};
 use rapier3d_f64::prelude::{
@@ -421,7 +421,7 @@ impl Sim {
         self.joints
             .iter()
             .map(|jr| {
-                let joint = &self.world.impulse_joints.get(jr.handle);
+                let joint = self.world.impulse_joints.get(jr.handle);
                 let r1 = self.world.bodies[self.links[jr.parent].body].rotation();
                 let r2 = self.world.bodies[self.links[jr.child].body].rotation();
                 joint
@@ -684,8 +684,7 @@ impl Sim {
 
     pub(crate) fn object_world_inertia(&self) -> (f64, Point3<f64>, nalgebra::Matrix3<f64>) {
         let x = self.object_pose();
-        let r: UnitQuaternion<f64> = x.rotation;
-        let r = r.to_rotation_matrix();
+        let r = x.rotation.to_rotation_matrix();
         (
             self.object.mass,
             x * self.object.com_O,
@@ -715,7 +714,7 @@ mod tests {
     use super::*;
     use crate::sim::fixtures::{palm, three_finger_hand};
     use crate::sim::spec::{JointSpec, LinkSpec, ShapeSpec};
-    use nalgebra::{Matrix3, Translation3};
+    use nalgebra::{Matrix3, Translation3, UnitQuaternion};
 
     fn no_gravity() -> SimConfig {
         SimConfig {
@@ -837,10 +836,10 @@ mod tests {
             assert!((a - b).abs() < 1e-12, "joint {j}: read {a} vs set {b}");
         }
         let mut X_WL = vec![X_WH; spec.links.len()];
-        for js in &spec.joints {
-            X_WL[js.child] = X_WL[js.parent]
-                * js.X_PJ
-                * UnitQuaternion::from_axis_angle(&js.axis_J, q[js.child - 1]);
+        // The fixture lists every parent before its children.
+        for (j, js) in spec.joints.iter().enumerate() {
+            X_WL[js.child] =
+                X_WL[js.parent] * js.X_PJ * UnitQuaternion::from_axis_angle(&js.axis_J, q[j]);
         }
         for (l, (a, b)) in sim.link_poses().iter().zip(&X_WL).enumerate() {
             let e = (a.to_homogeneous() - b.to_homogeneous()).amax();
