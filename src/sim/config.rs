@@ -15,9 +15,17 @@
 //! with `r_b` the contact point from body b's centre of mass. The solver's coefficients are
 //! `erp/dt = ω/(hω + 2ζ)` and `cfm = 1/(hω(hω + 2ζ))` (h the substep); at a static equilibrium
 //! its fixed point gives a penetration `d = F·h·cfm/(m_eff·erp/dt) = F/(m_eff·ω²)`, independent
-//! of h and ζ. [`ContactSoftness::stiffness`] returns this `k`; it is measured in this module's
-//! tests. In series with a grasp's virtual springs it is negligible once `k ≫` the spring
+//! of h and ζ. [`ContactSoftness::stiffness`] returns this `k`,
+//! [`Sim::contact_normal_stiffness`](super::Sim::contact_normal_stiffness) evaluates it for a
+//! contact. In series with a grasp's virtual springs it is negligible once `k ≫` the spring
 //! stiffness (FIDELITY.md: ≤ 0.06% at 1000×).
+//!
+//! Measured (`contacts::tests::contact_stiffness_matches_prediction`): an 8 mm fingertip sphere
+//! at the end of a 10 g, 5 cm link (m_eff = m/4 = 2.5 g) pressed on a held cube with 0.2 and
+//! 1 N: ΔF/Δd = 1.5791e6 N/m at the default 4 kHz (predicted 1.5791e6, 6e-6 apart) — 1580× a
+//! 1000 N/m fingertip spring; 2.468e4 N/m at 500 Hz (predicted 2.467e4). Rapier's own contact
+//! distance for a ball on the rounded hull is ≈5 nm shallower than the geometric penetration
+//! at sub-µm depths (a constant offset, invisible in ΔF/Δd).
 
 #![allow(non_snake_case)]
 
@@ -37,7 +45,7 @@ pub struct ContactSoftness {
 impl ContactSoftness {
     /// Normal stiffness of a contact of effective mass `m_eff` (kg): `k = m_eff·(2πf)²`, N/m
     /// (module docs). Valid while the penetration-correction velocity `k·d·erp/dt/k` stays
-    /// below Rapier's `max_corrective_velocity` (0.3 m/s with the default length unit), i.e.
+    /// below Rapier's `max_corrective_velocity` (3 m/s with the default length unit), i.e.
     /// for any realistic grasp force.
     pub fn stiffness(&self, m_eff: f64) -> f64 {
         let omega = 2.0 * std::f64::consts::PI * self.natural_frequency;
@@ -80,6 +88,11 @@ pub struct SimConfig {
     /// Solver substeps per step (Rapier's `num_solver_iterations`, ≥ 1).
     pub substeps: usize,
     /// Gauss–Seidel sweeps per substep (Rapier's `num_internal_pgs_iterations`, ≥ 1).
+    ///
+    /// Default 4, not Rapier's 1: with one sweep the joint and contact constraints of a finger
+    /// pressing on a held object never converge — a pseudo-velocity of ~1e-3 rad/s persists
+    /// at rest and friction saturates at μ·f_n; two sweeps cut it 100×, four 4000×
+    /// (measured in `contacts::tests`).
     pub pgs_iterations: usize,
     /// Stabilization (unbiased relax) sweeps per substep (≥ 1: friction is only solved there).
     pub stabilization_iterations: usize,
@@ -89,7 +102,8 @@ pub struct SimConfig {
     /// colliders carry it with the `Max` combine rule), ≥ 0.
     pub friction: f64,
     /// Softness of contacts between two non-fixed bodies (fingertip–object, also when the object
-    /// is kinematic).
+    /// is kinematic). Default 4 kHz, ζ = 1: `k ≈ 1.6e6 N/m` for a 10 g fingertip link
+    /// (module docs).
     pub contact_softness: ContactSoftness,
     /// Softness of contacts with a fixed body (unused by the hand scene, whose palm is
     /// kinematic; kept equal to `contact_softness` by default).
@@ -101,8 +115,16 @@ pub struct SimConfig {
     /// Which hand links collide with the object.
     pub collide: CollisionFilter,
     /// Rapier's length unit, m: scales its internal tolerances (prediction distance
-    /// `0.02·length_unit`, maximal corrective velocity `3·length_unit` m/s). Hand scale: 0.1.
+    /// `0.02·length_unit`, maximal corrective velocity `3·length_unit` m/s).
+    ///
+    /// Default 1 (SI). Not smaller: Rapier also caps the *angular* joint-limit correction at
+    /// `3·length_unit` rad/s, and with 0.1 a fully curled finger pushed by its torques was
+    /// measured to sit 0.2 rad past a limit.
     pub length_unit: f64,
+    /// Distance below which Rapier creates speculative contacts, m (> 0). They carry no force
+    /// until touching and are dropped by [`Sim::contacts`](super::Sim::contacts); a smaller
+    /// value is cheaper. Fingertips closing at v need `prediction_distance > v·dt`.
+    pub prediction_distance: f64,
     /// A body faster than this (m/s) is reported as [`SimError::Diverged`].
     pub max_linear_speed: f64,
     /// A body spinning faster than this (rad/s) is reported as [`SimError::Diverged`].
@@ -112,13 +134,13 @@ pub struct SimConfig {
 impl Default for SimConfig {
     fn default() -> Self {
         let contact = ContactSoftness {
-            natural_frequency: 2000.0,
+            natural_frequency: 4000.0,
             damping_ratio: 1.0,
         };
         Self {
             dt: 1e-3,
             substeps: 4,
-            pgs_iterations: 1,
+            pgs_iterations: 4,
             stabilization_iterations: 1,
             gravity_W: Vector3::new(0.0, 0.0, -9.81),
             friction: 1.0,
@@ -129,7 +151,8 @@ impl Default for SimConfig {
                 palm: true,
                 finger_links: true,
             },
-            length_unit: 0.1,
+            length_unit: 1.0,
+            prediction_distance: 2e-3,
             max_linear_speed: 50.0,
             max_angular_speed: 1e4,
         }
@@ -181,10 +204,17 @@ impl SimConfig {
         if !(self.length_unit.is_finite() && self.length_unit > 0.0) {
             return err("length_unit", self.length_unit, "must be finite and > 0 m");
         }
-        if !(self.max_linear_speed > 0.0) {
+        if !(self.prediction_distance.is_finite() && self.prediction_distance > 0.0) {
+            return err(
+                "prediction_distance",
+                self.prediction_distance,
+                "must be finite and > 0 m",
+            );
+        }
+        if self.max_linear_speed.is_nan() || self.max_linear_speed <= 0.0 {
             return err("max_linear_speed", self.max_linear_speed, "must be > 0 m/s");
         }
-        if !(self.max_angular_speed > 0.0) {
+        if self.max_angular_speed.is_nan() || self.max_angular_speed <= 0.0 {
             return err(
                 "max_angular_speed",
                 self.max_angular_speed,
@@ -206,7 +236,8 @@ mod tests {
 
     #[test]
     fn invalid_fields_are_named() {
-        let cases: Vec<(Box<dyn Fn(&mut SimConfig)>, &str)> = vec![
+        type Mutation = Box<dyn Fn(&mut SimConfig)>;
+        let cases: Vec<(Mutation, &str)> = vec![
             (Box::new(|c| c.dt = 2e-3), "dt"),
             (Box::new(|c| c.dt = 0.0), "dt"),
             (Box::new(|c| c.substeps = 0), "substeps"),

@@ -138,7 +138,7 @@ pub(crate) fn check_inertia(inertia: &Matrix3<f64>) -> Result<(), (f64, &'static
     }
     let sym = (inertia + inertia.transpose()) * 0.5;
     let min_eig = sym.symmetric_eigenvalues().min();
-    if !(min_eig > 0.0) {
+    if min_eig.is_nan() || min_eig <= 0.0 {
         return Err((
             min_eig,
             "must be positive definite (smallest eigenvalue shown)",
@@ -486,7 +486,8 @@ mod tests {
 
     #[test]
     fn joint_errors_name_the_field() {
-        let cases: Vec<(Box<dyn Fn(&mut JointSpec)>, &str)> = vec![
+        type Mutation = Box<dyn Fn(&mut JointSpec)>;
+        let cases: Vec<(Mutation, &str)> = vec![
             (Box::new(|j| j.parent = 7), "parent"),
             (Box::new(|j| j.child = 9), "child"),
             (Box::new(|j| j.child = 0), "child"),

@@ -6,7 +6,7 @@ use super::convert::{iso, mat, p, pose, to_na, v};
 use super::hull::eroded_vertices;
 use super::spec::{ArticulationSpec, ObjectSpec, Primitive, isometry_is_finite};
 use crate::screw::{Twist, Wrench};
-use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d_f64::dynamics::{FrictionModel, SpringCoefficients};
 use rapier3d_f64::math::{Pose, Rotation, Vector};
 use rapier3d_f64::prelude::{
@@ -161,6 +161,7 @@ impl Sim {
         ip.warmstart_joints = true;
         ip.contact_recycling = false;
         ip.length_unit = cfg.length_unit;
+        ip.normalized_prediction_distance = cfg.prediction_distance / cfg.length_unit;
         ip.contact_softness = SpringCoefficients::new(
             cfg.contact_softness.natural_frequency,
             cfg.contact_softness.damping_ratio,
@@ -421,7 +422,7 @@ impl Sim {
         self.joints
             .iter()
             .map(|jr| {
-                let joint = &self.world.impulse_joints.get(jr.handle);
+                let joint = self.world.impulse_joints.get(jr.handle);
                 let r1 = self.world.bodies[self.links[jr.parent].body].rotation();
                 let r2 = self.world.bodies[self.links[jr.child].body].rotation();
                 joint
@@ -552,9 +553,9 @@ impl Sim {
                 Some("non-finite pose".to_string())
             } else {
                 let (lv, av) = (rb.linvel().length(), rb.angvel().length());
-                if !(lv <= self.cfg.max_linear_speed) {
+                if lv.is_nan() || lv > self.cfg.max_linear_speed {
                     Some(format!("speed {lv} m/s"))
-                } else if !(av <= self.cfg.max_angular_speed) {
+                } else if av.is_nan() || av > self.cfg.max_angular_speed {
                     Some(format!("angular speed {av} rad/s"))
                 } else {
                     None
@@ -684,8 +685,7 @@ impl Sim {
 
     pub(crate) fn object_world_inertia(&self) -> (f64, Point3<f64>, nalgebra::Matrix3<f64>) {
         let x = self.object_pose();
-        let r: UnitQuaternion<f64> = x.rotation;
-        let r = r.to_rotation_matrix();
+        let r = x.rotation.to_rotation_matrix();
         (
             self.object.mass,
             x * self.object.com_O,
@@ -715,7 +715,7 @@ mod tests {
     use super::*;
     use crate::sim::fixtures::{palm, three_finger_hand};
     use crate::sim::spec::{JointSpec, LinkSpec, ShapeSpec};
-    use nalgebra::{Matrix3, Translation3};
+    use nalgebra::{Matrix3, Translation3, UnitQuaternion};
 
     fn no_gravity() -> SimConfig {
         SimConfig {
@@ -837,10 +837,10 @@ mod tests {
             assert!((a - b).abs() < 1e-12, "joint {j}: read {a} vs set {b}");
         }
         let mut X_WL = vec![X_WH; spec.links.len()];
-        for js in &spec.joints {
-            X_WL[js.child] = X_WL[js.parent]
-                * js.X_PJ
-                * UnitQuaternion::from_axis_angle(&js.axis_J, q[js.child - 1]);
+        // The fixture lists every parent before its children.
+        for (j, js) in spec.joints.iter().enumerate() {
+            X_WL[js.child] =
+                X_WL[js.parent] * js.X_PJ * UnitQuaternion::from_axis_angle(&js.axis_J, q[j]);
         }
         for (l, (a, b)) in sim.link_poses().iter().zip(&X_WL).enumerate() {
             let e = (a.to_homogeneous() - b.to_homogeneous()).amax();
@@ -1182,5 +1182,46 @@ mod tests {
         }
         assert_eq!(sim.joint_velocities(), vec![0.0, 0.0]);
         assert!(sim.contacts().is_empty());
+    }
+
+    /// Moving the kinematic palm along a ramp carries the fingers, held by their position
+    /// servos (no gravity): every link ends at its pose relative to the palm to 1 µm.
+    #[test]
+    fn palm_motion_carries_the_fingers() {
+        let spec = three_finger_hand(0.05);
+        let mut sim = Sim::new(no_gravity(), &spec, Isometry3::identity(), &far_cube()).unwrap();
+        let q: Vec<f64> = (0..9).map(|j| 0.1 * (j % 3) as f64).collect();
+        sim.set_joint_positions(&q).unwrap();
+        sim.set_joint_position_targets(&q, 1.0, 0.01).unwrap();
+        let before = sim.link_poses();
+        let n = 200;
+        let end = Isometry3::new(
+            Vector3::new(1e-3, -2e-3, 5e-4),
+            Vector3::new(0.0, 0.0, 0.01),
+        );
+        for k in 1..=n {
+            let s = k as f64 / n as f64;
+            let X = Isometry3::new(end.translation.vector * s, end.rotation.scaled_axis() * s);
+            sim.set_palm_pose(&X).unwrap();
+            sim.step().unwrap();
+        }
+        for _ in 0..200 {
+            sim.step().unwrap();
+        }
+        let after = sim.link_poses();
+        let palm = after[0];
+        assert!(
+            (palm.to_homogeneous() - end.to_homogeneous()).amax() < 1e-12,
+            "palm {palm}"
+        );
+        for l in 1..after.len() {
+            let rel_before = before[l];
+            let rel_after = palm.inverse() * after[l];
+            let e = (rel_before.translation.vector - rel_after.translation.vector).norm();
+            assert!(e < 1e-6, "link {l} moved {e} m relative to the palm");
+        }
+        for (j, (a, b)) in sim.joint_positions().iter().zip(&q).enumerate() {
+            assert!((a - b).abs() < 1e-6, "joint {j}: {a} vs {b}");
+        }
     }
 }
