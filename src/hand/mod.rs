@@ -30,14 +30,18 @@
 
 pub mod kinematics;
 pub mod model;
+pub mod stiffness_map;
 pub mod tendons;
+pub mod tension;
 
 pub use kinematics::{FingerKinematics, IkSolution, LimitViolation, Reachability, SpatialJacobian};
 pub use model::{
     CollisionShape, Finger, GRASPBENCH_HAND_TENDONS, GRASPBENCH_HAND_URDF, HandModel, Joint, Link,
     Primitive,
 };
+pub use stiffness_map::{JointStiffness, TendonBound, tendon_bound};
 pub use tendons::{TendonRouting, TensionVerdict};
+pub use tension::{TensionDistributor, TensionOutcome};
 
 /// Errors of the hand module: bad model files, bad input, unreachable targets, singular
 /// postures and solver failures. Answers such as "this torque needs saturated tendons" are not
