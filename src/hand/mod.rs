@@ -28,12 +28,17 @@
 //!   τ = Rᵀ·t (see [`tendons`] for why these signs are consistent).
 #![allow(non_snake_case)]
 
+pub mod controller;
 pub mod kinematics;
 pub mod model;
 pub mod stiffness_map;
 pub mod tendons;
 pub mod tension;
 
+pub use controller::{
+    ControlMode, ControllerConfig, FingerCommand, FingerGrasp, FingerGraspPlan, FingerState,
+    HandCommand, HandController, HandState, plan_finger_grasp,
+};
 pub use kinematics::{FingerKinematics, IkSolution, LimitViolation, Reachability, SpatialJacobian};
 pub use model::{
     CollisionShape, Finger, GRASPBENCH_HAND_TENDONS, GRASPBENCH_HAND_URDF, HandModel, Joint, Link,
