@@ -767,3 +767,113 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+mod fk_reference {
+    //! FK reference for the yourdfpy cross-check (`tests/hand/check_urdf.py`): link poses and
+    //! tip centres at a few configurations, committed as `tests/hand/fk_reference.json`.
+    //! The Rust test checks its FK against the file (regenerate with `UPDATE_GOLDEN=1`);
+    //! the Python script checks yourdfpy's FK against the same file. A mismatch here means
+    //! the Rust kinematics or the URDF changed; regenerate only after reviewing the diff.
+    use super::super::HandModel;
+    use nalgebra::{Matrix4, Point3, Vector3};
+    use serde_json::{Value, json};
+
+    const PATH: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/hand/fk_reference.json");
+
+    fn configurations() -> Vec<[Vector3<f64>; 3]> {
+        vec![
+            [Vector3::zeros(); 3],
+            [
+                Vector3::new(0.3, 0.4, 0.7),
+                Vector3::new(-0.2, 0.9, 1.2),
+                Vector3::new(0.5, -0.6, 0.1),
+            ],
+            [
+                Vector3::new(-0.55, 1.5, 1.8),
+                Vector3::new(0.1, -0.9, 0.5),
+                Vector3::new(0.0, 0.3, -0.15),
+            ],
+        ]
+    }
+
+    fn reference() -> Value {
+        let h = HandModel::graspbench_hand().unwrap();
+        let configs: Vec<Value> = configurations()
+            .iter()
+            .map(|th| {
+                let mut joints = serde_json::Map::new();
+                let mut tips = serde_json::Map::new();
+                for f in &h.fingers {
+                    for k in 0..3 {
+                        joints.insert(f.joint_names[k].clone(), json!(th[f.index][k]));
+                    }
+                    let c = f.forward(&th[f.index]).tip_centre;
+                    tips.insert(format!("finger{}", f.index), json!([c.x, c.y, c.z]));
+                }
+                let poses = h.link_poses(th);
+                let mut links = serde_json::Map::new();
+                for (l, x) in h.links.iter().zip(&poses) {
+                    let m: Matrix4<f64> = x.to_homogeneous();
+                    let rows: Vec<Vec<f64>> =
+                        (0..4).map(|r| (0..4).map(|c| m[(r, c)]).collect()).collect();
+                    links.insert(l.name.clone(), json!(rows));
+                }
+                // tip sphere radius and centre in the distal frame, for the Python check
+                json!({"joints": joints, "tip_centres": tips, "link_poses": links})
+            })
+            .collect();
+        let tips: Vec<Value> = h
+            .fingers
+            .iter()
+            .map(|f| {
+                json!({"distal_link": h.links[f.links[2]].name, "radius": f.tip_radius,
+                       "p_D": [f.p_D_tip.x, f.p_D_tip.y, f.p_D_tip.z]})
+            })
+            .collect();
+        json!({"urdf": "assets/hand/graspbench_hand.urdf", "fingertips": tips,
+               "configurations": configs})
+    }
+
+    #[test]
+    fn fk_matches_committed_reference() {
+        let want = reference();
+        if std::env::var_os("UPDATE_GOLDEN").is_some() {
+            std::fs::write(PATH, serde_json::to_string_pretty(&want).unwrap() + "\n").unwrap();
+        }
+        let text = std::fs::read_to_string(PATH).expect("tests/hand/fk_reference.json");
+        let got: Value = serde_json::from_str(&text).unwrap();
+        // numbers compared to 1e-12 m (JSON round-trips f64 exactly; slack for platforms)
+        fn close(a: &Value, b: &Value, path: &str) {
+            match (a, b) {
+                (Value::Number(x), Value::Number(y)) => {
+                    let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+                    assert!((x - y).abs() < 1e-12, "{path}: {x} vs {y}");
+                }
+                (Value::Array(x), Value::Array(y)) => {
+                    assert_eq!(x.len(), y.len(), "{path}");
+                    for (i, (p, q)) in x.iter().zip(y).enumerate() {
+                        close(p, q, &format!("{path}[{i}]"));
+                    }
+                }
+                (Value::Object(x), Value::Object(y)) => {
+                    assert_eq!(x.len(), y.len(), "{path}");
+                    for (k, p) in x {
+                        close(p, &y[k], &format!("{path}.{k}"));
+                    }
+                }
+                _ => assert_eq!(a, b, "{path}"),
+            }
+        }
+        close(&want, &got, "fk_reference");
+        // the tip centre is the distal pose applied to p_D (internal consistency)
+        let h = HandModel::graspbench_hand().unwrap();
+        for th in configurations() {
+            let poses = h.link_poses(&th);
+            for f in &h.fingers {
+                let c = poses[f.links[2]] * Point3::from(f.p_D_tip);
+                assert!((c.coords - f.forward(&th[f.index]).tip_centre).norm() < 1e-15);
+            }
+        }
+    }
+}
