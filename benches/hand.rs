@@ -6,7 +6,7 @@ use std::hint::black_box;
 use criterion::{Criterion, criterion_group, criterion_main};
 use graspbench::hand::{
     ControllerConfig, FingerGrasp, HandController, HandModel, HandState, TensionDistributor,
-    plan_finger_grasp,
+    TensionMethod, plan_finger_grasp,
 };
 use nalgebra::{Matrix3, Vector3, Vector4};
 
@@ -48,14 +48,32 @@ fn bench(c: &mut Criterion) {
     c.bench_function("tension_qp_one_finger", |b| {
         b.iter(|| {
             black_box(
-                d.distribute(black_box(&Vector3::new(0.05, 0.2, 0.1)), &Vector4::repeat(10.0))
-                    .expect("qp"),
+                d.distribute(
+                    black_box(&Vector3::new(0.05, 0.2, 0.1)),
+                    &Vector4::repeat(10.0),
+                )
+                .expect("qp"),
+            )
+        })
+    });
+    let mut dq =
+        TensionDistributor::with_method(&hand.tendons, TensionMethod::Clarabel).expect("dist");
+    c.bench_function("tension_qp_one_finger_clarabel", |b| {
+        b.iter(|| {
+            black_box(
+                dq.distribute(
+                    black_box(&Vector3::new(0.05, 0.2, 0.1)),
+                    &Vector4::repeat(10.0),
+                )
+                .expect("qp"),
             )
         })
     });
     let f = &hand.fingers[0];
     let th = plans[0].contact.theta;
-    c.bench_function("finger_forward", |b| b.iter(|| black_box(f.forward(black_box(&th)))));
+    c.bench_function("finger_forward", |b| {
+        b.iter(|| black_box(f.forward(black_box(&th))))
+    });
     c.bench_function("joint_stiffness", |b| {
         b.iter(|| {
             black_box(f.joint_stiffness(
@@ -67,7 +85,9 @@ fn bench(c: &mut Criterion) {
         })
     });
     c.bench_function("ik_tangent", |b| {
-        b.iter(|| black_box(f.ik_tangent(black_box(&(c0 + 0.02 * Vector3::x())), &Vector3::x(), 0.0)))
+        b.iter(|| {
+            black_box(f.ik_tangent(black_box(&(c0 + 0.02 * Vector3::x())), &Vector3::x(), 0.0))
+        })
     });
 }
 

@@ -422,7 +422,10 @@ impl HandController {
         if time < self.last_time {
             return Err(HandError::InvalidInput {
                 field: "time",
-                reason: format!("{time} s is before the previous call at {} s", self.last_time),
+                reason: format!(
+                    "{time} s is before the previous call at {} s",
+                    self.last_time
+                ),
             });
         }
         self.last_time = time;
@@ -451,16 +454,19 @@ impl HandController {
             motor_positions: Vector4::zeros(),
             saturated: false,
         }; 3];
-        for i in 0..3 {
-            let s = &state.fingers[i];
+        // Validate everything before touching the controller's memory.
+        for s in &state.fingers {
             check_finite3("theta", &s.theta)?;
             check_finite3("theta_dot", &s.theta_dot)?;
+        }
+        for (i, cmd) in out.iter_mut().enumerate() {
+            let s = &state.fingers[i];
             self.last_theta[i] = s.theta;
             let tau = self.control_law(i, time, s);
             let outcome = self.distributors[i].distribute(&tau, &self.t_prev[i])?;
             let t = outcome.tensions();
             self.t_prev[i] = t;
-            out[i] = FingerCommand {
+            *cmd = FingerCommand {
                 torque_requested: tau,
                 torque: self.routing.torque(&t),
                 tensions: t,
@@ -532,7 +538,10 @@ mod tests {
             }
             ticks.push(cmd.tick);
         }
-        assert!(c.update(0.01, &st).is_err(), "time going backwards is an error");
+        assert!(
+            c.update(0.01, &st).is_err(),
+            "time going backwards is an error"
+        );
         let hand = HandModel::graspbench_hand().unwrap();
         for bad in [10.0, 2000.0, f64::NAN] {
             let cfg = ControllerConfig {
@@ -541,7 +550,10 @@ mod tests {
             };
             assert!(matches!(
                 HandController::new(&hand, cfg, &st),
-                Err(HandError::InvalidInput { field: "servo_rate_hz", .. })
+                Err(HandError::InvalidInput {
+                    field: "servo_rate_hz",
+                    ..
+                })
             ));
         }
     }
@@ -552,7 +564,11 @@ mod tests {
         let cmd = *c.update(0.0, &st).unwrap();
         for (i, fc) in cmd.fingers.iter().enumerate() {
             let g = hand.fingers[i].gravity_torque(&st.fingers[i].theta, &c.config().gravity);
-            assert!((fc.torque_requested - g).norm() < 1e-15, "{} vs {g}", fc.torque_requested);
+            assert!(
+                (fc.torque_requested - g).norm() < 1e-15,
+                "{} vs {g}",
+                fc.torque_requested
+            );
             assert!(!fc.saturated);
             assert!((fc.torque - g).norm() < 1e-7, "Rᵀt {} vs τ {g}", fc.torque);
             let r = c.routing();
@@ -599,17 +615,24 @@ mod tests {
         let at_end = *c.update(0.6, &st).unwrap();
         for (i, fc) in at_end.fingers.iter().enumerate() {
             let g = hand.fingers[i].gravity_torque(&st.fingers[i].theta, &c.config().gravity);
-            assert!((fc.torque_requested - g).norm() < 1e-12, "finger {i} at its approach point");
+            assert!(
+                (fc.torque_requested - g).norm() < 1e-12,
+                "finger {i} at its approach point"
+            );
         }
         // switch to stiffness control: first torque equals gravity compensation (continuous)
         for (i, p) in plans.iter().enumerate() {
-            c.grasp_at(i, &p.stiffness.K_theta, &p.theta_d, 0.6, 0.2).unwrap();
+            c.grasp_at(i, &p.stiffness.K_theta, &p.theta_d, 0.6, 0.2)
+                .unwrap();
         }
         let sw = *c.update(0.602, &st).unwrap();
         for (i, fc) in sw.fingers.iter().enumerate() {
             let g = hand.fingers[i].gravity_torque(&st.fingers[i].theta, &c.config().gravity);
             let jump = (fc.torque_requested - g).norm();
-            assert!(jump < 1e-3 * g.norm().max(1e-3), "finger {i}: torque jump {jump:.3e} at switch");
+            assert!(
+                jump < 1e-3 * g.norm().max(1e-3),
+                "finger {i}: torque jump {jump:.3e} at switch"
+            );
         }
         // at the contact posture after the ramp: τ = Jᵀf + τ_g (the planned contact force)
         for (i, p) in plans.iter().enumerate() {
@@ -622,7 +645,10 @@ mod tests {
             let J = fi.jacobian_point(&p.contact.theta, &p.contact.p_D_contact);
             let want = J.transpose() * (-1.0 * normals[i]) + g;
             let got = held.fingers[i].torque_requested;
-            assert!((got - want).norm() < 1e-9, "finger {i}: τ {got} vs Jᵀf + τ_g {want}");
+            assert!(
+                (got - want).norm() < 1e-9,
+                "finger {i}: τ {got} vs Jᵀf + τ_g {want}"
+            );
             // and the contact point is on the face
             let pc = fi.forward(&p.contact.theta).X_H_D() * Point3::from(p.contact.p_D_contact);
             assert!((pc.coords - (c0 + 0.02 * normals[i])).norm() < 1e-8);
@@ -632,7 +658,10 @@ mod tests {
             c.move_fingers_to(1, &Vector3::new(2.0, 0.0, 0.0), 1.0, 0.1),
             Err(HandError::JointLimit { finger: 1, .. })
         ));
-        assert!(c.grasp_at(3, &Matrix3::identity(), &Vector3::zeros(), 0.0, 0.0).is_err());
+        assert!(
+            c.grasp_at(3, &Matrix3::identity(), &Vector3::zeros(), 0.0, 0.0)
+                .is_err()
+        );
     }
 
     #[test]

@@ -144,7 +144,7 @@ impl Finger {
         let mut axes = [Vector3::zeros(); 3];
         let mut origins = [Vector3::zeros(); 3];
         for k in 0..3 {
-            X = X * self.origins[k];
+            X *= self.origins[k];
             X.rotation *= axis_rotation(&self.axes[k], theta[k]);
             X_H_L[k] = X;
             axes[k] = X.rotation * self.axes[k].into_inner();
@@ -805,8 +805,8 @@ mod fk_reference {
                 let mut joints = serde_json::Map::new();
                 let mut tips = serde_json::Map::new();
                 for f in &h.fingers {
-                    for k in 0..3 {
-                        joints.insert(f.joint_names[k].clone(), json!(th[f.index][k]));
+                    for (name, angle) in f.joint_names.iter().zip(th[f.index].iter()) {
+                        joints.insert(name.clone(), json!(angle));
                     }
                     let c = f.forward(&th[f.index]).tip_centre;
                     tips.insert(format!("finger{}", f.index), json!([c.x, c.y, c.z]));
@@ -815,8 +815,9 @@ mod fk_reference {
                 let mut links = serde_json::Map::new();
                 for (l, x) in h.links.iter().zip(&poses) {
                     let m: Matrix4<f64> = x.to_homogeneous();
-                    let rows: Vec<Vec<f64>> =
-                        (0..4).map(|r| (0..4).map(|c| m[(r, c)]).collect()).collect();
+                    let rows: Vec<Vec<f64>> = (0..4)
+                        .map(|r| (0..4).map(|c| m[(r, c)]).collect())
+                        .collect();
                     links.insert(l.name.clone(), json!(rows));
                 }
                 // tip sphere radius and centre in the distal frame, for the Python check

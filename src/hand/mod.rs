@@ -46,7 +46,7 @@ pub use model::{
 };
 pub use stiffness_map::{JointStiffness, TendonBound, tendon_bound};
 pub use tendons::{TendonRouting, TensionVerdict};
-pub use tension::{TensionDistributor, TensionOutcome};
+pub use tension::{TensionDistributor, TensionMethod, TensionOutcome};
 
 /// Errors of the hand module: bad model files, bad input, unreachable targets, singular
 /// postures and solver failures. Answers such as "this torque needs saturated tendons" are not

@@ -247,7 +247,7 @@ fn link_from_urdf(l: &urdf_rs::Link) -> Result<Link, HandError> {
                 }
             }
             urdf_rs::Geometry::Capsule { radius, length } => {
-                if !pos(*radius) || !(length.is_finite() && *length >= 0.0) {
+                if !(pos(*radius) && length.is_finite() && *length >= 0.0) {
                     return Err(bad(format!("capsule radius {radius}, length {length}")));
                 }
                 Primitive::Capsule {

@@ -74,7 +74,8 @@ fn inverse_checked(
 ) -> Result<Matrix3<f64>, HandError> {
     let sv = M.singular_values();
     let (lo, hi) = (sv.min(), sv.max());
-    if !(hi > 0.0) || lo < SINGULAR_TOL * hi {
+    // `hi.is_nan()` or hi == 0 also count as singular.
+    if hi.is_nan() || hi <= 0.0 || lo < SINGULAR_TOL * hi {
         return Err(HandError::Singular {
             finger,
             what,
@@ -184,18 +185,17 @@ pub fn tendon_bound(
     check_finite33("K_theta", K_theta)?;
     check_symmetric("K_passive", K_passive)?;
     let Ks = (K_theta + K_theta.transpose()) * 0.5;
-    let L = K_passive.cholesky().ok_or_else(|| HandError::InvalidInput {
-        field: "K_passive",
-        reason: "not positive definite".into(),
-    })?;
-    // λ(L⁻¹·K·L⁻ᵀ) are the generalized eigenvalues of (K, K_passive).
-    let Linv = L
-        .l()
-        .try_inverse()
+    let L = K_passive
+        .cholesky()
         .ok_or_else(|| HandError::InvalidInput {
             field: "K_passive",
-            reason: "Cholesky factor not invertible".into(),
+            reason: "not positive definite".into(),
         })?;
+    // λ(L⁻¹·K·L⁻ᵀ) are the generalized eigenvalues of (K, K_passive).
+    let Linv = L.l().try_inverse().ok_or_else(|| HandError::InvalidInput {
+        field: "K_passive",
+        reason: "Cholesky factor not invertible".into(),
+    })?;
     let M = Linv * Ks * Linv.transpose();
     let ratio = M.symmetric_eigen().eigenvalues.max();
     let min_margin = (K_passive - Ks).symmetric_eigen().eigenvalues.min();
@@ -214,7 +214,13 @@ mod tests {
 
     /// A loaded equilibrium: finger 0 on the +x face of a 4 cm cube at the nominal centre,
     /// pressing with 1.5 N plus 0.4 N of friction, contact material point on the tip sphere.
-    fn loaded() -> (Finger, Vector3<f64>, Vector3<f64>, Vector3<f64>, Matrix3<f64>) {
+    fn loaded() -> (
+        Finger,
+        Vector3<f64>,
+        Vector3<f64>,
+        Vector3<f64>,
+        Matrix3<f64>,
+    ) {
         let h = HandModel::graspbench_hand().unwrap();
         let fi = h.fingers[0].clone();
         let n = Vector3::x();
@@ -224,7 +230,9 @@ mod tests {
         let f = -1.5 * n + Vector3::new(0.0, 0.25, 0.4);
         // an anisotropic SPD fingertip stiffness (N/m), rotated off the axes
         let R = Rotation3::from_euler_angles(0.3, -0.2, 0.5);
-        let K_F = R.matrix() * Matrix3::from_diagonal(&Vector3::new(1000.0, 600.0, 800.0)) * R.matrix().transpose();
+        let K_F = R.matrix()
+            * Matrix3::from_diagonal(&Vector3::new(1000.0, 600.0, 800.0))
+            * R.matrix().transpose();
         (fi, sol.theta, sol.p_D_contact, f, K_F)
     }
 
@@ -251,7 +259,11 @@ mod tests {
                 th += fi.jacobian_point(&th, p_D).try_inverse().unwrap() * e;
             }
             let tau = K_theta * (th_d - th);
-            fi.jacobian_point(&th, p_D).transpose().try_inverse().unwrap() * tau
+            fi.jacobian_point(&th, p_D)
+                .transpose()
+                .try_inverse()
+                .unwrap()
+                * tau
         };
         Matrix3::from_columns(&[0, 1, 2].map(|i| {
             let mut d = Vector3::zeros();
@@ -270,7 +282,10 @@ mod tests {
         assert!((f0 - f).norm() < 1e-12, "equilibrium force {f0} vs {f}");
         let K = measured_stiffness(&fi, &th, &p_D, &js.K_theta, &th_d, 1e-6);
         let err = (K - K_F).norm() / K_F.norm();
-        assert!(err < 1e-6, "with the geometric term: measured {K} vs K_F {K_F}: rel {err:.3e}");
+        assert!(
+            err < 1e-6,
+            "with the geometric term: measured {K} vs K_F {K_F}: rel {err:.3e}"
+        );
 
         // Without it (thesis Eq. 3.14 alone) the stiffness is wrong, by the reported amount.
         let th_d0 = fi.set_point(&th, &p_D, &f, &js.K_jacobian).unwrap();
@@ -280,7 +295,10 @@ mod tests {
             "fingertip stiffness error: with geometric term {err:.2e}, without {err0:.3e} (predicted {:.3e})",
             js.uncorrected_error
         );
-        assert!(err0 > 1e-3, "the geometric term must matter here: {err0:.3e}");
+        assert!(
+            err0 > 1e-3,
+            "the geometric term must matter here: {err0:.3e}"
+        );
         assert!(
             (err0 - js.uncorrected_error).abs() < 1e-6,
             "reported uncorrected error {:.6e} vs measured {err0:.6e}",
@@ -300,7 +318,10 @@ mod tests {
         let th_d = fi.set_point(&th, &p_D, &f, &K_theta).unwrap();
         let K_meas = measured_stiffness(&fi, &th, &p_D, &K_theta, &th_d, 1e-6);
         let err = (K_meas - K_pred).norm() / K_pred.norm();
-        assert!(err < 1e-6, "predicted {K_pred} vs measured {K_meas}: {err:.3e}");
+        assert!(
+            err < 1e-6,
+            "predicted {K_pred} vs measured {K_meas}: {err:.3e}"
+        );
     }
 
     #[test]
@@ -309,11 +330,21 @@ mod tests {
         let fi = &h.fingers[2];
         // straight finger: the two flexion columns are parallel at the tip → singular J
         let e = fi
-            .joint_stiffness(&Vector3::zeros(), &fi.p_D_tip, &Vector3::zeros(), &Matrix3::identity())
+            .joint_stiffness(
+                &Vector3::zeros(),
+                &fi.p_D_tip,
+                &Vector3::zeros(),
+                &Matrix3::identity(),
+            )
             .unwrap_err();
         assert!(matches!(e, HandError::Singular { finger: 2, .. }), "{e}");
         assert!(matches!(
-            fi.cartesian_stiffness(&Vector3::zeros(), &fi.p_D_tip, &Vector3::zeros(), &Matrix3::identity()),
+            fi.cartesian_stiffness(
+                &Vector3::zeros(),
+                &fi.p_D_tip,
+                &Vector3::zeros(),
+                &Matrix3::identity()
+            ),
             Err(HandError::Singular { .. })
         ));
         let th = Vector3::new(0.1, 0.4, 0.9);
@@ -335,7 +366,10 @@ mod tests {
         let half = tendon_bound(&(Kp * 0.5), &Kp).unwrap();
         assert!(half.within && (half.ratio - 0.5).abs() < 1e-12, "{half:?}");
         let over = tendon_bound(&(Kp * 1.5), &Kp).unwrap();
-        assert!(!over.within && (over.ratio - 1.5).abs() < 1e-12 && over.min_margin < 0.0, "{over:?}");
+        assert!(
+            !over.within && (over.ratio - 1.5).abs() < 1e-12 && over.min_margin < 0.0,
+            "{over:?}"
+        );
         // a 1 kN/m fingertip at the 4 cm cube posture: within the tendons
         let (fi, th, p_D, f, _) = loaded();
         let js = fi

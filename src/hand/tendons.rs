@@ -211,8 +211,8 @@ impl TendonRouting {
     /// (`taut[i]`), N·m/rad.
     pub fn passive_stiffness(&self, taut: &[bool; 4]) -> Matrix3<f64> {
         let mut K = Matrix3::zeros();
-        for i in 0..4 {
-            if taut[i] {
+        for (i, &taut_i) in taut.iter().enumerate() {
+            if taut_i {
                 let r = self.R.row(i).transpose();
                 K += self.k_t[i] * r * r.transpose();
             }
