@@ -52,15 +52,18 @@ pub struct ControllerConfig {
 }
 
 impl Default for ControllerConfig {
-    /// 1 kHz, g = −9.81 m/s² along H's z (palm up), gains sized for the graspbench fingers
-    /// (≈ 2e-4 kg·m² about the base): K_p ≈ 3 N·m/rad, damping near critical.
+    /// 1 kHz, g = −9.81 m/s² along H's z (palm up), gains sized for the graspbench fingers.
+    /// The joint-space mass matrix has eigenvalues down to ≈ 7e-6 kg·m² (the distal link), so
+    /// sampled damping must keep `λ_max(M⁻¹·D)·T` well below 2 and stiffness
+    /// `ω_max·T = √λ_max(M⁻¹·K)·T` well below 1 (check with [`HandController::servo_margins`]):
+    /// at 1 kHz these defaults give ≈ 0.3–0.5 and ≈ 0.2.
     fn default() -> Self {
         Self {
             servo_rate_hz: 1000.0,
             gravity: Vector3::new(0.0, 0.0, -9.81),
-            damping: Matrix3::from_diagonal(&Vector3::new(0.02, 0.02, 0.01)),
-            position_kp: Matrix3::from_diagonal(&Vector3::new(3.0, 3.0, 1.5)),
-            position_kd: Matrix3::from_diagonal(&Vector3::new(0.04, 0.04, 0.02)),
+            damping: Matrix3::from_diagonal(&Vector3::new(0.01, 0.008, 0.002)),
+            position_kp: Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, 0.3)),
+            position_kd: Matrix3::from_diagonal(&Vector3::new(0.01, 0.008, 0.002)),
         }
     }
 }
@@ -383,6 +386,27 @@ impl HandController {
         Ok(())
     }
 
+    /// Sampled-loop margins of finger `i` at posture θ under its current mode:
+    /// `(ω_max·T, λ_max(M⁻¹·D)·T)` with T the servo period, ω_max = √λ_max(M⁻¹·K) for the
+    /// mode's stiffness (K_θ or K_p) and D its damping (D or K_d). A zero-order-held loop
+    /// needs both well below 2 (thesis §3.4.2: high stiffness needs fast servo rates).
+    ///
+    /// # Errors
+    /// Bad finger index or non-finite θ.
+    pub fn servo_margins(&self, i: usize, theta: &Vector3<f64>) -> Result<(f64, f64), HandError> {
+        let f = self.fingers.get(i).ok_or_else(|| bad_finger(i))?;
+        check_finite3("theta", theta)?;
+        let (K, D) = match &self.modes[i] {
+            ControlMode::Position { .. } => (self.config.position_kp, self.config.position_kd),
+            ControlMode::Stiffness { K_theta, .. } => (*K_theta, self.config.damping),
+        };
+        let T = 1.0 / self.config.servo_rate_hz;
+        let w = f.max_natural_frequency(theta, &K)?;
+        // λ_max(M⁻¹D) = ω_max² for "stiffness" D.
+        let d = f.max_natural_frequency(theta, &D)?.powi(2);
+        Ok((w * T, d * T))
+    }
+
     /// The control law of finger `i` at time `time` for measured state `s` (pure: no
     /// tick logic, no tension distribution). N·m.
     pub fn control_law(&self, i: usize, time: f64, s: &FingerState) -> Vector3<f64> {
@@ -661,6 +685,185 @@ mod tests {
         assert!(
             c.grasp_at(3, &Matrix3::identity(), &Vector3::zeros(), 0.0, 0.0)
                 .is_err()
+        );
+    }
+
+    /// Rigid-body dynamics of a free finger (palm fixed): M θ̈ + h(θ, θ̇) = τ − τ_g(θ), with
+    /// the Coriolis/centrifugal term from Christoffel symbols of M (∂M/∂θ by central
+    /// differences). Semi-implicit Euler at `dt`. Test-only stand-in for the simulator.
+    fn accel(
+        f: &Finger,
+        th: &Vector3<f64>,
+        thd: &Vector3<f64>,
+        tau: &Vector3<f64>,
+        g: &Vector3<f64>,
+    ) -> Vector3<f64> {
+        let eps = 1e-6;
+        let dM: Vec<Matrix3<f64>> = (0..3)
+            .map(|k| {
+                let mut p = *th;
+                let mut m = *th;
+                p[k] += eps;
+                m[k] -= eps;
+                (f.mass_matrix(&p) - f.mass_matrix(&m)) / (2.0 * eps)
+            })
+            .collect();
+        let h = Vector3::from_fn(|i, _| {
+            let mut s = 0.0;
+            for j in 0..3 {
+                for k in 0..3 {
+                    s += (dM[k][(i, j)] - 0.5 * dM[i][(j, k)]) * thd[j] * thd[k];
+                }
+            }
+            s
+        });
+        f.mass_matrix(th)
+            .cholesky()
+            .unwrap()
+            .solve(&(tau - f.gravity_torque(th, g) - h))
+    }
+
+    /// Run the hand under the controller for `duration` s of physics at `dt`; returns the final
+    /// state and the largest |θ − target| of finger 0 over the last 20% of the run.
+    fn simulate(
+        c: &mut HandController,
+        hand: &HandModel,
+        st: &mut HandState,
+        t0: f64,
+        duration: f64,
+        dt: f64,
+        target: &Vector3<f64>,
+    ) -> f64 {
+        let steps = (duration / dt).round() as usize;
+        let g = c.config().gravity;
+        let mut worst_tail: f64 = 0.0;
+        for n in 0..steps {
+            let t = t0 + n as f64 * dt;
+            let cmd = *c.update(t, st).unwrap();
+            for i in 0..3 {
+                let s = &mut st.fingers[i];
+                let a = accel(
+                    &hand.fingers[i],
+                    &s.theta,
+                    &s.theta_dot,
+                    &cmd.fingers[i].torque,
+                    &g,
+                );
+                s.theta_dot += a * dt;
+                s.theta += s.theta_dot * dt;
+            }
+            let e = (st.fingers[0].theta - target).amax();
+            // diverged: non-finite or a full turn away (the test integrator has no limits)
+            if !e.is_finite() || e > std::f64::consts::PI {
+                return f64::INFINITY;
+            }
+            if n >= steps * 4 / 5 {
+                worst_tail = worst_tail.max(e);
+            }
+        }
+        worst_tail
+    }
+
+    #[test]
+    fn closed_loop_position_mode_reaches_the_approach_point() {
+        let (hand, mut c, mut st) = setup(1000.0);
+        let n = Vector3::x();
+        let p = hand.nominal_grasp_centre + 0.02 * n;
+        let goal = hand.fingers[0].ik_tangent(&p, &n, 0.01).unwrap().theta;
+        c.move_fingers_to(0, &goal, 0.0, 0.3).unwrap();
+        let hold = st.fingers[1].theta;
+        let e = simulate(&mut c, &hand, &mut st, 0.0, 0.8, 1e-4, &goal);
+        assert!(e < 1e-4, "tracking error over the last 0.16 s: {e:.3e} rad");
+        let drift = (st.fingers[1].theta - hold).amax();
+        assert!(
+            drift < 1e-4,
+            "held finger drifted by {drift:.3e} rad: {} vs {hold}",
+            st.fingers[1].theta
+        );
+        let tip = hand.fingers[0].forward(&st.fingers[0].theta).tip_centre;
+        assert!(
+            (tip - (p + 0.018 * n)).norm() < 1e-5,
+            "tip {tip} vs approach point"
+        );
+        let (w, d) = c.servo_margins(1, &hold).unwrap();
+        assert!(
+            w < 0.5 && d < 1.0,
+            "default gains at 1 kHz: ω·T {w:.3}, λ(M⁻¹D)·T {d:.3}"
+        );
+    }
+
+    /// Regression: the first default position gains (K_d = 0.04/0.04/0.02 N·m·s/rad) made a
+    /// *held* finger drift by 0.08 rad at 1 kHz — sampled damping on the 7e-6 kg·m² distal
+    /// mode had λ(M⁻¹K_d)·T ≈ 3 > 2. `servo_margins` must flag such gains.
+    #[test]
+    fn servo_margins_flag_unstable_sampled_damping() {
+        let hand = HandModel::graspbench_hand().unwrap();
+        let mut st = HandState::default();
+        for f in &mut st.fingers {
+            f.theta = Vector3::new(0.0, 0.2, 0.4);
+        }
+        let cfg = ControllerConfig {
+            position_kp: Matrix3::from_diagonal(&Vector3::new(3.0, 3.0, 1.5)),
+            position_kd: Matrix3::from_diagonal(&Vector3::new(0.04, 0.04, 0.02)),
+            ..Default::default()
+        };
+        let mut c = HandController::new(&hand, cfg, &st).unwrap();
+        let (_, d) = c.servo_margins(1, &st.fingers[1].theta).unwrap();
+        assert!(d > 2.0, "λ(M⁻¹K_d)·T = {d:.3} should exceed 2");
+        let hold = st.fingers[1].theta;
+        let _ = simulate(&mut c, &hand, &mut st, 0.0, 0.3, 1e-4, &hold);
+        let drift = (st.fingers[1].theta - hold).amax();
+        assert!(
+            drift > 1e-3,
+            "expected the sampled loop to misbehave, drift {drift:.3e}"
+        );
+    }
+
+    /// Thesis §3.4.2: "High stiffness requires faster servo rates". The joint stiffness of a
+    /// 1 kN/m fingertip, sampled at 50 Hz, is unstable (ω_max·T ≫ 2); at 1 kHz it settles.
+    #[test]
+    fn stiffness_mode_needs_a_fast_servo_rate() {
+        let hand = HandModel::graspbench_hand().unwrap();
+        let n = Vector3::x();
+        let g = FingerGrasp {
+            p: hand.nominal_grasp_centre + 0.02 * n,
+            n,
+            f: Vector3::zeros(),
+            K_F: Matrix3::identity() * 1000.0,
+        };
+        let plan = plan_finger_grasp(&hand.fingers[0], &hand.tendons, &g, 0.01).unwrap();
+        let K = plan.stiffness.K_theta;
+        let w = hand.fingers[0]
+            .max_natural_frequency(&plan.contact.theta, &K)
+            .unwrap();
+        let mut results = Vec::new();
+        for rate in [50.0, 1000.0] {
+            let mut st = HandState::default();
+            for (i, f) in st.fingers.iter_mut().enumerate() {
+                f.theta = if i == 0 {
+                    plan.contact.theta
+                } else {
+                    Vector3::new(0.0, 0.2, 0.4)
+                };
+            }
+            let cfg = ControllerConfig {
+                servo_rate_hz: rate,
+                ..Default::default()
+            };
+            let mut c = HandController::new(&hand, cfg, &st).unwrap();
+            c.grasp_at(0, &K, &plan.contact.theta, 0.0, 0.0).unwrap();
+            st.fingers[0].theta += Vector3::new(0.01, -0.01, 0.02); // disturbance
+            let e = simulate(&mut c, &hand, &mut st, 0.0, 0.5, 1e-4, &plan.contact.theta);
+            results.push((rate, w / rate, e));
+        }
+        let msg = format!("ω_max {w:.1} rad/s; (rate Hz, ω_max·T, tail error rad): {results:?}");
+        assert!(
+            results[0].1 > 2.0 && results[0].2 > 0.01,
+            "50 Hz must not settle: {msg}"
+        );
+        assert!(
+            results[1].1 < 0.5 && results[1].2 < 1e-4,
+            "1 kHz must settle: {msg}"
         );
     }
 

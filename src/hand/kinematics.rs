@@ -434,9 +434,9 @@ impl Finger {
     /// use nalgebra::Vector3;
     /// let hand = graspbench::hand::HandModel::graspbench_hand().unwrap();
     /// // finger 0 on the +x face of a 4 cm cube centred 9 cm above the palm
-    /// let p = Vector3::new(0.02, 0.0, 0.09);
+    /// let p: Vector3<f64> = Vector3::new(0.02, 0.0, 0.09);
     /// let sol = hand.finger(0).unwrap().ik_tangent(&p, &Vector3::x(), 0.0).unwrap();
-    /// assert!((sol.tip_centre - (p + 0.008 * Vector3::x())).norm() < 1e-8);
+    /// assert!((sol.tip_centre - (p + Vector3::x() * 0.008)).norm() < 1e-8);
     /// ```
     ///
     /// # Errors
@@ -498,6 +498,55 @@ impl Finger {
                 0.0
             }
         })
+    }
+
+    /// Joint-space mass matrix (3×3, kg·m²) of the finger at θ (palm fixed):
+    /// `M = Σ_k m_k·J_ckᵀ·J_ck + J_ωkᵀ·(R_k·I_k·R_kᵀ)·J_ωk`, J_ωk having columns a_m for m ≤ k.
+    pub fn mass_matrix(&self, theta: &Vector3<f64>) -> Matrix3<f64> {
+        let k = self.forward(theta);
+        let mut M = Matrix3::zeros();
+        for l in 0..3 {
+            let Jc = self.jacobian_com(&k, l);
+            let Jw = Matrix3::from_fn(|r, m| if m <= l { k.axes[m][r] } else { 0.0 });
+            let R = k.X_H_L[l].rotation.to_rotation_matrix();
+            let I_H = R.matrix() * self.inertias[l] * R.matrix().transpose();
+            M += Jc.transpose() * Jc * self.masses[l] + Jw.transpose() * I_H * Jw;
+        }
+        M
+    }
+
+    /// Highest natural frequency (rad/s) of the finger under joint stiffness `K` (N·m/rad) at
+    /// θ: `ω_max = √λ_max(M⁻¹·K)` (generalized eigenvalue via the Cholesky factor of M).
+    /// Explicitly integrated or sampled springs need `ω_max·Δt` well below 2 (see
+    /// /work/shared/notes/RAPIER.md); thesis §3.4.2: high stiffness needs fast servo rates.
+    ///
+    /// # Errors
+    /// [`HandError::InvalidInput`] for a non-finite K; [`HandError::Singular`] if M is not
+    /// positive definite (impossible for a validated model).
+    pub fn max_natural_frequency(
+        &self,
+        theta: &Vector3<f64>,
+        K: &Matrix3<f64>,
+    ) -> Result<f64, HandError> {
+        super::check_finite33("K", K)?;
+        let M = self.mass_matrix(theta);
+        let sigma_min = M.symmetric_eigen().eigenvalues.min();
+        let L = M.cholesky().ok_or(HandError::Singular {
+            finger: self.index,
+            what: "mass matrix",
+            sigma_min,
+        })?;
+        let Linv = L.l().try_inverse().ok_or(HandError::Singular {
+            finger: self.index,
+            what: "mass matrix",
+            sigma_min,
+        })?;
+        let Ks = (K + K.transpose()) * 0.5;
+        let lam = (Linv * Ks * Linv.transpose())
+            .symmetric_eigen()
+            .eigenvalues
+            .max();
+        Ok(lam.max(0.0).sqrt())
     }
 
     /// Gravity-compensation torque (N·m): the joint torque that holds the finger's links
@@ -610,6 +659,34 @@ mod tests {
                 let dV = (V(&tp) - V(&tm)) / 2e-6;
                 prop_assert!((dV - tau[k]).abs() < 1e-9, "joint {k}: ∂V {dV} vs τ_g {}", tau[k]);
             }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(32))]
+
+        /// ½θ̇ᵀMθ̇ equals the kinetic energy Σ ½m|v_c|² + ½ωᵀIω computed from FK by finite
+        /// differences along θ̇.
+        #[test]
+        fn mass_matrix_matches_kinetic_energy((f, th) in in_limits(), a in -1.0..1.0f64, b in -1.0..1.0f64, c in -1.0..1.0f64) {
+            let h = hand();
+            let fi = &h.fingers[f];
+            let qd = Vector3::new(a, b, c);
+            let eps = 1e-6;
+            let (kp, km, k0) = (fi.forward(&(th + qd * eps)), fi.forward(&(th - qd * eps)), fi.forward(&th));
+            let mut T = 0.0;
+            for l in 0..3 {
+                let com = |k: &FingerKinematics| (k.X_H_L[l] * Point3::from(fi.coms[l])).coords;
+                let v = (com(&kp) - com(&km)) / (2.0 * eps);
+                let w = (kp.X_H_L[l].rotation * km.X_H_L[l].rotation.inverse()).scaled_axis() / (2.0 * eps);
+                let R = k0.X_H_L[l].rotation.to_rotation_matrix();
+                let I_H = R.matrix() * fi.inertias[l] * R.matrix().transpose();
+                T += 0.5 * fi.masses[l] * v.norm_squared() + 0.5 * w.dot(&(I_H * w));
+            }
+            let M = fi.mass_matrix(&th);
+            let Tm = 0.5 * qd.dot(&(M * qd));
+            prop_assert!((T - Tm).abs() <= 1e-8 * T.max(1e-12), "KE {T:.6e} vs ½θ̇ᵀMθ̇ {Tm:.6e}");
+            prop_assert!(M.symmetric_eigen().eigenvalues.min() > 0.0);
         }
     }
 

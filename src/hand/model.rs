@@ -139,6 +139,8 @@ pub struct Finger {
     pub masses: [f64; 3],
     /// Link centres of mass in their link frames, m.
     pub coms: [Vector3<f64>; 3],
+    /// Link inertia tensors about their centres of mass, in their link frames, kg·m².
+    pub inertias: [Matrix3<f64>; 3],
     /// Fingertip sphere radius, m.
     pub tip_radius: f64,
     /// Fingertip sphere centre in the distal link frame D, m.
@@ -479,6 +481,7 @@ impl HandModel {
                 upper: Vector3::from(chain.map(|j| joints[j].upper)),
                 masses: chain.map(|j| links[joints[j].child_link].mass),
                 coms: chain.map(|j| links[joints[j].child_link].com),
+                inertias: chain.map(|j| links[joints[j].child_link].inertia),
                 tip_radius: radius,
                 p_D_tip: tip.pose.translation.vector,
             };
