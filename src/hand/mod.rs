@@ -41,8 +41,8 @@ pub use controller::{
 };
 pub use kinematics::{FingerKinematics, IkSolution, LimitViolation, Reachability, SpatialJacobian};
 pub use model::{
-    CollisionShape, Finger, GRASPBENCH_HAND_TENDONS, GRASPBENCH_HAND_URDF, HandModel, Joint, Link,
-    Primitive,
+    CollisionShape, Finger, GRASPBENCH_HAND_TENDONS, GRASPBENCH_HAND_URDF,
+    GRASPBENCH_NOMINAL_GRASP_CENTRE_H, HandModel, Joint, Link, Primitive,
 };
 pub use stiffness_map::{JointStiffness, TendonBound, tendon_bound};
 pub use tendons::{TendonRouting, TensionVerdict};

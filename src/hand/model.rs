@@ -26,7 +26,8 @@ pub const GRASPBENCH_HAND_TENDONS: &str =
     include_str!("../../assets/hand/graspbench_hand.tendons.ron");
 
 /// Nominal grasp centre of the graspbench hand in H (m): objects 3–8 cm in size centred here
-/// can be grasped on three sides (checked by the kinematics tests).
+/// can be grasped on three sides (checked by the kinematics tests). It follows the rule of
+/// [`HandModel::nominal_grasp_centre`] (straight-tip height − 2 cm on the palm axis).
 pub const GRASPBENCH_NOMINAL_GRASP_CENTRE_H: [f64; 3] = [0.0, 0.0, 0.09];
 
 /// A collision primitive, in its own frame (cylinders and capsules along their local z axis,
@@ -160,7 +161,9 @@ pub struct HandModel {
     pub fingers: Vec<Finger>,
     /// Tendon routing, shared by the (identical) fingers.
     pub tendons: TendonRouting,
-    /// Nominal grasp centre in H, m (where objects are expected; documentation and defaults).
+    /// Nominal grasp centre in H, m: on the palm axis, 2 cm below the mean height of the
+    /// straight (θ = 0) fingertip centres — where objects are expected (0.09 m up for the
+    /// graspbench hand, [`GRASPBENCH_NOMINAL_GRASP_CENTRE_H`]).
     pub nominal_grasp_centre: Vector3<f64>,
 }
 
@@ -307,9 +310,7 @@ impl HandModel {
     /// # Errors
     /// Only if the embedded assets are broken (a test guards against that).
     pub fn graspbench_hand() -> Result<Self, HandError> {
-        let mut hand = Self::from_strings(GRASPBENCH_HAND_URDF, GRASPBENCH_HAND_TENDONS)?;
-        hand.nominal_grasp_centre = Vector3::from(GRASPBENCH_NOMINAL_GRASP_CENTRE_H);
-        Ok(hand)
+        Self::from_strings(GRASPBENCH_HAND_URDF, GRASPBENCH_HAND_TENDONS)
     }
 
     /// Build a hand from URDF text and tendon-routing RON text.
@@ -500,14 +501,13 @@ impl HandModel {
             joints,
             fingers,
             tendons,
-            nominal_grasp_centre: Vector3::from(GRASPBENCH_NOMINAL_GRASP_CENTRE_H),
+            nominal_grasp_centre: Vector3::zeros(),
         };
         hand.nominal_grasp_centre = hand.estimate_grasp_centre();
         Ok(hand)
     }
 
-    /// A default grasp centre for a loaded hand: on the palm axis at 90% of the height of the
-    /// straight fingertips (the graspbench hand overrides this with its documented constant).
+    /// The rule of [`HandModel::nominal_grasp_centre`].
     fn estimate_grasp_centre(&self) -> Vector3<f64> {
         let h = self
             .fingers
@@ -515,7 +515,7 @@ impl HandModel {
             .map(|f| f.forward(&Vector3::zeros()).tip_centre.z)
             .sum::<f64>()
             / 3.0;
-        Vector3::new(0.0, 0.0, 0.9 * h)
+        Vector3::new(0.0, 0.0, h - 0.02)
     }
 
     /// Finger `i` (0, 1, 2).
@@ -692,6 +692,27 @@ mod tests {
     #[test]
     fn graspbench_hand_loads_with_documented_structure() {
         let h = hand();
+        assert_relative_eq!(
+            h.nominal_grasp_centre,
+            Vector3::from(GRASPBENCH_NOMINAL_GRASP_CENTRE_H),
+            epsilon = 1e-12
+        );
+        let from_files = HandModel::load(
+            concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/assets/hand/graspbench_hand.urdf"
+            ),
+            concat!(
+                env!("CARGO_MANIFEST_DIR"),
+                "/assets/hand/graspbench_hand.tendons.ron"
+            ),
+        )
+        .expect("loads from files");
+        assert_eq!(from_files, h);
+        assert!(matches!(
+            HandModel::load("/nonexistent.urdf", "/nonexistent.ron"),
+            Err(HandError::Io { .. })
+        ));
         assert_eq!(h.links[0].name, "palm");
         assert_eq!(h.fingers.len(), 3);
         for (i, f) in h.fingers.iter().enumerate() {
@@ -720,8 +741,11 @@ mod tests {
         let h = hand();
         let text = urdf_rs::write_to_string(&h.to_urdf_robot()).expect("serialises");
         let h2 = HandModel::from_strings(&text, GRASPBENCH_HAND_TENDONS).expect("reloads");
-        let mut h2 = h2;
-        h2.nominal_grasp_centre = h.nominal_grasp_centre;
+        assert_relative_eq!(
+            h.nominal_grasp_centre,
+            h2.nominal_grasp_centre,
+            epsilon = 1e-15
+        );
         // Poses go through rpy; compare with a tolerance, then everything else exactly.
         assert_eq!(h.links.len(), h2.links.len());
         for (a, b) in h.joints.iter().zip(&h2.joints) {
@@ -756,7 +780,12 @@ mod tests {
                 epsilon = 1e-14
             );
         }
-        // And a second round trip is bit-exact.
+        // The file as parsed by urdf-rs, written back by urdf-rs, reloads to the same model.
+        let raw = urdf_rs::read_from_string(GRASPBENCH_HAND_URDF).expect("parses");
+        let raw_text = urdf_rs::write_to_string(&raw).expect("serialises");
+        let h4 = HandModel::from_strings(&raw_text, GRASPBENCH_HAND_TENDONS).expect("reloads");
+        assert_eq!(h, h4, "urdf-rs write_to_string → reload changed the model");
+        // And a second round trip of our own writer is bit-exact.
         let text2 = urdf_rs::write_to_string(&h2.to_urdf_robot()).expect("serialises");
         let h3 = HandModel::from_strings(&text2, GRASPBENCH_HAND_TENDONS).expect("reloads");
         assert_eq!(h2.joints, h3.joints);
