@@ -28,16 +28,25 @@
 //!   τ = Rᵀ·t (see [`tendons`] for why these signs are consistent).
 #![allow(non_snake_case)]
 
+pub mod controller;
 pub mod kinematics;
 pub mod model;
+pub mod stiffness_map;
 pub mod tendons;
+pub mod tension;
 
+pub use controller::{
+    ControlMode, ControllerConfig, FingerCommand, FingerGrasp, FingerGraspPlan, FingerState,
+    HandCommand, HandController, HandState, plan_finger_grasp,
+};
 pub use kinematics::{FingerKinematics, IkSolution, LimitViolation, Reachability, SpatialJacobian};
 pub use model::{
-    CollisionShape, Finger, GRASPBENCH_HAND_TENDONS, GRASPBENCH_HAND_URDF, HandModel, Joint, Link,
-    Primitive,
+    CollisionShape, Finger, GRASPBENCH_HAND_TENDONS, GRASPBENCH_HAND_URDF,
+    GRASPBENCH_NOMINAL_GRASP_CENTRE_H, HandModel, Joint, Link, Primitive,
 };
+pub use stiffness_map::{JointStiffness, TendonBound, tendon_bound};
 pub use tendons::{TendonRouting, TensionVerdict};
+pub use tension::{TensionDistributor, TensionMethod, TensionOutcome};
 
 /// Errors of the hand module: bad model files, bad input, unreachable targets, singular
 /// postures and solver failures. Answers such as "this torque needs saturated tendons" are not
