@@ -37,14 +37,24 @@
 //! assert!(e.values[0] > 0.0, "three hard fingers hold the cube: {:?}", e.values);
 //! ```
 
-// pub mod compliance;
+pub mod compliance;
 pub mod matrix;
 pub mod spring;
-// pub mod synthesis;
+pub mod synthesis;
 
+pub use compliance::{
+    ComplianceCenter2d, ComplianceCenter3d, CompliancePolygon, GraspClass, PolyhedronMembership,
+    classify_planar, classify_spatial, compliance_center_2d, compliance_center_3d,
+    compliance_polygon, compliance_polyhedron_contains,
+};
 pub use matrix::{
     EigenScrew, GraspStiffness, PlanarEigen, PlanarStiffness, Stability, StiffnessEigen,
     ZERO_EIGENVALUE_REL, change_frame, change_reference, eigen, normalize, planar_block,
+};
+pub use synthesis::{
+    DesiredStiffness, DesiredStiffnessResult, ParameterReach, SpringLayout, StiffnessScale,
+    SynthesisOptions, SynthesisResult, SynthesisVerdict, desired_stiffness, synthesize_2d,
+    synthesize_3d,
 };
 pub use spring::{
     AngularSpring, ArcShape, ContactStiffness, LinearSpring, SpringSet, TipMotion,
@@ -144,6 +154,9 @@ pub enum StiffnessError {
     /// The equilibrium problem was malformed.
     #[error("equilibrium: {0}")]
     Equilibrium(#[from] crate::equilibrium::EquilibriumError),
+    /// No springs with the offered directions put the compliance centre at the reference.
+    #[error("the compliance centre is unreachable with the offered spring directions")]
+    UnreachableCenter,
     /// The conic solver failed.
     #[error("solver failed: {status}")]
     Solver {

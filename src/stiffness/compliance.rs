@@ -1,0 +1,465 @@
+//! Compliance centre, compliance polygon/polyhedron and grasp classes (thesis §3.2.2,
+//! Eq. 3.9–3.13, Cor. 3.3, Fig. 3.4–3.6; §3.3.3, Eq. 3.38–3.39, Fig. 3.11).
+
+use super::StiffnessError;
+use super::matrix::{PlanarStiffness, change_reference};
+use super::spring::SpringSet;
+use crate::equilibrium::{Conic, Outcome};
+use crate::screw::{cross2, skew};
+use nalgebra::{DMatrix, DVector, Matrix2, Matrix3, Matrix6, Point3, Vector2, Vector3};
+use serde::{Deserialize, Serialize};
+
+/// Planar compliance centre (Eq. 3.9): the point about which `K` is block-diagonal.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ComplianceCenter2d {
+    /// The centre, m.
+    pub center: Vector2<f64>,
+    /// Translational block `K_t` (Eq. 3.10), N/m.
+    pub translational: Matrix2<f64>,
+    /// Angular stiffness about the centre `k_θ` (Eq. 3.11), N·m/rad.
+    pub angular: f64,
+}
+
+/// Exact planar compliance centre of `K` (Eq. 3.9, 3.13): solves `K_t (o_y, −o_x)ᵀ = −c` for the
+/// coupling column `c`. `None` when `K_t` is singular (no unique centre). Exact at equilibrium
+/// (the reference change is a congruence there).
+pub fn compliance_center_2d(k: &PlanarStiffness) -> Option<ComplianceCenter2d> {
+    let kt = k.k.fixed_view::<2, 2>(0, 0).into_owned();
+    let c = Vector2::new(k.k[(0, 2)], k.k[(1, 2)]);
+    let w = -kt.try_inverse()? * c;
+    // o relative to the reference.
+    let o = Vector2::new(-w.y, w.x);
+    let a = Matrix3::new(1.0, 0.0, o.y, 0.0, 1.0, -o.x, 0.0, 0.0, 1.0);
+    let ko = a.transpose() * k.k * a;
+    Some(ComplianceCenter2d {
+        center: k.reference + o,
+        translational: kt,
+        angular: ko[(2, 2)],
+    })
+}
+
+/// Spatial least-squares compliance centre (Eq. 3.38).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ComplianceCenter3d {
+    /// The point minimizing `‖K_c‖_F` about it, in O, m.
+    pub center: Point3<f64>,
+    /// `‖K_c‖_F` about the centre, N.
+    pub residual: f64,
+    /// `residual / ‖K_c‖_F` about the input reference (0: an exact centre).
+    pub relative_residual: f64,
+}
+
+/// Least-squares compliance centre of a 6×6 `K` about `reference` (Eq. 3.38): minimizes
+/// `‖K_t [r]× + K_c‖_F` over `r` (9 equations, 3 unknowns). `None` if `K_t` is singular.
+pub fn compliance_center_3d(k: &Matrix6<f64>, reference: &Point3<f64>) -> Option<ComplianceCenter3d> {
+    let kt = k.fixed_view::<3, 3>(0, 0).into_owned();
+    let kc = k.fixed_view::<3, 3>(0, 3).into_owned();
+    let mut a = DMatrix::zeros(9, 3);
+    for i in 0..3 {
+        let m = kt * skew(&Vector3::ith(i, 1.0));
+        for (r, v) in m.iter().enumerate() {
+            a[(r, i)] = *v;
+        }
+    }
+    let b = DVector::from_iterator(9, kc.iter().map(|v| -v));
+    let svd = a.clone().svd(true, true);
+    let smax = svd.singular_values.max();
+    if !(smax > 0.0) || svd.singular_values.min() < 1e-12 * smax {
+        return None;
+    }
+    let r = svd.solve(&b, 1e-14 * smax).ok()?;
+    let r = Vector3::new(r[0], r[1], r[2]);
+    let center = reference + r;
+    let ko = change_reference(k, reference, &center);
+    let residual = ko.fixed_view::<3, 3>(0, 3).norm();
+    let base = kc.norm();
+    Some(ComplianceCenter3d {
+        center,
+        residual,
+        relative_residual: if base > 0.0 { residual / base } else { 0.0 },
+    })
+}
+
+/// Whether a point is in the compliance polygon/polyhedron (Eq. 3.13, 3.39).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum PolyhedronMembership {
+    /// Non-negative stiffnesses (normalized to `Σ k = 1`, linear springs in order) make `K_c`
+    /// vanish about the point; `strict` when they can all be strictly positive (the LP's
+    /// `max min k` is positive).
+    Inside {
+        /// The stiffnesses found (maximizing the smallest one).
+        stiffness: Vec<f64>,
+        /// Whether all are strictly positive.
+        strict: bool,
+    },
+    /// No non-negative stiffnesses do.
+    Outside,
+}
+
+/// Membership of `o` in the compliance polyhedron of the linear springs' lines of action
+/// (Eq. 3.39, Fig. 3.11): an LP in the stiffnesses, `Σ kⱼ k̂ⱼ ((pⱼ − o) × k̂ⱼ)ᵀ = 0`,
+/// `kⱼ ≥ t`, `Σ kⱼ = 1`, maximize `t`. Angular springs do not couple and are ignored. In 2D
+/// (all springs planar) the same LP decides membership in the compliance polygon (Eq. 3.13).
+pub fn compliance_polyhedron_contains(
+    springs: &SpringSet,
+    o: &Point3<f64>,
+) -> Result<PolyhedronMembership, StiffnessError> {
+    springs.validate()?;
+    let n = springs.linear.len();
+    if n == 0 {
+        return Ok(PolyhedronMembership::Outside);
+    }
+    // Variables k₀…k_{n−1}, t.
+    let mut c = Conic::new(n + 1);
+    let mut rows: Vec<(Vec<(usize, f64)>, f64)> = vec![(Vec::new(), 0.0); 9];
+    for (j, s) in springs.linear.iter().enumerate() {
+        let k = s.k_hat.into_inner();
+        let m = (s.p - o).cross(&k);
+        let dyad = k * m.transpose();
+        for (r, v) in dyad.iter().enumerate() {
+            if *v != 0.0 {
+                rows[r].0.push((j, *v));
+            }
+        }
+    }
+    // Scale rows to unit size so the tolerance is geometric.
+    let scale = springs
+        .linear
+        .iter()
+        .map(|s| (s.p - o).norm())
+        .fold(0.0, f64::max)
+        .max(1e-12);
+    for r in &mut rows {
+        for e in &mut r.0 {
+            e.1 /= scale;
+        }
+    }
+    rows.retain(|r| !r.0.is_empty());
+    rows.push(((0..n).map(|j| (j, 1.0)).collect(), 1.0));
+    c.eq(rows);
+    for j in 0..n {
+        c.le(vec![(vec![(n, 1.0), (j, -1.0)], 0.0)]);
+    }
+    c.le(vec![(vec![(n, 1.0)], 1.0)]);
+    c.linear(n, -1.0);
+    match c.solve()? {
+        Outcome::Solved { x, .. } => {
+            let t = x[n];
+            let k: Vec<f64> = x[..n].iter().map(|v| v.max(0.0)).collect();
+            Ok(PolyhedronMembership::Inside {
+                stiffness: k,
+                strict: t > 1e-7 / n as f64,
+            })
+        }
+        Outcome::Infeasible { .. } => Ok(PolyhedronMembership::Outside),
+    }
+}
+
+/// The compliance polygon `Q_G` of a planar spring set (Cor. 3.3, Fig. 3.4), clipped to a box.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CompliancePolygon {
+    /// Convex cells of the arrangement of the lines of action inside which positive
+    /// stiffnesses put the compliance centre (counter-clockwise vertices, m). Their union is
+    /// `Q_G` ∩ box.
+    pub cells: Vec<Vec<Vector2<f64>>>,
+    /// Total area of the cells, m².
+    pub area: f64,
+}
+
+fn clip(poly: &[Vector2<f64>], n: &Vector2<f64>, c: f64) -> Vec<Vector2<f64>> {
+    // Keep n·x ≤ c.
+    let mut out = Vec::with_capacity(poly.len() + 1);
+    for i in 0..poly.len() {
+        let a = poly[i];
+        let b = poly[(i + 1) % poly.len()];
+        let (da, db) = (n.dot(&a) - c, n.dot(&b) - c);
+        if da <= 0.0 {
+            out.push(a);
+        }
+        if (da < 0.0 && db > 0.0) || (da > 0.0 && db < 0.0) {
+            out.push(a + (b - a) * (da / (da - db)));
+        }
+    }
+    out
+}
+
+fn area(poly: &[Vector2<f64>]) -> f64 {
+    (0..poly.len())
+        .map(|i| cross2(&poly[i], &poly[(i + 1) % poly.len()]))
+        .sum::<f64>()
+        * 0.5
+}
+
+/// Planar compliance polygon (Cor. 3.3): cells of the arrangement of the springs' lines of
+/// action (inside the box `[lo, hi]`) where the moments' signs allow positive stiffnesses with
+/// `Σ kᵢ μᵢ k̂ᵢ = 0` (Eq. 3.13), each cell decided by the LP of
+/// [`compliance_polyhedron_contains`] at its centroid. `O(2ⁿ n)` clipping for n ≤ 14 springs.
+pub fn compliance_polygon(
+    springs: &SpringSet,
+    lo: Vector2<f64>,
+    hi: Vector2<f64>,
+) -> Result<CompliancePolygon, StiffnessError> {
+    springs.validate()?;
+    for (i, s) in springs.linear.iter().enumerate() {
+        if s.p.z != 0.0 || s.k_hat.z != 0.0 {
+            return Err(StiffnessError::NotPlanar { index: i });
+        }
+    }
+    let n = springs.linear.len();
+    if n > 14 {
+        return Err(StiffnessError::InvalidOption {
+            field: "springs (≤ 14 for the polygon)",
+            value: n as f64,
+        });
+    }
+    if !(hi.x > lo.x && hi.y > lo.y) {
+        return Err(StiffnessError::InvalidOption {
+            field: "box",
+            value: (hi - lo).min(),
+        });
+    }
+    let bx = vec![lo, Vector2::new(hi.x, lo.y), hi, Vector2::new(lo.x, hi.y)];
+    let min_area = 1e-12 * (hi - lo).x * (hi - lo).y;
+    let mut cells = Vec::new();
+    for mask in 0u32..(1u32 << n) {
+        let mut poly = bx.clone();
+        for (j, s) in springs.linear.iter().enumerate() {
+            // μⱼ(o) = (pⱼ − o) × k̂ⱼ = pⱼ × k̂ⱼ − o × k̂ⱼ; o × k̂ = o·(k_y, −k_x).
+            let k = Vector2::new(s.k_hat.x, s.k_hat.y);
+            let nrm = Vector2::new(k.y, -k.x);
+            let mu0 = cross2(&Vector2::new(s.p.x, s.p.y), &k);
+            // bit set: μ ≥ 0 ⇔ nrm·o ≤ μ0; else nrm·o ≥ μ0.
+            poly = if mask & (1 << j) != 0 {
+                clip(&poly, &nrm, mu0)
+            } else {
+                clip(&poly, &(-nrm), -mu0)
+            };
+            if poly.len() < 3 {
+                break;
+            }
+        }
+        if poly.len() < 3 || area(&poly) <= min_area {
+            continue;
+        }
+        let cen = poly.iter().sum::<Vector2<f64>>() / poly.len() as f64;
+        if let PolyhedronMembership::Inside { strict: true, .. } =
+            compliance_polyhedron_contains(springs, &Point3::new(cen.x, cen.y, 0.0))?
+        {
+            cells.push(poly);
+        }
+    }
+    let area = cells.iter().map(|c| area(c)).sum();
+    Ok(CompliancePolygon { cells, area })
+}
+
+/// Outside-in / inside-out / mixed (§3.2.2, Fig. 3.6), from the contact planes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum GraspClass {
+    /// The interior (object-side) half-spaces `{x : n·(x − p) ≤ 0}` of the contacts intersect.
+    OutsideIn,
+    /// The exterior half-spaces `{x : n·(x − p) ≥ 0}` intersect.
+    InsideOut,
+    /// Neither intersects.
+    Mixed,
+    /// Both intersect: the normals lie in an open half-space (no equilibrium without friction).
+    Unconstrained,
+}
+
+/// Whether `{x : sᵢ nᵢ·(x − pᵢ) ≤ 0}` has non-empty interior: LP `max t`, `sᵢ nᵢ·x + t ≤ sᵢ nᵢ·pᵢ`, `t ≤ 1`.
+fn halfspaces_intersect<const D: usize>(
+    planes: &[([f64; D], [f64; D])],
+    sign: f64,
+) -> Result<bool, StiffnessError> {
+    let mut c = Conic::new(D + 1);
+    let scale = planes
+        .iter()
+        .map(|(p, _)| p.iter().map(|v| v * v).sum::<f64>().sqrt())
+        .fold(1e-9, f64::max);
+    for (p, n) in planes {
+        let mut row: Vec<(usize, f64)> = (0..D).map(|i| (i, sign * n[i])).collect();
+        row.push((D, scale));
+        let rhs: f64 = (0..D).map(|i| sign * n[i] * p[i]).sum();
+        c.le(vec![(row, rhs)]);
+    }
+    c.le(vec![(vec![(D, 1.0)], 1.0)]);
+    c.linear(D, -1.0);
+    match c.solve()? {
+        Outcome::Solved { x, .. } => Ok(x[D] > 1e-7),
+        Outcome::Infeasible { .. } => Ok(false),
+    }
+}
+
+fn classify<const D: usize>(planes: &[([f64; D], [f64; D])]) -> Result<GraspClass, StiffnessError> {
+    let inner = halfspaces_intersect(planes, 1.0)?;
+    let outer = halfspaces_intersect(planes, -1.0)?;
+    Ok(match (inner, outer) {
+        (true, false) => GraspClass::OutsideIn,
+        (false, true) => GraspClass::InsideOut,
+        (false, false) => GraspClass::Mixed,
+        (true, true) => GraspClass::Unconstrained,
+    })
+}
+
+/// Planar grasp class of contact points `p` with outward normals `n` (§3.2.2).
+pub fn classify_planar(contacts: &[(Vector2<f64>, Vector2<f64>)]) -> Result<GraspClass, StiffnessError> {
+    if contacts.is_empty() {
+        return Err(StiffnessError::NoSprings);
+    }
+    let planes: Vec<([f64; 2], [f64; 2])> =
+        contacts.iter().map(|(p, n)| ([p.x, p.y], [n.x, n.y])).collect();
+    classify(&planes)
+}
+
+/// Spatial grasp class of point contacts (§3.3.2 "outside-in grasp on a convex object").
+pub fn classify_spatial(contacts: &[crate::contact::PointContact]) -> Result<GraspClass, StiffnessError> {
+    if contacts.is_empty() {
+        return Err(StiffnessError::NoSprings);
+    }
+    let planes: Vec<([f64; 3], [f64; 3])> = contacts
+        .iter()
+        .map(|c| ([c.p.x, c.p.y, c.p.z], [c.n.x, c.n.y, c.n.z]))
+        .collect();
+    classify(&planes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stiffness::spring::{LinearSpring, TipMotion};
+    use proptest::prelude::*;
+
+    fn planar_set(springs: &[(Vector2<f64>, Vector2<f64>, f64)]) -> SpringSet {
+        SpringSet {
+            linear: springs
+                .iter()
+                .map(|(p, k, s)| LinearSpring::planar(*p, k.normalize(), *s, 0.0, TipMotion::Stick).unwrap())
+                .collect(),
+            angular: vec![],
+        }
+    }
+
+    #[test]
+    fn planar_center_decouples() {
+        let set = planar_set(&[
+            (Vector2::new(0.03, 0.01), Vector2::new(1.0, 0.2), 900.0),
+            (Vector2::new(-0.02, 0.02), Vector2::new(-0.3, 1.0), 400.0),
+            (Vector2::new(0.0, -0.03), Vector2::new(0.5, -1.0), 700.0),
+        ]);
+        let k = set.stiffness(&Point3::origin()).unwrap().planar();
+        let c = compliance_center_2d(&k).expect("K_t invertible");
+        let kc = set.stiffness(&Point3::new(c.center.x, c.center.y, 0.0)).unwrap().planar();
+        assert!(kc.k[(0, 2)].abs() < 1e-9 && kc.k[(1, 2)].abs() < 1e-9, "coupling about centre: {}", kc.k);
+        assert!((kc.k[(2, 2)] - c.angular).abs() < 1e-9, "k_θ {} vs {}", kc.k[(2, 2)], c.angular);
+        // Eq. 3.11: k_θ = Σ kᵢ μᵢ² about the centre (no preload here).
+        let s: f64 = set.linear.iter().map(|s| {
+            let mu = cross2(&Vector2::new(s.p.x - c.center.x, s.p.y - c.center.y), &Vector2::new(s.k_hat.x, s.k_hat.y));
+            s.stiffness * mu * mu
+        }).sum();
+        assert!((s - c.angular).abs() < 1e-9, "Σ k μ² = {s}, centre k_θ = {}", c.angular);
+    }
+
+    #[test]
+    fn spatial_center_is_exact_for_a_decoupled_grasp() {
+        // Three orthogonal spring pairs through c: centre exactly c.
+        let c0 = Point3::new(0.01, -0.02, 0.03);
+        let mut lin = Vec::new();
+        for ax in [Vector3::x(), Vector3::y(), Vector3::z()] {
+            for s in [1.0, -1.0] {
+                let p = c0 + ax * 0.04 * s;
+                lin.push(LinearSpring::new(p, ax * s, 500.0, 0.0, TipMotion::Stick).unwrap());
+                let t = Vector3::new(ax.y, ax.z, ax.x);
+                lin.push(LinearSpring::new(p, t, 300.0, 0.0, TipMotion::Stick).unwrap());
+            }
+        }
+        let set = SpringSet { linear: lin, angular: vec![] };
+        let k = set.stiffness(&Point3::origin()).unwrap();
+        let c = compliance_center_3d(&k.k, &Point3::origin()).unwrap();
+        assert!((c.center - c0).norm() < 1e-9, "centre {:?}", c.center);
+        assert!(c.residual < 1e-9, "{}", c.residual);
+        assert!(matches!(compliance_polyhedron_contains(&set, &c0).unwrap(), PolyhedronMembership::Inside { strict: true, .. }));
+    }
+
+    #[test]
+    fn two_hard_fingers_polyhedron_contains_the_segment() {
+        // Fig. 3.11: the segment P₁P₂ is always in the compliance polyhedron; points far off
+        // the contact plane to the side are not.
+        let mut lin = Vec::new();
+        for s in [1.0, -1.0] {
+            let p = Point3::new(0.0, s * 0.03, 0.0);
+            for ax in [Vector3::y() * s, Vector3::x(), Vector3::z()] {
+                lin.push(LinearSpring::new(p, ax, 1.0, 0.0, TipMotion::Stick).unwrap());
+            }
+        }
+        let set = SpringSet { linear: lin, angular: vec![] };
+        for y in [-0.02, 0.0, 0.01] {
+            let m = compliance_polyhedron_contains(&set, &Point3::new(0.0, y, 0.0)).unwrap();
+            assert!(matches!(m, PolyhedronMembership::Inside { .. }), "y = {y}: {m:?}");
+        }
+        for y in [-0.02, 0.0, 0.01] {
+            let m = compliance_polyhedron_contains(&set, &Point3::new(0.0, y, 0.0)).unwrap();
+            assert!(matches!(m, PolyhedronMembership::Inside { strict: true, .. }), "y = {y}: {m:?}");
+        }
+        // Below the contacts only the two vertical springs can balance (boundary, not strict).
+        let m = compliance_polyhedron_contains(&set, &Point3::new(0.0, 0.0, -0.1)).unwrap();
+        assert!(matches!(m, PolyhedronMembership::Inside { strict: false, .. }), "point below the contacts: {m:?}");
+        // Off to the side, in the plane of the contacts, outside.
+        let m = compliance_polyhedron_contains(&set, &Point3::new(0.0, 0.1, 0.0)).unwrap();
+        assert!(!matches!(m, PolyhedronMembership::Inside { strict: true, .. }), "beyond P₁: {m:?}");
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(16))]
+        /// Cor. 3.3: a planar force-closure grasp (four frictionless contacts on the four sides
+        /// of a box, randomly placed) has a non-empty compliance polygon, and the LP agrees with
+        /// an explicit construction at a random cell: its stiffnesses really zero the coupling.
+        #[test]
+        fn force_closure_has_nonempty_polygon(a in 0.01..0.05f64, b in 0.01..0.05f64,
+                                              s in proptest::collection::vec(-0.9..0.9f64, 4)) {
+            let set = planar_set(&[
+                (Vector2::new(a, s[0] * b), Vector2::x(), 1.0),
+                (Vector2::new(-a, s[1] * b), -Vector2::x(), 1.0),
+                (Vector2::new(s[2] * a, b), Vector2::y(), 1.0),
+                (Vector2::new(s[3] * a, -b), -Vector2::y(), 1.0),
+            ]);
+            let poly = compliance_polygon(&set, Vector2::new(-0.2, -0.2), Vector2::new(0.2, 0.2)).unwrap();
+            prop_assert!(poly.area > 0.0, "empty compliance polygon");
+            let c = &poly.cells[0];
+            let cen = c.iter().sum::<Vector2<f64>>() / c.len() as f64;
+            let PolyhedronMembership::Inside { stiffness, .. } =
+                compliance_polyhedron_contains(&set, &Point3::new(cen.x, cen.y, 0.0)).unwrap()
+            else { panic!("centroid must be inside") };
+            let mut s2 = set.clone();
+            for (sp, k) in s2.linear.iter_mut().zip(&stiffness) { sp.stiffness = k.max(1e-12); }
+            let k = s2.stiffness(&Point3::new(cen.x, cen.y, 0.0)).unwrap().planar();
+            prop_assert!(k.k[(0, 2)].abs() < 1e-6 && k.k[(1, 2)].abs() < 1e-6, "coupling {}", k.k);
+        }
+    }
+
+    #[test]
+    fn grasp_classes_of_fig_3_6() {
+        let tri = |s: f64| -> Vec<(Vector2<f64>, Vector2<f64>)> {
+            (0..3).map(|i| {
+                let a = std::f64::consts::TAU * i as f64 / 3.0;
+                let u = Vector2::new(a.cos(), a.sin());
+                (u * 0.02, u * s)
+            }).collect()
+        };
+        assert_eq!(classify_planar(&tri(1.0)).unwrap(), GraspClass::OutsideIn);
+        assert_eq!(classify_planar(&tri(-1.0)).unwrap(), GraspClass::InsideOut);
+        // Mixed: an outer pair on x = ±2 and an inner pair on y = ±1 of a frame-shaped object
+        // whose inner normals point into the hole.
+        let mixed = vec![
+            (Vector2::new(2.0, 0.0), Vector2::x()),
+            (Vector2::new(-2.0, 0.0), -Vector2::x()),
+            (Vector2::new(0.0, 1.0), -Vector2::y()),
+            (Vector2::new(0.0, -1.0), Vector2::y()),
+        ];
+        assert_eq!(classify_planar(&mixed).unwrap(), GraspClass::Mixed);
+        let same_side = vec![(Vector2::new(0.0, 0.0), Vector2::x()), (Vector2::new(0.0, 1.0), Vector2::x())];
+        assert_eq!(classify_planar(&same_side).unwrap(), GraspClass::Unconstrained);
+        use crate::contact::{ContactModel, PointContact};
+        let cube: Vec<_> = [Vector3::x(), -Vector3::x(), Vector3::y(), -Vector3::z()].iter()
+            .map(|n| PointContact::new(Point3::from(n * 0.02), *n, ContactModel::Frictionless).unwrap()).collect();
+        assert_eq!(classify_spatial(&cube).unwrap(), GraspClass::OutsideIn);
+    }
+}

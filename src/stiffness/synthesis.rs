@@ -1,0 +1,692 @@
+//! Synthesis of virtual springs (thesis §3.2.3 Algorithm 3.1, Cor. 3.5; §3.3.2 Cor. 3.7;
+//! §3.3.3 desired stiffness, Eq. 3.37, Cor. 3.8).
+
+use super::StiffnessError;
+use super::compliance::{PolyhedronMembership, compliance_polyhedron_contains};
+use super::matrix::{GraspStiffness, Stability, normalize, sorted_eigen};
+use super::spring::{ContactStiffness, LinearSpring, SpringSet, TipMotion};
+use crate::contact::{ContactModel, PointContact};
+use crate::equilibrium::{Conic, ContactForce, Outcome};
+use nalgebra::{DMatrix, Matrix3, Matrix6, Point3, SymmetricEigen, Vector2, Vector3, Vector6};
+use serde::{Deserialize, Serialize};
+
+/// How the overall stiffness scale of Algorithm 3.1 is chosen (step 2 fixes only ratios).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum StiffnessScale {
+    /// Mean linear-spring stiffness, N/m.
+    Mean(f64),
+    /// Thesis footnote 6: the largest linear compression is one tenth of the object size `L` (m).
+    RuleOfThumb {
+        /// Object size (diameter of the circumscribed sphere), m.
+        size: f64,
+    },
+}
+
+/// Options of [`synthesize_2d`] / [`synthesize_3d`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SynthesisOptions {
+    /// The desired compliance centre, in O.
+    pub center: Point3<f64>,
+    /// Overall stiffness scale.
+    pub scale: StiffnessScale,
+    /// Required margin in (0, 1): after step 3, `K ⪰ margin · Ks` in the sense that `Kp` uses at
+    /// most `1 − margin` of the stiffness of `Ks` (springs are scaled up until it does).
+    pub margin: f64,
+    /// Stiffness of every soft finger's angular spring, N·m/rad (3D only).
+    pub torsional: f64,
+}
+
+/// The output of a successful synthesis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SynthesisResult {
+    /// The springs (stiffness and compression `σ₀ = f/k`, step 4–5).
+    pub springs: SpringSet,
+    /// `K = Ks ± Kp` about the requested centre.
+    pub stiffness: GraspStiffness,
+    /// Factor by which step 3 scaled the stiffnesses up (≥ 1).
+    pub angular_scale: f64,
+}
+
+/// Answer of the synthesis.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum SynthesisVerdict {
+    /// Springs found: stable with the requested compliance centre.
+    Synthesized(SynthesisResult),
+    /// The centre is outside the compliance polygon/polyhedron of the lines of action: no
+    /// positive stiffnesses decouple `K` there (Cor. 3.3, Eq. 3.39).
+    CenterUnreachable,
+    /// `Ks` is singular for every choice of stiffnesses (the springs' spatial vectors do not span):
+    /// no scaling makes `K` positive definite (e.g. two hard fingers, Eq. 3.33).
+    NotStabilizable {
+        /// Rank of the configuration matrix `S`.
+        rank: usize,
+    },
+}
+
+fn check_margin(m: f64) -> Result<(), StiffnessError> {
+    if m.is_finite() && m > 0.0 && m < 1.0 {
+        Ok(())
+    } else {
+        Err(StiffnessError::InvalidOption {
+            field: "margin",
+            value: m,
+        })
+    }
+}
+
+/// Steps 2–5 on springs whose preloads `f = kσ₀` are fixed: positive stiffness ratios putting
+/// the compliance centre at `o` (LP), overall scale, angular check with rescaling (`k ↑`,
+/// `σ ↓`, `f` kept), compressions `σ₀ = f/k`.
+fn synthesize(mut set: SpringSet, o: &SynthesisOptions) -> Result<SynthesisVerdict, StiffnessError> {
+    check_margin(o.margin)?;
+    set.validate()?;
+    let s = set.configuration_matrix(&o.center);
+    let rank = s.clone().svd(false, false).rank(1e-9 * s.amax().max(1e-300));
+    let dof = if set.linear.iter().all(|l| l.p.z == 0.0 && l.k_hat.z == 0.0) && set.angular.is_empty() {
+        3
+    } else {
+        6
+    };
+    if rank < dof {
+        return Ok(SynthesisVerdict::NotStabilizable { rank });
+    }
+    // Step 2: ratios.
+    let ratios = match compliance_polyhedron_contains(&set, &o.center)? {
+        PolyhedronMembership::Inside { stiffness, strict: true } => stiffness,
+        _ => return Ok(SynthesisVerdict::CenterUnreachable),
+    };
+    let forces: Vec<f64> = set.linear.iter().map(|l| l.preload()).collect();
+    let nl = set.linear.len();
+    let mean = ratios.iter().sum::<f64>() / nl as f64;
+    let base = match o.scale {
+        StiffnessScale::Mean(k) if k.is_finite() && k > 0.0 => k / mean,
+        StiffnessScale::RuleOfThumb { size } if size.is_finite() && size > 0.0 => {
+            // Largest |σ| = |f|/k = size/10 with k = c·ratio.
+            let worst = forces
+                .iter()
+                .zip(&ratios)
+                .map(|(f, r)| f.abs() / r)
+                .fold(0.0, f64::max);
+            if worst == 0.0 { 1.0 / mean } else { worst / (0.1 * size) }
+        }
+        StiffnessScale::Mean(v) | StiffnessScale::RuleOfThumb { size: v } => {
+            return Err(StiffnessError::InvalidOption { field: "scale", value: v });
+        }
+    };
+    let mut k: Vec<f64> = ratios.iter().map(|r| r * base).collect();
+    k.extend(set.angular.iter().map(|a| a.stiffness));
+    set.set_stiffnesses_keep_forces(&k)?;
+    // Step 3: K = s·Ks_lin + Ks_ang + Kp ≻ 0 with margin. Kp is fixed by the forces.
+    let g = set.stiffness(&o.center)?;
+    let mut lin = set.clone();
+    lin.angular.clear();
+    let ks_lin = lin.stiffness(&o.center)?.ks;
+    let fixed = g.kp + g.kc + (g.ks - ks_lin);
+    let sc = required_scale(&ks_lin, &fixed, o.margin, dof);
+    let angular_scale = sc.max(1.0);
+    if angular_scale > 1.0 {
+        let mut k2: Vec<f64> = k[..nl].iter().map(|v| v * angular_scale).collect();
+        k2.extend(set.angular.iter().map(|a| a.stiffness));
+        set.set_stiffnesses_keep_forces(&k2)?;
+    }
+    let stiffness = set.stiffness(&o.center)?;
+    Ok(SynthesisVerdict::Synthesized(SynthesisResult {
+        springs: set,
+        stiffness,
+        angular_scale,
+    }))
+}
+
+/// Smallest `s` with `s·A + B ⪰ margin·s·A` on the `dof`-dimensional block, `A ⪰ 0` of full rank
+/// there: `s = λ_max(−A^{-½} B A^{-½}) / (1 − margin)`.
+fn required_scale(a: &Matrix6<f64>, b: &Matrix6<f64>, margin: f64, dof: usize) -> f64 {
+    const P: [usize; 3] = [0, 1, 5];
+    let pick = |m: &Matrix6<f64>| -> DMatrix<f64> {
+        if dof == 3 {
+            DMatrix::from_fn(3, 3, |r, c| m[(P[r], P[c])])
+        } else {
+            DMatrix::from_fn(6, 6, |r, c| m[(r, c)])
+        }
+    };
+    let (a, b) = (pick(a), pick(b));
+    let e = SymmetricEigen::new((&a + a.transpose()) * 0.5);
+    let lmax = e.eigenvalues.max();
+    let inv_sqrt: DMatrix<f64> = DMatrix::from_fn(dof, dof, |r, c| {
+        (0..dof)
+            .map(|i| {
+                let l = e.eigenvalues[i].max(1e-12 * lmax);
+                e.eigenvectors[(r, i)] * e.eigenvectors[(c, i)] / l.sqrt()
+            })
+            .sum::<f64>()
+    });
+    let m = &inv_sqrt * (-b) * &inv_sqrt;
+    let mu = SymmetricEigen::new((&m + m.transpose()) * 0.5).eigenvalues.max();
+    mu / (1.0 - margin)
+}
+
+/// Algorithm 3.1 (§3.2.3) for planar springs given as `(tip p, direction k̂, preload f)`, the
+/// preloads being equilibrium forces along the lines of action (step 1, e.g. from
+/// [`crate::equilibrium`]; `f > 0` pushes). Each spring's tip sticks (`Stick`) or slides
+/// (`Slide`) as given by `motion`. O(n) besides one small LP.
+pub fn synthesize_2d(
+    springs: &[(Vector2<f64>, Vector2<f64>, f64)],
+    motion: TipMotion,
+    options: &SynthesisOptions,
+) -> Result<SynthesisVerdict, StiffnessError> {
+    let mut set = SpringSet::default();
+    for (i, (p, k, f)) in springs.iter().enumerate() {
+        if !f.is_finite() {
+            return Err(StiffnessError::NonFinite { what: "preload", index: i });
+        }
+        let mut s = LinearSpring::planar(*p, *k, 1.0, *f, motion).map_err(|e| match e {
+            StiffnessError::NonUnitDirection { norm, .. } => StiffnessError::NonUnitDirection { index: i, norm },
+            StiffnessError::NonFinite { what, .. } => StiffnessError::NonFinite { what, index: i },
+            e => e,
+        })?;
+        s.contact = Some(i);
+        set.linear.push(s);
+    }
+    if options.center.z != 0.0 {
+        return Err(StiffnessError::NotPlanar { index: 0 });
+    }
+    synthesize(set, options)
+}
+
+/// The 3D counterpart of Algorithm 3.1 (§3.3.2, Cor. 3.7): contacts with equilibrium forces
+/// (step 1, [`crate::equilibrium::solve`]) become normal/tangential springs in the contact frames
+/// (and angular springs for soft fingers), stiffness ratios put the compliance centre at
+/// `options.center` (LP of Eq. 3.39), then the angular check rescales.
+pub fn synthesize_3d(
+    contacts: &[PointContact],
+    forces: &[ContactForce],
+    options: &SynthesisOptions,
+) -> Result<SynthesisVerdict, StiffnessError> {
+    if !(options.torsional.is_finite() && options.torsional > 0.0) {
+        return Err(StiffnessError::InvalidOption { field: "torsional", value: options.torsional });
+    }
+    let ks: Vec<_> = contacts.iter().map(|_| ContactStiffness::isotropic(1.0, options.torsional)).collect();
+    let set = SpringSet::from_contacts(contacts, forces, &ks)?;
+    synthesize(set, options)
+}
+
+/// Spring directions offered to the desired-stiffness QP at each contact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SpringLayout {
+    /// The contact-frame springs `(n, t₁, t₂)` (plus the torsion spring of soft fingers): the
+    /// thesis' unknowns `kᵢ` of Eq. 3.37.
+    Aligned,
+    /// Free orientation (active stiffness, Fig. 3.7): every hard/soft contact's Cartesian
+    /// stiffness is `k_min I` plus a sum of 2×2 positive semi-definite blocks on the coordinate
+    /// planes of two frames (the contact frame, and a frame aligned with the line from the
+    /// reference point to the contact) — second-order cones, an inner approximation of the 3×3
+    /// PSD cone that is exact for any stiffness acting in one such plane. The result is
+    /// re-diagonalized into three perpendicular springs (the thesis' "three perpendicular linear
+    /// springs" with free orientation, §3.3.3).
+    Oriented,
+}
+
+/// Desired stiffness problem (§3.3.3, Eq. 3.37).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DesiredStiffness {
+    /// Desired `K` (symmetric positive definite), about `reference`.
+    pub k: Matrix6<f64>,
+    /// Reference point of `k`, in O.
+    pub reference: Point3<f64>,
+    /// Object size `L` for the normalized least squares `‖T(K − K_des)T‖_F`, m.
+    pub size: f64,
+    /// Minimum stiffness of every spring, N/m (N·m/rad for torsion); > 0.
+    pub k_min: f64,
+    /// Include the fixed `Kp` of the contact forces in the fit (exact: `Kp` does not depend on
+    /// the stiffnesses); otherwise fit `Ks` alone as the thesis does.
+    pub include_kp: bool,
+    /// Impose `K_c = 0` about `reference` exactly (compliance centre there), not just in the
+    /// least-squares sense.
+    pub exact_center: bool,
+    /// Directions offered.
+    pub layout: SpringLayout,
+}
+
+/// Reachability of one entry `(row, col)` of the upper triangle of `K̃`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum ParameterReach {
+    /// The entry can be changed alone (its unit matrix is in the span of the springs' dyads).
+    Independent,
+    /// It moves only together with other entries.
+    Coupled,
+    /// No spring affects it.
+    Unreachable,
+}
+
+/// Result of [`desired_stiffness`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DesiredStiffnessResult {
+    /// The springs (compressions from the contact forces, `σ₀ = −F·k̂/k`).
+    pub springs: SpringSet,
+    /// `K` of the springs about the reference.
+    pub stiffness: GraspStiffness,
+    /// `‖T(K − K_des)T‖_F`, N/m (with `Kp` if `include_kp`, else of `Ks`).
+    pub residual: f64,
+    /// `residual / ‖T K_des T‖_F`.
+    pub relative_residual: f64,
+    /// Rank of the map from the decision variables to the 21 entries of `K̃` (≤ 20: `tr K_c ≡ 0`).
+    pub rank: usize,
+    /// Reachability of the 21 upper-triangle entries `(i, j)`, `i ≤ j`, row-major.
+    pub reach: Vec<((usize, usize), ParameterReach)>,
+    /// Factor (≥ 1) by which all stiffnesses were scaled after the fit to make `K` positive
+    /// definite with margin ½ against `Kp` (Algorithm 3.1 step 3); 1 if the fit was stable.
+    pub stability_scale: f64,
+}
+
+/// Fixed-magnitude dyad basis index → (row, col) of the upper triangle with Frobenius weights.
+fn upper() -> impl Iterator<Item = (usize, usize, f64)> {
+    (0..6).flat_map(|i| (i..6).map(move |j| (i, j, if i == j { 1.0 } else { std::f64::consts::SQRT_2 })))
+}
+
+/// Stiffnesses `k ≥ k_min` whose `K` is closest to a desired PD `K_des` (§3.3.3, Eq. 3.37) by
+/// constrained least squares on `K̃` (a Clarabel QP), with `Kp` of the contact forces as a fixed
+/// offset when asked, optionally with an exact compliance centre at the reference. Reports the
+/// residual and which of the free parameters the springs reach.
+pub fn desired_stiffness(
+    contacts: &[PointContact],
+    forces: &[ContactForce],
+    desired: &DesiredStiffness,
+) -> Result<DesiredStiffnessResult, StiffnessError> {
+    let q = desired.reference;
+    let kd = desired.k;
+    if !kd.iter().all(|v| v.is_finite()) || !q.coords.iter().all(|v| v.is_finite()) {
+        return Err(StiffnessError::NonFinite { what: "desired stiffness", index: 0 });
+    }
+    let asym = (kd - kd.transpose()).norm() / kd.norm().max(1e-300);
+    let (ev, _) = sorted_eigen(&DMatrix::from_column_slice(6, 6, ((kd + kd.transpose()) * 0.5).as_slice()));
+    let min_ev = SymmetricEigen::new((kd + kd.transpose()) * 0.5).eigenvalues.min();
+    if asym > 1e-9 || ev[0] <= 0.0 || min_ev <= 0.0 {
+        return Err(StiffnessError::NotPositiveDefinite { min_eigenvalue: min_ev, asymmetry: asym });
+    }
+    if !(desired.k_min.is_finite() && desired.k_min > 0.0) {
+        return Err(StiffnessError::InvalidStiffness { index: 0, stiffness: desired.k_min });
+    }
+    if forces.len() != contacts.len() {
+        return Err(StiffnessError::DimensionMismatch { what: "forces", expected: contacts.len(), got: forces.len() });
+    }
+    let l = desired.size;
+    let kdn = normalize(&kd, l)?;
+    // Base springs at k_min (aligned frames) give K₀; each decision variable adds a dyad.
+    let base_ks: Vec<_> = contacts.iter().map(|_| ContactStiffness::isotropic(desired.k_min, desired.k_min)).collect();
+    let base = SpringSet::from_contacts(contacts, forces, &base_ks)?;
+    let g0 = base.stiffness(&q)?;
+    let k0 = if desired.include_kp { g0.k } else { g0.ks };
+    // Columns: (contact, K-matrix of the variable, its Cartesian 3×3 at the contact or None
+    // for torsion). Oriented layout: per contact and per frame (contact frame, and a frame whose
+    // first axis points from the reference to the contact), three 2×2 PSD plane blocks
+    // [[a, b], [b, c]] ⪰ 0 ⇔ ‖(2b, a − c)‖ ≤ a + c (second-order cones): the sum is an exact
+    // parametrization of the scaled-diagonally-dominant cone in each frame.
+    let mut cols: Vec<(usize, Matrix6<f64>, Option<Matrix3<f64>>)> = Vec::new();
+    let mut socs: Vec<[usize; 3]> = Vec::new();
+    let jac = |r: &Vector3<f64>| {
+        let mut j = nalgebra::Matrix3x6::zeros();
+        j.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
+        j.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-crate::screw::skew(r)));
+        j
+    };
+    for (i, c) in contacts.iter().enumerate() {
+        let n = c.n.into_inner();
+        let (t1, t2) = c.tangents();
+        let r = c.p - q;
+        let j = jac(&r);
+        let mut push = |e: Matrix3<f64>| -> usize {
+            cols.push((i, j.transpose() * e * j, Some(e)));
+            cols.len() - 1
+        };
+        match (c.model, desired.layout) {
+            (ContactModel::Frictionless, _) => {
+                push(n * n.transpose());
+            }
+            (_, SpringLayout::Aligned) => {
+                for d in [n, t1, t2] {
+                    push(d * d.transpose());
+                }
+            }
+            (_, SpringLayout::Oriented) => {
+                let mut frames = vec![Matrix3::from_columns(&[n, t1, t2])];
+                if r.norm() > 0.0 {
+                    let rh = r.normalize();
+                    let (u1, u2) = crate::contact::tangent_basis(&rh);
+                    frames.push(Matrix3::from_columns(&[rh, u1, u2]));
+                }
+                for f in frames {
+                    for (x, y) in [(0, 1), (0, 2), (1, 2)] {
+                        let u = f.column(x).into_owned();
+                        let v = f.column(y).into_owned();
+                        let ia = push(u * u.transpose());
+                        let ib = push(u * v.transpose() + v * u.transpose());
+                        let ic = push(v * v.transpose());
+                        socs.push([ia, ib, ic]);
+                    }
+                }
+            }
+        }
+        if let ContactModel::SoftFinger { .. } = c.model {
+            let s = Vector6::new(0.0, 0.0, 0.0, n.x, n.y, n.z);
+            cols.push((i, s * s.transpose(), None));
+        }
+    }
+    let m = cols.len();
+    // M (21 × m) on normalized, Frobenius-weighted upper triangle; target b = vec(K̃_des − K̃₀).
+    let k0n = normalize(&k0, l)?;
+    let ups: Vec<_> = upper().collect();
+    let mut mm = DMatrix::zeros(21, m);
+    let mut b = nalgebra::DVector::zeros(21);
+    for (r, &(i, j, w)) in ups.iter().enumerate() {
+        b[r] = w * (kdn[(i, j)] - k0n[(i, j)]);
+        for (c, (_, dy, _)) in cols.iter().enumerate() {
+            mm[(r, c)] = w * normalize(dy, l)?[(i, j)];
+        }
+    }
+    // QP: min ½‖M w − b‖² = ½ wᵀ MᵀM w − (Mᵀb)ᵀ w, w ≥ 0.
+    let mtm = mm.transpose() * &mm;
+    let mtb = mm.transpose() * &b;
+    let scale = mtm.diagonal().max().max(1e-300);
+    let mut qp = Conic::new(m);
+    for a in 0..m {
+        for c in a..m {
+            let v = mtm[(a, c)] / scale;
+            if v != 0.0 {
+                // `quad` adds to both P[a][c] and P[c][a]: the upper entry alone is stored.
+                qp.quad(a, c, v);
+            }
+        }
+        qp.linear(a, -mtb[a] / scale);
+    }
+    if desired.exact_center {
+        // K_c(w) + K_c(K₀) = 0 (9 rows, normalized by L).
+        let mut rows = Vec::new();
+        for i in 0..3 {
+            for j in 3..6 {
+                let row: Vec<(usize, f64)> = cols.iter().enumerate().filter_map(|(c, (_, dy, _))| {
+                    let v = dy[(i, j)] / l;
+                    (v != 0.0).then_some((c, v))
+                }).collect();
+                let rhs = -k0[(i, j)] / l;
+                if !row.is_empty() || rhs != 0.0 {
+                    rows.push((row, rhs));
+                }
+            }
+        }
+        qp.eq(rows);
+    }
+    let mut in_soc = vec![false; m];
+    for [ia, ib, ic] in &socs {
+        qp.soc(vec![
+            (vec![(*ia, 1.0), (*ic, 1.0)], 0.0),
+            (vec![(*ib, 2.0)], 0.0),
+            (vec![(*ia, 1.0), (*ic, -1.0)], 0.0),
+        ]);
+        in_soc[*ia] = true;
+        in_soc[*ib] = true;
+        in_soc[*ic] = true;
+    }
+    for (a, _) in in_soc.iter().enumerate().filter(|(_, s)| !**s) {
+        qp.ge(vec![(a, 1.0)], 0.0);
+    }
+    let w = match qp.solve()? {
+        Outcome::Solved { x, .. } => x,
+        Outcome::Infeasible { .. } => {
+            return Err(StiffnessError::UnreachableCenter);
+        }
+    };
+    // Assemble per-contact Cartesian stiffness and re-diagonalize.
+    let mut ks: Vec<ContactStiffness> = contacts.iter().map(|_| ContactStiffness::isotropic(desired.k_min, desired.k_min)).collect();
+    let mut cart: Vec<Matrix3<f64>> = contacts.iter().map(|_| Matrix3::identity() * desired.k_min).collect();
+    let mut tors: Vec<f64> = vec![desired.k_min; contacts.len()];
+    for ((i, _, e), wi) in cols.iter().zip(&w) {
+        match e {
+            Some(e) => cart[*i] += e * *wi,
+            None => tors[*i] += wi.max(0.0),
+        }
+    }
+    for (i, c) in contacts.iter().enumerate() {
+        match c.model {
+            ContactModel::Frictionless => {
+                let n = c.n.into_inner();
+                ks[i].normal = (n.transpose() * cart[i] * n)[0];
+            }
+            _ => {
+                let e = SymmetricEigen::new(cart[i]);
+                let mut v = e.eigenvectors;
+                // Keep the frame right-handed and the first column closest to the normal.
+                let n = c.n.into_inner();
+                let mut order = [0usize, 1, 2];
+                order.sort_by(|&a, &b2| v.column(b2).dot(&n).abs().total_cmp(&v.column(a).dot(&n).abs()));
+                let cols3: Vec<Vector3<f64>> = order.iter().map(|&j| v.column(j).into_owned()).collect();
+                v = Matrix3::from_columns(&cols3);
+                if v.determinant() < 0.0 {
+                    v.set_column(2, &(-v.column(2)));
+                }
+                let vals: Vec<f64> = order.iter().map(|&j| e.eigenvalues[j].max(desired.k_min)).collect();
+                ks[i] = ContactStiffness { normal: vals[0], tangential: [vals[1], vals[2]], torsional: tors[i], frame: Some(v) };
+            }
+        }
+    }
+    let mut springs = SpringSet::from_contacts(contacts, forces, &ks)?;
+    let mut stiffness = springs.stiffness(&q)?;
+    // Algorithm 3.1 step 3 applied to the fit: if Kp (fixed by the forces) makes K indefinite,
+    // scale every stiffness up keeping the forces (σ₀ ↓); K_c of Ks scales, so an exact
+    // compliance centre stays exact.
+    let mut stability_scale = 1.0;
+    if !matches!(stiffness.eigen(l)?.stability, Stability::Stable) {
+        let sc = required_scale(&stiffness.ks, &(stiffness.kp + stiffness.kc), 0.5, 6);
+        if sc.is_finite() && sc > 1.0 {
+            let k: Vec<f64> = springs.stiffnesses().iter().map(|k| k * sc).collect();
+            springs.set_stiffnesses_keep_forces(&k)?;
+            stiffness = springs.stiffness(&q)?;
+            stability_scale = sc;
+        }
+    }
+    let fit = if desired.include_kp { stiffness.k } else { stiffness.ks };
+    let residual = normalize(&(fit - kd), l)?.norm();
+    let relative_residual = residual / kdn.norm();
+    // Reachability.
+    let svd = mm.clone().svd(true, false);
+    let smax = svd.singular_values.max().max(1e-300);
+    let u = svd.u.as_ref().map(|u| u.clone()).unwrap_or_else(|| DMatrix::zeros(21, 0));
+    let keep: Vec<usize> = (0..svd.singular_values.len()).filter(|&i| svd.singular_values[i] > 1e-9 * smax).collect();
+    let rank = keep.len();
+    let reach = ups.iter().enumerate().map(|(r, &(i, j, _))| {
+        let row_norm = mm.row(r).norm();
+        let state = if row_norm <= 1e-12 * smax {
+            ParameterReach::Unreachable
+        } else {
+            // Projection of e_r onto range(M).
+            let proj: f64 = keep.iter().map(|&k| u[(r, k)] * u[(r, k)]).sum();
+            if proj > 1.0 - 1e-9 { ParameterReach::Independent } else { ParameterReach::Coupled }
+        };
+        ((i, j), state)
+    }).collect();
+    Ok(DesiredStiffnessResult { springs, stiffness, residual, relative_residual, rank, reach, stability_scale })
+}
+
+/// Whether the synthesized grasp is stable (positive definite `K̃`).
+pub fn is_stable(g: &GraspStiffness, size: f64) -> Result<bool, StiffnessError> {
+    Ok(matches!(g.eigen(size)?.stability, Stability::Stable))
+}
+
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::equilibrium::{self, EquilibriumOptions, InternalForce};
+    use crate::stiffness::compliance::{compliance_center_2d, compliance_center_3d, compliance_polygon};
+    use proptest::prelude::*;
+
+    fn opts(center: Point3<f64>) -> SynthesisOptions {
+        SynthesisOptions { center, scale: StiffnessScale::Mean(1000.0), margin: 0.5, torsional: 0.05 }
+    }
+
+    /// Four frictionless pushes on the sides of a 2a × 2b box in equilibrium: ±x pair at
+    /// heights y1, y2 with force f, ±y pair at x1, x2 with force g, x2 from the moment balance
+    /// f(y1 − y2) + g(x2 − x1) = 0. `None` if x2 leaves the face.
+    fn box_springs(a: f64, b: f64, y1: f64, y2: f64, x1: f64, f: f64, g: f64) -> Option<Vec<(Vector2<f64>, Vector2<f64>, f64)>> {
+        let x2 = x1 - f * (y1 - y2) / g;
+        (x2.abs() < a).then(|| vec![
+            (Vector2::new(a, y1), Vector2::x(), f),
+            (Vector2::new(-a, y2), -Vector2::x(), f),
+            (Vector2::new(x1, b), Vector2::y(), g),
+            (Vector2::new(x2, -b), -Vector2::y(), g),
+        ])
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(12))]
+        /// Algorithm 3.1 on random frictionless box grasps: output PD, compliance centre where
+        /// asked (any centroid of the compliance polygon), forces kept (k σ₀ = f).
+        #[test]
+        fn algorithm_3_1_is_pd_with_requested_center(a in 0.01..0.05f64, b in 0.01..0.05f64,
+                                                    y1 in -0.8..0.8f64, y2 in -0.8..0.8f64, x1 in -0.8..0.8f64,
+                                                    f in 0.5..5.0f64, g in 0.5..5.0f64, slide in any::<bool>()) {
+            let sp = box_springs(a, b, y1 * b, y2 * b, x1 * a, f, g);
+            prop_assume!(sp.is_some() && (y1 - y2).abs() > 0.05);
+            let sp = sp.unwrap();
+            let motion = if slide { TipMotion::Slide } else { TipMotion::Stick };
+            let set = SpringSet { linear: sp.iter().map(|(p, k, _)| LinearSpring::planar(*p, *k, 1.0, 0.0, motion).unwrap()).collect(), angular: vec![] };
+            let poly = compliance_polygon(&set, Vector2::new(-0.1, -0.1), Vector2::new(0.1, 0.1)).unwrap();
+            prop_assert!(!poly.cells.is_empty());
+            let c = &poly.cells[0];
+            let cen = c.iter().sum::<Vector2<f64>>() / c.len() as f64;
+            let o = opts(Point3::new(cen.x, cen.y, 0.0));
+            let SynthesisVerdict::Synthesized(r) = synthesize_2d(&sp, motion, &o).unwrap() else { panic!("synthesis failed") };
+            let pk = r.stiffness.planar();
+            let e = pk.eigen(0.1).unwrap();
+            prop_assert_eq!(e.stability, Stability::Stable, "eigenvalues {:?}", e.values);
+            let cc = compliance_center_2d(&pk).unwrap();
+            prop_assert!((cc.center - cen).norm() < 1e-7, "centre {:?} vs requested {:?}", cc.center, cen);
+            for (s, (_, _, f)) in r.springs.linear.iter().zip(&sp) {
+                prop_assert!((s.preload() - f).abs() < 1e-9 * f, "force kept: {} vs {}", s.preload(), f);
+            }
+        }
+    }
+
+    #[test]
+    fn angular_rescaling_stabilizes_an_inside_out_grasp() {
+        // Four frictionless springs pushing outward from inside a square hole (inside-out, Kp < 0
+        // for sliding tips), large forces: step 3 must scale k up, keeping f.
+        let a = 0.02;
+        let sp: Vec<_> = box_springs(a, a, 0.3 * a, -0.2 * a, 0.1 * a, 50.0, 50.0).unwrap().into_iter().map(|(p, k, f)| (p, -k, f)).collect();
+        let o = SynthesisOptions { scale: StiffnessScale::RuleOfThumb { size: 0.06 }, ..opts(Point3::new(0.0, 0.0, 0.0)) };
+        // Find a reachable centre first.
+        let set = SpringSet { linear: sp.iter().map(|(p, k, _)| LinearSpring::planar(*p, *k, 1.0, 0.0, TipMotion::Slide).unwrap()).collect(), angular: vec![] };
+        let poly = compliance_polygon(&set, Vector2::new(-0.1, -0.1), Vector2::new(0.1, 0.1)).unwrap();
+        let c = &poly.cells[0];
+        let cen = c.iter().sum::<Vector2<f64>>() / c.len() as f64;
+        let o = SynthesisOptions { center: Point3::new(cen.x, cen.y, 0.0), ..o };
+        let SynthesisVerdict::Synthesized(r) = synthesize_2d(&sp, TipMotion::Slide, &o).unwrap() else { panic!() };
+        assert!(r.angular_scale > 1.0, "expected rescaling, got {}", r.angular_scale);
+        let e = r.stiffness.planar().eigen(0.06).unwrap();
+        assert_eq!(e.stability, Stability::Stable, "{:?}", e.values);
+        // Margin: k_θ ≥ margin · (Ks)_θθ about the centre.
+        let pk = r.stiffness.planar();
+        assert!(pk.k[(2, 2)] >= 0.5 * pk.ks[(2, 2)] * (1.0 - 1e-9), "k_θ {} vs Ks_θθ {}", pk.k[(2, 2)], pk.ks[(2, 2)]);
+        // Rule of thumb before rescaling: max σ = size/10, after: smaller.
+        let smax = r.springs.linear.iter().map(|s| s.compression.abs()).fold(0.0, f64::max);
+        assert!((smax * r.angular_scale - 0.006).abs() < 1e-9, "σ_max {smax} × {}", r.angular_scale);
+    }
+
+    #[test]
+    fn unreachable_center_and_unstabilizable_are_verdicts() {
+        let sp = box_springs(0.02, 0.02, 0.005, -0.004, 0.003, 1.0, 1.0).unwrap();
+        // Far away every ±x spring has the moment sign of o_y and every ±y spring that of −o_x:
+        // no positive combination cancels (Eq. 3.13).
+        let v = synthesize_2d(&sp, TipMotion::Slide, &opts(Point3::new(5.0, 3.0, 0.0))).unwrap();
+        assert_eq!(v, SynthesisVerdict::CenterUnreachable);
+        // Collinear opposite pairs: only two lines of action, rank 2.
+        let sp2 = box_springs(0.02, 0.02, 0.0, 0.0, 0.0, 1.0, 1.0).unwrap();
+        assert_eq!(synthesize_2d(&sp2, TipMotion::Slide, &opts(Point3::origin())).unwrap(), SynthesisVerdict::NotStabilizable { rank: 2 });
+        // Two hard fingers: rank 5.
+        let hard = ContactModel::HardFinger { mu: 0.5 };
+        let c = [
+            PointContact::new(Point3::new(0.0, 0.03, 0.0), Vector3::y(), hard).unwrap(),
+            PointContact::new(Point3::new(0.0, -0.03, 0.0), -Vector3::y(), hard).unwrap(),
+        ];
+        let eq = equilibrium::solve(&c, &EquilibriumOptions { internal: InternalForce::TotalNormal(2.0), ..Default::default() }).unwrap();
+        let v = synthesize_3d(&c, &eq.forces().unwrap().contacts, &opts(Point3::origin())).unwrap();
+        assert_eq!(v, SynthesisVerdict::NotStabilizable { rank: 5 });
+        assert!(matches!(synthesize_2d(&sp, TipMotion::Slide, &SynthesisOptions { margin: 1.5, ..opts(Point3::origin()) }), Err(StiffnessError::InvalidOption { .. })));
+    }
+
+    fn ring_contacts(model: ContactModel, n: usize, a: f64) -> Vec<PointContact> {
+        (0..n).map(|i| {
+            let t = std::f64::consts::TAU * i as f64 / n as f64;
+            let u = Vector3::new(t.cos(), t.sin(), 0.0);
+            PointContact::new(Point3::from(u * a), u, model).unwrap()
+        }).collect()
+    }
+
+    #[test]
+    fn three_hard_fingers_3d_synthesis() {
+        let c = ring_contacts(ContactModel::HardFinger { mu: 0.8 }, 3, 0.03);
+        let eq = equilibrium::solve(&c, &EquilibriumOptions { internal: InternalForce::TotalNormal(6.0), ..Default::default() }).unwrap();
+        let f = &eq.forces().unwrap().contacts;
+        let SynthesisVerdict::Synthesized(r) = synthesize_3d(&c, f, &opts(Point3::origin())).unwrap() else { panic!() };
+        let e = r.stiffness.eigen(0.06).unwrap();
+        assert_eq!(e.stability, Stability::Stable, "{:?}", e.values);
+        let cc = compliance_center_3d(&r.stiffness.k, &Point3::origin()).unwrap();
+        assert!(cc.center.coords.norm() < 1e-7 && cc.residual < 1e-6, "{cc:?}");
+    }
+
+    /// The simulator's `pegs` scenario: three hard fingers near the top of a square peg, the
+    /// compliance centre at the peg's tip (thesis Fig. 3.7), a decoupled desired K there.
+    #[test]
+    fn pegs_desired_stiffness_decoupled_at_the_tip() {
+        let (a, h) = (0.01, 0.06);
+        let hard = ContactModel::HardFinger { mu: 0.8 };
+        // Tip at the origin, contacts on the +x, −x, +y faces at height h.
+        let c = [
+            PointContact::new(Point3::new(a, 0.0, h), Vector3::x(), hard).unwrap(),
+            PointContact::new(Point3::new(-a, 0.0, h), -Vector3::x(), hard).unwrap(),
+            PointContact::new(Point3::new(0.0, a, h), Vector3::y(), hard).unwrap(),
+        ];
+        let eq = equilibrium::solve(&c, &EquilibriumOptions { internal: InternalForce::TotalNormal(3.0), ..Default::default() }).unwrap();
+        let f = &eq.forces().unwrap().contacts;
+        let kd = Matrix6::from_diagonal(&Vector6::new(1500.0, 1500.0, 1500.0, 2.0, 2.0, 1.0));
+        let mut d = DesiredStiffness { k: kd, reference: Point3::origin(), size: 0.13, k_min: 10.0, include_kp: true, exact_center: true, layout: SpringLayout::Aligned };
+        // Aligned springs cannot decouple below the contacts (K_c[x][y] = h Σ k k̂ₓ² > 0).
+        assert_eq!(desired_stiffness(&c, f, &d), Err(StiffnessError::UnreachableCenter));
+        d.layout = SpringLayout::Oriented;
+        let r = desired_stiffness(&c, f, &d).unwrap();
+        let kc = r.stiffness.k.fixed_view::<3, 3>(0, 3).norm();
+        assert!(kc < 1e-6 * r.stiffness.k.fixed_view::<3, 3>(0, 0).norm(), "K_c about the tip = {kc}\n{}", r.stiffness.k);
+        let e = r.stiffness.eigen(0.13).unwrap();
+        assert_eq!(e.stability, Stability::Stable, "{:?}", e.values);
+        assert!(r.rank <= 20, "rank {}", r.rank);
+        // Every spring really carries its force: the set is in equilibrium.
+        assert!(r.springs.wrench().to_vector().norm() < 1e-6, "{:?}", r.springs.wrench());
+        let cc = compliance_center_3d(&r.stiffness.k, &Point3::origin()).unwrap();
+        assert!(cc.center.coords.norm() < 1e-6, "centre {:?}", cc.center);
+        eprintln!("pegs: relative residual {:.3}, eigenvalues {:?}", r.relative_residual, e.values);
+    }
+
+    #[test]
+    fn desired_stiffness_recovers_a_reachable_target_and_counts_parameters() {
+        let hard = ContactModel::HardFinger { mu: 0.8 };
+        let c: Vec<_> = [(0.3, 0.2), (2.5, -0.4), (4.1, 0.6), (1.2, 1.1), (5.5, -1.0), (3.3, -0.2), (0.7, -1.2)].iter().map(|&(az, el): &(f64, f64)| {
+            let n = Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin());
+            PointContact::new(Point3::from(n * 0.03), n, hard).unwrap()
+        }).collect();
+        let eq = equilibrium::solve(&c, &EquilibriumOptions { internal: InternalForce::TotalNormal(5.0), ..Default::default() }).unwrap();
+        let f = &eq.forces().unwrap().contacts;
+        let truth: Vec<_> = (0..c.len()).map(|i| ContactStiffness { normal: 300.0 + 50.0 * i as f64, tangential: [200.0 + 10.0 * i as f64, 400.0 - 20.0 * i as f64], torsional: 0.1, frame: None }).collect();
+        let target = SpringSet::from_contacts(&c, f, &truth).unwrap().stiffness(&Point3::origin()).unwrap();
+        let d = DesiredStiffness { k: target.ks, reference: Point3::origin(), size: 0.06, k_min: 10.0, include_kp: false, exact_center: false, layout: SpringLayout::Aligned };
+        let r = desired_stiffness(&c, f, &d).unwrap();
+        assert!(r.relative_residual < 1e-5, "residual {}", r.relative_residual);
+        // 21 springs, but tr(K_c) ≡ 0: rank 20 (thesis §3.3.3).
+        assert_eq!(r.rank, 20);
+        assert!(r.reach.iter().any(|(_, s)| *s == ParameterReach::Coupled), "the K_c diagonal is coupled by the trace");
+        // Bad input.
+        let mut bad = d.clone();
+        bad.k[(0, 0)] = -1.0;
+        assert!(matches!(desired_stiffness(&c, f, &bad), Err(StiffnessError::NotPositiveDefinite { .. })));
+        let mut bad = d.clone();
+        bad.k_min = 0.0;
+        assert!(matches!(desired_stiffness(&c, f, &bad), Err(StiffnessError::InvalidStiffness { .. })));
+    }
+}
