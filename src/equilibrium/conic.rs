@@ -107,7 +107,7 @@ impl Conic {
     }
 
     fn csc(m: usize, n: usize, mut t: Vec<(usize, usize, f64)>) -> CscMatrix<f64> {
-        t.sort_by(|a, b| (a.1, a.0).cmp(&(b.1, b.0)));
+        t.sort_by_key(|e| (e.1, e.0));
         let mut colptr = vec![0usize; n + 1];
         let mut rowval = Vec::with_capacity(t.len());
         let mut nzval: Vec<f64> = Vec::with_capacity(t.len());
@@ -152,11 +152,12 @@ impl Conic {
             .map_err(|e| SolverFailure {
                 status: format!("settings: {e}"),
             })?;
-        let mut solver = DefaultSolver::new(&p, &self.q, &a, &b, &self.cones, settings).map_err(
-            |e| SolverFailure {
-                status: format!("setup: {e}"),
-            },
-        )?;
+        let mut solver =
+            DefaultSolver::new(&p, &self.q, &a, &b, &self.cones, settings).map_err(|e| {
+                SolverFailure {
+                    status: format!("setup: {e}"),
+                }
+            })?;
         solver.solve();
         let s = &solver.solution;
         match s.status {

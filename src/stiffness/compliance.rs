@@ -51,7 +51,10 @@ pub struct ComplianceCenter3d {
 
 /// Least-squares compliance centre of a 6×6 `K` about `reference` (Eq. 3.38): minimizes
 /// `‖K_t [r]× + K_c‖_F` over `r` (9 equations, 3 unknowns). `None` if `K_t` is singular.
-pub fn compliance_center_3d(k: &Matrix6<f64>, reference: &Point3<f64>) -> Option<ComplianceCenter3d> {
+pub fn compliance_center_3d(
+    k: &Matrix6<f64>,
+    reference: &Point3<f64>,
+) -> Option<ComplianceCenter3d> {
     let kt = k.fixed_view::<3, 3>(0, 0).into_owned();
     let kc = k.fixed_view::<3, 3>(0, 3).into_owned();
     let mut a = DMatrix::zeros(9, 3);
@@ -64,7 +67,7 @@ pub fn compliance_center_3d(k: &Matrix6<f64>, reference: &Point3<f64>) -> Option
     let b = DVector::from_iterator(9, kc.iter().map(|v| -v));
     let svd = a.clone().svd(true, true);
     let smax = svd.singular_values.max();
-    if !(smax > 0.0) || svd.singular_values.min() < 1e-12 * smax {
+    if smax.is_nan() || smax <= 0.0 || svd.singular_values.min() < 1e-12 * smax {
         return None;
     }
     let r = svd.solve(&b, 1e-14 * smax).ok()?;
@@ -301,17 +304,23 @@ fn classify<const D: usize>(planes: &[([f64; D], [f64; D])]) -> Result<GraspClas
 }
 
 /// Planar grasp class of contact points `p` with outward normals `n` (§3.2.2).
-pub fn classify_planar(contacts: &[(Vector2<f64>, Vector2<f64>)]) -> Result<GraspClass, StiffnessError> {
+pub fn classify_planar(
+    contacts: &[(Vector2<f64>, Vector2<f64>)],
+) -> Result<GraspClass, StiffnessError> {
     if contacts.is_empty() {
         return Err(StiffnessError::NoSprings);
     }
-    let planes: Vec<([f64; 2], [f64; 2])> =
-        contacts.iter().map(|(p, n)| ([p.x, p.y], [n.x, n.y])).collect();
+    let planes: Vec<([f64; 2], [f64; 2])> = contacts
+        .iter()
+        .map(|(p, n)| ([p.x, p.y], [n.x, n.y]))
+        .collect();
     classify(&planes)
 }
 
 /// Spatial grasp class of point contacts (§3.3.2 "outside-in grasp on a convex object").
-pub fn classify_spatial(contacts: &[crate::contact::PointContact]) -> Result<GraspClass, StiffnessError> {
+pub fn classify_spatial(
+    contacts: &[crate::contact::PointContact],
+) -> Result<GraspClass, StiffnessError> {
     if contacts.is_empty() {
         return Err(StiffnessError::NoSprings);
     }
@@ -332,7 +341,9 @@ mod tests {
         SpringSet {
             linear: springs
                 .iter()
-                .map(|(p, k, s)| LinearSpring::planar(*p, k.normalize(), *s, 0.0, TipMotion::Stick).unwrap())
+                .map(|(p, k, s)| {
+                    LinearSpring::planar(*p, k.normalize(), *s, 0.0, TipMotion::Stick).unwrap()
+                })
                 .collect(),
             angular: vec![],
         }
@@ -347,15 +358,38 @@ mod tests {
         ]);
         let k = set.stiffness(&Point3::origin()).unwrap().planar();
         let c = compliance_center_2d(&k).expect("K_t invertible");
-        let kc = set.stiffness(&Point3::new(c.center.x, c.center.y, 0.0)).unwrap().planar();
-        assert!(kc.k[(0, 2)].abs() < 1e-9 && kc.k[(1, 2)].abs() < 1e-9, "coupling about centre: {}", kc.k);
-        assert!((kc.k[(2, 2)] - c.angular).abs() < 1e-9, "k_θ {} vs {}", kc.k[(2, 2)], c.angular);
+        let kc = set
+            .stiffness(&Point3::new(c.center.x, c.center.y, 0.0))
+            .unwrap()
+            .planar();
+        assert!(
+            kc.k[(0, 2)].abs() < 1e-9 && kc.k[(1, 2)].abs() < 1e-9,
+            "coupling about centre: {}",
+            kc.k
+        );
+        assert!(
+            (kc.k[(2, 2)] - c.angular).abs() < 1e-9,
+            "k_θ {} vs {}",
+            kc.k[(2, 2)],
+            c.angular
+        );
         // Eq. 3.11: k_θ = Σ kᵢ μᵢ² about the centre (no preload here).
-        let s: f64 = set.linear.iter().map(|s| {
-            let mu = cross2(&Vector2::new(s.p.x - c.center.x, s.p.y - c.center.y), &Vector2::new(s.k_hat.x, s.k_hat.y));
-            s.stiffness * mu * mu
-        }).sum();
-        assert!((s - c.angular).abs() < 1e-9, "Σ k μ² = {s}, centre k_θ = {}", c.angular);
+        let s: f64 = set
+            .linear
+            .iter()
+            .map(|s| {
+                let mu = cross2(
+                    &Vector2::new(s.p.x - c.center.x, s.p.y - c.center.y),
+                    &Vector2::new(s.k_hat.x, s.k_hat.y),
+                );
+                s.stiffness * mu * mu
+            })
+            .sum();
+        assert!(
+            (s - c.angular).abs() < 1e-9,
+            "Σ k μ² = {s}, centre k_θ = {}",
+            c.angular
+        );
     }
 
     #[test]
@@ -371,12 +405,18 @@ mod tests {
                 lin.push(LinearSpring::new(p, t, 300.0, 0.0, TipMotion::Stick).unwrap());
             }
         }
-        let set = SpringSet { linear: lin, angular: vec![] };
+        let set = SpringSet {
+            linear: lin,
+            angular: vec![],
+        };
         let k = set.stiffness(&Point3::origin()).unwrap();
         let c = compliance_center_3d(&k.k, &Point3::origin()).unwrap();
         assert!((c.center - c0).norm() < 1e-9, "centre {:?}", c.center);
         assert!(c.residual < 1e-9, "{}", c.residual);
-        assert!(matches!(compliance_polyhedron_contains(&set, &c0).unwrap(), PolyhedronMembership::Inside { strict: true, .. }));
+        assert!(matches!(
+            compliance_polyhedron_contains(&set, &c0).unwrap(),
+            PolyhedronMembership::Inside { strict: true, .. }
+        ));
     }
 
     #[test]
@@ -390,21 +430,36 @@ mod tests {
                 lin.push(LinearSpring::new(p, ax, 1.0, 0.0, TipMotion::Stick).unwrap());
             }
         }
-        let set = SpringSet { linear: lin, angular: vec![] };
+        let set = SpringSet {
+            linear: lin,
+            angular: vec![],
+        };
         for y in [-0.02, 0.0, 0.01] {
             let m = compliance_polyhedron_contains(&set, &Point3::new(0.0, y, 0.0)).unwrap();
-            assert!(matches!(m, PolyhedronMembership::Inside { .. }), "y = {y}: {m:?}");
+            assert!(
+                matches!(m, PolyhedronMembership::Inside { .. }),
+                "y = {y}: {m:?}"
+            );
         }
         for y in [-0.02, 0.0, 0.01] {
             let m = compliance_polyhedron_contains(&set, &Point3::new(0.0, y, 0.0)).unwrap();
-            assert!(matches!(m, PolyhedronMembership::Inside { strict: true, .. }), "y = {y}: {m:?}");
+            assert!(
+                matches!(m, PolyhedronMembership::Inside { strict: true, .. }),
+                "y = {y}: {m:?}"
+            );
         }
         // Below the contacts only the two vertical springs can balance (boundary, not strict).
         let m = compliance_polyhedron_contains(&set, &Point3::new(0.0, 0.0, -0.1)).unwrap();
-        assert!(matches!(m, PolyhedronMembership::Inside { strict: false, .. }), "point below the contacts: {m:?}");
+        assert!(
+            matches!(m, PolyhedronMembership::Inside { strict: false, .. }),
+            "point below the contacts: {m:?}"
+        );
         // Off to the side, in the plane of the contacts, outside.
         let m = compliance_polyhedron_contains(&set, &Point3::new(0.0, 0.1, 0.0)).unwrap();
-        assert!(!matches!(m, PolyhedronMembership::Inside { strict: true, .. }), "beyond P₁: {m:?}");
+        assert!(
+            !matches!(m, PolyhedronMembership::Inside { strict: true, .. }),
+            "beyond P₁: {m:?}"
+        );
     }
 
     proptest! {
@@ -438,11 +493,13 @@ mod tests {
     #[test]
     fn grasp_classes_of_fig_3_6() {
         let tri = |s: f64| -> Vec<(Vector2<f64>, Vector2<f64>)> {
-            (0..3).map(|i| {
-                let a = std::f64::consts::TAU * i as f64 / 3.0;
-                let u = Vector2::new(a.cos(), a.sin());
-                (u * 0.02, u * s)
-            }).collect()
+            (0..3)
+                .map(|i| {
+                    let a = std::f64::consts::TAU * i as f64 / 3.0;
+                    let u = Vector2::new(a.cos(), a.sin());
+                    (u * 0.02, u * s)
+                })
+                .collect()
         };
         assert_eq!(classify_planar(&tri(1.0)).unwrap(), GraspClass::OutsideIn);
         assert_eq!(classify_planar(&tri(-1.0)).unwrap(), GraspClass::InsideOut);
@@ -455,11 +512,21 @@ mod tests {
             (Vector2::new(0.0, -1.0), Vector2::y()),
         ];
         assert_eq!(classify_planar(&mixed).unwrap(), GraspClass::Mixed);
-        let same_side = vec![(Vector2::new(0.0, 0.0), Vector2::x()), (Vector2::new(0.0, 1.0), Vector2::x())];
-        assert_eq!(classify_planar(&same_side).unwrap(), GraspClass::Unconstrained);
+        let same_side = vec![
+            (Vector2::new(0.0, 0.0), Vector2::x()),
+            (Vector2::new(0.0, 1.0), Vector2::x()),
+        ];
+        assert_eq!(
+            classify_planar(&same_side).unwrap(),
+            GraspClass::Unconstrained
+        );
         use crate::contact::{ContactModel, PointContact};
-        let cube: Vec<_> = [Vector3::x(), -Vector3::x(), Vector3::y(), -Vector3::z()].iter()
-            .map(|n| PointContact::new(Point3::from(n * 0.02), *n, ContactModel::Frictionless).unwrap()).collect();
+        let cube: Vec<_> = [Vector3::x(), -Vector3::x(), Vector3::y(), -Vector3::z()]
+            .iter()
+            .map(|n| {
+                PointContact::new(Point3::from(n * 0.02), *n, ContactModel::Frictionless).unwrap()
+            })
+            .collect();
         assert_eq!(classify_spatial(&cube).unwrap(), GraspClass::OutsideIn);
     }
 }

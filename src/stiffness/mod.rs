@@ -51,13 +51,11 @@ pub use matrix::{
     EigenScrew, GraspStiffness, PlanarEigen, PlanarStiffness, Stability, StiffnessEigen,
     ZERO_EIGENVALUE_REL, change_frame, change_reference, eigen, normalize, planar_block,
 };
+pub use spring::{AngularSpring, ArcShape, ContactStiffness, LinearSpring, SpringSet, TipMotion};
 pub use synthesis::{
     DesiredStiffness, DesiredStiffnessResult, ParameterReach, SpringLayout, StiffnessScale,
     SynthesisOptions, SynthesisResult, SynthesisVerdict, desired_stiffness, synthesize_2d,
     synthesize_3d,
-};
-pub use spring::{
-    AngularSpring, ArcShape, ContactStiffness, LinearSpring, SpringSet, TipMotion,
 };
 
 /// Errors for malformed spring sets or stiffness queries.
@@ -136,7 +134,9 @@ pub enum StiffnessError {
         index: usize,
     },
     /// A desired stiffness matrix is not symmetric positive definite.
-    #[error("desired stiffness is not symmetric positive definite (min eigenvalue {min_eigenvalue:e}, asymmetry {asymmetry:e})")]
+    #[error(
+        "desired stiffness is not symmetric positive definite (min eigenvalue {min_eigenvalue:e}, asymmetry {asymmetry:e})"
+    )]
     NotPositiveDefinite {
         /// Smallest eigenvalue of the symmetrized matrix.
         min_eigenvalue: f64,

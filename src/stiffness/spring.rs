@@ -470,7 +470,7 @@ impl SpringSet {
                     let frame = match ks.frame {
                         Some(m) => {
                             let err = (m.transpose() * m - Matrix3::identity()).norm();
-                            if !(err < 1e-9) {
+                            if err.is_nan() || err >= 1e-9 {
                                 return Err(StiffnessError::NonOrthonormalFrame {
                                     index: i,
                                     error: err,
@@ -484,8 +484,8 @@ impl SpringSet {
                         }
                     };
                     let k = [ks.normal, ks.tangential[0], ks.tangential[1]];
-                    for j in 0..3 {
-                        push(frame.column(j).into_owned(), k[j], TipMotion::Stick)?;
+                    for (j, kj) in k.iter().enumerate() {
+                        push(frame.column(j).into_owned(), *kj, TipMotion::Stick)?;
                     }
                     if let ContactModel::SoftFinger { .. } = c.model {
                         let kt = ks.torsional;

@@ -48,6 +48,7 @@ pub struct SynthesisResult {
 }
 
 /// Answer of the synthesis.
+#[allow(clippy::large_enum_variant)] // returned once per synthesis; boxing buys nothing
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum SynthesisVerdict {
     /// Springs found: stable with the requested compliance centre.
@@ -77,22 +78,32 @@ fn check_margin(m: f64) -> Result<(), StiffnessError> {
 /// Steps 2–5 on springs whose preloads `f = kσ₀` are fixed: positive stiffness ratios putting
 /// the compliance centre at `o` (LP), overall scale, angular check with rescaling (`k ↑`,
 /// `σ ↓`, `f` kept), compressions `σ₀ = f/k`.
-fn synthesize(mut set: SpringSet, o: &SynthesisOptions) -> Result<SynthesisVerdict, StiffnessError> {
+fn synthesize(
+    mut set: SpringSet,
+    o: &SynthesisOptions,
+) -> Result<SynthesisVerdict, StiffnessError> {
     check_margin(o.margin)?;
     set.validate()?;
     let s = set.configuration_matrix(&o.center);
-    let rank = s.clone().svd(false, false).rank(1e-9 * s.amax().max(1e-300));
-    let dof = if set.linear.iter().all(|l| l.p.z == 0.0 && l.k_hat.z == 0.0) && set.angular.is_empty() {
-        3
-    } else {
-        6
-    };
+    let rank = s
+        .clone()
+        .svd(false, false)
+        .rank(1e-9 * s.amax().max(1e-300));
+    let dof =
+        if set.linear.iter().all(|l| l.p.z == 0.0 && l.k_hat.z == 0.0) && set.angular.is_empty() {
+            3
+        } else {
+            6
+        };
     if rank < dof {
         return Ok(SynthesisVerdict::NotStabilizable { rank });
     }
     // Step 2: ratios.
     let ratios = match compliance_polyhedron_contains(&set, &o.center)? {
-        PolyhedronMembership::Inside { stiffness, strict: true } => stiffness,
+        PolyhedronMembership::Inside {
+            stiffness,
+            strict: true,
+        } => stiffness,
         _ => return Ok(SynthesisVerdict::CenterUnreachable),
     };
     let forces: Vec<f64> = set.linear.iter().map(|l| l.preload()).collect();
@@ -107,10 +118,17 @@ fn synthesize(mut set: SpringSet, o: &SynthesisOptions) -> Result<SynthesisVerdi
                 .zip(&ratios)
                 .map(|(f, r)| f.abs() / r)
                 .fold(0.0, f64::max);
-            if worst == 0.0 { 1.0 / mean } else { worst / (0.1 * size) }
+            if worst == 0.0 {
+                1.0 / mean
+            } else {
+                worst / (0.1 * size)
+            }
         }
         StiffnessScale::Mean(v) | StiffnessScale::RuleOfThumb { size: v } => {
-            return Err(StiffnessError::InvalidOption { field: "scale", value: v });
+            return Err(StiffnessError::InvalidOption {
+                field: "scale",
+                value: v,
+            });
         }
     };
     let mut k: Vec<f64> = ratios.iter().map(|r| r * base).collect();
@@ -160,7 +178,9 @@ fn required_scale(a: &Matrix6<f64>, b: &Matrix6<f64>, margin: f64, dof: usize) -
             .sum::<f64>()
     });
     let m = &inv_sqrt * (-b) * &inv_sqrt;
-    let mu = SymmetricEigen::new((&m + m.transpose()) * 0.5).eigenvalues.max();
+    let mu = SymmetricEigen::new((&m + m.transpose()) * 0.5)
+        .eigenvalues
+        .max();
     mu / (1.0 - margin)
 }
 
@@ -176,10 +196,15 @@ pub fn synthesize_2d(
     let mut set = SpringSet::default();
     for (i, (p, k, f)) in springs.iter().enumerate() {
         if !f.is_finite() {
-            return Err(StiffnessError::NonFinite { what: "preload", index: i });
+            return Err(StiffnessError::NonFinite {
+                what: "preload",
+                index: i,
+            });
         }
         let mut s = LinearSpring::planar(*p, *k, 1.0, *f, motion).map_err(|e| match e {
-            StiffnessError::NonUnitDirection { norm, .. } => StiffnessError::NonUnitDirection { index: i, norm },
+            StiffnessError::NonUnitDirection { norm, .. } => {
+                StiffnessError::NonUnitDirection { index: i, norm }
+            }
             StiffnessError::NonFinite { what, .. } => StiffnessError::NonFinite { what, index: i },
             e => e,
         })?;
@@ -202,9 +227,15 @@ pub fn synthesize_3d(
     options: &SynthesisOptions,
 ) -> Result<SynthesisVerdict, StiffnessError> {
     if !(options.torsional.is_finite() && options.torsional > 0.0) {
-        return Err(StiffnessError::InvalidOption { field: "torsional", value: options.torsional });
+        return Err(StiffnessError::InvalidOption {
+            field: "torsional",
+            value: options.torsional,
+        });
     }
-    let ks: Vec<_> = contacts.iter().map(|_| ContactStiffness::isotropic(1.0, options.torsional)).collect();
+    let ks: Vec<_> = contacts
+        .iter()
+        .map(|_| ContactStiffness::isotropic(1.0, options.torsional))
+        .collect();
     let set = SpringSet::from_contacts(contacts, forces, &ks)?;
     synthesize(set, options)
 }
@@ -279,7 +310,19 @@ pub struct DesiredStiffnessResult {
 
 /// Fixed-magnitude dyad basis index → (row, col) of the upper triangle with Frobenius weights.
 fn upper() -> impl Iterator<Item = (usize, usize, f64)> {
-    (0..6).flat_map(|i| (i..6).map(move |j| (i, j, if i == j { 1.0 } else { std::f64::consts::SQRT_2 })))
+    (0..6).flat_map(|i| {
+        (i..6).map(move |j| {
+            (
+                i,
+                j,
+                if i == j {
+                    1.0
+                } else {
+                    std::f64::consts::SQRT_2
+                },
+            )
+        })
+    })
 }
 
 /// Stiffnesses `k ≥ k_min` whose `K` is closest to a desired PD `K_des` (§3.3.3, Eq. 3.37) by
@@ -294,24 +337,46 @@ pub fn desired_stiffness(
     let q = desired.reference;
     let kd = desired.k;
     if !kd.iter().all(|v| v.is_finite()) || !q.coords.iter().all(|v| v.is_finite()) {
-        return Err(StiffnessError::NonFinite { what: "desired stiffness", index: 0 });
+        return Err(StiffnessError::NonFinite {
+            what: "desired stiffness",
+            index: 0,
+        });
     }
     let asym = (kd - kd.transpose()).norm() / kd.norm().max(1e-300);
-    let (ev, _) = sorted_eigen(&DMatrix::from_column_slice(6, 6, ((kd + kd.transpose()) * 0.5).as_slice()));
-    let min_ev = SymmetricEigen::new((kd + kd.transpose()) * 0.5).eigenvalues.min();
+    let (ev, _) = sorted_eigen(&DMatrix::from_column_slice(
+        6,
+        6,
+        ((kd + kd.transpose()) * 0.5).as_slice(),
+    ));
+    let min_ev = SymmetricEigen::new((kd + kd.transpose()) * 0.5)
+        .eigenvalues
+        .min();
     if asym > 1e-9 || ev[0] <= 0.0 || min_ev <= 0.0 {
-        return Err(StiffnessError::NotPositiveDefinite { min_eigenvalue: min_ev, asymmetry: asym });
+        return Err(StiffnessError::NotPositiveDefinite {
+            min_eigenvalue: min_ev,
+            asymmetry: asym,
+        });
     }
     if !(desired.k_min.is_finite() && desired.k_min > 0.0) {
-        return Err(StiffnessError::InvalidStiffness { index: 0, stiffness: desired.k_min });
+        return Err(StiffnessError::InvalidStiffness {
+            index: 0,
+            stiffness: desired.k_min,
+        });
     }
     if forces.len() != contacts.len() {
-        return Err(StiffnessError::DimensionMismatch { what: "forces", expected: contacts.len(), got: forces.len() });
+        return Err(StiffnessError::DimensionMismatch {
+            what: "forces",
+            expected: contacts.len(),
+            got: forces.len(),
+        });
     }
     let l = desired.size;
     let kdn = normalize(&kd, l)?;
     // Base springs at k_min (aligned frames) give K₀; each decision variable adds a dyad.
-    let base_ks: Vec<_> = contacts.iter().map(|_| ContactStiffness::isotropic(desired.k_min, desired.k_min)).collect();
+    let base_ks: Vec<_> = contacts
+        .iter()
+        .map(|_| ContactStiffness::isotropic(desired.k_min, desired.k_min))
+        .collect();
     let base = SpringSet::from_contacts(contacts, forces, &base_ks)?;
     let g0 = base.stiffness(&q)?;
     let k0 = if desired.include_kp { g0.k } else { g0.ks };
@@ -324,8 +389,10 @@ pub fn desired_stiffness(
     let mut socs: Vec<[usize; 3]> = Vec::new();
     let jac = |r: &Vector3<f64>| {
         let mut j = nalgebra::Matrix3x6::zeros();
-        j.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
-        j.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-crate::screw::skew(r)));
+        j.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&Matrix3::identity());
+        j.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&(-crate::screw::skew(r)));
         j
     };
     for (i, c) in contacts.iter().enumerate() {
@@ -402,10 +469,14 @@ pub fn desired_stiffness(
         let mut rows = Vec::new();
         for i in 0..3 {
             for j in 3..6 {
-                let row: Vec<(usize, f64)> = cols.iter().enumerate().filter_map(|(c, (_, dy, _))| {
-                    let v = dy[(i, j)] / l;
-                    (v != 0.0).then_some((c, v))
-                }).collect();
+                let row: Vec<(usize, f64)> = cols
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(c, (_, dy, _))| {
+                        let v = dy[(i, j)] / l;
+                        (v != 0.0).then_some((c, v))
+                    })
+                    .collect();
                 let rhs = -k0[(i, j)] / l;
                 if !row.is_empty() || rhs != 0.0 {
                     rows.push((row, rhs));
@@ -435,8 +506,14 @@ pub fn desired_stiffness(
         }
     };
     // Assemble per-contact Cartesian stiffness and re-diagonalize.
-    let mut ks: Vec<ContactStiffness> = contacts.iter().map(|_| ContactStiffness::isotropic(desired.k_min, desired.k_min)).collect();
-    let mut cart: Vec<Matrix3<f64>> = contacts.iter().map(|_| Matrix3::identity() * desired.k_min).collect();
+    let mut ks: Vec<ContactStiffness> = contacts
+        .iter()
+        .map(|_| ContactStiffness::isotropic(desired.k_min, desired.k_min))
+        .collect();
+    let mut cart: Vec<Matrix3<f64>> = contacts
+        .iter()
+        .map(|_| Matrix3::identity() * desired.k_min)
+        .collect();
     let mut tors: Vec<f64> = vec![desired.k_min; contacts.len()];
     for ((i, _, e), wi) in cols.iter().zip(&w) {
         match e {
@@ -456,14 +533,28 @@ pub fn desired_stiffness(
                 // Keep the frame right-handed and the first column closest to the normal.
                 let n = c.n.into_inner();
                 let mut order = [0usize, 1, 2];
-                order.sort_by(|&a, &b2| v.column(b2).dot(&n).abs().total_cmp(&v.column(a).dot(&n).abs()));
-                let cols3: Vec<Vector3<f64>> = order.iter().map(|&j| v.column(j).into_owned()).collect();
+                order.sort_by(|&a, &b2| {
+                    v.column(b2)
+                        .dot(&n)
+                        .abs()
+                        .total_cmp(&v.column(a).dot(&n).abs())
+                });
+                let cols3: Vec<Vector3<f64>> =
+                    order.iter().map(|&j| v.column(j).into_owned()).collect();
                 v = Matrix3::from_columns(&cols3);
                 if v.determinant() < 0.0 {
                     v.set_column(2, &(-v.column(2)));
                 }
-                let vals: Vec<f64> = order.iter().map(|&j| e.eigenvalues[j].max(desired.k_min)).collect();
-                ks[i] = ContactStiffness { normal: vals[0], tangential: [vals[1], vals[2]], torsional: tors[i], frame: Some(v) };
+                let vals: Vec<f64> = order
+                    .iter()
+                    .map(|&j| e.eigenvalues[j].max(desired.k_min))
+                    .collect();
+                ks[i] = ContactStiffness {
+                    normal: vals[0],
+                    tangential: [vals[1], vals[2]],
+                    torsional: tors[i],
+                    frame: Some(v),
+                };
             }
         }
     }
@@ -482,27 +573,49 @@ pub fn desired_stiffness(
             stability_scale = sc;
         }
     }
-    let fit = if desired.include_kp { stiffness.k } else { stiffness.ks };
+    let fit = if desired.include_kp {
+        stiffness.k
+    } else {
+        stiffness.ks
+    };
     let residual = normalize(&(fit - kd), l)?.norm();
     let relative_residual = residual / kdn.norm();
     // Reachability.
     let svd = mm.clone().svd(true, false);
     let smax = svd.singular_values.max().max(1e-300);
-    let u = svd.u.as_ref().map(|u| u.clone()).unwrap_or_else(|| DMatrix::zeros(21, 0));
-    let keep: Vec<usize> = (0..svd.singular_values.len()).filter(|&i| svd.singular_values[i] > 1e-9 * smax).collect();
+    let u = svd.u.clone().unwrap_or_else(|| DMatrix::zeros(21, 0));
+    let keep: Vec<usize> = (0..svd.singular_values.len())
+        .filter(|&i| svd.singular_values[i] > 1e-9 * smax)
+        .collect();
     let rank = keep.len();
-    let reach = ups.iter().enumerate().map(|(r, &(i, j, _))| {
-        let row_norm = mm.row(r).norm();
-        let state = if row_norm <= 1e-12 * smax {
-            ParameterReach::Unreachable
-        } else {
-            // Projection of e_r onto range(M).
-            let proj: f64 = keep.iter().map(|&k| u[(r, k)] * u[(r, k)]).sum();
-            if proj > 1.0 - 1e-9 { ParameterReach::Independent } else { ParameterReach::Coupled }
-        };
-        ((i, j), state)
-    }).collect();
-    Ok(DesiredStiffnessResult { springs, stiffness, residual, relative_residual, rank, reach, stability_scale })
+    let reach = ups
+        .iter()
+        .enumerate()
+        .map(|(r, &(i, j, _))| {
+            let row_norm = mm.row(r).norm();
+            let state = if row_norm <= 1e-12 * smax {
+                ParameterReach::Unreachable
+            } else {
+                // Projection of e_r onto range(M).
+                let proj: f64 = keep.iter().map(|&k| u[(r, k)] * u[(r, k)]).sum();
+                if proj > 1.0 - 1e-9 {
+                    ParameterReach::Independent
+                } else {
+                    ParameterReach::Coupled
+                }
+            };
+            ((i, j), state)
+        })
+        .collect();
+    Ok(DesiredStiffnessResult {
+        springs,
+        stiffness,
+        residual,
+        relative_residual,
+        rank,
+        reach,
+        stability_scale,
+    })
 }
 
 /// Whether the synthesized grasp is stable (positive definite `K̃`).
@@ -510,29 +623,47 @@ pub fn is_stable(g: &GraspStiffness, size: f64) -> Result<bool, StiffnessError> 
     Ok(matches!(g.eigen(size)?.stability, Stability::Stable))
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::equilibrium::{self, EquilibriumOptions, InternalForce};
-    use crate::stiffness::compliance::{compliance_center_2d, compliance_center_3d, compliance_polygon};
+    use crate::stiffness::compliance::{
+        compliance_center_2d, compliance_center_3d, compliance_polygon,
+    };
     use proptest::prelude::*;
 
+    type PlanarSpring = (Vector2<f64>, Vector2<f64>, f64);
+
     fn opts(center: Point3<f64>) -> SynthesisOptions {
-        SynthesisOptions { center, scale: StiffnessScale::Mean(1000.0), margin: 0.5, torsional: 0.05 }
+        SynthesisOptions {
+            center,
+            scale: StiffnessScale::Mean(1000.0),
+            margin: 0.5,
+            torsional: 0.05,
+        }
     }
 
     /// Four frictionless pushes on the sides of a 2a × 2b box in equilibrium: ±x pair at
     /// heights y1, y2 with force f, ±y pair at x1, x2 with force g, x2 from the moment balance
     /// f(y1 − y2) + g(x2 − x1) = 0. `None` if x2 leaves the face.
-    fn box_springs(a: f64, b: f64, y1: f64, y2: f64, x1: f64, f: f64, g: f64) -> Option<Vec<(Vector2<f64>, Vector2<f64>, f64)>> {
+    fn box_springs(
+        a: f64,
+        b: f64,
+        y1: f64,
+        y2: f64,
+        x1: f64,
+        f: f64,
+        g: f64,
+    ) -> Option<Vec<PlanarSpring>> {
         let x2 = x1 - f * (y1 - y2) / g;
-        (x2.abs() < a).then(|| vec![
-            (Vector2::new(a, y1), Vector2::x(), f),
-            (Vector2::new(-a, y2), -Vector2::x(), f),
-            (Vector2::new(x1, b), Vector2::y(), g),
-            (Vector2::new(x2, -b), -Vector2::y(), g),
-        ])
+        (x2.abs() < a).then(|| {
+            vec![
+                (Vector2::new(a, y1), Vector2::x(), f),
+                (Vector2::new(-a, y2), -Vector2::x(), f),
+                (Vector2::new(x1, b), Vector2::y(), g),
+                (Vector2::new(x2, -b), -Vector2::y(), g),
+            ]
+        })
     }
 
     proptest! {
@@ -570,24 +701,62 @@ mod tests {
         // Four frictionless springs pushing outward from inside a square hole (inside-out, Kp < 0
         // for sliding tips), large forces: step 3 must scale k up, keeping f.
         let a = 0.02;
-        let sp: Vec<_> = box_springs(a, a, 0.3 * a, -0.2 * a, 0.1 * a, 50.0, 50.0).unwrap().into_iter().map(|(p, k, f)| (p, -k, f)).collect();
-        let o = SynthesisOptions { scale: StiffnessScale::RuleOfThumb { size: 0.06 }, ..opts(Point3::new(0.0, 0.0, 0.0)) };
+        let sp: Vec<_> = box_springs(a, a, 0.3 * a, -0.2 * a, 0.1 * a, 50.0, 50.0)
+            .unwrap()
+            .into_iter()
+            .map(|(p, k, f)| (p, -k, f))
+            .collect();
+        let o = SynthesisOptions {
+            scale: StiffnessScale::RuleOfThumb { size: 0.06 },
+            ..opts(Point3::new(0.0, 0.0, 0.0))
+        };
         // Find a reachable centre first.
-        let set = SpringSet { linear: sp.iter().map(|(p, k, _)| LinearSpring::planar(*p, *k, 1.0, 0.0, TipMotion::Slide).unwrap()).collect(), angular: vec![] };
-        let poly = compliance_polygon(&set, Vector2::new(-0.1, -0.1), Vector2::new(0.1, 0.1)).unwrap();
+        let set = SpringSet {
+            linear: sp
+                .iter()
+                .map(|(p, k, _)| LinearSpring::planar(*p, *k, 1.0, 0.0, TipMotion::Slide).unwrap())
+                .collect(),
+            angular: vec![],
+        };
+        let poly =
+            compliance_polygon(&set, Vector2::new(-0.1, -0.1), Vector2::new(0.1, 0.1)).unwrap();
         let c = &poly.cells[0];
         let cen = c.iter().sum::<Vector2<f64>>() / c.len() as f64;
-        let o = SynthesisOptions { center: Point3::new(cen.x, cen.y, 0.0), ..o };
-        let SynthesisVerdict::Synthesized(r) = synthesize_2d(&sp, TipMotion::Slide, &o).unwrap() else { panic!() };
-        assert!(r.angular_scale > 1.0, "expected rescaling, got {}", r.angular_scale);
+        let o = SynthesisOptions {
+            center: Point3::new(cen.x, cen.y, 0.0),
+            ..o
+        };
+        let SynthesisVerdict::Synthesized(r) = synthesize_2d(&sp, TipMotion::Slide, &o).unwrap()
+        else {
+            panic!()
+        };
+        assert!(
+            r.angular_scale > 1.0,
+            "expected rescaling, got {}",
+            r.angular_scale
+        );
         let e = r.stiffness.planar().eigen(0.06).unwrap();
         assert_eq!(e.stability, Stability::Stable, "{:?}", e.values);
         // Margin: k_θ ≥ margin · (Ks)_θθ about the centre.
         let pk = r.stiffness.planar();
-        assert!(pk.k[(2, 2)] >= 0.5 * pk.ks[(2, 2)] * (1.0 - 1e-9), "k_θ {} vs Ks_θθ {}", pk.k[(2, 2)], pk.ks[(2, 2)]);
+        assert!(
+            pk.k[(2, 2)] >= 0.5 * pk.ks[(2, 2)] * (1.0 - 1e-9),
+            "k_θ {} vs Ks_θθ {}",
+            pk.k[(2, 2)],
+            pk.ks[(2, 2)]
+        );
         // Rule of thumb before rescaling: max σ = size/10, after: smaller.
-        let smax = r.springs.linear.iter().map(|s| s.compression.abs()).fold(0.0, f64::max);
-        assert!((smax * r.angular_scale - 0.006).abs() < 1e-9, "σ_max {smax} × {}", r.angular_scale);
+        let smax = r
+            .springs
+            .linear
+            .iter()
+            .map(|s| s.compression.abs())
+            .fold(0.0, f64::max);
+        assert!(
+            (smax * r.angular_scale - 0.006).abs() < 1e-9,
+            "σ_max {smax} × {}",
+            r.angular_scale
+        );
     }
 
     #[test]
@@ -599,37 +768,73 @@ mod tests {
         assert_eq!(v, SynthesisVerdict::CenterUnreachable);
         // Collinear opposite pairs: only two lines of action, rank 2.
         let sp2 = box_springs(0.02, 0.02, 0.0, 0.0, 0.0, 1.0, 1.0).unwrap();
-        assert_eq!(synthesize_2d(&sp2, TipMotion::Slide, &opts(Point3::origin())).unwrap(), SynthesisVerdict::NotStabilizable { rank: 2 });
+        assert_eq!(
+            synthesize_2d(&sp2, TipMotion::Slide, &opts(Point3::origin())).unwrap(),
+            SynthesisVerdict::NotStabilizable { rank: 2 }
+        );
         // Two hard fingers: rank 5.
         let hard = ContactModel::HardFinger { mu: 0.5 };
         let c = [
             PointContact::new(Point3::new(0.0, 0.03, 0.0), Vector3::y(), hard).unwrap(),
             PointContact::new(Point3::new(0.0, -0.03, 0.0), -Vector3::y(), hard).unwrap(),
         ];
-        let eq = equilibrium::solve(&c, &EquilibriumOptions { internal: InternalForce::TotalNormal(2.0), ..Default::default() }).unwrap();
+        let eq = equilibrium::solve(
+            &c,
+            &EquilibriumOptions {
+                internal: InternalForce::TotalNormal(2.0),
+                ..Default::default()
+            },
+        )
+        .unwrap();
         let v = synthesize_3d(&c, &eq.forces().unwrap().contacts, &opts(Point3::origin())).unwrap();
         assert_eq!(v, SynthesisVerdict::NotStabilizable { rank: 5 });
-        assert!(matches!(synthesize_2d(&sp, TipMotion::Slide, &SynthesisOptions { margin: 1.5, ..opts(Point3::origin()) }), Err(StiffnessError::InvalidOption { .. })));
+        assert!(matches!(
+            synthesize_2d(
+                &sp,
+                TipMotion::Slide,
+                &SynthesisOptions {
+                    margin: 1.5,
+                    ..opts(Point3::origin())
+                }
+            ),
+            Err(StiffnessError::InvalidOption { .. })
+        ));
     }
 
     fn ring_contacts(model: ContactModel, n: usize, a: f64) -> Vec<PointContact> {
-        (0..n).map(|i| {
-            let t = std::f64::consts::TAU * i as f64 / n as f64;
-            let u = Vector3::new(t.cos(), t.sin(), 0.0);
-            PointContact::new(Point3::from(u * a), u, model).unwrap()
-        }).collect()
+        (0..n)
+            .map(|i| {
+                let t = std::f64::consts::TAU * i as f64 / n as f64;
+                let u = Vector3::new(t.cos(), t.sin(), 0.0);
+                PointContact::new(Point3::from(u * a), u, model).unwrap()
+            })
+            .collect()
     }
 
     #[test]
     fn three_hard_fingers_3d_synthesis() {
         let c = ring_contacts(ContactModel::HardFinger { mu: 0.8 }, 3, 0.03);
-        let eq = equilibrium::solve(&c, &EquilibriumOptions { internal: InternalForce::TotalNormal(6.0), ..Default::default() }).unwrap();
+        let eq = equilibrium::solve(
+            &c,
+            &EquilibriumOptions {
+                internal: InternalForce::TotalNormal(6.0),
+                ..Default::default()
+            },
+        )
+        .unwrap();
         let f = &eq.forces().unwrap().contacts;
-        let SynthesisVerdict::Synthesized(r) = synthesize_3d(&c, f, &opts(Point3::origin())).unwrap() else { panic!() };
+        let SynthesisVerdict::Synthesized(r) =
+            synthesize_3d(&c, f, &opts(Point3::origin())).unwrap()
+        else {
+            panic!()
+        };
         let e = r.stiffness.eigen(0.06).unwrap();
         assert_eq!(e.stability, Stability::Stable, "{:?}", e.values);
         let cc = compliance_center_3d(&r.stiffness.k, &Point3::origin()).unwrap();
-        assert!(cc.center.coords.norm() < 1e-7 && cc.residual < 1e-6, "{cc:?}");
+        assert!(
+            cc.center.coords.norm() < 1e-7 && cc.residual < 1e-6,
+            "{cc:?}"
+        );
     }
 
     /// The simulator's `pegs` scenario: three hard fingers near the top of a square peg, the
@@ -644,49 +849,127 @@ mod tests {
             PointContact::new(Point3::new(-a, 0.0, h), -Vector3::x(), hard).unwrap(),
             PointContact::new(Point3::new(0.0, a, h), Vector3::y(), hard).unwrap(),
         ];
-        let eq = equilibrium::solve(&c, &EquilibriumOptions { internal: InternalForce::TotalNormal(3.0), ..Default::default() }).unwrap();
+        let eq = equilibrium::solve(
+            &c,
+            &EquilibriumOptions {
+                internal: InternalForce::TotalNormal(3.0),
+                ..Default::default()
+            },
+        )
+        .unwrap();
         let f = &eq.forces().unwrap().contacts;
         let kd = Matrix6::from_diagonal(&Vector6::new(1500.0, 1500.0, 1500.0, 2.0, 2.0, 1.0));
-        let mut d = DesiredStiffness { k: kd, reference: Point3::origin(), size: 0.13, k_min: 10.0, include_kp: true, exact_center: true, layout: SpringLayout::Aligned };
+        let mut d = DesiredStiffness {
+            k: kd,
+            reference: Point3::origin(),
+            size: 0.13,
+            k_min: 10.0,
+            include_kp: true,
+            exact_center: true,
+            layout: SpringLayout::Aligned,
+        };
         // Aligned springs cannot decouple below the contacts (K_c[x][y] = h Σ k k̂ₓ² > 0).
-        assert_eq!(desired_stiffness(&c, f, &d), Err(StiffnessError::UnreachableCenter));
+        assert_eq!(
+            desired_stiffness(&c, f, &d),
+            Err(StiffnessError::UnreachableCenter)
+        );
         d.layout = SpringLayout::Oriented;
         let r = desired_stiffness(&c, f, &d).unwrap();
         let kc = r.stiffness.k.fixed_view::<3, 3>(0, 3).norm();
-        assert!(kc < 1e-6 * r.stiffness.k.fixed_view::<3, 3>(0, 0).norm(), "K_c about the tip = {kc}\n{}", r.stiffness.k);
+        assert!(
+            kc < 1e-6 * r.stiffness.k.fixed_view::<3, 3>(0, 0).norm(),
+            "K_c about the tip = {kc}\n{}",
+            r.stiffness.k
+        );
         let e = r.stiffness.eigen(0.13).unwrap();
         assert_eq!(e.stability, Stability::Stable, "{:?}", e.values);
         assert!(r.rank <= 20, "rank {}", r.rank);
         // Every spring really carries its force: the set is in equilibrium.
-        assert!(r.springs.wrench().to_vector().norm() < 1e-6, "{:?}", r.springs.wrench());
+        assert!(
+            r.springs.wrench().to_vector().norm() < 1e-6,
+            "{:?}",
+            r.springs.wrench()
+        );
         let cc = compliance_center_3d(&r.stiffness.k, &Point3::origin()).unwrap();
         assert!(cc.center.coords.norm() < 1e-6, "centre {:?}", cc.center);
-        eprintln!("pegs: relative residual {:.3}, eigenvalues {:?}", r.relative_residual, e.values);
+        eprintln!(
+            "pegs: relative residual {:.3}, eigenvalues {:?}",
+            r.relative_residual, e.values
+        );
     }
 
     #[test]
     fn desired_stiffness_recovers_a_reachable_target_and_counts_parameters() {
         let hard = ContactModel::HardFinger { mu: 0.8 };
-        let c: Vec<_> = [(0.3, 0.2), (2.5, -0.4), (4.1, 0.6), (1.2, 1.1), (5.5, -1.0), (3.3, -0.2), (0.7, -1.2)].iter().map(|&(az, el): &(f64, f64)| {
+        let c: Vec<_> = [
+            (0.3, 0.2),
+            (2.5, -0.4),
+            (4.1, 0.6),
+            (1.2, 1.1),
+            (5.5, -1.0),
+            (3.3, -0.2),
+            (0.7, -1.2),
+        ]
+        .iter()
+        .map(|&(az, el): &(f64, f64)| {
             let n = Vector3::new(el.cos() * az.cos(), el.cos() * az.sin(), el.sin());
             PointContact::new(Point3::from(n * 0.03), n, hard).unwrap()
-        }).collect();
-        let eq = equilibrium::solve(&c, &EquilibriumOptions { internal: InternalForce::TotalNormal(5.0), ..Default::default() }).unwrap();
+        })
+        .collect();
+        let eq = equilibrium::solve(
+            &c,
+            &EquilibriumOptions {
+                internal: InternalForce::TotalNormal(5.0),
+                ..Default::default()
+            },
+        )
+        .unwrap();
         let f = &eq.forces().unwrap().contacts;
-        let truth: Vec<_> = (0..c.len()).map(|i| ContactStiffness { normal: 300.0 + 50.0 * i as f64, tangential: [200.0 + 10.0 * i as f64, 400.0 - 20.0 * i as f64], torsional: 0.1, frame: None }).collect();
-        let target = SpringSet::from_contacts(&c, f, &truth).unwrap().stiffness(&Point3::origin()).unwrap();
-        let d = DesiredStiffness { k: target.ks, reference: Point3::origin(), size: 0.06, k_min: 10.0, include_kp: false, exact_center: false, layout: SpringLayout::Aligned };
+        let truth: Vec<_> = (0..c.len())
+            .map(|i| ContactStiffness {
+                normal: 300.0 + 50.0 * i as f64,
+                tangential: [200.0 + 10.0 * i as f64, 400.0 - 20.0 * i as f64],
+                torsional: 0.1,
+                frame: None,
+            })
+            .collect();
+        let target = SpringSet::from_contacts(&c, f, &truth)
+            .unwrap()
+            .stiffness(&Point3::origin())
+            .unwrap();
+        let d = DesiredStiffness {
+            k: target.ks,
+            reference: Point3::origin(),
+            size: 0.06,
+            k_min: 10.0,
+            include_kp: false,
+            exact_center: false,
+            layout: SpringLayout::Aligned,
+        };
         let r = desired_stiffness(&c, f, &d).unwrap();
-        assert!(r.relative_residual < 1e-5, "residual {}", r.relative_residual);
+        assert!(
+            r.relative_residual < 1e-5,
+            "residual {}",
+            r.relative_residual
+        );
         // 21 springs, but tr(K_c) ≡ 0: rank 20 (thesis §3.3.3).
         assert_eq!(r.rank, 20);
-        assert!(r.reach.iter().any(|(_, s)| *s == ParameterReach::Coupled), "the K_c diagonal is coupled by the trace");
+        assert!(
+            r.reach.iter().any(|(_, s)| *s == ParameterReach::Coupled),
+            "the K_c diagonal is coupled by the trace"
+        );
         // Bad input.
         let mut bad = d.clone();
         bad.k[(0, 0)] = -1.0;
-        assert!(matches!(desired_stiffness(&c, f, &bad), Err(StiffnessError::NotPositiveDefinite { .. })));
+        assert!(matches!(
+            desired_stiffness(&c, f, &bad),
+            Err(StiffnessError::NotPositiveDefinite { .. })
+        ));
         let mut bad = d.clone();
         bad.k_min = 0.0;
-        assert!(matches!(desired_stiffness(&c, f, &bad), Err(StiffnessError::InvalidStiffness { .. })));
+        assert!(matches!(
+            desired_stiffness(&c, f, &bad),
+            Err(StiffnessError::InvalidStiffness { .. })
+        ));
     }
 }
