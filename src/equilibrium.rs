@@ -631,7 +631,7 @@ mod tests {
         /// respects the cones, and its ratio is not beaten by a perturbation along the null
         /// space (a local optimality check independent of the solver).
         #[test]
-        fn returned_forces_are_valid(angles in proptest::collection::vec((0.0..6.283f64, -1.2..1.2f64), 3),
+        fn returned_forces_are_valid(angles in proptest::collection::vec((0.0..std::f64::consts::TAU, -1.2..1.2f64), 3),
                                      mu in 0.2..1.2f64) {
             let c: Vec<_> = angles.iter().map(|&(az, el)| {
                 let n = [el.cos() * az.cos(), el.cos() * az.sin(), el.sin()];
