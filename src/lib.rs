@@ -17,4 +17,5 @@
 
 pub mod contact;
 pub mod geometry;
+pub mod regions;
 pub mod screw;
