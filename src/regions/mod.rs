@@ -48,6 +48,9 @@ use thiserror::Error;
 use crate::contact::ContactError;
 use crate::geometry::GeometryError;
 
+pub use four_frictionless::{
+    FourFingerRegions, FrictionlessGraspSet, Pairing, four_finger_regions,
+};
 pub use sector::Sector;
 pub use two_friction::{EdgeRegion, FrictionGraspSet, TwoFingerRegions, two_finger_regions};
 
