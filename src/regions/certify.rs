@@ -7,12 +7,12 @@
 //! used here is `max s` s.t. `W λ = 0`, `Σλ = 1`, `λᵢ ≥ s`: positive iff force-closure (given
 //! full rank). Moments are divided by a length scale so the columns are commensurate.
 
-use clarabel::solver::SupportedConeT::{NonnegativeConeT, ZeroConeT};
+use clarabel::solver::SupportedConeT::{NonnegativeConeT, SecondOrderConeT, ZeroConeT};
 use nalgebra::{DMatrix, Vector2, Vector3};
 
 use super::conic::minimize;
 use super::two_friction::EdgeRegion;
-use crate::contact::{ContactModel, Linearization, PlanarContact, PlanarModel, PointContact};
+use crate::contact::{ContactModel, PlanarContact, PlanarModel, PointContact};
 
 /// Positive-combination margin of wrench columns (each of dimension `d`), or −1 if rank-deficient.
 fn margin_of(columns: &[Vec<f64>]) -> f64 {
@@ -72,32 +72,105 @@ pub(crate) fn planar_closure_margin(
     margin_of(&cols)
 }
 
-/// Closure margin of a spatial grasp with cones linearized by inscribed 16-gons (conservative).
+/// Exact closure margin of a spatial grasp (a Clarabel SOCP on the exact friction cones):
+/// `max s` s.t. `Σ Gᵢ cᵢ = 0`, `Σ f_n = 1`, `f_n ≥ s`, `‖f_t‖ ≤ μ f_n − s`, `|τ_n| ≤ μ_t f_n − s`.
+/// Positive iff force-closure (given that the contact wrench matrices span R⁶), −1 if they do
+/// not span.
 pub(crate) fn spatial_closure_margin(contacts: &[PointContact]) -> f64 {
     let c0 = contacts[0].p.coords;
     let scale = contacts
         .iter()
         .map(|c| (c.p.coords - c0).norm())
         .fold(1e-9, f64::max);
-    let mut cols = Vec::new();
-    for c in contacts {
-        let shifted = PointContact::new((c.p.coords - c0).into(), c.n.into_inner(), c.model)
-            .expect("valid contact");
-        for w in shifted
-            .linearized(16, Linearization::Inscribed)
-            .expect("linearization")
-        {
-            cols.push(vec![
-                w.force.x,
-                w.force.y,
-                w.force.z,
-                w.moment.x / scale,
-                w.moment.y / scale,
-                w.moment.z / scale,
-            ]);
+    let mats: Vec<DMatrix<f64>> = contacts
+        .iter()
+        .map(|c| {
+            let shifted = PointContact::new((c.p.coords - c0).into(), c.n.into_inner(), c.model)
+                .expect("valid contact");
+            let mut g = shifted.wrench_matrix();
+            for i in 3..6 {
+                for j in 0..g.ncols() {
+                    g[(i, j)] /= scale;
+                }
+            }
+            g
+        })
+        .collect();
+    let n: usize = mats.iter().map(|g| g.ncols()).sum::<usize>() + 1;
+    let all = DMatrix::from_fn(6, n - 1, |i, j| {
+        let mut j = j;
+        for g in &mats {
+            if j < g.ncols() {
+                return g[(i, j)];
+            }
+            j -= g.ncols();
         }
+        unreachable!()
+    });
+    if all.rank(1e-9 * all.norm()) < 6 {
+        return -1.0;
     }
-    margin_of(&cols)
+    let s_col = n - 1;
+    let (mut zero, mut nonneg, mut socs) = (Vec::new(), Vec::new(), Vec::new());
+    let mut bz = Vec::new();
+    for i in 0..6 {
+        let mut r: Vec<f64> = (0..n - 1).map(|j| all[(i, j)]).collect();
+        r.push(0.0);
+        zero.push(r);
+        bz.push(0.0);
+    }
+    let mut sum = vec![0.0; n];
+    let mut off = 0;
+    for (c, g) in contacts.iter().zip(&mats) {
+        sum[off] = 1.0;
+        // f_n − s ≥ 0  (b − A x ≥ 0 with A = −e_fn + e_s)
+        let mut r = vec![0.0; n];
+        r[off] = -1.0;
+        r[s_col] = 1.0;
+        nonneg.push(r);
+        let (mu, mu_t) = (c.model.mu(), c.model.mu_t());
+        if g.ncols() == 4 {
+            for sign in [1.0, -1.0] {
+                let mut r = vec![0.0; n];
+                r[off] = -mu_t;
+                r[off + 3] = sign;
+                r[s_col] = 1.0;
+                nonneg.push(r);
+            }
+        }
+        if g.ncols() >= 3 {
+            let mut r0 = vec![0.0; n];
+            r0[off] = -mu;
+            r0[s_col] = 1.0;
+            let mut r1 = vec![0.0; n];
+            r1[off + 1] = -1.0;
+            let mut r2 = vec![0.0; n];
+            r2[off + 2] = -1.0;
+            socs.push([r0, r1, r2]);
+        }
+        off += g.ncols();
+    }
+    zero.push(sum);
+    bz.push(1.0);
+    let n_zero = zero.len();
+    let n_nonneg = nonneg.len();
+    let mut rows = zero;
+    let mut b = bz;
+    rows.extend(nonneg);
+    b.extend(std::iter::repeat_n(0.0, n_nonneg));
+    let n_soc = socs.len();
+    for blk in socs {
+        rows.extend(blk);
+        b.extend([0.0; 3]);
+    }
+    let mut cones = vec![ZeroConeT(n_zero), NonnegativeConeT(n_nonneg)];
+    cones.extend(std::iter::repeat_n(SecondOrderConeT(3), n_soc));
+    let mut q = vec![0.0; n];
+    q[s_col] = -1.0;
+    match minimize(&q, &rows, &b, &cones) {
+        Ok(Some(x)) => x[s_col],
+        _ => -1.0,
+    }
 }
 
 /// Outcome of sampling a region product.
@@ -259,5 +332,61 @@ pub(crate) fn planar_lp_optimum(
     match minimize(&q, &rows, &b, &cones) {
         Ok(Some(x)) => x[4].max(0.0),
         _ => 0.0,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Point3;
+
+    fn pc(p: [f64; 3], n: [f64; 3], model: ContactModel) -> PointContact {
+        PointContact::new(Point3::from(p), Vector3::from(n), model).unwrap()
+    }
+
+    #[test]
+    fn checker_separates_closure_from_non_closure() {
+        let soft = ContactModel::SoftFinger {
+            mu: 0.5,
+            mu_t: 0.001,
+        };
+        let hard = ContactModel::HardFinger { mu: 0.5 };
+        // Opposite cube faces, soft: closure. Hard: not (free rotation about the axis).
+        let opp = |m| {
+            [
+                pc([0.02, 0.0, 0.0], [1.0, 0.0, 0.0], m),
+                pc([-0.02, 0.0, 0.0], [-1.0, 0.0, 0.0], m),
+            ]
+        };
+        assert!(spatial_closure_margin(&opp(soft)) > 1e-6);
+        assert!(spatial_closure_margin(&opp(hard)) <= 1e-9);
+        // Offset so the segment leaves the friction cones (tan = 0.75 > 0.5): not closure.
+        let off = [
+            pc([0.02, 0.015, 0.0], [1.0, 0.0, 0.0], soft),
+            pc([-0.02, -0.015, 0.0], [-1.0, 0.0, 0.0], soft),
+        ];
+        assert!(spatial_closure_margin(&off) <= 1e-9);
+        // Three hard fingers ±x and +y face centers, μ = 0.5: closure (the lead's cube grasp).
+        let three = [
+            pc([0.02, 0.0, 0.0], [1.0, 0.0, 0.0], hard),
+            pc([-0.02, 0.0, 0.0], [-1.0, 0.0, 0.0], hard),
+            pc([0.0, 0.02, 0.0], [0.0, 1.0, 0.0], hard),
+        ];
+        assert!(spatial_closure_margin(&three) > 1e-6);
+        // Planar: two frictional contacts facing each other vs. offset beyond the cone.
+        let f = PlanarModel::Friction { mu: 0.3 };
+        let v = Vector2::new;
+        assert!(
+            planar_closure_margin(
+                &[(v(0.0, 0.0), v(0.0, -1.0)), (v(0.0, 1.0), v(0.0, 1.0))],
+                f
+            ) > 1e-6
+        );
+        assert!(
+            planar_closure_margin(
+                &[(v(0.0, 0.0), v(0.0, -1.0)), (v(0.5, 1.0), v(0.0, 1.0))],
+                f
+            ) <= 1e-9
+        );
     }
 }

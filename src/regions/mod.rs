@@ -52,6 +52,7 @@ pub use four_frictionless::{
     FourFingerRegions, FrictionlessGraspSet, Pairing, four_finger_regions,
 };
 pub use sector::Sector;
+pub use soft_fingers::{DiskRegion, SoftFingerRegions, counter_overlap_cone, soft_finger_regions};
 pub use two_friction::{EdgeRegion, FrictionGraspSet, TwoFingerRegions, two_finger_regions};
 
 /// Bad input to a region construction.
