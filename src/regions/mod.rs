@@ -51,6 +51,9 @@ use crate::geometry::GeometryError;
 pub use four_frictionless::{
     FourFingerRegions, FrictionlessGraspSet, Pairing, four_finger_regions,
 };
+pub use hard_fingers::{
+    HardFingerRegions, grasp_class, hard_finger_class_possible, hard_finger_regions,
+};
 pub use sector::Sector;
 pub use soft_fingers::{DiskRegion, SoftFingerRegions, counter_overlap_cone, soft_finger_regions};
 pub use two_friction::{EdgeRegion, FrictionGraspSet, TwoFingerRegions, two_finger_regions};
