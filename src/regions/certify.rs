@@ -285,13 +285,24 @@ pub(crate) fn planar_lp_optimum(
     e2: &crate::geometry::Edge2,
     mu: f64,
 ) -> f64 {
+    planar_lp_sense(e1, e2, mu, 1.0).max(planar_lp_sense(e1, e2, mu, -1.0))
+}
+
+/// One sense of [`planar_lp_optimum`]: `sign = 1` squeeze (cones about `−n₁`, `n₂`),
+/// `−1` spread (about `n₁`, `−n₂`).
+fn planar_lp_sense(
+    e1: &crate::geometry::Edge2,
+    e2: &crate::geometry::Edge2,
+    mu: f64,
+    sign: f64,
+) -> f64 {
     let phi = mu.atan();
     let rot = |v: Vector2<f64>, a: f64| {
         Vector2::new(a.cos() * v.x - a.sin() * v.y, a.sin() * v.x + a.cos() * v.y)
     };
     // Inward normals of the four cone edges (each cone as two half-planes).
     let mut normals = Vec::new();
-    for (axis, _) in [(-e1.normal, 0), (e2.normal, 1)] {
+    for axis in [-e1.normal * sign, e2.normal * sign] {
         let lo = rot(axis, -phi);
         let hi = rot(axis, phi);
         normals.push(Vector2::new(-lo.y, lo.x));

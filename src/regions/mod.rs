@@ -56,6 +56,10 @@ pub use hard_fingers::{
 };
 pub use sector::Sector;
 pub use soft_fingers::{DiskRegion, SoftFingerRegions, counter_overlap_cone, soft_finger_regions};
+pub use synthesis::{
+    PlanarGrasp, PlanarSynthesis, SpatialGrasp, SpatialModel, SpatialSynthesis, TupleVerdict,
+    synthesize_planar, synthesize_spatial,
+};
 pub use two_friction::{EdgeRegion, FrictionGraspSet, TwoFingerRegions, two_finger_regions};
 
 /// Bad input to a region construction.

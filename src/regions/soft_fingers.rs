@@ -121,12 +121,13 @@ impl SoftFingerRegions {
 ///
 /// Unlike the thesis' approximation by bounding disks and the maximal cone inside `C₁ ∩ −C₂`,
 /// the disks here are inscribed in the actual polygonal faces, and the cone condition is exact:
-/// every difference `P₂ − P₁` of points of disks `D(c₁, r)`, `D(c₂, r)` lies in the ball
-/// `B(c₂ − c₁, 2r)`, and that ball lies in the cone of axis `w` and half-angle `θ` iff
-/// `cos θ ‖(I − wwᵀ) d‖ + 2r ≤ sin θ (w·d)`. Imposing it for both cones (`w = −n₁`, `w = n₂`,
-/// `θ = atan μ − margin`) together with the face inclusion constraints gives a 5-variable
-/// second-order cone program, solved with Clarabel. The ball bound is conservative only for
-/// disks in non-parallel planes.
+/// every difference `P₂ − P₁` of points of disks `D(c₁, r)`, `D(c₂, r)` lies in the cone of
+/// axis `w` and half-angle `θ` if `cos θ ‖(I − wwᵀ) d‖ + (κ₁ + κ₂) r ≤ sin θ (w·d)`,
+/// `d = c₂ − c₁`, with the exact per-disk coefficients `κᵢ ≤ 1` of the sublinear cone gauge
+/// (exact for faces perpendicular to `w`). Imposing it for both cones (`w = −n₁`, `w = n₂`,
+/// `θ = atan μ − margin`; or `n₁`, `−n₂` for fingers spreading apart, which Thm. 2.4's "P₁P₂ or
+/// P₂P₁" also allows and which needs faces in front of each other, as in a hole) with the face
+/// inclusion constraints gives a 5-variable second-order cone program, solved with Clarabel.
 ///
 /// Verdicts: `n₁ = n₂` → [`NoRegionReason::ParallelNormals`]; ψ ≥ 2θ →
 /// [`NoRegionReason::FrictionTooSmall`] (Lemma 2.4); infeasible or zero radius →
@@ -186,11 +187,67 @@ pub fn soft_finger_regions(
     }))
 }
 
+/// Coefficient `κ` of a disk in the cone condition: `max_e (cos θ ‖(I − wwᵀ)e‖ − sin θ w·e)` over
+/// unit vectors `e` in the disk's plane (normal `m`). With `α = ∠(w, ±m)`: `cos(θ − α)` if
+/// `α < θ`, else 1 (a ball's value). Exact, from maximizing the concave `cos θ √(1−t²) − sin θ t`
+/// over `t = w·e ∈ [−sin α, sin α]`.
+fn kappa(w: &Vector3<f64>, m: &Vector3<f64>, theta: f64) -> f64 {
+    let alpha = w.dot(m).abs().min(1.0).acos();
+    if alpha < theta {
+        (theta - alpha).cos()
+    } else {
+        1.0
+    }
+}
+
+/// The cone axes `(w₁, w₂)` of the two senses of Thm. 2.4 for faces with normals `n1`, `n2`:
+/// squeeze (`P₂ − P₁` in the cones about `−n₁` and `n₂`) and spread (about `n₁` and `−n₂`,
+/// fingers pushing apart, as inside a hole).
+fn senses(n1: &Vector3<f64>, n2: &Vector3<f64>) -> [[Vector3<f64>; 2]; 2] {
+    [[-n1, *n2], [*n1, -n2]]
+}
+
 /// The disk program of [`soft_finger_regions`]: centers (face coordinates) and common radius,
-/// `None` if infeasible or of zero radius.
+/// `None` if infeasible or of zero radius, for the better of the two senses.
+///
+/// The condition on `D(c₁, r)`, `D(c₂, r)` for a cone `K = {x : cos θ ‖(I − wwᵀ)x‖ ≤ sin θ w·x}`:
+/// `f(x) = cos θ ‖(I − wwᵀ)x‖ − sin θ w·x` is sublinear, so over `d + r e₂ − r e₁` it is at most
+/// `f(d) + r (κ₁ + κ₂)` ([`kappa`], exact for each disk): the SOC constraint
+/// `cos θ ‖(I − wwᵀ) d‖ + (κ₁ + κ₂) r ≤ sin θ w·d`, exact when the faces are perpendicular to `w`.
 pub(crate) fn pair_disks(
     f1: &Face,
     f2: &Face,
+    theta: f64,
+    size: f64,
+) -> Result<Option<([Vector2<f64>; 2], f64)>, RegionsError> {
+    let mut best: Option<([Vector2<f64>; 2], f64)> = None;
+    for (sense, axes) in senses(&f1.normal(), &f2.normal()).iter().enumerate() {
+        if sense == 1 {
+            // Spreading needs each face partly in front of the other's plane (never on a convex
+            // polyhedron); skip the solve otherwise.
+            let ahead = |a: &Face, b: &Face| {
+                b.polygon()
+                    .vertices()
+                    .iter()
+                    .any(|q| a.signed_distance(&b.frame().to_3d(q)) > 1e-9 * size)
+            };
+            if !(ahead(f1, f2) && ahead(f2, f1)) {
+                continue;
+            }
+        }
+        if let Some(x) = pair_disks_sense(f1, f2, axes, theta, size)?
+            && best.is_none_or(|b| x.1 > b.1)
+        {
+            best = Some(x);
+        }
+    }
+    Ok(best)
+}
+
+fn pair_disks_sense(
+    f1: &Face,
+    f2: &Face,
+    axes: &[Vector3<f64>; 2],
     theta: f64,
     size: f64,
 ) -> Result<Option<([Vector2<f64>; 2], f64)>, RegionsError> {
@@ -214,14 +271,15 @@ pub(crate) fn pair_disks(
     b.push(0.0);
     let n_lin = rows.len();
     let (s, c) = theta.sin_cos();
-    for w in [-f1.normal(), f2.normal()] {
+    for w in axes {
+        let k = kappa(w, &f1.normal(), theta) + kappa(w, &f2.normal(), theta);
         let p = Matrix3::identity() - w * w.transpose();
-        // s0 = (sinθ w·d − 2r)/cosθ  = b0 − A0 x
+        // s0 = (sinθ w·d − κ r)/cosθ  = b0 − A0 x
         let mut row = vec![0.0; 5];
         for (j, col) in dcol.iter().enumerate() {
             row[j] = -s * w.dot(col) / c;
         }
-        row[4] += 2.0 / c;
+        row[4] += k / c;
         rows.push(row);
         b.push(s * w.dot(&d0) / c);
         let pd0 = p * d0;
@@ -254,8 +312,7 @@ pub(crate) fn pair_disks(
 }
 
 /// Whether disks of radius `r` at `p1` (face normal `n1`) and `p2` (face normal `n2`) satisfy
-/// the two-sided-cone condition with cone half-angle `theta`: the ball `B(p₂ − p₁, 2r)` lies in
-/// the cones about `−n₁` and `n₂`.
+/// the two-sided-cone condition of [`pair_disks`] with cone half-angle `theta`, in either sense.
 pub(crate) fn disks_counter_overlap(
     p1: &Vector3<f64>,
     n1: &Vector3<f64>,
@@ -265,10 +322,13 @@ pub(crate) fn disks_counter_overlap(
     theta: f64,
 ) -> bool {
     let d = p2 - p1;
-    [-n1, *n2].iter().all(|w| {
-        let along = w.dot(&d);
-        let perp = (d - w * along).norm();
-        theta.cos() * perp + 2.0 * r < theta.sin() * along
+    senses(n1, n2).iter().any(|axes| {
+        axes.iter().all(|w| {
+            let along = w.dot(&d);
+            let perp = (d - w * along).norm();
+            let k = kappa(w, n1, theta) + kappa(w, n2, theta);
+            theta.cos() * perp + k * r < theta.sin() * along
+        })
     })
 }
 

@@ -45,9 +45,10 @@ impl EdgeRegion {
 /// The set of all force-closure grasps with two point contacts with friction on two edges
 /// (thesis Lemma 2.3): the two edges and the counter-overlapping sector `C = C₁ ∩ −C₂`.
 ///
-/// By Cor. 2.3, contacts `P₁ ∈ e₁`, `P₂ ∈ e₂` form a force-closure grasp iff `P₂ − P₁` points
-/// strictly inside the friction cone `C₁` at `P₁` (forces on the object, about `−n₁`) and `P₁ −
-/// P₂` strictly inside `C₂`, i.e. iff `P₂ − P₁ ∈ int C`.
+/// By Cor. 2.3, contacts `P₁ ∈ e₁`, `P₂ ∈ e₂` form a force-closure grasp iff the segment `P₁P₂`
+/// or `P₂P₁` points strictly into and out of the friction cones `C₁`, `C₂` (forces on the object,
+/// about `−nᵢ`): the fingers squeeze (`P₂ − P₁ ∈ int C`) or spread apart (`P₂ − P₁ ∈ −int C`,
+/// only possible when each edge faces the other's outside, e.g. inside a hole).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FrictionGraspSet {
     /// The two edges.
@@ -81,7 +82,9 @@ impl FrictionGraspSet {
     /// edge 2: how far `P₂ − P₁` is inside both friction cones (negative: not force-closure).
     pub fn margin(&self, s1: f64, s2: f64) -> f64 {
         let d = self.edges[1].point_at(s2) - self.edges[0].point_at(s1);
-        self.cone1.margin(&d).min(self.cone2.margin(&-d))
+        let squeeze = self.cone1.margin(&d).min(self.cone2.margin(&-d));
+        let spread = self.cone1.margin(&-d).min(self.cone2.margin(&d));
+        squeeze.max(spread)
     }
 
     /// Membership: whether the grasp at `(s1, s2)` is force-closure (Cor. 2.3). Points must lie on
@@ -99,7 +102,9 @@ pub struct TwoFingerRegions {
     pub grasps: FrictionGraspSet,
     /// The angular margin (rad) the construction kept inside each friction cone.
     pub margin: f64,
-    /// The sector of the two-sided cone: `C₁ ∩ −C₂` with both cones narrowed by `margin`.
+    /// The sector of the two-sided cone: `±(C₁ ∩ −C₂)` with both cones narrowed by `margin`,
+    /// oriented so that `P₂ − P₁ ∈ cone` for every grasp of the regions (`+`: squeeze, `−`:
+    /// spread).
     pub cone: Sector,
     /// Vertex `I*` of the optimal two-sided cone `C*(I*, ±C)`, m.
     pub vertex: Vector2<f64>,
@@ -178,31 +183,18 @@ pub fn two_finger_regions(
             mu,
         }));
     };
-    let (a, b) = cone.inward_normals();
-    let d12 = e2.p_OA - e1.p_OA;
-    // x = (t1, t2, r); constraints g·x ≤ h.
-    let mut g = [[0.0; 3]; 7];
-    let mut h = [0.0; 7];
-    for (k, n) in [a, b].iter().enumerate() {
-        let (k1, k2) = (n.dot(&e1.tangent), n.dot(&e2.tangent));
-        g[k] = [k1, -k2, k1.abs() + k2.abs()];
-        h[k] = n.dot(&d12);
-    }
-    g[2] = [-1.0, 0.0, 1.0];
-    g[3] = [1.0, 0.0, 1.0];
-    h[3] = e1.length;
-    g[4] = [0.0, -1.0, 1.0];
-    g[5] = [0.0, 1.0, 1.0];
-    h[5] = e2.length;
-    g[6] = [0.0, 0.0, -1.0];
-    let scale = e1.length + e2.length + d12.norm();
-    let Some(x) = maximize_last(&g, &h, 1e-12 * scale) else {
+    let best = [cone, cone.negated()]
+        .iter()
+        .filter_map(|c| solve_sense(e1, e2, c))
+        .max_by(|x, y| x.2.total_cmp(&y.2));
+    let scale = e1.length + e2.length + (e2.p_OA - e1.p_OA).norm();
+    let Some((cone, [t1, t2], r)) = best else {
         return Ok(Outcome::NoRegions(NoRegionReason::NoIndependentRegions));
     };
-    let (t1, t2, r) = (x[0], x[1], x[2]);
     if r <= 1e-9 * scale {
         return Ok(Outcome::NoRegions(NoRegionReason::NoIndependentRegions));
     }
+    let (a, b) = cone.inward_normals();
     // Vertex: for each sector edge normal n, n·I anywhere in [max over s1 of n·p, min over s2 of
     // n·q]; take the middle.
     let mid = |n: &Vector2<f64>| {
@@ -243,6 +235,30 @@ pub fn two_finger_regions(
         regions,
         min_length: 2.0 * r,
     }))
+}
+
+/// The program of [`two_finger_regions`] for one orientation of the sector: `(cone, centers, r)`.
+fn solve_sense(e1: &Edge2, e2: &Edge2, cone: &Sector) -> Option<(Sector, [f64; 2], f64)> {
+    let (a, b) = cone.inward_normals();
+    let d12 = e2.p_OA - e1.p_OA;
+    // x = (t1, t2, r); constraints g·x ≤ h.
+    let mut g = [[0.0; 3]; 7];
+    let mut h = [0.0; 7];
+    for (k, n) in [a, b].iter().enumerate() {
+        let (k1, k2) = (n.dot(&e1.tangent), n.dot(&e2.tangent));
+        g[k] = [k1, -k2, k1.abs() + k2.abs()];
+        h[k] = n.dot(&d12);
+    }
+    g[2] = [-1.0, 0.0, 1.0];
+    g[3] = [1.0, 0.0, 1.0];
+    h[3] = e1.length;
+    g[4] = [0.0, -1.0, 1.0];
+    g[5] = [0.0, 1.0, 1.0];
+    h[5] = e2.length;
+    g[6] = [0.0, 0.0, -1.0];
+    let scale = e1.length + e2.length + d12.norm();
+    let x = maximize_last(&g, &h, 1e-12 * scale)?;
+    Some((*cone, [x[0], x[1]], x[2]))
 }
 
 #[cfg(test)]
@@ -341,7 +357,7 @@ mod tests {
                 Outcome::NoRegions(reason) => {
                     if let Some(cone) = Sector::around(&-e1.normal, mu.atan())
                         .intersect(&Sector::around(&e2.normal, mu.atan())) {
-                        let bf = brute_force(&e1, &e2, &cone, n);
+                        let bf = brute_force(&e1, &e2, &cone, n).max(brute_force(&e1, &e2, &cone.negated(), n));
                         prop_assert!(bf < 2.0 * h, "no regions ({:?}) but brute force finds {}", reason, bf);
                     }
                     prop_assert!(reference < 1e-6, "clarabel finds {} but verdict {:?}", reference, reason);
