@@ -192,12 +192,13 @@ impl FourFingerRegions {
 /// inside `±C` (Cor. 2.2). With regions `[tᵢ − r, tᵢ + r]`, `P₁₂` sweeps a parallelogram
 /// `Π'₁₂` centered at an affine function of `(t₁, t₂)` with half-diagonals proportional to `r`;
 /// "`Π'₃₄ − Π'₁₂ ⊂ C`" is two linear inequalities (one per sector edge). Maximizing `r` is a
-/// 5-variable LP with ≤ 12 constraints, solved exactly by enumerating boundary cases (the thesis'
-/// pairwise region intersections `Rᵢ ∩ Rⱼ`), for every pairing with non-parallel pairs and both
-/// orientations of the two-sided cone; the best is returned (by Lemma A.1 all pairings agree).
+/// 5-variable LP with ≤ 11 constraints, solved exactly by enumerating boundary cases (the thesis'
+/// pairwise region intersections `Rᵢ ∩ Rⱼ`), for both orientations of the two-sided cone. By
+/// Lemma A.1 all pairings with non-parallel pairs describe the same grasp set, hence the same
+/// optimum (checked in the tests); the one with the widest sector `C` is used.
 ///
 /// An edge listed twice (the three-edge case with two contacts on one edge, §2.3.3) gets two
-/// disjoint regions, and is never paired with itself. O(1): at most 3 × 2 × 792 tiny solves.
+/// disjoint regions, and is never paired with itself. O(1): at most 2 × 462 tiny solves.
 ///
 /// Verdicts: no pairing with non-parallel pairs → [`NoRegionReason::ParallelNormals`]; sectors
 /// that never counter-overlap → [`NoRegionReason::NoCounterOverlap`]; otherwise, no
@@ -214,8 +215,7 @@ pub fn four_finger_regions(
             .map(|e| (e.p_OA - edges[0].p_OA).norm())
             .sum::<f64>();
     let mut any_pairing = false;
-    let mut any_overlap = false;
-    let mut best: Option<FourFingerRegions> = None;
+    let mut chosen: Option<(FrictionlessGraspSet, Sector)> = None;
     for pairing in PAIRINGS {
         let (a, b) = (pairing.first, pairing.second);
         if same(a[0], a[1]) || same(b[0], b[1]) {
@@ -225,12 +225,18 @@ pub fn four_finger_regions(
             continue;
         };
         any_pairing = true;
-        let Some(c) = set.sector.and_then(|c| c.shrunk(margin)) else {
-            continue;
-        };
-        any_overlap = true;
-        for sign in [1.0, -1.0] {
-            let cone = if sign > 0.0 { c } else { c.negated() };
+        // All valid pairings describe the same grasp set (Lemma A.1); use the one with the
+        // widest counter-overlapping sector (best conditioned, and the margin is measured in it).
+        if let Some(c) = set.sector.and_then(|c| c.shrunk(margin))
+            && chosen.is_none_or(|(_, cc)| c.width > cc.width)
+        {
+            chosen = Some((set, c));
+        }
+    }
+    let any_overlap = chosen.is_some();
+    let mut best: Option<FourFingerRegions> = None;
+    if let Some((set, c)) = chosen {
+        for cone in [c, c.negated()] {
             if let Some(r) = solve_pairing(edges, &set, &cone, margin, scale)
                 && best.is_none_or(|b| r.min_length > b.min_length)
             {
@@ -263,6 +269,17 @@ fn solve_pairing(
     let (a, b) = (set.pairing.first, set.pairing.second);
     let (m12, m34) = (set.maps[0], set.maps[1]);
     let (na, nb) = cone.inward_normals();
+    // Quick rejection: if no point of Π₃₄ − Π₁₂ is on the inner side of a sector edge, this
+    // orientation has no grasps at all.
+    for n in [na, nb] {
+        let reach = set.parallelograms[1]
+            .iter()
+            .flat_map(|q| set.parallelograms[0].iter().map(move |p| n.dot(&(q - p))))
+            .fold(f64::NEG_INFINITY, f64::max);
+        if reach <= 0.0 {
+            return None;
+        }
+    }
     // x = (t1, t2, t3, t4, r): P12 = base12 + k12[0] t_a0 + k12[1] t_a1, likewise P34.
     let mut g: Vec<[f64; 5]> = Vec::with_capacity(12);
     let mut h: Vec<f64> = Vec::with_capacity(12);
@@ -289,8 +306,8 @@ fn solve_pairing(
         g.push(hi);
         h.push(e.length);
     }
-    g.push([0.0, 0.0, 0.0, 0.0, -1.0]);
-    h.push(0.0);
+    // No `r ≥ 0` row: a negative optimum means "no regions" anyway, and leaving it out halves
+    // the boundary cases.
     for i in 0..4 {
         for j in i + 1..4 {
             if edges[i] == edges[j] {
@@ -306,6 +323,9 @@ fn solve_pairing(
     }
     let x = maximize_last(&g, &h, 1e-12 * scale)?;
     let r = x[4];
+    if r <= 0.0 {
+        return None;
+    }
     let t = [x[0], x[1], x[2], x[3]];
     let regions: [EdgeRegion; 4] = std::array::from_fn(|i| EdgeRegion {
         edge: edges[i],
@@ -447,6 +467,36 @@ mod tests {
             fc > 10 && checked - fc > 10,
             "fc {fc} of {checked}: test must see both"
         );
+    }
+
+    #[test]
+    fn all_pairings_give_the_same_optimum() {
+        // Lemma A.1 for regions: with zero margin every valid pairing yields the same optimum.
+        let p = pentagon();
+        for idx in [[0, 1, 2, 3], [0, 1, 3, 4], [4, 2, 1, 0]] {
+            let edges = idx.map(|i| p.edge(i).unwrap());
+            let scale = 1.0;
+            let mut optima = Vec::new();
+            for pr in PAIRINGS {
+                let Some(set) = FrictionlessGraspSet::new(&edges, pr).unwrap() else {
+                    continue;
+                };
+                let Some(c) = set.sector else { continue };
+                let best = [c, c.negated()]
+                    .iter()
+                    .filter_map(|cone| solve_pairing(&edges, &set, cone, 0.0, scale))
+                    .map(|r| r.min_length)
+                    .fold(0.0, f64::max);
+                optima.push(best);
+            }
+            assert_eq!(optima.len(), 3, "{idx:?}");
+            for o in &optima {
+                assert!(
+                    (o - optima[0]).abs() < 1e-9 * optima[0].max(1e-3),
+                    "{idx:?}: {optima:?}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -120,7 +120,10 @@ impl Figure {
     pub fn to_svg(&self, width: f64) -> String {
         let ext = (self.hi - self.lo).map(|v| v.max(1e-9));
         let pad = 0.05 * ext.x.max(ext.y);
-        let (lo, ext) = (self.lo - Vector2::repeat(pad), ext + Vector2::repeat(2.0 * pad));
+        let (lo, ext) = (
+            self.lo - Vector2::repeat(pad),
+            ext + Vector2::repeat(2.0 * pad),
+        );
         let s = width / ext.x;
         let height = ext.y * s;
         let map = |p: &Vector2<f64>| ((p.x - lo.x) * s, height - (p.y - lo.y) * s);
@@ -160,7 +163,10 @@ impl Figure {
                 }
                 Item::Dot { p, r, fill } => {
                     let (x, y) = map(p);
-                    let _ = writeln!(out, r#"<circle cx="{x:.2}" cy="{y:.2}" r="{r}" fill="{fill}"/>"#);
+                    let _ = writeln!(
+                        out,
+                        r#"<circle cx="{x:.2}" cy="{y:.2}" r="{r}" fill="{fill}"/>"#
+                    );
                 }
                 Item::Text { p, text } => {
                     let (x, y) = map(p);
@@ -196,7 +202,8 @@ pub fn two_finger_figure(loops: &[&[Vector2<f64>]], r: &TwoFingerRegions, title:
         .iter()
         .flat_map(|l| l.iter())
         .map(|p| (p - r.vertex).norm())
-        .fold(0.0, f64::max);
+        .fold(0.0, f64::max)
+        * 0.7;
     // Two-sided cone.
     let (c0, c1) = (r.cone.first_edge(), r.cone.second_edge());
     for s in [1.0, -1.0] {
@@ -233,7 +240,8 @@ pub fn four_finger_figure(loops: &[&[Vector2<f64>]], r: &FourFingerRegions, titl
         .iter()
         .flat_map(|l| l.iter())
         .map(|p| (p - r.vertex).norm())
-        .fold(0.0, f64::max);
+        .fold(0.0, f64::max)
+        * 0.7;
     for para in &r.grasps.parallelograms {
         fig.path(para, true, "#555555", 0.8, "none", true);
     }
@@ -259,7 +267,11 @@ pub fn four_finger_figure(loops: &[&[Vector2<f64>]], r: &FourFingerRegions, titl
         let [a, b] = reg.endpoints();
         fig.path(&[a, b], false, REGION, 5.0, "none", false);
         let g = reg.midpoint();
-        let meet = if pairing[0].contains(&reg_i) { p12 } else { p34 };
+        let meet = if pairing[0].contains(&reg_i) {
+            p12
+        } else {
+            p34
+        };
         fig.path(&[g, meet], false, "#444444", 0.7, "none", true);
         fig.dot(g, 3.5, "black");
     }
@@ -279,22 +291,44 @@ pub fn spatial_figure(
     title: &str,
 ) -> String {
     let w = view.normalize();
-    let up = if w.z.abs() < 0.9 { Vector3::z() } else { Vector3::y() };
+    let up = if w.z.abs() < 0.9 {
+        Vector3::z()
+    } else {
+        Vector3::y()
+    };
     let ex = up.cross(&w).normalize();
     let ey = w.cross(&ex);
     let proj = |p: &Vector3<f64>| Vector2::new(p.dot(&ex), p.dot(&ey));
     let mut fig = Figure::new();
-    let visible: Vec<bool> = poly.faces().iter().map(|f| f.normal().dot(&w) < 0.0).collect();
+    let visible: Vec<bool> = poly
+        .faces()
+        .iter()
+        .map(|f| f.normal().dot(&w) < 0.0)
+        .collect();
     for (fi, f) in poly.faces().iter().enumerate() {
         if visible[fi] {
-            let pts: Vec<_> = f.vertices().iter().map(|&v| proj(&poly.vertices()[v])).collect();
+            let pts: Vec<_> = f
+                .vertices()
+                .iter()
+                .map(|&v| proj(&poly.vertices()[v]))
+                .collect();
             fig.path(&pts, true, "none", 0.0, "#eeeeee", false);
         }
     }
     for e in poly.edges() {
         let seen = visible[e.faces[0]] || visible[e.faces[1]];
-        let (a, b) = (poly.vertices()[e.vertices[0]], poly.vertices()[e.vertices[1]]);
-        fig.path(&[proj(&a), proj(&b)], false, "black", if seen { 1.5 } else { 0.7 }, "none", !seen);
+        let (a, b) = (
+            poly.vertices()[e.vertices[0]],
+            poly.vertices()[e.vertices[1]],
+        );
+        fig.path(
+            &[proj(&a), proj(&b)],
+            false,
+            "black",
+            if seen { 1.5 } else { 0.7 },
+            "none",
+            !seen,
+        );
     }
     let size = poly.size();
     for d in regions {
@@ -302,23 +336,48 @@ pub fn spatial_figure(
             .map(|k| proj(&d.point_at(1.0, std::f64::consts::TAU * k as f64 / 48.0)))
             .collect();
         let seen = d.normal.dot(&w) < 0.0;
-        fig.path(&circle, true, REGION, if seen { 2.5 } else { 1.0 }, "#c0392b44", !seen);
+        fig.path(
+            &circle,
+            true,
+            REGION,
+            if seen { 2.5 } else { 1.0 },
+            "#c0392b44",
+            !seen,
+        );
         // Friction cone: axis −n, drawn as two generators in the view plane.
         let g = d.p_OC;
         let axis = -d.normal;
         let side = axis.cross(&w);
-        let side = if side.norm() > 1e-9 { side.normalize() } else { ex };
+        let side = if side.norm() > 1e-9 {
+            side.normalize()
+        } else {
+            ex
+        };
         let phi = mu.atan();
         let len = 0.2 * size;
         for s in [1.0, -1.0] {
             let generator = (axis * phi.cos() + side * (s * phi.sin())) * len;
-            fig.path(&[proj(&g), proj(&(g + generator))], false, CONE, 1.0, "none", false);
+            fig.path(
+                &[proj(&g), proj(&(g + generator))],
+                false,
+                CONE,
+                1.0,
+                "none",
+                false,
+            );
         }
         fig.dot(proj(&g), 3.0, "black");
     }
     for (i, a) in regions.iter().enumerate() {
         for b in &regions[i + 1..] {
-            fig.path(&[proj(&a.p_OC), proj(&b.p_OC)], false, TWO_SIDED, 0.8, "none", true);
+            fig.path(
+                &[proj(&a.p_OC), proj(&b.p_OC)],
+                false,
+                TWO_SIDED,
+                0.8,
+                "none",
+                true,
+            );
         }
     }
     fig.text(fig.lo, title);
@@ -329,14 +388,17 @@ pub fn spatial_figure(
 mod tests {
     use super::*;
     use crate::geometry::Polygon;
-    use crate::geometry::primitives::{cuboid, regular_polygon, triangular_ring, triangular_prism};
+    use crate::geometry::primitives::{cuboid, regular_polygon, triangular_prism, triangular_ring};
     use crate::regions::{
         Outcome, four_finger_regions, hard_finger_regions, soft_finger_regions, two_finger_regions,
     };
 
     fn check(svg: &str) {
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
-        assert!(!svg.contains("NaN") && !svg.contains("inf"), "non-finite coordinates");
+        assert!(
+            !svg.contains("NaN") && !svg.contains("inf"),
+            "non-finite coordinates"
+        );
         assert!(svg.matches("<path").count() >= 3);
     }
 
@@ -347,20 +409,37 @@ mod tests {
         let mut figs: Vec<(&str, String)> = Vec::new();
         let v = Vector2::new;
         // Fig. 2.10 / 1.1: two contacts with friction.
-        let quad = Polygon::new(vec![v(0.0, 0.0), v(0.12, 0.01), v(0.10, 0.08), v(0.02, 0.06)]).unwrap();
+        let quad = Polygon::new(vec![
+            v(0.0, 0.0),
+            v(0.12, 0.01),
+            v(0.10, 0.08),
+            v(0.02, 0.06),
+        ])
+        .unwrap();
         let Outcome::Regions(r) =
             two_finger_regions(&quad.edge(0).unwrap(), &quad.edge(2).unwrap(), 0.3, 0.0).unwrap()
         else {
             panic!()
         };
-        figs.push(("fig_2_10_two_contacts_friction.svg", two_finger_figure(&[quad.vertices()], &r, "two contacts with friction, mu = 0.3")));
+        figs.push((
+            "fig_2_10_two_contacts_friction.svg",
+            two_finger_figure(
+                &[quad.vertices()],
+                &r,
+                "two contacts with friction, mu = 0.3",
+            ),
+        ));
         // Fig. 2.11: four frictionless contacts on a pentagon.
         let pent = regular_polygon(5, 0.05, 0.2).unwrap();
         let e: Vec<_> = pent.edges().collect();
-        let Outcome::Regions(r4) = four_finger_regions(&[e[0], e[1], e[2], e[3]], 0.0).unwrap() else {
+        let Outcome::Regions(r4) = four_finger_regions(&[e[0], e[1], e[2], e[3]], 0.0).unwrap()
+        else {
             panic!()
         };
-        figs.push(("fig_2_11_four_frictionless.svg", four_finger_figure(&[pent.vertices()], &r4, "four frictionless contacts")));
+        figs.push((
+            "fig_2_11_four_frictionless.svg",
+            four_finger_figure(&[pent.vertices()], &r4, "four frictionless contacts"),
+        ));
         // Fig. 3.6's ring: an inside-out friction grasp on the hole.
         let ring = triangular_ring(0.1, 0.05).unwrap();
         let be = ring.boundary_edges();
@@ -369,7 +448,11 @@ mod tests {
         };
         figs.push((
             "fig_3_6_ring_inside_out.svg",
-            two_finger_figure(&[ring.outer().vertices(), ring.holes()[0].vertices()], &rr, "inside-out grasp in the ring's hole, mu = 1"),
+            two_finger_figure(
+                &[ring.outer().vertices(), ring.holes()[0].vertices()],
+                &rr,
+                "inside-out grasp in the ring's hole, mu = 1",
+            ),
         ));
         // Fig. 2.15b: soft fingers, μ = 0.8, on a hexagonal prism.
         let hex = crate::geometry::primitives::regular_prism(6, 0.04, 0.05).unwrap();
@@ -378,7 +461,13 @@ mod tests {
         };
         figs.push((
             "fig_2_15b_soft_fingers.svg",
-            spatial_figure(&hex, &rs.regions, &Vector3::new(-0.3, -1.0, -0.6), 0.8, "two soft fingers, mu = 0.8"),
+            spatial_figure(
+                &hex,
+                &rs.regions,
+                &Vector3::new(-0.3, -1.0, -0.6),
+                0.8,
+                "two soft fingers, mu = 0.8",
+            ),
         ));
         // Fig. 2.17: three hard fingers on a cube and a triangular prism.
         let cube = cuboid(0.04, 0.04, 0.04).unwrap();
@@ -388,7 +477,13 @@ mod tests {
         };
         figs.push((
             "fig_2_17_hard_fingers_cube.svg",
-            spatial_figure(&cube, &rh.regions, &Vector3::new(-0.5, -0.8, -0.6), 0.5, &format!("three hard fingers, mu = 0.5, class {}", rh.class)),
+            spatial_figure(
+                &cube,
+                &rh.regions,
+                &Vector3::new(-0.5, -0.8, -0.6),
+                0.5,
+                &format!("three hard fingers, mu = 0.5, class {}", rh.class),
+            ),
         ));
         let tri = triangular_prism(0.06, 0.04).unwrap();
         let Outcome::Regions(rt) = hard_finger_regions(&tri, [0, 1, 2], 1.0, 0.0).unwrap() else {
@@ -396,7 +491,13 @@ mod tests {
         };
         figs.push((
             "fig_2_17_hard_fingers_prism.svg",
-            spatial_figure(&tri, &rt.regions, &Vector3::new(-0.2, -0.3, -1.0), 1.0, &format!("three hard fingers, mu = 1, class {}", rt.class)),
+            spatial_figure(
+                &tri,
+                &rt.regions,
+                &Vector3::new(-0.2, -0.3, -1.0),
+                1.0,
+                &format!("three hard fingers, mu = 1, class {}", rt.class),
+            ),
         ));
         for (_, svg) in &figs {
             check(svg);

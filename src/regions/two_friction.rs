@@ -129,8 +129,8 @@ impl TwoFingerRegions {
 /// inside both friction cones. Regions `s₁, s₂` are independent iff the four end-point
 /// differences lie in the sector `C` (the differences of two segments form a parallelogram), iff
 /// a two-sided cone `C*(I, ±C)` separates them (Def. 2.7). Maximizing the common half-length `r`
-/// of regions centered at `t₁, t₂` is then a 3-variable linear program with 7 constraints —
-/// the trade-off of Alg. 2.2 steps 1–3 — solved exactly by enumerating its 35 boundary cases.
+/// of regions centered at `t₁, t₂` is then a 3-variable linear program with 6 constraints —
+/// the trade-off of Alg. 2.2 steps 1–3 — solved exactly by enumerating its 20 boundary cases (per orientation of the cone).
 /// The vertex `I*` is placed mid-way in the admissible slab of each sector edge, and the regions
 /// returned are the cone's cuts of the edges (each at least `min_length` long). O(1).
 ///
@@ -242,8 +242,9 @@ fn solve_sense(e1: &Edge2, e2: &Edge2, cone: &Sector) -> Option<(Sector, [f64; 2
     let (a, b) = cone.inward_normals();
     let d12 = e2.p_OA - e1.p_OA;
     // x = (t1, t2, r); constraints g·x ≤ h.
-    let mut g = [[0.0; 3]; 7];
-    let mut h = [0.0; 7];
+    // No `r ≥ 0` row: a non-positive optimum is reported as "no regions".
+    let mut g = [[0.0; 3]; 6];
+    let mut h = [0.0; 6];
     for (k, n) in [a, b].iter().enumerate() {
         let (k1, k2) = (n.dot(&e1.tangent), n.dot(&e2.tangent));
         g[k] = [k1, -k2, k1.abs() + k2.abs()];
@@ -255,7 +256,6 @@ fn solve_sense(e1: &Edge2, e2: &Edge2, cone: &Sector) -> Option<(Sector, [f64; 2
     g[4] = [0.0, -1.0, 1.0];
     g[5] = [0.0, 1.0, 1.0];
     h[5] = e2.length;
-    g[6] = [0.0, 0.0, -1.0];
     let scale = e1.length + e2.length + d12.norm();
     let x = maximize_last(&g, &h, 1e-12 * scale)?;
     Some((*cone, [x[0], x[1]], x[2]))
