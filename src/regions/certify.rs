@@ -26,7 +26,7 @@ fn margin_of(columns: &[Vec<f64>]) -> f64 {
     let mut rows = Vec::new();
     let mut b = Vec::new();
     for i in 0..d {
-        let mut r: Vec<f64> = (0..m).map(|j| columns[j][i]).collect();
+        let mut r: Vec<f64> = columns.iter().map(|c| c[i]).collect();
         r.push(0.0);
         rows.push(r);
         b.push(0.0);
@@ -238,7 +238,7 @@ pub(crate) fn certify_planar(
 
 /// Samples grasps from the product of disks (center, face normal, in-plane axes u, v, radius).
 pub(crate) fn certify_disks(
-    disks: &[(Vector3<f64>, Vector3<f64>, Vector3<f64>, Vector3<f64>, f64)],
+    disks: &[super::soft_fingers::DiskRegion],
     model: ContactModel,
     samples: usize,
 ) -> Certificate {
@@ -249,7 +249,7 @@ pub(crate) fn certify_disks(
         let contacts: Vec<_> = disks
             .iter()
             .enumerate()
-            .map(|(j, (c, n, u, v, r))| {
+            .map(|(j, d)| {
                 // First samples: rim points at 8 angles per disk combination, then uniform.
                 let (rho, th) = if i < 512 {
                     (
@@ -259,8 +259,8 @@ pub(crate) fn certify_disks(
                 } else {
                     (rng.next().sqrt(), std::f64::consts::TAU * rng.next())
                 };
-                let p = c + r * rho * (th.cos() * u + th.sin() * v);
-                PointContact::new(p.into(), *n, model).expect("valid contact")
+                PointContact::new(d.point_at(rho, th).into(), d.normal, model)
+                    .expect("valid contact")
             })
             .collect();
         let m = spatial_closure_margin(&contacts);

@@ -4,7 +4,9 @@ use nalgebra::{Vector2, Vector3};
 use std::f64::consts::PI;
 
 use super::lp::maximize_last;
-use super::soft_fingers::{DiskRegion, chebyshev_center, disks_counter_overlap, pair_disks};
+use super::soft_fingers::{
+    DiskRegion, PairDisks, chebyshev_center, disks_counter_overlap, pair_disks,
+};
 use super::{NoRegionReason, Outcome, RegionsError, friction_half_angle};
 use crate::geometry::{Face, Polyhedron};
 
@@ -101,7 +103,7 @@ pub(crate) fn pair_for(
     a: usize,
     b: usize,
     theta: f64,
-) -> Result<Option<([Vector2<f64>; 2], f64)>, RegionsError> {
+) -> Result<PairDisks, RegionsError> {
     let (fa, fb) = (&poly.faces()[a], &poly.faces()[b]);
     let psi = (-fa.normal()).angle(&fb.normal());
     if psi >= 2.0 * theta || PI - psi < 1e-9 {
@@ -116,7 +118,7 @@ pub(crate) fn hard_finger_regions_with(
     faces: [usize; 3],
     mu: f64,
     margin: f64,
-    pair: &mut dyn FnMut(usize, usize) -> Result<Option<([Vector2<f64>; 2], f64)>, RegionsError>,
+    pair: &mut dyn FnMut(usize, usize) -> Result<PairDisks, RegionsError>,
 ) -> Result<Outcome<HardFingerRegions>, RegionsError> {
     let theta = friction_half_angle(mu, margin)?;
     for &f in &faces {
@@ -267,15 +269,6 @@ mod tests {
     use nalgebra::Point3;
     use proptest::prelude::*;
 
-    fn tuples(
-        r: &HardFingerRegions,
-    ) -> Vec<(Vector3<f64>, Vector3<f64>, Vector3<f64>, Vector3<f64>, f64)> {
-        r.regions
-            .iter()
-            .map(|d| (d.p_OC, d.normal, d.axes[0], d.axes[1], d.radius))
-            .collect()
-    }
-
     #[test]
     fn cube_three_faces_certified() {
         let b = cuboid(0.04, 0.04, 0.04).unwrap();
@@ -289,7 +282,7 @@ mod tests {
                 "μ={mu}: the ±x pair is the counter-overlapping one"
             );
             assert!(r.min_radius > 0.0 && r.class >= 1);
-            let cert = certify_disks(&tuples(r), ContactModel::HardFinger { mu }, 10_000);
+            let cert = certify_disks(&r.regions, ContactModel::HardFinger { mu }, 10_000);
             assert!(cert.all_closure, "μ={mu}: {cert:?}");
             // Regions relative to faces: report-worthy, and non-trivial.
             assert!(
@@ -307,14 +300,14 @@ mod tests {
         let f = ["side0", "side1", "side2"].map(|n| t.face_by_name(n).unwrap());
         let out = hard_finger_regions(&t, f, 1.0, 0.02).unwrap();
         let r = out.regions().unwrap_or_else(|| panic!("{out:?}"));
-        let cert = certify_disks(&tuples(r), ContactModel::HardFinger { mu: 1.0 }, 10_000);
+        let cert = certify_disks(&r.regions, ContactModel::HardFinger { mu: 1.0 }, 10_000);
         assert!(cert.all_closure, "{cert:?}");
         // Hexagonal prism: two opposite sides and a third.
         let h = regular_prism(6, 0.04, 0.05).unwrap();
         let f = ["side0", "side3", "side1"].map(|n| h.face_by_name(n).unwrap());
         let out = hard_finger_regions(&h, f, 0.4, 0.02).unwrap();
         let r = out.regions().unwrap_or_else(|| panic!("{out:?}"));
-        let cert = certify_disks(&tuples(r), ContactModel::HardFinger { mu: 0.4 }, 10_000);
+        let cert = certify_disks(&r.regions, ContactModel::HardFinger { mu: 0.4 }, 10_000);
         assert!(cert.all_closure, "{cert:?}");
     }
 

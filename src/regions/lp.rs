@@ -80,8 +80,9 @@ fn solve<const N: usize>(mut a: [[f64; N]; N], mut b: [f64; N]) -> Option<SVecto
         for r in c + 1..N {
             let f = a[r][c] / a[c][c];
             if f != 0.0 {
-                for k in c..N {
-                    a[r][k] -= f * a[c][k];
+                let (top, bottom) = a.split_at_mut(r);
+                for (x, p) in bottom[0][c..].iter_mut().zip(&top[c][c..]) {
+                    *x -= f * p;
                 }
                 b[r] -= f * b[c];
             }

@@ -207,6 +207,10 @@ fn senses(n1: &Vector3<f64>, n2: &Vector3<f64>) -> [[Vector3<f64>; 2]; 2] {
     [[-n1, *n2], [*n1, -n2]]
 }
 
+/// Solution of the pair disk program: centers (face coordinates, m) and common radius (m), or
+/// `None`.
+pub(crate) type PairDisks = Option<([Vector2<f64>; 2], f64)>;
+
 /// The disk program of [`soft_finger_regions`]: centers (face coordinates) and common radius,
 /// `None` if infeasible or of zero radius, for the better of the two senses.
 ///
@@ -219,8 +223,8 @@ pub(crate) fn pair_disks(
     f2: &Face,
     theta: f64,
     size: f64,
-) -> Result<Option<([Vector2<f64>; 2], f64)>, RegionsError> {
-    let mut best: Option<([Vector2<f64>; 2], f64)> = None;
+) -> Result<PairDisks, RegionsError> {
+    let mut best: PairDisks = None;
     for (sense, axes) in senses(&f1.normal(), &f2.normal()).iter().enumerate() {
         if sense == 1 {
             // Spreading needs each face partly in front of the other's plane (never on a convex
@@ -250,7 +254,7 @@ fn pair_disks_sense(
     axes: &[Vector3<f64>; 2],
     theta: f64,
     size: f64,
-) -> Result<Option<([Vector2<f64>; 2], f64)>, RegionsError> {
+) -> Result<PairDisks, RegionsError> {
     let (fr1, fr2) = (f1.frame(), f2.frame());
     // x = (c1x, c1y, c2x, c2y, r); d = d0 + D x.
     let d0 = fr2.origin - fr1.origin;
@@ -339,10 +343,6 @@ mod tests {
     use crate::geometry::primitives::{cuboid, regular_prism, regular_tetrahedron};
     use crate::regions::certify::certify_disks;
 
-    fn disk_tuple(d: &DiskRegion) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>, Vector3<f64>, f64) {
-        (d.p_OC, d.normal, d.axes[0], d.axes[1], d.radius)
-    }
-
     #[test]
     fn box_opposite_faces_fig_2_15b() {
         // μ = 0.8 as in Fig. 2.15b: opposite faces of a box get large central disks.
@@ -361,7 +361,7 @@ mod tests {
             mu: 0.8,
             mu_t: 0.001,
         };
-        let cert = certify_disks(&r.regions.map(|d| disk_tuple(&d)), model, 10_000);
+        let cert = certify_disks(&r.regions, model, 10_000);
         assert!(cert.all_closure, "{cert:?}");
     }
 
@@ -382,12 +382,12 @@ mod tests {
                 panic!("{a}/{b}: {out:?}")
             };
             assert!(r.min_radius > 0.0 && r.regions[0].relative_radius() <= 1.0 + 1e-9);
-            let cert = certify_disks(&r.regions.map(|d| disk_tuple(&d)), model, 10_000);
+            let cert = certify_disks(&r.regions, model, 10_000);
             assert!(cert.all_closure, "{a}/{b}: {cert:?}");
             // The certificate can fail: triple-size disks (same centers) are not independent.
             let big = r.regions.map(|mut d| {
                 d.radius *= 3.0;
-                disk_tuple(&d)
+                d
             });
             let cert = certify_disks(&big, model, 2_000);
             assert!(
@@ -413,7 +413,7 @@ mod tests {
             mu: 0.9,
             mu_t: 0.001,
         };
-        let cert = certify_disks(&r.regions.map(|d| disk_tuple(&d)), model, 10_000);
+        let cert = certify_disks(&r.regions, model, 10_000);
         assert!(cert.all_closure, "{cert:?}");
     }
 

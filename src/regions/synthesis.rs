@@ -7,7 +7,7 @@ use nalgebra::{Vector2, Vector3};
 
 use super::four_frictionless::four_finger_regions;
 use super::hard_fingers::{hard_finger_regions_with, pair_for};
-use super::soft_fingers::{DiskRegion, chebyshev_center, soft_finger_regions};
+use super::soft_fingers::{DiskRegion, PairDisks, chebyshev_center, soft_finger_regions};
 use super::two_friction::{EdgeRegion, two_finger_regions};
 use super::{NoRegionReason, Outcome, RegionsError, check_margin, friction_half_angle};
 use crate::contact::PlanarModel;
@@ -36,6 +36,9 @@ pub struct PlanarGrasp {
     /// Vertex of the two-sided cone, m.
     pub vertex: Vector2<f64>,
 }
+
+/// Regions, their minimum length (m) and the two-sided cone's vertex (m) of one tuple.
+type TupleRegions = (Vec<EdgeRegion>, f64, Vector2<f64>);
 
 /// Result of planar synthesis.
 #[derive(Debug, Clone, PartialEq)]
@@ -84,45 +87,43 @@ pub fn synthesize_planar(
     let m = edges.len();
     let mut ranked = Vec::new();
     let mut rejected = Vec::new();
-    let mut push =
-        |idx: Vec<usize>,
-         out: Result<Option<(Vec<EdgeRegion>, f64, Vector2<f64>)>, NoRegionReason>| {
-            match out {
-                Ok(Some((regions, min_length, vertex))) => {
-                    let mut used: Vec<usize> = idx.iter().map(|&i| edges[i].index).collect();
-                    let mut regions = regions;
-                    let mut min_length = min_length;
-                    // Redundant fingers: longest edges not in the tuple (reused if too few).
-                    let mut spare: Vec<&Edge2> =
-                        edges.iter().filter(|e| !used.contains(&e.index)).collect();
-                    if spare.is_empty() {
-                        spare = edges.iter().collect();
-                    }
-                    spare.sort_by(|a, b| b.length.total_cmp(&a.length));
-                    for k in 0..fingers - c {
-                        let e = spare[k % spare.len()];
-                        regions.push(EdgeRegion {
-                            edge: *e,
-                            s: [0.0, e.length],
-                        });
-                        used.push(e.index);
-                        min_length = min_length.min(e.length);
-                    }
-                    ranked.push(PlanarGrasp {
-                        edges: used,
-                        grasp_points: regions.iter().map(EdgeRegion::midpoint).collect(),
-                        regions,
-                        min_length,
-                        vertex,
-                    });
+    let mut push = |idx: Vec<usize>, out: Result<Option<TupleRegions>, NoRegionReason>| {
+        match out {
+            Ok(Some((regions, min_length, vertex))) => {
+                let mut used: Vec<usize> = idx.iter().map(|&i| edges[i].index).collect();
+                let mut regions = regions;
+                let mut min_length = min_length;
+                // Redundant fingers: longest edges not in the tuple (reused if too few).
+                let mut spare: Vec<&Edge2> =
+                    edges.iter().filter(|e| !used.contains(&e.index)).collect();
+                if spare.is_empty() {
+                    spare = edges.iter().collect();
                 }
-                Ok(None) => {}
-                Err(reason) => rejected.push(TupleVerdict {
-                    indices: idx.iter().map(|&i| edges[i].index).collect(),
-                    reason,
-                }),
+                spare.sort_by(|a, b| b.length.total_cmp(&a.length));
+                for k in 0..fingers - c {
+                    let e = spare[k % spare.len()];
+                    regions.push(EdgeRegion {
+                        edge: *e,
+                        s: [0.0, e.length],
+                    });
+                    used.push(e.index);
+                    min_length = min_length.min(e.length);
+                }
+                ranked.push(PlanarGrasp {
+                    edges: used,
+                    grasp_points: regions.iter().map(EdgeRegion::midpoint).collect(),
+                    regions,
+                    min_length,
+                    vertex,
+                });
             }
-        };
+            Ok(None) => {}
+            Err(reason) => rejected.push(TupleVerdict {
+                indices: idx.iter().map(|&i| edges[i].index).collect(),
+                reason,
+            }),
+        }
+    };
     match model {
         PlanarModel::Friction { mu } => {
             for i in 0..m {
@@ -287,8 +288,7 @@ pub fn synthesize_spatial(
             }
         }
         SpatialModel::HardFingers { .. } => {
-            let mut cache: HashMap<(usize, usize), Option<([Vector2<f64>; 2], f64)>> =
-                HashMap::new();
+            let mut cache: HashMap<(usize, usize), PairDisks> = HashMap::new();
             for i in 0..nf {
                 for j in i + 1..nf {
                     for k in j + 1..nf {
@@ -426,12 +426,7 @@ mod tests {
         assert_eq!(s.rejected.len(), 12);
         let h = synthesize_spatial(&b, SpatialModel::HardFingers { mu: 0.5 }, 3, 0.02).unwrap();
         let best = h.best().unwrap();
-        let tuples: Vec<_> = best
-            .regions
-            .iter()
-            .map(|d| (d.p_OC, d.normal, d.axes[0], d.axes[1], d.radius))
-            .collect();
-        let cert = certify_disks(&tuples, ContactModel::HardFinger { mu: 0.5 }, 10_000);
+        let cert = certify_disks(&best.regions, ContactModel::HardFinger { mu: 0.5 }, 10_000);
         assert!(cert.all_closure, "{cert:?}");
         assert!(
             h.rejected

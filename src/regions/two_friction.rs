@@ -328,7 +328,7 @@ mod tests {
         #[test]
         fn algorithm_2_2_matches_brute_force(
             a1 in (-1.0f64..1.0, -1.0f64..1.0), a2 in (-1.0f64..1.0, -1.0f64..1.0),
-            ang1 in 0.0f64..6.28, ang2 in 0.0f64..6.28, l1 in 0.2f64..1.5, l2 in 0.2f64..1.5,
+            ang1 in 0.0f64..std::f64::consts::TAU, ang2 in 0.0f64..std::f64::consts::TAU, l1 in 0.2f64..1.5, l2 in 0.2f64..1.5,
             mu in 0.1f64..1.5,
         ) {
             let p1 = v(a1.0, a1.1);
@@ -361,6 +361,44 @@ mod tests {
                         prop_assert!(bf < 2.0 * h, "no regions ({:?}) but brute force finds {}", reason, bf);
                     }
                     prop_assert!(reference < 1e-6, "clarabel finds {} but verdict {:?}", reference, reason);
+                }
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(32))]
+        /// The same comparison on edges that roughly face each other, so that regions exist in
+        /// most cases (the generic test above mostly exercises verdicts).
+        #[test]
+        fn algorithm_2_2_matches_brute_force_facing(
+            a1 in (-1.0f64..1.0, -1.0f64..1.0), ang in 0.0f64..std::f64::consts::TAU, tilt in -0.6f64..0.6,
+            shift in -0.8f64..0.8, gap in 0.2f64..1.5, l1 in 0.2f64..1.5, l2 in 0.2f64..1.5,
+            mu in 0.1f64..1.2,
+        ) {
+            let p1 = v(a1.0, a1.1);
+            let t1 = v(ang.cos(), ang.sin());
+            let inward = v(-t1.y, t1.x);
+            let e1 = edge(p1, p1 + l1 * t1, 0);
+            let start = p1 + (shift + l2) * t1 + gap * inward;
+            let t2 = -v((ang + tilt).cos(), (ang + tilt).sin());
+            let e2 = edge(start, start + l2 * t2, 1);
+            let out = two_finger_regions(&e1, &e2, mu, 0.0).unwrap();
+            let n = 41;
+            let h = l1.max(l2) / (n - 1) as f64;
+            let reference = planar_lp_optimum(&e1, &e2, mu);
+            match &out {
+                Outcome::Regions(r) => {
+                    let bf = brute_force(&e1, &e2, &r.cone, n);
+                    prop_assert!(bf <= r.min_length + 1e-9, "brute {} > optimum {}", bf, r.min_length);
+                    prop_assert!(bf >= r.min_length - 2.0 * h - 1e-9, "brute {} ≪ optimum {} (h {})", bf, r.min_length, h);
+                    prop_assert!((reference - r.min_length).abs() < 1e-6, "clarabel {} vs {}", reference, r.min_length);
+                }
+                Outcome::NoRegions(reason) => {
+                    prop_assert!(reference < 1e-6, "clarabel finds {} but verdict {:?}", reference, reason);
+                    if tilt.abs() < 1e-3 && shift < l1 - 0.05 && shift + l2 > 0.05 {
+                        prop_assert!(false, "parallel facing overlapping edges must have regions: {:?}", reason);
+                    }
                 }
             }
         }
