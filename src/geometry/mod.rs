@@ -21,5 +21,8 @@ mod sphere;
 
 pub use error::GeometryError;
 pub use polygon::{Edge2, Polygon, PolygonWithHoles};
-pub use polyhedron::{Face, FaceFrame, MassProperties, Polyhedron, PolyhedronEdge, TriangleMesh};
+pub use polyhedron::{
+    AREA_TOL, Face, FaceFrame, MERGE_TOL, MassProperties, PLANARITY_TOL, Polyhedron,
+    PolyhedronEdge, TriangleMesh,
+};
 pub use sphere::{Sphere, min_enclosing_sphere};

@@ -143,10 +143,11 @@ impl TwoFingerRegions {
 /// use graspbench::geometry::primitives::rectangle;
 /// use graspbench::regions::two_finger_regions;
 /// let r = rectangle(0.1, 0.04).unwrap();
-/// // Bottom and top edges, μ = 0.5: the whole overlapping width is independent.
+/// // Bottom and top edges 0.04 m apart, μ = 0.5: independent segments of length h·μ = 0.02 m
+/// // (every segment between them must stay within atan μ of the normal).
 /// let out = two_finger_regions(&r.edge(0).unwrap(), &r.edge(2).unwrap(), 0.5, 0.0).unwrap();
 /// let regions = out.regions().unwrap();
-/// assert!(regions.min_length > 0.05);
+/// assert!((regions.min_length - 0.02).abs() < 1e-12);
 /// ```
 pub fn two_finger_regions(
     e1: &Edge2,
@@ -432,6 +433,23 @@ mod tests {
                 r.regions[0].relative_length() > 0.05 && r.regions[1].relative_length() > 0.05,
                 "μ={mu}: {:?}",
                 r.regions
+            );
+        }
+    }
+
+    #[test]
+    fn parallel_facing_edges_closed_form() {
+        // Facing parallel edges at distance h: regions of length h·μ (the segments may shear by
+        // at most h·tan φ), limited by the edges' overlap.
+        for (h, mu, w) in [(0.04, 0.5, 0.1), (0.1, 0.3, 0.2), (0.05, 1.0, 0.03)] {
+            let r = crate::geometry::primitives::rectangle(w, h).unwrap();
+            let out =
+                two_finger_regions(&r.edge(0).unwrap(), &r.edge(2).unwrap(), mu, 0.0).unwrap();
+            let got = out.regions().unwrap().min_length;
+            let expected = (h * mu).min(w);
+            assert!(
+                (got - expected).abs() < 1e-12,
+                "h={h} μ={mu} w={w}: {got} vs {expected}"
             );
         }
     }
