@@ -193,7 +193,7 @@ fn outline(fig: &mut Figure, loops: &[&[Vector2<f64>]]) {
 }
 
 /// Thesis Fig. 2.10: two contacts with friction — object, bold regions, friction cones at the
-/// grasp points, and the two-sided cone from its vertex `I*`. `loops`: the object's boundary
+/// grasp points, the trade-off region (green) and the two-sided cone from its vertex `I*`. `loops`: the object's boundary
 /// loops (outer boundary and holes).
 pub fn two_finger_figure(loops: &[&[Vector2<f64>]], r: &TwoFingerRegions, title: &str) -> String {
     let mut fig = Figure::new();
@@ -215,6 +215,10 @@ pub fn two_finger_figure(loops: &[&[Vector2<f64>]], r: &TwoFingerRegions, title:
             "#7d3c9822",
             true,
         );
+    }
+    let tradeoff = r.tradeoff_region(size);
+    if tradeoff.len() >= 3 {
+        fig.path(&tradeoff, true, "#1e8449", 0.8, "#1e844922", false);
     }
     fig.dot(r.vertex, 3.0, TWO_SIDED);
     let phi = r.grasps.mu.atan();

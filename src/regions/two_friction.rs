@@ -116,6 +116,26 @@ pub struct TwoFingerRegions {
 }
 
 impl TwoFingerRegions {
+    /// Alg. 2.2 step 2, the trade-off region: the locus of two-sided-cone vertices `I` for which
+    /// the cone `C*(I, ±C)` (this result's oriented `cone`) cuts both edges,
+    /// `(e₁ + C) ∩ (e₂ − C)`, as a convex polygon (CCW, m). The unbounded directions are cut off
+    /// at `reach` (m) from the edges.
+    pub fn tradeoff_region(&self, reach: f64) -> Vec<Vector2<f64>> {
+        let (c0, c1) = (self.cone.first_edge(), self.cone.second_edge());
+        let [e1, e2] = self.grasps.edges;
+        let wedge = |e: &Edge2, s: f64| {
+            convex_hull(&[
+                e.p_OA,
+                e.p_OB,
+                e.p_OA + s * reach * c0,
+                e.p_OA + s * reach * c1,
+                e.p_OB + s * reach * c0,
+                e.p_OB + s * reach * c1,
+            ])
+        };
+        clip_convex(&wedge(&e1, 1.0), &wedge(&e2, -1.0))
+    }
+
     /// The grasp points: the region midpoints (thesis §1.3).
     pub fn grasp_points(&self) -> [Vector2<f64>; 2] {
         [self.regions[0].midpoint(), self.regions[1].midpoint()]
@@ -260,6 +280,57 @@ fn solve_sense(e1: &Edge2, e2: &Edge2, cone: &Sector) -> Option<(Sector, [f64; 2
     let scale = e1.length + e2.length + d12.norm();
     let x = maximize_last(&g, &h, 1e-12 * scale)?;
     Some((*cone, [x[0], x[1]], x[2]))
+}
+
+/// Convex hull (Andrew's monotone chain), CCW, collinear points dropped.
+fn convex_hull(pts: &[Vector2<f64>]) -> Vec<Vector2<f64>> {
+    let mut p = pts.to_vec();
+    p.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    let cross = |o: &Vector2<f64>, a: &Vector2<f64>, b: &Vector2<f64>| {
+        (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)
+    };
+    let mut hull: Vec<Vector2<f64>> = Vec::with_capacity(2 * p.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        for q in p.iter() {
+            while hull.len() >= start + 2
+                && cross(&hull[hull.len() - 2], &hull[hull.len() - 1], q) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(*q);
+        }
+        hull.pop();
+        if pass == 0 {
+            p.reverse();
+        }
+    }
+    hull
+}
+
+/// Intersection of two convex CCW polygons (Sutherland–Hodgman).
+fn clip_convex(subject: &[Vector2<f64>], clip: &[Vector2<f64>]) -> Vec<Vector2<f64>> {
+    let mut out = subject.to_vec();
+    let n = clip.len();
+    for i in 0..n {
+        if out.is_empty() {
+            break;
+        }
+        let (a, b) = (clip[i], clip[(i + 1) % n]);
+        let side = |p: &Vector2<f64>| (b.x - a.x) * (p.y - a.y) - (b.y - a.y) * (p.x - a.x);
+        let input = std::mem::take(&mut out);
+        for j in 0..input.len() {
+            let (p, q) = (input[j], input[(j + 1) % input.len()]);
+            let (sp, sq) = (side(&p), side(&q));
+            if sp >= 0.0 {
+                out.push(p);
+            }
+            if (sp >= 0.0) != (sq >= 0.0) {
+                out.push(p + (q - p) * (sp / (sp - sq)));
+            }
+        }
+    }
+    out
 }
 
 #[cfg(test)]
@@ -434,6 +505,50 @@ mod tests {
                 "μ={mu}: {:?}",
                 r.regions
             );
+        }
+    }
+
+    #[test]
+    fn tradeoff_region_contains_the_optimal_vertex() {
+        let quad = Polygon::new(vec![
+            v(0.0, 0.0),
+            v(0.12, 0.01),
+            v(0.10, 0.08),
+            v(0.02, 0.06),
+        ])
+        .unwrap();
+        let out =
+            two_finger_regions(&quad.edge(0).unwrap(), &quad.edge(2).unwrap(), 0.4, 0.0).unwrap();
+        let r = out.regions().unwrap();
+        let region = r.tradeoff_region(1.0);
+        assert!(region.len() >= 3, "{region:?}");
+        let poly = Polygon::new(region.clone()).unwrap();
+        assert!(
+            poly.contains(&r.vertex),
+            "I* = {:?} outside {region:?}",
+            r.vertex
+        );
+        // Definition check on a grid: inside ⇔ the cone from I cuts both edges.
+        let (a, b) = r.cone.inward_normals();
+        let cuts = |i: &Vector2<f64>, e: &Edge2, s: f64| {
+            (0..=200).any(|k| {
+                let d = s * (e.point_at(e.length * k as f64 / 200.0) - i);
+                a.dot(&d) >= 0.0 && b.dot(&d) >= 0.0
+            })
+        };
+        let [e1, e2] = r.grasps.edges;
+        for gx in 0..=20 {
+            for gy in 0..=20 {
+                let i = v(-0.05 + 0.01 * gx as f64, -0.05 + 0.01 * gy as f64);
+                if poly.boundary_distance(&i) < 2e-3 {
+                    continue;
+                }
+                assert_eq!(
+                    poly.contains(&i),
+                    cuts(&i, &e1, -1.0) && cuts(&i, &e2, 1.0),
+                    "I = {i:?}"
+                );
+            }
         }
     }
 
