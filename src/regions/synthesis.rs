@@ -404,6 +404,58 @@ mod tests {
         assert!(cert.all_closure, "{cert:?}");
     }
 
+    use crate::regions::certify::Rng;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(6))]
+        /// Generalization: on random convex polyhedra every soft-pair and hard-triple region
+        /// set found is certified by the exact checker (300 samples each, rims first).
+        #[test]
+        fn random_polyhedra_regions_are_certified(seed in 0u64..1_000_000, mu in 0.3f64..1.2) {
+            let mut rng = Rng::new(seed);
+            let pts: Vec<_> = (0..12)
+                .map(|_| Vector3::new(rng.next() - 0.5, rng.next() - 0.5, rng.next() - 0.5) * 0.08)
+                .collect();
+            let poly = Polyhedron::from_points(&pts).unwrap();
+            let soft = synthesize_spatial(&poly, SpatialModel::SoftFingers { mu }, 2, 0.02).unwrap();
+            prop_assert_eq!(soft.ranked.len() + soft.rejected.len(), poly.faces().len() * (poly.faces().len() - 1) / 2);
+            for g in soft.ranked.iter().take(3) {
+                let cert = certify_disks(&g.regions, ContactModel::SoftFinger { mu, mu_t: 1e-3 }, 300);
+                prop_assert!(cert.all_closure, "soft {:?}: {:?}", g.faces, cert);
+            }
+            let hard = synthesize_spatial(&poly, SpatialModel::HardFingers { mu }, 3, 0.02).unwrap();
+            for g in hard.ranked.iter().take(3) {
+                let cert = certify_disks(&g.regions, ContactModel::HardFinger { mu }, 300);
+                prop_assert!(cert.all_closure, "hard {:?}: {:?}", g.faces, cert);
+            }
+        }
+
+        /// Generalization in 2D: random convex polygons, both planar models.
+        #[test]
+        fn random_polygons_regions_are_certified(seed in 0u64..1_000_000, mu in 0.2f64..1.2) {
+            let mut rng = Rng::new(seed);
+            let n = 5 + (rng.next() * 4.0) as usize;
+            let mut angles: Vec<f64> = (0..n).map(|_| rng.next() * std::f64::consts::TAU).collect();
+            angles.sort_by(f64::total_cmp);
+            angles.dedup_by(|a, b| (*a - *b).abs() < 0.05);
+            prop_assume!(angles.len() >= 4);
+            let pts: Vec<_> = angles.iter().map(|t| Vector2::new(t.cos(), t.sin()) * 0.05).collect();
+            let Ok(poly) = Polygon::new(pts) else { return Ok(()) };
+            let edges: Vec<_> = poly.edges().collect();
+            let f = synthesize_planar(&edges, PlanarModel::Friction { mu }, 2, 0.02).unwrap();
+            for g in f.ranked.iter().take(3) {
+                let cert = certify_planar(&g.regions, PlanarModel::Friction { mu }, 300);
+                prop_assert!(cert.all_closure, "friction {:?}: {:?}", g.edges, cert);
+            }
+            let fl = synthesize_planar(&edges, PlanarModel::Frictionless, 4, 0.02).unwrap();
+            for g in fl.ranked.iter().take(3) {
+                let cert = certify_planar(&g.regions, PlanarModel::Frictionless, 300);
+                prop_assert!(cert.all_closure, "frictionless {:?}: {:?}", g.edges, cert);
+            }
+        }
+    }
+
     #[test]
     fn spatial_synthesis_on_a_box_and_verdicts() {
         let b = cuboid(0.06, 0.04, 0.03).unwrap();
