@@ -413,6 +413,13 @@ mod tests {
             };
             found += 1;
             let cert = certify_planar(&r.regions, PlanarModel::Frictionless, 10_000);
+            eprintln!(
+                "CERT four-finger edges {idx:?}: {} samples, min margin {:.3e}, regions {:?} of their edges",
+                cert.samples,
+                cert.min_margin,
+                r.regions
+                    .map(|g| (g.relative_length() * 1000.0).round() / 1000.0)
+            );
             assert!(
                 cert.all_closure,
                 "edges {idx:?}: {cert:?} regions {:?}",

@@ -284,6 +284,14 @@ mod tests {
             assert!(r.min_radius > 0.0 && r.class >= 1);
             let cert = certify_disks(&r.regions, ContactModel::HardFinger { mu }, 10_000);
             assert!(cert.all_closure, "μ={mu}: {cert:?}");
+            eprintln!(
+                "CERT hard cube μ={mu}: class {}, {} samples, min margin {:.3e}, radii {:?} of face inradius",
+                r.class,
+                cert.samples,
+                cert.min_margin,
+                r.regions
+                    .map(|d| (d.relative_radius() * 1000.0).round() / 1000.0)
+            );
             // Regions relative to faces: report-worthy, and non-trivial.
             assert!(
                 r.regions.iter().all(|d| d.relative_radius() > 0.01),

@@ -384,6 +384,13 @@ mod tests {
             assert!(r.min_radius > 0.0 && r.regions[0].relative_radius() <= 1.0 + 1e-9);
             let cert = certify_disks(&r.regions, model, 10_000);
             assert!(cert.all_closure, "{a}/{b}: {cert:?}");
+            eprintln!(
+                "CERT soft {a}/{b}: {} samples, min margin {:.3e}, radii {:.3}/{:.3} of face inradius",
+                cert.samples,
+                cert.min_margin,
+                r.regions[0].relative_radius(),
+                r.regions[1].relative_radius()
+            );
             // The certificate can fail: triple-size disks (same centers) are not independent.
             let big = r.regions.map(|mut d| {
                 d.radius *= 3.0;

@@ -499,6 +499,13 @@ mod tests {
                 10_000,
             );
             assert!(report.all_closure, "μ={mu}: {report:?}");
+            eprintln!(
+                "CERT two-finger μ={mu}: {} samples, min margin {:.3e}, regions {:.3}/{:.3} of their edges",
+                report.samples,
+                report.min_margin,
+                r.regions[0].relative_length(),
+                r.regions[1].relative_length()
+            );
             assert!(report.min_margin > 0.0);
             assert!(
                 r.regions[0].relative_length() > 0.05 && r.regions[1].relative_length() > 0.05,
