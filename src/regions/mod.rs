@@ -23,9 +23,22 @@
 //! (the Minkowski difference of two segments is a parallelogram whose vertices are the endpoint
 //! differences; the difference of two parallelograms likewise) — and solved by enumerating its
 //! boundary cases (vertices), which is exact and takes microseconds; tests cross-check it against
-//! Clarabel and a brute-force grid. In 3D the regions are disks inscribed in the actual
-//! polygonal faces, and the condition "every segment between the two disks points into both
-//! friction cones" is a pair of second-order cone constraints, solved with Clarabel.
+//! Clarabel and a brute-force grid. (The enumeration is specific to these ≤ 5-variable programs;
+//! every general conic program goes to Clarabel.) In 3D the regions are disks inscribed in the
+//! actual polygonal faces, and the condition "every segment between the two disks points into both
+//! friction cones" is a pair of second-order cone constraints (exact per-disk coefficients of the
+//! sublinear cone gauge), solved with Clarabel. Three hard fingers build on a counter-overlapping
+//! pair and bound the third region conservatively (see [`hard_finger_regions`]).
+//!
+//! Both senses of Cor. 2.3 / Thm. 2.4 are handled: fingers squeezing (outside-in) and spreading
+//! apart (inside-out, e.g. in the hole of the ring of Fig. 3.6).
+//!
+//! ## Certification
+//! Every region set in the tests is verified by sampling ≥ 10 000 grasps from the product of the
+//! regions (region corners / disk rims first) and running an independent exact closure test — a
+//! Clarabel LP (planar) or SOCP on the exact friction cones (spatial) written without the region
+//! code (Thm. 2.5) — reporting the smallest margin found and the region sizes relative to their
+//! edges (`EdgeRegion::relative_length`) or faces (`DiskRegion::relative_radius`).
 //!
 //! "No regions" is an answer ([`Outcome::NoRegions`] with a [`NoRegionReason`]); `Err` is for bad
 //! input.
