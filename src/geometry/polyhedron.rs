@@ -789,6 +789,48 @@ mod tests {
     }
 
     #[test]
+    fn coplanar_duplicate_and_noisy_points_merge_into_box_faces() {
+        // Corners (twice), face centers, edge midpoints, and 1e-13 jitter: still a box with
+        // 8 vertices, 12 edges and 6 quadrilateral faces.
+        let mut pts = Vec::new();
+        let mut k = 0u32;
+        let mut jitter = || {
+            k += 1;
+            1e-13 * ((k as f64 * 12.9898).sin() * 43758.5453).fract()
+        };
+        for x in [-1.0, 0.0, 1.0] {
+            for y in [-1.0, 0.0, 1.0] {
+                for z in [-1.0, 0.0, 1.0] {
+                    if x == 0.0 && y == 0.0 && z == 0.0 {
+                        continue;
+                    }
+                    let p = Vector3::new(
+                        x * 0.02 + jitter(),
+                        y * 0.03 + jitter(),
+                        z * 0.01 + jitter(),
+                    );
+                    pts.push(p);
+                    if [x, y, z].iter().all(|c| *c != 0.0) {
+                        pts.push(p);
+                    }
+                }
+            }
+        }
+        let p = Polyhedron::from_points(&pts).unwrap();
+        assert_eq!(
+            (p.vertices().len(), p.edges().len(), p.faces().len()),
+            (8, 12, 6),
+            "{:?}",
+            p.faces()
+                .iter()
+                .map(|f| f.vertices().len())
+                .collect::<Vec<_>>()
+        );
+        assert!(p.faces().iter().all(|f| f.vertices().len() == 4));
+        assert!((p.volume() - 0.04 * 0.06 * 0.02).abs() < 1e-15);
+    }
+
+    #[test]
     fn tetrahedron_mass_properties_match_closed_form() {
         // Unit right tetrahedron: V = 1/6, centroid 1/4, second moment about origin
         // ∫x² = 1/60, ∫xy = 1/120.
