@@ -189,7 +189,8 @@ impl FourFingerRegions {
 /// `edges` (thesis §2.3.4; Alg. 2.1 for the construction of the grasp set).
 ///
 /// Every `(P₁, …, P₄)` in the regions is force-closure with `P₃₄ − P₁₂` at least `margin` (rad)
-/// inside `±C` (Cor. 2.2). With regions `[tᵢ − r, tᵢ + r]`, `P₁₂` sweeps a parallelogram
+/// inside `±C` (Cor. 2.2). `margin = 0` gives the thesis' optimum with marginal extreme grasps; use a small
+/// positive margin for strict force closure everywhere in the regions. With regions `[tᵢ − r, tᵢ + r]`, `P₁₂` sweeps a parallelogram
 /// `Π'₁₂` centered at an affine function of `(t₁, t₂)` with half-diagonals proportional to `r`;
 /// "`Π'₃₄ − Π'₁₂ ⊂ C`" is two linear inequalities (one per sector edge). Maximizing `r` is a
 /// 5-variable LP with ≤ 11 constraints, solved exactly by enumerating boundary cases (the thesis'

@@ -146,7 +146,9 @@ impl TwoFingerRegions {
 /// contacts with friction on edges `e1`, `e2`.
 ///
 /// Every pair `(P₁, P₂) ∈ s₁ × s₂` satisfies Cor. 2.3 with `P₂ − P₁` at least `margin` (rad)
-/// inside both friction cones. Regions `s₁, s₂` are independent iff the four end-point
+/// inside both friction cones. With `margin = 0` the optimum is the thesis' (closed regions whose extreme
+/// grasps are marginal); a small positive margin makes every grasp of the regions strictly
+/// force-closure. Regions `s₁, s₂` are independent iff the four end-point
 /// differences lie in the sector `C` (the differences of two segments form a parallelogram), iff
 /// a two-sided cone `C*(I, ±C)` separates them (Def. 2.7). Maximizing the common half-length `r`
 /// of regions centered at `t₁, t₂` is then a 3-variable linear program with 6 constraints —
