@@ -21,6 +21,8 @@ pub mod equilibrium;
 pub mod geometry;
 pub mod hand;
 pub mod harness;
+pub mod record;
+pub mod regions;
 pub mod report;
 pub mod scenario;
 pub mod screw;
