@@ -14,3 +14,5 @@
 //!   of a robotic hand*, IEEE Trans. Robotics and Automation 5(2).
 //! - \[Ferrari & Canny 1992\] C. Ferrari, J. Canny, *Planning optimal grasps*, ICRA 1992.
 #![warn(missing_docs)]
+
+pub mod record;

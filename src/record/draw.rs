@@ -1,0 +1,284 @@
+//! Geometry shared by both sinks: what to draw for cones, regions, springs and stiffness
+//! ellipsoids. Pure functions of plain data, so both files show the same shapes.
+
+use nalgebra::{Matrix3, Matrix6, Point3, Rotation3, SymmetricEigen, Unit, UnitQuaternion, Vector3};
+
+use super::{ConeSpec, ObjectMesh, Region};
+
+/// Number of segments of a drawn cone rim; 24 keeps a 30° cone visibly round.
+pub(crate) const CONE_SEGMENTS: usize = 24;
+/// Generator lines drawn from the apex to the rim.
+pub(crate) const CONE_GENERATORS: usize = 8;
+
+/// Unit normal of a planar polygon by Newell's method (robust to collinear vertices);
+/// `None` for zero area.
+pub(crate) fn polygon_normal(vertices: &[Point3<f64>]) -> Option<Unit<Vector3<f64>>> {
+    let mut n = Vector3::zeros();
+    for (i, a) in vertices.iter().enumerate() {
+        let b = &vertices[(i + 1) % vertices.len()];
+        n += a.coords.cross(&b.coords);
+    }
+    Unit::try_new(n, 1e-300)
+}
+
+/// Size of the object for drawing: diagonal of its bounding box, m (1 cm if it has no vertices,
+/// so an empty scene still draws visible cones and springs).
+pub(crate) fn object_size(mesh: &ObjectMesh) -> f64 {
+    let mut it = mesh.vertices_O.iter();
+    let Some(first) = it.next() else {
+        return 0.01;
+    };
+    let (mut lo, mut hi) = (first.coords, first.coords);
+    for p in it {
+        lo = lo.inf(&p.coords);
+        hi = hi.sup(&p.coords);
+    }
+    let d = (hi - lo).norm();
+    if d > 0.0 { d } else { 0.01 }
+}
+
+/// Flat-shaded triangle soup of a mesh: three vertices and three copies of the face normal per
+/// triangle, so shared vertices do not smooth the edges of a polyhedron.
+pub(crate) fn flat_soup(mesh: &ObjectMesh) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
+    let mut pos = Vec::with_capacity(3 * mesh.triangles.len());
+    let mut nrm = Vec::with_capacity(3 * mesh.triangles.len());
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| mesh.vertices_O[i as usize]);
+        let n = Unit::try_new((b - a).cross(&(c - a)), 1e-300)
+            .map_or([0.0; 3], |n| f32x3(&n));
+        for p in [a, b, c] {
+            pos.push(f32x3(&p.coords));
+            nrm.push(n);
+        }
+    }
+    (pos, nrm)
+}
+
+/// A region polygon lifted by `offset` along its normal (so it is drawn above the face), and
+/// its fan triangulation (valid for the convex polygons that independent regions are).
+pub(crate) fn region_fan(region: &Region, offset: f64) -> (Vec<Point3<f64>>, Vec<[u32; 3]>) {
+    let n = polygon_normal(&region.vertices_O).map_or(Vector3::zeros(), |n| n.into_inner());
+    let pts: Vec<Point3<f64>> = region.vertices_O.iter().map(|p| p + n * offset).collect();
+    let tris = (1..pts.len() as u32 - 1).map(|i| [0, i, i + 1]).collect();
+    (pts, tris)
+}
+
+/// Line segments drawing a friction cone of height `height`: the rim as `CONE_SEGMENTS`
+/// segments and `CONE_GENERATORS` lines from the apex (thesis §2.3.1: half-angle atan μ).
+pub(crate) fn cone_segments(cone: &ConeSpec, height: f64) -> Vec<[Point3<f64>; 2]> {
+    let axis = cone.axis_O.into_inner();
+    let (u, v) = orthonormal_pair(&cone.axis_O);
+    let r = height * cone.half_angle.tan();
+    let centre = cone.apex_O + axis * height;
+    let rim = |k: usize| {
+        let a = std::f64::consts::TAU * k as f64 / CONE_SEGMENTS as f64;
+        centre + (u * a.cos() + v * a.sin()) * r
+    };
+    let mut out = Vec::with_capacity(CONE_SEGMENTS + CONE_GENERATORS);
+    for k in 0..CONE_SEGMENTS {
+        out.push([rim(k), rim(k + 1)]);
+    }
+    for g in 0..CONE_GENERATORS {
+        out.push([cone.apex_O, rim(g * CONE_SEGMENTS / CONE_GENERATORS)]);
+    }
+    out
+}
+
+/// Two unit vectors completing `n` to a right-handed orthonormal basis (u, v, n).
+pub(crate) fn orthonormal_pair(n: &Unit<Vector3<f64>>) -> (Vector3<f64>, Vector3<f64>) {
+    let pick = if n.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let u = n.cross(&pick).normalize();
+    let v = n.cross(&u);
+    (u, v)
+}
+
+/// The rotation taking +x to `dir` (Foxglove arrows point along their local +x).
+pub(crate) fn rotation_x_to(dir: &Vector3<f64>) -> UnitQuaternion<f64> {
+    UnitQuaternion::rotation_between(&Vector3::x(), dir).unwrap_or_else(|| {
+        // `dir` is (anti)parallel to x or zero: a half turn about z maps +x to −x.
+        if dir.x < 0.0 {
+            UnitQuaternion::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
+        } else {
+            UnitQuaternion::identity()
+        }
+    })
+}
+
+/// A stiffness ellipsoid, in O.
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Ellipsoid {
+    /// Centre in O, m.
+    pub center_O: Point3<f64>,
+    /// Half-lengths along the principal axes, m.
+    pub half_sizes: Vector3<f64>,
+    /// Orientation whose columns are the principal axes (right-handed).
+    pub rotation: UnitQuaternion<f64>,
+    /// Eigenvalues of sym(K_t), N/m, in the order of `half_sizes`.
+    pub eigenvalues: Vector3<f64>,
+}
+
+impl Ellipsoid {
+    /// Ellipsoid of the translational block K_t (thesis Eq. 3.36) of `K`: principal axes the
+    /// eigenvectors of sym(K_t) = (K_t + K_tᵀ)/2, half-lengths |λᵢ|/max|λ|·scale; `None` if
+    /// K_t = 0. Cost: one 3×3 symmetric eigen-decomposition.
+    #[allow(non_snake_case)]
+    pub fn from_translational_block(
+        K: &Matrix6<f64>,
+        center_O: Point3<f64>,
+        scale: f64,
+    ) -> Option<Self> {
+        let kt: Matrix3<f64> = K.fixed_view::<3, 3>(0, 0).into_owned();
+        let sym = (kt + kt.transpose()) * 0.5;
+        let eig = SymmetricEigen::new(sym);
+        let max = eig.eigenvalues.amax();
+        if max <= 0.0 || !max.is_finite() {
+            return None;
+        }
+        let mut axes = eig.eigenvectors;
+        if axes.determinant() < 0.0 {
+            axes.column_mut(2).neg_mut();
+        }
+        let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(axes));
+        Some(Self {
+            center_O,
+            half_sizes: eig.eigenvalues.map(|l| l.abs() / max * scale),
+            rotation,
+            eigenvalues: eig.eigenvalues,
+        })
+    }
+
+    /// Whether some translation is unresisted or destabilized (an eigenvalue < 0).
+    pub fn unstable(&self) -> bool {
+        self.eigenvalues.iter().any(|&l| l < 0.0)
+    }
+}
+
+pub(crate) fn f32x3(v: &Vector3<f64>) -> [f32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
+
+pub(crate) fn p32(p: &Point3<f64>) -> [f32; 3] {
+    f32x3(&p.coords)
+}
+
+/// Quaternion as `[x, y, z, w]` in f32 (Rerun's order).
+pub(crate) fn q32(q: &UnitQuaternion<f64>) -> [f32; 4] {
+    let c = q.coords;
+    [c.x as f32, c.y as f32, c.z as f32, c.w as f32]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use approx::assert_relative_eq;
+
+    #[test]
+    fn newell_normal_of_a_tilted_square_is_its_plane_normal() {
+        // A unit square in the plane x + y + z = 1 (independent: the cross product of two edges).
+        let n_true = Vector3::new(1.0, 1.0, 1.0).normalize();
+        let (u, v) = orthonormal_pair(&Unit::new_normalize(n_true));
+        let o = Point3::new(1.0 / 3.0, 1.0 / 3.0, 1.0 / 3.0);
+        let sq = vec![o, o + u, o + u + v, o + v];
+        let n = polygon_normal(&sq).expect("square has area");
+        let n_edges = (sq[1] - sq[0]).cross(&(sq[2] - sq[1])).normalize();
+        assert_relative_eq!(n.into_inner(), n_edges, epsilon = 1e-12);
+        assert_relative_eq!(n.into_inner(), n_true, epsilon = 1e-12);
+        assert!(polygon_normal(&[o, o + u, o + u * 2.0]).is_none(), "collinear points have no normal");
+    }
+
+    #[test]
+    fn cone_rim_points_lie_at_the_half_angle() {
+        let cone = ConeSpec {
+            label: "c".into(),
+            apex_O: Point3::new(0.1, -0.2, 0.3),
+            axis_O: Unit::new_normalize(Vector3::new(0.3, -1.0, 2.0)),
+            half_angle: 0.4,
+        };
+        let segs = cone_segments(&cone, 0.05);
+        assert_eq!(segs.len(), CONE_SEGMENTS + CONE_GENERATORS);
+        for [a, b] in &segs {
+            for p in [a, b] {
+                let d = p - cone.apex_O;
+                if d.norm() < 1e-12 {
+                    continue;
+                }
+                let angle = d.angle(&cone.axis_O);
+                assert_relative_eq!(angle, 0.4, epsilon = 1e-12);
+                assert_relative_eq!(d.dot(&cone.axis_O), 0.05, epsilon = 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn rotation_x_to_maps_x_onto_the_direction() {
+        for d in [
+            Vector3::new(0.2, -0.7, 0.1),
+            Vector3::x(),
+            -Vector3::x(),
+            Vector3::new(-1.0, 1e-20, 0.0),
+            -Vector3::z(),
+        ] {
+            let q = rotation_x_to(&d);
+            assert_relative_eq!(q * Vector3::x(), d.normalize(), epsilon = 1e-12);
+        }
+    }
+
+    #[test]
+    fn ellipsoid_axes_reproduce_the_translational_block() {
+        // K_t = R diag(λ) Rᵀ built from a known rotation; the ellipsoid must recover R and λ.
+        let r = Rotation3::from_euler_angles(0.3, -0.5, 1.1);
+        let lam = Vector3::new(100.0, 400.0, 250.0);
+        let kt = r.matrix() * Matrix3::from_diagonal(&lam) * r.matrix().transpose();
+        let mut k = Matrix6::zeros();
+        k.fixed_view_mut::<3, 3>(0, 0).copy_from(&kt);
+        k[(3, 3)] = 7.0; // rotational block is ignored
+        k[(0, 4)] = 3.0; // coupling too
+        let e = Ellipsoid::from_translational_block(&k, Point3::origin(), 0.02).expect("nonzero");
+        // Rebuild K_t from the drawn axes: R_e diag(λ_e) R_eᵀ.
+        let re = e.rotation.to_rotation_matrix();
+        let rebuilt = re.matrix() * Matrix3::from_diagonal(&e.eigenvalues) * re.matrix().transpose();
+        assert_relative_eq!(rebuilt, kt, epsilon = 1e-9);
+        assert_relative_eq!(e.half_sizes.max(), 0.02, epsilon = 1e-15);
+        let mut hs: Vec<f64> = e.half_sizes.iter().copied().collect();
+        hs.sort_by(f64::total_cmp);
+        assert_relative_eq!(hs[0], 0.02 * 100.0 / 400.0, epsilon = 1e-12);
+        assert!(!e.unstable());
+        assert!(Ellipsoid::from_translational_block(&Matrix6::zeros(), Point3::origin(), 1.0).is_none());
+    }
+
+    #[test]
+    fn region_fan_covers_the_polygon_area() {
+        let r = Region {
+            label: "r".into(),
+            vertices_O: vec![
+                Point3::new(0.0, 0.0, 0.0),
+                Point3::new(2.0, 0.0, 0.0),
+                Point3::new(2.0, 1.0, 0.0),
+                Point3::new(0.5, 1.5, 0.0),
+                Point3::new(0.0, 1.0, 0.0),
+            ],
+        };
+        let (pts, tris) = region_fan(&r, 0.01);
+        let area: f64 = tris
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| pts[i as usize]);
+                0.5 * (b - a).cross(&(c - a)).norm()
+            })
+            .sum();
+        // Shoelace formula on the original polygon.
+        let v = &r.vertices_O;
+        let shoelace: f64 = 0.5
+            * (0..v.len())
+                .map(|i| v[i].x * v[(i + 1) % v.len()].y - v[(i + 1) % v.len()].x * v[i].y)
+                .sum::<f64>()
+                .abs();
+        assert_relative_eq!(area, shoelace, epsilon = 1e-12);
+        assert!(pts.iter().all(|p| (p.z - 0.01).abs() < 1e-15), "lifted along +z");
+    }
+}

@@ -1,0 +1,1656 @@
+//! Recordings of a run: every scenario is written to an MCAP file (for Foxglove) and a Rerun
+//! `.rrd` file, from one [`Recorder`] fed with plain data (nalgebra types; no simulator types).
+//!
+//! The recorder knows nothing of Rapier or of the synthesis: the harness hands it a static
+//! [`Scene`] once, then a [`StepFrame`] per simulation step (decimated), phase marks,
+//! named scalars, eigenvalue comparisons, stiffness ellipsoids and the final report.
+//!
+//! ```no_run
+//! use graspbench::record::*;
+//! use nalgebra::{Isometry3, Point3, Vector3};
+//!
+//! # fn main() -> Result<(), RecordError> {
+//! let scene = Scene {
+//!     object: ObjectMesh::default(), // vertices + triangles in O
+//!     links: vec![LinkGeometry {
+//!         name: "palm".into(),
+//!         shapes: vec![LinkShape::new(Isometry3::identity(),
+//!                                     Primitive::Box { half_extents: Vector3::new(0.04, 0.04, 0.01) })],
+//!     }],
+//!     ..Scene::default()
+//! };
+//! let mut rec = Recorder::new(RecordConfig::new("out/pegs", "pegs"), &scene)?;
+//! rec.phase(Stamp::new(0, 0.0), "approach", PhaseKind::Setup)?;
+//! for step in 0..5000_u64 {
+//!     let stamp = Stamp::new(step, step as f64 * 1e-3);
+//!     if rec.wants_step(step) {           // skip building the frame when decimated away
+//!         let links = [Isometry3::identity()];
+//!         rec.step(&StepFrame { X_WL: &links, ..StepFrame::new(stamp, Isometry3::identity()) })?;
+//!     }
+//! }
+//! rec.report("# pegs\nall good", r#"{"scenario": "pegs"}"#)?;
+//! let files = rec.finish()?;
+//! println!("{:?} {:?}", files.mcap, files.rrd);
+//! # Ok(()) }
+//! ```
+//!
+//! # Files
+//! `Recorder::new` creates `out_dir/<name>.mcap`, `out_dir/<name>.rrd` and, when the MCAP file
+//! is finished, `out_dir/<name>.counts.json` (messages per topic, phases) for the independent
+//! checker `tests/recordings/check.py`. Both files are finalized by [`Recorder::finish`], and by
+//! `Drop` on an error path or an unwinding panic, so a failed run still leaves readable files
+//! holding every phase up to the failure. The MCAP chunk is flushed at every phase boundary, so
+//! even an abort loses at most the current phase to a streaming reader.
+//!
+//! ## Opening them
+//! - Rerun: `pip install rerun-sdk==0.36.3`, then `rerun out/pegs/pegs.rrd`. The file carries a
+//!   blueprint: the 3D scene (left), plots in tabs (wrench, joints, tendons, contacts,
+//!   eigenvalues, scalars), the phase log and the report. Timelines: `step` and `sim_time`.
+//! - Foxglove: open `pegs.mcap`; add a 3D panel (frames from `/tf`, scene entities from
+//!   `/scene/static`, `/scene/contacts`, `/scene/stiffness`; fixed frame `world`), a Plot panel
+//!   with paths such as `/wrench.force.x`, `/joints.angle.<joint>`, `/tendons.tension.<tendon>`,
+//!   `/contacts.contacts[:]{finger=="f0"}.slip`, `/scalar/<name>.value`, and a Log panel on `/log`.
+//!
+//! ## Layout
+//! Rerun entities: `world/object` (pose X_WO; children `mesh`, `regions`, `cones`, `springs`,
+//! `stiffness/<label>` in O), `world/hand/<link>` (pose X_WL; children `shape<i>` with the local
+//! pose, `tip` for a fingertip sphere), `world/contacts` (points, child `forces` arrows),
+//! `world/springs` (per-step spring lines, W), `plots/...` (time series), `log/phases`, `report`.
+//! MCAP topics (JSON, schema encoding `jsonschema`): `/tf` `foxglove.FrameTransform` (world→object,
+//! world→link), `/object/pose` `foxglove.PoseInFrame`, `/scene/static`, `/scene/contacts`,
+//! `/scene/stiffness` `foxglove.SceneUpdate`, `/log` `foxglove.Log` (phases), and plot-friendly
+//! `graspbench.*` channels `/phase`, `/wrench`, `/joints`, `/tendons`, `/contacts`,
+//! `/eigenvalues`, `/scalar/<name>`, `/report`. Log and publish times are the simulation time
+//! in ns; nothing in either file depends on the wall clock.
+//!
+//! # Determinism
+//! The MCAP file is a function of the data alone: two identical runs give byte-identical files.
+//! The `.rrd` is not byte-identical (Rerun stamps every chunk and row with a time-based TUID and
+//! gives the blueprint a random id), but its recording id is derived from the scenario name and
+//! seed, no wall-clock timeline is written, and `rerun rrd compare a.rrd b.rrd` finds no
+//! difference between two identical runs.
+
+mod draw;
+mod mcap_sink;
+mod rerun_sink;
+
+use std::path::{Path, PathBuf};
+
+use nalgebra::{Isometry3, Matrix6, Point3, Unit, Vector3};
+
+use mcap_sink::McapSink;
+use rerun_sink::RerunSink;
+
+/// Errors of the recorder: bad input (named by field and index) or a failure of a sink.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum RecordError {
+    /// A configuration field is out of range.
+    #[error("invalid record config `{field}`: {reason}")]
+    InvalidConfig {
+        /// The offending field of [`RecordConfig`].
+        field: &'static str,
+        /// Why it was rejected.
+        reason: String,
+    },
+    /// A number that must be finite is NaN or infinite.
+    #[error("non-finite value in `{field}` at index {index}")]
+    NonFinite {
+        /// The field holding the value.
+        field: &'static str,
+        /// Index of the element (0 for scalars).
+        index: usize,
+    },
+    /// A slice does not have the length the scene declared.
+    #[error("`{field}` has {got} entries, the scene declares {expected}")]
+    LengthMismatch {
+        /// The field.
+        field: &'static str,
+        /// The length the scene declares.
+        expected: usize,
+        /// The length given.
+        got: usize,
+    },
+    /// An index refers past the end of a list.
+    #[error("`{field}`[{index}] = {value} is out of range (len {len})")]
+    IndexOutOfRange {
+        /// The field holding the index.
+        field: &'static str,
+        /// Position of the element holding the index.
+        index: usize,
+        /// The index value.
+        value: usize,
+        /// Length of the list it indexes.
+        len: usize,
+    },
+    /// A direction that must be a unit vector is not.
+    #[error("`{field}`[{index}] is not a unit vector (norm {norm})")]
+    NotUnit {
+        /// The field.
+        field: &'static str,
+        /// Element index.
+        index: usize,
+        /// Its norm.
+        norm: f64,
+    },
+    /// A friction coefficient is negative or NaN.
+    #[error("invalid friction coefficient in `{field}`[{index}]: mu = {mu}")]
+    InvalidFriction {
+        /// The field.
+        field: &'static str,
+        /// Element index.
+        index: usize,
+        /// The coefficient.
+        mu: f64,
+    },
+    /// Degenerate or ill-formed geometry (non-positive size, too few vertices, …).
+    #[error("invalid geometry in `{field}`[{index}]: {reason}")]
+    InvalidGeometry {
+        /// The field.
+        field: &'static str,
+        /// Element index.
+        index: usize,
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// A name is empty, duplicated or reserved.
+    #[error("invalid name in `{field}`: {name:?} ({reason})")]
+    InvalidName {
+        /// The field.
+        field: &'static str,
+        /// The name.
+        name: String,
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// The report JSON does not parse.
+    #[error("report JSON does not parse")]
+    ReportJson {
+        /// The parse error.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// A file could not be created or written.
+    #[error("i/o error on {path}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The MCAP writer failed.
+    #[error("MCAP writer failed during {op}")]
+    Mcap {
+        /// What was being done.
+        op: &'static str,
+        /// The cause.
+        #[source]
+        source: mcap::McapError,
+    },
+    /// The Rerun recording stream failed.
+    #[error("Rerun recording failed during {op}")]
+    Rerun {
+        /// What was being done.
+        op: &'static str,
+        /// The cause.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+}
+
+/// Which files to write.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Sinks {
+    /// Write `<name>.mcap` (+ `<name>.counts.json`).
+    pub mcap: bool,
+    /// Write `<name>.rrd`.
+    pub rerun: bool,
+}
+
+impl Default for Sinks {
+    fn default() -> Self {
+        Self {
+            mcap: true,
+            rerun: true,
+        }
+    }
+}
+
+/// Configuration of a [`Recorder`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordConfig {
+    /// Directory of the output files (created if missing).
+    pub out_dir: PathBuf,
+    /// Scenario name: file stem and part of the deterministic Rerun recording id.
+    pub name: String,
+    /// Scenario seed, the other part of the recording id.
+    pub seed: u64,
+    /// Which sinks to write.
+    pub sinks: Sinks,
+    /// Log every `decimation`-th step (and the first step of every phase); ≥ 1.
+    pub decimation: u64,
+    /// Length of a drawn force arrow per newton, m/N (> 0).
+    pub force_scale: f64,
+}
+
+impl RecordConfig {
+    /// Both sinks, decimation 10, seed 0, 2 cm per newton.
+    pub fn new(out_dir: impl Into<PathBuf>, name: impl Into<String>) -> Self {
+        Self {
+            out_dir: out_dir.into(),
+            name: name.into(),
+            seed: 0,
+            sinks: Sinks::default(),
+            decimation: 10,
+            force_scale: 0.02,
+        }
+    }
+
+    fn validate(&self) -> Result<(), RecordError> {
+        let name_ok = !self.name.is_empty()
+            && !self.name.contains(['/', '\\'])
+            && self.name != "."
+            && self.name != "..";
+        if !name_ok {
+            return Err(RecordError::InvalidName {
+                field: "name",
+                name: self.name.clone(),
+                reason: "must be a non-empty file stem without path separators",
+            });
+        }
+        if self.decimation == 0 {
+            return Err(RecordError::InvalidConfig {
+                field: "decimation",
+                reason: "must be at least 1".into(),
+            });
+        }
+        if !(self.force_scale.is_finite() && self.force_scale > 0.0) {
+            return Err(RecordError::InvalidConfig {
+                field: "force_scale",
+                reason: format!("must be finite and > 0, got {}", self.force_scale),
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A point on the two timelines: simulation step index and simulation time.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stamp {
+    /// Step index (the `step` timeline).
+    pub step: u64,
+    /// Simulation time, s (≥ 0; the `sim_time` timeline and the MCAP log time).
+    pub sim_time: f64,
+}
+
+impl Stamp {
+    /// A stamp at step `step`, time `sim_time` (s).
+    pub fn new(step: u64, sim_time: f64) -> Self {
+        Self { step, sim_time }
+    }
+}
+
+/// The object's surface: a triangle mesh in the object frame O.
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ObjectMesh {
+    /// Object name (shown as a label).
+    pub name: String,
+    /// Vertices in O, m.
+    pub vertices_O: Vec<Point3<f64>>,
+    /// Triangles as vertex indices, counter-clockwise seen from outside.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// A collision/visual primitive of a hand link, in its own frame S.
+///
+/// Axis convention of URDF: capsules and cylinders lie along the local z axis, centred at S.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Primitive {
+    /// A box with the given half extents, m.
+    Box {
+        /// Half extents along x, y, z, m.
+        half_extents: Vector3<f64>,
+    },
+    /// A sphere, m.
+    Sphere {
+        /// Radius, m.
+        radius: f64,
+    },
+    /// A capsule along z: segment from −half_length to +half_length, radius, m.
+    Capsule {
+        /// Half the distance between the cap centres, m.
+        half_length: f64,
+        /// Radius, m.
+        radius: f64,
+    },
+    /// A cylinder along z, m.
+    Cylinder {
+        /// Half height, m.
+        half_length: f64,
+        /// Radius, m.
+        radius: f64,
+    },
+}
+
+/// One primitive of a link with its pose in the link frame L.
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkShape {
+    /// Pose of the shape frame S in the link frame L.
+    pub X_LS: Isometry3<f64>,
+    /// The primitive, in S.
+    pub primitive: Primitive,
+}
+
+impl LinkShape {
+    /// A primitive posed at `X_LS` in the link frame.
+    #[allow(non_snake_case)]
+    pub fn new(X_LS: Isometry3<f64>, primitive: Primitive) -> Self {
+        Self { X_LS, primitive }
+    }
+}
+
+/// The geometry of one hand link (palm, phalanges), as primitives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LinkGeometry {
+    /// Link name (unique; not `world` or `object`): the MCAP frame id and Rerun entity name.
+    pub name: String,
+    /// Primitives in the link frame.
+    pub shapes: Vec<LinkShape>,
+}
+
+/// A finger: its name and the fingertip sphere on its distal link.
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, PartialEq)]
+pub struct Finger {
+    /// Finger name (unique): labels contacts and names the per-contact series.
+    pub name: String,
+    /// Index into [`Scene::links`] of the distal link.
+    pub tip_link: usize,
+    /// Centre of the fingertip sphere in that link's frame, m.
+    pub p_LT: Point3<f64>,
+}
+
+/// An independent contact region: a convex planar polygon on a face of the object (thesis §2.5).
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, PartialEq)]
+pub struct Region {
+    /// Label (e.g. the finger it belongs to).
+    pub label: String,
+    /// Vertices in O, in order around the polygon, m (≥ 3).
+    pub vertices_O: Vec<Point3<f64>>,
+}
+
+/// A friction cone drawn at a contact (thesis §2.3.1): apex, axis and half-angle atan μ.
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, PartialEq)]
+pub struct ConeSpec {
+    /// Label (finger or contact name).
+    pub label: String,
+    /// Apex (the contact point) in O, m.
+    pub apex_O: Point3<f64>,
+    /// Unit axis in O (the outward normal by the crate's convention).
+    pub axis_O: Unit<Vector3<f64>>,
+    /// Half-angle, rad, in [0, π/2).
+    pub half_angle: f64,
+}
+
+/// A virtual linear spring as synthesized (thesis §3.3, Eq. 3.20): tip p, direction k̂ in O.
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, PartialEq)]
+pub struct SpringSpec {
+    /// Label.
+    pub label: String,
+    /// Spring tip p in O, m.
+    pub tip_O: Point3<f64>,
+    /// Unit direction k̂ in O.
+    pub direction_O: Unit<Vector3<f64>>,
+    /// Stiffness k, N/m (≥ 0).
+    pub stiffness: f64,
+    /// Compression σ₀, m (≥ 0).
+    pub compression: f64,
+}
+
+/// Everything static about a run, logged once by [`Recorder::new`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Scene {
+    /// The object mesh, in O.
+    pub object: ObjectMesh,
+    /// Hand links; [`StepFrame::X_WL`] gives their poses in this order.
+    pub links: Vec<LinkGeometry>,
+    /// Fingers; [`ContactSample::finger`] indexes this list.
+    pub fingers: Vec<Finger>,
+    /// Fingertip sphere radius, m (0 if the fingers have no tip spheres).
+    pub fingertip_radius: f64,
+    /// Joint names; [`StepFrame::joint_angles`] follows this order.
+    pub joints: Vec<String>,
+    /// Tendon names; [`StepFrame::tendon_tensions`] follows this order.
+    pub tendons: Vec<String>,
+    /// Independent regions on the object's faces.
+    pub regions: Vec<Region>,
+    /// Friction cones at the planned contacts.
+    pub cones: Vec<ConeSpec>,
+    /// Virtual springs as synthesized.
+    pub springs: Vec<SpringSpec>,
+}
+
+/// A contact at one step, in the world frame W.
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ContactSample {
+    /// Index into [`Scene::fingers`].
+    pub finger: usize,
+    /// Contact point in W, m.
+    pub p_WC: Point3<f64>,
+    /// Outward unit normal of the object at the contact, in W.
+    pub n_W: Unit<Vector3<f64>>,
+    /// Force of the finger on the object, in W, N.
+    pub f_W: Vector3<f64>,
+    /// Coulomb friction coefficient μ (≥ 0).
+    pub mu: f64,
+    /// Tangential slip accumulated so far, m.
+    pub slip: f64,
+}
+
+impl ContactSample {
+    /// Normal force f_n = −f·n̂ (the finger pushes along −n̂), N; negative means pulling.
+    pub fn normal_force(&self) -> f64 {
+        -self.f_W.dot(&self.n_W)
+    }
+
+    /// Magnitude of the tangential force |f − (f·n̂) n̂|, N.
+    pub fn tangential_force(&self) -> f64 {
+        (self.f_W - self.n_W.into_inner() * self.f_W.dot(&self.n_W)).norm()
+    }
+
+    /// Friction use |f_t| / (μ f_n): 1 on the cone boundary (thesis §2.3.1, Coulomb law),
+    /// `None` when μ·f_n ≤ 0 (separating contact, or frictionless).
+    pub fn friction_use(&self) -> Option<f64> {
+        let cap = self.mu * self.normal_force();
+        (cap > 0.0).then(|| self.tangential_force() / cap)
+    }
+}
+
+/// A virtual spring at one step, drawn as a line from `tip_W` along `direction_W` (W).
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpringLine {
+    /// Tip in W, m.
+    pub tip_W: Point3<f64>,
+    /// Unit direction in W.
+    pub direction_W: Unit<Vector3<f64>>,
+    /// Current length, m (≥ 0).
+    pub length: f64,
+}
+
+/// A wrench sample: force and moment on the object about its origin, in W (thesis Eq. 2.3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WrenchSample {
+    /// Force, N.
+    pub force: Vector3<f64>,
+    /// Moment about the object origin, N·m.
+    pub moment: Vector3<f64>,
+}
+
+/// The state of one step, borrowed from the harness (nothing is copied unless logged).
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, Copy)]
+pub struct StepFrame<'a> {
+    /// Step and time.
+    pub stamp: Stamp,
+    /// Object pose in W.
+    pub X_WO: Isometry3<f64>,
+    /// Link poses in W, in [`Scene::links`] order.
+    pub X_WL: &'a [Isometry3<f64>],
+    /// Contacts on the object.
+    pub contacts: &'a [ContactSample],
+    /// Joint angles, rad, in [`Scene::joints`] order.
+    pub joint_angles: &'a [f64],
+    /// Tendon tensions, N, in [`Scene::tendons`] order.
+    pub tendon_tensions: &'a [f64],
+    /// The restoring wrench on the object during a protocol, if any.
+    pub restoring: Option<WrenchSample>,
+    /// The virtual springs, as lines.
+    pub springs: &'a [SpringLine],
+}
+
+impl<'a> StepFrame<'a> {
+    /// A frame with only the object pose; set the other fields with struct update syntax.
+    /// Its slices are empty, which is valid only for a scene with no links, joints or tendons.
+    #[allow(non_snake_case)]
+    pub fn new(stamp: Stamp, X_WO: Isometry3<f64>) -> Self {
+        Self {
+            stamp,
+            X_WO,
+            X_WL: &[],
+            contacts: &[],
+            joint_angles: &[],
+            tendon_tensions: &[],
+            restoring: None,
+            springs: &[],
+        }
+    }
+}
+
+/// What a phase is: a measurement protocol (perturbation, hold) or anything else.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PhaseKind {
+    /// Setup, approach, grasp, settle…
+    Setup,
+    /// A measurement protocol (the restoring wrench is meaningful here).
+    Protocol,
+}
+
+impl PhaseKind {
+    fn as_str(self) -> &'static str {
+        match self {
+            Self::Setup => "setup",
+            Self::Protocol => "protocol",
+        }
+    }
+}
+
+/// The files a recorder wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordFiles {
+    /// The MCAP file, if that sink was on.
+    pub mcap: Option<PathBuf>,
+    /// The expected-counts sidecar of the MCAP file.
+    pub counts: Option<PathBuf>,
+    /// The Rerun file, if that sink was on.
+    pub rrd: Option<PathBuf>,
+}
+
+/// Validated names and sizes of the scene, used to check every step.
+#[derive(Debug, Clone, Default)]
+struct Layout {
+    links: Vec<String>,
+    fingers: Vec<String>,
+    joints: Vec<String>,
+    tendons: Vec<String>,
+}
+
+/// Writes a run to MCAP and Rerun. See the [module docs](self).
+///
+/// One recorder per run, used from one thread. Every method validates its input and returns
+/// [`RecordError`] on bad data; nothing is logged from a call that fails.
+pub struct Recorder {
+    inner: Option<Inner>,
+}
+
+struct Inner {
+    decimation: u64,
+    phase_start: Option<u64>,
+    layout: Layout,
+    mcap: Option<McapSink>,
+    rerun: Option<RerunSink>,
+    files: RecordFiles,
+}
+
+impl Recorder {
+    /// Opens the sinks and logs the static scene.
+    ///
+    /// Errors: invalid config or scene (named by field and index), or a file that cannot be
+    /// created.
+    pub fn new(config: RecordConfig, scene: &Scene) -> Result<Self, RecordError> {
+        config.validate()?;
+        let layout = validate_scene(scene)?;
+        std::fs::create_dir_all(&config.out_dir).map_err(|source| RecordError::Io {
+            path: config.out_dir.clone(),
+            source,
+        })?;
+        let stem = config.out_dir.join(&config.name);
+        let mut files = RecordFiles {
+            mcap: None,
+            counts: None,
+            rrd: None,
+        };
+        let mcap = if config.sinks.mcap {
+            let path = with_ext(&stem, "mcap");
+            let counts = with_ext(&stem, "counts.json");
+            let sink = McapSink::create(&path, &counts, &config, scene)?;
+            files.mcap = Some(path);
+            files.counts = Some(counts);
+            Some(sink)
+        } else {
+            None
+        };
+        let rerun = if config.sinks.rerun {
+            let path = with_ext(&stem, "rrd");
+            let sink = RerunSink::create(&path, &config, scene)?;
+            files.rrd = Some(path);
+            Some(sink)
+        } else {
+            None
+        };
+        Ok(Self {
+            inner: Some(Inner {
+                decimation: config.decimation,
+                phase_start: None,
+                layout,
+                mcap,
+                rerun,
+                files,
+            }),
+        })
+    }
+
+    /// A recorder that records nothing (every call is a cheap no-op; `wants_step` is false).
+    pub fn none() -> Self {
+        Self { inner: None }
+    }
+
+    /// Whether [`Self::step`] would log step `step`: every `decimation`-th step and the first
+    /// step of each phase. Use it to skip building a [`StepFrame`] that would be dropped.
+    pub fn wants_step(&self, step: u64) -> bool {
+        match &self.inner {
+            None => false,
+            Some(inner) => step % inner.decimation == 0 || inner.phase_start == Some(step),
+        }
+    }
+
+    /// Marks the start of a phase at `at` (the phase's first step). Flushes both sinks so that
+    /// every earlier phase is on disk.
+    pub fn phase(&mut self, at: Stamp, name: &str, kind: PhaseKind) -> Result<(), RecordError> {
+        let Some(inner) = &mut self.inner else {
+            return Ok(());
+        };
+        check_stamp(at)?;
+        if name.is_empty() {
+            return Err(RecordError::InvalidName {
+                field: "phase",
+                name: name.into(),
+                reason: "empty",
+            });
+        }
+        inner.phase_start = Some(at.step);
+        if let Some(s) = &mut inner.mcap {
+            s.phase(at, name, kind)?;
+        }
+        if let Some(s) = &mut inner.rerun {
+            s.phase(at, name, kind)?;
+        }
+        Ok(())
+    }
+
+    /// Logs one step if [`Self::wants_step`] says so; returns whether it was logged.
+    /// The frame is validated (lengths against the scene, finite values, unit normals, μ ≥ 0)
+    /// only when it is logged.
+    pub fn step(&mut self, frame: &StepFrame<'_>) -> Result<bool, RecordError> {
+        if !self.wants_step(frame.stamp.step) {
+            return Ok(false);
+        }
+        let Some(inner) = &mut self.inner else {
+            return Ok(false);
+        };
+        validate_frame(&inner.layout, frame)?;
+        if let Some(s) = &mut inner.mcap {
+            s.step(&inner.layout, frame)?;
+        }
+        if let Some(s) = &mut inner.rerun {
+            s.step(&inner.layout, frame)?;
+        }
+        Ok(true)
+    }
+
+    /// Logs a named scalar series value at `at` (not decimated).
+    pub fn scalar(&mut self, at: Stamp, name: &str, value: f64) -> Result<(), RecordError> {
+        let Some(inner) = &mut self.inner else {
+            return Ok(());
+        };
+        check_stamp(at)?;
+        check_series_name("scalar", name)?;
+        check_finite("scalar", 0, value)?;
+        if let Some(s) = &mut inner.mcap {
+            s.scalar(at, name, value)?;
+        }
+        if let Some(s) = &mut inner.rerun {
+            s.scalar(at, name, value);
+        }
+        Ok(())
+    }
+
+    /// Logs predicted vs measured eigenvalues (e.g. of the length-normalized K̃, ascending)
+    /// under `label`; the relative error |m − p| / |p| is logged beside them.
+    pub fn eigenvalues(
+        &mut self,
+        at: Stamp,
+        label: &str,
+        predicted: &[f64],
+        measured: &[f64],
+    ) -> Result<(), RecordError> {
+        let Some(inner) = &mut self.inner else {
+            return Ok(());
+        };
+        check_stamp(at)?;
+        check_series_name("eigenvalues", label)?;
+        if measured.len() != predicted.len() {
+            return Err(RecordError::LengthMismatch {
+                field: "measured",
+                expected: predicted.len(),
+                got: measured.len(),
+            });
+        }
+        check_all_finite("predicted", predicted)?;
+        check_all_finite("measured", measured)?;
+        if let Some(s) = &mut inner.mcap {
+            s.eigenvalues(at, label, predicted, measured)?;
+        }
+        if let Some(s) = &mut inner.rerun {
+            s.eigenvalues(at, label, predicted, measured);
+        }
+        Ok(())
+    }
+
+    /// Draws the stiffness ellipsoid of the translational block `K_t` of a 6×6 stiffness `K`
+    /// (thesis Eq. 3.36 block layout `[[K_t, K_c], [K_cᵀ, K_r]]`), centred at `center_O` in O.
+    ///
+    /// Axes are the eigenvectors of `sym(K_t)`, half-lengths `|λᵢ| / max|λ| · scale` (m); the
+    /// ellipsoid is drawn red if some λᵢ < 0 (a translation the grasp does not resist).
+    #[allow(non_snake_case)]
+    pub fn stiffness_ellipsoid(
+        &mut self,
+        at: Stamp,
+        label: &str,
+        K: &Matrix6<f64>,
+        center_O: Point3<f64>,
+        scale: f64,
+    ) -> Result<(), RecordError> {
+        let Some(inner) = &mut self.inner else {
+            return Ok(());
+        };
+        check_stamp(at)?;
+        check_series_name("stiffness_ellipsoid", label)?;
+        check_all_finite("K", K.as_slice())?;
+        check_all_finite("center_O", center_O.coords.as_slice())?;
+        if !(scale.is_finite() && scale > 0.0) {
+            return Err(RecordError::InvalidGeometry {
+                field: "scale",
+                index: 0,
+                reason: "must be finite and > 0",
+            });
+        }
+        let e = draw::Ellipsoid::from_translational_block(K, center_O, scale).ok_or(
+            RecordError::InvalidGeometry {
+                field: "K",
+                index: 0,
+                reason: "translational block is zero",
+            },
+        )?;
+        if let Some(s) = &mut inner.mcap {
+            s.ellipsoid(at, label, &e)?;
+        }
+        if let Some(s) = &mut inner.rerun {
+            s.ellipsoid(at, label, &e)?;
+        }
+        Ok(())
+    }
+
+    /// Logs the final report: a markdown summary and the report JSON (must parse).
+    pub fn report(&mut self, markdown: &str, json: &str) -> Result<(), RecordError> {
+        let Some(inner) = &mut self.inner else {
+            return Ok(());
+        };
+        let value: serde_json::Value =
+            serde_json::from_str(json).map_err(|source| RecordError::ReportJson { source })?;
+        if let Some(s) = &mut inner.mcap {
+            s.report(markdown, &value)?;
+        }
+        if let Some(s) = &mut inner.rerun {
+            s.report(markdown, json)?;
+        }
+        Ok(())
+    }
+
+    /// Finalizes both files and returns their paths. On error the other sink is still
+    /// finalized; the first error is returned.
+    pub fn finish(mut self) -> Result<RecordFiles, RecordError> {
+        match self.inner.take() {
+            None => Ok(RecordFiles {
+                mcap: None,
+                counts: None,
+                rrd: None,
+            }),
+            Some(inner) => inner.finish(),
+        }
+    }
+}
+
+impl Inner {
+    fn finish(mut self) -> Result<RecordFiles, RecordError> {
+        let a = self.mcap.take().map(McapSink::finish).transpose();
+        let b = self.rerun.take().map(RerunSink::finish).transpose();
+        a?;
+        b?;
+        Ok(self.files.clone())
+    }
+}
+
+impl Drop for Recorder {
+    /// Finalizes the files on an early return or an unwinding panic (errors are ignored here;
+    /// call [`Recorder::finish`] to see them).
+    fn drop(&mut self) {
+        if let Some(inner) = self.inner.take() {
+            let _ = inner.finish();
+        }
+    }
+}
+
+impl std::fmt::Debug for Recorder {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.inner {
+            None => f.write_str("Recorder::none()"),
+            Some(inner) => f
+                .debug_struct("Recorder")
+                .field("files", &inner.files)
+                .field("decimation", &inner.decimation)
+                .finish_non_exhaustive(),
+        }
+    }
+}
+
+fn with_ext(stem: &Path, ext: &str) -> PathBuf {
+    let mut s = stem.as_os_str().to_owned();
+    s.push(".");
+    s.push(ext);
+    PathBuf::from(s)
+}
+
+fn check_finite(field: &'static str, index: usize, v: f64) -> Result<(), RecordError> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(RecordError::NonFinite { field, index })
+    }
+}
+
+fn check_all_finite(field: &'static str, vs: &[f64]) -> Result<(), RecordError> {
+    vs.iter()
+        .enumerate()
+        .try_for_each(|(i, &v)| check_finite(field, i, v))
+}
+
+fn check_point(field: &'static str, index: usize, p: &Point3<f64>) -> Result<(), RecordError> {
+    p.iter().try_for_each(|&v| check_finite(field, index, v))
+}
+
+fn check_vector(field: &'static str, index: usize, v: &Vector3<f64>) -> Result<(), RecordError> {
+    v.iter().try_for_each(|&x| check_finite(field, index, x))
+}
+
+/// A unit vector may drift from norm 1 by rounding; 1e-6 is far above f64 rounding of a
+/// normalized vector and far below any visible error.
+const UNIT_TOL: f64 = 1e-6;
+
+fn check_unit(
+    field: &'static str,
+    index: usize,
+    v: &Unit<Vector3<f64>>,
+) -> Result<(), RecordError> {
+    let norm = v.norm();
+    if (norm - 1.0).abs() <= UNIT_TOL {
+        Ok(())
+    } else {
+        Err(RecordError::NotUnit { field, index, norm })
+    }
+}
+
+fn check_pose(field: &'static str, index: usize, x: &Isometry3<f64>) -> Result<(), RecordError> {
+    check_vector(field, index, &x.translation.vector)?;
+    let q = x.rotation.quaternion();
+    q.coords.iter().try_for_each(|&v| check_finite(field, index, v))?;
+    let norm = q.norm();
+    if (norm - 1.0).abs() > UNIT_TOL {
+        return Err(RecordError::NotUnit { field, index, norm });
+    }
+    Ok(())
+}
+
+fn check_stamp(at: Stamp) -> Result<(), RecordError> {
+    if at.sim_time.is_finite() && at.sim_time >= 0.0 && at.sim_time < 1.8e10 {
+        Ok(())
+    } else {
+        Err(RecordError::NonFinite {
+            field: "stamp.sim_time",
+            index: 0,
+        })
+    }
+}
+
+fn check_series_name(field: &'static str, name: &str) -> Result<(), RecordError> {
+    if name.is_empty() || name.contains(['/', '\\']) || name.chars().any(char::is_control) {
+        Err(RecordError::InvalidName {
+            field,
+            name: name.into(),
+            reason: "must be non-empty, without '/', '\\' or control characters",
+        })
+    } else {
+        Ok(())
+    }
+}
+
+fn check_unique(field: &'static str, names: &[String]) -> Result<(), RecordError> {
+    let mut seen = std::collections::BTreeSet::new();
+    for n in names {
+        check_series_name(field, n)?;
+        if !seen.insert(n.as_str()) {
+            return Err(RecordError::InvalidName {
+                field,
+                name: n.clone(),
+                reason: "duplicate",
+            });
+        }
+    }
+    Ok(())
+}
+
+fn positive(field: &'static str, index: usize, v: f64) -> Result<(), RecordError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(RecordError::InvalidGeometry {
+            field,
+            index,
+            reason: "size must be finite and > 0",
+        })
+    }
+}
+
+fn validate_scene(scene: &Scene) -> Result<Layout, RecordError> {
+    let mesh = &scene.object;
+    for (i, p) in mesh.vertices_O.iter().enumerate() {
+        check_point("object.vertices_O", i, p)?;
+    }
+    let nv = mesh.vertices_O.len();
+    for (i, t) in mesh.triangles.iter().enumerate() {
+        if let Some(&v) = t.iter().find(|&&v| v as usize >= nv) {
+            return Err(RecordError::IndexOutOfRange {
+                field: "object.triangles",
+                index: i,
+                value: v as usize,
+                len: nv,
+            });
+        }
+    }
+    let links: Vec<String> = scene.links.iter().map(|l| l.name.clone()).collect();
+    check_unique("links", &links)?;
+    for n in &links {
+        if n == mcap_sink::WORLD_FRAME || n == mcap_sink::OBJECT_FRAME {
+            return Err(RecordError::InvalidName {
+                field: "links",
+                name: n.clone(),
+                reason: "reserved frame name",
+            });
+        }
+    }
+    for (i, link) in scene.links.iter().enumerate() {
+        for s in &link.shapes {
+            check_pose("links.shapes.X_LS", i, &s.X_LS)?;
+            match s.primitive {
+                Primitive::Box { half_extents } => half_extents
+                    .iter()
+                    .try_for_each(|&h| positive("links.shapes.half_extents", i, h))?,
+                Primitive::Sphere { radius } => positive("links.shapes.radius", i, radius)?,
+                Primitive::Capsule {
+                    half_length,
+                    radius,
+                }
+                | Primitive::Cylinder {
+                    half_length,
+                    radius,
+                } => {
+                    positive("links.shapes.radius", i, radius)?;
+                    positive("links.shapes.half_length", i, half_length)?;
+                }
+            }
+        }
+    }
+    let fingers: Vec<String> = scene.fingers.iter().map(|f| f.name.clone()).collect();
+    check_unique("fingers", &fingers)?;
+    for (i, f) in scene.fingers.iter().enumerate() {
+        if f.tip_link >= links.len() {
+            return Err(RecordError::IndexOutOfRange {
+                field: "fingers.tip_link",
+                index: i,
+                value: f.tip_link,
+                len: links.len(),
+            });
+        }
+        check_point("fingers.p_LT", i, &f.p_LT)?;
+    }
+    if !(scene.fingertip_radius.is_finite() && scene.fingertip_radius >= 0.0) {
+        return Err(RecordError::InvalidGeometry {
+            field: "fingertip_radius",
+            index: 0,
+            reason: "must be finite and >= 0",
+        });
+    }
+    check_unique("joints", &scene.joints)?;
+    check_unique("tendons", &scene.tendons)?;
+    for (i, r) in scene.regions.iter().enumerate() {
+        if r.vertices_O.len() < 3 {
+            return Err(RecordError::InvalidGeometry {
+                field: "regions",
+                index: i,
+                reason: "a polygon needs at least 3 vertices",
+            });
+        }
+        for p in &r.vertices_O {
+            check_point("regions.vertices_O", i, p)?;
+        }
+        if draw::polygon_normal(&r.vertices_O).is_none() {
+            return Err(RecordError::InvalidGeometry {
+                field: "regions",
+                index: i,
+                reason: "polygon has zero area",
+            });
+        }
+    }
+    for (i, c) in scene.cones.iter().enumerate() {
+        check_point("cones.apex_O", i, &c.apex_O)?;
+        check_vector("cones.axis_O", i, &c.axis_O)?;
+        check_unit("cones.axis_O", i, &c.axis_O)?;
+        if !(c.half_angle >= 0.0 && c.half_angle < std::f64::consts::FRAC_PI_2) {
+            return Err(RecordError::InvalidFriction {
+                field: "cones.half_angle",
+                index: i,
+                mu: c.half_angle.tan(),
+            });
+        }
+    }
+    for (i, s) in scene.springs.iter().enumerate() {
+        check_point("springs.tip_O", i, &s.tip_O)?;
+        check_vector("springs.direction_O", i, &s.direction_O)?;
+        check_unit("springs.direction_O", i, &s.direction_O)?;
+        for (field, v) in [
+            ("springs.stiffness", s.stiffness),
+            ("springs.compression", s.compression),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(RecordError::InvalidGeometry {
+                    field,
+                    index: i,
+                    reason: "must be finite and >= 0",
+                });
+            }
+        }
+    }
+    Ok(Layout {
+        links,
+        fingers,
+        joints: scene.joints.clone(),
+        tendons: scene.tendons.clone(),
+    })
+}
+
+fn check_len(field: &'static str, expected: usize, got: usize) -> Result<(), RecordError> {
+    if expected == got {
+        Ok(())
+    } else {
+        Err(RecordError::LengthMismatch {
+            field,
+            expected,
+            got,
+        })
+    }
+}
+
+fn validate_frame(layout: &Layout, f: &StepFrame<'_>) -> Result<(), RecordError> {
+    check_stamp(f.stamp)?;
+    check_pose("X_WO", 0, &f.X_WO)?;
+    check_len("X_WL", layout.links.len(), f.X_WL.len())?;
+    for (i, x) in f.X_WL.iter().enumerate() {
+        check_pose("X_WL", i, x)?;
+    }
+    check_len("joint_angles", layout.joints.len(), f.joint_angles.len())?;
+    check_all_finite("joint_angles", f.joint_angles)?;
+    check_len(
+        "tendon_tensions",
+        layout.tendons.len(),
+        f.tendon_tensions.len(),
+    )?;
+    check_all_finite("tendon_tensions", f.tendon_tensions)?;
+    for (i, c) in f.contacts.iter().enumerate() {
+        if c.finger >= layout.fingers.len() {
+            return Err(RecordError::IndexOutOfRange {
+                field: "contacts.finger",
+                index: i,
+                value: c.finger,
+                len: layout.fingers.len(),
+            });
+        }
+        check_point("contacts.p_WC", i, &c.p_WC)?;
+        check_vector("contacts.n_W", i, &c.n_W)?;
+        check_unit("contacts.n_W", i, &c.n_W)?;
+        check_vector("contacts.f_W", i, &c.f_W)?;
+        if !(c.mu.is_finite() && c.mu >= 0.0) {
+            return Err(RecordError::InvalidFriction {
+                field: "contacts.mu",
+                index: i,
+                mu: c.mu,
+            });
+        }
+        check_finite("contacts.slip", i, c.slip)?;
+    }
+    if let Some(w) = &f.restoring {
+        check_vector("restoring.force", 0, &w.force)?;
+        check_vector("restoring.moment", 0, &w.moment)?;
+    }
+    for (i, s) in f.springs.iter().enumerate() {
+        check_point("springs.tip_W", i, &s.tip_W)?;
+        check_vector("springs.direction_W", i, &s.direction_W)?;
+        check_unit("springs.direction_W", i, &s.direction_W)?;
+        if !(s.length.is_finite() && s.length >= 0.0) {
+            return Err(RecordError::InvalidGeometry {
+                field: "springs.length",
+                index: i,
+                reason: "must be finite and >= 0",
+            });
+        }
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Translation3, UnitQuaternion};
+    use std::collections::BTreeMap;
+
+    /// A fresh, kept output directory under the system temp dir (kept so that
+    /// `tests/recordings/check.py` can read the files afterwards).
+    fn out_dir(test: &str) -> PathBuf {
+        let d = std::env::temp_dir().join("graspbench-record-tests").join(test);
+        let _ = std::fs::remove_dir_all(&d);
+        d
+    }
+
+    fn cube_mesh(h: f64) -> ObjectMesh {
+        let mut vertices_O = Vec::new();
+        for i in 0..8 {
+            let s = |b: usize| if i & b != 0 { h } else { -h };
+            vertices_O.push(Point3::new(s(1), s(2), s(4)));
+        }
+        // Two triangles per face, outward.
+        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+        let triangles = quads
+            .iter()
+            .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+            .collect();
+        ObjectMesh {
+            name: "cube".into(),
+            vertices_O,
+            triangles,
+        }
+    }
+
+    fn scene() -> Scene {
+        let h = 0.02;
+        Scene {
+            object: cube_mesh(h),
+            links: vec![
+                LinkGeometry {
+                    name: "palm".into(),
+                    shapes: vec![LinkShape::new(
+                        Isometry3::identity(),
+                        Primitive::Box {
+                            half_extents: Vector3::new(0.04, 0.04, 0.005),
+                        },
+                    )],
+                },
+                LinkGeometry {
+                    name: "f0_distal".into(),
+                    shapes: vec![
+                        LinkShape::new(
+                            Isometry3::translation(0.0, 0.0, 0.01),
+                            Primitive::Capsule {
+                                half_length: 0.01,
+                                radius: 0.005,
+                            },
+                        ),
+                        LinkShape::new(
+                            Isometry3::identity(),
+                            Primitive::Cylinder {
+                                half_length: 0.004,
+                                radius: 0.006,
+                            },
+                        ),
+                    ],
+                },
+                LinkGeometry {
+                    name: "f1_distal".into(),
+                    shapes: vec![LinkShape::new(
+                        Isometry3::identity(),
+                        Primitive::Sphere { radius: 0.006 },
+                    )],
+                },
+            ],
+            fingers: vec![
+                Finger {
+                    name: "f0".into(),
+                    tip_link: 1,
+                    p_LT: Point3::new(0.0, 0.0, 0.02),
+                },
+                Finger {
+                    name: "f1".into(),
+                    tip_link: 2,
+                    p_LT: Point3::new(0.0, 0.0, 0.02),
+                },
+            ],
+            fingertip_radius: 0.008,
+            joints: vec!["f0_j0".into(), "f0_j1".into(), "f1_j0".into()],
+            tendons: vec!["t0".into(), "t1".into()],
+            regions: vec![Region {
+                label: "f0 region".into(),
+                vertices_O: vec![
+                    Point3::new(h, -0.01, -0.01),
+                    Point3::new(h, 0.01, -0.01),
+                    Point3::new(h, 0.01, 0.01),
+                    Point3::new(h, -0.01, 0.01),
+                ],
+            }],
+            cones: vec![ConeSpec {
+                label: "f0".into(),
+                apex_O: Point3::new(h, 0.0, 0.0),
+                axis_O: Unit::new_normalize(Vector3::x()),
+                half_angle: 0.5_f64.atan(),
+            }],
+            springs: vec![SpringSpec {
+                label: "f0 normal".into(),
+                tip_O: Point3::new(h, 0.0, 0.0),
+                direction_O: Unit::new_normalize(Vector3::x()),
+                stiffness: 1000.0,
+                compression: 0.001,
+            }],
+        }
+    }
+
+    const PHASES: [(u64, &str, PhaseKind); 3] = [
+        (0, "approach", PhaseKind::Setup),
+        (103, "hold", PhaseKind::Setup),
+        (207, "perturb +x", PhaseKind::Protocol),
+    ];
+    const STEPS: u64 = 300;
+    const DT: f64 = 1e-3;
+
+    /// Drives a synthetic run: a box moving along x and turning about z, two contacts with
+    /// forces, joints and tendons varying; `fail_at` panics at that step.
+    fn run(rec: &mut Recorder, fail_at: Option<u64>) -> Result<(), RecordError> {
+        for step in 0..STEPS {
+            let t = step as f64 * DT;
+            let at = Stamp::new(step, t);
+            if let Some(&(_, name, kind)) = PHASES.iter().find(|p| p.0 == step) {
+                rec.phase(at, name, kind)?;
+            }
+            assert!(fail_at != Some(step), "synthetic failure at step {step}");
+            if !rec.wants_step(step) {
+                continue;
+            }
+            let x_wo = Isometry3::from_parts(
+                Translation3::new(0.1 * t, 0.0, 0.05),
+                UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 0.5 * t),
+            );
+            let links = [
+                Isometry3::identity(),
+                x_wo * Isometry3::translation(0.03, 0.0, 0.0),
+                x_wo * Isometry3::translation(-0.03, 0.0, 0.0),
+            ];
+            let n0 = x_wo.rotation * Unit::new_normalize(Vector3::x());
+            let contacts = [
+                ContactSample {
+                    finger: 0,
+                    p_WC: x_wo * Point3::new(0.02, 0.0, 0.0),
+                    n_W: n0,
+                    f_W: -n0.into_inner() * 1.0 + Vector3::new(0.0, 0.0, 0.2 * t),
+                    mu: 0.5,
+                    slip: 1e-4 * t,
+                },
+                ContactSample {
+                    finger: 1,
+                    p_WC: x_wo * Point3::new(-0.02, 0.0, 0.0),
+                    n_W: -n0,
+                    f_W: n0.into_inner() * 1.0,
+                    mu: 0.5,
+                    slip: 0.0,
+                },
+            ];
+            let joints = [0.1 * t, 0.2, -0.3 * t];
+            let tendons = [1.0 + t, 2.0];
+            let springs = [SpringLine {
+                tip_W: contacts[0].p_WC,
+                direction_W: n0,
+                length: 0.01,
+            }];
+            let restoring = (step >= 207).then(|| WrenchSample {
+                force: Vector3::new(-1000.0 * (t - 0.207), 0.0, 0.0),
+                moment: Vector3::new(0.0, 0.0, 0.01),
+            });
+            let logged = rec.step(&StepFrame {
+                X_WL: &links,
+                contacts: &contacts,
+                joint_angles: &joints,
+                tendon_tensions: &tendons,
+                restoring,
+                springs: &springs,
+                ..StepFrame::new(at, x_wo)
+            })?;
+            assert!(logged, "wants_step({step}) but not logged");
+        }
+        let end = Stamp::new(STEPS, STEPS as f64 * DT);
+        rec.scalar(end, "measured k_xx", 1003.5)?;
+        rec.eigenvalues(end, "K~", &[0.0, 10.0, 2000.0], &[1e-3, 10.5, 1990.0])?;
+        let mut k = Matrix6::<f64>::identity() * 100.0;
+        k[(0, 0)] = 2000.0;
+        k[(1, 2)] = 30.0;
+        k[(2, 1)] = 30.0;
+        rec.stiffness_ellipsoid(end, "predicted", &k, Point3::origin(), 0.02)?;
+        rec.report("# cube\n\n| λ | err |\n|---|---|\n| 2000 | 0.5% |", r#"{"scenario":"cube","pass":true}"#)?;
+        Ok(())
+    }
+
+    fn config(dir: &Path) -> RecordConfig {
+        RecordConfig {
+            seed: 7,
+            ..RecordConfig::new(dir, "cube")
+        }
+    }
+
+    /// Steps logged by decimation 10 with the phase starts, counted independently.
+    fn logged_steps(until: u64) -> u64 {
+        (0..until)
+            .filter(|s| s % 10 == 0 || PHASES.iter().any(|p| p.0 == *s))
+            .count() as u64
+    }
+
+    /// Messages per topic and every payload (by channel topic), read with the `mcap` crate.
+    fn read_mcap(path: &Path) -> (BTreeMap<String, u64>, Vec<(String, Vec<u8>)>) {
+        let bytes = std::fs::read(path).expect("mcap file exists");
+        let mut counts = BTreeMap::new();
+        let mut payloads = Vec::new();
+        for m in mcap::MessageStream::new(&bytes).expect("mcap header") {
+            let m = m.expect("mcap message");
+            let v: serde_json::Value = serde_json::from_slice(&m.data)
+                .unwrap_or_else(|e| panic!("message on {} is not JSON: {e}", m.channel.topic));
+            assert!(v.is_object(), "message on {} is not an object", m.channel.topic);
+            assert_eq!(m.channel.message_encoding, "json");
+            let schema = m.channel.schema.as_ref().expect("every channel has a schema");
+            assert_eq!(schema.encoding, "jsonschema");
+            *counts.entry(m.channel.topic.clone()).or_insert(0) += 1;
+            payloads.push((m.channel.topic.clone(), m.data.into_owned()));
+        }
+        (counts, payloads)
+    }
+
+    #[test]
+    fn synthetic_run_reads_back_with_expected_counts() {
+        let dir = out_dir("synthetic");
+        let mut rec = Recorder::new(config(&dir), &scene()).expect("recorder");
+        run(&mut rec, None).expect("run");
+        let files = rec.finish().expect("finish");
+        let mcap_path = files.mcap.expect("mcap on");
+        let (counts, payloads) = read_mcap(&mcap_path);
+
+        let n = logged_steps(STEPS);
+        let protocol = (207..STEPS).filter(|s| s % 10 == 0 || *s == 207).count() as u64;
+        let expected: BTreeMap<String, u64> = [
+            ("/tf", n * 4),
+            ("/object/pose", n),
+            ("/scene/static", 1),
+            ("/scene/contacts", n),
+            ("/contacts", n),
+            ("/joints", n),
+            ("/tendons", n),
+            ("/wrench", protocol),
+            ("/phase", 3),
+            ("/log", 3),
+            ("/scalar/measured k_xx", 1),
+            ("/eigenvalues", 1),
+            ("/scene/stiffness", 1),
+            ("/report", 1),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_owned(), v))
+        .collect();
+        assert_eq!(counts, expected, "{n} logged steps, {protocol} in the protocol");
+
+        // The summary statistics and the sidecar agree with what is in the file.
+        let bytes = std::fs::read(&mcap_path).expect("read");
+        let summary = mcap::Summary::read(&bytes).expect("summary").expect("has summary");
+        let stats = summary.stats.expect("statistics");
+        assert_eq!(stats.message_count, expected.values().sum::<u64>());
+        let sidecar: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(files.counts.expect("counts")).expect("read"))
+                .expect("sidecar JSON");
+        for (topic, n) in &expected {
+            assert_eq!(sidecar["channels"][topic], *n, "sidecar count of {topic}");
+        }
+        assert_eq!(sidecar["phases"], serde_json::json!(["approach", "hold", "perturb +x"]));
+
+        // Spot-check content: transforms name the frames, contacts carry friction use.
+        let tf: Vec<serde_json::Value> = payloads
+            .iter()
+            .filter(|(t, _)| t == "/tf")
+            .take(4)
+            .map(|(_, d)| serde_json::from_slice(d).expect("json"))
+            .collect();
+        let children: Vec<&str> = tf.iter().map(|m| m["child_frame_id"].as_str().unwrap_or("")).collect();
+        assert_eq!(children, ["object", "palm", "f0_distal", "f1_distal"]);
+        assert!(tf.iter().all(|m| m["parent_frame_id"] == "world"));
+        let last_contacts: serde_json::Value = payloads
+            .iter()
+            .rev()
+            .find(|(t, _)| t == "/contacts")
+            .map(|(_, d)| serde_json::from_slice(d).expect("json"))
+            .expect("contacts");
+        let c0 = &last_contacts["contacts"][0];
+        let t_last = last_contacts["sim_time"].as_f64().expect("sim_time");
+        // f = −n + (0, 0, 0.2 t) with n ⟂ z: |f_t| / (μ f_n) = 0.2 t / 0.5.
+        let want = 0.2 * t_last / 0.5;
+        let got = c0["friction_use"].as_f64().expect("friction_use");
+        assert!((got - want).abs() < 1e-12, "friction use {got}, expected {want}");
+
+        let rrd = files.rrd.expect("rrd on");
+        let head = std::fs::read(&rrd).expect("rrd");
+        assert!(head.len() > 1000 && head.starts_with(b"RRF"), "rrd header {:?}", &head[..4.min(head.len())]);
+    }
+
+    #[test]
+    fn a_panic_midway_leaves_readable_files_with_every_phase_so_far() {
+        let dir = out_dir("panic");
+        let d = dir.clone();
+        let result = std::panic::catch_unwind(move || {
+            let mut rec = Recorder::new(config(&d), &scene()).expect("recorder");
+            let _ = run(&mut rec, Some(250));
+        });
+        assert!(result.is_err(), "the run must have panicked");
+        let mcap_path = dir.join("cube.mcap");
+        let bytes = std::fs::read(&mcap_path).expect("mcap left behind");
+        assert!(
+            mcap::Summary::read(&bytes).expect("summary").is_some(),
+            "Drop must write the summary and footer"
+        );
+        let (counts, payloads) = read_mcap(&mcap_path);
+        assert_eq!(counts["/phase"], 3, "all three phases started before step 250");
+        let names: Vec<String> = payloads
+            .iter()
+            .filter(|(t, _)| t == "/phase")
+            .map(|(_, d)| serde_json::from_slice::<serde_json::Value>(d).expect("json")["name"].to_string())
+            .collect();
+        assert_eq!(names, ["\"approach\"", "\"hold\"", "\"perturb +x\""]);
+        assert_eq!(counts["/object/pose"], logged_steps(250));
+        assert!(!counts.contains_key("/report"), "no report after a failure");
+        let sidecar = std::fs::read_to_string(dir.join("cube.counts.json")).expect("sidecar on panic");
+        assert!(sidecar.contains("perturb +x"));
+        assert!(std::fs::metadata(dir.join("cube.rrd")).expect("rrd").len() > 1000);
+    }
+
+    #[test]
+    fn identical_runs_give_identical_mcap_bytes() {
+        let mut files = Vec::new();
+        for k in ["same_a", "same_b"] {
+            let dir = out_dir(k);
+            let mut rec = Recorder::new(config(&dir), &scene()).expect("recorder");
+            run(&mut rec, None).expect("run");
+            files.push(rec.finish().expect("finish"));
+        }
+        let a = std::fs::read(files[0].mcap.as_ref().expect("mcap")).expect("a");
+        let b = std::fs::read(files[1].mcap.as_ref().expect("mcap")).expect("b");
+        assert_eq!(read_mcap(files[0].mcap.as_ref().expect("a")).1, read_mcap(files[1].mcap.as_ref().expect("b")).1);
+        assert!(a == b, "MCAP files differ ({} vs {} bytes)", a.len(), b.len());
+    }
+
+    #[test]
+    fn decimation_logs_every_nth_step_and_each_phase_start() {
+        let dir = out_dir("decimation");
+        let cfg = RecordConfig {
+            decimation: 7,
+            sinks: Sinks {
+                mcap: true,
+                rerun: false,
+            },
+            ..RecordConfig::new(&dir, "dec")
+        };
+        let mut rec = Recorder::new(cfg, &Scene::default()).expect("recorder");
+        let mut logged = Vec::new();
+        for step in 0..30_u64 {
+            let at = Stamp::new(step, step as f64 * 1e-3);
+            if step == 10 {
+                rec.phase(at, "second", PhaseKind::Protocol).expect("phase");
+            }
+            if rec.step(&StepFrame::new(at, Isometry3::identity())).expect("step") {
+                logged.push(step);
+            }
+        }
+        assert_eq!(logged, [0, 7, 10, 14, 21, 28]);
+        let files = rec.finish().expect("finish");
+        assert!(files.rrd.is_none());
+        assert_eq!(read_mcap(files.mcap.as_ref().expect("mcap")).0["/object/pose"], 6);
+        assert!(!dir.join("dec.rrd").exists());
+    }
+
+    #[test]
+    fn recorder_none_writes_nothing_and_accepts_everything() {
+        let mut rec = Recorder::none();
+        assert!(!rec.wants_step(0));
+        assert!(!rec.step(&StepFrame::new(Stamp::new(0, 0.0), Isometry3::identity())).expect("step"));
+        rec.scalar(Stamp::new(0, 0.0), "x", 1.0).expect("scalar");
+        rec.report("", "{}").expect("report");
+        let files = rec.finish().expect("finish");
+        assert_eq!(files, RecordFiles { mcap: None, counts: None, rrd: None });
+    }
+
+    #[test]
+    fn bad_input_is_rejected_by_field_and_logs_nothing() {
+        let dir = out_dir("bad_input");
+        let cfg = RecordConfig {
+            decimation: 1,
+            ..RecordConfig::new(&dir, "bad")
+        };
+        let sc = scene();
+        let mut rec = Recorder::new(cfg, &sc).expect("recorder");
+        let at = Stamp::new(0, 0.0);
+        let links = [Isometry3::identity(); 3];
+        let joints = [0.0; 3];
+        let tendons = [0.0; 2];
+        let good = StepFrame {
+            X_WL: &links,
+            joint_angles: &joints,
+            tendon_tensions: &tendons,
+            ..StepFrame::new(at, Isometry3::identity())
+        };
+        let contact = ContactSample {
+            finger: 0,
+            p_WC: Point3::origin(),
+            n_W: Unit::new_normalize(Vector3::x()),
+            f_W: -Vector3::x(),
+            mu: 0.5,
+            slip: 0.0,
+        };
+        let nan_pose = Isometry3::translation(f64::NAN, 0.0, 0.0);
+        let r = rec.step(&StepFrame { X_WO: nan_pose, ..good });
+        assert!(matches!(r, Err(RecordError::NonFinite { field: "X_WO", index: 0 })), "{r:?}");
+        let r = rec.step(&StepFrame { X_WL: &links[..2], ..good });
+        assert!(matches!(r, Err(RecordError::LengthMismatch { field: "X_WL", expected: 3, got: 2 })), "{r:?}");
+        let bad_finger = [ContactSample { finger: 2, ..contact }];
+        let r = rec.step(&StepFrame { contacts: &bad_finger, ..good });
+        assert!(matches!(r, Err(RecordError::IndexOutOfRange { field: "contacts.finger", value: 2, len: 2, .. })), "{r:?}");
+        let bad_mu = [contact, ContactSample { mu: -0.1, ..contact }];
+        let r = rec.step(&StepFrame { contacts: &bad_mu, ..good });
+        assert!(matches!(r, Err(RecordError::InvalidFriction { index: 1, .. })), "{r:?}");
+        let bad_normal = [ContactSample { n_W: Unit::new_unchecked(Vector3::new(2.0, 0.0, 0.0)), ..contact }];
+        let r = rec.step(&StepFrame { contacts: &bad_normal, ..good });
+        assert!(matches!(r, Err(RecordError::NotUnit { field: "contacts.n_W", .. })), "{r:?}");
+        let r = rec.scalar(at, "a/b", 1.0);
+        assert!(matches!(r, Err(RecordError::InvalidName { field: "scalar", .. })), "{r:?}");
+        let r = rec.eigenvalues(at, "K", &[1.0, 2.0], &[1.0]);
+        assert!(matches!(r, Err(RecordError::LengthMismatch { field: "measured", .. })), "{r:?}");
+        let r = rec.report("x", "{not json");
+        assert!(matches!(r, Err(RecordError::ReportJson { .. })), "{r:?}");
+        let r = rec.stiffness_ellipsoid(at, "zero", &Matrix6::zeros(), Point3::origin(), 0.01);
+        assert!(matches!(r, Err(RecordError::InvalidGeometry { field: "K", .. })), "{r:?}");
+        let r = rec.phase(Stamp::new(0, f64::NAN), "p", PhaseKind::Setup);
+        assert!(matches!(r, Err(RecordError::NonFinite { field: "stamp.sim_time", .. })), "{r:?}");
+        assert!(rec.step(&good).expect("good frame"));
+        let files = rec.finish().expect("finish");
+        let (counts, _) = read_mcap(files.mcap.as_ref().expect("mcap"));
+        assert_eq!(counts.values().sum::<u64>(), 1 + 4 + 1 + 1 + 1 + 1 + 1, "only the good step: {counts:?}");
+
+        // Scene and config errors.
+        let mut dup = scene();
+        dup.links[2].name = "palm".into();
+        let r = Recorder::new(RecordConfig::new(&dir, "dup"), &dup);
+        assert!(matches!(r, Err(RecordError::InvalidName { field: "links", reason: "duplicate", .. })), "{r:?}");
+        let mut reserved = scene();
+        reserved.links[0].name = "world".into();
+        let r = Recorder::new(RecordConfig::new(&dir, "res"), &reserved);
+        assert!(matches!(r, Err(RecordError::InvalidName { field: "links", .. })), "{r:?}");
+        let mut tri = scene();
+        tri.object.triangles.push([0, 1, 8]);
+        let r = Recorder::new(RecordConfig::new(&dir, "tri"), &tri);
+        assert!(matches!(r, Err(RecordError::IndexOutOfRange { field: "object.triangles", value: 8, len: 8, .. })), "{r:?}");
+        let mut flat = scene();
+        flat.regions[0].vertices_O.truncate(2);
+        let r = Recorder::new(RecordConfig::new(&dir, "flat"), &flat);
+        assert!(matches!(r, Err(RecordError::InvalidGeometry { field: "regions", index: 0, .. })), "{r:?}");
+        let r = Recorder::new(RecordConfig { decimation: 0, ..RecordConfig::new(&dir, "d0") }, &sc);
+        assert!(matches!(r, Err(RecordError::InvalidConfig { field: "decimation", .. })), "{r:?}");
+        let r = Recorder::new(RecordConfig::new(&dir, "../escape"), &sc);
+        assert!(matches!(r, Err(RecordError::InvalidName { field: "name", .. })), "{r:?}");
+        assert!(!dir.join("dup.mcap").exists(), "a rejected scene creates no file");
+    }
+
+    #[test]
+    fn friction_use_matches_the_cone_angle() {
+        // Independent derivation: the force makes angle θ with the inward normal −n̂, and
+        // |f_t| / f_n = tan θ; so friction use = tan θ / μ.
+        let n = Unit::new_normalize(Vector3::new(0.3, -0.4, 0.8));
+        for (theta, mu) in [(0.0, 0.5), (0.2, 0.5), (0.4636476090008061, 0.5), (1.0, 0.8)] {
+            let (u, _) = draw::orthonormal_pair(&n);
+            let f = (-n.into_inner() * f64::cos(theta) + u * f64::sin(theta)) * 3.0;
+            let c = ContactSample {
+                finger: 0,
+                p_WC: Point3::origin(),
+                n_W: n,
+                f_W: f,
+                mu,
+                slip: 0.0,
+            };
+            let angle = f.angle(&(-n.into_inner()));
+            let want = angle.tan() / mu;
+            let got = c.friction_use().expect("pushing contact");
+            assert!((got - want).abs() < 1e-12, "θ = {theta}: got {got}, want {want}");
+            assert!((c.normal_force() - 3.0 * theta.cos()).abs() < 1e-12);
+        }
+        let pulling = ContactSample {
+            finger: 0,
+            p_WC: Point3::origin(),
+            n_W: n,
+            f_W: n.into_inner(),
+            mu: 0.5,
+            slip: 0.0,
+        };
+        assert_eq!(pulling.friction_use(), None, "a pulling contact has no friction use");
+    }
+}

@@ -1,0 +1,606 @@
+//! Rerun sink: a `.rrd` file with the 3D scene, time series and the report, plus a blueprint.
+//!
+//! Poses and every time series are buffered as columns and sent with `send_columns` at each
+//! phase boundary and at the end (one chunk per entity and phase instead of one row per step);
+//! variable-size data (contacts, arrows, springs) is logged per logged step.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use nalgebra::Isometry3;
+use rerun::blueprint::{
+    Blueprint, Horizontal, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimeSeriesView,
+    Vertical,
+};
+use rerun::{EntityPath, EntityPathPart, RecordingStream, RecordingStreamBuilder, TimeColumn};
+
+use super::draw::{self, Ellipsoid, f32x3, p32, q32};
+use super::mcap_sink::{contact_marker_diameter, ellipsoid_color, palette};
+use super::{Layout, PhaseKind, Primitive, RecordConfig, RecordError, Scene, Stamp, StepFrame};
+
+const STEP: &str = "step";
+const SIM_TIME: &str = "sim_time";
+
+fn rr_err<E: std::error::Error + Send + Sync + 'static>(
+    op: &'static str,
+) -> impl FnOnce(E) -> RecordError {
+    move |e| RecordError::Rerun {
+        op,
+        source: Box::new(e),
+    }
+}
+
+fn path(parts: &[&str]) -> EntityPath {
+    EntityPath::new(parts.iter().map(|p| EntityPathPart::new(*p)).collect())
+}
+
+fn child(parent: &EntityPath, part: &str) -> EntityPath {
+    parent.join(&EntityPath::new(vec![EntityPathPart::new(part)]))
+}
+
+/// Times of a buffered column.
+#[derive(Default)]
+struct Times {
+    steps: Vec<i64>,
+    secs: Vec<f64>,
+}
+
+impl Times {
+    fn push(&mut self, at: Stamp) {
+        // Steps beyond i64::MAX cannot occur in a simulation; saturate rather than wrap.
+        self.steps.push(i64::try_from(at.step).unwrap_or(i64::MAX));
+        self.secs.push(at.sim_time);
+    }
+
+    fn take_columns(&mut self) -> [TimeColumn; 2] {
+        [
+            TimeColumn::new_sequence(STEP, std::mem::take(&mut self.steps)),
+            TimeColumn::new_duration_secs(SIM_TIME, std::mem::take(&mut self.secs)),
+        ]
+    }
+}
+
+/// A buffered pose column (`Transform3D` per row).
+struct PoseColumn {
+    entity: EntityPath,
+    times: Times,
+    translations: Vec<[f32; 3]>,
+    quaternions: Vec<[f32; 4]>,
+}
+
+impl PoseColumn {
+    fn new(entity: EntityPath) -> Self {
+        Self {
+            entity,
+            times: Times::default(),
+            translations: Vec::new(),
+            quaternions: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, at: Stamp, x: &Isometry3<f64>) {
+        self.times.push(at);
+        self.translations.push(f32x3(&x.translation.vector));
+        self.quaternions.push(q32(&x.rotation));
+    }
+
+    fn send(&mut self, rec: &RecordingStream) -> Result<(), RecordError> {
+        if self.translations.is_empty() {
+            return Ok(());
+        }
+        let t = std::mem::take(&mut self.translations);
+        let q = std::mem::take(&mut self.quaternions);
+        let cols = rerun::Transform3D::update_fields()
+            .with_many_translation(t)
+            .with_many_quaternion(q.into_iter().map(rerun::Quaternion::from_xyzw))
+            .columns_of_unit_batches()
+            .map_err(rr_err("serialize poses"))?;
+        rec.send_columns(self.entity.clone(), self.times.take_columns(), cols)
+            .map_err(rr_err("send poses"))
+    }
+}
+
+/// A buffered scalar series.
+struct Series {
+    entity: EntityPath,
+    times: Times,
+    values: Vec<f64>,
+}
+
+impl Series {
+    fn new(entity: EntityPath) -> Self {
+        Self {
+            entity,
+            times: Times::default(),
+            values: Vec::new(),
+        }
+    }
+
+    fn push(&mut self, at: Stamp, v: f64) {
+        self.times.push(at);
+        self.values.push(v);
+    }
+
+    fn send(&mut self, rec: &RecordingStream) -> Result<(), RecordError> {
+        if self.values.is_empty() {
+            return Ok(());
+        }
+        let cols = rerun::Scalars::new(std::mem::take(&mut self.values))
+            .columns_of_unit_batches()
+            .map_err(rr_err("serialize series"))?;
+        rec.send_columns(self.entity.clone(), self.times.take_columns(), cols)
+            .map_err(rr_err("send series"))
+    }
+}
+
+pub(crate) struct RerunSink {
+    rec: RecordingStream,
+    object: PoseColumn,
+    links: Vec<PoseColumn>,
+    /// Fixed series, by index: see the `S_*` offsets.
+    series: Vec<Series>,
+    joints0: usize,
+    tendons0: usize,
+    wrench0: usize,
+    /// Per finger: slip and friction-use series index.
+    finger0: usize,
+    phase_series: usize,
+    /// Series created on first use (scalars, eigenvalues), by entity path string.
+    named: BTreeMap<String, Series>,
+    contacts: EntityPath,
+    forces: EntityPath,
+    springs: EntityPath,
+    phase_log: EntityPath,
+    fingers: Vec<String>,
+    phase_count: usize,
+    force_scale: f64,
+    contact_radius: f32,
+    // Scratch buffers reused across steps.
+    pts: Vec<[f32; 3]>,
+    vecs: Vec<[f32; 3]>,
+    origins: Vec<[f32; 3]>,
+    colors: Vec<rerun::Color>,
+}
+
+/// Deterministic recording id of a scenario: the same name and seed give the same id.
+pub(crate) fn recording_id(name: &str, seed: u64) -> String {
+    format!("graspbench-{name}-seed{seed}")
+}
+
+fn blueprint() -> Blueprint {
+    let plot = |name: &str, origin: &str| TimeSeriesView::new(name).with_origin(origin).into();
+    Blueprint::new(
+        Horizontal::new([
+            Spatial3DView::new("scene").with_origin("/world").into(),
+            Vertical::new([
+                Tabs::new([
+                    plot("restoring wrench", "/plots/wrench"),
+                    plot("joints", "/plots/joints"),
+                    plot("tendons", "/plots/tendons"),
+                    plot("contacts", "/plots/contacts"),
+                    plot("eigenvalues", "/plots/eigen"),
+                    plot("scalars", "/plots/scalars"),
+                    plot("phase", "/plots/phase"),
+                ])
+                .into(),
+                Tabs::new([
+                    TextDocumentView::new("report").with_origin("/report").into(),
+                    TextLogView::new("phases").with_origin("/log").into(),
+                ])
+                .into(),
+            ])
+            .with_row_shares([0.6, 0.4])
+            .into(),
+        ])
+        .with_column_shares([0.6, 0.4]),
+    )
+}
+
+impl RerunSink {
+    pub(crate) fn create(path: &Path, config: &RecordConfig, scene: &Scene) -> Result<Self, RecordError> {
+        let rec = RecordingStreamBuilder::new("graspbench")
+            .recording_id(recording_id(&config.name, config.seed))
+            .recording_name(config.name.clone())
+            .recording_started(rerun::components::Timestamp::from(0_i64))
+            .with_blueprint(blueprint())
+            .save(path)
+            .map_err(rr_err("create file"))?;
+        rec.set_log_time_enabled(false);
+        rec.set_log_tick_enabled(false);
+
+        let world = path(&["world"]);
+        let hand = child(&world, "hand");
+        let links: Vec<PoseColumn> = scene
+            .links
+            .iter()
+            .map(|l| PoseColumn::new(child(&hand, &l.name)))
+            .collect();
+        let mut series = Vec::new();
+        let joints0 = series.len();
+        for j in &scene.joints {
+            series.push(Series::new(path(&["plots", "joints", j])));
+        }
+        let tendons0 = series.len();
+        for t in &scene.tendons {
+            series.push(Series::new(path(&["plots", "tendons", t])));
+        }
+        let wrench0 = series.len();
+        for (kind, axis) in ["force", "moment"]
+            .iter()
+            .flat_map(|k| ["x", "y", "z"].map(|a| (*k, a)))
+        {
+            series.push(Series::new(path(&["plots", "wrench", kind, axis])));
+        }
+        let finger0 = series.len();
+        for f in &scene.fingers {
+            series.push(Series::new(path(&["plots", "contacts", &f.name, "slip"])));
+            series.push(Series::new(path(&["plots", "contacts", &f.name, "friction_use"])));
+        }
+        let phase_series = series.len();
+        series.push(Series::new(path(&["plots", "phase"])));
+
+        let sink = Self {
+            object: PoseColumn::new(child(&world, "object")),
+            links,
+            series,
+            joints0,
+            tendons0,
+            wrench0,
+            finger0,
+            phase_series,
+            named: BTreeMap::new(),
+            contacts: child(&world, "contacts"),
+            forces: path(&["world", "contacts", "forces"]),
+            springs: child(&world, "springs"),
+            phase_log: path(&["log", "phases"]),
+            fingers: scene.fingers.iter().map(|f| f.name.clone()).collect(),
+            phase_count: 0,
+            force_scale: config.force_scale,
+            contact_radius: (0.5 * contact_marker_diameter(scene)) as f32,
+            pts: Vec::new(),
+            vecs: Vec::new(),
+            origins: Vec::new(),
+            colors: Vec::new(),
+            rec,
+        };
+        sink.log_static_scene(scene)?;
+        Ok(sink)
+    }
+
+    fn log_static_scene(&self, scene: &Scene) -> Result<(), RecordError> {
+        let rec = &self.rec;
+        let err = rr_err::<rerun::RecordingStreamError>;
+        rec.log_static("world", &rerun::ViewCoordinates::RIGHT_HAND_Z_UP())
+            .map_err(err("log view coordinates"))?;
+        let object = &self.object.entity;
+        let size = draw::object_size(&scene.object);
+        let thin = (0.002 * size) as f32;
+
+        if !scene.object.triangles.is_empty() {
+            let (pos, nrm) = draw::flat_soup(&scene.object);
+            rec.log_static(
+                child(object, "mesh"),
+                &rerun::Mesh3D::new(pos)
+                    .with_vertex_normals(nrm)
+                    .with_albedo_factor(rerun::Rgba32::from_unmultiplied_rgba(170, 170, 180, 200)),
+            )
+            .map_err(err("log object mesh"))?;
+        }
+
+        if !scene.regions.is_empty() {
+            let (mut pos, mut tris, mut cols) = (Vec::new(), Vec::new(), Vec::new());
+            let mut outlines = Vec::new();
+            for (i, r) in scene.regions.iter().enumerate() {
+                let (pts, fan) = draw::region_fan(r, 4.0 * f64::from(thin));
+                let base = pos.len() as u32;
+                let [cr, cg, cb, _] = palette(i);
+                for p in &pts {
+                    pos.push(p32(p));
+                    cols.push(rerun::Color::from_unmultiplied_rgba(cr, cg, cb, 150));
+                }
+                tris.extend(fan.iter().map(|t| t.map(|k| k + base)));
+                let mut outline: Vec<[f32; 3]> = pts.iter().map(p32).collect();
+                outline.push(p32(&pts[0]));
+                outlines.push(outline);
+            }
+            let regions = child(object, "regions");
+            rec.log_static(
+                regions.clone(),
+                &rerun::Mesh3D::new(pos)
+                    .with_triangle_indices(tris)
+                    .with_vertex_colors(cols),
+            )
+            .map_err(err("log regions"))?;
+            rec.log_static(
+                child(&regions, "outline"),
+                &rerun::LineStrips3D::new(outlines)
+                    .with_radii([thin])
+                    .with_colors((0..scene.regions.len()).map(|i| color(palette(i))))
+                    .with_labels(scene.regions.iter().map(|r| r.label.clone())),
+            )
+            .map_err(err("log region outlines"))?;
+        }
+
+        if !scene.cones.is_empty() {
+            let (mut strips, mut cols) = (Vec::new(), Vec::new());
+            for (i, c) in scene.cones.iter().enumerate() {
+                for [a, b] in draw::cone_segments(c, 0.25 * size) {
+                    strips.push([p32(&a), p32(&b)]);
+                    cols.push(color(palette(i)));
+                }
+            }
+            rec.log_static(
+                child(object, "cones"),
+                &rerun::LineStrips3D::new(strips)
+                    .with_radii([0.5 * thin])
+                    .with_colors(cols),
+            )
+            .map_err(err("log cones"))?;
+        }
+
+        if !scene.springs.is_empty() {
+            let strips = scene.springs.iter().map(|s| {
+                let end = s.tip_O + s.direction_O.into_inner() * (0.25 * size);
+                [p32(&s.tip_O), p32(&end)]
+            });
+            rec.log_static(
+                child(object, "springs"),
+                &rerun::LineStrips3D::new(strips)
+                    .with_radii([thin])
+                    .with_colors((0..scene.springs.len()).map(|i| color(palette(i))))
+                    .with_labels(scene.springs.iter().map(|s| {
+                        format!("{}: k = {} N/m, σ0 = {} m", s.label, s.stiffness, s.compression)
+                    })),
+            )
+            .map_err(err("log springs"))?;
+        }
+
+        let link_color = rerun::Color::from_unmultiplied_rgba(120, 130, 150, 230);
+        for (li, (link, col)) in scene.links.iter().zip(&self.links).enumerate() {
+            for (si, s) in link.shapes.iter().enumerate() {
+                let e = child(&col.entity, &format!("shape{si}"));
+                rec.log_static(
+                    e.clone(),
+                    &rerun::Transform3D::from_translation_rotation(
+                        f32x3(&s.X_LS.translation.vector),
+                        rerun::Quaternion::from_xyzw(q32(&s.X_LS.rotation)),
+                    ),
+                )
+                .map_err(err("log shape pose"))?;
+                let solid = rerun::components::FillMode::Solid;
+                let r = match s.primitive {
+                    Primitive::Box { half_extents } => rec.log_static(
+                        e,
+                        &rerun::Boxes3D::from_half_sizes([f32x3(&half_extents)])
+                            .with_colors([link_color])
+                            .with_fill_mode(solid),
+                    ),
+                    Primitive::Sphere { radius } => rec.log_static(
+                        e,
+                        &rerun::Ellipsoids3D::from_radii([radius as f32])
+                            .with_colors([link_color])
+                            .with_fill_mode(solid),
+                    ),
+                    Primitive::Capsule {
+                        half_length,
+                        radius,
+                    } => rec.log_static(
+                        e,
+                        // Rerun's capsule runs from z = 0 to z = length: centre it.
+                        &rerun::Capsules3D::from_lengths_and_radii(
+                            [(2.0 * half_length) as f32],
+                            [radius as f32],
+                        )
+                        .with_translations([[0.0, 0.0, -half_length as f32]])
+                        .with_colors([link_color]),
+                    ),
+                    Primitive::Cylinder {
+                        half_length,
+                        radius,
+                    } => rec.log_static(
+                        e,
+                        &rerun::Cylinders3D::from_lengths_and_radii(
+                            [(2.0 * half_length) as f32],
+                            [radius as f32],
+                        )
+                        .with_colors([link_color])
+                        .with_fill_mode(solid),
+                    ),
+                };
+                r.map_err(err("log link shape"))?;
+            }
+            for (fi, f) in scene.fingers.iter().enumerate() {
+                if f.tip_link == li && scene.fingertip_radius > 0.0 {
+                    let e = child(&col.entity, &format!("tip{fi}"));
+                    rec.log_static(e.clone(), &rerun::Transform3D::from_translation(p32(&f.p_LT)))
+                        .map_err(err("log fingertip pose"))?;
+                    rec.log_static(
+                        e,
+                        &rerun::Ellipsoids3D::from_radii([scene.fingertip_radius as f32])
+                            .with_colors([color(palette(fi))])
+                            .with_fill_mode(rerun::components::FillMode::Solid)
+                            .with_labels([f.name.clone()]),
+                    )
+                    .map_err(err("log fingertip"))?;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn set_time(&self, at: Stamp) {
+        self.rec
+            .set_time_sequence(STEP, i64::try_from(at.step).unwrap_or(i64::MAX));
+        self.rec.set_duration_secs(SIM_TIME, at.sim_time);
+    }
+
+    /// Sends every buffered column.
+    fn send_buffered(&mut self) -> Result<(), RecordError> {
+        self.object.send(&self.rec)?;
+        for c in &mut self.links {
+            c.send(&self.rec)?;
+        }
+        for s in self.series.iter_mut().chain(self.named.values_mut()) {
+            s.send(&self.rec)?;
+        }
+        Ok(())
+    }
+
+    pub(crate) fn phase(&mut self, at: Stamp, name: &str, kind: PhaseKind) -> Result<(), RecordError> {
+        self.send_buffered()?;
+        self.rec.flush_blocking().map_err(rr_err("flush"))?;
+        let index = self.phase_count;
+        self.phase_count += 1;
+        self.series[self.phase_series].push(at, index as f64);
+        self.set_time(at);
+        let level = match kind {
+            PhaseKind::Setup => "INFO",
+            PhaseKind::Protocol => "WARN",
+        };
+        self.rec
+            .log(
+                self.phase_log.clone(),
+                &rerun::TextLog::new(format!(
+                    "phase {index} `{name}` ({}) from step {}",
+                    kind.as_str(),
+                    at.step
+                ))
+                .with_level(level),
+            )
+            .map_err(rr_err("log phase"))
+    }
+
+    pub(crate) fn step(&mut self, layout: &Layout, f: &StepFrame<'_>) -> Result<(), RecordError> {
+        let at = f.stamp;
+        self.object.push(at, &f.X_WO);
+        for (c, x) in self.links.iter_mut().zip(f.X_WL) {
+            c.push(at, x);
+        }
+        for (i, &v) in f.joint_angles.iter().enumerate() {
+            self.series[self.joints0 + i].push(at, v);
+        }
+        for (i, &v) in f.tendon_tensions.iter().enumerate() {
+            self.series[self.tendons0 + i].push(at, v);
+        }
+        if let Some(w) = &f.restoring {
+            for (i, v) in w.force.iter().chain(w.moment.iter()).enumerate() {
+                self.series[self.wrench0 + i].push(at, *v);
+            }
+        }
+        debug_assert_eq!(layout.fingers.len(), self.fingers.len());
+
+        self.pts.clear();
+        self.vecs.clear();
+        self.origins.clear();
+        self.colors.clear();
+        for c in f.contacts {
+            let v = c.f_W * self.force_scale;
+            self.pts.push(p32(&c.p_WC));
+            self.vecs.push(f32x3(&v));
+            self.origins.push(p32(&(c.p_WC - v)));
+            self.colors.push(color(palette(c.finger)));
+            self.series[self.finger0 + 2 * c.finger].push(at, c.slip);
+            if let Some(u) = c.friction_use() {
+                self.series[self.finger0 + 2 * c.finger + 1].push(at, u);
+            }
+        }
+        self.set_time(at);
+        let labels = f.contacts.iter().map(|c| self.fingers[c.finger].clone());
+        self.rec
+            .log(
+                self.contacts.clone(),
+                &rerun::Points3D::new(self.pts.iter().copied())
+                    .with_radii([self.contact_radius])
+                    .with_colors(self.colors.iter().copied())
+                    .with_labels(labels),
+            )
+            .map_err(rr_err("log contacts"))?;
+        // The arrow ends at the contact point: the finger pushing on the object.
+        self.rec
+            .log(
+                self.forces.clone(),
+                &rerun::Arrows3D::from_vectors(self.vecs.iter().copied())
+                    .with_origins(self.origins.iter().copied())
+                    .with_colors(self.colors.iter().copied()),
+            )
+            .map_err(rr_err("log forces"))?;
+        let strips = f.springs.iter().map(|s| {
+            [
+                p32(&s.tip_W),
+                p32(&(s.tip_W + s.direction_W.into_inner() * s.length)),
+            ]
+        });
+        self.rec
+            .log(
+                self.springs.clone(),
+                &rerun::LineStrips3D::new(strips).with_radii([0.3 * self.contact_radius]),
+            )
+            .map_err(rr_err("log springs"))
+    }
+
+    fn named_series(&mut self, parts: &[&str]) -> &mut Series {
+        let key = parts.join("\u{1f}");
+        self.named
+            .entry(key)
+            .or_insert_with(|| Series::new(path(parts)))
+    }
+
+    pub(crate) fn scalar(&mut self, at: Stamp, name: &str, value: f64) {
+        self.named_series(&["plots", "scalars", name]).push(at, value);
+    }
+
+    pub(crate) fn eigenvalues(&mut self, at: Stamp, label: &str, predicted: &[f64], measured: &[f64]) {
+        for (i, (p, m)) in predicted.iter().zip(measured).enumerate() {
+            let idx = format!("{i}");
+            self.named_series(&["plots", "eigen", label, "predicted", &idx])
+                .push(at, *p);
+            self.named_series(&["plots", "eigen", label, "measured", &idx])
+                .push(at, *m);
+        }
+    }
+
+    pub(crate) fn ellipsoid(&mut self, at: Stamp, label: &str, e: &Ellipsoid) -> Result<(), RecordError> {
+        self.set_time(at);
+        let entity = path(&["world", "object", "stiffness", label]);
+        self.rec
+            .log(
+                entity,
+                &rerun::Ellipsoids3D::from_centers_and_half_sizes(
+                    [p32(&e.center_O)],
+                    [f32x3(&e.half_sizes)],
+                )
+                .with_quaternions([rerun::Quaternion::from_xyzw(q32(&e.rotation))])
+                .with_colors([color(ellipsoid_color(e))])
+                .with_labels([format!(
+                    "{label}: λ_t = [{:.4e}, {:.4e}, {:.4e}] N/m",
+                    e.eigenvalues[0], e.eigenvalues[1], e.eigenvalues[2]
+                )]),
+            )
+            .map_err(rr_err("log stiffness ellipsoid"))
+    }
+
+    pub(crate) fn report(&mut self, markdown: &str, json: &str) -> Result<(), RecordError> {
+        self.rec
+            .log_static(
+                path(&["report", "summary"]),
+                &rerun::TextDocument::from_markdown(markdown.to_owned()),
+            )
+            .map_err(rr_err("log report"))?;
+        self.rec
+            .log_static(
+                path(&["report", "json"]),
+                &rerun::TextDocument::from_markdown(format!("```json\n{json}\n```")),
+            )
+            .map_err(rr_err("log report json"))
+    }
+
+    pub(crate) fn finish(mut self) -> Result<(), RecordError> {
+        self.send_buffered()?;
+        self.rec.flush_blocking().map_err(rr_err("flush"))?;
+        Ok(())
+    }
+}
+
+fn color([r, g, b, a]: [u8; 4]) -> rerun::Color {
+    rerun::Color::from_unmultiplied_rgba(r, g, b, a)
+}
