@@ -10,15 +10,22 @@ pub(crate) const CONE_SEGMENTS: usize = 24;
 /// Generator lines drawn from the apex to the rim.
 pub(crate) const CONE_GENERATORS: usize = 8;
 
-/// Unit normal of a planar polygon by Newell's method (robust to collinear vertices);
-/// `None` for zero area.
+/// Unit normal of a planar polygon by Newell's method (robust to collinear vertices), taken
+/// about the first vertex for accuracy far from the origin; `None` when twice the area is
+/// below 1e-12 of the squared extent (rounding of f64 coordinates is ~1e-16 of it).
 pub(crate) fn polygon_normal(vertices: &[Point3<f64>]) -> Option<Unit<Vector3<f64>>> {
+    let p0 = vertices.first()?;
     let mut n = Vector3::zeros();
+    let mut extent2: f64 = 0.0;
     for (i, a) in vertices.iter().enumerate() {
         let b = &vertices[(i + 1) % vertices.len()];
-        n += a.coords.cross(&b.coords);
+        n += (a - p0).cross(&(b - p0));
+        extent2 = extent2.max((a - p0).norm_squared());
     }
-    Unit::try_new(n, 1e-300)
+    if n.norm() <= 1e-12 * extent2 || extent2 == 0.0 {
+        return None;
+    }
+    Some(Unit::new_normalize(n))
 }
 
 /// Size of the object for drawing: diagonal of its bounding box, m (1 cm if it has no vertices,

@@ -365,6 +365,17 @@ struct Sampled<'a, T> {
     body: &'a T,
 }
 
+impl<'a, T> Sampled<'a, T> {
+    fn new(timestamp: Time, at: Stamp, body: &'a T) -> Self {
+        Self {
+            timestamp,
+            step: at.step,
+            sim_time: at.sim_time,
+            body,
+        }
+    }
+}
+
 #[derive(Serialize)]
 struct WrenchMsg {
     force: V3,
@@ -535,7 +546,7 @@ impl McapSink {
             topics.insert(id, topic.to_owned());
             Ok(Chan(id))
         };
-        let mut schema = |w: &mut Writer<_>, name: &str, data: &[u8]| {
+        let schema = |w: &mut Writer<_>, name: &str, data: &[u8]| {
             w.add_schema(name, "jsonschema", data)
                 .map_err(mcap_err("add_schema"))
         };
@@ -710,12 +721,6 @@ impl McapSink {
     pub(crate) fn step(&mut self, layout: &Layout, f: &StepFrame<'_>) -> Result<(), RecordError> {
         let t = stamp_ns(f.stamp);
         let ts = Time::from_ns(t);
-        let sampled = |body| Sampled {
-            timestamp: ts,
-            step: f.stamp.step,
-            sim_time: f.stamp.sim_time,
-            body,
-        };
         self.write_tf(ts, t, OBJECT_FRAME, &f.X_WO)?;
         for (name, x) in layout.links.iter().zip(f.X_WL) {
             self.write_tf(ts, t, name, x)?;
@@ -794,7 +799,7 @@ impl McapSink {
             entities: vec![contacts, springs],
         };
         self.write(self.ch.scene_contacts, t, &update)?;
-        self.write(self.ch.contacts, t, &sampled(&ContactsMsg { contacts: msgs }))?;
+        self.write(self.ch.contacts, t, &Sampled::new(ts, f.stamp, &ContactsMsg { contacts: msgs }))?;
 
         if !layout.joints.is_empty() {
             let m = JointsMsg {
@@ -803,7 +808,7 @@ impl McapSink {
                     values: f.joint_angles,
                 },
             };
-            self.write(self.ch.joints, t, &sampled(&m))?;
+            self.write(self.ch.joints, t, &Sampled::new(ts, f.stamp, &m))?;
         }
         if !layout.tendons.is_empty() {
             let m = TendonsMsg {
@@ -812,14 +817,14 @@ impl McapSink {
                     values: f.tendon_tensions,
                 },
             };
-            self.write(self.ch.tendons, t, &sampled(&m))?;
+            self.write(self.ch.tendons, t, &Sampled::new(ts, f.stamp, &m))?;
         }
         if let Some(w) = &f.restoring {
             let m = WrenchMsg {
                 force: (&w.force).into(),
                 moment: (&w.moment).into(),
             };
-            self.write(self.ch.wrench, t, &sampled(&m))?;
+            self.write(self.ch.wrench, t, &Sampled::new(ts, f.stamp, &m))?;
         }
         Ok(())
     }

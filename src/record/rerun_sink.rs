@@ -30,7 +30,7 @@ fn rr_err<E: std::error::Error + Send + Sync + 'static>(
     }
 }
 
-fn path(parts: &[&str]) -> EntityPath {
+fn entity(parts: &[&str]) -> EntityPath {
     EntityPath::new(parts.iter().map(|p| EntityPathPart::new(*p)).collect())
 }
 
@@ -208,7 +208,7 @@ impl RerunSink {
         rec.set_log_time_enabled(false);
         rec.set_log_tick_enabled(false);
 
-        let world = path(&["world"]);
+        let world = entity(&["world"]);
         let hand = child(&world, "hand");
         let links: Vec<PoseColumn> = scene
             .links
@@ -218,26 +218,26 @@ impl RerunSink {
         let mut series = Vec::new();
         let joints0 = series.len();
         for j in &scene.joints {
-            series.push(Series::new(path(&["plots", "joints", j])));
+            series.push(Series::new(entity(&["plots", "joints", j])));
         }
         let tendons0 = series.len();
         for t in &scene.tendons {
-            series.push(Series::new(path(&["plots", "tendons", t])));
+            series.push(Series::new(entity(&["plots", "tendons", t])));
         }
         let wrench0 = series.len();
         for (kind, axis) in ["force", "moment"]
             .iter()
             .flat_map(|k| ["x", "y", "z"].map(|a| (*k, a)))
         {
-            series.push(Series::new(path(&["plots", "wrench", kind, axis])));
+            series.push(Series::new(entity(&["plots", "wrench", kind, axis])));
         }
         let finger0 = series.len();
         for f in &scene.fingers {
-            series.push(Series::new(path(&["plots", "contacts", &f.name, "slip"])));
-            series.push(Series::new(path(&["plots", "contacts", &f.name, "friction_use"])));
+            series.push(Series::new(entity(&["plots", "contacts", &f.name, "slip"])));
+            series.push(Series::new(entity(&["plots", "contacts", &f.name, "friction_use"])));
         }
         let phase_series = series.len();
-        series.push(Series::new(path(&["plots", "phase"])));
+        series.push(Series::new(entity(&["plots", "phase"])));
 
         let sink = Self {
             object: PoseColumn::new(child(&world, "object")),
@@ -250,9 +250,9 @@ impl RerunSink {
             phase_series,
             named: BTreeMap::new(),
             contacts: child(&world, "contacts"),
-            forces: path(&["world", "contacts", "forces"]),
+            forces: entity(&["world", "contacts", "forces"]),
             springs: child(&world, "springs"),
-            phase_log: path(&["log", "phases"]),
+            phase_log: entity(&["log", "phases"]),
             fingers: scene.fingers.iter().map(|f| f.name.clone()).collect(),
             phase_count: 0,
             force_scale: config.force_scale,
@@ -542,7 +542,7 @@ impl RerunSink {
         let key = parts.join("\u{1f}");
         self.named
             .entry(key)
-            .or_insert_with(|| Series::new(path(parts)))
+            .or_insert_with(|| Series::new(entity(parts)))
     }
 
     pub(crate) fn scalar(&mut self, at: Stamp, name: &str, value: f64) {
@@ -561,10 +561,10 @@ impl RerunSink {
 
     pub(crate) fn ellipsoid(&mut self, at: Stamp, label: &str, e: &Ellipsoid) -> Result<(), RecordError> {
         self.set_time(at);
-        let entity = path(&["world", "object", "stiffness", label]);
+        let path = entity(&["world", "object", "stiffness", label]);
         self.rec
             .log(
-                entity,
+                path,
                 &rerun::Ellipsoids3D::from_centers_and_half_sizes(
                     [p32(&e.center_O)],
                     [f32x3(&e.half_sizes)],
@@ -582,13 +582,13 @@ impl RerunSink {
     pub(crate) fn report(&mut self, markdown: &str, json: &str) -> Result<(), RecordError> {
         self.rec
             .log_static(
-                path(&["report", "summary"]),
+                entity(&["report", "summary"]),
                 &rerun::TextDocument::from_markdown(markdown.to_owned()),
             )
             .map_err(rr_err("log report"))?;
         self.rec
             .log_static(
-                path(&["report", "json"]),
+                entity(&["report", "json"]),
                 &rerun::TextDocument::from_markdown(format!("```json\n{json}\n```")),
             )
             .map_err(rr_err("log report json"))
