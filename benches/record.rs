@@ -10,6 +10,7 @@ use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 const STEPS: u64 = 5000;
 const DT: f64 = 1e-3;
 
+#[allow(non_snake_case)]
 fn scene() -> Scene {
     let h = 0.02;
     let vertices_O = (0..8)
@@ -18,32 +19,58 @@ fn scene() -> Scene {
             Point3::new(s(1), s(2), s(4))
         })
         .collect();
-    let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
-    let triangles = quads.iter().flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]).collect();
+    let quads = [
+        [0, 2, 3, 1],
+        [4, 5, 7, 6],
+        [0, 1, 5, 4],
+        [2, 6, 7, 3],
+        [0, 4, 6, 2],
+        [1, 3, 7, 5],
+    ];
+    let triangles = quads
+        .iter()
+        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
+        .collect();
     let capsule = |hl: f64| {
         vec![LinkShape::new(
             Isometry3::translation(0.0, 0.0, hl),
-            Primitive::Capsule { half_length: hl, radius: 0.006 },
+            Primitive::Capsule {
+                half_length: hl,
+                radius: 0.006,
+            },
         )]
     };
     let mut links = vec![LinkGeometry {
         name: "palm".into(),
         shapes: vec![LinkShape::new(
             Isometry3::identity(),
-            Primitive::Box { half_extents: Vector3::new(0.04, 0.04, 0.008) },
+            Primitive::Box {
+                half_extents: Vector3::new(0.04, 0.04, 0.008),
+            },
         )],
     }];
     let mut joints = Vec::new();
     let mut fingers = Vec::new();
     for f in 0..3 {
         for (k, hl) in [0.0075, 0.025, 0.0175].iter().enumerate() {
-            links.push(LinkGeometry { name: format!("f{f}_l{k}"), shapes: capsule(*hl) });
+            links.push(LinkGeometry {
+                name: format!("f{f}_l{k}"),
+                shapes: capsule(*hl),
+            });
             joints.push(format!("f{f}_j{k}"));
         }
-        fingers.push(Finger { name: format!("f{f}"), tip_link: links.len() - 1, p_LT: Point3::new(0.0, 0.0, 0.035) });
+        fingers.push(Finger {
+            name: format!("f{f}"),
+            tip_link: links.len() - 1,
+            p_LT: Point3::new(0.0, 0.0, 0.035),
+        });
     }
     Scene {
-        object: ObjectMesh { name: "cube".into(), vertices_O, triangles },
+        object: ObjectMesh {
+            name: "cube".into(),
+            vertices_O,
+            triangles,
+        },
         links,
         fingers,
         fingertip_radius: 0.008,
@@ -54,17 +81,26 @@ fn scene() -> Scene {
 }
 
 fn run(cfg: Option<RecordConfig>, scene: &Scene) {
+    run_steps(cfg, scene, STEPS)
+}
+
+fn run_steps(cfg: Option<RecordConfig>, scene: &Scene, steps: u64) {
     let mut rec = match cfg {
         Some(c) => Recorder::new(c, scene).expect("recorder"),
         None => Recorder::none(),
     };
     let mut links = vec![Isometry3::identity(); scene.links.len()];
-    for step in 0..STEPS {
+    for step in 0..steps {
         let t = step as f64 * DT;
         let at = Stamp::new(step, t);
         if step % 800 == 0 {
-            let kind = if (step / 800) % 2 == 1 { PhaseKind::Protocol } else { PhaseKind::Setup };
-            rec.phase(at, &format!("phase {}", step / 800), kind).expect("phase");
+            let kind = if (step / 800) % 2 == 1 {
+                PhaseKind::Protocol
+            } else {
+                PhaseKind::Setup
+            };
+            rec.phase(at, &format!("phase {}", step / 800), kind)
+                .expect("phase");
         }
         if !rec.wants_step(step) {
             continue;
@@ -92,7 +128,11 @@ fn run(cfg: Option<RecordConfig>, scene: &Scene) {
             .collect();
         let springs: Vec<SpringLine> = contacts
             .iter()
-            .map(|c| SpringLine { tip_W: c.p_WC, direction_W: c.n_W, length: 0.01 })
+            .map(|c| SpringLine {
+                tip_W: c.p_WC,
+                direction_W: c.n_W,
+                length: 0.01,
+            })
             .collect();
         let joints = [0.1 * t; 9];
         let tendons = [1.0, 1.5, 2.0];
@@ -101,7 +141,10 @@ fn run(cfg: Option<RecordConfig>, scene: &Scene) {
             contacts: &contacts,
             joint_angles: &joints,
             tendon_tensions: &tendons,
-            restoring: Some(WrenchSample { force: Vector3::new(0.1, 0.0, 0.0), moment: Vector3::zeros() }),
+            restoring: Some(WrenchSample {
+                force: Vector3::new(0.1, 0.0, 0.0),
+                moment: Vector3::zeros(),
+            }),
             springs: &springs,
             ..StepFrame::new(at, x_wo)
         })
@@ -118,14 +161,53 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("none", |b| b.iter(|| run(None, &scene)));
     for (name, sinks) in [
-        ("mcap", Sinks { mcap: true, rerun: false }),
-        ("rerun", Sinks { mcap: false, rerun: true }),
-        ("both", Sinks { mcap: true, rerun: true }),
+        (
+            "mcap",
+            Sinks {
+                mcap: true,
+                rerun: false,
+            },
+        ),
+        (
+            "rerun",
+            Sinks {
+                mcap: false,
+                rerun: true,
+            },
+        ),
+        (
+            "both",
+            Sinks {
+                mcap: true,
+                rerun: true,
+            },
+        ),
     ] {
         g.bench_function(name, |b| {
-            b.iter(|| run(Some(RecordConfig { sinks, ..RecordConfig::new(&dir, name) }), &scene))
+            b.iter(|| {
+                run(
+                    Some(RecordConfig {
+                        sinks,
+                        ..RecordConfig::new(&dir, name)
+                    }),
+                    &scene,
+                )
+            })
         });
     }
+    // Fixed cost: open both files, log the scene, 7 phases, report, finish; no steps.
+    g.bench_function("both_fixed_cost", |b| {
+        b.iter(|| {
+            let cfg = RecordConfig::new(&dir, "fixed");
+            let mut rec = Recorder::new(cfg, &scene).expect("recorder");
+            for k in 0..7 {
+                rec.phase(Stamp::new(k, k as f64), "p", PhaseKind::Setup)
+                    .expect("phase");
+            }
+            rec.report("# bench", "{}").expect("report");
+            rec.finish().expect("finish");
+        })
+    });
     g.finish();
     for ext in ["mcap", "rrd"] {
         let p = dir.join(format!("both.{ext}"));

@@ -1,7 +1,9 @@
 //! Geometry shared by both sinks: what to draw for cones, regions, springs and stiffness
 //! ellipsoids. Pure functions of plain data, so both files show the same shapes.
 
-use nalgebra::{Matrix3, Matrix6, Point3, Rotation3, SymmetricEigen, Unit, UnitQuaternion, Vector3};
+use nalgebra::{
+    Matrix3, Matrix6, Point3, Rotation3, SymmetricEigen, Unit, UnitQuaternion, Vector3,
+};
 
 use super::{ConeSpec, ObjectMesh, Region};
 
@@ -51,8 +53,7 @@ pub(crate) fn flat_soup(mesh: &ObjectMesh) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
     let mut nrm = Vec::with_capacity(3 * mesh.triangles.len());
     for t in &mesh.triangles {
         let [a, b, c] = t.map(|i| mesh.vertices_O[i as usize]);
-        let n = Unit::try_new((b - a).cross(&(c - a)), 1e-300)
-            .map_or([0.0; 3], |n| f32x3(&n));
+        let n = Unit::try_new((b - a).cross(&(c - a)), 1e-300).map_or([0.0; 3], |n| f32x3(&n));
         for p in [a, b, c] {
             pos.push(f32x3(&p.coords));
             nrm.push(n);
@@ -150,7 +151,8 @@ impl Ellipsoid {
         if axes.determinant() < 0.0 {
             axes.column_mut(2).neg_mut();
         }
-        let rotation = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(axes));
+        let rotation =
+            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(axes));
         Some(Self {
             center_O,
             half_sizes: eig.eigenvalues.map(|l| l.abs() / max * scale),
@@ -195,7 +197,10 @@ mod tests {
         let n_edges = (sq[1] - sq[0]).cross(&(sq[2] - sq[1])).normalize();
         assert_relative_eq!(n.into_inner(), n_edges, epsilon = 1e-12);
         assert_relative_eq!(n.into_inner(), n_true, epsilon = 1e-12);
-        assert!(polygon_normal(&[o, o + u, o + u * 2.0]).is_none(), "collinear points have no normal");
+        assert!(
+            polygon_normal(&[o, o + u, o + u * 2.0]).is_none(),
+            "collinear points have no normal"
+        );
     }
 
     #[test]
@@ -248,14 +253,17 @@ mod tests {
         let e = Ellipsoid::from_translational_block(&k, Point3::origin(), 0.02).expect("nonzero");
         // Rebuild K_t from the drawn axes: R_e diag(λ_e) R_eᵀ.
         let re = e.rotation.to_rotation_matrix();
-        let rebuilt = re.matrix() * Matrix3::from_diagonal(&e.eigenvalues) * re.matrix().transpose();
+        let rebuilt =
+            re.matrix() * Matrix3::from_diagonal(&e.eigenvalues) * re.matrix().transpose();
         assert_relative_eq!(rebuilt, kt, epsilon = 1e-9);
         assert_relative_eq!(e.half_sizes.max(), 0.02, epsilon = 1e-15);
         let mut hs: Vec<f64> = e.half_sizes.iter().copied().collect();
         hs.sort_by(f64::total_cmp);
         assert_relative_eq!(hs[0], 0.02 * 100.0 / 400.0, epsilon = 1e-12);
         assert!(!e.unstable());
-        assert!(Ellipsoid::from_translational_block(&Matrix6::zeros(), Point3::origin(), 1.0).is_none());
+        assert!(
+            Ellipsoid::from_translational_block(&Matrix6::zeros(), Point3::origin(), 1.0).is_none()
+        );
     }
 
     #[test]
@@ -286,6 +294,9 @@ mod tests {
                 .sum::<f64>()
                 .abs();
         assert_relative_eq!(area, shoelace, epsilon = 1e-12);
-        assert!(pts.iter().all(|p| (p.z - 0.01).abs() < 1e-15), "lifted along +z");
+        assert!(
+            pts.iter().all(|p| (p.z - 0.01).abs() < 1e-15),
+            "lifted along +z"
+        );
     }
 }

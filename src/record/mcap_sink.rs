@@ -24,7 +24,8 @@ pub(crate) const OBJECT_FRAME: &str = "object";
 
 const FRAME_TRANSFORM: &str =
     include_str!("../../tests/recordings/schemas/foxglove.FrameTransform.json");
-const POSE_IN_FRAME: &str = include_str!("../../tests/recordings/schemas/foxglove.PoseInFrame.json");
+const POSE_IN_FRAME: &str =
+    include_str!("../../tests/recordings/schemas/foxglove.PoseInFrame.json");
 const SCENE_UPDATE: &str = include_str!("../../tests/recordings/schemas/foxglove.SceneUpdate.json");
 const LOG: &str = include_str!("../../tests/recordings/schemas/foxglove.Log.json");
 
@@ -535,6 +536,9 @@ impl McapSink {
         })?;
         let mut writer = WriteOptions::new()
             .compression(Some(Compression::Zstd))
+            // Compress in the caller's thread: no worker pool to spin up on a small machine,
+            // and the bytes cannot depend on the machine's core count.
+            .compression_threads(0)
             .profile("")
             .create(BufWriter::new(file))
             .map_err(mcap_err("create"))?;
@@ -552,8 +556,16 @@ impl McapSink {
         };
         let to_bytes = |v: serde_json::Value| v.to_string().into_bytes();
 
-        let s_tf = schema(&mut writer, "foxglove.FrameTransform", FRAME_TRANSFORM.as_bytes())?;
-        let s_pose = schema(&mut writer, "foxglove.PoseInFrame", POSE_IN_FRAME.as_bytes())?;
+        let s_tf = schema(
+            &mut writer,
+            "foxglove.FrameTransform",
+            FRAME_TRANSFORM.as_bytes(),
+        )?;
+        let s_pose = schema(
+            &mut writer,
+            "foxglove.PoseInFrame",
+            POSE_IN_FRAME.as_bytes(),
+        )?;
         let s_scene = schema(&mut writer, "foxglove.SceneUpdate", SCENE_UPDATE.as_bytes())?;
         let s_log = schema(&mut writer, "foxglove.Log", LOG.as_bytes())?;
         let s_phase = schema(
@@ -689,7 +701,12 @@ impl McapSink {
             .map_err(mcap_err("write"))
     }
 
-    pub(crate) fn phase(&mut self, at: Stamp, name: &str, kind: PhaseKind) -> Result<(), RecordError> {
+    pub(crate) fn phase(
+        &mut self,
+        at: Stamp,
+        name: &str,
+        kind: PhaseKind,
+    ) -> Result<(), RecordError> {
         // Close the chunk of the previous phase first: it is then complete on disk.
         self.writer.flush().map_err(mcap_err("flush"))?;
         let t = stamp_ns(at);
@@ -706,7 +723,11 @@ impl McapSink {
             },
         };
         self.write(self.ch.phase, t, &msg)?;
-        let text = format!("phase {index} `{name}` ({}) from step {}", kind.as_str(), at.step);
+        let text = format!(
+            "phase {index} `{name}` ({}) from step {}",
+            kind.as_str(),
+            at.step
+        );
         let log = Log {
             timestamp: Time::from_ns(t),
             level: 2,
@@ -785,7 +806,12 @@ impl McapSink {
             let pts = f
                 .springs
                 .iter()
-                .flat_map(|s| [(&s.tip_W).into(), (&(s.tip_W + s.direction_W.into_inner() * s.length)).into()])
+                .flat_map(|s| {
+                    [
+                        (&s.tip_W).into(),
+                        (&(s.tip_W + s.direction_W.into_inner() * s.length)).into(),
+                    ]
+                })
                 .collect();
             springs.lines.push(Line::new(
                 LINE_LIST,
@@ -799,7 +825,11 @@ impl McapSink {
             entities: vec![contacts, springs],
         };
         self.write(self.ch.scene_contacts, t, &update)?;
-        self.write(self.ch.contacts, t, &Sampled::new(ts, f.stamp, &ContactsMsg { contacts: msgs }))?;
+        self.write(
+            self.ch.contacts,
+            t,
+            &Sampled::new(ts, f.stamp, &ContactsMsg { contacts: msgs }),
+        )?;
 
         if !layout.joints.is_empty() {
             let m = JointsMsg {
@@ -829,7 +859,13 @@ impl McapSink {
         Ok(())
     }
 
-    fn write_tf(&mut self, ts: Time, t: u64, child: &str, x: &Isometry3<f64>) -> Result<(), RecordError> {
+    fn write_tf(
+        &mut self,
+        ts: Time,
+        t: u64,
+        child: &str,
+        x: &Isometry3<f64>,
+    ) -> Result<(), RecordError> {
         let msg = FrameTransform {
             timestamp: ts,
             parent_frame_id: WORLD_FRAME,
@@ -890,7 +926,12 @@ impl McapSink {
         self.write(self.ch.eigenvalues, t, &msg)
     }
 
-    pub(crate) fn ellipsoid(&mut self, at: Stamp, label: &str, e: &Ellipsoid) -> Result<(), RecordError> {
+    pub(crate) fn ellipsoid(
+        &mut self,
+        at: Stamp,
+        label: &str,
+        e: &Ellipsoid,
+    ) -> Result<(), RecordError> {
         let t = stamp_ns(at);
         let ts = Time::from_ns(t);
         let mut ent = SceneEntity::new(ts, OBJECT_FRAME, format!("stiffness/{label}"));
@@ -919,7 +960,11 @@ impl McapSink {
         self.write(self.ch.scene_stiffness, t, &update)
     }
 
-    pub(crate) fn report(&mut self, markdown: &str, report: &serde_json::Value) -> Result<(), RecordError> {
+    pub(crate) fn report(
+        &mut self,
+        markdown: &str,
+        report: &serde_json::Value,
+    ) -> Result<(), RecordError> {
         // The report is stamped with the last time seen, so it sits at the end of the run.
         let t = self.last_time();
         let msg = ReportMsg {
@@ -1039,9 +1084,12 @@ fn static_scene(scene: &Scene) -> SceneUpdate {
             .iter()
             .flat_map(|[a, b]| [V3::from(a), V3::from(b)])
             .collect();
-        cones
-            .lines
-            .push(Line::new(LINE_LIST, pts, 0.5 * thin, Color::rgba(palette(i))));
+        cones.lines.push(Line::new(
+            LINE_LIST,
+            pts,
+            0.5 * thin,
+            Color::rgba(palette(i)),
+        ));
         cones.texts.push(Text::at(&c.apex_O, c.label.clone()));
     }
     entities.push(cones);
@@ -1057,7 +1105,10 @@ fn static_scene(scene: &Scene) -> SceneUpdate {
         ));
         springs.texts.push(Text::at(
             &end,
-            format!("{}: k = {} N/m, σ0 = {} m", s.label, s.stiffness, s.compression),
+            format!(
+                "{}: k = {} N/m, σ0 = {} m",
+                s.label, s.stiffness, s.compression
+            ),
         ));
     }
     entities.push(springs);
@@ -1081,12 +1132,15 @@ fn static_scene(scene: &Scene) -> SceneUpdate {
                 Primitive::Cylinder {
                     half_length,
                     radius,
-                } => ent.cylinders.push(cylinder(pose, half_length, radius, color)),
+                } => ent
+                    .cylinders
+                    .push(cylinder(pose, half_length, radius, color)),
                 Primitive::Capsule {
                     half_length,
                     radius,
                 } => {
-                    ent.cylinders.push(cylinder(pose, half_length, radius, color));
+                    ent.cylinders
+                        .push(cylinder(pose, half_length, radius, color));
                     for sign in [-1.0, 1.0] {
                         let x = s.X_LS * nalgebra::Translation3::new(0.0, 0.0, sign * half_length);
                         ent.spheres.push(Sphere {

@@ -7,7 +7,7 @@
 //!
 //! ```no_run
 //! use graspbench::record::*;
-//! use nalgebra::{Isometry3, Point3, Vector3};
+//! use nalgebra::{Isometry3, Vector3};
 //!
 //! # fn main() -> Result<(), RecordError> {
 //! let scene = Scene {
@@ -34,41 +34,12 @@
 //! # Ok(()) }
 //! ```
 //!
-//! # Files
-//! `Recorder::new` creates `out_dir/<name>.mcap`, `out_dir/<name>.rrd` and, when the MCAP file
-//! is finished, `out_dir/<name>.counts.json` (messages per topic, phases) for the independent
-//! checker `tests/recordings/check.py`. Both files are finalized by [`Recorder::finish`], and by
-//! `Drop` on an error path or an unwinding panic, so a failed run still leaves readable files
-//! holding every phase up to the failure. The MCAP chunk is flushed at every phase boundary, so
-//! even an abort loses at most the current phase to a streaming reader.
+//! The recorder validates what it is given (lengths against the scene, finite numbers, unit
+//! normals, μ ≥ 0) and returns a [`RecordError`] naming the field and index; nothing is logged
+//! from a call that fails. [`Recorder::finish`] reports sink errors; `Drop` finalizes the files
+//! on an early return or an unwinding panic.
 //!
-//! ## Opening them
-//! - Rerun: `pip install rerun-sdk==0.36.3`, then `rerun out/pegs/pegs.rrd`. The file carries a
-//!   blueprint: the 3D scene (left), plots in tabs (wrench, joints, tendons, contacts,
-//!   eigenvalues, scalars), the phase log and the report. Timelines: `step` and `sim_time`.
-//! - Foxglove: open `pegs.mcap`; add a 3D panel (frames from `/tf`, scene entities from
-//!   `/scene/static`, `/scene/contacts`, `/scene/stiffness`; fixed frame `world`), a Plot panel
-//!   with paths such as `/wrench.force.x`, `/joints.angle.<joint>`, `/tendons.tension.<tendon>`,
-//!   `/contacts.contacts[:]{finger=="f0"}.slip`, `/scalar/<name>.value`, and a Log panel on `/log`.
-//!
-//! ## Layout
-//! Rerun entities: `world/object` (pose X_WO; children `mesh`, `regions`, `cones`, `springs`,
-//! `stiffness/<label>` in O), `world/hand/<link>` (pose X_WL; children `shape<i>` with the local
-//! pose, `tip` for a fingertip sphere), `world/contacts` (points, child `forces` arrows),
-//! `world/springs` (per-step spring lines, W), `plots/...` (time series), `log/phases`, `report`.
-//! MCAP topics (JSON, schema encoding `jsonschema`): `/tf` `foxglove.FrameTransform` (world→object,
-//! world→link), `/object/pose` `foxglove.PoseInFrame`, `/scene/static`, `/scene/contacts`,
-//! `/scene/stiffness` `foxglove.SceneUpdate`, `/log` `foxglove.Log` (phases), and plot-friendly
-//! `graspbench.*` channels `/phase`, `/wrench`, `/joints`, `/tendons`, `/contacts`,
-//! `/eigenvalues`, `/scalar/<name>`, `/report`. Log and publish times are the simulation time
-//! in ns; nothing in either file depends on the wall clock.
-//!
-//! # Determinism
-//! The MCAP file is a function of the data alone: two identical runs give byte-identical files.
-//! The `.rrd` is not byte-identical (Rerun stamps every chunk and row with a time-based TUID and
-//! gives the blueprint a random id), but its recording id is derived from the scenario name and
-//! seed, no wall-clock timeline is written, and `rerun rrd compare a.rrd b.rrd` finds no
-//! difference between two identical runs.
+#![doc = include_str!("README.md")]
 
 mod draw;
 mod mcap_sink;
@@ -647,7 +618,7 @@ impl Recorder {
     pub fn wants_step(&self, step: u64) -> bool {
         match &self.inner {
             None => false,
-            Some(inner) => step % inner.decimation == 0 || inner.phase_start == Some(step),
+            Some(inner) => step.is_multiple_of(inner.decimation) || inner.phase_start == Some(step),
         }
     }
 
@@ -900,7 +871,9 @@ fn check_unit(
 fn check_pose(field: &'static str, index: usize, x: &Isometry3<f64>) -> Result<(), RecordError> {
     check_vector(field, index, &x.translation.vector)?;
     let q = x.rotation.quaternion();
-    q.coords.iter().try_for_each(|&v| check_finite(field, index, v))?;
+    q.coords
+        .iter()
+        .try_for_each(|&v| check_finite(field, index, v))?;
     let norm = q.norm();
     if (norm - 1.0).abs() > UNIT_TOL {
         return Err(RecordError::NotUnit { field, index, norm });
@@ -1154,6 +1127,7 @@ fn validate_frame(layout: &Layout, f: &StepFrame<'_>) -> Result<(), RecordError>
 }
 
 #[cfg(test)]
+#[allow(non_snake_case)]
 mod tests {
     use super::*;
     use nalgebra::{Translation3, UnitQuaternion};
@@ -1162,7 +1136,9 @@ mod tests {
     /// A fresh, kept output directory under the system temp dir (kept so that
     /// `tests/recordings/check.py` can read the files afterwards).
     fn out_dir(test: &str) -> PathBuf {
-        let d = std::env::temp_dir().join("graspbench-record-tests").join(test);
+        let d = std::env::temp_dir()
+            .join("graspbench-record-tests")
+            .join(test);
         let _ = std::fs::remove_dir_all(&d);
         d
     }
@@ -1174,7 +1150,14 @@ mod tests {
             vertices_O.push(Point3::new(s(1), s(2), s(4)));
         }
         // Two triangles per face, outward.
-        let quads = [[0, 2, 3, 1], [4, 5, 7, 6], [0, 1, 5, 4], [2, 6, 7, 3], [0, 4, 6, 2], [1, 3, 7, 5]];
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
         let triangles = quads
             .iter()
             .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]])
@@ -1346,7 +1329,10 @@ mod tests {
         k[(1, 2)] = 30.0;
         k[(2, 1)] = 30.0;
         rec.stiffness_ellipsoid(end, "predicted", &k, Point3::origin(), 0.02)?;
-        rec.report("# cube\n\n| λ | err |\n|---|---|\n| 2000 | 0.5% |", r#"{"scenario":"cube","pass":true}"#)?;
+        rec.report(
+            "# cube\n\n| λ | err |\n|---|---|\n| 2000 | 0.5% |",
+            r#"{"scenario":"cube","pass":true}"#,
+        )?;
         Ok(())
     }
 
@@ -1364,8 +1350,12 @@ mod tests {
             .count() as u64
     }
 
-    /// Messages per topic and every payload (by channel topic), read with the `mcap` crate.
-    fn read_mcap(path: &Path) -> (BTreeMap<String, u64>, Vec<(String, Vec<u8>)>) {
+    /// Messages per topic, and every (topic, payload) in file order.
+    type McapContents = (BTreeMap<String, u64>, Vec<(String, Vec<u8>)>);
+
+    /// Reads an MCAP file with the `mcap` crate; every message must be a JSON object on a
+    /// `json` channel with a `jsonschema` schema.
+    fn read_mcap(path: &Path) -> McapContents {
         let bytes = std::fs::read(path).expect("mcap file exists");
         let mut counts = BTreeMap::new();
         let mut payloads = Vec::new();
@@ -1373,9 +1363,17 @@ mod tests {
             let m = m.expect("mcap message");
             let v: serde_json::Value = serde_json::from_slice(&m.data)
                 .unwrap_or_else(|e| panic!("message on {} is not JSON: {e}", m.channel.topic));
-            assert!(v.is_object(), "message on {} is not an object", m.channel.topic);
+            assert!(
+                v.is_object(),
+                "message on {} is not an object",
+                m.channel.topic
+            );
             assert_eq!(m.channel.message_encoding, "json");
-            let schema = m.channel.schema.as_ref().expect("every channel has a schema");
+            let schema = m
+                .channel
+                .schema
+                .as_ref()
+                .expect("every channel has a schema");
             assert_eq!(schema.encoding, "jsonschema");
             *counts.entry(m.channel.topic.clone()).or_insert(0) += 1;
             payloads.push((m.channel.topic.clone(), m.data.into_owned()));
@@ -1413,20 +1411,29 @@ mod tests {
         .into_iter()
         .map(|(k, v)| (k.to_owned(), v))
         .collect();
-        assert_eq!(counts, expected, "{n} logged steps, {protocol} in the protocol");
+        assert_eq!(
+            counts, expected,
+            "{n} logged steps, {protocol} in the protocol"
+        );
 
         // The summary statistics and the sidecar agree with what is in the file.
         let bytes = std::fs::read(&mcap_path).expect("read");
-        let summary = mcap::Summary::read(&bytes).expect("summary").expect("has summary");
+        let summary = mcap::Summary::read(&bytes)
+            .expect("summary")
+            .expect("has summary");
         let stats = summary.stats.expect("statistics");
         assert_eq!(stats.message_count, expected.values().sum::<u64>());
-        let sidecar: serde_json::Value =
-            serde_json::from_str(&std::fs::read_to_string(files.counts.expect("counts")).expect("read"))
-                .expect("sidecar JSON");
+        let sidecar: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(files.counts.expect("counts")).expect("read"),
+        )
+        .expect("sidecar JSON");
         for (topic, n) in &expected {
             assert_eq!(sidecar["channels"][topic], *n, "sidecar count of {topic}");
         }
-        assert_eq!(sidecar["phases"], serde_json::json!(["approach", "hold", "perturb +x"]));
+        assert_eq!(
+            sidecar["phases"],
+            serde_json::json!(["approach", "hold", "perturb +x"])
+        );
 
         // Spot-check content: transforms name the frames, contacts carry friction use.
         let tf: Vec<serde_json::Value> = payloads
@@ -1435,7 +1442,10 @@ mod tests {
             .take(4)
             .map(|(_, d)| serde_json::from_slice(d).expect("json"))
             .collect();
-        let children: Vec<&str> = tf.iter().map(|m| m["child_frame_id"].as_str().unwrap_or("")).collect();
+        let children: Vec<&str> = tf
+            .iter()
+            .map(|m| m["child_frame_id"].as_str().unwrap_or(""))
+            .collect();
         assert_eq!(children, ["object", "palm", "f0_distal", "f1_distal"]);
         assert!(tf.iter().all(|m| m["parent_frame_id"] == "world"));
         let last_contacts: serde_json::Value = payloads
@@ -1449,11 +1459,18 @@ mod tests {
         // f = −n + (0, 0, 0.2 t) with n ⟂ z: |f_t| / (μ f_n) = 0.2 t / 0.5.
         let want = 0.2 * t_last / 0.5;
         let got = c0["friction_use"].as_f64().expect("friction_use");
-        assert!((got - want).abs() < 1e-12, "friction use {got}, expected {want}");
+        assert!(
+            (got - want).abs() < 1e-12,
+            "friction use {got}, expected {want}"
+        );
 
         let rrd = files.rrd.expect("rrd on");
         let head = std::fs::read(&rrd).expect("rrd");
-        assert!(head.len() > 1000 && head.starts_with(b"RRF"), "rrd header {:?}", &head[..4.min(head.len())]);
+        assert!(
+            head.len() > 1000 && head.starts_with(b"RRF"),
+            "rrd header {:?}",
+            &head[..4.min(head.len())]
+        );
     }
 
     #[test]
@@ -1472,16 +1489,22 @@ mod tests {
             "Drop must write the summary and footer"
         );
         let (counts, payloads) = read_mcap(&mcap_path);
-        assert_eq!(counts["/phase"], 3, "all three phases started before step 250");
+        assert_eq!(
+            counts["/phase"], 3,
+            "all three phases started before step 250"
+        );
         let names: Vec<String> = payloads
             .iter()
             .filter(|(t, _)| t == "/phase")
-            .map(|(_, d)| serde_json::from_slice::<serde_json::Value>(d).expect("json")["name"].to_string())
+            .map(|(_, d)| {
+                serde_json::from_slice::<serde_json::Value>(d).expect("json")["name"].to_string()
+            })
             .collect();
         assert_eq!(names, ["\"approach\"", "\"hold\"", "\"perturb +x\""]);
         assert_eq!(counts["/object/pose"], logged_steps(250));
         assert!(!counts.contains_key("/report"), "no report after a failure");
-        let sidecar = std::fs::read_to_string(dir.join("cube.counts.json")).expect("sidecar on panic");
+        let sidecar =
+            std::fs::read_to_string(dir.join("cube.counts.json")).expect("sidecar on panic");
         assert!(sidecar.contains("perturb +x"));
         assert!(std::fs::metadata(dir.join("cube.rrd")).expect("rrd").len() > 1000);
     }
@@ -1497,8 +1520,16 @@ mod tests {
         }
         let a = std::fs::read(files[0].mcap.as_ref().expect("mcap")).expect("a");
         let b = std::fs::read(files[1].mcap.as_ref().expect("mcap")).expect("b");
-        assert_eq!(read_mcap(files[0].mcap.as_ref().expect("a")).1, read_mcap(files[1].mcap.as_ref().expect("b")).1);
-        assert!(a == b, "MCAP files differ ({} vs {} bytes)", a.len(), b.len());
+        assert_eq!(
+            read_mcap(files[0].mcap.as_ref().expect("a")).1,
+            read_mcap(files[1].mcap.as_ref().expect("b")).1
+        );
+        assert!(
+            a == b,
+            "MCAP files differ ({} vs {} bytes)",
+            a.len(),
+            b.len()
+        );
     }
 
     #[test]
@@ -1519,14 +1550,20 @@ mod tests {
             if step == 10 {
                 rec.phase(at, "second", PhaseKind::Protocol).expect("phase");
             }
-            if rec.step(&StepFrame::new(at, Isometry3::identity())).expect("step") {
+            if rec
+                .step(&StepFrame::new(at, Isometry3::identity()))
+                .expect("step")
+            {
                 logged.push(step);
             }
         }
         assert_eq!(logged, [0, 7, 10, 14, 21, 28]);
         let files = rec.finish().expect("finish");
         assert!(files.rrd.is_none());
-        assert_eq!(read_mcap(files.mcap.as_ref().expect("mcap")).0["/object/pose"], 6);
+        assert_eq!(
+            read_mcap(files.mcap.as_ref().expect("mcap")).0["/object/pose"],
+            6
+        );
         assert!(!dir.join("dec.rrd").exists());
     }
 
@@ -1534,11 +1571,21 @@ mod tests {
     fn recorder_none_writes_nothing_and_accepts_everything() {
         let mut rec = Recorder::none();
         assert!(!rec.wants_step(0));
-        assert!(!rec.step(&StepFrame::new(Stamp::new(0, 0.0), Isometry3::identity())).expect("step"));
+        assert!(
+            !rec.step(&StepFrame::new(Stamp::new(0, 0.0), Isometry3::identity()))
+                .expect("step")
+        );
         rec.scalar(Stamp::new(0, 0.0), "x", 1.0).expect("scalar");
         rec.report("", "{}").expect("report");
         let files = rec.finish().expect("finish");
-        assert_eq!(files, RecordFiles { mcap: None, counts: None, rrd: None });
+        assert_eq!(
+            files,
+            RecordFiles {
+                mcap: None,
+                counts: None,
+                rrd: None
+            }
+        );
     }
 
     #[test]
@@ -1569,56 +1616,214 @@ mod tests {
             slip: 0.0,
         };
         let nan_pose = Isometry3::translation(f64::NAN, 0.0, 0.0);
-        let r = rec.step(&StepFrame { X_WO: nan_pose, ..good });
-        assert!(matches!(r, Err(RecordError::NonFinite { field: "X_WO", index: 0 })), "{r:?}");
-        let r = rec.step(&StepFrame { X_WL: &links[..2], ..good });
-        assert!(matches!(r, Err(RecordError::LengthMismatch { field: "X_WL", expected: 3, got: 2 })), "{r:?}");
-        let bad_finger = [ContactSample { finger: 2, ..contact }];
-        let r = rec.step(&StepFrame { contacts: &bad_finger, ..good });
-        assert!(matches!(r, Err(RecordError::IndexOutOfRange { field: "contacts.finger", value: 2, len: 2, .. })), "{r:?}");
-        let bad_mu = [contact, ContactSample { mu: -0.1, ..contact }];
-        let r = rec.step(&StepFrame { contacts: &bad_mu, ..good });
-        assert!(matches!(r, Err(RecordError::InvalidFriction { index: 1, .. })), "{r:?}");
-        let bad_normal = [ContactSample { n_W: Unit::new_unchecked(Vector3::new(2.0, 0.0, 0.0)), ..contact }];
-        let r = rec.step(&StepFrame { contacts: &bad_normal, ..good });
-        assert!(matches!(r, Err(RecordError::NotUnit { field: "contacts.n_W", .. })), "{r:?}");
+        let r = rec.step(&StepFrame {
+            X_WO: nan_pose,
+            ..good
+        });
+        assert!(
+            matches!(
+                r,
+                Err(RecordError::NonFinite {
+                    field: "X_WO",
+                    index: 0
+                })
+            ),
+            "{r:?}"
+        );
+        let r = rec.step(&StepFrame {
+            X_WL: &links[..2],
+            ..good
+        });
+        assert!(
+            matches!(
+                r,
+                Err(RecordError::LengthMismatch {
+                    field: "X_WL",
+                    expected: 3,
+                    got: 2
+                })
+            ),
+            "{r:?}"
+        );
+        let bad_finger = [ContactSample {
+            finger: 2,
+            ..contact
+        }];
+        let r = rec.step(&StepFrame {
+            contacts: &bad_finger,
+            ..good
+        });
+        assert!(
+            matches!(
+                r,
+                Err(RecordError::IndexOutOfRange {
+                    field: "contacts.finger",
+                    value: 2,
+                    len: 2,
+                    ..
+                })
+            ),
+            "{r:?}"
+        );
+        let bad_mu = [
+            contact,
+            ContactSample {
+                mu: -0.1,
+                ..contact
+            },
+        ];
+        let r = rec.step(&StepFrame {
+            contacts: &bad_mu,
+            ..good
+        });
+        assert!(
+            matches!(r, Err(RecordError::InvalidFriction { index: 1, .. })),
+            "{r:?}"
+        );
+        let bad_normal = [ContactSample {
+            n_W: Unit::new_unchecked(Vector3::new(2.0, 0.0, 0.0)),
+            ..contact
+        }];
+        let r = rec.step(&StepFrame {
+            contacts: &bad_normal,
+            ..good
+        });
+        assert!(
+            matches!(
+                r,
+                Err(RecordError::NotUnit {
+                    field: "contacts.n_W",
+                    ..
+                })
+            ),
+            "{r:?}"
+        );
         let r = rec.scalar(at, "a/b", 1.0);
-        assert!(matches!(r, Err(RecordError::InvalidName { field: "scalar", .. })), "{r:?}");
+        assert!(
+            matches!(
+                r,
+                Err(RecordError::InvalidName {
+                    field: "scalar",
+                    ..
+                })
+            ),
+            "{r:?}"
+        );
         let r = rec.eigenvalues(at, "K", &[1.0, 2.0], &[1.0]);
-        assert!(matches!(r, Err(RecordError::LengthMismatch { field: "measured", .. })), "{r:?}");
+        assert!(
+            matches!(
+                r,
+                Err(RecordError::LengthMismatch {
+                    field: "measured",
+                    ..
+                })
+            ),
+            "{r:?}"
+        );
         let r = rec.report("x", "{not json");
         assert!(matches!(r, Err(RecordError::ReportJson { .. })), "{r:?}");
         let r = rec.stiffness_ellipsoid(at, "zero", &Matrix6::zeros(), Point3::origin(), 0.01);
-        assert!(matches!(r, Err(RecordError::InvalidGeometry { field: "K", .. })), "{r:?}");
+        assert!(
+            matches!(r, Err(RecordError::InvalidGeometry { field: "K", .. })),
+            "{r:?}"
+        );
         let r = rec.phase(Stamp::new(0, f64::NAN), "p", PhaseKind::Setup);
-        assert!(matches!(r, Err(RecordError::NonFinite { field: "stamp.sim_time", .. })), "{r:?}");
+        assert!(
+            matches!(
+                r,
+                Err(RecordError::NonFinite {
+                    field: "stamp.sim_time",
+                    ..
+                })
+            ),
+            "{r:?}"
+        );
         assert!(rec.step(&good).expect("good frame"));
         let files = rec.finish().expect("finish");
         let (counts, _) = read_mcap(files.mcap.as_ref().expect("mcap"));
-        assert_eq!(counts.values().sum::<u64>(), 1 + 4 + 1 + 1 + 1 + 1 + 1, "only the good step: {counts:?}");
+        assert_eq!(
+            counts.values().sum::<u64>(),
+            1 + 4 + 1 + 1 + 1 + 1 + 1,
+            "only the good step: {counts:?}"
+        );
 
         // Scene and config errors.
         let mut dup = scene();
         dup.links[2].name = "palm".into();
         let r = Recorder::new(RecordConfig::new(&dir, "dup"), &dup);
-        assert!(matches!(r, Err(RecordError::InvalidName { field: "links", reason: "duplicate", .. })), "{r:?}");
+        assert!(
+            matches!(
+                r,
+                Err(RecordError::InvalidName {
+                    field: "links",
+                    reason: "duplicate",
+                    ..
+                })
+            ),
+            "{r:?}"
+        );
         let mut reserved = scene();
         reserved.links[0].name = "world".into();
         let r = Recorder::new(RecordConfig::new(&dir, "res"), &reserved);
-        assert!(matches!(r, Err(RecordError::InvalidName { field: "links", .. })), "{r:?}");
+        assert!(
+            matches!(r, Err(RecordError::InvalidName { field: "links", .. })),
+            "{r:?}"
+        );
         let mut tri = scene();
         tri.object.triangles.push([0, 1, 8]);
         let r = Recorder::new(RecordConfig::new(&dir, "tri"), &tri);
-        assert!(matches!(r, Err(RecordError::IndexOutOfRange { field: "object.triangles", value: 8, len: 8, .. })), "{r:?}");
+        assert!(
+            matches!(
+                r,
+                Err(RecordError::IndexOutOfRange {
+                    field: "object.triangles",
+                    value: 8,
+                    len: 8,
+                    ..
+                })
+            ),
+            "{r:?}"
+        );
         let mut flat = scene();
         flat.regions[0].vertices_O.truncate(2);
         let r = Recorder::new(RecordConfig::new(&dir, "flat"), &flat);
-        assert!(matches!(r, Err(RecordError::InvalidGeometry { field: "regions", index: 0, .. })), "{r:?}");
-        let r = Recorder::new(RecordConfig { decimation: 0, ..RecordConfig::new(&dir, "d0") }, &sc);
-        assert!(matches!(r, Err(RecordError::InvalidConfig { field: "decimation", .. })), "{r:?}");
+        assert!(
+            matches!(
+                r,
+                Err(RecordError::InvalidGeometry {
+                    field: "regions",
+                    index: 0,
+                    ..
+                })
+            ),
+            "{r:?}"
+        );
+        let r = Recorder::new(
+            RecordConfig {
+                decimation: 0,
+                ..RecordConfig::new(&dir, "d0")
+            },
+            &sc,
+        );
+        assert!(
+            matches!(
+                r,
+                Err(RecordError::InvalidConfig {
+                    field: "decimation",
+                    ..
+                })
+            ),
+            "{r:?}"
+        );
         let r = Recorder::new(RecordConfig::new(&dir, "../escape"), &sc);
-        assert!(matches!(r, Err(RecordError::InvalidName { field: "name", .. })), "{r:?}");
-        assert!(!dir.join("dup.mcap").exists(), "a rejected scene creates no file");
+        assert!(
+            matches!(r, Err(RecordError::InvalidName { field: "name", .. })),
+            "{r:?}"
+        );
+        assert!(
+            !dir.join("dup.mcap").exists(),
+            "a rejected scene creates no file"
+        );
     }
 
     #[test]
@@ -1626,7 +1831,12 @@ mod tests {
         // Independent derivation: the force makes angle θ with the inward normal −n̂, and
         // |f_t| / f_n = tan θ; so friction use = tan θ / μ.
         let n = Unit::new_normalize(Vector3::new(0.3, -0.4, 0.8));
-        for (theta, mu) in [(0.0, 0.5), (0.2, 0.5), (0.4636476090008061, 0.5), (1.0, 0.8)] {
+        for (theta, mu) in [
+            (0.0, 0.5),
+            (0.2, 0.5),
+            (0.4636476090008061, 0.5),
+            (1.0, 0.8),
+        ] {
             let (u, _) = draw::orthonormal_pair(&n);
             let f = (-n.into_inner() * f64::cos(theta) + u * f64::sin(theta)) * 3.0;
             let c = ContactSample {
@@ -1640,7 +1850,10 @@ mod tests {
             let angle = f.angle(&(-n.into_inner()));
             let want = angle.tan() / mu;
             let got = c.friction_use().expect("pushing contact");
-            assert!((got - want).abs() < 1e-12, "θ = {theta}: got {got}, want {want}");
+            assert!(
+                (got - want).abs() < 1e-12,
+                "θ = {theta}: got {got}, want {want}"
+            );
             assert!((c.normal_force() - 3.0 * theta.cos()).abs() < 1e-12);
         }
         let pulling = ContactSample {
@@ -1651,6 +1864,10 @@ mod tests {
             mu: 0.5,
             slip: 0.0,
         };
-        assert_eq!(pulling.friction_use(), None, "a pulling contact has no friction use");
+        assert_eq!(
+            pulling.friction_use(),
+            None,
+            "a pulling contact has no friction use"
+        );
     }
 }

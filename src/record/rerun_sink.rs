@@ -1,8 +1,8 @@
 //! Rerun sink: a `.rrd` file with the 3D scene, time series and the report, plus a blueprint.
 //!
-//! Poses and every time series are buffered as columns and sent with `send_columns` at each
-//! phase boundary and at the end (one chunk per entity and phase instead of one row per step);
-//! variable-size data (contacts, arrows, springs) is logged per logged step.
+//! Everything per step (poses, contacts, force arrows, spring lines, time series) is buffered
+//! as columns and sent with `send_columns` at each phase boundary and at the end: one chunk per
+//! entity and phase instead of one serialized row per entity and step.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -133,6 +133,67 @@ impl Series {
     }
 }
 
+/// Buffered per-step contacts (points, force arrows) and spring lines, sent as partitioned
+/// columns: row i holds `counts[i]` contacts and `spring_counts[i]` springs.
+#[derive(Default)]
+struct ContactColumns {
+    times: Times,
+    counts: Vec<usize>,
+    points: Vec<[f32; 3]>,
+    vectors: Vec<[f32; 3]>,
+    origins: Vec<[f32; 3]>,
+    colors: Vec<rerun::Color>,
+    labels: Vec<String>,
+    spring_counts: Vec<usize>,
+    strips: Vec<[[f32; 3]; 2]>,
+}
+
+impl ContactColumns {
+    fn send(
+        &mut self,
+        rec: &RecordingStream,
+        contacts: &EntityPath,
+        forces: &EntityPath,
+        springs: &EntityPath,
+    ) -> Result<(), RecordError> {
+        if self.counts.is_empty() {
+            return Ok(());
+        }
+        let times = |t: &Times| {
+            [
+                TimeColumn::new_sequence(STEP, t.steps.iter().copied()),
+                TimeColumn::new_duration_secs(SIM_TIME, t.secs.iter().copied()),
+            ]
+        };
+        let counts = std::mem::take(&mut self.counts);
+        let colors = std::mem::take(&mut self.colors);
+        let cols = rerun::Points3D::update_fields()
+            .with_positions(std::mem::take(&mut self.points))
+            .with_colors(colors.iter().copied())
+            .with_labels(std::mem::take(&mut self.labels))
+            .columns(counts.iter().copied())
+            .map_err(rr_err("serialize contacts"))?;
+        rec.send_columns(contacts.clone(), times(&self.times), cols)
+            .map_err(rr_err("send contacts"))?;
+        // The arrow ends at the contact point: the finger pushing on the object.
+        let cols = rerun::Arrows3D::update_fields()
+            .with_vectors(std::mem::take(&mut self.vectors))
+            .with_origins(std::mem::take(&mut self.origins))
+            .with_colors(colors)
+            .columns(counts.iter().copied())
+            .map_err(rr_err("serialize forces"))?;
+        rec.send_columns(forces.clone(), times(&self.times), cols)
+            .map_err(rr_err("send forces"))?;
+        let spring_counts = std::mem::take(&mut self.spring_counts);
+        let cols = rerun::LineStrips3D::update_fields()
+            .with_strips(std::mem::take(&mut self.strips))
+            .columns(spring_counts.iter().copied())
+            .map_err(rr_err("serialize springs"))?;
+        rec.send_columns(springs.clone(), self.times.take_columns(), cols)
+            .map_err(rr_err("send springs"))
+    }
+}
+
 pub(crate) struct RerunSink {
     rec: RecordingStream,
     object: PoseColumn,
@@ -155,11 +216,7 @@ pub(crate) struct RerunSink {
     phase_count: usize,
     force_scale: f64,
     contact_radius: f32,
-    // Scratch buffers reused across steps.
-    pts: Vec<[f32; 3]>,
-    vecs: Vec<[f32; 3]>,
-    origins: Vec<[f32; 3]>,
-    colors: Vec<rerun::Color>,
+    contact_columns: ContactColumns,
 }
 
 /// Deterministic recording id of a scenario: the same name and seed give the same id.
@@ -184,7 +241,9 @@ fn blueprint() -> Blueprint {
                 ])
                 .into(),
                 Tabs::new([
-                    TextDocumentView::new("report").with_origin("/report").into(),
+                    TextDocumentView::new("report")
+                        .with_origin("/report")
+                        .into(),
                     TextLogView::new("phases").with_origin("/log").into(),
                 ])
                 .into(),
@@ -197,7 +256,11 @@ fn blueprint() -> Blueprint {
 }
 
 impl RerunSink {
-    pub(crate) fn create(path: &Path, config: &RecordConfig, scene: &Scene) -> Result<Self, RecordError> {
+    pub(crate) fn create(
+        path: &Path,
+        config: &RecordConfig,
+        scene: &Scene,
+    ) -> Result<Self, RecordError> {
         let rec = RecordingStreamBuilder::new("graspbench")
             .recording_id(recording_id(&config.name, config.seed))
             .recording_name(config.name.clone())
@@ -234,7 +297,12 @@ impl RerunSink {
         let finger0 = series.len();
         for f in &scene.fingers {
             series.push(Series::new(entity(&["plots", "contacts", &f.name, "slip"])));
-            series.push(Series::new(entity(&["plots", "contacts", &f.name, "friction_use"])));
+            series.push(Series::new(entity(&[
+                "plots",
+                "contacts",
+                &f.name,
+                "friction_use",
+            ])));
         }
         let phase_series = series.len();
         series.push(Series::new(entity(&["plots", "phase"])));
@@ -257,13 +325,29 @@ impl RerunSink {
             phase_count: 0,
             force_scale: config.force_scale,
             contact_radius: (0.5 * contact_marker_diameter(scene)) as f32,
-            pts: Vec::new(),
-            vecs: Vec::new(),
-            origins: Vec::new(),
-            colors: Vec::new(),
+            contact_columns: ContactColumns::default(),
             rec,
         };
         sink.log_static_scene(scene)?;
+        let err = rr_err::<rerun::RecordingStreamError>;
+        sink.rec
+            .log_static(
+                sink.contacts.clone(),
+                &rerun::Points3D::update_fields().with_radii([sink.contact_radius]),
+            )
+            .map_err(err("log contact radius"))?;
+        sink.rec
+            .log_static(
+                sink.forces.clone(),
+                &rerun::Arrows3D::update_fields().with_radii([0.25 * sink.contact_radius]),
+            )
+            .map_err(err("log arrow radius"))?;
+        sink.rec
+            .log_static(
+                sink.springs.clone(),
+                &rerun::LineStrips3D::update_fields().with_radii([0.3 * sink.contact_radius]),
+            )
+            .map_err(err("log spring radius"))?;
         Ok(sink)
     }
 
@@ -349,7 +433,10 @@ impl RerunSink {
                     .with_radii([thin])
                     .with_colors((0..scene.springs.len()).map(|i| color(palette(i))))
                     .with_labels(scene.springs.iter().map(|s| {
-                        format!("{}: k = {} N/m, σ0 = {} m", s.label, s.stiffness, s.compression)
+                        format!(
+                            "{}: k = {} N/m, σ0 = {} m",
+                            s.label, s.stiffness, s.compression
+                        )
                     })),
             )
             .map_err(err("log springs"))?;
@@ -412,8 +499,11 @@ impl RerunSink {
             for (fi, f) in scene.fingers.iter().enumerate() {
                 if f.tip_link == li && scene.fingertip_radius > 0.0 {
                     let e = child(&col.entity, &format!("tip{fi}"));
-                    rec.log_static(e.clone(), &rerun::Transform3D::from_translation(p32(&f.p_LT)))
-                        .map_err(err("log fingertip pose"))?;
+                    rec.log_static(
+                        e.clone(),
+                        &rerun::Transform3D::from_translation(p32(&f.p_LT)),
+                    )
+                    .map_err(err("log fingertip pose"))?;
                     rec.log_static(
                         e,
                         &rerun::Ellipsoids3D::from_radii([scene.fingertip_radius as f32])
@@ -443,12 +533,20 @@ impl RerunSink {
         for s in self.series.iter_mut().chain(self.named.values_mut()) {
             s.send(&self.rec)?;
         }
-        Ok(())
+        self.contact_columns
+            .send(&self.rec, &self.contacts, &self.forces, &self.springs)
     }
 
-    pub(crate) fn phase(&mut self, at: Stamp, name: &str, kind: PhaseKind) -> Result<(), RecordError> {
+    pub(crate) fn phase(
+        &mut self,
+        at: Stamp,
+        name: &str,
+        kind: PhaseKind,
+    ) -> Result<(), RecordError> {
         self.send_buffered()?;
-        self.rec.flush_blocking().map_err(rr_err("flush"))?;
+        // Hand the previous phase to the file writer without waiting for it: an unwinding
+        // panic still finalizes the file (the stream flushes on drop).
+        self.rec.flush_async().map_err(rr_err("flush"))?;
         let index = self.phase_count;
         self.phase_count += 1;
         self.series[self.phase_series].push(at, index as f64);
@@ -489,53 +587,29 @@ impl RerunSink {
         }
         debug_assert_eq!(layout.fingers.len(), self.fingers.len());
 
-        self.pts.clear();
-        self.vecs.clear();
-        self.origins.clear();
-        self.colors.clear();
+        let cc = &mut self.contact_columns;
+        cc.times.push(at);
+        cc.counts.push(f.contacts.len());
         for c in f.contacts {
             let v = c.f_W * self.force_scale;
-            self.pts.push(p32(&c.p_WC));
-            self.vecs.push(f32x3(&v));
-            self.origins.push(p32(&(c.p_WC - v)));
-            self.colors.push(color(palette(c.finger)));
+            cc.points.push(p32(&c.p_WC));
+            cc.vectors.push(f32x3(&v));
+            cc.origins.push(p32(&(c.p_WC - v)));
+            cc.colors.push(color(palette(c.finger)));
+            cc.labels.push(self.fingers[c.finger].clone());
             self.series[self.finger0 + 2 * c.finger].push(at, c.slip);
             if let Some(u) = c.friction_use() {
                 self.series[self.finger0 + 2 * c.finger + 1].push(at, u);
             }
         }
-        self.set_time(at);
-        let labels = f.contacts.iter().map(|c| self.fingers[c.finger].clone());
-        self.rec
-            .log(
-                self.contacts.clone(),
-                &rerun::Points3D::new(self.pts.iter().copied())
-                    .with_radii([self.contact_radius])
-                    .with_colors(self.colors.iter().copied())
-                    .with_labels(labels),
-            )
-            .map_err(rr_err("log contacts"))?;
-        // The arrow ends at the contact point: the finger pushing on the object.
-        self.rec
-            .log(
-                self.forces.clone(),
-                &rerun::Arrows3D::from_vectors(self.vecs.iter().copied())
-                    .with_origins(self.origins.iter().copied())
-                    .with_colors(self.colors.iter().copied()),
-            )
-            .map_err(rr_err("log forces"))?;
-        let strips = f.springs.iter().map(|s| {
+        cc.spring_counts.push(f.springs.len());
+        cc.strips.extend(f.springs.iter().map(|s| {
             [
                 p32(&s.tip_W),
                 p32(&(s.tip_W + s.direction_W.into_inner() * s.length)),
             ]
-        });
-        self.rec
-            .log(
-                self.springs.clone(),
-                &rerun::LineStrips3D::new(strips).with_radii([0.3 * self.contact_radius]),
-            )
-            .map_err(rr_err("log springs"))
+        }));
+        Ok(())
     }
 
     fn named_series(&mut self, parts: &[&str]) -> &mut Series {
@@ -546,10 +620,17 @@ impl RerunSink {
     }
 
     pub(crate) fn scalar(&mut self, at: Stamp, name: &str, value: f64) {
-        self.named_series(&["plots", "scalars", name]).push(at, value);
+        self.named_series(&["plots", "scalars", name])
+            .push(at, value);
     }
 
-    pub(crate) fn eigenvalues(&mut self, at: Stamp, label: &str, predicted: &[f64], measured: &[f64]) {
+    pub(crate) fn eigenvalues(
+        &mut self,
+        at: Stamp,
+        label: &str,
+        predicted: &[f64],
+        measured: &[f64],
+    ) {
         for (i, (p, m)) in predicted.iter().zip(measured).enumerate() {
             let idx = format!("{i}");
             self.named_series(&["plots", "eigen", label, "predicted", &idx])
@@ -559,7 +640,12 @@ impl RerunSink {
         }
     }
 
-    pub(crate) fn ellipsoid(&mut self, at: Stamp, label: &str, e: &Ellipsoid) -> Result<(), RecordError> {
+    pub(crate) fn ellipsoid(
+        &mut self,
+        at: Stamp,
+        label: &str,
+        e: &Ellipsoid,
+    ) -> Result<(), RecordError> {
         self.set_time(at);
         let path = entity(&["world", "object", "stiffness", label]);
         self.rec
