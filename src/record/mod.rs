@@ -1133,14 +1133,44 @@ mod tests {
     use nalgebra::{Translation3, UnitQuaternion};
     use std::collections::BTreeMap;
 
-    /// A fresh, kept output directory under the system temp dir (kept so that
-    /// `tests/recordings/check.py` can read the files afterwards).
-    fn out_dir(test: &str) -> PathBuf {
-        let d = std::env::temp_dir()
-            .join("graspbench-record-tests")
-            .join(test);
-        let _ = std::fs::remove_dir_all(&d);
-        d
+    /// A fresh output directory for one test. With `GRASPBENCH_RECORD_TEST_DIR` set, the files
+    /// are kept there (for `.ci/check_recordings.sh $GRASPBENCH_RECORD_TEST_DIR`); otherwise
+    /// they go to a per-process temp dir that is removed when the test passes.
+    struct OutDir {
+        path: PathBuf,
+        keep: bool,
+    }
+
+    impl std::ops::Deref for OutDir {
+        type Target = Path;
+        fn deref(&self) -> &Path {
+            &self.path
+        }
+    }
+
+    impl Drop for OutDir {
+        fn drop(&mut self) {
+            if !self.keep && !std::thread::panicking() {
+                let _ = std::fs::remove_dir_all(&self.path);
+                // The per-process root goes with its last test (fails while others remain).
+                if let Some(root) = self.path.parent() {
+                    let _ = std::fs::remove_dir(root);
+                }
+            }
+        }
+    }
+
+    fn out_dir(test: &str) -> OutDir {
+        let (root, keep) = match std::env::var_os("GRASPBENCH_RECORD_TEST_DIR") {
+            Some(d) => (PathBuf::from(d), true),
+            None => (
+                std::env::temp_dir().join(format!("graspbench-record-{}", std::process::id())),
+                false,
+            ),
+        };
+        let path = root.join(test);
+        let _ = std::fs::remove_dir_all(&path);
+        OutDir { path, keep }
     }
 
     fn cube_mesh(h: f64) -> ObjectMesh {
@@ -1476,7 +1506,7 @@ mod tests {
     #[test]
     fn a_panic_midway_leaves_readable_files_with_every_phase_so_far() {
         let dir = out_dir("panic");
-        let d = dir.clone();
+        let d = dir.to_path_buf();
         let result = std::panic::catch_unwind(move || {
             let mut rec = Recorder::new(config(&d), &scene()).expect("recorder");
             let _ = run(&mut rec, Some(250));
@@ -1512,11 +1542,13 @@ mod tests {
     #[test]
     fn identical_runs_give_identical_mcap_bytes() {
         let mut files = Vec::new();
+        let mut dirs = Vec::new();
         for k in ["same_a", "same_b"] {
             let dir = out_dir(k);
             let mut rec = Recorder::new(config(&dir), &scene()).expect("recorder");
             run(&mut rec, None).expect("run");
             files.push(rec.finish().expect("finish"));
+            dirs.push(dir); // keep the files until the comparison is done
         }
         let a = std::fs::read(files[0].mcap.as_ref().expect("mcap")).expect("a");
         let b = std::fs::read(files[1].mcap.as_ref().expect("mcap")).expect("b");
@@ -1541,7 +1573,7 @@ mod tests {
                 mcap: true,
                 rerun: false,
             },
-            ..RecordConfig::new(&dir, "dec")
+            ..RecordConfig::new(&*dir, "dec")
         };
         let mut rec = Recorder::new(cfg, &Scene::default()).expect("recorder");
         let mut logged = Vec::new();
@@ -1593,7 +1625,7 @@ mod tests {
         let dir = out_dir("bad_input");
         let cfg = RecordConfig {
             decimation: 1,
-            ..RecordConfig::new(&dir, "bad")
+            ..RecordConfig::new(&*dir, "bad")
         };
         let sc = scene();
         let mut rec = Recorder::new(cfg, &sc).expect("recorder");
@@ -1750,7 +1782,7 @@ mod tests {
         // Scene and config errors.
         let mut dup = scene();
         dup.links[2].name = "palm".into();
-        let r = Recorder::new(RecordConfig::new(&dir, "dup"), &dup);
+        let r = Recorder::new(RecordConfig::new(&*dir, "dup"), &dup);
         assert!(
             matches!(
                 r,
@@ -1764,14 +1796,14 @@ mod tests {
         );
         let mut reserved = scene();
         reserved.links[0].name = "world".into();
-        let r = Recorder::new(RecordConfig::new(&dir, "res"), &reserved);
+        let r = Recorder::new(RecordConfig::new(&*dir, "res"), &reserved);
         assert!(
             matches!(r, Err(RecordError::InvalidName { field: "links", .. })),
             "{r:?}"
         );
         let mut tri = scene();
         tri.object.triangles.push([0, 1, 8]);
-        let r = Recorder::new(RecordConfig::new(&dir, "tri"), &tri);
+        let r = Recorder::new(RecordConfig::new(&*dir, "tri"), &tri);
         assert!(
             matches!(
                 r,
@@ -1786,7 +1818,7 @@ mod tests {
         );
         let mut flat = scene();
         flat.regions[0].vertices_O.truncate(2);
-        let r = Recorder::new(RecordConfig::new(&dir, "flat"), &flat);
+        let r = Recorder::new(RecordConfig::new(&*dir, "flat"), &flat);
         assert!(
             matches!(
                 r,
@@ -1801,7 +1833,7 @@ mod tests {
         let r = Recorder::new(
             RecordConfig {
                 decimation: 0,
-                ..RecordConfig::new(&dir, "d0")
+                ..RecordConfig::new(&*dir, "d0")
             },
             &sc,
         );
@@ -1815,7 +1847,7 @@ mod tests {
             ),
             "{r:?}"
         );
-        let r = Recorder::new(RecordConfig::new(&dir, "../escape"), &sc);
+        let r = Recorder::new(RecordConfig::new(&*dir, "../escape"), &sc);
         assert!(
             matches!(r, Err(RecordError::InvalidName { field: "name", .. })),
             "{r:?}"

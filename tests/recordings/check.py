@@ -9,6 +9,7 @@ Rerun CLI of the pinned `rerun-sdk`.
     check.py check DIR_OR_FILE...      # every .mcap and .rrd below each argument
     check.py compare RUN_A RUN_B       # two runs (dirs or files): identical MCAP payloads,
                                        # `rerun rrd compare` on the .rrd files
+    check.py selftest FILE.mcap        # the checker must reject broken copies of a good file
 
 For each .mcap: the summary is present; every message decodes as JSON; message counts per
 channel agree three ways (messages read, summary statistics, and the `<name>.counts.json`
@@ -22,6 +23,8 @@ Exits non-zero on any failure; the last line reads `N passed, N failed`.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import json
 import shutil
 import subprocess
@@ -234,6 +237,81 @@ def compare(a: Path, b: Path, rep: Report) -> None:
         rep.fail(f"{a} vs {b}", "no .mcap or .rrd files to compare")
 
 
+def selftest(good: Path, rep: Report) -> None:
+    """Breaks copies of a good recording four ways; each must be rejected."""
+    import tempfile
+
+    from mcap.writer import Writer
+
+    official = vendored_schemas()
+    sidecar = good.with_name(good.name[: -len(".mcap")] + ".counts.json")
+    rrd = good.with_suffix(".rrd")
+    with tempfile.TemporaryDirectory() as tmp:
+        base = Path(tmp)
+
+        def broken(name: str) -> Path:
+            d = base / name
+            d.mkdir()
+            shutil.copy(sidecar, d / sidecar.name)
+            return d / good.name
+
+        def expect_failure(what: str, run) -> None:
+            probe = Report()
+            with contextlib.redirect_stdout(io.StringIO()):
+                run(probe)
+            if probe.failed:
+                rep.ok(f"selftest: {what} is rejected")
+            else:
+                rep.fail("selftest", f"{what} was accepted")
+
+        baseline = Report()
+        with contextlib.redirect_stdout(io.StringIO()):
+            check_mcap(good, official, baseline)
+        if baseline.failed or not baseline.passed:
+            rep.fail("selftest", f"{good} does not pass to begin with")
+            return
+
+        p = broken("truncated")
+        p.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
+        expect_failure("a truncated MCAP file", lambda r: check_mcap(p, official, r))
+
+        p2 = broken("count")
+        shutil.copy(good, p2)
+        counts = json.loads(sidecar.read_text())
+        topic = next(iter(counts["channels"]))
+        counts["channels"][topic] += 1
+        (p2.parent / sidecar.name).write_text(json.dumps(counts))
+        expect_failure(f"a wrong expected count on {topic}", lambda r: check_mcap(p2, official, r))
+
+        p3 = broken("schema")
+        with good.open("rb") as f, p3.open("wb") as out:
+            w = Writer(out)
+            w.start()
+            sids: dict[int, int] = {}
+            cids: dict[int, int] = {}
+            dropped = False
+            for s, c, m in make_reader(f).iter_messages(log_time_order=False):
+                if s.id not in sids:
+                    sids[s.id] = w.register_schema(s.name, s.encoding, s.data)
+                if c.id not in cids:
+                    cids[c.id] = w.register_channel(c.topic, c.message_encoding, sids[s.id])
+                data = m.data
+                if s.name.startswith("foxglove.") and not dropped:
+                    doc = json.loads(data)
+                    if "timestamp" in doc:
+                        del doc["timestamp"]
+                        data = json.dumps(doc).encode()
+                        dropped = True
+                w.add_message(cids[c.id], m.log_time, data, m.publish_time, m.sequence)
+            w.finish()
+        expect_failure("a Foxglove message without its timestamp", lambda r: check_mcap(p3, official, r))
+
+        if rrd.exists():
+            p4 = base / "truncated.rrd"
+            p4.write_bytes(rrd.read_bytes()[: rrd.stat().st_size // 2])
+            expect_failure("a truncated .rrd file", lambda r: check_rrd(p4, r))
+
+
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -243,6 +321,8 @@ def main(argv: list[str]) -> int:
     k = sub.add_parser("compare", help="compare two runs (directories or files)")
     k.add_argument("a", type=Path)
     k.add_argument("b", type=Path)
+    t = sub.add_parser("selftest", help="check that broken copies of a good recording are rejected")
+    t.add_argument("good", type=Path)
     args = ap.parse_args(argv)
 
     rep = Report()
@@ -256,8 +336,10 @@ def main(argv: list[str]) -> int:
         if not args.skip_rrd:
             for p in rrds:
                 check_rrd(p, rep)
-    else:
+    elif args.cmd == "compare":
         compare(args.a, args.b, rep)
+    else:
+        selftest(args.good, rep)
     print(f"recordings: {rep.passed} passed, {rep.failed} failed")
     return 1 if rep.failed else 0
 
