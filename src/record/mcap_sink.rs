@@ -683,10 +683,8 @@ impl McapSink {
 
     fn write(&mut self, ch: Chan, log_time: u64, msg: &impl Serialize) -> Result<(), RecordError> {
         self.buf.clear();
-        serde_json::to_writer(&mut self.buf, msg).map_err(|source| RecordError::Io {
-            path: self.path.clone(),
-            source: source.into(),
-        })?;
+        serde_json::to_writer(&mut self.buf, msg)
+            .map_err(|source| RecordError::Encode { source })?;
         let seq = self.seq.entry(ch.0).or_insert(0);
         let header = MessageHeader {
             channel_id: ch.0,
@@ -998,10 +996,9 @@ impl McapSink {
             "channels": channels,
             "phases": self.phases,
         });
-        let text = serde_json::to_string_pretty(&counts).map_err(|source| RecordError::Io {
-            path: self.counts_path.clone(),
-            source: source.into(),
-        })? + "\n";
+        let text = serde_json::to_string_pretty(&counts)
+            .map_err(|source| RecordError::Encode { source })?
+            + "\n";
         std::fs::write(&self.counts_path, text).map_err(|source| RecordError::Io {
             path: self.counts_path.clone(),
             source,

@@ -141,6 +141,13 @@ pub enum RecordError {
         #[source]
         source: serde_json::Error,
     },
+    /// A message could not be encoded as JSON.
+    #[error("JSON encoding failed")]
+    Encode {
+        /// The cause.
+        #[source]
+        source: serde_json::Error,
+    },
     /// A file could not be created or written.
     #[error("i/o error on {path}")]
     Io {
