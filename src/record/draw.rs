@@ -266,6 +266,37 @@ mod tests {
         );
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        /// For any symmetric K_t (eigenvalues of either sign), the drawn axes and eigenvalues
+        /// rebuild K_t, the axes form a proper rotation, and the longest half-axis is `scale`.
+        #[test]
+        fn ellipsoid_rebuilds_any_symmetric_block(
+            e in proptest::array::uniform3(-3.0..3.0_f64),
+            l in proptest::array::uniform3(-1e3..1e4_f64),
+            off in proptest::array::uniform3(-50.0..50.0_f64),
+        ) {
+            let r = Rotation3::from_euler_angles(e[0], e[1], e[2]);
+            let kt = r.matrix() * Matrix3::from_diagonal(&Vector3::from(l)) * r.matrix().transpose();
+            let mut k = Matrix6::zeros();
+            k.fixed_view_mut::<3, 3>(0, 0).copy_from(&kt);
+            // An antisymmetric part must be ignored (only sym(K_t) defines the ellipsoid).
+            k[(0, 1)] += off[0];
+            k[(1, 0)] -= off[0];
+            k[(3, 5)] = off[1];
+            let Some(el) = Ellipsoid::from_translational_block(&k, Point3::origin(), 0.05) else {
+                return Err(proptest::test_runner::TestCaseError::fail("nonzero block"));
+            };
+            let re = el.rotation.to_rotation_matrix();
+            let rebuilt = re.matrix() * Matrix3::from_diagonal(&el.eigenvalues) * re.matrix().transpose();
+            let err = (rebuilt - kt).amax();
+            proptest::prop_assert!(err <= 1e-9 * kt.amax().max(1.0), "rebuild error {err}");
+            proptest::prop_assert!((re.matrix().determinant() - 1.0).abs() < 1e-9);
+            proptest::prop_assert!((el.half_sizes.max() - 0.05).abs() < 1e-12);
+            proptest::prop_assert_eq!(el.unstable(), l.iter().any(|&x| x < 0.0));
+        }
+    }
+
     #[test]
     fn region_fan_covers_the_polygon_area() {
         let r = Region {
