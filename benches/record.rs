@@ -5,6 +5,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use graspbench::record::*;
+use graspbench::screw::Wrench;
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 
 const STEPS: u64 = 5000;
@@ -141,10 +142,7 @@ fn run_steps(cfg: Option<RecordConfig>, scene: &Scene, steps: u64) {
             contacts: &contacts,
             joint_angles: &joints,
             tendon_tensions: &tendons,
-            restoring: Some(WrenchSample {
-                force: Vector3::new(0.1, 0.0, 0.0),
-                moment: Vector3::zeros(),
-            }),
+            restoring: Some(Wrench::new(Vector3::new(0.1, 0.0, 0.0), Vector3::zeros())),
             springs: &springs,
             ..StepFrame::new(at, x_wo)
         })

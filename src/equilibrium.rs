@@ -523,11 +523,18 @@ mod tests {
         // Farkas check: for every cone generator w (unit normal force) w·x + η ≥ 0 and
         // η F − W_ext·x < 0.
         let x = cert.twist.spatial_transpose();
-        for w in c[0].linearized(16, crate::contact::Linearization::Inscribed).unwrap() {
+        for w in c[0]
+            .linearized(16, crate::contact::Linearization::Inscribed)
+            .unwrap()
+        {
             let v = w.to_vector().dot(&x) + cert.normalization;
             assert!(v > -1e-6, "generator violates certificate: {v}");
         }
-        assert!(cert.normalization < 0.0, "η F < 0 needed: η = {}", cert.normalization);
+        assert!(
+            cert.normalization < 0.0,
+            "η F < 0 needed: η = {}",
+            cert.normalization
+        );
     }
 
     #[test]
@@ -560,7 +567,10 @@ mod tests {
 
     #[test]
     fn soft_fingers_balance_a_torque_about_the_axis() {
-        let soft = ContactModel::SoftFinger { mu: 0.5, mu_t: 0.01 };
+        let soft = ContactModel::SoftFinger {
+            mu: 0.5,
+            mu_t: 0.01,
+        };
         let c = [
             PointContact::new(Point3::new(0.02, 0.0, 0.0), Vector3::x(), soft).unwrap(),
             PointContact::new(Point3::new(-0.02, 0.0, 0.0), -Vector3::x(), soft).unwrap(),

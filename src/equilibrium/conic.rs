@@ -152,11 +152,12 @@ impl Conic {
             .map_err(|e| SolverFailure {
                 status: format!("settings: {e}"),
             })?;
-        let mut solver = DefaultSolver::new(&p, &self.q, &a, &b, &self.cones, settings).map_err(
-            |e| SolverFailure {
-                status: format!("setup: {e}"),
-            },
-        )?;
+        let mut solver =
+            DefaultSolver::new(&p, &self.q, &a, &b, &self.cones, settings).map_err(|e| {
+                SolverFailure {
+                    status: format!("setup: {e}"),
+                }
+            })?;
         solver.solve();
         let s = &solver.solution;
         match s.status {

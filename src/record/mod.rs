@@ -49,6 +49,8 @@ use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Matrix6, Point3, Unit, Vector3};
 
+use crate::screw::Wrench;
+
 use mcap_sink::McapSink;
 use rerun_sink::RerunSink;
 
@@ -463,15 +465,6 @@ pub struct SpringLine {
     pub length: f64,
 }
 
-/// A wrench sample: force and moment on the object about its origin, in W (thesis Eq. 2.3).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct WrenchSample {
-    /// Force, N.
-    pub force: Vector3<f64>,
-    /// Moment about the object origin, N·m.
-    pub moment: Vector3<f64>,
-}
-
 /// The state of one step, borrowed from the harness (nothing is copied unless logged).
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy)]
@@ -488,8 +481,9 @@ pub struct StepFrame<'a> {
     pub joint_angles: &'a [f64],
     /// Tendon tensions, N, in [`Scene::tendons`] order.
     pub tendon_tensions: &'a [f64],
-    /// The restoring wrench on the object during a protocol, if any.
-    pub restoring: Option<WrenchSample>,
+    /// The restoring wrench on the object during a protocol, if any: force and moment about
+    /// the object origin, expressed in W (thesis Eq. 2.3).
+    pub restoring: Option<Wrench>,
     /// The virtual springs, as lines.
     pub springs: &'a [SpringLine],
 }
@@ -1343,9 +1337,11 @@ mod tests {
                 direction_W: n0,
                 length: 0.01,
             }];
-            let restoring = (step >= 207).then(|| WrenchSample {
-                force: Vector3::new(-1000.0 * (t - 0.207), 0.0, 0.0),
-                moment: Vector3::new(0.0, 0.0, 0.01),
+            let restoring = (step >= 207).then(|| {
+                Wrench::new(
+                    Vector3::new(-1000.0 * (t - 0.207), 0.0, 0.0),
+                    Vector3::new(0.0, 0.0, 0.01),
+                )
             });
             let logged = rec.step(&StepFrame {
                 X_WL: &links,

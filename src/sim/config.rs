@@ -172,7 +172,11 @@ impl SimConfig {
         self.static_contact_softness
             .validate("static_contact_softness")?;
         if !(self.round_radius.is_finite() && self.round_radius >= 0.0) {
-            return err("round_radius", self.round_radius, "must be finite and ≥ 0 m");
+            return err(
+                "round_radius",
+                self.round_radius,
+                "must be finite and ≥ 0 m",
+            );
         }
         if !(self.length_unit.is_finite() && self.length_unit > 0.0) {
             return err("length_unit", self.length_unit, "must be finite and > 0 m");
@@ -234,7 +238,11 @@ mod tests {
     #[test]
     fn stiffness_matches_rapier_soft_constraint_fixed_point() {
         use rapier3d_f64::dynamics::SpringCoefficients;
-        for &(f, zeta, h) in &[(2000.0, 1.0, 2.5e-4), (60.0, 10.0, 1e-3), (500.0, 0.3, 1.25e-4)] {
+        for &(f, zeta, h) in &[
+            (2000.0, 1.0, 2.5e-4),
+            (60.0, 10.0, 1e-3),
+            (500.0, 0.3, 1.25e-4),
+        ] {
             let s = SpringCoefficients::new(f, zeta);
             let m = 0.013;
             let fixed_point = m * s.erp_inv_dt(h) / (h * s.cfm_coeff(h));

@@ -9,9 +9,9 @@
 
 #![allow(non_snake_case)]
 
+use super::Sim;
 use super::convert::{to_na, to_na_point};
 use super::world::OBJECT_USER_DATA;
-use super::Sim;
 use crate::screw::Wrench;
 use nalgebra::{Point3, Unit, Vector3};
 use rapier3d_f64::geometry::NEW_CONTACT_BIT;
@@ -134,7 +134,9 @@ impl Sim {
         let n = c.n_W.into_inner();
         let term = |(m, com, inertia): (f64, Point3<f64>, nalgebra::Matrix3<f64>)| -> f64 {
             let rn = (c.p_W - com).cross(&n);
-            let iinv = inertia.try_inverse().unwrap_or_else(nalgebra::Matrix3::zeros);
+            let iinv = inertia
+                .try_inverse()
+                .unwrap_or_else(nalgebra::Matrix3::zeros);
             1.0 / m + rn.dot(&(iinv * rn))
         };
         let mut inv_m = 0.0;

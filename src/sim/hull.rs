@@ -6,8 +6,8 @@
 //! exactly the faces of P (for every face that survives the erosion) and rounded edges and
 //! corners of radius r.
 
-use super::convert::{p, to_na};
 use super::SimError;
+use super::convert::{p, to_na};
 use nalgebra::{Matrix3, Point3, Vector3};
 use rapier3d_f64::math::Vector;
 use rapier3d_f64::parry::transformation::try_convex_hull;
@@ -74,7 +74,11 @@ pub(crate) fn eroded_vertices(points: &[Point3<f64>], r: f64) -> Result<Vec<Vect
                      (MAX_ERODED_PLANES); set round_radius = 0",
         });
     }
-    let scale = planes.iter().map(|(_, d)| d.abs()).fold(0.0, f64::max).max(r);
+    let scale = planes
+        .iter()
+        .map(|(_, d)| d.abs())
+        .fold(0.0, f64::max)
+        .max(r);
     let tol = 1e-10 * scale;
     let shifted: Vec<(Vector3<f64>, f64)> = planes.iter().map(|(n, d)| (*n, d - r)).collect();
     let mut out: Vec<Vector3<f64>> = Vec::new();
@@ -168,7 +172,10 @@ mod tests {
                     Vector::new(n.x, n.y, n.z),
                 );
                 let h = n.dot(&to_na(sup));
-                assert!((h - d).abs() < 1e-12, "face n {n:?}: support {h} vs nominal {d}");
+                assert!(
+                    (h - d).abs() < 1e-12,
+                    "face n {n:?}: support {h} vs nominal {d}"
+                );
             }
         }
     }

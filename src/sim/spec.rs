@@ -139,7 +139,10 @@ pub(crate) fn check_inertia(inertia: &Matrix3<f64>) -> Result<(), (f64, &'static
     let sym = (inertia + inertia.transpose()) * 0.5;
     let min_eig = sym.symmetric_eigenvalues().min();
     if !(min_eig > 0.0) {
-        return Err((min_eig, "must be positive definite (smallest eigenvalue shown)"));
+        return Err((
+            min_eig,
+            "must be positive definite (smallest eigenvalue shown)",
+        ));
     }
     Ok(())
 }
@@ -239,7 +242,11 @@ impl JointSpec {
             return Err(err("upper", self.upper, "must be ≥ lower"));
         }
         if !(self.damping.is_finite() && self.damping >= 0.0) {
-            return Err(err("damping", self.damping, "must be finite and ≥ 0 N·m·s/rad"));
+            return Err(err(
+                "damping",
+                self.damping,
+                "must be finite and ≥ 0 N·m·s/rad",
+            ));
         }
         Ok(())
     }
@@ -437,7 +444,10 @@ mod tests {
             other => panic!("expected InvalidLink, got {other:?}"),
         }
         s.links[2].mass = f64::NAN;
-        assert!(matches!(s.validate(), Err(SimError::InvalidLink { link: 2, .. })));
+        assert!(matches!(
+            s.validate(),
+            Err(SimError::InvalidLink { link: 2, .. })
+        ));
     }
 
     #[test]
@@ -445,7 +455,9 @@ mod tests {
         let mut s = chain();
         s.links[1].inertia_L = Matrix3::from_diagonal(&Vector3::new(1e-6, 1e-6, -1e-7));
         match s.validate() {
-            Err(SimError::InvalidLink { link, field, value, .. }) => {
+            Err(SimError::InvalidLink {
+                link, field, value, ..
+            }) => {
                 assert_eq!((link, field.as_str()), (1, "inertia_L"));
                 assert!((value + 1e-7).abs() < 1e-15, "smallest eigenvalue {value}");
             }
@@ -482,10 +494,7 @@ mod tests {
             (Box::new(|j| j.upper = f64::INFINITY), "upper"),
             (Box::new(|j| j.upper = -1.5), "upper"),
             (Box::new(|j| j.damping = -0.1), "damping"),
-            (
-                Box::new(|j| j.X_PJ.translation.vector.x = f64::NAN),
-                "X_PJ",
-            ),
+            (Box::new(|j| j.X_PJ.translation.vector.x = f64::NAN), "X_PJ"),
             (
                 Box::new(|j| j.axis_J = Unit::new_unchecked(Vector3::new(1.0, 1.0, 0.0))),
                 "axis_J",
@@ -539,7 +548,9 @@ mod tests {
         assert!(matches!(o.validate(), Err(SimError::InvalidObject { .. })));
         let mut o = good.clone();
         o.mass = 0.0;
-        assert!(matches!(o.validate(), Err(SimError::InvalidObject { ref field, .. }) if field == "mass"));
+        assert!(
+            matches!(o.validate(), Err(SimError::InvalidObject { ref field, .. }) if field == "mass")
+        );
         let mut o = good;
         o.vertices_O[5].y = f64::NAN;
         assert!(matches!(

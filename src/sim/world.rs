@@ -1,19 +1,19 @@
 //! [`Sim`]: the Rapier world of the hand and the object, and its joint-space interface.
 
+use super::SimError;
 use super::config::SimConfig;
 use super::convert::{iso, mat, p, pose, to_na, v};
 use super::hull::eroded_vertices;
 use super::spec::{ArticulationSpec, ObjectSpec, Primitive, isometry_is_finite};
-use super::SimError;
 use crate::screw::{Twist, Wrench};
 use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector3};
 use rapier3d_f64::dynamics::{FrictionModel, SpringCoefficients};
+use rapier3d_f64::math::{Pose, Rotation, Vector};
 use rapier3d_f64::prelude::{
     CoefficientCombineRule, ColliderBuilder, ColliderHandle, GenericJointBuilder, Group,
     ImpulseJointHandle, InteractionGroups, InteractionTestMode, JointAxesMask, JointAxis,
     MassProperties, MotorModel, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle, RigidBodyType,
 };
-use rapier3d_f64::math::{Pose, Rotation, Vector};
 
 /// Collision group of the palm's colliders.
 const G_PALM: Group = Group::GROUP_1;
@@ -176,7 +176,10 @@ impl Sim {
             .iter()
             .map(|j| {
                 let r_a = Rotation::from_rotation_arc(Vector::X, v(j.axis_J.as_ref()));
-                (pose(&j.X_PJ) * Pose::from_rotation(r_a), Pose::from_rotation(r_a))
+                (
+                    pose(&j.X_PJ) * Pose::from_rotation(r_a),
+                    Pose::from_rotation(r_a),
+                )
             })
             .collect();
 
@@ -199,7 +202,8 @@ impl Sim {
             } else {
                 RigidBodyBuilder::dynamic()
             };
-            let mprops = MassProperties::with_inertia_matrix(p(&ls.com_L), ls.mass, mat(&ls.inertia_L));
+            let mprops =
+                MassProperties::with_inertia_matrix(p(&ls.com_L), ls.mass, mat(&ls.inertia_L));
             let body = world.insert_body(
                 builder
                     .pose(X_WL[i])
@@ -296,8 +300,16 @@ impl Sim {
             reason: "the convex hull is degenerate",
         })?;
         let object_filter = G_TIP
-            | if cfg.collide.finger_links { G_FINGER } else { Group::NONE }
-            | if cfg.collide.palm { G_PALM } else { Group::NONE };
+            | if cfg.collide.finger_links {
+                G_FINGER
+            } else {
+                Group::NONE
+            }
+            | if cfg.collide.palm {
+                G_PALM
+            } else {
+                Group::NONE
+            };
         let object_body = world.insert_body(
             RigidBodyBuilder::dynamic()
                 .pose(pose(&object.X_WO))
@@ -655,11 +667,18 @@ impl Sim {
     }
 
     /// World centre of mass and world rotational inertia of link `l` (for effective masses).
-    pub(crate) fn link_world_inertia(&self, l: usize) -> (f64, Point3<f64>, nalgebra::Matrix3<f64>) {
+    pub(crate) fn link_world_inertia(
+        &self,
+        l: usize,
+    ) -> (f64, Point3<f64>, nalgebra::Matrix3<f64>) {
         let link = &self.links[l];
         let x = iso(self.world.bodies[link.body].position());
         let r = x.rotation.to_rotation_matrix();
-        (link.mass, x * link.com_L, r.matrix() * link.inertia_L * r.matrix().transpose())
+        (
+            link.mass,
+            x * link.com_L,
+            r.matrix() * link.inertia_L * r.matrix().transpose(),
+        )
     }
 
     pub(crate) fn object_world_inertia(&self) -> (f64, Point3<f64>, nalgebra::Matrix3<f64>) {
@@ -706,12 +725,23 @@ mod tests {
 
     /// A cube far from the hand (never touched).
     fn far_cube() -> ObjectSpec {
-        ObjectSpec::cuboid(Vector3::repeat(0.02), 0.1, Isometry3::translation(1.0, 1.0, 1.0))
+        ObjectSpec::cuboid(
+            Vector3::repeat(0.02),
+            0.1,
+            Isometry3::translation(1.0, 1.0, 1.0),
+        )
     }
 
     /// Palm + one link on a z hinge at the palm origin; COM at `(d, 0, 0)`, inertia `i_com`
     /// about the COM (z axis), mass `m`.
-    fn single_link(m: f64, d: f64, i_com: f64, lower: f64, upper: f64, damping: f64) -> ArticulationSpec {
+    fn single_link(
+        m: f64,
+        d: f64,
+        i_com: f64,
+        lower: f64,
+        upper: f64,
+        damping: f64,
+    ) -> ArticulationSpec {
         ArticulationSpec {
             links: vec![
                 palm(vec![]),
@@ -729,7 +759,10 @@ mod tests {
                 name: "hinge".into(),
                 parent: 0,
                 child: 1,
-                X_PJ: Isometry3::new(Vector3::new(0.01, -0.02, 0.03), Vector3::new(0.3, -0.2, 0.1)),
+                X_PJ: Isometry3::new(
+                    Vector3::new(0.01, -0.02, 0.03),
+                    Vector3::new(0.3, -0.2, 0.1),
+                ),
                 axis_J: Vector3::z_axis(),
                 lower,
                 upper,
@@ -746,7 +779,8 @@ mod tests {
         let i_joint = i_com + m * d * d;
         for tau in [1e-3, -2e-3] {
             let spec = single_link(m, d, i_com, -3.0, 3.0, 0.0);
-            let mut sim = Sim::new(no_gravity(), &spec, Isometry3::identity(), &far_cube()).unwrap();
+            let mut sim =
+                Sim::new(no_gravity(), &spec, Isometry3::identity(), &far_cube()).unwrap();
             let n = 100;
             for _ in 0..n {
                 sim.set_joint_torques(&[tau]).unwrap();
@@ -758,8 +792,14 @@ mod tests {
             let q = sim.joint_positions()[0];
             let w_ref = alpha * n as f64 * dt;
             let q_ref = alpha * dt * dt * (n * (n + 1)) as f64 / 2.0;
-            assert!((w - w_ref).abs() < 0.01 * w_ref.abs(), "τ {tau}: θ̇ {w} vs τt/I {w_ref}");
-            assert!((q - q_ref).abs() < 0.01 * q_ref.abs(), "τ {tau}: θ {q} vs {q_ref}");
+            assert!(
+                (w - w_ref).abs() < 0.01 * w_ref.abs(),
+                "τ {tau}: θ̇ {w} vs τt/I {w_ref}"
+            );
+            assert!(
+                (q - q_ref).abs() < 0.01 * q_ref.abs(),
+                "τ {tau}: θ {q} vs {q_ref}"
+            );
         }
     }
 
@@ -775,7 +815,10 @@ mod tests {
             sim.step().unwrap();
         }
         let w2 = sim.joint_velocities()[0];
-        assert!((w1 - 0.05).abs() < 1e-6, "one-step θ̇ {w1} vs τ dt / I = 0.05");
+        assert!(
+            (w1 - 0.05).abs() < 1e-6,
+            "one-step θ̇ {w1} vs τ dt / I = 0.05"
+        );
         assert!((w2 - w1).abs() < 1e-9 * w1, "coasting θ̇ {w2} vs {w1}");
     }
 
@@ -811,7 +854,11 @@ mod tests {
         ));
         assert!(matches!(
             sim.set_joint_positions(&q[..3]),
-            Err(SimError::WrongLength { got: 3, expected: 9, .. })
+            Err(SimError::WrongLength {
+                got: 3,
+                expected: 9,
+                ..
+            })
         ));
         // At rest without torques or gravity the configuration holds.
         for _ in 0..20 {
@@ -834,11 +881,18 @@ mod tests {
                 sim.set_joint_torques(&[tau]).unwrap();
                 sim.step().unwrap();
                 let q = sim.joint_positions()[0];
-                extreme = if tau > 0.0 { extreme.max(q) } else { extreme.min(q) };
+                extreme = if tau > 0.0 {
+                    extreme.max(q)
+                } else {
+                    extreme.min(q)
+                };
                 w_max = w_max.max(sim.joint_velocities()[0].abs());
             }
             let q = sim.joint_positions()[0];
-            assert!((q - limit).abs() < 2e-3, "τ {tau}: rests at {q}, limit {limit}");
+            assert!(
+                (q - limit).abs() < 2e-3,
+                "τ {tau}: rests at {q}, limit {limit}"
+            );
             // The limit is not speculative: an impact overshoots by a fraction of one step's
             // travel (measured ≈ 15%).
             let travel = w_max * sim.config().dt;
@@ -857,7 +911,10 @@ mod tests {
         let spec = single_link(1e-3, 0.0, i, -1.5, 1.5, 0.0);
         let target = 0.3;
         let dt = SimConfig::default().dt;
-        assert!((kp / i).sqrt() * dt > 2.0, "test must be above the explicit bound");
+        assert!(
+            (kp / i).sqrt() * dt > 2.0,
+            "test must be above the explicit bound"
+        );
 
         let mut sim = Sim::new(no_gravity(), &spec, Isometry3::identity(), &far_cube()).unwrap();
         sim.set_joint_position_targets(&[target], kp, kd).unwrap();
@@ -867,21 +924,31 @@ mod tests {
             max_abs = max_abs.max(sim.joint_positions()[0].abs());
         }
         let q = sim.joint_positions()[0];
-        assert!((q - target).abs() < 1e-6, "implicit servo ends at {q}, target {target}");
-        assert!(max_abs < 1.5 * target, "implicit servo overshoots to {max_abs}");
+        assert!(
+            (q - target).abs() < 1e-6,
+            "implicit servo ends at {q}, target {target}"
+        );
+        assert!(
+            max_abs < 1.5 * target,
+            "implicit servo overshoots to {max_abs}"
+        );
 
         let mut sim = Sim::new(no_gravity(), &spec, Isometry3::identity(), &far_cube()).unwrap();
         let mut worst: f64 = 0.0;
         for _ in 0..200 {
             let (q, w) = (sim.joint_positions()[0], sim.joint_velocities()[0]);
-            sim.set_joint_torques(&[kp * (target - q) - kd * w]).unwrap();
+            sim.set_joint_torques(&[kp * (target - q) - kd * w])
+                .unwrap();
             if sim.step().is_err() {
                 worst = f64::INFINITY;
                 break;
             }
             worst = (sim.joint_positions()[0] - target).abs();
         }
-        assert!(worst > 0.05, "explicit PD unexpectedly converged (final error {worst})");
+        assert!(
+            worst > 0.05,
+            "explicit PD unexpectedly converged (final error {worst})"
+        );
     }
 
     /// Position-servo gains are in N·m/rad: a constant torque τ offsets the equilibrium by τ/kp.
@@ -896,14 +963,21 @@ mod tests {
             sim.step().unwrap();
         }
         let q = sim.joint_positions()[0];
-        assert!((q - tau / kp).abs() < 0.01 * tau / kp, "offset {q} vs τ/kp {}", tau / kp);
+        assert!(
+            (q - tau / kp).abs() < 0.01 * tau / kp,
+            "offset {q} vs τ/kp {}",
+            tau / kp
+        );
         // Back to torque mode: the servo no longer pulls.
         sim.clear_joint_position_targets();
         for _ in 0..100 {
             sim.set_joint_torques(&[tau]).unwrap();
             sim.step().unwrap();
         }
-        assert!(sim.joint_positions()[0] > 2.0 * tau / kp, "servo still active");
+        assert!(
+            sim.joint_positions()[0] > 2.0 * tau / kp,
+            "servo still active"
+        );
     }
 
     /// Joint damping with c·dt/I = 10 (explicit bound 2): the speed decays monotonically,
@@ -940,7 +1014,8 @@ mod tests {
                 0.1,
                 Isometry3::translation(0.0, 0.0, 0.03),
             );
-            let mut sim = Sim::new(SimConfig::default(), &spec, Isometry3::identity(), &cube).unwrap();
+            let mut sim =
+                Sim::new(SimConfig::default(), &spec, Isometry3::identity(), &cube).unwrap();
             let tau = [0.02, 0.01, 0.005].repeat(3);
             for _ in 0..1000 {
                 sim.set_joint_torques(&tau).unwrap();
@@ -1019,16 +1094,30 @@ mod tests {
         let dw = i_w.try_inverse().unwrap() * (w.moment + (a - c).cross(&w.force)) * dt;
         let v = sim.object_velocity();
         // 1e-4: Rapier integrates the gyroscopic term ω × Iω while ω grows within the step.
-        assert!((v.rotation - dw).norm() < 1e-4 * dw.norm(), "Δω {} vs {}", v.rotation, dw);
+        assert!(
+            (v.rotation - dw).norm() < 1e-4 * dw.norm(),
+            "Δω {} vs {}",
+            v.rotation,
+            dw
+        );
         // Velocity of O's origin = v_com + ω × (o − c).
         let X1 = sim.object_pose();
         let dv = w.force * dt / cube.mass
-            + v.rotation.cross(&(X1.translation.vector - (X1 * cube.com_O).coords));
-        assert!((v.translation - dv).norm() < 1e-4 * dv.norm(), "Δv {} vs {}", v.translation, dv);
+            + v.rotation
+                .cross(&(X1.translation.vector - (X1 * cube.com_O).coords));
+        assert!(
+            (v.translation - dv).norm() < 1e-4 * dv.norm(),
+            "Δv {} vs {}",
+            v.translation,
+            dv
+        );
         // One step only.
         sim.step().unwrap();
         let v2 = sim.object_velocity();
-        assert!((v2.rotation - v.rotation).norm() < 1e-3 * dw.norm(), "ω changed without wrench");
+        assert!(
+            (v2.rotation - v.rotation).norm() < 1e-3 * dw.norm(),
+            "ω changed without wrench"
+        );
     }
 
     /// A speed above the configured bound is reported, naming the body.
@@ -1042,11 +1131,17 @@ mod tests {
             max_linear_speed: 0.015,
             ..SimConfig::default()
         };
-        let cube = ObjectSpec::cuboid(Vector3::repeat(0.02), 0.1, Isometry3::translation(0.0, 0.0, 1.0));
+        let cube = ObjectSpec::cuboid(
+            Vector3::repeat(0.02),
+            0.1,
+            Isometry3::translation(0.0, 0.0, 1.0),
+        );
         let mut sim = Sim::new(cfg, &spec, Isometry3::identity(), &cube).unwrap();
         sim.step().unwrap(); // 9.8 mm/s
         match sim.step() {
-            Err(SimError::Diverged { step, body, .. }) => assert_eq!((step, body.as_str()), (2, "object")),
+            Err(SimError::Diverged { step, body, .. }) => {
+                assert_eq!((step, body.as_str()), (2, "object"))
+            }
             other => panic!("expected Diverged, got {other:?}"),
         }
     }

@@ -137,7 +137,8 @@ impl SpringSet {
                     set_rot_block(&mut kc, &(-position_term(&c, &k) * f));
                     // ± (f/r) Pᵀ (I − k̂k̂ᵀ) P with P = [I, −[c]×] (displacement of the centre).
                     let mut p = nalgebra::Matrix3x6::zeros();
-                    p.fixed_view_mut::<3, 3>(0, 0).copy_from(&Matrix3::identity());
+                    p.fixed_view_mut::<3, 3>(0, 0)
+                        .copy_from(&Matrix3::identity());
                     p.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-skew(&c)));
                     let proj = Matrix3::identity() - k * k.transpose();
                     let sign = match shape {
@@ -207,7 +208,11 @@ pub(crate) fn sorted_eigen(m: &DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
     let mut vecs = DMatrix::zeros(n, n);
     for (j, &i) in idx.iter().enumerate() {
         let l = e.eigenvalues[i];
-        vals.push(if l.abs() < ZERO_EIGENVALUE_REL * lmax { 0.0 } else { l });
+        vals.push(if l.abs() < ZERO_EIGENVALUE_REL * lmax {
+            0.0
+        } else {
+            l
+        });
         vecs.set_column(j, &e.eigenvectors.column(i));
     }
     (vals, vecs)
@@ -632,7 +637,10 @@ pub(crate) mod tests {
                 ang.push(AngularSpring::new(p, n, kt, 0.0).unwrap());
             }
         }
-        SpringSet { linear: lin, angular: ang }
+        SpringSet {
+            linear: lin,
+            angular: ang,
+        }
     }
 
     #[test]
@@ -641,12 +649,27 @@ pub(crate) mod tests {
         let set = two_fingers(d, k, sigma, None);
         let g = set.stiffness(&Point3::origin()).unwrap();
         // Eq. 3.33: Ks = diag(2k, 2k, 2k, 2k d², 0, 2k d²).
-        let expect = Matrix6::from_diagonal(&Vector6::new(2.0 * k, 2.0 * k, 2.0 * k, 2.0 * k * d * d, 0.0, 2.0 * k * d * d));
+        let expect = Matrix6::from_diagonal(&Vector6::new(
+            2.0 * k,
+            2.0 * k,
+            2.0 * k,
+            2.0 * k * d * d,
+            0.0,
+            2.0 * k * d * d,
+        ));
         assert!((g.ks - expect).amax() < 1e-9, "Ks = {}", g.ks);
         let e = eigen(&g.ks, &Point3::origin(), L).unwrap();
-        assert_eq!(e.values.iter().filter(|v| **v == 0.0).count(), 1, "rank 5: {:?}", e.values);
+        assert_eq!(
+            e.values.iter().filter(|v| **v == 0.0).count(),
+            1,
+            "rank 5: {:?}",
+            e.values
+        );
         let z = e.screws[0];
-        assert!(z.axis.y.abs() > 1.0 - 1e-9 && z.pitch.unwrap().abs() < 1e-12, "zero mode is the rotation about P₁P₂: {z:?}");
+        assert!(
+            z.axis.y.abs() > 1.0 - 1e-9 && z.pitch.unwrap().abs() < 1e-12,
+            "zero mode is the rotation about P₁P₂: {z:?}"
+        );
         // Eq. 3.34: Kps = 2 f d diag(1, 0, 1), subtracted (sticking fingers).
         let f = k * sigma;
         let kps = -g.kp.fixed_view::<3, 3>(3, 3).into_owned();
@@ -654,15 +677,28 @@ pub(crate) mod tests {
         assert!((kps - expect).amax() < 1e-12, "Kps = {kps}");
         // PD lost when σ exceeds the half-distance d (rotations ⊥ P₁P₂: 2k d² − 2 k σ d).
         for (s, stable) in [(0.9 * d, true), (1.1 * d, false)] {
-            let g = two_fingers(d, k, s, Some(0.5)).stiffness(&Point3::origin()).unwrap();
+            let g = two_fingers(d, k, s, Some(0.5))
+                .stiffness(&Point3::origin())
+                .unwrap();
             let e = g.eigen(L).unwrap();
-            assert_eq!(matches!(e.stability, Stability::Stable), stable, "σ = {s}: {:?}", e.values);
+            assert_eq!(
+                matches!(e.stability, Stability::Stable),
+                stable,
+                "σ = {s}: {:?}",
+                e.values
+            );
         }
         // Soft fingers: Ks PD.
-        let g = two_fingers(d, k, sigma, Some(0.5)).stiffness(&Point3::origin()).unwrap();
+        let g = two_fingers(d, k, sigma, Some(0.5))
+            .stiffness(&Point3::origin())
+            .unwrap();
         let e = eigen(&g.ks, &Point3::origin(), L).unwrap();
         assert_eq!(e.stability, Stability::Stable, "{:?}", e.values);
-        assert!((e.values[0] - 1.0 / (L * L)).abs() < 1e-9, "the angular springs alone resist the P₁P₂ rotation: {:?}", e.values);
+        assert!(
+            (e.values[0] - 1.0 / (L * L)).abs() < 1e-9,
+            "the angular springs alone resist the P₁P₂ rotation: {:?}",
+            e.values
+        );
     }
 
     /// Thesis Fig. 3.6: three frictionless points at the edge midpoints of a triangular ring:
@@ -673,41 +709,84 @@ pub(crate) mod tests {
         let rho = 0.02;
         let (k, f) = (1000.0, 2.0);
         let mk = |outward: f64| {
-            let lin = (0..3).map(|i| {
-                let a = std::f64::consts::TAU * i as f64 / 3.0;
-                let u = Vector2::new(a.cos(), a.sin());
-                LinearSpring::planar(u * rho, u * outward, k, f / k, TipMotion::Slide).unwrap()
-            }).collect();
-            SpringSet { linear: lin, angular: vec![] }
+            let lin = (0..3)
+                .map(|i| {
+                    let a = std::f64::consts::TAU * i as f64 / 3.0;
+                    let u = Vector2::new(a.cos(), a.sin());
+                    LinearSpring::planar(u * rho, u * outward, k, f / k, TipMotion::Slide).unwrap()
+                })
+                .collect();
+            SpringSet {
+                linear: lin,
+                angular: vec![],
+            }
         };
         let out = mk(1.0).stiffness(&Point3::origin()).unwrap().planar();
         let ins = mk(-1.0).stiffness(&Point3::origin()).unwrap().planar();
-        assert!((out.k[(2, 2)] - 3.0 * f * rho).abs() < 1e-12, "outside-in k_θ = {}", out.k[(2, 2)]);
-        assert!((ins.k[(2, 2)] + 3.0 * f * rho).abs() < 1e-12, "inside-out k_θ = {}", ins.k[(2, 2)]);
+        assert!(
+            (out.k[(2, 2)] - 3.0 * f * rho).abs() < 1e-12,
+            "outside-in k_θ = {}",
+            out.k[(2, 2)]
+        );
+        assert!(
+            (ins.k[(2, 2)] + 3.0 * f * rho).abs() < 1e-12,
+            "inside-out k_θ = {}",
+            ins.k[(2, 2)]
+        );
         assert_eq!(out.eigen(L).unwrap().stability, Stability::Stable);
-        assert!(matches!(ins.eigen(L).unwrap().stability, Stability::Unstable { negative_modes: 1 }));
+        assert!(matches!(
+            ins.eigen(L).unwrap().stability,
+            Stability::Unstable { negative_modes: 1 }
+        ));
     }
 
     fn half_circles(r: f64, big_r: f64, k: f64, f: f64) -> SpringSet {
         // Eq. 4.8 / Fig. 4.8: concave arcs of radius r centred at (±R, 0); tips at (±(R − r), 0).
-        let lin = [1.0, -1.0].iter().map(|&s| {
-            LinearSpring::planar(Vector2::new(s * (big_r - r), 0.0), Vector2::new(s, 0.0), k, f / k,
-                TipMotion::Arc { radius: r, shape: ArcShape::Concave }).unwrap()
-        }).collect();
-        SpringSet { linear: lin, angular: vec![] }
+        let lin = [1.0, -1.0]
+            .iter()
+            .map(|&s| {
+                LinearSpring::planar(
+                    Vector2::new(s * (big_r - r), 0.0),
+                    Vector2::new(s, 0.0),
+                    k,
+                    f / k,
+                    TipMotion::Arc {
+                        radius: r,
+                        shape: ArcShape::Concave,
+                    },
+                )
+                .unwrap()
+            })
+            .collect();
+        SpringSet {
+            linear: lin,
+            angular: vec![],
+        }
     }
 
     #[test]
     fn concave_half_circles_eq_4_8() {
         let (r, big_r, k, f) = (0.03, 0.05, 800.0, 3.0);
-        let g = half_circles(r, big_r, k, f).stiffness(&Point3::origin()).unwrap().planar();
+        let g = half_circles(r, big_r, k, f)
+            .stiffness(&Point3::origin())
+            .unwrap()
+            .planar();
         let ks = Matrix3::from_diagonal(&Vector3::new(2.0 * k, 0.0, 0.0));
-        let kc = Matrix3::from_diagonal(&Vector3::new(0.0, 2.0 * f / r, -2.0 * f * big_r + 2.0 * f * big_r * big_r / r));
+        let kc = Matrix3::from_diagonal(&Vector3::new(
+            0.0,
+            2.0 * f / r,
+            -2.0 * f * big_r + 2.0 * f * big_r * big_r / r,
+        ));
         assert!((g.ks - ks).amax() < 1e-9, "Ks = {}", g.ks);
         assert!((g.kc - kc).amax() < 1e-9, "Kc = {} expected {}", g.kc, kc);
         // Eq. 4.11: k_θ = (R/r) Σ f (p·k̂).
         let kth = big_r / r * 2.0 * f * (big_r - r);
-        assert!((g.k[(2, 2)] - kth).abs() < 1e-9, "k_θ {} vs (R/r)Σ f p·k {}", g.k[(2, 2)], kth);
+        assert!(
+            (g.k[(2, 2)] - kth).abs() < 1e-9,
+            "k_θ {} vs (R/r)Σ f p·k {}",
+            g.k[(2, 2)],
+            kth
+        );
     }
 
     /// §4.4.2 limits, at a fixed contact point p (centre C = p ∓ r k̂): as r → ∞ both convex
@@ -720,35 +799,96 @@ pub(crate) mod tests {
         let p = Vector2::new(0.04, 0.01);
         let kh = Vector2::new(1.0, 0.0);
         let (k, f) = (500.0, 2.0);
-        let spring = |motion| SpringSet { linear: vec![LinearSpring::planar(p, kh, k, f / k, motion).unwrap()], angular: vec![] };
-        let slide = spring(TipMotion::Slide).stiffness(&Point3::origin()).unwrap().planar();
-        let stick = spring(TipMotion::Stick).stiffness(&Point3::origin()).unwrap().planar();
+        let spring = |motion| SpringSet {
+            linear: vec![LinearSpring::planar(p, kh, k, f / k, motion).unwrap()],
+            angular: vec![],
+        };
+        let slide = spring(TipMotion::Slide)
+            .stiffness(&Point3::origin())
+            .unwrap()
+            .planar();
+        let stick = spring(TipMotion::Stick)
+            .stiffness(&Point3::origin())
+            .unwrap()
+            .planar();
         for shape in [ArcShape::Convex, ArcShape::Concave] {
             let mut last = f64::INFINITY;
             for r in [1e1, 1e2, 1e3, 1e4] {
-                let a = spring(TipMotion::Arc { radius: r, shape }).stiffness(&Point3::origin()).unwrap().planar();
+                let a = spring(TipMotion::Arc { radius: r, shape })
+                    .stiffness(&Point3::origin())
+                    .unwrap()
+                    .planar();
                 let (akp, skp) = (a.kc, slide.kp);
                 // The flat-face Hessian also carries the cross term f t (cancelled at equilibrium);
                 // compare the full term including it: f·[0 0 t; 0 0 ·; t · p·k].
                 let t = Vector2::new(-kh.y, kh.x) * f;
                 let mut flat = skp;
-                flat[(0, 2)] += t.x; flat[(2, 0)] += t.x; flat[(1, 2)] += t.y; flat[(2, 1)] += t.y;
+                flat[(0, 2)] += t.x;
+                flat[(2, 0)] += t.x;
+                flat[(1, 2)] += t.y;
+                flat[(2, 1)] += t.y;
                 let err = (akp - flat).amax();
-                assert!(err < last, "{shape:?} r = {r}: error {err} did not decrease");
-                assert!(err < 1.1 * f * 0.05 * 0.05 / r + 1e-12 + 2.0 * f / r, "{shape:?} r = {r}: |Kc − Kp_slide| = {err}");
+                assert!(
+                    err < last,
+                    "{shape:?} r = {r}: error {err} did not decrease"
+                );
+                assert!(
+                    err < 1.1 * f * 0.05 * 0.05 / r + 1e-12 + 2.0 * f / r,
+                    "{shape:?} r = {r}: |Kc − Kp_slide| = {err}"
+                );
                 last = err;
             }
         }
         // r → 0 at fixed centre: average equals the sticking term of a tip at C.
         let c = p;
         for r in [1e-2, 1e-4] {
-            let cv = SpringSet { linear: vec![LinearSpring::planar(c + kh * r, kh, k, f / k, TipMotion::Arc { radius: r, shape: ArcShape::Convex }).unwrap()], angular: vec![] };
-            let cc = SpringSet { linear: vec![LinearSpring::planar(c - kh * r, kh, k, f / k, TipMotion::Arc { radius: r, shape: ArcShape::Concave }).unwrap()], angular: vec![] };
-            let avg = (cv.stiffness(&Point3::origin()).unwrap().planar().kc + cc.stiffness(&Point3::origin()).unwrap().planar().kc) * 0.5;
-            assert!((avg - stick.kp).amax() < 1e-9, "r = {r}: avg {avg} vs stick {}", stick.kp);
+            let cv = SpringSet {
+                linear: vec![
+                    LinearSpring::planar(
+                        c + kh * r,
+                        kh,
+                        k,
+                        f / k,
+                        TipMotion::Arc {
+                            radius: r,
+                            shape: ArcShape::Convex,
+                        },
+                    )
+                    .unwrap(),
+                ],
+                angular: vec![],
+            };
+            let cc = SpringSet {
+                linear: vec![
+                    LinearSpring::planar(
+                        c - kh * r,
+                        kh,
+                        k,
+                        f / k,
+                        TipMotion::Arc {
+                            radius: r,
+                            shape: ArcShape::Concave,
+                        },
+                    )
+                    .unwrap(),
+                ],
+                angular: vec![],
+            };
+            let avg = (cv.stiffness(&Point3::origin()).unwrap().planar().kc
+                + cc.stiffness(&Point3::origin()).unwrap().planar().kc)
+                * 0.5;
+            assert!(
+                (avg - stick.kp).amax() < 1e-9,
+                "r = {r}: avg {avg} vs stick {}",
+                stick.kp
+            );
             // And each alone blows up like 1/r (very stable concave, very unstable convex corner).
             let kcc = cc.stiffness(&Point3::origin()).unwrap().planar().kc;
-            assert!(kcc[(1, 1)] > 0.99 * f / r, "concave corner lateral stiffness {}", kcc[(1, 1)]);
+            assert!(
+                kcc[(1, 1)] > 0.99 * f / r,
+                "concave corner lateral stiffness {}",
+                kcc[(1, 1)]
+            );
         }
     }
 
@@ -758,10 +898,18 @@ pub(crate) mod tests {
         // translation has no axis, rotations have their axes through the reference.
         let mut lin = Vec::new();
         for ax in [Vector3::x(), Vector3::y(), Vector3::z()] {
-            lin.push(LinearSpring::new(Point3::origin(), ax, 1000.0, 0.0, TipMotion::Stick).unwrap());
+            lin.push(
+                LinearSpring::new(Point3::origin(), ax, 1000.0, 0.0, TipMotion::Stick).unwrap(),
+            );
         }
-        let ang = [Vector3::x(), Vector3::y(), Vector3::z()].iter().map(|a| AngularSpring::new(Point3::origin(), *a, 0.5, 0.0).unwrap()).collect();
-        let set = SpringSet { linear: lin, angular: ang };
+        let ang = [Vector3::x(), Vector3::y(), Vector3::z()]
+            .iter()
+            .map(|a| AngularSpring::new(Point3::origin(), *a, 0.5, 0.0).unwrap())
+            .collect();
+        let set = SpringSet {
+            linear: lin,
+            angular: ang,
+        };
         let q = Point3::new(0.01, 0.02, 0.0);
         let g = set.stiffness(&q).unwrap();
         // The compliance centre is the origin: about it, three pure translations and three
@@ -782,11 +930,17 @@ pub(crate) mod tests {
         for s in &e.screws {
             let x = s.displacement.spatial_transpose();
             let r = t * g.k * x - ti * x * s.stiffness;
-            assert!(r.norm() < 1e-9 * s.stiffness.max(1.0), "residual {r} for {s:?}");
+            assert!(
+                r.norm() < 1e-9 * s.stiffness.max(1.0),
+                "residual {r} for {s:?}"
+            );
             if let (Some(a), Some(h)) = (s.axis_point, s.pitch) {
                 // Twist about q = rotation about the axis through `a` plus pitch·δ.
                 let d = (a - q).cross(&s.displacement.rotation) + s.displacement.rotation * h;
-                assert!((d - s.displacement.translation).norm() < 1e-9, "screw {s:?}");
+                assert!(
+                    (d - s.displacement.translation).norm() < 1e-9,
+                    "screw {s:?}"
+                );
             }
         }
         assert!(e.values.iter().all(|v| *v > 0.0), "{:?}", e.values);
@@ -794,15 +948,50 @@ pub(crate) mod tests {
 
     #[test]
     fn bad_input_is_an_error() {
-        assert!(matches!(LinearSpring::new(Point3::origin(), Vector3::x(), 0.0, 0.0, TipMotion::Stick),
-            Err(StiffnessError::InvalidStiffness { .. })));
-        assert!(matches!(LinearSpring::new(Point3::origin(), Vector3::x() * 2.0, 1.0, 0.0, TipMotion::Stick),
-            Err(StiffnessError::NonUnitDirection { .. })));
-        assert!(matches!(LinearSpring::new(Point3::origin(), Vector3::x(), 1.0, f64::NAN, TipMotion::Stick),
-            Err(StiffnessError::NonFinite { .. })));
-        assert!(matches!(LinearSpring::new(Point3::origin(), Vector3::x(), 1.0, 0.0, TipMotion::Arc { radius: 0.0, shape: ArcShape::Convex }),
-            Err(StiffnessError::InvalidRadius { .. })));
-        assert_eq!(SpringSet::default().stiffness(&Point3::origin()), Err(StiffnessError::NoSprings));
-        assert!(matches!(normalize(&Matrix6::identity(), 0.0), Err(StiffnessError::InvalidSize { .. })));
+        assert!(matches!(
+            LinearSpring::new(Point3::origin(), Vector3::x(), 0.0, 0.0, TipMotion::Stick),
+            Err(StiffnessError::InvalidStiffness { .. })
+        ));
+        assert!(matches!(
+            LinearSpring::new(
+                Point3::origin(),
+                Vector3::x() * 2.0,
+                1.0,
+                0.0,
+                TipMotion::Stick
+            ),
+            Err(StiffnessError::NonUnitDirection { .. })
+        ));
+        assert!(matches!(
+            LinearSpring::new(
+                Point3::origin(),
+                Vector3::x(),
+                1.0,
+                f64::NAN,
+                TipMotion::Stick
+            ),
+            Err(StiffnessError::NonFinite { .. })
+        ));
+        assert!(matches!(
+            LinearSpring::new(
+                Point3::origin(),
+                Vector3::x(),
+                1.0,
+                0.0,
+                TipMotion::Arc {
+                    radius: 0.0,
+                    shape: ArcShape::Convex
+                }
+            ),
+            Err(StiffnessError::InvalidRadius { .. })
+        ));
+        assert_eq!(
+            SpringSet::default().stiffness(&Point3::origin()),
+            Err(StiffnessError::NoSprings)
+        );
+        assert!(matches!(
+            normalize(&Matrix6::identity(), 0.0),
+            Err(StiffnessError::InvalidSize { .. })
+        ));
     }
 }

@@ -46,9 +46,7 @@ pub use matrix::{
     EigenScrew, GraspStiffness, PlanarEigen, PlanarStiffness, Stability, StiffnessEigen,
     ZERO_EIGENVALUE_REL, change_frame, change_reference, eigen, normalize, planar_block,
 };
-pub use spring::{
-    AngularSpring, ArcShape, ContactStiffness, LinearSpring, SpringSet, TipMotion,
-};
+pub use spring::{AngularSpring, ArcShape, ContactStiffness, LinearSpring, SpringSet, TipMotion};
 
 /// Errors for malformed spring sets or stiffness queries.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -126,7 +124,9 @@ pub enum StiffnessError {
         index: usize,
     },
     /// A desired stiffness matrix is not symmetric positive definite.
-    #[error("desired stiffness is not symmetric positive definite (min eigenvalue {min_eigenvalue:e}, asymmetry {asymmetry:e})")]
+    #[error(
+        "desired stiffness is not symmetric positive definite (min eigenvalue {min_eigenvalue:e}, asymmetry {asymmetry:e})"
+    )]
     NotPositiveDefinite {
         /// Smallest eigenvalue of the symmetrized matrix.
         min_eigenvalue: f64,
