@@ -15,5 +15,6 @@
 //! - \[Ferrari & Canny 1992\] C. Ferrari, J. Canny, *Planning optimal grasps*, ICRA 1992.
 #![warn(missing_docs)]
 
+pub mod closure;
 pub mod contact;
 pub mod screw;

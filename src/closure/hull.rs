@@ -1,0 +1,319 @@
+//! A small incremental (beneath–beyond) convex hull in `D ≤ 6` dimensions, used only to get
+//! the facet distances of the Ferrari–Canny wrench polytopes.
+//!
+//! Method: the points are *joggled* (every coordinate moved by at most [`JOGGLE`] times the
+//! point set's extent, deterministically, as qhull's `QJ` option does), which puts them in
+//! general position with probability one, so every facet is a simplex. Starting from a
+//! maximal-volume-greedy `D`-simplex, each further point removes the facets it sees and cones
+//! the horizon ridges (ridges of exactly one visible facet) to itself. Facets are kept as
+//! hyperplanes with an outward unit normal; no adjacency is stored (ridges are matched by
+//! sorting), which is simple and fast enough for the few hundred points of a grasp.
+//!
+//! Cost: `O(N·F·D + F_new·D³)` for `N` points and `F` facets (F = O(N^⌊D/2⌋) at worst).
+//! The joggle perturbs facet distances by at most ≈ `JOGGLE·extent·√D`.
+
+/// Relative joggle applied to every coordinate.
+pub(crate) const JOGGLE: f64 = 1e-9;
+
+#[derive(Clone, Copy)]
+struct Facet<const D: usize> {
+    verts: [u32; D],
+    normal: [f64; D],
+    offset: f64,
+}
+
+fn dot<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// Unit normal of the hyperplane through `D` points (rows), by Gaussian elimination with full
+/// pivoting on the `(D−1)×D` difference matrix. `None` if the points are affinely dependent.
+fn hyperplane<const D: usize>(pts: &[[f64; D]], verts: &[u32; D], tol: f64) -> Option<([f64; D], f64)> {
+    let p0 = pts[verts[0] as usize];
+    let mut a = [[0.0; D]; D];
+    for r in 1..D {
+        let p = pts[verts[r] as usize];
+        for c in 0..D {
+            a[r - 1][c] = p[c] - p0[c];
+        }
+    }
+    let rows = D - 1;
+    let mut perm: [usize; D] = std::array::from_fn(|i| i);
+    for i in 0..rows {
+        // Full pivot over rows i.. and (permuted) columns i..
+        let (mut br, mut bc, mut bv) = (i, i, 0.0);
+        for (r, row) in a.iter().enumerate().take(rows).skip(i) {
+            for c in i..D {
+                let v = row[perm[c]].abs();
+                if v > bv {
+                    (br, bc, bv) = (r, c, v);
+                }
+            }
+        }
+        if bv <= tol {
+            return None;
+        }
+        a.swap(i, br);
+        perm.swap(i, bc);
+        let piv = a[i][perm[i]];
+        for r in 0..rows {
+            if r != i {
+                let f = a[r][perm[i]] / piv;
+                if f != 0.0 {
+                    for c in 0..D {
+                        a[r][c] -= f * a[i][c];
+                    }
+                }
+            }
+        }
+    }
+    // Reduced form: pivot columns perm[0..rows], free column perm[D−1].
+    let free = perm[D - 1];
+    let mut n = [0.0; D];
+    n[free] = 1.0;
+    for i in 0..rows {
+        n[perm[i]] = -a[i][free] / a[i][perm[i]];
+    }
+    let norm = dot(&n, &n).sqrt();
+    for x in &mut n {
+        *x /= norm;
+    }
+    Some((n, dot(&n, &p0)))
+}
+
+/// Deterministic xorshift in [−1, 1].
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+}
+
+/// The smallest signed distance from the origin to a facet hyperplane of `conv(points)`
+/// (positive when the origin is strictly inside), or `0.0` when the hull is not
+/// full-dimensional (no ball fits). `None` only if the joggled construction fails numerically
+/// (the caller retries with a larger joggle).
+pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f64) -> Option<f64> {
+    let extent = points
+        .iter()
+        .flat_map(|p| p.iter())
+        .fold(0.0f64, |m, x| m.max(x.abs()));
+    if points.len() <= D || extent == 0.0 {
+        return Some(0.0);
+    }
+    let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+    let jog = joggle * extent;
+    let pts: Vec<[f64; D]> = points
+        .iter()
+        .map(|p| std::array::from_fn(|i| p[i] + jog * rng.next()))
+        .collect();
+    let dim_tol = 1e-7 * extent;
+    // Greedy simplex: farthest point from the affine hull of those chosen so far.
+    let mut chosen: Vec<usize> = Vec::with_capacity(D + 1);
+    let start = (0..pts.len())
+        .max_by(|&a, &b| pts[a][0].total_cmp(&pts[b][0]))
+        .unwrap_or(0);
+    chosen.push(start);
+    let mut basis: Vec<[f64; D]> = Vec::with_capacity(D);
+    let origin = pts[start];
+    for _ in 0..D {
+        let mut best = (0.0, usize::MAX, [0.0; D]);
+        for (i, p) in pts.iter().enumerate() {
+            let mut v: [f64; D] = std::array::from_fn(|k| p[k] - origin[k]);
+            for b in &basis {
+                let c = dot(&v, b);
+                for k in 0..D {
+                    v[k] -= c * b[k];
+                }
+            }
+            let d = dot(&v, &v).sqrt();
+            if d > best.0 {
+                best = (d, i, v);
+            }
+        }
+        if best.0 <= dim_tol {
+            return Some(0.0);
+        }
+        let (d, i, v) = best;
+        basis.push(std::array::from_fn(|k| v[k] / d));
+        chosen.push(i);
+    }
+    let mut centre = [0.0; D];
+    for &i in &chosen {
+        for k in 0..D {
+            centre[k] += pts[i][k] / (D + 1) as f64;
+        }
+    }
+    let plane_tol = 1e-14 * extent;
+    let make = |verts: [u32; D]| -> Option<Facet<D>> {
+        let mut verts = verts;
+        verts.sort_unstable();
+        let (mut n, mut off) = hyperplane(&pts, &verts, plane_tol)?;
+        if dot(&n, &centre) > off {
+            for x in &mut n {
+                *x = -*x;
+            }
+            off = -off;
+        }
+        Some(Facet {
+            verts,
+            normal: n,
+            offset: off,
+        })
+    };
+    let mut facets: Vec<Facet<D>> = Vec::with_capacity(64);
+    for skip in 0..=D {
+        let mut v = [0u32; D];
+        let mut k = 0;
+        for (j, &c) in chosen.iter().enumerate() {
+            if j != skip {
+                v[k] = c as u32;
+                k += 1;
+            }
+        }
+        facets.push(make(v)?);
+    }
+    // Remaining points, farthest from the centre first (extreme points early prune the rest).
+    let mut order: Vec<usize> = (0..pts.len()).filter(|i| !chosen.contains(i)).collect();
+    let dist2 = |i: usize| -> f64 { (0..D).map(|k| (pts[i][k] - centre[k]).powi(2)).sum() };
+    order.sort_by(|&a, &b| dist2(b).total_cmp(&dist2(a)));
+    let vis_tol = 1e-13 * extent;
+    let mut ridges: Vec<[u32; D]> = Vec::new();
+    for &pi in &order {
+        let p = &pts[pi];
+        ridges.clear();
+        let mut any = false;
+        for f in &facets {
+            if dot(&f.normal, p) - f.offset > vis_tol {
+                any = true;
+                for skip in 0..D {
+                    // The ridge without vertex `skip`, padded with u32::MAX (keeps it sorted).
+                    let mut r = [u32::MAX; D];
+                    let mut k = 0;
+                    for (j, &v) in f.verts.iter().enumerate() {
+                        if j != skip {
+                            r[k] = v;
+                            k += 1;
+                        }
+                    }
+                    ridges.push(r);
+                }
+            }
+        }
+        if !any {
+            continue;
+        }
+        facets.retain(|f| dot(&f.normal, p) - f.offset <= vis_tol);
+        ridges.sort_unstable();
+        let mut i = 0;
+        while i < ridges.len() {
+            let mut j = i + 1;
+            while j < ridges.len() && ridges[j] == ridges[i] {
+                j += 1;
+            }
+            match j - i {
+                1 => {
+                    let mut v = ridges[i];
+                    v[D - 1] = pi as u32;
+                    facets.push(make(v)?);
+                }
+                2 => {}
+                // A ridge in more than two facets: the joggle did not remove a degeneracy.
+                _ => return None,
+            }
+            i = j;
+        }
+    }
+    Some(facets.iter().map(|f| f.offset).fold(f64::INFINITY, f64::min))
+}
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Brute force: every `D`-subset's hyperplane that supports all points is a facet.
+    pub(crate) fn brute_force<const D: usize>(pts: &[[f64; D]]) -> f64 {
+        let n = pts.len();
+        let mut best = f64::INFINITY;
+        let mut idx: Vec<usize> = (0..D).collect();
+        loop {
+            let verts: [u32; D] = std::array::from_fn(|i| idx[i] as u32);
+            if let Some((nrm, off)) = hyperplane(pts, &verts, 1e-12) {
+                let side: Vec<f64> = pts.iter().map(|p| dot(&nrm, p) - off).collect();
+                let (lo, hi) = side
+                    .iter()
+                    .fold((0.0f64, 0.0f64), |(a, b), &x| (a.min(x), b.max(x)));
+                if hi <= 1e-10 {
+                    best = best.min(off);
+                } else if lo >= -1e-10 {
+                    best = best.min(-off);
+                }
+            }
+            // Next combination.
+            let mut i = D;
+            loop {
+                if i == 0 {
+                    return best;
+                }
+                i -= 1;
+                if idx[i] < n - D + i {
+                    idx[i] += 1;
+                    for j in i + 1..D {
+                        idx[j] = idx[j - 1] + 1;
+                    }
+                    break;
+                }
+            }
+        }
+    }
+
+    fn pts<const D: usize>(n: usize) -> impl Strategy<Value = Vec<[f64; D]>> {
+        proptest::collection::vec(proptest::array::uniform::<_, D>(-1.0..1.0f64), n)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        #[test]
+        fn hull_matches_brute_force_3d(p in pts::<3>(12)) {
+            let a = min_facet_distance(&p, JOGGLE).expect("hull");
+            let b = brute_force(&p);
+            prop_assert!((a - b).abs() < 1e-7, "hull {a} vs brute force {b}");
+        }
+
+        #[test]
+        fn hull_matches_brute_force_6d(p in pts::<6>(11)) {
+            let a = min_facet_distance(&p, JOGGLE).expect("hull");
+            let b = brute_force(&p);
+            prop_assert!((a - b).abs() < 1e-7, "hull {a} vs brute force {b}");
+        }
+    }
+
+    #[test]
+    fn cube_and_cross_polytope_closed_forms() {
+        // The cube [−1, 1]³ (8 vertices): distance 1 to every facet.
+        let mut cube = Vec::new();
+        for i in 0..8 {
+            cube.push([0, 1, 2].map(|k| if i >> k & 1 == 1 { 1.0 } else { -1.0 }));
+        }
+        let d = min_facet_distance(&cube, JOGGLE).unwrap();
+        assert!((d - 1.0).abs() < 1e-8, "cube facet distance {d}");
+        // The 6D cross-polytope ±e_k: facets at 1/√6.
+        let mut cross = Vec::new();
+        for k in 0..6 {
+            for s in [-1.0, 1.0] {
+                let mut p = [0.0; 6];
+                p[k] = s;
+                cross.push(p);
+            }
+        }
+        let d = min_facet_distance(&cross, JOGGLE).unwrap();
+        assert!((d - 6f64.sqrt().recip()).abs() < 1e-8, "cross-polytope {d}");
+        // A flat set has no interior.
+        let flat: Vec<[f64; 3]> = cube.iter().map(|p| [p[0], p[1], 0.0]).collect();
+        assert_eq!(min_facet_distance(&flat, JOGGLE), Some(0.0));
+    }
+}

@@ -1,0 +1,334 @@
+//! Clarabel plumbing shared by the planar and spatial tests: the margin LP over generating
+//! vectors (Thm 2.5) and the exact-cone SOCP, both assembled directly in CSC form.
+//!
+//! Clarabel solves `min ½xᵀPx + qᵀx  s.t.  Ax + s = b, s ∈ K`. Both problems below maximize the
+//! margin `s` (variable last), so `q = (0, …, 0, −1)`, `P = 0`. Rows: the equilibrium rows and the
+//! normalization row form one zero cone, followed by the contact cones. The multipliers `z` of
+//! the first `D` rows are the certificate twist (see the module docs of [`super`]).
+
+use super::{ClosureError, MARGIN_TOL, RANK_TOL};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use nalgebra::{SMatrix, SVector, SymmetricEigen, Vector6};
+
+/// What a margin problem returned.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Raw<const D: usize> {
+    /// The optimal margin `s*`, or `−∞` when no internal force exists at all.
+    pub margin: f64,
+    /// The multipliers of the equilibrium rows (certificate, scaled coordinates).
+    pub dual: SVector<f64, D>,
+}
+
+/// A decided closure question in scaled coordinates.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Decision<const D: usize> {
+    /// Force closure with this margin.
+    Closure(f64),
+    /// Not closure; unit certificate in scaled coordinates.
+    Not(SVector<f64, D>),
+}
+
+/// Settings tuned for these tiny, well-scaled problems: no printing, and gap / feasibility
+/// tolerances of 1e-9 (the margin threshold [`MARGIN_TOL`] is 100× larger).
+fn settings() -> DefaultSettings<f64> {
+    DefaultSettingsBuilder::default()
+        .verbose(false)
+        .presolve_enable(false)
+        .tol_gap_abs(1e-9)
+        .tol_gap_rel(1e-9)
+        .tol_feas(1e-9)
+        .tol_infeas_abs(1e-9)
+        .tol_infeas_rel(1e-9)
+        .max_iter(100)
+        .build()
+        .expect("static solver settings are valid")
+}
+
+fn solve<const D: usize>(
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    cones: &[SupportedConeT<f64>],
+) -> Result<Raw<D>, ClosureError> {
+    let n = a.n;
+    let p = CscMatrix::zeros((n, n));
+    let mut q = vec![0.0; n];
+    q[n - 1] = -1.0;
+    let mut solver = DefaultSolver::new(&p, &q, a, b, cones, settings()).map_err(|e| {
+        ClosureError::SolverSetup {
+            message: e.to_string(),
+        }
+    })?;
+    solver.solve();
+    let sol = &solver.solution;
+    let dual = SVector::<f64, D>::from_fn(|i, _| sol.z[i]);
+    match sol.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Raw {
+            margin: sol.x[n - 1],
+            dual,
+        }),
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok(Raw {
+            margin: f64::NEG_INFINITY,
+            dual,
+        }),
+        status => Err(ClosureError::Solver { status }),
+    }
+}
+
+macro_rules! rank_deficiency_fn {
+    ($name:ident, $d:literal) => {
+        /// Rank test of the Gram matrix `Σ g gᵀ` of the (scaled) generators: `None` when full
+        /// rank, else the unit eigenvector of the smallest eigenvalue (a twist reciprocal to every
+        /// generator up to the rank tolerance [`RANK_TOL`] on singular values).
+        pub(crate) fn $name(gram: &SMatrix<f64, $d, $d>) -> Option<SVector<f64, $d>> {
+            let eig = SymmetricEigen::new(*gram);
+            let (mut imin, mut imax) = (0, 0);
+            for i in 0..$d {
+                if eig.eigenvalues[i] < eig.eigenvalues[imin] {
+                    imin = i;
+                }
+                if eig.eigenvalues[i] > eig.eigenvalues[imax] {
+                    imax = i;
+                }
+            }
+            let lmax = eig.eigenvalues[imax];
+            if !(lmax > 0.0) || eig.eigenvalues[imin] <= RANK_TOL * RANK_TOL * lmax {
+                Some(eig.eigenvectors.column(imin).into_owned())
+            } else {
+                None
+            }
+        }
+    };
+}
+rank_deficiency_fn!(rank_deficiency3, 3);
+rank_deficiency_fn!(rank_deficiency6, 6);
+
+/// Turns a solved margin problem into a decision.
+pub(crate) fn decide<const D: usize>(raw: Raw<D>) -> Result<Decision<D>, ClosureError> {
+    if raw.margin > MARGIN_TOL {
+        return Ok(Decision::Closure(raw.margin));
+    }
+    let norm = raw.dual.norm();
+    if !(norm.is_finite() && norm > 0.0) {
+        return Err(ClosureError::Solver {
+            status: SolverStatus::NumericalError,
+        });
+    }
+    Ok(Decision::Not(raw.dual / norm))
+}
+
+/// The margin LP over generating vectors `g_j` with weights `w_j > 0` (Thm 2.5):
+/// `max s  s.t.  Σ α_j g_j = 0,  Σ α_j = 1,  α_j ≥ w_j s`.
+///
+/// With `w_j = 1/mᵢ` for the `mᵢ` generators of contact `i` (whose mean is the unit normal push
+/// `eᵢ`), this is exactly the margin problem with the pyramid as the contact's cone.
+///
+/// Size: `N + 1` variables, `D + 1 + N` rows, `(D + 2)·N + N` non-zeros at most.
+pub(crate) fn vector_closure_lp<const D: usize>(
+    gens: &[SVector<f64, D>],
+    weights: &[f64],
+) -> Result<Raw<D>, ClosureError> {
+    debug_assert_eq!(gens.len(), weights.len());
+    let nn = gens.len();
+    let rows = D + 1 + nn;
+    let cols = nn + 1;
+    let mut colptr = Vec::with_capacity(cols + 1);
+    let mut rowval = Vec::with_capacity((D + 3) * nn);
+    let mut nzval = Vec::with_capacity((D + 3) * nn);
+    colptr.push(0);
+    for (j, g) in gens.iter().enumerate() {
+        for r in 0..D {
+            if g[r] != 0.0 {
+                rowval.push(r);
+                nzval.push(g[r]);
+            }
+        }
+        rowval.push(D);
+        nzval.push(1.0);
+        rowval.push(D + 1 + j);
+        nzval.push(-1.0);
+        colptr.push(rowval.len());
+    }
+    for (j, w) in weights.iter().enumerate() {
+        rowval.push(D + 1 + j);
+        nzval.push(*w);
+    }
+    colptr.push(rowval.len());
+    let a = CscMatrix::new(rows, cols, colptr, rowval, nzval);
+    let mut b = vec![0.0; rows];
+    b[D] = 1.0;
+    let cones = [
+        SupportedConeT::ZeroConeT(D + 1),
+        SupportedConeT::NonnegativeConeT(nn),
+    ];
+    solve::<D>(&a, &b, &cones)
+}
+
+/// The cone of one contact in the exact SOCP, in local coordinates ordered
+/// `(f_n, [f_t1, f_t2], [τ'])` where `τ' = τ/ℓ` (so its column is a unit pure moment).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Cone {
+    /// `f_n ≥ s` (frictionless, or μ = 0 and no torsion).
+    Normal,
+    /// `‖f_t‖ ≤ μ (f_n − s)`.
+    Friction {
+        /// μ.
+        mu: f64,
+    },
+    /// Friction plus `|τ'| ≤ μ_t' (f_n − s)`, `μ_t' = μ_t/ℓ`.
+    Soft {
+        /// μ.
+        mu: f64,
+        /// μ_t / ℓ.
+        mu_t: f64,
+    },
+    /// μ = 0 with torsion: `|τ'| ≤ μ_t' (f_n − s)`.
+    Torsion {
+        /// μ_t / ℓ.
+        mu_t: f64,
+    },
+}
+
+impl Cone {
+    fn ncols(&self) -> usize {
+        match self {
+            Cone::Normal => 1,
+            Cone::Friction { .. } => 3,
+            Cone::Soft { .. } => 4,
+            Cone::Torsion { .. } => 2,
+        }
+    }
+    fn nn_rows(&self) -> usize {
+        match self {
+            Cone::Normal => 1,
+            Cone::Friction { .. } => 0,
+            Cone::Soft { .. } | Cone::Torsion { .. } => 2,
+        }
+    }
+    fn soc_rows(&self) -> usize {
+        match self {
+            Cone::Friction { .. } | Cone::Soft { .. } => 3,
+            _ => 0,
+        }
+    }
+}
+
+/// One contact of the exact SOCP: its cone and the scaled wrench columns of its local
+/// coordinates (only the first `cone.ncols()` are used).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Block {
+    pub cone: Cone,
+    pub cols: [Vector6<f64>; 4],
+}
+
+/// The exact-cone margin SOCP (module docs of [`super`]):
+/// `max s  s.t.  Σ Gᵢ cᵢ = 0,  Σ f_n,ᵢ = 1,  cᵢ − s eᵢ ∈ Kᵢ`.
+///
+/// Rows: 7 equality rows, then the non-negative rows of all contacts, then one 3-dimensional
+/// second-order cone per frictional contact.
+pub(crate) fn exact_cone_socp(blocks: &[Block]) -> Result<Raw<6>, ClosureError> {
+    let n_nn: usize = blocks.iter().map(|b| b.cone.nn_rows()).sum();
+    let n_soc: usize = blocks.iter().map(|b| b.cone.soc_rows()).sum();
+    let nvar: usize = blocks.iter().map(|b| b.cone.ncols()).sum::<usize>() + 1;
+    let rows = 7 + n_nn + n_soc;
+    let mut colptr = Vec::with_capacity(nvar + 1);
+    let mut rowval = Vec::with_capacity(nvar * 9);
+    let mut nzval = Vec::with_capacity(nvar * 9);
+    // The s column: collected while walking the contacts, appended last.
+    let mut s_col: Vec<(usize, f64)> = Vec::with_capacity(n_nn + n_soc / 3);
+    colptr.push(0);
+    let mut nn_row = 7;
+    let mut soc_row = 7 + n_nn;
+    let push_g = |rowval: &mut Vec<usize>, nzval: &mut Vec<f64>, g: &Vector6<f64>| {
+        for r in 0..6 {
+            if g[r] != 0.0 {
+                rowval.push(r);
+                nzval.push(g[r]);
+            }
+        }
+    };
+    for blk in blocks {
+        match blk.cone {
+            Cone::Normal => {
+                // slack = f_n − s ≥ 0.
+                push_g(&mut rowval, &mut nzval, &blk.cols[0]);
+                rowval.extend([6, nn_row]);
+                nzval.extend([1.0, -1.0]);
+                colptr.push(rowval.len());
+                s_col.push((nn_row, 1.0));
+                nn_row += 1;
+            }
+            Cone::Friction { mu } | Cone::Soft { mu, .. } => {
+                // SOC slack = (μ (f_n − s), f_t1, f_t2).
+                let mu_t = match blk.cone {
+                    Cone::Soft { mu_t, .. } => Some(mu_t),
+                    _ => None,
+                };
+                push_g(&mut rowval, &mut nzval, &blk.cols[0]);
+                rowval.push(6);
+                nzval.push(1.0);
+                if let Some(mt) = mu_t {
+                    // NN slack = μ_t (f_n − s) ∓ τ'.
+                    rowval.extend([nn_row, nn_row + 1]);
+                    nzval.extend([-mt, -mt]);
+                }
+                rowval.push(soc_row);
+                nzval.push(-mu);
+                colptr.push(rowval.len());
+                for k in 1..3 {
+                    push_g(&mut rowval, &mut nzval, &blk.cols[k]);
+                    rowval.push(soc_row + k);
+                    nzval.push(-1.0);
+                    colptr.push(rowval.len());
+                }
+                if let Some(mt) = mu_t {
+                    push_g(&mut rowval, &mut nzval, &blk.cols[3]);
+                    rowval.extend([nn_row, nn_row + 1]);
+                    nzval.extend([1.0, -1.0]);
+                    colptr.push(rowval.len());
+                    s_col.push((nn_row, mt));
+                    s_col.push((nn_row + 1, mt));
+                    nn_row += 2;
+                }
+                s_col.push((soc_row, mu));
+                soc_row += 3;
+            }
+            Cone::Torsion { mu_t } => {
+                push_g(&mut rowval, &mut nzval, &blk.cols[0]);
+                rowval.extend([6, nn_row, nn_row + 1]);
+                nzval.extend([1.0, -mu_t, -mu_t]);
+                colptr.push(rowval.len());
+                push_g(&mut rowval, &mut nzval, &blk.cols[1]);
+                rowval.extend([nn_row, nn_row + 1]);
+                nzval.extend([1.0, -1.0]);
+                colptr.push(rowval.len());
+                s_col.push((nn_row, mu_t));
+                s_col.push((nn_row + 1, mu_t));
+                nn_row += 2;
+            }
+        }
+    }
+    // CSC needs increasing row indices within a column: NN rows precede SOC rows and each group
+    // was pushed in increasing order, but interleaved per contact; sort.
+    s_col.sort_unstable_by_key(|&(r, _)| r);
+    for (r, v) in s_col {
+        rowval.push(r);
+        nzval.push(v);
+    }
+    colptr.push(rowval.len());
+    debug_assert_eq!(colptr.len(), nvar + 1);
+    let a = CscMatrix::new(rows, nvar, colptr, rowval, nzval);
+    let mut b = vec![0.0; rows];
+    b[6] = 1.0;
+    let mut cones = Vec::with_capacity(2 + n_soc / 3);
+    cones.push(SupportedConeT::ZeroConeT(7));
+    if n_nn > 0 {
+        cones.push(SupportedConeT::NonnegativeConeT(n_nn));
+    }
+    for _ in 0..n_soc / 3 {
+        cones.push(SupportedConeT::SecondOrderConeT(3));
+    }
+    solve::<6>(&a, &b, &cones)
+}
