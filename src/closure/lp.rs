@@ -35,7 +35,7 @@ pub(crate) enum Decision<const D: usize> {
 /// tolerances of 1e-9 (the margin threshold [`MARGIN_TOL`] is 100× larger).
 fn settings() -> DefaultSettings<f64> {
     DefaultSettingsBuilder::default()
-        .verbose(false)
+        .verbose(std::env::var("CLOSURE_VERBOSE").is_ok())
         .presolve_enable(false)
         .tol_gap_abs(1e-9)
         .tol_gap_rel(1e-9)
@@ -52,6 +52,14 @@ fn solve<const D: usize>(
     b: &[f64],
     cones: &[SupportedConeT<f64>],
 ) -> Result<Raw<D>, ClosureError> {
+    solve_primal(a, b, cones).map(|(r, _)| r)
+}
+
+fn solve_primal<const D: usize>(
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    cones: &[SupportedConeT<f64>],
+) -> Result<(Raw<D>, Vec<f64>), ClosureError> {
     let n = a.n;
     let p = CscMatrix::zeros((n, n));
     let mut q = vec![0.0; n];
@@ -65,14 +73,20 @@ fn solve<const D: usize>(
     let sol = &solver.solution;
     let dual = SVector::<f64, D>::from_fn(|i, _| sol.z[i]);
     match sol.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Raw {
-            margin: sol.x[n - 1],
-            dual,
-        }),
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok(Raw {
-            margin: f64::NEG_INFINITY,
-            dual,
-        }),
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok((
+            Raw {
+                margin: sol.x[n - 1],
+                dual,
+            },
+            sol.x.clone(),
+        )),
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok((
+            Raw {
+                margin: f64::NEG_INFINITY,
+                dual,
+            },
+            Vec::new(),
+        )),
         status => Err(ClosureError::Solver { status }),
     }
 }
@@ -119,6 +133,11 @@ pub(crate) fn decide<const D: usize>(raw: Raw<D>) -> Result<Decision<D>, Closure
     Ok(Decision::Not(raw.dual / norm))
 }
 
+/// Lower bound on the margin variable: `s ≥ −S_LOWER`. It makes the feasible set compact (so
+/// infeasibility is always detected cleanly and the optimum exists) without changing the
+/// verdict; a margin of exactly `−S_LOWER` means "at least that far from closure".
+const S_LOWER: f64 = 1.0;
+
 /// The margin LP over generating vectors `g_j` with weights `w_j > 0` (Thm 2.5):
 /// `max s  s.t.  Σ α_j g_j = 0,  Σ α_j = 1,  α_j ≥ w_j s`.
 ///
@@ -132,7 +151,8 @@ pub(crate) fn vector_closure_lp<const D: usize>(
 ) -> Result<Raw<D>, ClosureError> {
     debug_assert_eq!(gens.len(), weights.len());
     let nn = gens.len();
-    let rows = D + 1 + nn;
+    // Rows: D equilibrium + 1 normalization (zero cone), N margins + 1 bound s ≥ −1 (≥ 0).
+    let rows = D + 2 + nn;
     let cols = nn + 1;
     let mut colptr = Vec::with_capacity(cols + 1);
     let mut rowval = Vec::with_capacity((D + 3) * nn);
@@ -155,13 +175,16 @@ pub(crate) fn vector_closure_lp<const D: usize>(
         rowval.push(D + 1 + j);
         nzval.push(*w);
     }
+    rowval.push(D + 1 + nn);
+    nzval.push(-1.0);
     colptr.push(rowval.len());
     let a = CscMatrix::new(rows, cols, colptr, rowval, nzval);
     let mut b = vec![0.0; rows];
     b[D] = 1.0;
+    b[D + 1 + nn] = S_LOWER;
     let cones = [
         SupportedConeT::ZeroConeT(D + 1),
-        SupportedConeT::NonnegativeConeT(nn),
+        SupportedConeT::NonnegativeConeT(nn + 1),
     ];
     solve::<D>(&a, &b, &cones)
 }
@@ -226,10 +249,25 @@ pub(crate) struct Block {
 /// The exact-cone margin SOCP (module docs of [`super`]):
 /// `max s  s.t.  Σ Gᵢ cᵢ = 0,  Σ f_n,ᵢ = 1,  cᵢ − s eᵢ ∈ Kᵢ`.
 ///
-/// Rows: 7 equality rows, then the non-negative rows of all contacts, then one 3-dimensional
-/// second-order cone per frictional contact.
+/// Rows: 7 equality rows, then the bound `s ≥ −1` and the non-negative rows of all contacts,
+/// then one 3-dimensional second-order cone per frictional contact.
 pub(crate) fn exact_cone_socp(blocks: &[Block]) -> Result<Raw<6>, ClosureError> {
-    let n_nn: usize = blocks.iter().map(|b| b.cone.nn_rows()).sum();
+    let (a, b, cones) = build_exact(blocks);
+    solve::<6>(&a, &b, &cones)
+}
+
+/// The primal solution `(c₁, …, c_k, s)` of [`exact_cone_socp`] (empty if infeasible).
+#[cfg(test)]
+pub(crate) fn exact_cone_socp_primal(blocks: &[Block]) -> Result<Vec<f64>, ClosureError> {
+    let (a, b, cones) = build_exact(blocks);
+    solve_primal::<6>(&a, &b, &cones).map(|(_, x)| x)
+}
+
+type Problem = (CscMatrix<f64>, Vec<f64>, Vec<SupportedConeT<f64>>);
+
+fn build_exact(blocks: &[Block]) -> Problem {
+    // One extra non-negative row (the first): the bound s ≥ −S_LOWER.
+    let n_nn: usize = 1 + blocks.iter().map(|b| b.cone.nn_rows()).sum::<usize>();
     let n_soc: usize = blocks.iter().map(|b| b.cone.soc_rows()).sum();
     let nvar: usize = blocks.iter().map(|b| b.cone.ncols()).sum::<usize>() + 1;
     let rows = 7 + n_nn + n_soc;
@@ -238,8 +276,9 @@ pub(crate) fn exact_cone_socp(blocks: &[Block]) -> Result<Raw<6>, ClosureError> 
     let mut nzval = Vec::with_capacity(nvar * 9);
     // The s column: collected while walking the contacts, appended last.
     let mut s_col: Vec<(usize, f64)> = Vec::with_capacity(n_nn + n_soc / 3);
+    s_col.push((7, -1.0));
     colptr.push(0);
-    let mut nn_row = 7;
+    let mut nn_row = 8;
     let mut soc_row = 7 + n_nn;
     let push_g = |rowval: &mut Vec<usize>, nzval: &mut Vec<f64>, g: &Vector6<f64>| {
         for r in 0..6 {
@@ -322,13 +361,12 @@ pub(crate) fn exact_cone_socp(blocks: &[Block]) -> Result<Raw<6>, ClosureError> 
     let a = CscMatrix::new(rows, nvar, colptr, rowval, nzval);
     let mut b = vec![0.0; rows];
     b[6] = 1.0;
+    b[7] = S_LOWER;
     let mut cones = Vec::with_capacity(2 + n_soc / 3);
     cones.push(SupportedConeT::ZeroConeT(7));
-    if n_nn > 0 {
-        cones.push(SupportedConeT::NonnegativeConeT(n_nn));
-    }
+    cones.push(SupportedConeT::NonnegativeConeT(n_nn));
     for _ in 0..n_soc / 3 {
         cones.push(SupportedConeT::SecondOrderConeT(3));
     }
-    solve::<6>(&a, &b, &cones)
+    (a, b, cones)
 }

@@ -436,3 +436,518 @@ pub fn non_marginal_equilibrium(
         margin: min_slack / total_fn,
     }))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::closure::MARGIN_TOL;
+    use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion};
+    use proptest::prelude::*;
+    use std::f64::consts::PI;
+
+    fn pc(p: [f64; 3], n: [f64; 3], model: ContactModel) -> PointContact {
+        let n = Vector3::from(n).normalize();
+        PointContact::new(Point3::from(p), n, model).expect("valid test contact")
+    }
+
+    fn hard(mu: f64) -> ContactModel {
+        ContactModel::HardFinger { mu }
+    }
+
+    /// Every contact's exact cone does non-negative work against the certificate.
+    fn assert_certificate(contacts: &[PointContact], t: &Twist, what: &str) {
+        let s = scaling(contacts);
+        // Work is compared with the twist's size in length-normalized units.
+        let size = t.translation.norm() + t.rotation.norm() * s.length;
+        assert!(size > 1e-9, "{what}: certificate is zero: {t:?}");
+        for (i, c) in contacts.iter().enumerate() {
+            let w = min_virtual_work(c, t);
+            assert!(
+                w >= -1e-6 * size,
+                "{what}: contact {i} does work {w:e} < 0 against certificate {t:?}"
+            );
+        }
+    }
+
+    fn check(contacts: &[PointContact], v: &ClosureVerdict, what: &str) {
+        if let ClosureVerdict::NotClosure { certificate } = v {
+            assert_certificate(contacts, certificate, what);
+        }
+    }
+
+    /// An inscribed-pyramid certificate only has to hold against the pyramid's generators.
+    fn check_pyramid(contacts: &[PointContact], m: usize, v: &ClosureVerdict) {
+        if let ClosureVerdict::NotClosure { certificate: t } = v {
+            let size = t.translation.norm() + t.rotation.norm() * scaling(contacts).length;
+            for (i, c) in contacts.iter().enumerate() {
+                for w in c.linearized(m, Linearization::Inscribed).unwrap() {
+                    let work = w.virtual_work(t);
+                    assert!(work >= -1e-6 * size, "pyramid generator of contact {i}: work {work:e} against {t:?}");
+                }
+            }
+        }
+    }
+
+    fn ball_equator(k: usize, r: f64, model: ContactModel) -> Vec<PointContact> {
+        (0..k)
+            .map(|i| {
+                let a = 2.0 * PI * i as f64 / k as f64;
+                let n = [a.cos(), a.sin(), 0.0];
+                pc([r * n[0], r * n[1], 0.0], n, model)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn three_hard_fingers_on_a_low_friction_ball_are_force_closure() {
+        // Fig. 2.17, first class: μ = 0.1 < tan 30°, so no two cones counter-overlap.
+        let g = ball_equator(3, 0.04, hard(0.1));
+        for pair in [(0, 1), (1, 2), (0, 2)] {
+            assert!(
+                !two_contact_force_direction_closure(&g[pair.0], &g[pair.1]).unwrap(),
+                "cones {pair:?} counter-overlap at μ = 0.1"
+            );
+        }
+        let v = exact(&g).unwrap();
+        let margin = v.margin().expect("three hard fingers at 120° are FC");
+        // The squeeze f_n = 1/3 each, f_t = 0 is feasible with s = 1/3: the optimum is 1/3.
+        assert!((margin - 1.0 / 3.0).abs() < 1e-6, "margin {margin}, expected 1/3");
+        let lin = linearized(&g, 8, Linearization::Inscribed).unwrap();
+        assert!(lin.is_closure(), "inscribed m = 8: {lin:?}");
+        // "The ball will slip away if one of the three contact points is removed."
+        for skip in 0..3 {
+            let two: Vec<_> = (0..3).filter(|&i| i != skip).map(|i| g[i]).collect();
+            let v = exact(&two).unwrap();
+            assert!(!v.is_closure(), "two fingers without {skip}: {v:?}");
+            check(&two, &v, "two of three");
+        }
+    }
+
+    #[test]
+    fn two_hard_fingers_are_never_force_closure() {
+        // §2.4.3: no torque about the line joining the two contacts, whatever μ.
+        let mut rng = 0x1234_5678u64;
+        let mut r = || {
+            rng ^= rng << 13;
+            rng ^= rng >> 7;
+            rng ^= rng << 17;
+            (rng >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for _ in 0..200 {
+            let p1 = [r(), r(), r()];
+            let p2 = [r(), r(), r()];
+            let d = Vector3::from(p2) - Vector3::from(p1);
+            // Antipodal-ish normals so that the cones do counter-overlap.
+            let n1 = (-d + Vector3::new(r(), r(), r()) * 0.2).normalize();
+            let n2 = (d + Vector3::new(r(), r(), r()) * 0.2).normalize();
+            let g = [pc(p1, n1.into(), hard(2.0)), pc(p2, n2.into(), hard(2.0))];
+            let v = exact(&g).unwrap();
+            let t = *v.certificate().expect("two hard fingers are never FC");
+            assert_certificate(&g, &t, "two hard fingers");
+            // The free motion is the rotation about P1P2: both points stay put.
+            let v1 = t.velocity_at(&g[0].p).norm();
+            let v2 = t.velocity_at(&g[1].p).norm();
+            assert!(
+                v1 < 1e-6 && v2 < 1e-6 && t.rotation.cross(&d).norm() < 1e-6 * d.norm(),
+                "certificate {t:?} is not the rotation about P1P2 (|v1| {v1:e}, |v2| {v2:e})"
+            );
+            assert!(!linearized(&g, 16, Linearization::Circumscribed).unwrap().is_closure());
+        }
+    }
+
+    #[test]
+    fn two_soft_fingers_follow_lemma_2_4_and_thm_2_4() {
+        let soft = ContactModel::SoftFinger { mu: 0.5, mu_t: 0.005 };
+        let phi = 0.5f64.atan();
+        // Opposite parallel faces (ψ = 0), segment along the normals: FC.
+        let a = pc([-0.05, 0.0, 0.0], [-1.0, 0.0, 0.0], soft);
+        let b = pc([0.05, 0.01, 0.0], [1.0, 0.0, 0.0], soft);
+        assert!(two_soft_fingers(&a, &b).unwrap());
+        let v = exact(&[a, b]).unwrap();
+        assert!(v.is_closure(), "{v:?}");
+        // Same faces, offset so the segment leaves the cones: not FC, although ψ = 0 < 2φ.
+        let off = 0.1 * (phi + 0.05).tan();
+        let b2 = pc([0.05, off, 0.0], [1.0, 0.0, 0.0], soft);
+        assert!(two_contact_force_direction_closure(&a, &b2).unwrap());
+        assert!(!two_soft_fingers(&a, &b2).unwrap());
+        let v = exact(&[a, b2]).unwrap();
+        assert!(!v.is_closure(), "{v:?}");
+        check(&[a, b2], &v, "soft offset");
+        // Faces tilted by ψ slightly more than 2φ: not even force-direction closure.
+        let psi = 2.0 * phi + 0.02;
+        let nb = [psi.cos(), psi.sin(), 0.0];
+        let b3 = pc([0.05, 0.0, 0.0], nb, soft);
+        assert!(!two_contact_force_direction_closure(&a, &b3).unwrap());
+        assert!(!exact(&[a, b3]).unwrap().is_closure());
+        // Hard fingers are rejected by Thm 2.4's checker with the field named.
+        let h = pc([0.05, 0.0, 0.0], [1.0, 0.0, 0.0], hard(0.5));
+        assert!(matches!(
+            two_soft_fingers(&a, &h),
+            Err(ClosureError::InvalidArgument { field: "model", .. })
+        ));
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(400))]
+        /// Thm 2.4 against the exact SOCP on random soft-finger pairs, outside a tolerance band
+        /// around the cone boundaries.
+        #[test]
+        fn thm_2_4_agrees_with_the_exact_test(
+            p in proptest::array::uniform3(-1.0..1.0f64),
+            n1 in proptest::array::uniform3(-1.0..1.0f64),
+            n2 in proptest::array::uniform3(-1.0..1.0f64),
+            mu in 0.1..1.5f64, mu_t in 0.001..0.05f64,
+        ) {
+            let n1 = Vector3::from(n1);
+            let n2 = Vector3::from(n2);
+            prop_assume!(n1.norm() > 0.1 && n2.norm() > 0.1 && Vector3::from(p).norm() > 0.1);
+            let soft = ContactModel::SoftFinger { mu, mu_t };
+            let a = pc([0.0; 3], n1.normalize().into(), soft);
+            let b = pc(p, n2.normalize().into(), soft);
+            // Distance of the configuration from the Thm 2.4 boundary, in angle.
+            let d = b.p - a.p;
+            let phi = mu.atan();
+            let gap = |x: &Vector3<f64>, n: &Vector3<f64>| (angle(x, &-n) - phi).abs();
+            let band = [gap(&d, &a.n), gap(&-d, &b.n), gap(&-d, &a.n), gap(&d, &b.n)]
+                .into_iter().fold(f64::INFINITY, f64::min);
+            prop_assume!(band > 1e-3);
+            let geo = two_soft_fingers(&a, &b).unwrap();
+            let v = exact(&[a, b]).unwrap();
+            prop_assert_eq!(geo, v.is_closure(), "Thm 2.4 says {}, SOCP says {:?}", geo, v);
+            if geo {
+                prop_assert!(two_contact_force_direction_closure(&a, &b).unwrap(), "Lemma 2.4 violated");
+            }
+            check(&[a, b], &v, "soft pair");
+        }
+    }
+
+    /// Seven frictionless contacts on the cube [−1, 1]³ (Fig. 2.19): two on +x, one on each
+    /// other face, chosen so that the unique zero combination is strictly positive
+    /// (α = 1 except α = 2 on −x).
+    fn seven_on_cube() -> Vec<PointContact> {
+        let f = ContactModel::Frictionless;
+        vec![
+            pc([1.0, 0.5, 0.5], [1.0, 0.0, 0.0], f),
+            pc([-1.0, 0.3, 0.2], [-1.0, 0.0, 0.0], f),
+            pc([0.2, 1.0, 0.5], [0.0, 1.0, 0.0], f),
+            pc([0.2, -1.0, 0.0], [0.0, -1.0, 0.0], f),
+            pc([0.1, 0.0, 1.0], [0.0, 0.0, 1.0], f),
+            pc([0.5, -0.5, -1.0], [0.0, 0.0, -1.0], f),
+            pc([1.0, 0.1, -0.5], [1.0, 0.0, 0.0], f),
+        ]
+    }
+
+    #[test]
+    fn seven_frictionless_contacts_on_a_cube() {
+        let g = seven_on_cube();
+        // Independent check of Thm 2.5: the explicit strictly positive zero combination.
+        let alpha = [1.0, 2.0, 1.0, 1.0, 1.0, 1.0, 1.0];
+        let net: Vector6<f64> = g
+            .iter()
+            .zip(alpha)
+            .map(|(c, a)| c.wrench(&[a]).to_vector())
+            .sum();
+        assert!(net.norm() < 1e-12, "net wrench {net:?}");
+        let v = exact(&g).unwrap();
+        let m = v.margin().expect("Fig. 2.19 grasp is FC");
+        // Unique zero combination normalized to Σα = 1 gives s* = min α / Σα = 1/8.
+        assert!((m - 1.0 / 8.0).abs() < 1e-6, "margin {m}, expected 1/8");
+        let lin = linearized(&g, 4, Linearization::Inscribed).unwrap();
+        assert!((lin.margin().unwrap() - m).abs() < 1e-6, "LP {lin:?} vs SOCP {m}");
+        for skip in 0..7 {
+            let six: Vec<_> = (0..7).filter(|&i| i != skip).map(|i| g[i]).collect();
+            let v = exact(&six).unwrap();
+            assert!(!v.is_closure(), "without contact {skip}: {v:?}");
+            check(&six, &v, "six of seven");
+        }
+        // Six face-centre contacts: every line passes through the centre, no torque at all.
+        let f = ContactModel::Frictionless;
+        let centres: Vec<_> = (0..6)
+            .map(|i| {
+                let mut n = [0.0; 3];
+                n[i / 2] = if i % 2 == 0 { 1.0 } else { -1.0 };
+                pc(n, n, f)
+            })
+            .collect();
+        let v = exact(&centres).unwrap();
+        assert!(!v.is_closure());
+        check(&centres, &v, "face centres");
+    }
+
+    fn model_strategy() -> impl Strategy<Value = ContactModel> {
+        prop_oneof![
+            Just(ContactModel::Frictionless),
+            (0.05..1.2f64).prop_map(|mu| ContactModel::HardFinger { mu }),
+            (0.05..1.2f64, 0.001..0.05f64).prop_map(|(mu, mu_t)| ContactModel::SoftFinger { mu, mu_t }),
+        ]
+    }
+
+    /// Random contacts on a sphere of radius 0.05 with normals tilted from the radial direction.
+    fn grasp_strategy(k: std::ops::Range<usize>) -> impl Strategy<Value = Vec<PointContact>> {
+        proptest::collection::vec(
+            (
+                proptest::array::uniform3(-1.0..1.0f64),
+                proptest::array::uniform3(-0.5..0.5f64),
+                model_strategy(),
+            ),
+            k,
+        )
+        .prop_map(|v| {
+            v.into_iter()
+                .map(|(p, tilt, model)| {
+                    let p = Vector3::from(p);
+                    let p = if p.norm() < 1e-3 { Vector3::x() } else { p.normalize() };
+                    let n = (p + Vector3::from(tilt)).normalize();
+                    PointContact::new(Point3::from(p * 0.05), n, model).unwrap()
+                })
+                .collect()
+        })
+    }
+
+    fn hard_grasp_strategy(k: std::ops::Range<usize>) -> impl Strategy<Value = Vec<PointContact>> {
+        (grasp_strategy(k), 0.05..1.2f64).prop_map(|(g, mu)| {
+            g.into_iter()
+                .map(|c| PointContact { model: hard(mu), ..c })
+                .collect()
+        })
+    }
+
+    fn isometry() -> impl Strategy<Value = Isometry3<f64>> {
+        (proptest::array::uniform3(-3.0..3.0f64), proptest::array::uniform3(-2.0..2.0f64)).prop_map(
+            |(t, r)| Isometry3::from_parts(Translation3::from(Vector3::from(t)), UnitQuaternion::new(Vector3::from(r))),
+        )
+    }
+
+    fn moved(g: &[PointContact], x: &Isometry3<f64>) -> Vec<PointContact> {
+        g.iter()
+            .map(|c| PointContact {
+                p: x * c.p,
+                n: Unit::new_normalize(x.rotation * c.n.into_inner()),
+                model: c.model,
+            })
+            .collect()
+    }
+
+    fn raw_exact(g: &[PointContact]) -> (ClosureVerdict, f64) {
+        exact_with(g, &scaling(g)).unwrap()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+        /// Inscribed ⊂ exact ⊂ circumscribed, in verdicts and in margins; and the inscribed
+        /// margin converges to the exact one as m grows.
+        #[test]
+        fn linearized_brackets_the_exact_test(g in grasp_strategy(2..5)) {
+            let s = scaling(&g);
+            let (ve, me) = exact_with(&g, &s).unwrap();
+            check(&g, &ve, "exact");
+            let mut last_gap = f64::INFINITY;
+            for m in [4usize, 8, 16, 64] {
+                let (vi, mi) = linearized_with(&g, m, Linearization::Inscribed, &s).unwrap();
+                let (vc, mc) = linearized_with(&g, m, Linearization::Circumscribed, &s).unwrap();
+                check_pyramid(&g, m, &vi);
+                check(&g, &vc, "circumscribed");
+                prop_assert!(!vi.is_closure() || ve.is_closure(), "m = {m}: inscribed FC ({vi:?}) but exact {ve:?}");
+                prop_assert!(!ve.is_closure() || vc.is_closure(), "m = {m}: exact FC ({ve:?}) but circumscribed {vc:?}");
+                if me.is_finite() && mi.is_finite() && mc.is_finite() {
+                    prop_assert!(mi <= me + 1e-7 && me <= mc + 1e-7, "m = {m}: margins {mi} ≤ {me} ≤ {mc} violated");
+                    if me > MARGIN_TOL {
+                        let gap = me - mi;
+                        prop_assert!(gap <= last_gap + 1e-7, "m = {m}: gap {gap} grew from {last_gap}");
+                        last_gap = gap;
+                    }
+                }
+            }
+            // The 64-edge pyramid is within (1 − cos(π/64)) ≈ 1.2e-3 of the cone.
+            if me > 0.01 {
+                let vi = linearized(&g, 64, Linearization::Inscribed).unwrap();
+                prop_assert!(vi.is_closure(), "exact margin {me} but inscribed(64) {vi:?}");
+            }
+        }
+
+        /// Verdicts and margins are invariant under a rigid motion of the grasp and under a
+        /// change of the reference point; certificates move with the grasp.
+        #[test]
+        fn verdicts_are_frame_and_reference_invariant(g in grasp_strategy(2..6), x in isometry(),
+                                                      q in proptest::array::uniform3(-5.0..5.0f64)) {
+            let (v0, m0) = raw_exact(&g);
+            let g1 = moved(&g, &x);
+            let (v1, m1) = raw_exact(&g1);
+            let s2 = Scaling { reference: Point3::from(q), length: 0.37 };
+            let (v2, m2) = exact_with(&g, &s2).unwrap();
+            prop_assert_eq!(v0.is_closure(), v1.is_closure(), "rigid motion changed {:?} to {:?}", v0, v1);
+            prop_assert_eq!(v0.is_closure(), v2.is_closure(), "reference change {:?} to {:?}", v0, v2);
+            if let (Some(a), Some(b), Some(c)) = (v0.margin(), v1.margin(), v2.margin()) {
+                prop_assert!((a - b).abs() < 1e-6 && (a - c).abs() < 1e-6, "margins {a} {b} {c}");
+            }
+            if m0.is_finite() && m1.is_finite() {
+                prop_assert!((m0 - m1).abs() < 1e-6, "raw margins {m0} vs {m1}");
+            }
+            if m0.is_finite() && m2.is_finite() {
+                prop_assert!((m0 - m2).abs() < 1e-6, "raw margins {m0} vs {m2} (reference {q:?})");
+            }
+            check(&g, &v0, "original");
+            check(&g1, &v1, "moved");
+            check(&g, &v2, "other reference");
+            if let ClosureVerdict::NotClosure { certificate } = v0 {
+                // The certificate carried by the motion is a certificate of the moved grasp.
+                assert_certificate(&g1, &certificate.transformed(&x), "transported certificate");
+            }
+            // The pyramids' orientation follows `tangent_basis`, which is not rotation-equivariant,
+            // so the LP is only translation- and reference-invariant.
+            let shift = Isometry3::from_parts(x.translation, UnitQuaternion::identity());
+            let l0 = linearized(&g, 8, Linearization::Inscribed).unwrap();
+            let l1 = linearized(&moved(&g, &shift), 8, Linearization::Inscribed).unwrap();
+            prop_assert_eq!(l0.is_closure(), l1.is_closure());
+            if let (Some(a), Some(b)) = (l0.margin(), l1.margin()) {
+                prop_assert!((a - b).abs() < 1e-6, "LP margins {a} vs {b}");
+            }
+        }
+
+        /// Cor 2.6: a non-marginal equilibrium of ≥ 3 non-collinear hard fingers is FC; the
+        /// checker agrees with the exact test and its margin is a lower bound.
+        #[test]
+        fn non_marginal_equilibrium_implies_closure(g in hard_grasp_strategy(3..5)) {
+            let (v, m) = raw_exact(&g);
+            prop_assume!(m.is_finite() && m > 1e-4);
+            // The SOCP optimum is a strictly interior equilibrium (margin > 0).
+            let s = scaling(&g);
+            let blocks: Vec<_> = g.iter().map(|c| block(c, &s)).collect();
+            let forces = equilibrium_forces(&blocks, s.length);
+            let r = non_marginal_equilibrium(&g, &forces, 1e-6).unwrap();
+            let r = r.expect("the SOCP optimum is a non-marginal equilibrium");
+            let mr = r.margin().expect("Cor 2.6");
+            prop_assert!(v.is_closure() && mr <= m + 1e-6, "checker margin {mr} vs s* {m}");
+        }
+    }
+
+    /// Local forces (physical units) of the SOCP optimum.
+    fn equilibrium_forces(blocks: &[Block], length: f64) -> Vec<Vec<f64>> {
+        let x = lp::exact_cone_socp_primal(blocks).expect("SOCP solves");
+        let mut out = Vec::new();
+        let mut k = 0;
+        for b in blocks {
+            let n = block_cols(b).len();
+            let mut f: Vec<f64> = x[k..k + n].to_vec();
+            k += n;
+            if let Cone::Soft { .. } = b.cone {
+                f[3] *= length; // τ = ℓ τ'
+            }
+            out.push(f);
+        }
+        out
+    }
+
+    #[test]
+    fn collinear_hard_fingers_in_equilibrium_are_not_force_closure() {
+        // Cor 2.6 needs non-collinear contacts: rotation about the common line is free.
+        let g = [
+            pc([-1.0, 0.0, 0.0], [-1.0, 0.0, 0.0], hard(1.0)),
+            pc([1.0, 0.0, 0.0], [1.0, 0.0, 0.0], hard(1.0)),
+            pc([0.5, 0.0, 0.0], [0.0, 1.0, 0.0], hard(1.0)),
+        ];
+        // Tangential forces (0.25, 0.75) along +y balance the third finger's push (derived by
+        // hand: force and z-moment balance).
+        let (t1a, t2a) = g[0].tangents();
+        let (t1b, t2b) = g[1].tangents();
+        let fa = [1.0, 0.25 * Vector3::y().dot(&t1a), 0.25 * Vector3::y().dot(&t2a)];
+        let fb = [1.0, 0.75 * Vector3::y().dot(&t1b), 0.75 * Vector3::y().dot(&t2b)];
+        let forces = vec![fa.to_vec(), fb.to_vec(), vec![1.0, 0.0, 0.0]];
+        let net: Vector6<f64> = g.iter().zip(&forces).map(|(c, f)| c.wrench(f).to_vector()).sum();
+        assert!(net.norm() < 1e-12, "hand-derived equilibrium is off: {net:?}");
+        let r = non_marginal_equilibrium(&g, &forces, 1e-9).unwrap().expect("applies");
+        let t = *r.certificate().expect("collinear hard fingers are not FC");
+        assert_certificate(&g, &t, "collinear");
+        assert!(t.rotation.cross(&Vector3::x()).norm() < 1e-6, "free rotation about x, got {t:?}");
+        assert!(!exact(&g).unwrap().is_closure());
+        // Off equilibrium, the corollary does not apply.
+        let mut bad = forces.clone();
+        bad[2][0] = 2.0;
+        assert_eq!(non_marginal_equilibrium(&g, &bad, 1e-9).unwrap(), None);
+    }
+
+    #[test]
+    fn soft_fingers_in_non_marginal_equilibrium_are_force_closure() {
+        // Cor 2.5: two distinct soft fingers squeezing along their common normal.
+        let soft = ContactModel::SoftFinger { mu: 0.4, mu_t: 0.002 };
+        let g = [pc([-0.03, 0.0, 0.0], [-1.0, 0.0, 0.0], soft), pc([0.03, 0.0, 0.0], [1.0, 0.0, 0.0], soft)];
+        let f = vec![vec![2.0, 0.1, -0.2, 0.001], vec![2.0, 0.0, 0.0, 0.0]];
+        // Not in equilibrium (tangential + torsion on one side only): does not apply.
+        assert_eq!(non_marginal_equilibrium(&g, &f, 1e-9).unwrap(), None);
+        let f = vec![vec![2.0, 0.0, 0.0, 0.0], vec![2.0, 0.0, 0.0, 0.0]];
+        let v = non_marginal_equilibrium(&g, &f, 1e-9).unwrap().expect("applies");
+        assert_eq!(v, ClosureVerdict::ForceClosure { margin: 0.5 });
+        assert!(exact(&g).unwrap().is_closure());
+    }
+
+    #[test]
+    fn zero_friction_reduces_to_frictionless() {
+        let g = ball_equator(3, 0.04, hard(0.0));
+        let v = exact(&g).unwrap();
+        assert!(!v.is_closure());
+        check(&g, &v, "μ = 0");
+        let v = linearized(&g, 8, Linearization::Circumscribed).unwrap();
+        assert!(!v.is_closure());
+    }
+
+    #[test]
+    fn bad_input_is_an_error_naming_the_field() {
+        assert_eq!(exact(&[]), Err(ClosureError::EmptyContacts));
+        let good = pc([0.0; 3], [0.0, 0.0, 1.0], hard(0.5));
+        let nan = PointContact { p: Point3::new(f64::NAN, 0.0, 0.0), ..good };
+        assert!(matches!(
+            exact(&[good, nan]),
+            Err(ClosureError::InvalidContact { index: 1, source: ContactError::NonFinite { field: "p" } })
+        ));
+        let long = PointContact { n: Unit::new_unchecked(Vector3::new(0.0, 0.0, 2.0)), ..good };
+        assert!(matches!(
+            exact(&[long]),
+            Err(ClosureError::InvalidContact { index: 0, source: ContactError::NonUnitNormal { field: "n", .. } })
+        ));
+        let neg = PointContact { model: hard(-0.1), ..good };
+        assert!(matches!(
+            linearized(&[good, neg], 8, Linearization::Inscribed),
+            Err(ClosureError::InvalidContact { index: 1, source: ContactError::InvalidFriction { field: "mu", .. } })
+        ));
+        assert!(matches!(
+            linearized(&[good], 2, Linearization::Inscribed),
+            Err(ClosureError::InvalidArgument { field: "m", .. })
+        ));
+        assert!(matches!(
+            vector_closure(&[Wrench::zero()], 0.0),
+            Err(ClosureError::InvalidArgument { field: "length", .. })
+        ));
+        assert!(matches!(
+            non_marginal_equilibrium(&[good], &[vec![1.0]], 1e-9),
+            Err(ClosureError::LengthMismatch { field: "forces[i]", expected: 3, got: 1 })
+        ));
+        assert!(matches!(
+            non_marginal_equilibrium(&[good], &[], 1e-9),
+            Err(ClosureError::LengthMismatch { field: "forces", .. })
+        ));
+        // Degenerate but valid input is an answer: all contacts at one point.
+        let v = exact(&[good, good, good]).unwrap();
+        assert!(!v.is_closure());
+    }
+
+    #[test]
+    fn vector_closure_of_the_cross_polytope() {
+        // ±e_k in R⁶ (as wrenches with unit length): FC with s* = 1/12 (all α equal).
+        let mut w = Vec::new();
+        for k in 0..6 {
+            for s in [-1.0, 1.0] {
+                let mut v = Vector6::zeros();
+                v[k] = s;
+                w.push(Wrench::from_vector(&v));
+            }
+        }
+        let v = vector_closure(&w, 1.0).unwrap();
+        assert!((v.margin().unwrap() - 1.0 / 12.0).abs() < 1e-7, "{v:?}");
+        w.pop();
+        let v = vector_closure(&w, 1.0).unwrap();
+        let t = v.certificate().expect("without −e6 not FC");
+        // +e6 was removed; the only twist with non-negative work on the rest is −e6 in the
+        // (d, δ) pairing: δ_z < 0, everything else zero.
+        assert!(t.rotation.z < -0.99 && t.translation.norm() < 1e-6, "{t:?}");
+    }
+}
