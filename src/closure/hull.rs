@@ -10,10 +10,12 @@
 //! sorting), which is simple and fast enough for the few hundred points of a grasp.
 //!
 //! Cost: `O(N·F·D + F_new·D³)` for `N` points and `F` facets (F = O(N^⌊D/2⌋) at worst).
-//! The joggle perturbs facet distances by at most ≈ `JOGGLE·extent·√D`.
+//! The joggle perturbs facet distances by at most ≈ `joggle·extent·√D`. The result is
+//! certified (every point beneath every facet); on failure the caller retries with a 10× larger
+//! joggle, as qhull does.
 
-/// Relative joggle applied to every coordinate.
-pub(crate) const JOGGLE: f64 = 1e-9;
+/// Initial relative joggle applied to every coordinate (multiplied by 10 on each retry).
+pub(crate) const JOGGLE: f64 = 1e-8;
 
 #[derive(Clone, Copy)]
 struct Facet<const D: usize> {
@@ -227,6 +229,15 @@ pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f6
             i = j;
         }
     }
+    // Certify the result: every (joggled) point must lie beneath every facet. A violation
+    // means round-off in a near-degenerate simplex broke a visibility decision; the caller then
+    // retries with a larger joggle.
+    let check_tol = 1e-10 * extent;
+    for f in &facets {
+        if pts.iter().any(|p| dot(&f.normal, p) - f.offset > check_tol) {
+            return None;
+        }
+    }
     Some(facets.iter().map(|f| f.offset).fold(f64::INFINITY, f64::min))
 }
 
@@ -271,6 +282,17 @@ pub(crate) mod tests {
         }
     }
 
+    /// The hull distance with the same retry policy as `quality`, and the joggle that worked.
+    pub(crate) fn with_retry<const D: usize>(p: &[[f64; D]]) -> (f64, f64) {
+        for k in 0..4 {
+            let jog = JOGGLE * 10f64.powi(k);
+            if let Some(d) = min_facet_distance(p, jog) {
+                return (d, jog);
+            }
+        }
+        panic!("hull failed at every joggle for {p:?}");
+    }
+
     fn pts<const D: usize>(n: usize) -> impl Strategy<Value = Vec<[f64; D]>> {
         proptest::collection::vec(proptest::array::uniform::<_, D>(-1.0..1.0f64), n)
     }
@@ -279,16 +301,16 @@ pub(crate) mod tests {
         #![proptest_config(ProptestConfig::with_cases(64))]
         #[test]
         fn hull_matches_brute_force_3d(p in pts::<3>(12)) {
-            let a = min_facet_distance(&p, JOGGLE).expect("hull");
+            let (a, jog) = with_retry(&p);
             let b = brute_force(&p);
-            prop_assert!((a - b).abs() < 1e-7, "hull {a} vs brute force {b}");
+            prop_assert!((a - b).abs() < 10.0 * jog, "hull {a} vs brute force {b} (joggle {jog:e})");
         }
 
         #[test]
         fn hull_matches_brute_force_6d(p in pts::<6>(11)) {
-            let a = min_facet_distance(&p, JOGGLE).expect("hull");
+            let (a, jog) = with_retry(&p);
             let b = brute_force(&p);
-            prop_assert!((a - b).abs() < 1e-7, "hull {a} vs brute force {b}");
+            prop_assert!((a - b).abs() < 10.0 * jog, "hull {a} vs brute force {b} (joggle {jog:e})");
         }
     }
 
@@ -299,8 +321,8 @@ pub(crate) mod tests {
         for i in 0..8 {
             cube.push([0, 1, 2].map(|k| if i >> k & 1 == 1 { 1.0 } else { -1.0 }));
         }
-        let d = min_facet_distance(&cube, JOGGLE).unwrap();
-        assert!((d - 1.0).abs() < 1e-8, "cube facet distance {d}");
+        let (d, _) = with_retry(&cube);
+        assert!((d - 1.0).abs() < 1e-7, "cube facet distance {d}");
         // The 6D cross-polytope ±e_k: facets at 1/√6.
         let mut cross = Vec::new();
         for k in 0..6 {
@@ -310,8 +332,8 @@ pub(crate) mod tests {
                 cross.push(p);
             }
         }
-        let d = min_facet_distance(&cross, JOGGLE).unwrap();
-        assert!((d - 6f64.sqrt().recip()).abs() < 1e-8, "cross-polytope {d}");
+        let (d, _) = with_retry(&cross);
+        assert!((d - 6f64.sqrt().recip()).abs() < 1e-7, "cross-polytope {d}");
         // A flat set has no interior.
         let flat: Vec<[f64; 3]> = cube.iter().map(|p| [p[0], p[1], 0.0]).collect();
         assert_eq!(min_facet_distance(&flat, JOGGLE), Some(0.0));

@@ -16,8 +16,9 @@
 //! compute the L1 value with unit normal forces and torques about the centre of mass divided by
 //! a length: put O's origin at the centre of mass to compare.
 //!
-//! Method: an exact convex hull ([`hull`](super::hull), beneath–beyond with a 1e-9 relative
-//! joggle), then the minimum facet distance. Cost: `O(N·F·6)` for `N = Σmᵢ + 1` points (L1)
+//! Method: a convex hull (`closure::hull`, beneath–beyond with a 1e-8 relative
+//! joggle, certified and retried with 10× the joggle on failure, up to 1e-5), then the minimum
+//! facet distance (values within 10 joggles of zero are reported as 0). Cost: `O(N·F·6)` for `N = Σmᵢ + 1` points (L1)
 //! or `Πᵢ(mᵢ + 1)` points (L∞) and `F` facets. ε is not frame-invariant in general: it depends on
 //! the torque reference point (O's origin) and on `L`, by definition.
 
@@ -46,10 +47,16 @@ pub fn exact_margin(contacts: &[PointContact]) -> Result<f64, ClosureError> {
 }
 
 fn hull_epsilon<const D: usize>(points: &[[f64; D]]) -> Result<f64, ClosureError> {
-    // Retry with a larger joggle in the (unlikely) event of a numerical failure.
+    let extent = points
+        .iter()
+        .flat_map(|p| p.iter())
+        .fold(0.0f64, |m, x| m.max(x.abs()));
+    // Retry with a larger joggle when the hull fails its certification.
     for k in 0..4 {
-        if let Some(d) = min_facet_distance(points, JOGGLE * 100f64.powi(k)) {
-            return Ok(d.max(0.0));
+        let jog = JOGGLE * 10f64.powi(k);
+        if let Some(d) = min_facet_distance(points, jog) {
+            // Distances within 10× the joggle of zero are zero (origin on the boundary).
+            return Ok(if d > 10.0 * jog * extent { d } else { 0.0 });
         }
     }
     Err(ClosureError::Solver {
@@ -180,4 +187,189 @@ pub fn summary(
         spatial::exact(contacts)?,
         ferrari_canny(contacts, m, length, Norm::L1)?,
     ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::closure::hull::tests::brute_force;
+    use crate::contact::{ContactModel, PlanarModel};
+    use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector2, Vector3};
+    use proptest::prelude::*;
+    use std::f64::consts::{FRAC_1_SQRT_2, PI};
+
+    fn square(mu: f64) -> Vec<PlanarContact> {
+        (0..4)
+            .map(|k| {
+                let n = Vector2::new((k as f64 * PI / 2.0).cos(), (k as f64 * PI / 2.0).sin());
+                PlanarContact::point(n, n, PlanarModel::Friction { mu }).unwrap()
+            })
+            .collect()
+    }
+
+    fn face_centres(half: f64, model: ContactModel) -> Vec<PointContact> {
+        (0..6)
+            .map(|i| {
+                let mut n = Vector3::zeros();
+                n[i / 2] = if i % 2 == 0 { 1.0 } else { -1.0 };
+                PointContact::new(Point3::from(n * half), n, model).unwrap()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn planar_square_closed_form() {
+        // μ = 1 at the four face centres of [−1, 1]²: the eight generators (unit forces, moments
+        // /L) are the vertices of the cube [−1, 1]³/√2 (L = 1), or of [−1,1]²×[−½,½]/√2 (L = 2).
+        let e = ferrari_canny_planar(&square(1.0), 1.0, Norm::L1).unwrap();
+        assert!((e - FRAC_1_SQRT_2).abs() < 1e-6, "ε = {e}, expected 1/√2");
+        let e = ferrari_canny_planar(&square(1.0), 2.0, Norm::L1).unwrap();
+        assert!((e - 0.5 * FRAC_1_SQRT_2).abs() < 1e-6, "ε = {e}, expected 1/(2√2)");
+        // L∞ against brute-force facet enumeration of the 3⁴ Minkowski-sum points.
+        let sets: Vec<Vec<[f64; 3]>> = square(0.6)
+            .iter()
+            .map(|c| c.generators().iter().map(|w| [w.force.x, w.force.y, w.moment]).collect())
+            .collect();
+        let pts = sets_to_points(&sets, Norm::LInf).unwrap();
+        assert_eq!(pts.len(), 81);
+        let e_inf = ferrari_canny_planar(&square(0.6), 1.0, Norm::LInf).unwrap();
+        let bf = brute_force(&pts);
+        assert!((e_inf - bf).abs() < 1e-6, "L∞ hull {e_inf} vs brute force {bf}");
+        let e1 = ferrari_canny_planar(&square(0.6), 1.0, Norm::L1).unwrap();
+        assert!(e_inf >= e1 - 1e-12, "L∞ {e_inf} < L1 {e1}");
+        // Frictionless: no torque from face-centre normals through the centre.
+        assert_eq!(ferrari_canny_planar(&square(0.0), 1.0, Norm::L1).unwrap(), 0.0);
+    }
+
+    #[test]
+    fn cube_with_six_face_centre_contacts() {
+        // Frictionless: all lines pass through the centre, no torque: ε = 0.
+        let g = face_centres(0.5, ContactModel::Frictionless);
+        assert_eq!(ferrari_canny(&g, 4, 0.5, Norm::L1).unwrap(), 0.0);
+        // Hard fingers, μ = 1, m = 4: against brute-force facet enumeration of the 25 points.
+        let g = face_centres(0.5, ContactModel::HardFinger { mu: 1.0 });
+        let e = ferrari_canny(&g, 4, 0.5, Norm::L1).unwrap();
+        let mut pts = vec![[0.0; 6]];
+        for c in &g {
+            for w in c.linearized(4, Linearization::Inscribed).unwrap() {
+                let v = w.to_vector();
+                pts.push(std::array::from_fn(|k| if k < 3 { v[k] } else { v[k] / 0.5 }));
+            }
+        }
+        let bf = brute_force(&pts);
+        assert!(e > 0.1 && (e - bf).abs() < 1e-6, "hull {e} vs brute force {bf}");
+    }
+
+    #[test]
+    fn seven_frictionless_contacts_epsilon_matches_brute_force() {
+        let f = ContactModel::Frictionless;
+        let spec = [
+            ([1.0, 0.5, 0.5], [1.0, 0.0, 0.0]),
+            ([-1.0, 0.3, 0.2], [-1.0, 0.0, 0.0]),
+            ([0.2, 1.0, 0.5], [0.0, 1.0, 0.0]),
+            ([0.2, -1.0, 0.0], [0.0, -1.0, 0.0]),
+            ([0.1, 0.0, 1.0], [0.0, 0.0, 1.0]),
+            ([0.5, -0.5, -1.0], [0.0, 0.0, -1.0]),
+            ([1.0, 0.1, -0.5], [1.0, 0.0, 0.0]),
+        ];
+        let g: Vec<_> = spec
+            .iter()
+            .map(|(p, n)| PointContact::new(Point3::from(*p), Vector3::from(*n), f).unwrap())
+            .collect();
+        let e = ferrari_canny(&g, 4, 2.0, Norm::L1).unwrap();
+        let mut pts = vec![[0.0; 6]];
+        for c in &g {
+            let v = c.linearized(4, Linearization::Inscribed).unwrap()[0].to_vector();
+            pts.push(std::array::from_fn(|k| if k < 3 { v[k] } else { v[k] / 2.0 }));
+        }
+        let bf = brute_force(&pts);
+        assert!(e > 0.0 && (e - bf).abs() < 1e-6, "hull {e} vs brute force {bf}");
+        // Removing a contact leaves six wrenches: no interior, ε = 0.
+        assert_eq!(ferrari_canny(&g[1..], 4, 2.0, Norm::L1).unwrap(), 0.0);
+    }
+
+    fn grasp() -> impl Strategy<Value = Vec<PointContact>> {
+        proptest::collection::vec(
+            (proptest::array::uniform3(-1.0..1.0f64), proptest::array::uniform3(-0.4..0.4f64), 0.2..1.0f64),
+            3..5,
+        )
+        .prop_map(|v| {
+            v.into_iter()
+                .map(|(p, tilt, mu)| {
+                    let p = Vector3::from(p);
+                    let p = if p.norm() < 1e-3 { Vector3::x() } else { p.normalize() };
+                    let n = (p + Vector3::from(tilt)).normalize();
+                    PointContact::new(Point3::from(p * 0.05), n, ContactModel::HardFinger { mu }).unwrap()
+                })
+                .collect()
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(60))]
+        /// ε > 0 iff the inscribed linearized LP says FC (same wrench sets), away from the
+        /// boundary; L∞ ≥ L1; ε is below the support function in every sampled direction.
+        #[test]
+        fn epsilon_agrees_with_the_linearized_verdict(g in grasp(), dirs in proptest::collection::vec(proptest::array::uniform6(-1.0..1.0f64), 20)) {
+            let m = 6;
+            let l = 0.1;
+            let e1 = ferrari_canny(&g, m, l, Norm::L1).unwrap();
+            let v = spatial::linearized(&g, m, Linearization::Inscribed).unwrap();
+            if let Some(s) = v.margin() {
+                prop_assert!(s < 1e-4 || e1 > 0.0, "LP margin {s} but ε = {e1}");
+            }
+            if e1 > 1e-6 {
+                prop_assert!(v.is_closure(), "ε = {e1} but LP {v:?}");
+            }
+            let einf = ferrari_canny(&g, m, l, Norm::LInf).unwrap();
+            prop_assert!(einf >= e1 - 1e-9, "L∞ {einf} < L1 {e1}");
+            // Ball inside the polytope ⇒ ε ≤ h(u) = max_j u·w_j for every unit u (and for L∞,
+            // h(u) = Σᵢ max(0, max_j u·w_ij)).
+            let sets: Vec<Vec<[f64; 6]>> = g.iter().map(|c| c.linearized(m, Linearization::Inscribed).unwrap().iter().map(|w| {
+                let v = w.to_vector();
+                std::array::from_fn(|k| if k < 3 { v[k] } else { v[k] / l })
+            }).collect()).collect();
+            for u in &dirs {
+                let n = u.iter().map(|x| x * x).sum::<f64>().sqrt();
+                if n < 1e-3 { continue; }
+                let dot = |w: &[f64; 6]| w.iter().zip(u).map(|(a, b)| a * b).sum::<f64>() / n;
+                let h1 = sets.iter().flatten().map(dot).fold(0.0, f64::max);
+                let hinf: f64 = sets.iter().map(|s| s.iter().map(dot).fold(0.0, f64::max)).sum();
+                prop_assert!(e1 <= h1 + 1e-7, "ε₁ {e1} > h₁(u) {h1}");
+                prop_assert!(einf <= hinf + 1e-7, "ε∞ {einf} > h∞(u) {hinf}");
+            }
+        }
+
+        /// For frictionless contacts (no pyramid orientation involved) ε is invariant under a
+        /// rotation of the grasp about O's origin and under a common scaling of lengths and L.
+        #[test]
+        fn epsilon_is_rotation_and_scale_invariant(p in proptest::collection::vec((proptest::array::uniform3(-1.0..1.0f64), proptest::array::uniform3(-1.0..1.0f64)), 7..9),
+                                                   r in proptest::array::uniform3(-2.0..2.0f64), k in 0.1..10.0f64) {
+            let f = ContactModel::Frictionless;
+            let g: Vec<_> = p.iter().filter_map(|(p, n)| {
+                let n = Vector3::from(*n);
+                (n.norm() > 0.1).then(|| PointContact::new(Point3::from(*p), n.normalize(), f).unwrap())
+            }).collect();
+            prop_assume!(g.len() >= 7);
+            let x = Isometry3::from_parts(Default::default(), UnitQuaternion::new(Vector3::from(r)));
+            let rot: Vec<_> = g.iter().map(|c| PointContact::new(x * c.p, x.rotation * c.n.into_inner(), f).unwrap()).collect();
+            let sc: Vec<_> = g.iter().map(|c| PointContact::new(Point3::from(c.p.coords * k), c.n.into_inner(), f).unwrap()).collect();
+            let e0 = ferrari_canny(&g, 4, 1.0, Norm::L1).unwrap();
+            let e1 = ferrari_canny(&rot, 4, 1.0, Norm::L1).unwrap();
+            let e2 = ferrari_canny(&sc, 4, k, Norm::L1).unwrap();
+            prop_assert!((e0 - e1).abs() < 1e-6 && (e0 - e2).abs() < 1e-6, "ε {e0} rotated {e1} scaled {e2}");
+        }
+    }
+
+    #[test]
+    fn bad_input_is_an_error_naming_the_field() {
+        let g = face_centres(0.5, ContactModel::HardFinger { mu: 0.5 });
+        assert!(matches!(ferrari_canny(&g, 4, 0.0, Norm::L1), Err(ClosureError::InvalidArgument { field: "length", .. })));
+        assert!(matches!(ferrari_canny(&g, 4, f64::NAN, Norm::L1), Err(ClosureError::InvalidArgument { field: "length", .. })));
+        assert!(matches!(ferrari_canny(&g, 2, 1.0, Norm::L1), Err(ClosureError::InvalidArgument { field: "m", .. })));
+        assert!(matches!(ferrari_canny(&g, 8, 1.0, Norm::LInf), Err(ClosureError::TooLarge { points: 531_441, .. })));
+        assert_eq!(ferrari_canny(&[], 8, 1.0, Norm::L1), Err(ClosureError::EmptyContacts));
+        assert_eq!(ferrari_canny_planar(&[], 1.0, Norm::L1), Err(ClosureError::EmptyContacts));
+        assert_eq!(exact_margin(&g).map(|m| m > 0.0), Ok(true));
+    }
 }
