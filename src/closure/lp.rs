@@ -33,16 +33,18 @@ pub(crate) enum Decision<const D: usize> {
 
 /// Settings tuned for these tiny, well-scaled problems: no printing, and gap / feasibility
 /// tolerances of 1e-9 (the margin threshold [`MARGIN_TOL`] is 100× larger).
-fn settings() -> DefaultSettings<f64> {
+fn settings(attempt: usize) -> DefaultSettings<f64> {
+    let tol = [1e-9, 1e-8, 1e-7][attempt];
     DefaultSettingsBuilder::default()
         .verbose(std::env::var("CLOSURE_VERBOSE").is_ok())
         .presolve_enable(false)
-        .tol_gap_abs(1e-9)
-        .tol_gap_rel(1e-9)
-        .tol_feas(1e-9)
-        .tol_infeas_abs(1e-9)
-        .tol_infeas_rel(1e-9)
-        .max_iter(100)
+        .tol_gap_abs(tol)
+        .tol_gap_rel(tol)
+        .tol_feas(tol)
+        .tol_infeas_abs(tol)
+        .tol_infeas_rel(tol)
+        .equilibrate_enable(attempt != 1)
+        .max_iter(60)
         .build()
         .expect("static solver settings are valid")
 }
@@ -55,6 +57,14 @@ fn solve<const D: usize>(
     solve_primal(a, b, cones).map(|(r, _)| r)
 }
 
+/// Solves a margin problem whose first cone is `ZeroConeT(D + 1)` (equilibrium rows, then the
+/// normalization row) and whose second is non-negative.
+///
+/// When the equality-normalized problem stalls (it is ill-conditioned when every internal force
+/// has nearly zero total normal force, so the normalized one is huge), the normalization is
+/// relaxed to `Σ f_n ≤ 1` — moving its row into the non-negative cone. That problem is always
+/// feasible (`c = 0, s = 0`) and compact, its optimum is `max(s*, 0)`, and its dual gives the same
+/// certificate (`λ = 0` at `s* = 0`), so only the signed margin of non-closure grasps is lost.
 fn solve_primal<const D: usize>(
     a: &CscMatrix<f64>,
     b: &[f64],
@@ -64,7 +74,40 @@ fn solve_primal<const D: usize>(
     let p = CscMatrix::zeros((n, n));
     let mut q = vec![0.0; n];
     q[n - 1] = -1.0;
-    let mut solver = DefaultSolver::new(&p, &q, a, b, cones, settings()).map_err(|e| {
+    let mut last = SolverStatus::Unsolved;
+    for attempt in 0..2 {
+        match solve_once::<D>(&p, &q, a, b, cones, attempt)? {
+            Ok(r) => return Ok(r),
+            Err(status) => last = status,
+        }
+    }
+    let mut relaxed = cones.to_vec();
+    if let (SupportedConeT::ZeroConeT(z), SupportedConeT::NonnegativeConeT(nn)) =
+        (&cones[0], &cones[1])
+    {
+        relaxed[0] = SupportedConeT::ZeroConeT(z - 1);
+        relaxed[1] = SupportedConeT::NonnegativeConeT(nn + 1);
+        for attempt in 0..3 {
+            match solve_once::<D>(&p, &q, a, b, &relaxed, attempt)? {
+                Ok(r) => return Ok(r),
+                Err(status) => last = status,
+            }
+        }
+    }
+    Err(ClosureError::Solver { status: last })
+}
+
+type Attempt<const D: usize> = Result<(Raw<D>, Vec<f64>), SolverStatus>;
+
+fn solve_once<const D: usize>(
+    p: &CscMatrix<f64>,
+    q: &[f64],
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    cones: &[SupportedConeT<f64>],
+    attempt: usize,
+) -> Result<Attempt<D>, ClosureError> {
+    let mut solver = DefaultSolver::new(p, q, a, b, cones, settings(attempt)).map_err(|e| {
         ClosureError::SolverSetup {
             message: e.to_string(),
         }
@@ -73,21 +116,21 @@ fn solve_primal<const D: usize>(
     let sol = &solver.solution;
     let dual = SVector::<f64, D>::from_fn(|i, _| sol.z[i]);
     match sol.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok((
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Ok((
             Raw {
-                margin: sol.x[n - 1],
+                margin: sol.x[a.n - 1],
                 dual,
             },
             sol.x.clone(),
-        )),
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok((
+        ))),
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok(Ok((
             Raw {
                 margin: f64::NEG_INFINITY,
                 dual,
             },
             Vec::new(),
-        )),
-        status => Err(ClosureError::Solver { status }),
+        ))),
+        status => Ok(Err(status)),
     }
 }
 
