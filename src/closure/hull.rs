@@ -232,7 +232,9 @@ pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f6
     // Certify the result: every (joggled) point must lie beneath every facet. A violation
     // means round-off in a near-degenerate simplex broke a visibility decision; the caller then
     // retries with a larger joggle.
-    let check_tol = 1e-10 * extent;
+    // Tolerance: the joggle itself (the accuracy the result claims anyway); round-off in thin
+    // simplices is ≈ 1e-16/joggle relative, far below, while a broken hull is off by far more.
+    let check_tol = jog;
     for f in &facets {
         if pts.iter().any(|p| dot(&f.normal, p) - f.offset > check_tol) {
             return None;
