@@ -228,11 +228,7 @@ impl PointContact {
     /// assert!(PointContact::new(Point3::origin(), Vector3::x(),
     ///                           ContactModel::HardFinger { mu: -0.1 }).is_err());
     /// ```
-    pub fn new(
-        p: Point3<f64>,
-        n: Vector3<f64>,
-        model: ContactModel,
-    ) -> Result<Self, ContactError> {
+    pub fn new(p: Point3<f64>, n: Vector3<f64>, model: ContactModel) -> Result<Self, ContactError> {
         check_finite("p", p.coords.as_slice())?;
         check_unit("n", n.norm())?;
         model.validate()?;
@@ -390,10 +386,7 @@ impl Contact {
             .map(|v| PointContact::new(*v, n, model))
             .collect::<Result<Vec<_>, _>>()?;
         let v0 = vertices[0];
-        let scale = vertices
-            .iter()
-            .map(|v| (v - v0).norm())
-            .fold(0.0, f64::max);
+        let scale = vertices.iter().map(|v| (v - v0).norm()).fold(0.0, f64::max);
         if scale <= 0.0 {
             return Err(ContactError::Degenerate {
                 what: "face contact",
@@ -637,7 +630,10 @@ mod tests {
             Err(ContactError::InvalidFriction { field: "mu_t", .. })
         ));
         let e = PointContact::new(p, Vector3::new(1.0, 1.0, 0.0), ContactModel::Frictionless);
-        assert!(matches!(e, Err(ContactError::NonUnitNormal { field: "n", .. })));
+        assert!(matches!(
+            e,
+            Err(ContactError::NonUnitNormal { field: "n", .. })
+        ));
         let e = PointContact::new(
             Point3::new(f64::NAN, 0.0, 0.0),
             Vector3::x(),
@@ -685,7 +681,10 @@ mod tests {
         let n = c.n.into_inner();
         for (kind, ratio) in [
             (Linearization::Inscribed, 1.0),
-            (Linearization::Circumscribed, 1.0 / (std::f64::consts::PI / 6.0).cos()),
+            (
+                Linearization::Circumscribed,
+                1.0 / (std::f64::consts::PI / 6.0).cos(),
+            ),
         ] {
             let gens = c.linearized(6, kind).unwrap();
             assert_eq!(gens.len(), 6);
@@ -705,7 +704,10 @@ mod tests {
         let c = PointContact::new(
             Point3::new(0.1, -0.2, 0.3),
             Vector3::y(),
-            ContactModel::SoftFinger { mu: 0.5, mu_t: 0.01 },
+            ContactModel::SoftFinger {
+                mu: 0.5,
+                mu_t: 0.01,
+            },
         )
         .unwrap();
         let w = c.wrench(&[2.0, 0.3, -0.1, 0.004]);
@@ -754,8 +756,8 @@ mod tests {
         )
         .unwrap();
         assert_eq!(e.generators().len(), 4);
-        let v = PlanarContact::soft_vertex(Vector2::zeros(), Vector2::x(), Vector2::y(), 0.1)
-            .unwrap();
+        let v =
+            PlanarContact::soft_vertex(Vector2::zeros(), Vector2::x(), Vector2::y(), 0.1).unwrap();
         assert_eq!(v.generators().len(), 4);
         assert!(
             PlanarContact::edge(

@@ -522,7 +522,10 @@ mod tests {
             Reciprocity::Contrary
         );
         assert_eq!(
-            w.reciprocity(&Twist::rotation_about(&Point3::origin(), Vector3::z()), 1e-12),
+            w.reciprocity(
+                &Twist::rotation_about(&Point3::origin(), Vector3::z()),
+                1e-12
+            ),
             Reciprocity::Reciprocal
         );
     }
@@ -536,6 +539,9 @@ mod tests {
         assert_eq!(Twist::from_vector(&t.to_vector()), t);
         let w = Wrench::new(Vector3::new(1.0, 0.0, 0.0), Vector3::new(0.0, 1.0, 0.0));
         assert_eq!(w.to_vector().dot(&x), w.virtual_work(&t));
-        assert_eq!(skew(&t.rotation) * t.translation, t.rotation.cross(&t.translation));
+        assert_eq!(
+            skew(&t.rotation) * t.translation,
+            t.rotation.cross(&t.translation)
+        );
     }
 }

@@ -30,7 +30,11 @@ fn dot<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
 
 /// Unit normal of the hyperplane through `D` points (rows), by Gaussian elimination with full
 /// pivoting on the `(D−1)×D` difference matrix. `None` if the points are affinely dependent.
-fn hyperplane<const D: usize>(pts: &[[f64; D]], verts: &[u32; D], tol: f64) -> Option<([f64; D], f64)> {
+fn hyperplane<const D: usize>(
+    pts: &[[f64; D]],
+    verts: &[u32; D],
+    tol: f64,
+) -> Option<([f64; D], f64)> {
     let p0 = pts[verts[0] as usize];
     let mut a = [[0.0; D]; D];
     for r in 1..D {
@@ -57,13 +61,14 @@ fn hyperplane<const D: usize>(pts: &[[f64; D]], verts: &[u32; D], tol: f64) -> O
         }
         a.swap(i, br);
         perm.swap(i, bc);
-        let piv = a[i][perm[i]];
-        for r in 0..rows {
+        let pivot_row = a[i];
+        let piv = pivot_row[perm[i]];
+        for (r, row) in a.iter_mut().enumerate().take(rows) {
             if r != i {
-                let f = a[r][perm[i]] / piv;
+                let f = row[perm[i]] / piv;
                 if f != 0.0 {
-                    for c in 0..D {
-                        a[r][c] -= f * a[i][c];
+                    for (x, p) in row.iter_mut().zip(&pivot_row) {
+                        *x -= f * p;
                     }
                 }
             }
@@ -240,7 +245,12 @@ pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f6
             return None;
         }
     }
-    Some(facets.iter().map(|f| f.offset).fold(f64::INFINITY, f64::min))
+    Some(
+        facets
+            .iter()
+            .map(|f| f.offset)
+            .fold(f64::INFINITY, f64::min),
+    )
 }
 
 #[cfg(test)]

@@ -152,7 +152,7 @@ macro_rules! rank_deficiency_fn {
                 }
             }
             let lmax = eig.eigenvalues[imax];
-            if !(lmax > 0.0) || eig.eigenvalues[imin] <= RANK_TOL * RANK_TOL * lmax {
+            if lmax.is_nan() || lmax <= 0.0 || eig.eigenvalues[imin] <= RANK_TOL * RANK_TOL * lmax {
                 Some(eig.eigenvectors.column(imin).into_owned())
             } else {
                 None

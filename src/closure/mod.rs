@@ -40,6 +40,20 @@
 //! rank (3 in the plane, 6 in space) and `s* > 0` (Thm 2.5; for cones: rank + an internal force
 //! in the relative interior of every cone).
 //!
+//! In the solver `s` is bounded below by −1 (a compact feasible set, so infeasibility is always
+//! detected); when the equality-normalized problem stalls, `Σ f_n = 1` is relaxed to `≤ 1`
+//! (optimum `max(s*, 0)`, same certificate).
+//!
+//! # Findings against the thesis (see the tests)
+//! - Thm 2.1's "three-tuple" misses the four-element positive bases `{±u, ±v}`: four
+//!   frictionless contacts on the sides of a *rectangle* can be force closure (a pinwheel),
+//!   contrary to §2.3.3's "need three non-parallel edges". [`planar::spans_all_directions`] is
+//!   the exact test; [`planar::geometric`] uses it.
+//! - Thm 2.4 (two soft fingers) is exact only as `μ_t/|P₁P₂| → 0`: with non-parallel normals,
+//!   the two torsional moments can balance a small couple, so the exact SOCP finds closure
+//!   slightly beyond the segment condition.
+//! - Cor 2.6 needs the three hard fingers to be non-collinear (else rank 5).
+//!
 //! # Certificates from the dual
 //! With multipliers `t` on the equilibrium rows and `λ` on the normalization, the Lagrange dual
 //! of the margin problem reads `Gᵢᵀ t = zᵢ − λ eᵢ`, `zᵢ ∈ Kᵢ*`, `λ = s*`. When `s* ≤ 0`,

@@ -363,7 +363,7 @@ pub fn non_marginal_equilibrium(
             min_a = min_a.min(x * g.len() as f64);
         }
     }
-    if !(total > 0.0) || min_a <= 0.0 || net.norm() > tol * total {
+    if total.is_nan() || total <= 0.0 || min_a <= 0.0 || net.norm() > tol * total {
         return Ok(None);
     }
     if let Some(t) = lp::rank_deficiency3(&gram) {
@@ -403,7 +403,10 @@ mod tests {
         for (i, c) in contacts.iter().enumerate() {
             for g in c.generators() {
                 let w = g.virtual_work(t);
-                assert!(w >= -1e-7 * size, "contact {i}: work {w:e} against certificate {t:?}");
+                assert!(
+                    w >= -1e-7 * size,
+                    "contact {i}: work {w:e} against certificate {t:?}"
+                );
             }
         }
     }
@@ -417,7 +420,8 @@ mod tests {
         let geo = geometric(contacts).unwrap();
         // Tolerance band: margin within 1e-6 of zero, or the generators within 1e-4 (in
         // singular-value ratio) of losing rank.
-        let ambiguous = ratio < 1e-8 || (margin.is_finite() && margin.abs() < 1e-6) || margin.is_nan();
+        let ambiguous =
+            ratio < 1e-8 || (margin.is_finite() && margin.abs() < 1e-6) || margin.is_nan();
         if ambiguous {
             return Ok(false);
         }
@@ -425,7 +429,11 @@ mod tests {
             geo,
             v.is_closure(),
             "geometric {} vs LP {:?} (margin {}, rank ratio {:e}) for {:?}",
-            geo, v, margin, ratio, contacts
+            geo,
+            v,
+            margin,
+            ratio,
+            contacts
         );
         Ok(true)
     }
@@ -538,16 +546,25 @@ mod tests {
         let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig::with_cases(2000));
         let n = AtomicUsize::new(0);
         runner
-            .run(&(proptest::array::uniform4(xy()), proptest::array::uniform4(angle())), |(p, a)| {
-                let g: Vec<_> = (0..4).map(|i| point(p[i], a[i], 0.0)).collect();
-                if agree(&g)? {
-                    n.fetch_add(1, Ordering::Relaxed);
-                }
-                Ok(())
-            })
+            .run(
+                &(
+                    proptest::array::uniform4(xy()),
+                    proptest::array::uniform4(angle()),
+                ),
+                |(p, a)| {
+                    let g: Vec<_> = (0..4).map(|i| point(p[i], a[i], 0.0)).collect();
+                    if agree(&g)? {
+                        n.fetch_add(1, Ordering::Relaxed);
+                    }
+                    Ok(())
+                },
+            )
             .unwrap();
         let n = n.load(Ordering::Relaxed);
-        assert!(n > 1000, "only {n} of 2000 four-contact grasps were outside the tolerance band");
+        assert!(
+            n > 1000,
+            "only {n} of 2000 four-contact grasps were outside the tolerance band"
+        );
     }
 
     #[test]
@@ -579,7 +596,12 @@ mod tests {
         assert!(geometric(&g).unwrap());
         // What does hold on a rectangle: the two couples must have opposite senses. Moving the
         // x-pair so its couple is also clockwise breaks closure.
-        let g = [g[0].clone(), point((1.0, 0.2), 0.0, 0.0), g[2].clone(), point((-1.0, 0.4), PI, 0.0)];
+        let g = [
+            g[0].clone(),
+            point((1.0, 0.2), 0.0, 0.0),
+            g[2].clone(),
+            point((-1.0, 0.4), PI, 0.0),
+        ];
         let v = lp(&g).unwrap();
         assert!(!v.is_closure(), "{v:?}");
         assert_certificate(&g, v.certificate().unwrap());
@@ -617,17 +639,26 @@ mod tests {
         };
         // On a triangle (three edge directions), four contacts can be FC; every FC grasp found
         // uses all three directions.
-        let verts = [Vector2::new(0.0, 0.0), Vector2::new(2.0, 0.0), Vector2::new(0.5, 1.5)];
+        let verts = [
+            Vector2::new(0.0, 0.0),
+            Vector2::new(2.0, 0.0),
+            Vector2::new(0.5, 1.5),
+        ];
         let on_edge = |e: usize, u: f64| -> (PlanarContact, usize) {
             let (a, b) = (verts[e], verts[(e + 1) % 3]);
             let t = (b - a).normalize();
             let n = Vector2::new(t.y, -t.x); // outward for a counter-clockwise triangle
             let p = a + (b - a) * u;
-            (PlanarContact::point(p, n, PlanarModel::Frictionless).unwrap(), e)
+            (
+                PlanarContact::point(p, n, PlanarModel::Frictionless).unwrap(),
+                e,
+            )
         };
         let mut found = 0;
         for _ in 0..2000 {
-            let picks: Vec<_> = (0..4).map(|_| on_edge((r() * 3.0) as usize % 3, 0.05 + 0.9 * r())).collect();
+            let picks: Vec<_> = (0..4)
+                .map(|_| on_edge((r() * 3.0) as usize % 3, 0.05 + 0.9 * r()))
+                .collect();
             let g: Vec<_> = picks.iter().map(|x| x.0.clone()).collect();
             let v = lp(&g).unwrap();
             if v.is_closure() {
@@ -654,7 +685,14 @@ mod tests {
         // Offset so that the segment makes an angle just above atan μ with the normals: not FC.
         let h = 2.0 * (mu.atan() + 0.01).tan();
         let g = [point((-1.0, 0.0), PI, mu), point((1.0, h), 0.0, mu)];
-        assert!(!two_friction_points(&Vector2::new(-1.0, 0.0), &dir(PI), mu, &Vector2::new(1.0, h), &dir(0.0), mu));
+        assert!(!two_friction_points(
+            &Vector2::new(-1.0, 0.0),
+            &dir(PI),
+            mu,
+            &Vector2::new(1.0, h),
+            &dir(0.0),
+            mu
+        ));
         let v = lp(&g).unwrap();
         assert!(!v.is_closure());
         assert_certificate(&g, v.certificate().unwrap());
@@ -674,10 +712,15 @@ mod tests {
         let lp_margin = lp(&g).unwrap().margin().unwrap();
         assert!(m <= lp_margin + 1e-9, "{m} > {lp_margin}");
         // A marginal force (one edge coefficient zero) does not satisfy the corollary.
-        assert_eq!(non_marginal_equilibrium(&g, &[vec![1.0, 0.0], vec![0.0, 1.0]], 1e-12).unwrap(), None);
+        assert_eq!(
+            non_marginal_equilibrium(&g, &[vec![1.0, 0.0], vec![0.0, 1.0]], 1e-12).unwrap(),
+            None
+        );
         // Frictionless antipodal pair in equilibrium: rank 2, not FC (free rotation).
         let g = [point((-1.0, 0.0), PI, 0.0), point((1.0, 0.0), 0.0, 0.0)];
-        let v = non_marginal_equilibrium(&g, &[vec![1.0], vec![1.0]], 1e-12).unwrap().unwrap();
+        let v = non_marginal_equilibrium(&g, &[vec![1.0], vec![1.0]], 1e-12)
+            .unwrap()
+            .unwrap();
         assert_certificate(&g, v.certificate().unwrap());
     }
 
@@ -692,25 +735,45 @@ mod tests {
         let good = point((0.0, 0.0), 0.0, 0.2);
         assert!(matches!(
             lp(&[good.clone(), bad]),
-            Err(ClosureError::InvalidContact { index: 1, source: ContactError::NonFinite { field: "p" } })
+            Err(ClosureError::InvalidContact {
+                index: 1,
+                source: ContactError::NonFinite { field: "p" }
+            })
         ));
         let bad = PlanarContact::SoftVertex {
             p: Vector2::zeros(),
-            normals: [Unit::new_normalize(Vector2::x()), Unit::new_unchecked(Vector2::new(0.0, 3.0))],
+            normals: [
+                Unit::new_normalize(Vector2::x()),
+                Unit::new_unchecked(Vector2::new(0.0, 3.0)),
+            ],
             mu: 0.1,
         };
         assert!(matches!(
             geometric(&[bad]),
-            Err(ClosureError::InvalidContact { index: 0, source: ContactError::NonUnitNormal { field: "n2", .. } })
+            Err(ClosureError::InvalidContact {
+                index: 0,
+                source: ContactError::NonUnitNormal { field: "n2", .. }
+            })
         ));
-        let bad = PlanarContact::Point { p: Vector2::zeros(), n: Unit::new_normalize(Vector2::x()), model: PlanarModel::Friction { mu: f64::NAN } };
+        let bad = PlanarContact::Point {
+            p: Vector2::zeros(),
+            n: Unit::new_normalize(Vector2::x()),
+            model: PlanarModel::Friction { mu: f64::NAN },
+        };
         assert!(matches!(
             lp(&[bad]),
-            Err(ClosureError::InvalidContact { index: 0, source: ContactError::InvalidFriction { field: "mu", .. } })
+            Err(ClosureError::InvalidContact {
+                index: 0,
+                source: ContactError::InvalidFriction { field: "mu", .. }
+            })
         ));
         assert!(matches!(
             non_marginal_equilibrium(&[good], &[vec![1.0]], 0.0),
-            Err(ClosureError::LengthMismatch { field: "coeffs[i]", expected: 2, got: 1 })
+            Err(ClosureError::LengthMismatch {
+                field: "coeffs[i]",
+                expected: 2,
+                got: 1
+            })
         ));
     }
 }

@@ -1,4 +1,4 @@
-//! Grasp quality: the exact-cone margin of [`spatial::exact`](super::spatial::exact) and the
+//! Grasp quality: the exact-cone margin of [`exact`](super::spatial::exact) and the
 //! Ferrari–Canny ε \[Ferrari & Canny 1992\].
 //!
 //! # Ferrari–Canny ε, as implemented
@@ -224,21 +224,35 @@ mod tests {
         let e = ferrari_canny_planar(&square(1.0), 1.0, Norm::L1).unwrap();
         assert!((e - FRAC_1_SQRT_2).abs() < 1e-6, "ε = {e}, expected 1/√2");
         let e = ferrari_canny_planar(&square(1.0), 2.0, Norm::L1).unwrap();
-        assert!((e - 0.5 * FRAC_1_SQRT_2).abs() < 1e-6, "ε = {e}, expected 1/(2√2)");
+        assert!(
+            (e - 0.5 * FRAC_1_SQRT_2).abs() < 1e-6,
+            "ε = {e}, expected 1/(2√2)"
+        );
         // L∞ against brute-force facet enumeration of the 3⁴ Minkowski-sum points.
         let sets: Vec<Vec<[f64; 3]>> = square(0.6)
             .iter()
-            .map(|c| c.generators().iter().map(|w| [w.force.x, w.force.y, w.moment]).collect())
+            .map(|c| {
+                c.generators()
+                    .iter()
+                    .map(|w| [w.force.x, w.force.y, w.moment])
+                    .collect()
+            })
             .collect();
         let pts = sets_to_points(&sets, Norm::LInf).unwrap();
         assert_eq!(pts.len(), 81);
         let e_inf = ferrari_canny_planar(&square(0.6), 1.0, Norm::LInf).unwrap();
         let bf = brute_force(&pts);
-        assert!((e_inf - bf).abs() < 1e-6, "L∞ hull {e_inf} vs brute force {bf}");
+        assert!(
+            (e_inf - bf).abs() < 1e-6,
+            "L∞ hull {e_inf} vs brute force {bf}"
+        );
         let e1 = ferrari_canny_planar(&square(0.6), 1.0, Norm::L1).unwrap();
         assert!(e_inf >= e1 - 1e-12, "L∞ {e_inf} < L1 {e1}");
         // Frictionless: no torque from face-centre normals through the centre.
-        assert_eq!(ferrari_canny_planar(&square(0.0), 1.0, Norm::L1).unwrap(), 0.0);
+        assert_eq!(
+            ferrari_canny_planar(&square(0.0), 1.0, Norm::L1).unwrap(),
+            0.0
+        );
     }
 
     #[test]
@@ -253,11 +267,16 @@ mod tests {
         for c in &g {
             for w in c.linearized(4, Linearization::Inscribed).unwrap() {
                 let v = w.to_vector();
-                pts.push(std::array::from_fn(|k| if k < 3 { v[k] } else { v[k] / 0.5 }));
+                pts.push(std::array::from_fn(
+                    |k| if k < 3 { v[k] } else { v[k] / 0.5 },
+                ));
             }
         }
         let bf = brute_force(&pts);
-        assert!(e > 0.1 && (e - bf).abs() < 1e-6, "hull {e} vs brute force {bf}");
+        assert!(
+            e > 0.1 && (e - bf).abs() < 1e-6,
+            "hull {e} vs brute force {bf}"
+        );
     }
 
     #[test]
@@ -280,26 +299,40 @@ mod tests {
         let mut pts = vec![[0.0; 6]];
         for c in &g {
             let v = c.linearized(4, Linearization::Inscribed).unwrap()[0].to_vector();
-            pts.push(std::array::from_fn(|k| if k < 3 { v[k] } else { v[k] / 2.0 }));
+            pts.push(std::array::from_fn(
+                |k| if k < 3 { v[k] } else { v[k] / 2.0 },
+            ));
         }
         let bf = brute_force(&pts);
-        assert!(e > 0.0 && (e - bf).abs() < 1e-6, "hull {e} vs brute force {bf}");
+        assert!(
+            e > 0.0 && (e - bf).abs() < 1e-6,
+            "hull {e} vs brute force {bf}"
+        );
         // Removing a contact leaves six wrenches: no interior, ε = 0.
         assert_eq!(ferrari_canny(&g[1..], 4, 2.0, Norm::L1).unwrap(), 0.0);
     }
 
     fn grasp() -> impl Strategy<Value = Vec<PointContact>> {
         proptest::collection::vec(
-            (proptest::array::uniform3(-1.0..1.0f64), proptest::array::uniform3(-0.4..0.4f64), 0.2..1.0f64),
+            (
+                proptest::array::uniform3(-1.0..1.0f64),
+                proptest::array::uniform3(-0.4..0.4f64),
+                0.2..1.0f64,
+            ),
             3..4,
         )
         .prop_map(|v| {
             v.into_iter()
                 .map(|(p, tilt, mu)| {
                     let p = Vector3::from(p);
-                    let p = if p.norm() < 1e-3 { Vector3::x() } else { p.normalize() };
+                    let p = if p.norm() < 1e-3 {
+                        Vector3::x()
+                    } else {
+                        p.normalize()
+                    };
                     let n = (p + Vector3::from(tilt)).normalize();
-                    PointContact::new(Point3::from(p * 0.05), n, ContactModel::HardFinger { mu }).unwrap()
+                    PointContact::new(Point3::from(p * 0.05), n, ContactModel::HardFinger { mu })
+                        .unwrap()
                 })
                 .collect()
         })
@@ -368,12 +401,39 @@ mod tests {
     #[test]
     fn bad_input_is_an_error_naming_the_field() {
         let g = face_centres(0.5, ContactModel::HardFinger { mu: 0.5 });
-        assert!(matches!(ferrari_canny(&g, 4, 0.0, Norm::L1), Err(ClosureError::InvalidArgument { field: "length", .. })));
-        assert!(matches!(ferrari_canny(&g, 4, f64::NAN, Norm::L1), Err(ClosureError::InvalidArgument { field: "length", .. })));
-        assert!(matches!(ferrari_canny(&g, 2, 1.0, Norm::L1), Err(ClosureError::InvalidArgument { field: "m", .. })));
-        assert!(matches!(ferrari_canny(&g, 8, 1.0, Norm::LInf), Err(ClosureError::TooLarge { points: 531_441, .. })));
-        assert_eq!(ferrari_canny(&[], 8, 1.0, Norm::L1), Err(ClosureError::EmptyContacts));
-        assert_eq!(ferrari_canny_planar(&[], 1.0, Norm::L1), Err(ClosureError::EmptyContacts));
+        assert!(matches!(
+            ferrari_canny(&g, 4, 0.0, Norm::L1),
+            Err(ClosureError::InvalidArgument {
+                field: "length",
+                ..
+            })
+        ));
+        assert!(matches!(
+            ferrari_canny(&g, 4, f64::NAN, Norm::L1),
+            Err(ClosureError::InvalidArgument {
+                field: "length",
+                ..
+            })
+        ));
+        assert!(matches!(
+            ferrari_canny(&g, 2, 1.0, Norm::L1),
+            Err(ClosureError::InvalidArgument { field: "m", .. })
+        ));
+        assert!(matches!(
+            ferrari_canny(&g, 8, 1.0, Norm::LInf),
+            Err(ClosureError::TooLarge {
+                points: 531_441,
+                ..
+            })
+        ));
+        assert_eq!(
+            ferrari_canny(&[], 8, 1.0, Norm::L1),
+            Err(ClosureError::EmptyContacts)
+        );
+        assert_eq!(
+            ferrari_canny_planar(&[], 1.0, Norm::L1),
+            Err(ClosureError::EmptyContacts)
+        );
         assert_eq!(exact_margin(&g).map(|m| m > 0.0), Ok(true));
     }
 }

@@ -255,7 +255,9 @@ pub fn vector_closure(wrenches: &[Wrench], length: f64) -> Result<ClosureVerdict
         length,
     };
     let gens: Vec<_> = wrenches.iter().map(|w| scale_wrench(w, &s)).collect();
-    let gram = gens.iter().fold(Matrix6::zeros(), |a, g| a + g * g.transpose());
+    let gram = gens
+        .iter()
+        .fold(Matrix6::zeros(), |a, g| a + g * g.transpose());
     if let Some(t) = lp::rank_deficiency6(&gram) {
         return Ok(verdict(Decision::Not(t), &s));
     }
@@ -343,7 +345,8 @@ fn segment_in_both_cones(a: &PointContact, b: &PointContact) -> bool {
     let (na, nb) = (a.n.into_inner(), b.n.into_inner());
     let (pa, pb) = (half_angle(a), half_angle(b));
     // Squeeze (forces along d at a, −d at b) or stretch (−d at a, d at b).
-    (angle(&d, &-na) < pa && angle(&-d, &-nb) < pb) || (angle(&-d, &-na) < pa && angle(&d, &-nb) < pb)
+    (angle(&d, &-na) < pa && angle(&-d, &-nb) < pb)
+        || (angle(&-d, &-na) < pa && angle(&d, &-nb) < pb)
 }
 
 /// Cor 2.4–2.6 (non-marginal equilibrium ⇒ force closure) as a checker.
@@ -413,17 +416,25 @@ pub fn non_marginal_equilibrium(
         // Largest s with (f_n − s, f_t, τ) in the cone.
         let mut slack = fn_;
         if ft > 0.0 {
-            slack = slack.min(if mu > 0.0 { fn_ - ft / mu } else { f64::NEG_INFINITY });
+            slack = slack.min(if mu > 0.0 {
+                fn_ - ft / mu
+            } else {
+                f64::NEG_INFINITY
+            });
         }
         if tau > 0.0 {
-            slack = slack.min(if mu_t > 0.0 { fn_ - tau / mu_t } else { f64::NEG_INFINITY });
+            slack = slack.min(if mu_t > 0.0 {
+                fn_ - tau / mu_t
+            } else {
+                f64::NEG_INFINITY
+            });
         }
         min_slack = min_slack.min(slack);
         total_fn += fn_;
         let w = c.wrench(f);
         net += scale_wrench(&w, &s);
     }
-    if !(total_fn > 0.0) || min_slack <= 0.0 {
+    if total_fn.is_nan() || total_fn <= 0.0 || min_slack <= 0.0 {
         return Ok(None);
     }
     if net.norm() > tol * total_fn {
@@ -482,7 +493,10 @@ mod tests {
             for (i, c) in contacts.iter().enumerate() {
                 for w in c.linearized(m, Linearization::Inscribed).unwrap() {
                     let work = w.virtual_work(t);
-                    assert!(work >= -1e-6 * size, "pyramid generator of contact {i}: work {work:e} against {t:?}");
+                    assert!(
+                        work >= -1e-6 * size,
+                        "pyramid generator of contact {i}: work {work:e} against {t:?}"
+                    );
                 }
             }
         }
@@ -511,7 +525,10 @@ mod tests {
         let v = exact(&g).unwrap();
         let margin = v.margin().expect("three hard fingers at 120° are FC");
         // The squeeze f_n = 1/3 each, f_t = 0 is feasible with s = 1/3: the optimum is 1/3.
-        assert!((margin - 1.0 / 3.0).abs() < 1e-6, "margin {margin}, expected 1/3");
+        assert!(
+            (margin - 1.0 / 3.0).abs() < 1e-6,
+            "margin {margin}, expected 1/3"
+        );
         let lin = linearized(&g, 8, Linearization::Inscribed).unwrap();
         assert!(lin.is_closure(), "inscribed m = 8: {lin:?}");
         // "The ball will slip away if one of the three contact points is removed."
@@ -551,13 +568,20 @@ mod tests {
                 v1 < 1e-6 && v2 < 1e-6 && t.rotation.cross(&d).norm() < 1e-6 * d.norm(),
                 "certificate {t:?} is not the rotation about P1P2 (|v1| {v1:e}, |v2| {v2:e})"
             );
-            assert!(!linearized(&g, 16, Linearization::Circumscribed).unwrap().is_closure());
+            assert!(
+                !linearized(&g, 16, Linearization::Circumscribed)
+                    .unwrap()
+                    .is_closure()
+            );
         }
     }
 
     #[test]
     fn two_soft_fingers_follow_lemma_2_4_and_thm_2_4() {
-        let soft = ContactModel::SoftFinger { mu: 0.5, mu_t: 0.005 };
+        let soft = ContactModel::SoftFinger {
+            mu: 0.5,
+            mu_t: 0.005,
+        };
         let phi = 0.5f64.atan();
         // Opposite parallel faces (ψ = 0), segment along the normals: FC.
         let a = pc([-0.05, 0.0, 0.0], [-1.0, 0.0, 0.0], soft);
@@ -658,7 +682,10 @@ mod tests {
         // Unique zero combination normalized to Σα = 1 gives s* = min α / Σα = 1/8.
         assert!((m - 1.0 / 8.0).abs() < 1e-6, "margin {m}, expected 1/8");
         let lin = linearized(&g, 4, Linearization::Inscribed).unwrap();
-        assert!((lin.margin().unwrap() - m).abs() < 1e-6, "LP {lin:?} vs SOCP {m}");
+        assert!(
+            (lin.margin().unwrap() - m).abs() < 1e-6,
+            "LP {lin:?} vs SOCP {m}"
+        );
         for skip in 0..7 {
             let six: Vec<_> = (0..7).filter(|&i| i != skip).map(|i| g[i]).collect();
             let v = exact(&six).unwrap();
@@ -683,7 +710,8 @@ mod tests {
         prop_oneof![
             Just(ContactModel::Frictionless),
             (0.05..1.2f64).prop_map(|mu| ContactModel::HardFinger { mu }),
-            (0.05..1.2f64, 0.001..0.05f64).prop_map(|(mu, mu_t)| ContactModel::SoftFinger { mu, mu_t }),
+            (0.05..1.2f64, 0.001..0.05f64)
+                .prop_map(|(mu, mu_t)| ContactModel::SoftFinger { mu, mu_t }),
         ]
     }
 
@@ -701,7 +729,11 @@ mod tests {
             v.into_iter()
                 .map(|(p, tilt, model)| {
                     let p = Vector3::from(p);
-                    let p = if p.norm() < 1e-3 { Vector3::x() } else { p.normalize() };
+                    let p = if p.norm() < 1e-3 {
+                        Vector3::x()
+                    } else {
+                        p.normalize()
+                    };
                     let n = (p + Vector3::from(tilt)).normalize();
                     PointContact::new(Point3::from(p * 0.05), n, model).unwrap()
                 })
@@ -712,15 +744,25 @@ mod tests {
     fn hard_grasp_strategy(k: std::ops::Range<usize>) -> impl Strategy<Value = Vec<PointContact>> {
         (grasp_strategy(k), 0.05..1.2f64).prop_map(|(g, mu)| {
             g.into_iter()
-                .map(|c| PointContact { model: hard(mu), ..c })
+                .map(|c| PointContact {
+                    model: hard(mu),
+                    ..c
+                })
                 .collect()
         })
     }
 
     fn isometry() -> impl Strategy<Value = Isometry3<f64>> {
-        (proptest::array::uniform3(-3.0..3.0f64), proptest::array::uniform3(-2.0..2.0f64)).prop_map(
-            |(t, r)| Isometry3::from_parts(Translation3::from(Vector3::from(t)), UnitQuaternion::new(Vector3::from(r))),
+        (
+            proptest::array::uniform3(-3.0..3.0f64),
+            proptest::array::uniform3(-2.0..2.0f64),
         )
+            .prop_map(|(t, r)| {
+                Isometry3::from_parts(
+                    Translation3::from(Vector3::from(t)),
+                    UnitQuaternion::new(Vector3::from(r)),
+                )
+            })
     }
 
     fn moved(g: &[PointContact], x: &Isometry3<f64>) -> Vec<PointContact> {
@@ -857,15 +899,35 @@ mod tests {
         // hand: force and z-moment balance).
         let (t1a, t2a) = g[0].tangents();
         let (t1b, t2b) = g[1].tangents();
-        let fa = [1.0, 0.25 * Vector3::y().dot(&t1a), 0.25 * Vector3::y().dot(&t2a)];
-        let fb = [1.0, 0.75 * Vector3::y().dot(&t1b), 0.75 * Vector3::y().dot(&t2b)];
+        let fa = [
+            1.0,
+            0.25 * Vector3::y().dot(&t1a),
+            0.25 * Vector3::y().dot(&t2a),
+        ];
+        let fb = [
+            1.0,
+            0.75 * Vector3::y().dot(&t1b),
+            0.75 * Vector3::y().dot(&t2b),
+        ];
         let forces = vec![fa.to_vec(), fb.to_vec(), vec![1.0, 0.0, 0.0]];
-        let net: Vector6<f64> = g.iter().zip(&forces).map(|(c, f)| c.wrench(f).to_vector()).sum();
-        assert!(net.norm() < 1e-12, "hand-derived equilibrium is off: {net:?}");
-        let r = non_marginal_equilibrium(&g, &forces, 1e-9).unwrap().expect("applies");
+        let net: Vector6<f64> = g
+            .iter()
+            .zip(&forces)
+            .map(|(c, f)| c.wrench(f).to_vector())
+            .sum();
+        assert!(
+            net.norm() < 1e-12,
+            "hand-derived equilibrium is off: {net:?}"
+        );
+        let r = non_marginal_equilibrium(&g, &forces, 1e-9)
+            .unwrap()
+            .expect("applies");
         let t = *r.certificate().expect("collinear hard fingers are not FC");
         assert_certificate(&g, &t, "collinear");
-        assert!(t.rotation.cross(&Vector3::x()).norm() < 1e-6, "free rotation about x, got {t:?}");
+        assert!(
+            t.rotation.cross(&Vector3::x()).norm() < 1e-6,
+            "free rotation about x, got {t:?}"
+        );
         assert!(!exact(&g).unwrap().is_closure());
         // Off equilibrium, the corollary does not apply.
         let mut bad = forces.clone();
@@ -876,13 +938,21 @@ mod tests {
     #[test]
     fn soft_fingers_in_non_marginal_equilibrium_are_force_closure() {
         // Cor 2.5: two distinct soft fingers squeezing along their common normal.
-        let soft = ContactModel::SoftFinger { mu: 0.4, mu_t: 0.002 };
-        let g = [pc([-0.03, 0.0, 0.0], [-1.0, 0.0, 0.0], soft), pc([0.03, 0.0, 0.0], [1.0, 0.0, 0.0], soft)];
+        let soft = ContactModel::SoftFinger {
+            mu: 0.4,
+            mu_t: 0.002,
+        };
+        let g = [
+            pc([-0.03, 0.0, 0.0], [-1.0, 0.0, 0.0], soft),
+            pc([0.03, 0.0, 0.0], [1.0, 0.0, 0.0], soft),
+        ];
         let f = vec![vec![2.0, 0.1, -0.2, 0.001], vec![2.0, 0.0, 0.0, 0.0]];
         // Not in equilibrium (tangential + torsion on one side only): does not apply.
         assert_eq!(non_marginal_equilibrium(&g, &f, 1e-9).unwrap(), None);
         let f = vec![vec![2.0, 0.0, 0.0, 0.0], vec![2.0, 0.0, 0.0, 0.0]];
-        let v = non_marginal_equilibrium(&g, &f, 1e-9).unwrap().expect("applies");
+        let v = non_marginal_equilibrium(&g, &f, 1e-9)
+            .unwrap()
+            .expect("applies");
         assert_eq!(v, ClosureVerdict::ForceClosure { margin: 0.5 });
         assert!(exact(&g).unwrap().is_closure());
     }
@@ -901,20 +971,38 @@ mod tests {
     fn bad_input_is_an_error_naming_the_field() {
         assert_eq!(exact(&[]), Err(ClosureError::EmptyContacts));
         let good = pc([0.0; 3], [0.0, 0.0, 1.0], hard(0.5));
-        let nan = PointContact { p: Point3::new(f64::NAN, 0.0, 0.0), ..good };
+        let nan = PointContact {
+            p: Point3::new(f64::NAN, 0.0, 0.0),
+            ..good
+        };
         assert!(matches!(
             exact(&[good, nan]),
-            Err(ClosureError::InvalidContact { index: 1, source: ContactError::NonFinite { field: "p" } })
+            Err(ClosureError::InvalidContact {
+                index: 1,
+                source: ContactError::NonFinite { field: "p" }
+            })
         ));
-        let long = PointContact { n: Unit::new_unchecked(Vector3::new(0.0, 0.0, 2.0)), ..good };
+        let long = PointContact {
+            n: Unit::new_unchecked(Vector3::new(0.0, 0.0, 2.0)),
+            ..good
+        };
         assert!(matches!(
             exact(&[long]),
-            Err(ClosureError::InvalidContact { index: 0, source: ContactError::NonUnitNormal { field: "n", .. } })
+            Err(ClosureError::InvalidContact {
+                index: 0,
+                source: ContactError::NonUnitNormal { field: "n", .. }
+            })
         ));
-        let neg = PointContact { model: hard(-0.1), ..good };
+        let neg = PointContact {
+            model: hard(-0.1),
+            ..good
+        };
         assert!(matches!(
             linearized(&[good, neg], 8, Linearization::Inscribed),
-            Err(ClosureError::InvalidContact { index: 1, source: ContactError::InvalidFriction { field: "mu", .. } })
+            Err(ClosureError::InvalidContact {
+                index: 1,
+                source: ContactError::InvalidFriction { field: "mu", .. }
+            })
         ));
         assert!(matches!(
             linearized(&[good], 2, Linearization::Inscribed),
@@ -922,15 +1010,25 @@ mod tests {
         ));
         assert!(matches!(
             vector_closure(&[Wrench::zero()], 0.0),
-            Err(ClosureError::InvalidArgument { field: "length", .. })
+            Err(ClosureError::InvalidArgument {
+                field: "length",
+                ..
+            })
         ));
         assert!(matches!(
             non_marginal_equilibrium(&[good], &[vec![1.0]], 1e-9),
-            Err(ClosureError::LengthMismatch { field: "forces[i]", expected: 3, got: 1 })
+            Err(ClosureError::LengthMismatch {
+                field: "forces[i]",
+                expected: 3,
+                got: 1
+            })
         ));
         assert!(matches!(
             non_marginal_equilibrium(&[good], &[], 1e-9),
-            Err(ClosureError::LengthMismatch { field: "forces", .. })
+            Err(ClosureError::LengthMismatch {
+                field: "forces",
+                ..
+            })
         ));
         // Degenerate but valid input is an answer: all contacts at one point.
         let v = exact(&[good, good, good]).unwrap();
