@@ -16,6 +16,7 @@
 #![warn(missing_docs)]
 
 pub mod cli;
+pub mod closure;
 pub mod contact;
 pub mod equilibrium;
 pub mod geometry;

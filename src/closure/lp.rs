@@ -1,0 +1,416 @@
+//! Clarabel plumbing shared by the planar and spatial tests: the margin LP over generating
+//! vectors (Thm 2.5) and the exact-cone SOCP, both assembled directly in CSC form.
+//!
+//! Clarabel solves `min ½xᵀPx + qᵀx  s.t.  Ax + s = b, s ∈ K`. Both problems below maximize the
+//! margin `s` (variable last), so `q = (0, …, 0, −1)`, `P = 0`. Rows: the equilibrium rows and the
+//! normalization row form one zero cone, followed by the contact cones. The multipliers `z` of
+//! the first `D` rows are the certificate twist (see the module docs of [`super`]).
+
+use super::{ClosureError, MARGIN_TOL, RANK_TOL};
+use clarabel::algebra::CscMatrix;
+use clarabel::solver::{
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
+};
+use nalgebra::{SMatrix, SVector, SymmetricEigen, Vector6};
+
+/// What a margin problem returned.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Raw<const D: usize> {
+    /// The optimal margin `s*`, or `−∞` when no internal force exists at all.
+    pub margin: f64,
+    /// The multipliers of the equilibrium rows (certificate, scaled coordinates).
+    pub dual: SVector<f64, D>,
+}
+
+/// A decided closure question in scaled coordinates.
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Decision<const D: usize> {
+    /// Force closure with this margin.
+    Closure(f64),
+    /// Not closure; unit certificate in scaled coordinates.
+    Not(SVector<f64, D>),
+}
+
+/// Settings tuned for these tiny, well-scaled problems: no printing, and gap / feasibility
+/// tolerances of 1e-9 (the margin threshold [`MARGIN_TOL`] is 100× larger).
+fn settings(attempt: usize) -> DefaultSettings<f64> {
+    let tol = [1e-9, 1e-8, 1e-7][attempt];
+    DefaultSettingsBuilder::default()
+        .verbose(std::env::var("CLOSURE_VERBOSE").is_ok())
+        .presolve_enable(false)
+        .tol_gap_abs(tol)
+        .tol_gap_rel(tol)
+        .tol_feas(tol)
+        .tol_infeas_abs(tol)
+        .tol_infeas_rel(tol)
+        .equilibrate_enable(attempt == 1)
+        .iterative_refinement_enable(attempt != 0)
+        .max_iter(60)
+        .build()
+        .expect("static solver settings are valid")
+}
+
+fn solve<const D: usize>(
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    cones: &[SupportedConeT<f64>],
+) -> Result<Raw<D>, ClosureError> {
+    solve_primal(a, b, cones).map(|(r, _)| r)
+}
+
+/// Solves a margin problem whose first cone is `ZeroConeT(D + 1)` (equilibrium rows, then the
+/// normalization row) and whose second is non-negative.
+///
+/// When the equality-normalized problem stalls (it is ill-conditioned when every internal force
+/// has nearly zero total normal force, so the normalized one is huge), the normalization is
+/// relaxed to `Σ f_n ≤ 1` — moving its row into the non-negative cone. That problem is always
+/// feasible (`c = 0, s = 0`) and compact, its optimum is `max(s*, 0)`, and its dual gives the same
+/// certificate (`λ = 0` at `s* = 0`), so only the signed margin of non-closure grasps is lost.
+fn solve_primal<const D: usize>(
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    cones: &[SupportedConeT<f64>],
+) -> Result<(Raw<D>, Vec<f64>), ClosureError> {
+    let n = a.n;
+    let p = CscMatrix::zeros((n, n));
+    let mut q = vec![0.0; n];
+    q[n - 1] = -1.0;
+    let mut last = SolverStatus::Unsolved;
+    for attempt in 0..2 {
+        match solve_once::<D>(&p, &q, a, b, cones, attempt)? {
+            Ok(r) => return Ok(r),
+            Err(status) => last = status,
+        }
+    }
+    let mut relaxed = cones.to_vec();
+    if let (SupportedConeT::ZeroConeT(z), SupportedConeT::NonnegativeConeT(nn)) =
+        (&cones[0], &cones[1])
+    {
+        relaxed[0] = SupportedConeT::ZeroConeT(z - 1);
+        relaxed[1] = SupportedConeT::NonnegativeConeT(nn + 1);
+        for attempt in 0..3 {
+            match solve_once::<D>(&p, &q, a, b, &relaxed, attempt)? {
+                Ok(r) => return Ok(r),
+                Err(status) => last = status,
+            }
+        }
+    }
+    Err(ClosureError::Solver { status: last })
+}
+
+type Attempt<const D: usize> = Result<(Raw<D>, Vec<f64>), SolverStatus>;
+
+fn solve_once<const D: usize>(
+    p: &CscMatrix<f64>,
+    q: &[f64],
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    cones: &[SupportedConeT<f64>],
+    attempt: usize,
+) -> Result<Attempt<D>, ClosureError> {
+    let mut solver = DefaultSolver::new(p, q, a, b, cones, settings(attempt)).map_err(|e| {
+        ClosureError::SolverSetup {
+            message: e.to_string(),
+        }
+    })?;
+    solver.solve();
+    let sol = &solver.solution;
+    let dual = SVector::<f64, D>::from_fn(|i, _| sol.z[i]);
+    match sol.status {
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Ok((
+            Raw {
+                margin: sol.x[a.n - 1],
+                dual,
+            },
+            sol.x.clone(),
+        ))),
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok(Ok((
+            Raw {
+                margin: f64::NEG_INFINITY,
+                dual,
+            },
+            Vec::new(),
+        ))),
+        status => Ok(Err(status)),
+    }
+}
+
+macro_rules! rank_deficiency_fn {
+    ($name:ident, $d:literal) => {
+        /// Rank test of the Gram matrix `Σ g gᵀ` of the (scaled) generators: `None` when full
+        /// rank, else the unit eigenvector of the smallest eigenvalue (a twist reciprocal to every
+        /// generator up to the rank tolerance [`RANK_TOL`] on singular values).
+        pub(crate) fn $name(gram: &SMatrix<f64, $d, $d>) -> Option<SVector<f64, $d>> {
+            let eig = SymmetricEigen::new(*gram);
+            let (mut imin, mut imax) = (0, 0);
+            for i in 0..$d {
+                if eig.eigenvalues[i] < eig.eigenvalues[imin] {
+                    imin = i;
+                }
+                if eig.eigenvalues[i] > eig.eigenvalues[imax] {
+                    imax = i;
+                }
+            }
+            let lmax = eig.eigenvalues[imax];
+            if lmax.is_nan() || lmax <= 0.0 || eig.eigenvalues[imin] <= RANK_TOL * RANK_TOL * lmax {
+                Some(eig.eigenvectors.column(imin).into_owned())
+            } else {
+                None
+            }
+        }
+    };
+}
+rank_deficiency_fn!(rank_deficiency3, 3);
+rank_deficiency_fn!(rank_deficiency6, 6);
+
+/// Turns a solved margin problem into a decision.
+pub(crate) fn decide<const D: usize>(raw: Raw<D>) -> Result<Decision<D>, ClosureError> {
+    if raw.margin > MARGIN_TOL {
+        return Ok(Decision::Closure(raw.margin));
+    }
+    let norm = raw.dual.norm();
+    if !(norm.is_finite() && norm > 0.0) {
+        return Err(ClosureError::Solver {
+            status: SolverStatus::NumericalError,
+        });
+    }
+    Ok(Decision::Not(raw.dual / norm))
+}
+
+/// Lower bound on the margin variable: `s ≥ −S_LOWER`. It makes the feasible set compact (so
+/// infeasibility is always detected cleanly and the optimum exists) without changing the
+/// verdict; a margin of exactly `−S_LOWER` means "at least that far from closure".
+const S_LOWER: f64 = 1.0;
+
+/// The margin LP over generating vectors `g_j` with weights `w_j > 0` (Thm 2.5):
+/// `max s  s.t.  Σ α_j g_j = 0,  Σ α_j = 1,  α_j ≥ w_j s`.
+///
+/// With `w_j = 1/mᵢ` for the `mᵢ` generators of contact `i` (whose mean is the unit normal push
+/// `eᵢ`), this is exactly the margin problem with the pyramid as the contact's cone.
+///
+/// Size: `N + 1` variables, `D + 1 + N` rows, `(D + 2)·N + N` non-zeros at most.
+pub(crate) fn vector_closure_lp<const D: usize>(
+    gens: &[SVector<f64, D>],
+    weights: &[f64],
+) -> Result<Raw<D>, ClosureError> {
+    debug_assert_eq!(gens.len(), weights.len());
+    let nn = gens.len();
+    // Rows: D equilibrium + 1 normalization (zero cone), N margins + 1 bound s ≥ −1 (≥ 0).
+    let rows = D + 2 + nn;
+    let cols = nn + 1;
+    let mut colptr = Vec::with_capacity(cols + 1);
+    let mut rowval = Vec::with_capacity((D + 3) * nn);
+    let mut nzval = Vec::with_capacity((D + 3) * nn);
+    colptr.push(0);
+    for (j, g) in gens.iter().enumerate() {
+        for r in 0..D {
+            if g[r] != 0.0 {
+                rowval.push(r);
+                nzval.push(g[r]);
+            }
+        }
+        rowval.push(D);
+        nzval.push(1.0);
+        rowval.push(D + 1 + j);
+        nzval.push(-1.0);
+        colptr.push(rowval.len());
+    }
+    for (j, w) in weights.iter().enumerate() {
+        rowval.push(D + 1 + j);
+        nzval.push(*w);
+    }
+    rowval.push(D + 1 + nn);
+    nzval.push(-1.0);
+    colptr.push(rowval.len());
+    let a = CscMatrix::new(rows, cols, colptr, rowval, nzval);
+    let mut b = vec![0.0; rows];
+    b[D] = 1.0;
+    b[D + 1 + nn] = S_LOWER;
+    let cones = [
+        SupportedConeT::ZeroConeT(D + 1),
+        SupportedConeT::NonnegativeConeT(nn + 1),
+    ];
+    solve::<D>(&a, &b, &cones)
+}
+
+/// The cone of one contact in the exact SOCP, in local coordinates ordered
+/// `(f_n, [f_t1, f_t2], [τ'])` where `τ' = τ/ℓ` (so its column is a unit pure moment).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Cone {
+    /// `f_n ≥ s` (frictionless, or μ = 0 and no torsion).
+    Normal,
+    /// `‖f_t‖ ≤ μ (f_n − s)`.
+    Friction {
+        /// μ.
+        mu: f64,
+    },
+    /// Friction plus `|τ'| ≤ μ_t' (f_n − s)`, `μ_t' = μ_t/ℓ`.
+    Soft {
+        /// μ.
+        mu: f64,
+        /// μ_t / ℓ.
+        mu_t: f64,
+    },
+    /// μ = 0 with torsion: `|τ'| ≤ μ_t' (f_n − s)`.
+    Torsion {
+        /// μ_t / ℓ.
+        mu_t: f64,
+    },
+}
+
+impl Cone {
+    fn ncols(&self) -> usize {
+        match self {
+            Cone::Normal => 1,
+            Cone::Friction { .. } => 3,
+            Cone::Soft { .. } => 4,
+            Cone::Torsion { .. } => 2,
+        }
+    }
+    fn nn_rows(&self) -> usize {
+        match self {
+            Cone::Normal => 1,
+            Cone::Friction { .. } => 0,
+            Cone::Soft { .. } | Cone::Torsion { .. } => 2,
+        }
+    }
+    fn soc_rows(&self) -> usize {
+        match self {
+            Cone::Friction { .. } | Cone::Soft { .. } => 3,
+            _ => 0,
+        }
+    }
+}
+
+/// One contact of the exact SOCP: its cone and the scaled wrench columns of its local
+/// coordinates (only the first `cone.ncols()` are used).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Block {
+    pub cone: Cone,
+    pub cols: [Vector6<f64>; 4],
+}
+
+/// The exact-cone margin SOCP (module docs of [`super`]):
+/// `max s  s.t.  Σ Gᵢ cᵢ = 0,  Σ f_n,ᵢ = 1,  cᵢ − s eᵢ ∈ Kᵢ`.
+///
+/// Rows: 7 equality rows, then the bound `s ≥ −1` and the non-negative rows of all contacts,
+/// then one 3-dimensional second-order cone per frictional contact.
+pub(crate) fn exact_cone_socp(blocks: &[Block]) -> Result<Raw<6>, ClosureError> {
+    let (a, b, cones) = build_exact(blocks);
+    solve::<6>(&a, &b, &cones)
+}
+
+/// The primal solution `(c₁, …, c_k, s)` of [`exact_cone_socp`] (empty if infeasible).
+#[cfg(test)]
+pub(crate) fn exact_cone_socp_primal(blocks: &[Block]) -> Result<Vec<f64>, ClosureError> {
+    let (a, b, cones) = build_exact(blocks);
+    solve_primal::<6>(&a, &b, &cones).map(|(_, x)| x)
+}
+
+type Problem = (CscMatrix<f64>, Vec<f64>, Vec<SupportedConeT<f64>>);
+
+fn build_exact(blocks: &[Block]) -> Problem {
+    // One extra non-negative row (the first): the bound s ≥ −S_LOWER.
+    let n_nn: usize = 1 + blocks.iter().map(|b| b.cone.nn_rows()).sum::<usize>();
+    let n_soc: usize = blocks.iter().map(|b| b.cone.soc_rows()).sum();
+    let nvar: usize = blocks.iter().map(|b| b.cone.ncols()).sum::<usize>() + 1;
+    let rows = 7 + n_nn + n_soc;
+    let mut colptr = Vec::with_capacity(nvar + 1);
+    let mut rowval = Vec::with_capacity(nvar * 9);
+    let mut nzval = Vec::with_capacity(nvar * 9);
+    // The s column: collected while walking the contacts, appended last.
+    let mut s_col: Vec<(usize, f64)> = Vec::with_capacity(n_nn + n_soc / 3);
+    s_col.push((7, -1.0));
+    colptr.push(0);
+    let mut nn_row = 8;
+    let mut soc_row = 7 + n_nn;
+    let push_g = |rowval: &mut Vec<usize>, nzval: &mut Vec<f64>, g: &Vector6<f64>| {
+        for r in 0..6 {
+            if g[r] != 0.0 {
+                rowval.push(r);
+                nzval.push(g[r]);
+            }
+        }
+    };
+    for blk in blocks {
+        match blk.cone {
+            Cone::Normal => {
+                // slack = f_n − s ≥ 0.
+                push_g(&mut rowval, &mut nzval, &blk.cols[0]);
+                rowval.extend([6, nn_row]);
+                nzval.extend([1.0, -1.0]);
+                colptr.push(rowval.len());
+                s_col.push((nn_row, 1.0));
+                nn_row += 1;
+            }
+            Cone::Friction { mu } | Cone::Soft { mu, .. } => {
+                // SOC slack = (μ (f_n − s), f_t1, f_t2).
+                let mu_t = match blk.cone {
+                    Cone::Soft { mu_t, .. } => Some(mu_t),
+                    _ => None,
+                };
+                push_g(&mut rowval, &mut nzval, &blk.cols[0]);
+                rowval.push(6);
+                nzval.push(1.0);
+                if let Some(mt) = mu_t {
+                    // NN slack = μ_t (f_n − s) ∓ τ'.
+                    rowval.extend([nn_row, nn_row + 1]);
+                    nzval.extend([-mt, -mt]);
+                }
+                rowval.push(soc_row);
+                nzval.push(-mu);
+                colptr.push(rowval.len());
+                for k in 1..3 {
+                    push_g(&mut rowval, &mut nzval, &blk.cols[k]);
+                    rowval.push(soc_row + k);
+                    nzval.push(-1.0);
+                    colptr.push(rowval.len());
+                }
+                if let Some(mt) = mu_t {
+                    push_g(&mut rowval, &mut nzval, &blk.cols[3]);
+                    rowval.extend([nn_row, nn_row + 1]);
+                    nzval.extend([1.0, -1.0]);
+                    colptr.push(rowval.len());
+                    s_col.push((nn_row, mt));
+                    s_col.push((nn_row + 1, mt));
+                    nn_row += 2;
+                }
+                s_col.push((soc_row, mu));
+                soc_row += 3;
+            }
+            Cone::Torsion { mu_t } => {
+                push_g(&mut rowval, &mut nzval, &blk.cols[0]);
+                rowval.extend([6, nn_row, nn_row + 1]);
+                nzval.extend([1.0, -mu_t, -mu_t]);
+                colptr.push(rowval.len());
+                push_g(&mut rowval, &mut nzval, &blk.cols[1]);
+                rowval.extend([nn_row, nn_row + 1]);
+                nzval.extend([1.0, -1.0]);
+                colptr.push(rowval.len());
+                s_col.push((nn_row, mu_t));
+                s_col.push((nn_row + 1, mu_t));
+                nn_row += 2;
+            }
+        }
+    }
+    // CSC needs increasing row indices within a column: NN rows precede SOC rows and each group
+    // was pushed in increasing order, but interleaved per contact; sort.
+    s_col.sort_unstable_by_key(|&(r, _)| r);
+    for (r, v) in s_col {
+        rowval.push(r);
+        nzval.push(v);
+    }
+    colptr.push(rowval.len());
+    debug_assert_eq!(colptr.len(), nvar + 1);
+    let a = CscMatrix::new(rows, nvar, colptr, rowval, nzval);
+    let mut b = vec![0.0; rows];
+    b[6] = 1.0;
+    b[7] = S_LOWER;
+    let mut cones = Vec::with_capacity(2 + n_soc / 3);
+    cones.push(SupportedConeT::ZeroConeT(7));
+    cones.push(SupportedConeT::NonnegativeConeT(n_nn));
+    for _ in 0..n_soc / 3 {
+        cones.push(SupportedConeT::SecondOrderConeT(3));
+    }
+    (a, b, cones)
+}
