@@ -422,6 +422,7 @@ mod tests {
                 theta_d,
                 n_O: n,
                 k_contact: f64::INFINITY,
+                sticking: true,
             },
             GluedSpring {
                 p_O: Point3::from(q),
