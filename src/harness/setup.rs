@@ -152,7 +152,10 @@ pub fn plan_grasp(
                 ),
             })?;
         let f = object.poly.face(fi).expect("index from face_by_name");
-        let q = nalgebra::Vector2::new(uv[0], uv[1]);
+        let q = match grasp.points_O[j] {
+            Some(a) => f.frame().to_2d(&a.coords),
+            None => nalgebra::Vector2::new(uv[0], uv[1]),
+        };
         let margin = f.polygon().boundary_distance(&q);
         if !f.polygon().contains(&q) {
             return Err(RunError::Input {

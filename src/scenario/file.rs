@@ -1,3 +1,4 @@
+#![allow(non_snake_case)]
 //! The raw scenario file (`scenarios/*.ron`) as serde reads it.
 //!
 //! Every struct denies unknown fields, so a typo (`frction: 0.5`) is an error with its line and
@@ -213,6 +214,9 @@ pub struct GraspPointFile {
     /// Offset from the face centroid along the face's (u, v) axes, m.
     #[serde(default)]
     pub uv: (f64, f64),
+    /// Alternatively, a point in O (m), projected onto the face plane; overrides `uv`.
+    #[serde(default)]
+    pub at_O: Option<(f64, f64, f64)>,
 }
 
 /// Virtual spring synthesis.
@@ -287,7 +291,7 @@ impl Default for SimFile {
             dt: 1e-3,
             gravity: (0.0, 0.0, 0.0),
             substeps: 8,
-            pgs_iterations: 16,
+            pgs_iterations: 32,
             contact_hz: 2000.0,
         }
     }

@@ -69,6 +69,8 @@ pub struct Grasp {
     pub label: String,
     /// One grasp point per finger: face name and its (u, v) offset from the face centroid, m.
     pub points: Vec<(String, [f64; 2])>,
+    /// Per point, a point in O to project onto the face instead of `uv`, m.
+    pub points_O: Vec<Option<Point3<f64>>>,
     /// Total normal squeeze force, N.
     pub internal_force: f64,
     /// Spring synthesis choice.
@@ -286,6 +288,9 @@ impl Validator<'_> {
                 if !(p.uv.0.is_finite() && p.uv.1.is_finite()) {
                     return Err(self.err(&format!("{gp}.points[{j}].uv"), "must be finite"));
                 }
+                if let Some(a) = p.at_O {
+                    self.finite3(&format!("{gp}.points[{j}].at_O"), a)?;
+                }
             }
             self.positive(&format!("{gp}.internal_force"), g.internal_force)?;
             self.non_negative(&format!("{gp}.approach_backoff"), g.approach_backoff)?;
@@ -322,6 +327,11 @@ impl Validator<'_> {
                     .points
                     .iter()
                     .map(|p| (p.face.clone(), [p.uv.0, p.uv.1]))
+                    .collect(),
+                points_O: g
+                    .points
+                    .iter()
+                    .map(|p| p.at_O.map(|a| Point3::new(a.0, a.1, a.2)))
                     .collect(),
                 internal_force: g.internal_force,
                 springs: g.springs.clone(),
