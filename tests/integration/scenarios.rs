@@ -1,0 +1,157 @@
+//! The eigenvalue regression (graspbench issue 5, item 6).
+//!
+//! Every shipped scenario runs with `--quick` protocols and must
+//! (a) pass its own criteria: the measured eigenvalues of K̃ within the scenario's tolerance of
+//!     the full model's (zero eigenvalues in absolute terms against λ_max), and
+//! (b) reproduce `tests/golden/<scenario>.ron`: predicted and measured eigenvalues within 0.5%.
+//!
+//! A mismatch in (b) with (a) still passing means the simulation or the model changed
+//! behaviour (a solver setting, the hand, a contact parameter): review the diff, then
+//! regenerate with `UPDATE_GOLDEN=1 cargo test --release --test integration`.
+
+use graspbench::harness::{RunOptions, eigen_errors, run_scenario};
+use graspbench::scenario::Scenario;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Relative tolerance against the golden values.
+const GOLDEN_TOL: f64 = 0.005;
+
+#[derive(Debug, Serialize, Deserialize)]
+struct Golden {
+    scenario: String,
+    grasps: Vec<GoldenGrasp>,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+struct GoldenGrasp {
+    label: String,
+    /// Eigenvalues of K̃ of the full model, ascending, N/m.
+    predicted: Vec<f64>,
+    /// Measured eigenvalues of K̃, ascending, N/m.
+    measured: Vec<f64>,
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn check(name: &str) {
+    let path = root().join("scenarios").join(format!("{name}.ron"));
+    let scn = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let opts = RunOptions {
+        quick: true,
+        no_sim: false,
+        seed: 0,
+    };
+    let report = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{name}: {e}"));
+    assert!(report.failures.is_empty(), "{name}: {:#?}", report.failures);
+    let mut grasps = Vec::new();
+    for g in &report.grasps {
+        let m = g.measured.as_ref().unwrap_or_else(|| panic!("{name}/{}: not measured", g.label));
+        let c = g.comparison.as_ref().expect("comparison");
+        // (a) the scenario's own criterion, with the numbers in the message.
+        for (i, e) in c.eigen_rel_err.iter().enumerate() {
+            assert!(
+                *e <= c.tolerance,
+                "{name}/{}: λ{i} measured {:.4} N/m, predicted {:.4} ({:.3}% > {:.1}%)",
+                g.label,
+                m.eigenvalues[i],
+                g.predicted.eigenvalues[i],
+                e * 100.0,
+                c.tolerance * 100.0
+            );
+        }
+        grasps.push(GoldenGrasp {
+            label: g.label.clone(),
+            predicted: g.predicted.eigenvalues.clone(),
+            measured: m.eigenvalues.clone(),
+        });
+    }
+    let golden_path = root().join("tests/golden").join(format!("{name}.ron"));
+    let now = Golden {
+        scenario: name.into(),
+        grasps,
+    };
+    if std::env::var_os("UPDATE_GOLDEN").is_some() {
+        let text = ron::ser::to_string_pretty(&now, ron::ser::PrettyConfig::default()).expect("serializes");
+        std::fs::write(&golden_path, format!("// Eigenvalues of K̃ (N/m) for `{name}` with --quick protocols; regenerate with UPDATE_GOLDEN=1.\n{text}\n"))
+            .expect("write golden");
+        return;
+    }
+    let text = std::fs::read_to_string(&golden_path)
+        .unwrap_or_else(|e| panic!("{}: {e} (run with UPDATE_GOLDEN=1 to create it)", golden_path.display()));
+    let golden: Golden = ron::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", golden_path.display()));
+    assert_eq!(golden.grasps.len(), now.grasps.len(), "{name}: number of grasps changed");
+    for (g, n) in golden.grasps.iter().zip(&now.grasps) {
+        for (what, old, new) in [("predicted", &g.predicted, &n.predicted), ("measured", &g.measured, &n.measured)] {
+            let errs = eigen_errors(new, old);
+            for (i, e) in errs.iter().enumerate() {
+                assert!(
+                    *e <= GOLDEN_TOL,
+                    "{name}/{}: {what} λ{i} = {:.4} N/m, golden {:.4} ({:.3}% > {:.1}%)",
+                    g.label,
+                    new[i],
+                    old[i],
+                    e * 100.0,
+                    GOLDEN_TOL * 100.0
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn every_shipped_scenario_has_a_golden_and_a_test() {
+    let mut names: Vec<String> = std::fs::read_dir(root().join("scenarios"))
+        .expect("scenarios/")
+        .filter_map(|e| e.ok())
+        .filter_map(|e| {
+            let p = e.path();
+            if p.extension()? == "ron" {
+                Some(p.file_stem()?.to_string_lossy().into_owned())
+            } else {
+                None
+            }
+        })
+        .collect();
+    names.sort();
+    assert_eq!(names, TESTED, "add a #[test] for every scenario in scenarios/");
+    for n in &names {
+        assert!(Path::new(&root().join("tests/golden").join(format!("{n}.ron"))).exists() || std::env::var_os("UPDATE_GOLDEN").is_some(), "missing tests/golden/{n}.ron");
+    }
+}
+
+const TESTED: &[&str] = &["cube", "hexprism", "pegs", "tetrahedron"];
+
+#[test]
+fn cube() {
+    check("cube");
+}
+
+#[test]
+fn hexprism() {
+    check("hexprism");
+}
+
+#[test]
+fn pegs() {
+    check("pegs");
+}
+
+#[test]
+fn tetrahedron() {
+    check("tetrahedron");
+}
+
+#[test]
+fn bad_scenarios_are_errors_with_file_line_and_field() {
+    let src = std::fs::read_to_string(root().join("scenarios/cube.ron")).expect("cube.ron");
+    let bad = src.replace("mu: 0.8", "mu: -0.8");
+    let e = Scenario::from_str(&bad, Path::new("cube.ron")).expect_err("μ < 0 must be rejected");
+    let msg = e.to_string();
+    assert!(msg.contains("cube.ron:") && msg.contains("contact.mu"), "{msg}");
+    let bad = src.replace("Cube(side: 0.04)", "Cube(side: 0.04, sid: 1.0)");
+    let msg = Scenario::from_str(&bad, Path::new("cube.ron")).expect_err("unknown field").to_string();
+    assert!(msg.contains("sid"), "{msg}");
+}
