@@ -13,6 +13,9 @@ pub enum CliError {
     /// The scenario cannot be run as written.
     #[error("{0}")]
     Input(RunError),
+    /// The recorder failed.
+    #[error("recording: {0}")]
+    Record(crate::record::RecordError),
     /// Writing outputs failed.
     #[error("writing {path}: {source}")]
     Io {
@@ -23,18 +26,39 @@ pub enum CliError {
     },
 }
 
-/// Runs a scenario, writes `report.json` (and recordings when asked) into `out`.
+/// Runs a scenario, writes `report.json` (and `<name>.mcap` / `<name>.rrd` when `record`) into
+/// `out`. The recordings are finalized on every path, failures included.
 pub fn run_and_record(
     scn: &Scenario,
     opts: &RunOptions,
     out: &Path,
-    _record: bool,
+    record: bool,
 ) -> Result<Report, CliError> {
     std::fs::create_dir_all(out).map_err(|source| CliError::Io {
         path: out.display().to_string(),
         source,
     })?;
-    let report = harness::run_scenario(scn, opts, &mut ()).map_err(CliError::Input)?;
+    let mut obs = if record {
+        Some(RecordingObserver::new(scn, opts, out).map_err(CliError::Record)?)
+    } else {
+        None
+    };
+    let result = match obs.as_mut() {
+        Some(o) => harness::run_scenario(scn, opts, o),
+        None => harness::run_scenario(scn, opts, &mut ()),
+    };
+    let report = match result {
+        Ok(r) => r,
+        Err(e) => {
+            if let Some(o) = obs {
+                o.finish(None).map_err(CliError::Record)?;
+            }
+            return Err(CliError::Input(e));
+        }
+    };
+    if let Some(o) = obs {
+        o.finish(Some(&report)).map_err(CliError::Record)?;
+    }
     let path = out.join("report.json");
     let json = serde_json::to_string_pretty(&report).expect("report serializes");
     std::fs::write(&path, json).map_err(|source| CliError::Io {
@@ -114,4 +138,160 @@ pub fn summary_table(r: &Report) -> String {
         if r.pass { "PASS" } else { "FAIL" }
     );
     s
+}
+
+/// Feeds the harness's plain data to the MCAP/Rerun recorder.
+struct RecordingObserver {
+    rec: crate::record::Recorder,
+    hand_fingers: Vec<[usize; 3]>,
+    tips: Vec<usize>,
+    mu: f64,
+    slip: Vec<f64>,
+    last_time: f64,
+    last_step: u64,
+    error: Option<crate::record::RecordError>,
+}
+
+impl RecordingObserver {
+    fn new(scn: &Scenario, opts: &RunOptions, out: &Path) -> Result<Self, crate::record::RecordError> {
+        use crate::record::{self as r, LinkGeometry, LinkShape, ObjectMesh};
+        let object = harness::setup::build_object(&scn.shape).ok();
+        let hand = crate::hand::HandModel::load(&scn.urdf, &scn.tendons).ok();
+        let mut scene = r::Scene::default();
+        if let Some(o) = &object {
+            let mesh = o.poly.triangle_mesh();
+            scene.object = ObjectMesh {
+                name: o.name.clone(),
+                vertices_O: mesh.vertices.iter().map(|v| nalgebra::Point3::from(*v)).collect(),
+                triangles: mesh.triangles.iter().map(|t| [t[0] as u32, t[1] as u32, t[2] as u32]).collect(),
+            };
+        }
+        let mut hand_fingers = Vec::new();
+        let mut tips = Vec::new();
+        if let Some(h) = &hand {
+            use crate::hand::Primitive as HP;
+            scene.links = h
+                .links
+                .iter()
+                .map(|l| LinkGeometry {
+                    name: l.name.clone(),
+                    shapes: l
+                        .collisions
+                        .iter()
+                        .map(|c| {
+                            LinkShape::new(
+                                c.pose,
+                                match c.shape {
+                                    HP::Box { half_extents } => r::Primitive::Box { half_extents },
+                                    HP::Sphere { radius } => r::Primitive::Sphere { radius },
+                                    HP::Capsule { radius, half_length } => r::Primitive::Capsule { half_length, radius },
+                                    HP::Cylinder { radius, half_length } => r::Primitive::Cylinder { half_length, radius },
+                                },
+                            )
+                        })
+                        .collect(),
+                })
+                .collect();
+            for f in &h.fingers {
+                scene.fingers.push(r::Finger {
+                    name: format!("finger{}", f.index),
+                    tip_link: f.links[2],
+                    p_LT: nalgebra::Point3::from(f.p_D_tip),
+                });
+                scene.fingertip_radius = f.tip_radius;
+                hand_fingers.push(f.joints);
+                tips.push(f.links[2]);
+            }
+            scene.joints = h.joints.iter().map(|j| j.name.clone()).collect();
+        }
+        let mut cfg = r::RecordConfig::new(out, scn.name.clone());
+        cfg.seed = opts.seed;
+        cfg.decimation = scn.outputs.decimation as u64;
+        let rec = r::Recorder::new(cfg, &scene)?;
+        let n = tips.len();
+        Ok(Self {
+            rec,
+            hand_fingers,
+            tips,
+            mu: scn.contact.mu(),
+            slip: vec![0.0; n],
+            last_time: 0.0,
+            last_step: 0,
+            error: None,
+        })
+    }
+
+    fn keep(&mut self, r: Result<impl Sized, crate::record::RecordError>) {
+        if let Err(e) = r {
+            self.error.get_or_insert(e);
+        }
+    }
+
+    fn finish(mut self, report: Option<&Report>) -> Result<(), crate::record::RecordError> {
+        use crate::record::Stamp;
+        let at = Stamp::new(self.last_step, self.last_time);
+        if let Some(rep) = report {
+            for g in &rep.grasps {
+                if let Some(m) = &g.measured {
+                    let r = self.rec.eigenvalues(at, &format!("K~ {}", g.label), &g.predicted.eigenvalues, &m.eigenvalues);
+                    self.keep(r);
+                }
+            }
+            let json = serde_json::to_string(rep).unwrap_or_else(|_| "{}".into());
+            let md = format!("```\n{}\n```", summary_table(rep));
+            let r = self.rec.report(&md, &json);
+            self.keep(r);
+        }
+        let _ = self.hand_fingers.len();
+        let r = self.rec.finish();
+        if let Some(e) = self.error.take() {
+            return Err(e);
+        }
+        r.map(|_| ())
+    }
+}
+
+impl harness::run::Observer for RecordingObserver {
+    fn phase(&mut self, name: &str, step: u64, time: f64) {
+        use crate::record::{PhaseKind, Stamp};
+        let kind = if name.starts_with("stiffness") { PhaseKind::Protocol } else { PhaseKind::Setup };
+        let r = self.rec.phase(Stamp::new(step, time), name, kind);
+        self.keep(r);
+    }
+
+    fn step(&mut self, s: &harness::run::StepSample<'_>) {
+        use crate::record::{ContactSample, Stamp, StepFrame};
+        let dt = s.time - self.last_time;
+        self.last_time = s.time;
+        self.last_step = s.step;
+        let mut contacts = Vec::with_capacity(s.contacts.len());
+        for c in s.contacts {
+            let Some(finger) = self.tips.iter().position(|t| *t == c.link) else { continue };
+            self.slip[finger] += c.sliding_velocity_W.norm() * dt.max(0.0);
+            contacts.push(ContactSample {
+                finger,
+                p_WC: c.p_W,
+                n_W: c.n_W,
+                f_W: c.force_on_object_W,
+                mu: self.mu,
+                slip: self.slip[finger],
+            });
+        }
+        if !self.rec.wants_step(s.step) {
+            return;
+        }
+        // The restoring wrench on O about its origin, in W.
+        let R = s.X_WO.rotation;
+        let w = s.wrench_O.about(&(-s.reference_O.coords).into());
+        let restoring = crate::screw::Wrench::new(R * w.force, R * w.moment);
+        let frame = StepFrame {
+            X_WL: s.link_poses,
+            contacts: &contacts,
+            joint_angles: s.joints,
+            restoring: Some(restoring),
+            ..StepFrame::new(Stamp::new(s.step, s.time), s.X_WO)
+        };
+        let r = self.rec.step(&frame);
+        self.keep(r);
+    }
 }

@@ -47,6 +47,8 @@ pub struct StepSample<'a> {
     pub contacts: &'a [crate::sim::SimContact],
     /// Contact wrench on the object about Q, in O axes (the restoring wrench during protocols).
     pub wrench_O: Wrench,
+    /// The reference point Q, in O.
+    pub reference_O: Point3<f64>,
 }
 
 /// Receives the run as it happens (the recorder implements it; `()` ignores everything).
@@ -268,6 +270,7 @@ impl<'h> Execution<'h> {
             tensions: &tensions,
             contacts: &contacts,
             wrench_O: self.wrench_O(),
+            reference_O: self.Q_O,
         });
         Ok(())
     }
