@@ -153,7 +153,11 @@ struct RecordingObserver {
 }
 
 impl RecordingObserver {
-    fn new(scn: &Scenario, opts: &RunOptions, out: &Path) -> Result<Self, crate::record::RecordError> {
+    fn new(
+        scn: &Scenario,
+        opts: &RunOptions,
+        out: &Path,
+    ) -> Result<Self, crate::record::RecordError> {
         use crate::record::{self as r, LinkGeometry, LinkShape, ObjectMesh};
         let object = harness::setup::build_object(&scn.shape).ok();
         let hand = crate::hand::HandModel::load(&scn.urdf, &scn.tendons).ok();
@@ -162,8 +166,16 @@ impl RecordingObserver {
             let mesh = o.poly.triangle_mesh();
             scene.object = ObjectMesh {
                 name: o.name.clone(),
-                vertices_O: mesh.vertices.iter().map(|v| nalgebra::Point3::from(*v)).collect(),
-                triangles: mesh.triangles.iter().map(|t| [t[0] as u32, t[1] as u32, t[2] as u32]).collect(),
+                vertices_O: mesh
+                    .vertices
+                    .iter()
+                    .map(|v| nalgebra::Point3::from(*v))
+                    .collect(),
+                triangles: mesh
+                    .triangles
+                    .iter()
+                    .map(|t| [t[0] as u32, t[1] as u32, t[2] as u32])
+                    .collect(),
             };
         }
         let mut hand_fingers = Vec::new();
@@ -184,8 +196,20 @@ impl RecordingObserver {
                                 match c.shape {
                                     HP::Box { half_extents } => r::Primitive::Box { half_extents },
                                     HP::Sphere { radius } => r::Primitive::Sphere { radius },
-                                    HP::Capsule { radius, half_length } => r::Primitive::Capsule { half_length, radius },
-                                    HP::Cylinder { radius, half_length } => r::Primitive::Cylinder { half_length, radius },
+                                    HP::Capsule {
+                                        radius,
+                                        half_length,
+                                    } => r::Primitive::Capsule {
+                                        half_length,
+                                        radius,
+                                    },
+                                    HP::Cylinder {
+                                        radius,
+                                        half_length,
+                                    } => r::Primitive::Cylinder {
+                                        half_length,
+                                        radius,
+                                    },
                                 },
                             )
                         })
@@ -233,12 +257,20 @@ impl RecordingObserver {
         if let Some(rep) = report {
             for g in &rep.grasps {
                 if let Some(m) = &g.measured {
-                    let r = self.rec.eigenvalues(at, &format!("K~ {}", g.label), &g.predicted.eigenvalues, &m.eigenvalues);
+                    let r = self.rec.eigenvalues(
+                        at,
+                        &format!("K~ {}", g.label),
+                        &g.predicted.eigenvalues,
+                        &m.eigenvalues,
+                    );
                     self.keep(r);
                 }
             }
-            let json = serde_json::to_string(rep).unwrap_or_else(|_| "{}".into());
-            let md = format!("```\n{}\n```", summary_table(rep));
+            // Wall-clock timings would make two identical runs record differently.
+            let mut rep = rep.clone();
+            rep.timing = Default::default();
+            let json = serde_json::to_string(&rep).unwrap_or_else(|_| "{}".into());
+            let md = format!("```\n{}\n```", summary_table(&rep));
             let r = self.rec.report(&md, &json);
             self.keep(r);
         }
@@ -254,7 +286,11 @@ impl RecordingObserver {
 impl harness::run::Observer for RecordingObserver {
     fn phase(&mut self, name: &str, step: u64, time: f64) {
         use crate::record::{PhaseKind, Stamp};
-        let kind = if name.starts_with("stiffness") { PhaseKind::Protocol } else { PhaseKind::Setup };
+        let kind = if name.starts_with("stiffness") {
+            PhaseKind::Protocol
+        } else {
+            PhaseKind::Setup
+        };
         let r = self.rec.phase(Stamp::new(step, time), name, kind);
         self.keep(r);
     }
@@ -266,7 +302,9 @@ impl harness::run::Observer for RecordingObserver {
         self.last_step = s.step;
         let mut contacts = Vec::with_capacity(s.contacts.len());
         for c in s.contacts {
-            let Some(finger) = self.tips.iter().position(|t| *t == c.link) else { continue };
+            let Some(finger) = self.tips.iter().position(|t| *t == c.link) else {
+                continue;
+            };
             self.slip[finger] += c.sliding_velocity_W.norm() * dt.max(0.0);
             contacts.push(ContactSample {
                 finger,
@@ -281,9 +319,9 @@ impl harness::run::Observer for RecordingObserver {
             return;
         }
         // The restoring wrench on O about its origin, in W.
-        let R = s.X_WO.rotation;
+        let rot = s.X_WO.rotation;
         let w = s.wrench_O.about(&(-s.reference_O.coords).into());
-        let restoring = crate::screw::Wrench::new(R * w.force, R * w.moment);
+        let restoring = crate::screw::Wrench::new(rot * w.force, rot * w.moment);
         let frame = StepFrame {
             X_WL: s.link_poses,
             contacts: &contacts,

@@ -4,7 +4,7 @@
 //! Exit code: 0 when the scenario's pass criteria hold, 1 when they fail, 2 for bad input.
 
 use clap::Parser;
-use graspbench::harness::{self, RunOptions};
+use graspbench::harness::RunOptions;
 use graspbench::report::Report;
 use graspbench::scenario::Scenario;
 use std::path::PathBuf;

@@ -322,70 +322,6 @@ impl<'h> Execution<'h> {
         }
         self.run_for(t_settle, obs)?;
         self.check_contacts("close")?;
-        if std::env::var_os("GRASPBENCH_HOLD").is_some() {
-            self.run_for(0.5, obs)?;
-        }
-        if std::env::var_os("GRASPBENCH_DEBUG").is_some() {
-            let q = self.sim.joint_positions();
-            for (f, pf) in self.hand.fingers.iter().zip(&self.plan.fingers) {
-                let th = Vector3::from_fn(|k, _| q[f.joints[k]]);
-                eprintln!(
-                    "after close finger {}: dtheta from touch {:?} fn {:?}",
-                    pf.index,
-                    (th - pf.theta_touch).as_slice(),
-                    self.sim
-                        .contacts()
-                        .iter()
-                        .filter(|c| c.link == f.links[2])
-                        .map(|c| c.normal_force)
-                        .collect::<Vec<_>>()
-                );
-                let kf = f.forward(&th);
-                let mut jtf = Vector3::zeros();
-                for c in self.sim.contacts().iter().filter(|c| c.link == f.links[2]) {
-                    let pH = self.X_WH.inverse() * c.p_W;
-                    jtf += kf.jacobian_point_h(&pH.coords).transpose()
-                        * (self.X_WH.rotation.inverse() * c.force_on_object_W);
-                }
-                for c in self.sim.contacts().iter().filter(|c| c.link == f.links[2]) {
-                    let X = self.sim.object_pose();
-                    let pO = X.inverse() * c.p_W;
-                    let n = pf.contact.n.into_inner();
-                    let tipc = self.X_WH * nalgebra::Point3::from(kf.tip_centre);
-                    let cO = X.inverse() * tipc;
-                    eprintln!(
-                        "   contact sep {:.3e} p·n−face {:.3e} centre·n−face {:.3e} r {:.4}",
-                        c.separation,
-                        (pO - pf.contact.p).dot(&n),
-                        (cO - pf.contact.p).dot(&n),
-                        f.tip_radius
-                    );
-                }
-                let lp = self.sim.link_poses();
-                for l in 0..3 {
-                    let sim_X = lp[f.links[l]];
-                    let fk_X = self.X_WH * kf.X_H_L[l];
-                    eprintln!(
-                        "   link {l}: sim−FK translation {:.3e} m, rotation {:.3e} rad",
-                        (sim_X.translation.vector - fk_X.translation.vector).norm(),
-                        (sim_X.rotation.inverse() * fk_X.rotation).angle()
-                    );
-                }
-                eprintln!(
-                    "   J^T F_sim {:?} held tau {:?}",
-                    jtf.as_slice(),
-                    [
-                        self.servo.held[f.joints[0]],
-                        self.servo.held[f.joints[1]],
-                        self.servo.held[f.joints[2]]
-                    ]
-                );
-            }
-            eprintln!(
-                "after close: wrench {:?}",
-                self.wrench_O().to_vector().as_slice()
-            );
-        }
         obs.phase("release", self.sim.steps(), self.sim.time());
         let X0 = self.sim.object_pose();
         self.sim.set_object_kinematic(false);
@@ -395,16 +331,14 @@ impl<'h> Execution<'h> {
         let mut q_prev = self.sim.joint_positions();
         while self.sim.time() - t0 < max_t {
             self.step(obs)?;
-            if std::env::var_os("GRASPBENCH_DEBUG").is_some() && (self.sim.steps() % 50 < 2) {
-                let q = self.sim.joint_positions();
-                let fd: Vec<f64> = q
-                    .iter()
-                    .zip(&q_prev)
-                    .map(|(a, b)| ((a - b) / dt * 1000.0).round() / 1000.0)
-                    .collect();
-                eprintln!("fd qd {fd:?}");
-            }
-            q_prev = self.sim.joint_positions();
+            // Joint rates from the pose history (the solver's reported link velocities carry
+            // its stabilization bias and are not the rate of the joint angles).
+            let q = self.sim.joint_positions();
+            let qmax = q
+                .iter()
+                .zip(&q_prev)
+                .fold(0.0f64, |a, (x, y)| a.max(((x - y) / dt).abs()));
+            q_prev = q;
             let X = self.sim.object_pose();
             let moved = (X.translation.vector - X0.translation.vector).norm();
             if moved > 0.1 * self.size {
@@ -417,26 +351,6 @@ impl<'h> Execution<'h> {
                 });
             }
             let v = self.sim.object_velocity();
-            let qd = self.sim.joint_velocities();
-            let qmax = qd.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-            if std::env::var_os("GRASPBENCH_DEBUG").is_some() && (self.sim.steps() % 50 < 4) {
-                let fns: Vec<String> = self
-                    .sim
-                    .contacts()
-                    .iter()
-                    .map(|c| format!("{}:{:.3}", c.link, c.normal_force))
-                    .collect();
-                eprintln!(
-                    "t {:.3} qd_max {qmax:.2e} qd {:?} v {:.2e} w {:.2e} contacts {}",
-                    self.sim.time(),
-                    qd.iter()
-                        .map(|x| (x * 1000.0).round() / 1000.0)
-                        .collect::<Vec<_>>(),
-                    v.translation.norm(),
-                    v.rotation.norm(),
-                    fns.join(" ")
-                );
-            }
             if qmax < 1e-4 && v.translation.norm() < 1e-5 && v.rotation.norm() < 1e-3 {
                 calm += 1;
                 if calm >= 20 && self.sim.time() - t0 > 0.05 {

@@ -48,7 +48,10 @@ fn check(name: &str) {
     assert!(report.failures.is_empty(), "{name}: {:#?}", report.failures);
     let mut grasps = Vec::new();
     for g in &report.grasps {
-        let m = g.measured.as_ref().unwrap_or_else(|| panic!("{name}/{}: not measured", g.label));
+        let m = g
+            .measured
+            .as_ref()
+            .unwrap_or_else(|| panic!("{name}/{}: not measured", g.label));
         let c = g.comparison.as_ref().expect("comparison");
         // (a) the scenario's own criterion, with the numbers in the message.
         for (i, e) in c.eigen_rel_err.iter().enumerate() {
@@ -74,17 +77,30 @@ fn check(name: &str) {
         grasps,
     };
     if std::env::var_os("UPDATE_GOLDEN").is_some() {
-        let text = ron::ser::to_string_pretty(&now, ron::ser::PrettyConfig::default()).expect("serializes");
+        let text = ron::ser::to_string_pretty(&now, ron::ser::PrettyConfig::default())
+            .expect("serializes");
         std::fs::write(&golden_path, format!("// Eigenvalues of K̃ (N/m) for `{name}` with --quick protocols; regenerate with UPDATE_GOLDEN=1.\n{text}\n"))
             .expect("write golden");
         return;
     }
-    let text = std::fs::read_to_string(&golden_path)
-        .unwrap_or_else(|e| panic!("{}: {e} (run with UPDATE_GOLDEN=1 to create it)", golden_path.display()));
-    let golden: Golden = ron::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", golden_path.display()));
-    assert_eq!(golden.grasps.len(), now.grasps.len(), "{name}: number of grasps changed");
+    let text = std::fs::read_to_string(&golden_path).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e} (run with UPDATE_GOLDEN=1 to create it)",
+            golden_path.display()
+        )
+    });
+    let golden: Golden =
+        ron::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", golden_path.display()));
+    assert_eq!(
+        golden.grasps.len(),
+        now.grasps.len(),
+        "{name}: number of grasps changed"
+    );
     for (g, n) in golden.grasps.iter().zip(&now.grasps) {
-        for (what, old, new) in [("predicted", &g.predicted, &n.predicted), ("measured", &g.measured, &n.measured)] {
+        for (what, old, new) in [
+            ("predicted", &g.predicted, &n.predicted),
+            ("measured", &g.measured, &n.measured),
+        ] {
             let errs = eigen_errors(new, old);
             for (i, e) in errs.iter().enumerate() {
                 assert!(
@@ -116,9 +132,16 @@ fn every_shipped_scenario_has_a_golden_and_a_test() {
         })
         .collect();
     names.sort();
-    assert_eq!(names, TESTED, "add a #[test] for every scenario in scenarios/");
+    assert_eq!(
+        names, TESTED,
+        "add a #[test] for every scenario in scenarios/"
+    );
     for n in &names {
-        assert!(Path::new(&root().join("tests/golden").join(format!("{n}.ron"))).exists() || std::env::var_os("UPDATE_GOLDEN").is_some(), "missing tests/golden/{n}.ron");
+        assert!(
+            Path::new(&root().join("tests/golden").join(format!("{n}.ron"))).exists()
+                || std::env::var_os("UPDATE_GOLDEN").is_some(),
+            "missing tests/golden/{n}.ron"
+        );
     }
 }
 
@@ -150,8 +173,13 @@ fn bad_scenarios_are_errors_with_file_line_and_field() {
     let bad = src.replace("mu: 0.8", "mu: -0.8");
     let e = Scenario::from_str(&bad, Path::new("cube.ron")).expect_err("μ < 0 must be rejected");
     let msg = e.to_string();
-    assert!(msg.contains("cube.ron:") && msg.contains("contact.mu"), "{msg}");
+    assert!(
+        msg.contains("cube.ron:") && msg.contains("contact.mu"),
+        "{msg}"
+    );
     let bad = src.replace("Cube(side: 0.04)", "Cube(side: 0.04, sid: 1.0)");
-    let msg = Scenario::from_str(&bad, Path::new("cube.ron")).expect_err("unknown field").to_string();
+    let msg = Scenario::from_str(&bad, Path::new("cube.ron"))
+        .expect_err("unknown field")
+        .to_string();
     assert!(msg.contains("sid"), "{msg}");
 }
