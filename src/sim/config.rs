@@ -25,7 +25,9 @@
 //! 1 N: ΔF/Δd = 1.5791e6 N/m at the default 4 kHz (predicted 1.5791e6, 6e-6 apart) — 1580× a
 //! 1000 N/m fingertip spring; 2.468e4 N/m at 500 Hz (predicted 2.467e4). Rapier's own contact
 //! distance for a ball on the rounded hull is ≈5 nm shallower than the geometric penetration
-//! at sub-µm depths (a constant offset, invisible in ΔF/Δd).
+//! at sub-µm depths (a constant offset, invisible in ΔF/Δd). These figures are with
+//! [`SimConfig::friction_in_bias_pass`] off; with it on (the default) friction couples into the
+//! normal impulse and F/d departs from `k` by 0.07–0.8% (`contacts::tests`).
 
 #![allow(non_snake_case)]
 
@@ -94,8 +96,17 @@ pub struct SimConfig {
     /// at rest and friction saturates at μ·f_n; two sweeps cut it 100×, four 4000×
     /// (measured in `contacts::tests`).
     pub pgs_iterations: usize,
-    /// Stabilization (unbiased relax) sweeps per substep (≥ 1: friction is only solved there).
+    /// Stabilization (unbiased relax) sweeps per substep (≥ 1).
     pub stabilization_iterations: usize,
+    /// Whether friction is also solved in the biased (penetration-correcting) pass of each
+    /// substep, not only in the unbiased relax pass (Rapier's `friction_in_bias_pass`).
+    ///
+    /// Default `true`: with friction in the relax pass only, a sticking contact under a steady
+    /// tangential load creeps (the bias pass moves the bodies with no friction to resist it).
+    /// The price: friction then also reacts to the penetration-correction motion, so in a
+    /// statically indeterminate hold (a fingertip pressed on a held object, `contacts::tests`)
+    /// it carries part of the load and the normal/tangential split depends on the history.
+    pub friction_in_bias_pass: bool,
     /// Gravity in the world frame, m/s².
     pub gravity_W: Vector3<f64>,
     /// Coulomb friction coefficient of every hand–object pair (exactly this value: both
@@ -142,6 +153,7 @@ impl Default for SimConfig {
             substeps: 4,
             pgs_iterations: 4,
             stabilization_iterations: 1,
+            friction_in_bias_pass: true,
             gravity_W: Vector3::new(0.0, 0.0, -9.81),
             friction: 1.0,
             contact_softness: contact,

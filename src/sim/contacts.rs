@@ -129,7 +129,9 @@ impl Sim {
     /// effective mass of the contact constraint from the link and the object alone
     /// (`1/m_eff = Σ 1/m_b + (r_b × n)ᵀ I_b⁻¹ (r_b × n)` over the dynamic ones, see
     /// [`super::config`]) and `f` = `contact_softness` (no body of the hand scene is fixed).
-    /// Infinite if both sides are kinematic.
+    /// Infinite if both sides are kinematic. Exact to 1e-6 with friction in the relax pass
+    /// only; with [`SimConfig::friction_in_bias_pass`](super::SimConfig::friction_in_bias_pass)
+    /// (the default) the measured F/d is 0.07–0.8% stiffer (module tests).
     pub fn contact_normal_stiffness(&self, c: &SimContact) -> f64 {
         let n = c.n_W.into_inner();
         let term = |(m, com, inertia): (f64, Point3<f64>, nalgebra::Matrix3<f64>)| -> f64 {
@@ -163,6 +165,16 @@ mod tests {
     };
     use nalgebra::{Isometry3, Matrix3, Vector3};
 
+    /// The default configuration with friction solved in the relax pass only: the setting under
+    /// which a statically indeterminate hold loads friction only as far as the relax pass needs
+    /// it (the exact splits and stiffnesses below hold to 1e-6–1e-4 there).
+    fn relax_only() -> SimConfig {
+        SimConfig {
+            friction_in_bias_pass: false,
+            ..SimConfig::default()
+        }
+    }
+
     /// Ground: the palm as a 40 × 40 × 2 cm plate, top face at z = 0.01.
     fn ground() -> ArticulationSpec {
         ArticulationSpec {
@@ -178,19 +190,14 @@ mod tests {
 
     /// A box resting on the ground: Σ f_n = m·g to 1e-9, the net force is m·g up, the net
     /// moment about the centre of mass vanishes, and the points lie on the box's bottom face
-    /// with the box's outward normal −z.
+    /// with the box's outward normal −z. Friction in the relax pass only
+    /// ([`relax_only`]; the default's bias-pass friction: `friction_in_bias_pass_trade_off`).
     #[test]
     fn resting_box_contact_forces_balance_gravity() {
         let (m, g) = (0.2, 9.81);
         let X_WO = Isometry3::new(Vector3::new(0.01, -0.02, 0.03), Vector3::z() * 0.4);
         let cube = ObjectSpec::cuboid(Vector3::new(0.02, 0.03, 0.02), m, X_WO);
-        let mut sim = Sim::new(
-            SimConfig::default(),
-            &ground(),
-            Isometry3::identity(),
-            &cube,
-        )
-        .unwrap();
+        let mut sim = Sim::new(relax_only(), &ground(), Isometry3::identity(), &cube).unwrap();
         for _ in 0..500 {
             sim.step().unwrap();
         }
@@ -226,7 +233,12 @@ mod tests {
                 "point {} not on the bottom face",
                 c.p_W
             );
-            assert!(c.normal_force >= 0.0 && c.tangential_force <= 1e-9 * m * g);
+            assert!(
+                c.normal_force >= 0.0 && c.tangential_force <= 1e-9 * m * g,
+                "f_n {} f_t {:e}",
+                c.normal_force,
+                c.tangential_force
+            );
             assert!(
                 c.sliding_velocity_W.norm() < 1e-6,
                 "resting box slides {}",
@@ -334,12 +346,12 @@ mod tests {
 
     /// Kinematic hold: the contact force on the held object balances the joint torque through
     /// the lever arm — its moment about the joint axis is τ (exact equilibrium, 1e-6), and its
-    /// normal component is τ/ℓ (ℓ = 5 cm) to 0.5%.
+    /// normal component is τ/ℓ (ℓ = 5 cm) to 1%. Friction in the relax pass only ([`relax_only`]).
     #[test]
     fn kinematic_hold_balances_joint_torque() {
         let cfg = SimConfig {
             gravity_W: Vector3::zeros(),
-            ..SimConfig::default()
+            ..relax_only()
         };
         for tau in [0.01, 0.05] {
             let (sim, cs) = pressed(cfg.clone(), tau);
@@ -378,7 +390,9 @@ mod tests {
     /// Rapier's own contact distance matches it to 1e-4, at two frequencies; the kinematic
     /// object uses `contact_softness` (the static softness is set very different to prove it
     /// is not used). (Parry's distance for a ball on the rounded hull is ≈5 nm shallower than
-    /// the geometric one at sub-µm depths; hence the increment.)
+    /// the geometric one at sub-µm depths; hence the increment.) Friction in the relax pass only
+    /// ([`relax_only`]): bias-pass friction couples into the normal impulse (0.07–0.8% off,
+    /// `friction_in_bias_pass_trade_off`).
     #[test]
     fn contact_stiffness_matches_prediction() {
         for f_hz in [
@@ -395,7 +409,7 @@ mod tests {
                     natural_frequency: 37.0,
                     damping_ratio: 3.0,
                 },
-                ..SimConfig::default()
+                ..relax_only()
             };
             let mut samples = Vec::new();
             for tau in [0.01, 0.05] {
@@ -487,6 +501,105 @@ mod tests {
         assert!(
             checked > 10,
             "fingers touched the cube at only {checked} checks"
+        );
+    }
+
+    /// What the default `friction_in_bias_pass = true` buys and costs, measured against the
+    /// relax-only setting (`SimConfig::friction_in_bias_pass`).
+    ///
+    /// Buys: a box on the ground under a steady sideways push of μ·m·g/2 (well inside the cone)
+    /// creeps 0.35 µm in 1 s with relax-only friction, 4 nm with bias-pass friction (asserted:
+    /// > 0.1 µm vs < 20 nm). Costs: in the kinematic hold of `kinematic_hold_balances_joint_torque`
+    /// friction reacts to the penetration correction (a normal approach of the hinged tip slides
+    /// its contact point tangentially) and ends at the cone's edge, |f_t| ≥ 0.95·μ·f_n, with f_n
+    /// 14% below τ/ℓ — yet the readout stays exact: the moment about the axis is τ to 1e-5, the
+    /// link is at rest, and the resting box still has Σ f_n = m·g and a zero net force to 1e-9.
+    #[test]
+    fn friction_in_bias_pass_trade_off() {
+        let (m, g, mu) = (0.2, 9.81, 0.5);
+        let creep = |bias: bool| {
+            let cube = ObjectSpec::cuboid(
+                Vector3::repeat(0.02),
+                m,
+                Isometry3::translation(0.0, 0.0, 0.03),
+            );
+            let cfg = SimConfig {
+                friction: mu,
+                friction_in_bias_pass: bias,
+                ..SimConfig::default()
+            };
+            let mut sim = Sim::new(cfg, &ground(), Isometry3::identity(), &cube).unwrap();
+            for _ in 0..200 {
+                sim.step().unwrap();
+            }
+            let x0 = sim.object_pose().translation.vector;
+            let push = Wrench::new(Vector3::new(0.5 * mu * m * g, 0.0, 0.0), Vector3::zeros());
+            for _ in 0..1000 {
+                let com = sim.object_pose() * cube.com_O;
+                sim.apply_object_wrench(&push, &com).unwrap();
+                sim.step().unwrap();
+            }
+            (sim.object_pose().translation.vector - x0).norm()
+        };
+        let (creep_relax, creep_bias) = (creep(false), creep(true));
+        assert!(
+            creep_relax > 1e-7 && creep_bias < 2e-8,
+            "creep over 1 s: relax-only {creep_relax:e} m, bias-pass {creep_bias:e} m"
+        );
+
+        let cfg = SimConfig {
+            gravity_W: Vector3::zeros(),
+            ..SimConfig::default()
+        };
+        assert!(
+            cfg.friction_in_bias_pass,
+            "the default is bias-pass friction"
+        );
+        for tau in [0.01, 0.05] {
+            let (sim, cs) = pressed(cfg.clone(), tau);
+            assert_eq!(cs.len(), 1, "one sphere contact expected");
+            let w = sim.object_contact_wrench(&Point3::origin());
+            assert!(
+                (w.moment.z - tau).abs() < 1e-5 * tau,
+                "moment about the axis {} vs τ {tau}",
+                w.moment.z
+            );
+            let (f_n, f_t) = (cs[0].normal_force, cs[0].tangential_force);
+            assert!(
+                f_t >= 0.95 * cfg.friction * f_n && f_t <= cfg.friction * f_n * (1.0 + 1e-9),
+                "τ {tau}: f_t {f_t} vs μ·f_n {}",
+                cfg.friction * f_n
+            );
+            assert!(
+                f_n < 0.9 * tau / 0.05,
+                "τ {tau}: f_n {f_n} vs τ/ℓ {}",
+                tau / 0.05
+            );
+            let w = sim.joint_velocities()[0];
+            assert!(w.abs() < 1e-5, "not at rest: θ̇ {w}");
+        }
+
+        let X_WO = Isometry3::new(Vector3::new(0.01, -0.02, 0.03), Vector3::z() * 0.4);
+        let cube = ObjectSpec::cuboid(Vector3::new(0.02, 0.03, 0.02), m, X_WO);
+        let mut sim = Sim::new(
+            SimConfig::default(),
+            &ground(),
+            Isometry3::identity(),
+            &cube,
+        )
+        .unwrap();
+        for _ in 0..500 {
+            sim.step().unwrap();
+        }
+        let cs = sim.contacts();
+        let fn_sum: f64 = cs.iter().map(|c| c.normal_force).sum();
+        let w = sim.object_contact_wrench(&(sim.object_pose() * cube.com_O));
+        assert!(
+            (fn_sum - m * g).abs() <= 1e-9 * m * g
+                && (w.force - Vector3::new(0.0, 0.0, m * g)).norm() <= 1e-9 * m * g,
+            "Σ f_n {fn_sum}, net force {} vs m·g {}",
+            w.force,
+            m * g
         );
     }
 }

@@ -159,7 +159,7 @@ impl Sim {
         ip.num_internal_stabilization_iterations = cfg.stabilization_iterations;
         ip.friction_model = FrictionModel::Coulomb;
         ip.warmstart_joints = true;
-        ip.friction_in_bias_pass = true;
+        ip.friction_in_bias_pass = cfg.friction_in_bias_pass;
         ip.contact_recycling = false;
         ip.length_unit = cfg.length_unit;
         ip.normalized_prediction_distance = cfg.prediction_distance / cfg.length_unit;
