@@ -509,11 +509,12 @@ mod tests {
     ///
     /// Buys: a box on the ground under a steady sideways push of μ·m·g/2 (well inside the cone)
     /// creeps 0.35 µm in 1 s with relax-only friction, 4 nm with bias-pass friction (asserted:
-    /// > 0.1 µm vs < 20 nm). Costs: in the kinematic hold of `kinematic_hold_balances_joint_torque`
-    /// friction reacts to the penetration correction (a normal approach of the hinged tip slides
-    /// its contact point tangentially) and ends at the cone's edge, |f_t| ≥ 0.95·μ·f_n, with f_n
-    /// 14% below τ/ℓ — yet the readout stays exact: the moment about the axis is τ to 1e-5, the
-    /// link is at rest, and the resting box still has Σ f_n = m·g and a zero net force to 1e-9.
+    /// more than 0.1 µm vs less than 20 nm). Costs: in the kinematic hold of
+    /// `kinematic_hold_balances_joint_torque` friction reacts to the penetration correction (a
+    /// normal approach of the hinged tip slides its contact point tangentially) and ends at the
+    /// cone's edge, |f_t| ≥ 0.95·μ·f_n, with f_n 14% below τ/ℓ — yet the readout stays exact:
+    /// the moment about the axis is τ to 1e-5, the link is at rest, and the resting box still
+    /// has Σ f_n = m·g and a zero net force to 1e-9.
     #[test]
     fn friction_in_bias_pass_trade_off() {
         let (m, g, mu) = (0.2, 9.81, 0.5);
