@@ -171,11 +171,7 @@ impl RecordingObserver {
                     .iter()
                     .map(|v| nalgebra::Point3::from(*v))
                     .collect(),
-                triangles: mesh
-                    .triangles
-                    .iter()
-                    .map(|t| [t[0] as u32, t[1] as u32, t[2] as u32])
-                    .collect(),
+                triangles: mesh.triangles.clone(),
             };
         }
         let mut hand_fingers = Vec::new();

@@ -241,7 +241,7 @@ impl FullModel {
             y += step;
             res = self.residual(i, &y, X);
         }
-        if !(res.norm() < 1e-12) {
+        if res.norm().is_nan() || res.norm() >= 1e-12 {
             return Err(ModelError::NoConvergence {
                 finger: i,
                 x: x.as_slice().try_into().unwrap_or([f64::NAN; 6]),

@@ -243,7 +243,7 @@ impl<'h> Execution<'h> {
     /// One physics step with the servo.
     pub fn step(&mut self, obs: &mut dyn Observer) -> Result<(), RunError> {
         if self.stiffness_mode {
-            if self.sim.steps() % self.servo.every == 0 {
+            if self.sim.steps().is_multiple_of(self.servo.every) {
                 let q = self.sim.joint_positions();
                 self.servo.held = self.servo.command(self.hand, &self.plan, &q);
             }
