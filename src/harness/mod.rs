@@ -182,6 +182,7 @@ pub fn run_scenario(
         };
         let mut measured = None;
         let mut comparison = None;
+        let mut stability = None;
         if !opts.no_sim {
             if matches!(scn.contact, ContactModel::SoftFinger { .. }) {
                 failures.push("soft fingers cannot be simulated: Rapier has no torsional friction; synthesis only".into());
@@ -192,6 +193,18 @@ pub fn run_scenario(
                 match r {
                     Ok(sim) => {
                         steps += sim.steps;
+                        if let Some(st) = &sim.stability {
+                            for a in &st.axes {
+                                // A stable grasp (K positive along the axis) must bring the object back.
+                                if a.predicted_stiffness > 0.0 && !a.returned {
+                                    failures.push(format!(
+                                        "grasp `{}`: stability: not back within 10% after release along axis {} (residual {:.3e})",
+                                        plan.label, a.axis, a.residual
+                                    ));
+                                }
+                            }
+                        }
+                        stability = sim.stability.clone();
                         let full_eigs = normalized_eigenvalues(&sim.K_full, object.size, &axes);
                         predicted.K = rows6(&sim.K_full);
                         predicted.K_finger = rows6(&(sim.K_full - thesis.k));
@@ -248,7 +261,7 @@ pub fn run_scenario(
             predicted,
             measured,
             comparison,
-            stability: None,
+            stability,
             slip: Vec::new(),
             failures,
         });
@@ -313,6 +326,8 @@ pub struct SimResult {
     pub K_glued: Matrix6<f64>,
     /// Physics steps.
     pub steps: u64,
+    /// Stability protocol results.
+    pub stability: Option<StabilityReport>,
 }
 
 fn simulate(
@@ -419,6 +434,35 @@ fn simulate(
         amps.truncate(1);
     }
     let (K_measured, hysteresis) = ex.measure_stiffness(&amps, axes, ramp, settle, avg, obs)?;
+    let stability = match &scn.protocols.stability {
+        Some(st) => {
+            let list: Vec<usize> = if st.axes.is_empty() {
+                axes.to_vec()
+            } else {
+                st.axes.clone()
+            };
+            let observe = if opts.quick {
+                st.observe_s.min(0.15)
+            } else {
+                st.observe_s
+            };
+            let mut out = Vec::new();
+            for a in list {
+                let amp = if a < 3 { st.translation } else { st.rotation };
+                let r = ex.release_from(a, amp, observe, obs)?;
+                out.push(StabilityAxis {
+                    axis: a,
+                    amplitude: amp,
+                    returned: r.returned,
+                    residual: r.residual,
+                    settle_time_s: r.settle_time,
+                    predicted_stiffness: K_full[(a, a)],
+                });
+            }
+            Some(StabilityReport { axes: out })
+        }
+        None => None,
+    };
     Ok(SimResult {
         K_measured,
         amplitudes: amps,
@@ -426,5 +470,6 @@ fn simulate(
         K_full,
         K_glued,
         steps: ex.sim.steps(),
+        stability,
     })
 }

@@ -483,6 +483,78 @@ impl<'h> Execution<'h> {
     }
 }
 
+/// Result of releasing the object from one displacement (the stability protocol).
+#[derive(Debug, Clone)]
+pub struct Release {
+    /// Displacement along the axis at the end of the observation, m or rad.
+    pub residual: f64,
+    /// Time after release from which the displacement stays within 10% of the initial one, s.
+    pub settle_time: Option<f64>,
+    /// Whether the object came back within 10% and stayed.
+    pub returned: bool,
+}
+
+impl Execution<'_> {
+    /// The displacement `x = (d, δ)` of the object about Q from the hold pose, in hold-pose O axes.
+    pub fn displacement_from(&self, X_hold: &Isometry3<f64>) -> Vector6<f64> {
+        let X = self.sim.object_pose();
+        let rel = X_hold.inverse() * X;
+        let delta = rel.rotation.scaled_axis();
+        let d = (rel * self.Q_O) - self.Q_O;
+        Vector6::new(d.x, d.y, d.z, delta.x, delta.y, delta.z)
+    }
+
+    /// The stability protocol along one axis: displace the held object by `amp` along `axis`
+    /// about Q, release it (dynamic), watch for `observe` s, then hold it again and bring it back
+    /// to the hold pose.
+    pub fn release_from(
+        &mut self,
+        axis: usize,
+        amp: f64,
+        observe: f64,
+        obs: &mut dyn Observer,
+    ) -> Result<Release, RunError> {
+        let X_hold = self.sim.object_pose();
+        obs.phase(
+            &format!("stability axis {axis} {amp:+e}"),
+            self.sim.steps(),
+            self.sim.time(),
+        );
+        let mut x = Vector6::zeros();
+        x[axis] = amp;
+        self.ramp_to(&X_hold, &Vector6::zeros(), &x, 0.05, obs)?;
+        self.run_for(0.02, obs)?;
+        self.sim.set_object_kinematic(false);
+        let t0 = self.sim.time();
+        let mut settle_time = None;
+        let mut residual = amp;
+        while self.sim.time() - t0 < observe {
+            self.step(obs)?;
+            residual = self.displacement_from(&X_hold)[axis];
+            let inside = residual.abs() <= 0.1 * amp.abs();
+            match (inside, settle_time) {
+                (true, None) => settle_time = Some(self.sim.time() - t0),
+                (false, Some(_)) => settle_time = None,
+                _ => {}
+            }
+            let moved = self.displacement_from(&X_hold);
+            if moved.fixed_rows::<3>(0).norm() > 0.1 * self.size {
+                break;
+            }
+        }
+        // Hold again where it is and bring it back to the hold pose.
+        self.sim.set_object_kinematic(true);
+        let x_now = self.displacement_from(&X_hold);
+        self.ramp_to(&X_hold, &x_now, &Vector6::zeros(), 0.05, obs)?;
+        self.run_for(0.02, obs)?;
+        Ok(Release {
+            residual,
+            settle_time,
+            returned: settle_time.is_some(),
+        })
+    }
+}
+
 /// C¹ ramp 0 → 1.
 pub fn smoothstep(s: f64) -> f64 {
     let s = s.clamp(0.0, 1.0);
