@@ -28,4 +28,5 @@ pub mod report;
 pub mod scenario;
 pub mod screw;
 pub mod sim;
+pub mod slip;
 pub mod stiffness;
