@@ -131,7 +131,9 @@ pub enum SlipError {
         contact: usize,
     },
     /// A finger's stiffness `K_F` is singular where the query needs it invertible.
-    #[error("contact {contact}: finger stiffness is singular (min eigenvalue {min_eigenvalue:e} N/m)")]
+    #[error(
+        "contact {contact}: finger stiffness is singular (min eigenvalue {min_eigenvalue:e} N/m)"
+    )]
     SingularFingerStiffness {
         /// Index of the contact.
         contact: usize,
@@ -255,8 +257,7 @@ impl Finger {
 
     /// Equilibrium torsion `τ_n₀ = −k σ₀` (moment about n on the object), N·m.
     pub fn torsion_moment(&self) -> f64 {
-        self.torsion
-            .map_or(0.0, |t| -t.stiffness * t.compression)
+        self.torsion.map_or(0.0, |t| -t.stiffness * t.compression)
     }
 
     /// The finger's bias position `p_b = p + K_F⁻¹ F₀` (Eq. 4.4: the tip position where all its
@@ -739,8 +740,7 @@ impl SlipModel {
             let Some(f) = fingers[i].as_mut() else {
                 return Err(SlipError::TorsionWithoutSoftFinger { contact: i });
             };
-            if !matches!(c.model, ContactModel::SoftFinger { .. }) || f.kind != FingerKind::Stick
-            {
+            if !matches!(c.model, ContactModel::SoftFinger { .. }) || f.kind != FingerKind::Stick {
                 return Err(SlipError::TorsionWithoutSoftFinger { contact: i });
             }
             // Axis must be the normal for τ_n to be the torsion the soft-finger cone bounds.
@@ -826,7 +826,8 @@ impl SlipModel {
             FingerKind::Stick => {
                 let j = self.stick_jacobian(i);
                 let tau = f.torsion_moment()
-                    - f.torsion.map_or(0.0, |tr| tr.stiffness * n.dot(&x.rotation));
+                    - f.torsion
+                        .map_or(0.0, |tr| tr.stiffness * n.dot(&x.rotation));
                 (f.force_O + j * xv, tau)
             }
             FingerKind::Slide => {
@@ -999,8 +1000,7 @@ impl SlipModel {
             return Err(SlipError::ZeroDirection { field: "direction" });
         }
         let x = displacement_vector(direction);
-        let exact_is_linear =
-            direction.rotation == Vector3::zeros() && !self.has_arcs();
+        let exact_is_linear = direction.rotation == Vector3::zeros() && !self.has_arcs();
         if kinematics == Kinematics::Linear || exact_is_linear {
             let per: Vec<Option<FingerEvent>> = (0..self.fingers.len())
                 .map(|i| {
@@ -1093,7 +1093,11 @@ impl SlipModel {
             let mut e = Vector6::zeros();
             e[axis] = 1.0;
             let t = Twist::from_displacement(&e);
-            let s_max = if axis < 3 { r_min } else { std::f64::consts::PI };
+            let s_max = if axis < 3 {
+                r_min
+            } else {
+                std::f64::consts::PI
+            };
             let s_max = if s_max.is_finite() { s_max } else { 1.0 };
             out.push(AxisLimit {
                 axis,
@@ -1119,8 +1123,7 @@ impl SlipModel {
             return Err(SlipError::ZeroDirection { field: "direction" });
         }
         let x = displacement_vector(direction);
-        let exact_is_linear =
-            direction.rotation == Vector3::zeros() && !self.has_arcs();
+        let exact_is_linear = direction.rotation == Vector3::zeros() && !self.has_arcs();
         if kinematics == Kinematics::Linear || exact_is_linear {
             let per = (0..self.fingers.len())
                 .map(|i| ray_event(&self.fingers[i], &self.ray(i, &x), false))
@@ -1247,11 +1250,12 @@ impl SlipModel {
                     }
                 }
             }
-            let (s, w, kind) = cands
-                .into_iter()
-                .fold((0.0, Vector6::zeros(), EventKind::Slip), |b, c| {
-                    if c.0 > b.0 { c } else { b }
-                });
+            let (s, w, kind) =
+                cands
+                    .into_iter()
+                    .fold((0.0, Vector6::zeros(), EventKind::Slip), |b, c| {
+                        if c.0 > b.0 { c } else { b }
+                    });
             per_finger.push(s);
             if s > best.0 {
                 best = (s, Some(f.contact), w, kind);
@@ -1306,7 +1310,10 @@ impl SlipModel {
             let major = alpha / one;
             let minor = alpha / one.sqrt();
             let gg = g * g.transpose();
-            (g * (e * major), gg * major + (Matrix2::identity() - gg) * minor)
+            (
+                g * (e * major),
+                gg * major + (Matrix2::identity() - gg) * minor,
+            )
         } else {
             (Vector2::zeros(), Matrix2::identity() * alpha)
         };
@@ -1769,10 +1776,13 @@ fn face_half_planes(
             }
             // Planar fingers: the polygon's extent along the edge.
             if f.planar {
-                let (lo, hi) = vertices_O.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |b, v| {
-                    let x = t1.dot(&(v - f.p_O));
-                    (b.0.min(x), b.1.max(x))
-                });
+                let (lo, hi) =
+                    vertices_O
+                        .iter()
+                        .fold((f64::INFINITY, f64::NEG_INFINITY), |b, v| {
+                            let x = t1.dot(&(v - f.p_O));
+                            (b.0.min(x), b.1.max(x))
+                        });
                 if !(lo < 0.0 && hi > 0.0) {
                     return Err(bad("the contact point is not inside the region".into()));
                 }
@@ -1815,5 +1825,868 @@ fn face_half_planes(
             }
             Ok(out)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::ContactModel;
+    use crate::equilibrium::ContactForce;
+    use crate::screw::Twist2;
+    use crate::stiffness::ContactStiffness;
+    use proptest::prelude::*;
+
+    /// One planar finger (Fig. 4.1): a normal spring `k_n` along `n` and a tangential spring
+    /// `k_t` along `t = ẑ × n`, compressions `σ_n`, `σ_t`, tip at `p`.
+    fn planar_finger(
+        p: Vector2<f64>,
+        n: Vector2<f64>,
+        k: (f64, f64),
+        sigma: (f64, f64),
+        mu: f64,
+    ) -> (Vec<PointContact>, SpringSet) {
+        let n = n.normalize();
+        let t = Vector2::new(-n.y, n.x);
+        let c = PointContact::new(
+            Point3::new(p.x, p.y, 0.0),
+            Vector3::new(n.x, n.y, 0.0),
+            ContactModel::HardFinger { mu },
+        )
+        .unwrap();
+        let mut a = LinearSpring::planar(p, n, k.0, sigma.0, TipMotion::Stick).unwrap();
+        let mut b = LinearSpring::planar(p, t, k.1, sigma.1, TipMotion::Stick).unwrap();
+        a.contact = Some(0);
+        b.contact = Some(0);
+        (
+            vec![c],
+            SpringSet {
+                linear: vec![a, b],
+                angular: vec![],
+            },
+        )
+    }
+
+    fn force(v: Vector3<f64>, p: &Point3<f64>) -> ContactForce {
+        ContactForce {
+            local: [0.0; 4],
+            force_O: v,
+            torsion_O: Vector3::zeros(),
+            wrench_O: Wrench::from_force_at(v, p),
+            ratio: 0.0,
+        }
+    }
+
+    /// Four hard fingers at the centres of the ±x, ±y faces of a cube of half-size `a`,
+    /// squeezing with `f` each; springs `k` along the contact frames.
+    fn cube4(k: f64, f: f64, mu: f64, a: f64) -> (Vec<PointContact>, SpringSet) {
+        let hard = ContactModel::HardFinger { mu };
+        let ns = [Vector3::x(), -Vector3::x(), Vector3::y(), -Vector3::y()];
+        let contacts: Vec<PointContact> = ns
+            .iter()
+            .map(|n| PointContact::new(Point3::from(n * a), *n, hard).unwrap())
+            .collect();
+        let forces: Vec<ContactForce> = contacts
+            .iter()
+            .map(|c| force(-c.n.into_inner() * f, &c.p))
+            .collect();
+        let springs = SpringSet::from_contacts(
+            &contacts,
+            &forces,
+            &[ContactStiffness::isotropic(k, 0.0); 4],
+        )
+        .unwrap();
+        (contacts, springs)
+    }
+
+    /// A copy with every stiffness multiplied by `s`, keeping the compressions.
+    fn scaled_keep_compressions(set: &SpringSet, s: f64) -> SpringSet {
+        let mut out = set.clone();
+        for l in &mut out.linear {
+            l.stiffness *= s;
+        }
+        for a in &mut out.angular {
+            a.stiffness *= s;
+        }
+        out
+    }
+
+    #[test]
+    fn planar_friction_angle_matches_eq_4_3() {
+        // Equal stiffnesses (the case of Eq. 4.3), finger on the right face x = a.
+        let (a, sn, st, k) = (0.03, 2e-3, 0.5e-3, 800.0);
+        let (c, s) = planar_finger(Vector2::new(a, 0.0), Vector2::x(), (k, k), (sn, st), 0.8);
+        let m = SlipModel::new(&c, &s, Point3::origin()).unwrap();
+        for &x in &[-1e-3, -0.3e-3, 0.0, 0.4e-3, 2e-3] {
+            let st_x = m
+                .contact_state_2d(0, &Twist2::new(0.0, Vector2::new(x, 0.0)))
+                .unwrap();
+            let want = st / (sn + x);
+            let got = st_x.planar_angle().tan();
+            assert!((got - want).abs() < 1e-12, "tan ψ(x={x}): {got} vs {want}");
+            let st_y = m
+                .contact_state_2d(0, &Twist2::new(0.0, Vector2::new(0.0, x)))
+                .unwrap();
+            let want = st / sn + x / sn;
+            let got = st_y.planar_angle().tan();
+            assert!((got - want).abs() < 1e-12, "tan ψ(y={x}): {got} vs {want}");
+        }
+        // Rotation about a point on the normal, |p| = 0.03 inside: reference at that point.
+        let rho = 0.02;
+        let q = Point3::new(a - rho, 0.0, 0.0);
+        let m = SlipModel::new(&c, &s, q).unwrap();
+        for &th in &[-0.05, -0.01, 0.002, 0.03, 0.08] {
+            let stt = m
+                .contact_state(0, &Twist::new(Vector3::z() * th, Vector3::zeros()))
+                .unwrap();
+            let want = (st + rho * th.sin()) / (sn + rho * (th.cos() - 1.0));
+            // Against the undisplaced normal (Eq. 4.3 as printed): force components on x, y.
+            let got = -stt.force_O.y / -stt.force_O.x;
+            assert!(
+                (got - want).abs() < 1e-10 * (1.0 + want.abs()),
+                "tan ψ(θ={th}): {got} vs {want}"
+            );
+            assert!((stt.psi_fixed - want.atan().abs()).abs() < 1e-10);
+            // Against the displaced normal the cone turned by θ.
+            let turned = stt.planar_angle();
+            assert!(
+                (turned - (want.atan() - th)).abs() < 1e-10,
+                "ψ − θ: {turned} vs {}",
+                want.atan() - th
+            );
+        }
+    }
+
+    #[test]
+    fn planar_translation_limits_closed_form() {
+        // Eq. 4.3 inverted: slip where tan ψ = ±μ.
+        let (sn, st, mu, k) = (2e-3, 0.5e-3, 0.6, 500.0);
+        let (c, s) = planar_finger(Vector2::new(0.02, 0.01), Vector2::x(), (k, k), (sn, st), mu);
+        let m = SlipModel::new(&c, &s, Point3::origin()).unwrap();
+        let cases = [
+            (Vector3::y(), mu * sn - st),
+            (-Vector3::y(), mu * sn + st),
+            (-Vector3::x(), sn - st / mu),
+        ];
+        for (d, want) in cases {
+            for kin in [Kinematics::Exact, Kinematics::Linear] {
+                let l = m.slip_along(&Twist::translation(d), 1.0, kin).unwrap();
+                let e = l.first.unwrap();
+                assert!(
+                    (e.scale - want).abs() < 1e-15,
+                    "{d:?} {kin:?}: {} vs {want}",
+                    e.scale
+                );
+                assert_eq!(e.kind, EventKind::Slip);
+                assert_eq!(l.searched, f64::INFINITY);
+            }
+        }
+        // Pushing into the face: tan ψ → 0, never slips.
+        let l = m
+            .slip_along(&Twist::translation(Vector3::x()), 1.0, Kinematics::Exact)
+            .unwrap();
+        assert!(l.first.is_none(), "{l:?}");
+    }
+
+    /// First sample of `s` (step `h`) where `pred` holds.
+    fn scan_first(h: f64, n: usize, pred: impl Fn(f64) -> bool) -> Option<f64> {
+        (0..=n).map(|k| k as f64 * h).find(|&s| pred(s))
+    }
+
+    #[test]
+    fn rotation_limit_matches_brute_force_scan() {
+        let (sn, st, mu, k) = (2e-3, 0.5e-3, 0.6, 500.0);
+        let (c, s) = planar_finger(
+            Vector2::new(0.02, 0.0),
+            Vector2::new(1.0, 0.3),
+            (k, 0.4 * k),
+            (sn, st),
+            mu,
+        );
+        let mut found = 0;
+        for q in [Point3::origin(), Point3::new(0.01, -0.02, 0.0)] {
+            let m = SlipModel::new(&c, &s, q).unwrap();
+            for sign in [1.0, -1.0] {
+                let dir = Twist::new(Vector3::z() * sign, Vector3::zeros());
+                let l = m.slip_along(&dir, 3.0, Kinematics::Exact).unwrap();
+                let h = 1e-5;
+                let brute = scan_first(h, 300_000, |th| {
+                    m.contact_state(0, &Twist::new(dir.rotation * th, Vector3::zeros()))
+                        .unwrap()
+                        .status
+                        != ContactStatus::Stick
+                });
+                match (l.first, brute) {
+                    (Some(e), Some(b)) => assert!(
+                        e.scale <= b && b - e.scale <= h,
+                        "q={q:?} sign {sign}: root {} vs scan {b}",
+                        e.scale
+                    ),
+                    (None, None) => {}
+                    (e, b) => panic!("q={q:?} sign {sign}: root {e:?} vs scan {b:?}"),
+                }
+                found += usize::from(l.first.is_some());
+            }
+        }
+        assert!(
+            found >= 2,
+            "only {found} of 4 rotations slip: the test is too weak"
+        );
+    }
+
+    #[test]
+    fn planar_stick_cone_half_angle_and_membership() {
+        let (sn, st, mu, kn, kt) = (2e-3, 0.3e-3, 0.5, 900.0, 300.0);
+        let p = Vector2::new(0.02, 0.0);
+        let (c, s) = planar_finger(p, Vector2::x(), (kn, kt), (sn, st), mu);
+        let m = SlipModel::new(&c, &s, Point3::origin()).unwrap();
+        let cone = m.planar_stick_cone(0).unwrap();
+        let want = (mu * kn / kt).atan();
+        assert!(
+            (cone.half_angle - want).abs() < 1e-12,
+            "ψ* = {} vs atan(μ k_n/k_t) = {want}",
+            cone.half_angle
+        );
+        // Apex: the tip position with both springs relaxed, p − σ_n n − σ_t t.
+        let apex = Point3::new(p.x - sn, p.y - st, 0.0);
+        assert!((cone.apex_O - apex).norm() < 1e-15, "{:?}", cone.apex_O);
+        // Membership = the force of Eq. 4.4 in the friction cone, on a grid of tips.
+        for i in -20..=20 {
+            for j in -20..=20 {
+                let y = apex + Vector3::new(i as f64 * 2e-4, j as f64 * 2e-4, 0.0);
+                let v = y - apex;
+                let f_n = kn * v.x; // −F·n with F = K (p_b − y)
+                let f_t = kt * v.y;
+                if (f_t.abs() - mu * f_n).abs() < 1e-9 || f_n.abs() < 1e-9 {
+                    continue; // on the boundary: rounding decides
+                }
+                let direct = f_n >= 0.0 && f_t.abs() <= mu * f_n;
+                assert_eq!(cone.contains(&y), direct, "tip {y:?}");
+            }
+        }
+        // A 2-spring finger has no 3D stick cone.
+        assert!(matches!(
+            m.stick_cone(0),
+            Err(SlipError::SingularFingerStiffness { .. })
+        ));
+    }
+
+    #[test]
+    fn two_fingers_parallel_faces_limits() {
+        // Closed forms for two hard fingers on parallel faces, preload f, springs k:
+        // sliding along y both slip at μ σ_n; pulling along +x the −x finger unloads at σ_n.
+        let (k, f, mu, a) = (1000.0, 1.0, 0.5, 0.02);
+        let hard = ContactModel::HardFinger { mu };
+        let contacts = [
+            PointContact::new(Point3::new(a, 0.0, 0.0), Vector3::x(), hard).unwrap(),
+            PointContact::new(Point3::new(-a, 0.0, 0.0), -Vector3::x(), hard).unwrap(),
+        ];
+        let forces = [
+            force(-Vector3::x() * f, &contacts[0].p),
+            force(Vector3::x() * f, &contacts[1].p),
+        ];
+        let springs = SpringSet::from_contacts(
+            &contacts,
+            &forces,
+            &[ContactStiffness::isotropic(k, 0.0); 2],
+        )
+        .unwrap();
+        let m = SlipModel::new(&contacts, &springs, Point3::origin()).unwrap();
+        let sn = f / k;
+        let l = m
+            .slip_along(&Twist::translation(Vector3::y()), 1.0, Kinematics::Exact)
+            .unwrap();
+        for e in l.per_finger.iter().flatten() {
+            assert!((e.scale - mu * sn).abs() < 1e-15, "{e:?}");
+        }
+        let l = m
+            .contact_loss_along(&Twist::translation(Vector3::x()), 1.0, Kinematics::Exact)
+            .unwrap();
+        let e = l.first.unwrap();
+        assert_eq!((e.contact, e.kind), (1, EventKind::LossOfContact));
+        assert!((e.scale - sn).abs() < 1e-15, "{e:?}");
+        // In the slip query the same event is reported as contact loss (no tangential load).
+        let l = m
+            .slip_along(&Twist::translation(Vector3::x()), 1.0, Kinematics::Exact)
+            .unwrap();
+        assert_eq!(l.first.unwrap().kind, EventKind::LossOfContact);
+        // Rotation about the line joining the fingers: tips do not move, never slips.
+        let axes = m.slip_axes().unwrap();
+        assert!(axes[3].positive.first.is_none(), "{:?}", axes[3]);
+        // Two hard fingers leave that rotation unresisted: no quasi-static response.
+        assert!(matches!(
+            m.wrench_onset(&Wrench::new(Vector3::y(), Vector3::zeros())),
+            Err(SlipError::NotStable { .. })
+        ));
+        // Rotation about z through the centre: exact root vs brute force.
+        let e = axes[5].positive.first.unwrap();
+        let brute = scan_first(1e-6, 1_000_000, |th| {
+            m.contact_states_any_slip(&Twist::new(Vector3::z() * th, Vector3::zeros()))
+        })
+        .unwrap();
+        assert!(
+            e.scale <= brute && brute - e.scale <= 1e-6,
+            "{} vs {brute}",
+            e.scale
+        );
+    }
+
+    impl SlipModel {
+        fn contact_states_any_slip(&self, t: &Twist) -> bool {
+            self.fingers
+                .iter()
+                .any(|f| self.contact_state(f.contact, t).unwrap().status != ContactStatus::Stick)
+        }
+    }
+
+    #[test]
+    fn linear_state_is_the_derivative_of_the_exact_one() {
+        let (c, s) = cube4(1000.0, 1.0, 0.7, 0.02);
+        let m = SlipModel::new(&c, &s, Point3::new(0.003, -0.002, 0.001)).unwrap();
+        let x = Twist::new(
+            Vector3::new(0.3, -0.2, 0.5),
+            Vector3::new(0.01, 0.02, -0.015),
+        );
+        let eps = 1e-6;
+        for f in m.fingers() {
+            let lin = m.contact_state_linear(f.contact, &x.scaled(1.0)).unwrap();
+            let plus = m.contact_state(f.contact, &x.scaled(eps)).unwrap();
+            let minus = m.contact_state(f.contact, &x.scaled(-eps)).unwrap();
+            // Force in the object frame: Rᵀ F.
+            let obj =
+                |st: &ContactState, s: f64| Rotation3::new(x.rotation * s).inverse() * st.force_O;
+            let fd = (obj(&plus, eps) - obj(&minus, -eps)) / (2.0 * eps);
+            let slope = lin.force_O - f.force_O;
+            assert!(
+                (fd - slope).norm() < 1e-6 * (1.0 + slope.norm()),
+                "finger {}: fd {fd:?} vs J x {slope:?}",
+                f.contact
+            );
+        }
+    }
+
+    impl Twist {
+        fn scaled(&self, s: f64) -> Twist {
+            Twist::new(self.rotation * s, self.translation * s)
+        }
+    }
+
+    #[test]
+    fn wrench_onset_matches_scan_of_quasi_static_states() {
+        let (c, s) = cube4(1000.0, 1.0, 0.5, 0.02);
+        let m = SlipModel::new(&c, &s, Point3::origin()).unwrap();
+        let dirs = [
+            Wrench::new(Vector3::new(0.3, 1.0, 0.2), Vector3::zeros()),
+            Wrench::new(Vector3::new(0.0, 0.0, 1.0), Vector3::new(0.01, 0.0, 0.0)),
+            Wrench::new(Vector3::zeros(), Vector3::new(0.0, 0.0, 0.02)),
+        ];
+        for w in dirs {
+            let l = m.wrench_onset(&w).unwrap();
+            let e = l.first.unwrap();
+            let h = 1e-5;
+            let brute = scan_first(h, 1_000_000, |lam| {
+                let x = m
+                    .displacement_under(&Wrench::from_vector(&(w.to_vector() * lam)))
+                    .unwrap();
+                m.fingers().iter().any(|f| {
+                    m.contact_state_linear(f.contact, &x).unwrap().status != ContactStatus::Stick
+                })
+            })
+            .unwrap();
+            assert!(
+                e.scale <= brute && brute - e.scale <= h,
+                "{w:?}: onset {} N vs scan {brute}",
+                e.scale
+            );
+            // The displacement solves K x = W.
+            let x = m.displacement_under(&w).unwrap();
+            let r = m.stiffness().k * x.spatial_transpose() - w.to_vector();
+            assert!(r.norm() < 1e-9 * w.to_vector().norm(), "residual {r:?}");
+        }
+    }
+
+    #[test]
+    fn soft_finger_torsional_slip() {
+        // A soft finger twisted about its normal through the contact point: the tip does not
+        // move, τ = −k_τ (σ₀ + θ), slip at |τ| = μ_t f_n.
+        let soft = ContactModel::SoftFinger {
+            mu: 0.5,
+            mu_t: 0.004,
+        };
+        let c = [PointContact::new(Point3::new(0.0, 0.0, 0.02), Vector3::z(), soft).unwrap()];
+        let mut fc = force(-Vector3::z() * 2.0, &c[0].p);
+        fc.torsion_O = Vector3::z() * 1e-3; // τ₀ = 1e-3 N·m
+        let ks = ContactStiffness::isotropic(1000.0, 0.05);
+        let springs = SpringSet::from_contacts(&c, &[fc], &[ks]).unwrap();
+        let m = SlipModel::new(&c, &springs, c[0].p).unwrap();
+        let (fn0, tau0, kt, mut_) = (2.0, 1e-3, 0.05, 0.004);
+        // τ(θ) = τ₀ − k θ reaches −μ_t f_n at θ = (τ₀ + μ_t f_n)/k, and +μ_t f_n at θ < 0.
+        let want_pos = (tau0 + mut_ * fn0) / kt;
+        let want_neg = (mut_ * fn0 - tau0) / kt;
+        for (sign, want) in [(1.0, want_pos), (-1.0, want_neg)] {
+            let dir = Twist::new(Vector3::z() * sign, Vector3::zeros());
+            for kin in [Kinematics::Exact, Kinematics::Linear] {
+                let e = m.slip_along(&dir, 1.0, kin).unwrap().first.unwrap();
+                assert_eq!(e.kind, EventKind::TorsionalSlip);
+                assert!(
+                    (e.scale - want).abs() < 1e-12,
+                    "{kin:?} sign {sign}: {} vs {want}",
+                    e.scale
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn frictionless_finger_loses_contact_at_its_compression() {
+        let c = [PointContact::new(
+            Point3::new(0.02, 0.0, 0.0),
+            Vector3::x(),
+            ContactModel::Frictionless,
+        )
+        .unwrap()];
+        let springs = SpringSet::from_contacts(
+            &c,
+            &[force(-Vector3::x() * 1.5, &c[0].p)],
+            &[ContactStiffness::isotropic(600.0, 0.0)],
+        )
+        .unwrap();
+        let m = SlipModel::new(&c, &springs, Point3::origin()).unwrap();
+        let l = m
+            .contact_loss_along(&Twist::translation(-Vector3::x()), 1.0, Kinematics::Exact)
+            .unwrap();
+        let e = l.first.unwrap();
+        assert!((e.scale - 1.5 / 600.0).abs() < 1e-15, "{e:?}");
+        // Tangential motion: a sliding finger never slips nor loses contact.
+        let l = m
+            .slip_along(&Twist::translation(Vector3::y()), 1.0, Kinematics::Exact)
+            .unwrap();
+        assert!(l.first.is_none());
+        assert!(matches!(
+            m.stick_cone(0),
+            Err(SlipError::NotSticking { contact: 0 })
+        ));
+    }
+
+    #[test]
+    fn onset_is_independent_of_keep_force_scale() {
+        // Derivation (module docs): scaling k by s keeping forces gives K(s) = s Ks + Kp; a pure
+        // force at the centre of this symmetric grasp has a pure-translation response, on which
+        // Kp does not act, so x(s) = x(1)/s and K_F(s) x(s) = K_F x(1): the onset is unchanged.
+        let (c, s) = cube4(1000.0, 1.0, 0.5, 0.02);
+        let m = SlipModel::new(&c, &s, Point3::origin()).unwrap();
+        let w = Wrench::new(Vector3::new(0.2, 1.0, -0.4), Vector3::zeros());
+        let x = m.displacement_under(&w).unwrap();
+        assert!(
+            x.rotation.norm() < 1e-12 * x.translation.norm(),
+            "response {x:?}"
+        );
+        let base = m.wrench_onset(&w).unwrap().first.unwrap().scale;
+        for sc in [0.1, 0.5, 3.0, 20.0] {
+            let mut s2 = s.clone();
+            let k: Vec<f64> = s2.stiffnesses().iter().map(|k| k * sc).collect();
+            s2.set_stiffnesses_keep_forces(&k).unwrap();
+            let m2 = SlipModel::new(&c, &s2, Point3::origin()).unwrap();
+            let on = m2.wrench_onset(&w).unwrap().first.unwrap().scale;
+            assert!(
+                (on - base).abs() < 1e-9 * base,
+                "scale {sc}: {on} N vs {base} N"
+            );
+        }
+    }
+
+    fn box_vertices(h: &Wrench) -> Vec<Wrench> {
+        let hv = h.to_vector();
+        (0..64)
+            .map(|b| {
+                Wrench::from_vector(&Vector6::from_fn(|i, _| {
+                    if b >> i & 1 == 1 { hv[i] } else { -hv[i] }
+                }))
+            })
+            .collect()
+    }
+
+    fn all_stick(m: &SlipModel, ws: &[Wrench]) -> bool {
+        ws.iter().all(|w| {
+            let x = m.displacement_under(w).unwrap();
+            m.fingers().iter().all(|f| {
+                m.contact_state_linear(f.contact, &x).unwrap().status == ContactStatus::Stick
+            })
+        })
+    }
+
+    #[test]
+    fn stiffness_scale_box_matches_vertex_enumeration() {
+        // Cor. 4.1 for a box of disturbances: the worst case is at a vertex (the violation is
+        // convex in W), so bisection on s over the 64 vertices is an independent reference.
+        let (c, s) = cube4(800.0, 1.0, 0.6, 0.025);
+        let m = SlipModel::new(&c, &s, Point3::new(0.002, 0.001, -0.003)).unwrap();
+        let half = Wrench::new(
+            Vector3::new(0.8, 0.5, 0.3),
+            Vector3::new(0.004, 0.002, 0.006),
+        );
+        let res = m
+            .stiffness_scale(&WrenchBound::Box { half_width: half })
+            .unwrap();
+        let verts = box_vertices(&half);
+        let at = |sc: f64| {
+            SlipModel::new(&c, &scaled_keep_compressions(&s, sc), m.reference_O()).unwrap()
+        };
+        let (mut lo, mut hi) = (1e-3f64, 1e3f64);
+        for _ in 0..60 {
+            let mid = (lo * hi).sqrt();
+            if all_stick(&at(mid), &verts) {
+                hi = mid
+            } else {
+                lo = mid
+            }
+        }
+        assert!(
+            (res.scale - hi).abs() < 1e-6 * hi,
+            "support-function scale {} vs vertex bisection {hi}",
+            res.scale
+        );
+        // The scale is linear in the bound.
+        let half2 = Wrench::from_vector(&(half.to_vector() * 3.0));
+        let res2 = m
+            .stiffness_scale(&WrenchBound::Box { half_width: half2 })
+            .unwrap();
+        assert!((res2.scale - 3.0 * res.scale).abs() < 1e-9 * res.scale);
+        // Zero bound needs no stiffness.
+        let z = m
+            .stiffness_scale(&WrenchBound::Ball {
+                force: 0.0,
+                moment: 0.0,
+            })
+            .unwrap();
+        assert_eq!(z.scale, 0.0);
+    }
+
+    #[test]
+    fn stiffness_scale_ball_critical_wrench_is_on_the_cone() {
+        let (c, s) = cube4(800.0, 1.0, 0.6, 0.025);
+        let m = SlipModel::new(&c, &s, Point3::origin()).unwrap();
+        let bound = WrenchBound::Ball {
+            force: 0.7,
+            moment: 0.003,
+        };
+        let res = m.stiffness_scale(&bound).unwrap();
+        let m2 = SlipModel::new(
+            &c,
+            &scaled_keep_compressions(&s, res.scale),
+            Point3::origin(),
+        )
+        .unwrap();
+        let x = m2.displacement_under(&res.critical_wrench).unwrap();
+        let st = m2
+            .contact_state_linear(res.critical_contact.unwrap(), &x)
+            .unwrap();
+        assert!(
+            (st.ratio - 1.0).abs() < 1e-6,
+            "ratio at the critical wrench {}",
+            st.ratio
+        );
+        // No sampled wrench of the ball makes any finger slip at a slightly larger scale.
+        let m3 = SlipModel::new(
+            &c,
+            &scaled_keep_compressions(&s, res.scale * (1.0 + 1e-6)),
+            Point3::origin(),
+        )
+        .unwrap();
+        let mut ws = Vec::new();
+        for i in 0..400 {
+            let u = (i as f64 * 0.618_034).fract() * 2.0 - 1.0;
+            let ph = i as f64 * 2.399_963;
+            let r = (1.0 - u * u).sqrt();
+            let fdir = Vector3::new(r * ph.cos(), r * ph.sin(), u);
+            let mdir =
+                Vector3::new((1.3 * ph).sin(), (0.7 * ph).cos(), (2.1 * ph).sin()).normalize();
+            ws.push(Wrench::new(fdir * 0.7, mdir * 0.003));
+        }
+        assert!(
+            all_stick(&m3, &ws),
+            "a sampled wrench slips at scale {}",
+            res.scale
+        );
+    }
+
+    #[test]
+    fn stick_region_aligned_closed_form_and_disk_scale() {
+        // Springs along (n, t1, t2) with k_n, k_t: the stick region on the face is the disk of
+        // radius μ k_n σ_n / k_t about the foot of the bias position, p − (σ_t1 t1 + σ_t2 t2).
+        let hard = ContactModel::HardFinger { mu: 0.4 };
+        let c = [PointContact::new(Point3::new(0.0, 0.0, 0.02), Vector3::z(), hard).unwrap()];
+        let (t1, t2) = c[0].tangents();
+        let fvec = -Vector3::z() * 2.0 + t1 * 0.3 - t2 * 0.2;
+        let ks = ContactStiffness {
+            normal: 1000.0,
+            tangential: [400.0, 400.0],
+            torsional: 0.0,
+            frame: None,
+        };
+        let springs = SpringSet::from_contacts(&c, &[force(fvec, &c[0].p)], &[ks]).unwrap();
+        let m = SlipModel::new(&c, &springs, Point3::origin()).unwrap();
+        let (sn, s1, s2) = (2.0 / 1000.0, -0.3 / 400.0, 0.2 / 400.0);
+        let center = c[0].p - (t1 * s1 + t2 * s2);
+        let rho = 0.4 * 1000.0 * sn / 400.0;
+        let StickRegion::Ellipse { center_O, axes_O } = m.stick_region(0).unwrap() else {
+            panic!("bounded")
+        };
+        assert!(
+            (center_O - center).norm() < 1e-15,
+            "{center_O:?} vs {center:?}"
+        );
+        let semi = nalgebra::Matrix3x2::from_columns(&axes_O)
+            .svd(false, false)
+            .singular_values;
+        assert!(
+            (semi[0] - rho).abs() < 1e-15 && (semi[1] - rho).abs() < 1e-15,
+            "{semi:?} vs {rho}"
+        );
+        let cone = m.stick_cone(0).unwrap();
+        let [(h1, _), (h2, _)] = cone.half_angles.unwrap();
+        let want = (0.4f64 * 1000.0 / 400.0).atan();
+        assert!(
+            (h1 - want).abs() < 1e-12 && (h2 - want).abs() < 1e-12,
+            "{h1} {h2} vs {want}"
+        );
+        // Disk of radius r: s = r / (|centre − p| + ρ).
+        let r = 3e-3;
+        let res = m
+            .compression_scale(&[Some(FaceRegion::Disk { radius: r })])
+            .unwrap();
+        let want = r / ((center - c[0].p).norm() + rho);
+        let got = res.scale.unwrap();
+        assert!((got - want).abs() < 1e-9 * want, "{got} vs {want}");
+    }
+
+    fn rot(a: f64, b: f64, c: f64) -> Matrix3<f64> {
+        *Rotation3::from_euler_angles(a, b, c).matrix()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+        /// The face section of the stick cone (the closed-form ellipse) agrees with a direct
+        /// test of the force on a grid of tip positions, for anisotropic springs in a rotated
+        /// frame.
+        #[test]
+        fn stick_region_matches_cone_membership(
+            a in -0.4..0.4f64, b in -0.4..0.4f64, g in -3.0..3.0f64,
+            kn in 300.0..2000.0f64, k1 in 200.0..2000.0f64, k2 in 200.0..2000.0f64,
+            ft1 in -0.3..0.3f64, ft2 in -0.3..0.3f64, mu in 0.3..1.0f64,
+        ) {
+            let hard = ContactModel::HardFinger { mu };
+            let c = [PointContact::new(Point3::new(0.01, 0.0, 0.02), Vector3::z(), hard).unwrap()];
+            let (t1, t2) = c[0].tangents();
+            let fvec = -Vector3::z() * 1.0 + t1 * ft1 * mu + t2 * ft2 * mu;
+            let ks = ContactStiffness { normal: kn, tangential: [k1, k2], torsional: 0.0, frame: Some(rot(a, b, g)) };
+            let springs = SpringSet::from_contacts(&c, &[force(fvec, &c[0].p)], &[ks]).unwrap();
+            let m = SlipModel::new(&c, &springs, Point3::origin()).unwrap();
+            let cone = m.stick_cone(0).unwrap();
+            let region = m.stick_region(0).unwrap();
+            let StickRegion::Ellipse { center_O, axes_O } = region else { return Ok(()) };
+            let mm = nalgebra::Matrix2::new(axes_O[0].dot(&t1), axes_O[1].dot(&t1), axes_O[0].dot(&t2), axes_O[1].dot(&t2));
+            let inv = mm.try_inverse().unwrap();
+            let ext = axes_O[0].norm().max(axes_O[1].norm()) + (center_O - c[0].p).norm();
+            for i in -12..=12 {
+                for j in -12..=12 {
+                    let y = c[0].p + (t1 * i as f64 + t2 * j as f64) * (ext / 10.0);
+                    let w = inv * Vector2::new((y - center_O).dot(&t1), (y - center_O).dot(&t2));
+                    let in_ellipse = w.norm();
+                    if (in_ellipse - 1.0).abs() < 1e-6 { continue; }
+                    prop_assert_eq!(in_ellipse < 1.0, cone.contains(&y), "tip {:?}, |ω| = {}", y, in_ellipse);
+                }
+            }
+        }
+
+        /// Scaling every stiffness by s keeping the forces scales every translational slip
+        /// limit by 1/s (exact: F = F₀ − s K_F d).
+        #[test]
+        fn keep_force_scale_scales_translation_limits(
+            sc in 0.1..10.0f64, dx in -1.0..1.0f64, dy in -1.0..1.0f64, dz in -1.0..1.0f64,
+        ) {
+            prop_assume!(dx.abs() + dy.abs() + dz.abs() > 0.1);
+            let (c, s) = cube4(900.0, 1.0, 0.5, 0.02);
+            let m = SlipModel::new(&c, &s, Point3::origin()).unwrap();
+            let mut s2 = s.clone();
+            let k: Vec<f64> = s2.stiffnesses().iter().map(|k| k * sc).collect();
+            s2.set_stiffnesses_keep_forces(&k).unwrap();
+            let m2 = SlipModel::new(&c, &s2, Point3::origin()).unwrap();
+            let d = Twist::translation(Vector3::new(dx, dy, dz));
+            let a = m.slip_along(&d, 1.0, Kinematics::Exact).unwrap().first.unwrap();
+            let b = m2.slip_along(&d, 1.0, Kinematics::Exact).unwrap().first.unwrap();
+            prop_assert!((b.scale * sc - a.scale).abs() < 1e-9 * a.scale, "{} · {} vs {}", b.scale, sc, a.scale);
+            prop_assert_eq!(a.contact, b.contact);
+        }
+
+        /// Scaling every stiffness by s keeping the compressions scales the onset load by s
+        /// (module docs: the forces are s F₀ + G W with G independent of s).
+        #[test]
+        fn keep_compression_scale_scales_onset(
+            sc in 0.1..10.0f64, fx in -1.0..1.0f64, fy in -1.0..1.0f64, mz in -0.02..0.02f64,
+            qx in -0.005..0.005f64,
+        ) {
+            prop_assume!(fx.abs() + fy.abs() + mz.abs() > 0.05);
+            let (c, s) = cube4(900.0, 1.0, 0.5, 0.02);
+            let q = Point3::new(qx, 0.0, 0.0);
+            let m = SlipModel::new(&c, &s, q).unwrap();
+            let m2 = SlipModel::new(&c, &scaled_keep_compressions(&s, sc), q).unwrap();
+            let w = Wrench::new(Vector3::new(fx, fy, 0.0), Vector3::new(0.0, 0.0, mz));
+            let a = m.wrench_onset(&w).unwrap().first.unwrap();
+            let b = m2.wrench_onset(&w).unwrap().first.unwrap();
+            prop_assert!((b.scale - sc * a.scale).abs() < 1e-8 * sc * a.scale, "{} vs {} · {}", b.scale, sc, a.scale);
+        }
+    }
+
+    #[test]
+    fn compression_scale_polygon_touches_the_boundary() {
+        let hard = ContactModel::HardFinger { mu: 0.5 };
+        let c = [PointContact::new(Point3::new(0.0, 0.0, 0.02), Vector3::z(), hard).unwrap()];
+        let (t1, t2) = c[0].tangents();
+        let fvec = -Vector3::z() * 2.0 + t1 * 0.4;
+        let ks = ContactStiffness {
+            normal: 1000.0,
+            tangential: [300.0, 600.0],
+            torsional: 0.0,
+            frame: Some(rot(0.1, -0.2, 0.7)),
+        };
+        let springs = SpringSet::from_contacts(&c, &[force(fvec, &c[0].p)], &[ks]).unwrap();
+        let m = SlipModel::new(&c, &springs, Point3::origin()).unwrap();
+        let poly: Vec<Point3<f64>> = [(-4.0, -3.0), (5.0, -2.0), (6.0, 4.0), (-3.0, 5.0)]
+            .iter()
+            .map(|(u, v)| c[0].p + (t1 * *u + t2 * *v) * 1e-3)
+            .collect();
+        let res = m
+            .compression_scale(&[Some(FaceRegion::Polygon {
+                vertices_O: poly.clone(),
+            })])
+            .unwrap();
+        let s = res.scale.unwrap();
+        // Brute force: at scale s the boundary of the scaled stick region stays in the polygon
+        // and touches it; at 1.01 s it leaves.
+        let StickRegion::Ellipse { center_O, axes_O } = m.stick_region(0).unwrap() else {
+            panic!()
+        };
+        let inside = |y: &Point3<f64>| {
+            let to2 = |v: &Point3<f64>| Vector2::new(t1.dot(&(v - c[0].p)), t2.dot(&(v - c[0].p)));
+            let p = to2(y);
+            (0..4).all(|k| {
+                let (a, b) = (to2(&poly[k]), to2(&poly[(k + 1) % 4]));
+                crate::screw::cross2(&(b - a), &(p - a)) >= -1e-15
+            })
+        };
+        let boundary = |sc: f64| {
+            (0..2000).map(move |k| {
+                let ph = k as f64 * std::f64::consts::TAU / 2000.0;
+                c[0].p + ((center_O - c[0].p) + axes_O[0] * ph.cos() + axes_O[1] * ph.sin()) * sc
+            })
+        };
+        assert!(
+            boundary(s * (1.0 - 1e-9)).all(|y| inside(&y)),
+            "region leaves the polygon at {s}"
+        );
+        assert!(
+            !boundary(s * 1.01).all(|y| inside(&y)),
+            "region stays inside at 1.01·{s}"
+        );
+        // Scaling the compressions scales the stick region: compare with a model at scale s.
+        let mut s2 = springs.clone();
+        for l in &mut s2.linear {
+            l.compression *= s;
+        }
+        let m2 = SlipModel::new(&c, &s2, Point3::origin()).unwrap();
+        let StickRegion::Ellipse { center_O: c2, .. } = m2.stick_region(0).unwrap() else {
+            panic!()
+        };
+        assert!(((c2 - c[0].p) - (center_O - c[0].p) * s).norm() < 1e-15);
+    }
+
+    #[test]
+    fn errors_name_the_offending_input() {
+        let (c, s) = planar_finger(
+            Vector2::new(0.02, 0.0),
+            Vector2::x(),
+            (500.0, 500.0),
+            (1e-3, 0.0),
+            0.5,
+        );
+        assert!(matches!(
+            SlipModel::new(&c, &s, Point3::new(f64::NAN, 0.0, 0.0)),
+            Err(SlipError::NonFinite {
+                field: "reference_O"
+            })
+        ));
+        assert!(matches!(
+            SlipModel::new(&[], &s, Point3::origin()),
+            Err(SlipError::UnknownContact {
+                spring: 0,
+                contact: 0,
+                count: 0
+            })
+        ));
+        let fl = [PointContact::new(c[0].p, Vector3::x(), ContactModel::Frictionless).unwrap()];
+        assert!(matches!(
+            SlipModel::new(&fl, &s, Point3::origin()),
+            Err(SlipError::StickOnFrictionless { contact: 0 })
+        ));
+        let mut off = s.clone();
+        off.linear[1].p.y += 1e-3;
+        assert!(matches!(
+            SlipModel::new(&c, &off, Point3::origin()),
+            Err(SlipError::TipOffContact {
+                spring: 1,
+                contact: 0,
+                ..
+            })
+        ));
+        let m = SlipModel::new(&c, &s, Point3::origin()).unwrap();
+        assert!(matches!(
+            m.slip_along(&Twist::zero(), 1.0, Kinematics::Exact),
+            Err(SlipError::ZeroDirection { .. })
+        ));
+        assert!(matches!(
+            m.slip_along(
+                &Twist::new(Vector3::z(), Vector3::zeros()),
+                f64::NAN,
+                Kinematics::Exact
+            ),
+            Err(SlipError::OutOfRange {
+                field: "max_scale",
+                ..
+            })
+        ));
+        assert!(matches!(
+            m.contact_state(3, &Twist::zero()),
+            Err(SlipError::NotAFinger { contact: 3 })
+        ));
+        assert!(matches!(
+            m.stiffness_scale(&WrenchBound::Ball {
+                force: -1.0,
+                moment: 0.0
+            }),
+            Err(SlipError::OutOfRange { field: "bound", .. })
+        ));
+        assert!(matches!(
+            m.compression_scale(&[]),
+            Err(SlipError::DimensionMismatch {
+                what: "regions",
+                expected: 1,
+                got: 0
+            })
+        ));
+        // Already slipping: an answer (limit 0), not an error.
+        let (c2, s2) = planar_finger(
+            Vector2::new(0.02, 0.0),
+            Vector2::x(),
+            (500.0, 500.0),
+            (1e-3, 0.9e-3),
+            0.5,
+        );
+        let m2 = SlipModel::new(&c2, &s2, Point3::origin()).unwrap();
+        let l = m2
+            .slip_along(&Twist::translation(Vector3::y()), 1.0, Kinematics::Exact)
+            .unwrap();
+        assert_eq!(l.first.unwrap().scale, 0.0);
     }
 }

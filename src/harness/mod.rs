@@ -478,11 +478,42 @@ fn simulate(
         for k in 0..20 {
             let w = ex.wrench_O().to_vector();
             let q = ex.sim.joint_positions();
-            let slide: Vec<String> = ex.sim.contacts().iter().map(|c| format!("{}:{:.1e}/{:.3}", c.link, c.sliding_velocity_W.norm(), c.tangential_force / c.normal_force.max(1e-12))).collect();
-            let fs: Vec<String> = ex.sim.contacts().iter().map(|c| format!("{}:{:.4},{:.4},{:.4}", c.link, c.force_on_object_W.x, c.force_on_object_W.y, c.force_on_object_W.z)).collect();
-            eprintln!("drift t {:.2} q {:?} f {}", ex.sim.time(), q.iter().map(|x| (x * 1e6).round() / 1e6).collect::<Vec<_>>(), fs.join(" "));
+            let slide: Vec<String> = ex
+                .sim
+                .contacts()
+                .iter()
+                .map(|c| {
+                    format!(
+                        "{}:{:.1e}/{:.3}",
+                        c.link,
+                        c.sliding_velocity_W.norm(),
+                        c.tangential_force / c.normal_force.max(1e-12)
+                    )
+                })
+                .collect();
+            let fs: Vec<String> = ex
+                .sim
+                .contacts()
+                .iter()
+                .map(|c| {
+                    format!(
+                        "{}:{:.4},{:.4},{:.4}",
+                        c.link, c.force_on_object_W.x, c.force_on_object_W.y, c.force_on_object_W.z
+                    )
+                })
+                .collect();
+            eprintln!(
+                "drift t {:.2} q {:?} f {}",
+                ex.sim.time(),
+                q.iter()
+                    .map(|x| (x * 1e6).round() / 1e6)
+                    .collect::<Vec<_>>(),
+                fs.join(" ")
+            );
             let _ = (w, slide);
-            for _ in 0..50 { ex.step(obs)?; }
+            for _ in 0..50 {
+                ex.step(obs)?;
+            }
             let _ = k;
         }
     }
