@@ -1157,7 +1157,7 @@ impl SlipModel {
         let sym = (kt + kt.transpose()) * 0.5;
         let ev = SymmetricEigen::new(sym).eigenvalues;
         let (lo, hi) = (ev.min(), ev.max());
-        if !(lo > ZERO_EIGENVALUE_REL * hi.abs()) {
+        if lo.is_nan() || lo <= ZERO_EIGENVALUE_REL * hi.abs() {
             return Err(SlipError::NotStable {
                 min_eigenvalue: lo,
                 max_eigenvalue: hi,
@@ -1505,7 +1505,7 @@ fn check_twist(field: &'static str, t: &Twist) -> Result<(), SlipError> {
 fn check_spd(contact: usize, k: &Matrix3<f64>) -> Result<(), SlipError> {
     let ev = SymmetricEigen::new(*k).eigenvalues;
     let (lo, hi) = (ev.min(), ev.max());
-    if !(lo > 1e-12 * hi) {
+    if lo.is_nan() || lo <= 1e-12 * hi {
         return Err(SlipError::SingularFingerStiffness {
             contact,
             min_eigenvalue: lo,
