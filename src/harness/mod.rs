@@ -433,6 +433,108 @@ fn simulate(
     if opts.quick {
         amps.truncate(1);
     }
+<<<<<<< HEAD
+=======
+    if std::env::var_os("GRASPBENCH_DEBUG").is_some() {
+        for c in ex.sim.contacts() {
+            eprintln!(
+                "contact link {} p {:?} n {:?} f {:?} fn {:.4} ft {:.4}",
+                c.link,
+                c.p_W.coords.as_slice(),
+                c.n_W.as_slice(),
+                c.force_on_object_W.as_slice(),
+                c.normal_force,
+                c.tangential_force
+            );
+        }
+        for (pf, e) in plan.fingers.iter().zip(full.equilibrium()) {
+            eprintln!(
+                "finger {} planned F_O {:?} model F_H {:?}",
+                pf.index,
+                pf.F_O.as_slice(),
+                e.F_H.as_slice()
+            );
+        }
+        eprintln!("wrench at hold {:?}", ex.wrench_O().to_vector().as_slice());
+        for (f, pf) in hand.fingers.iter().zip(&plan.fingers) {
+            let th = nalgebra::Vector3::from_fn(|k, _| q[f.joints[k]]);
+            let qd = ex.sim.joint_velocities();
+            let kf = f.forward(&th);
+            let mut jtf = nalgebra::Vector3::zeros();
+            for c in ex.sim.contacts().iter().filter(|c| c.link == f.links[2]) {
+                let pH = scn.X_WH.inverse() * c.p_W;
+                jtf += kf.jacobian_point_h(&pH.coords).transpose()
+                    * (scn.X_WH.rotation.inverse() * c.force_on_object_W);
+            }
+            eprintln!(
+                "finger {}: J^T F_sim {:?} held tau {:?}",
+                pf.index,
+                jtf.as_slice(),
+                [
+                    ex.servo.held[f.joints[0]],
+                    ex.servo.held[f.joints[1]],
+                    ex.servo.held[f.joints[2]]
+                ]
+            );
+            eprintln!(
+                "finger {}: theta {:?} touch {:?} approach {:?} theta_d {:?} tau {:?} qd {:?} limits {:?} {:?}",
+                pf.index,
+                th.as_slice(),
+                pf.theta_touch.as_slice(),
+                pf.theta_approach.as_slice(),
+                pf.theta_d.as_slice(),
+                (pf.K_theta * (pf.theta_d - th)).as_slice(),
+                [qd[f.joints[0]], qd[f.joints[1]], qd[f.joints[2]]],
+                f.lower.as_slice(),
+                f.upper.as_slice()
+            );
+        }
+        eprintln!("K_full {K_full:.1}\nK_glued {K_glued:.1}");
+    }
+    if std::env::var_os("GRASPBENCH_DRIFT").is_some() {
+        for k in 0..20 {
+            let w = ex.wrench_O().to_vector();
+            let q = ex.sim.joint_positions();
+            let slide: Vec<String> = ex
+                .sim
+                .contacts()
+                .iter()
+                .map(|c| {
+                    format!(
+                        "{}:{:.1e}/{:.3}",
+                        c.link,
+                        c.sliding_velocity_W.norm(),
+                        c.tangential_force / c.normal_force.max(1e-12)
+                    )
+                })
+                .collect();
+            let fs: Vec<String> = ex
+                .sim
+                .contacts()
+                .iter()
+                .map(|c| {
+                    format!(
+                        "{}:{:.4},{:.4},{:.4}",
+                        c.link, c.force_on_object_W.x, c.force_on_object_W.y, c.force_on_object_W.z
+                    )
+                })
+                .collect();
+            eprintln!(
+                "drift t {:.2} q {:?} f {}",
+                ex.sim.time(),
+                q.iter()
+                    .map(|x| (x * 1e6).round() / 1e6)
+                    .collect::<Vec<_>>(),
+                fs.join(" ")
+            );
+            let _ = (w, slide);
+            for _ in 0..50 {
+                ex.step(obs)?;
+            }
+            let _ = k;
+        }
+    }
+>>>>>>> slip
     let (K_measured, hysteresis) = ex.measure_stiffness(&amps, axes, ramp, settle, avg, obs)?;
     let stability = match &scn.protocols.stability {
         Some(st) => {
