@@ -124,6 +124,26 @@ pub fn summary_table(r: &Report) -> String {
                 if c.pass { "PASS" } else { "FAIL" }
             );
         }
+        if let Some(st) = &g.stability {
+            let back = st.axes.iter().filter(|a| a.returned).count();
+            let _ = writeln!(
+                s,
+                "  stability: returned after release on {back}/{} axes",
+                st.axes.len()
+            );
+        }
+        for sl in &g.slip {
+            let fmt = |x: Option<f64>| x.map_or("none".to_string(), |v| format!("{v:.3} N"));
+            let _ = writeln!(
+                s,
+                "  slip along {:?}: onset measured {} (finger {:?}), predicted (Ch. 4) {} (finger {:?})",
+                sl.direction_O,
+                fmt(sl.measured_onset_n),
+                sl.measured_finger,
+                fmt(sl.predicted_onset_n),
+                sl.predicted_finger
+            );
+        }
         for f in &g.failures {
             let _ = writeln!(s, "  FAILURE: {f}");
         }

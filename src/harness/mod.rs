@@ -183,6 +183,7 @@ pub fn run_scenario(
         let mut measured = None;
         let mut comparison = None;
         let mut stability = None;
+        let mut slip = Vec::new();
         if !opts.no_sim {
             if matches!(scn.contact, ContactModel::SoftFinger { .. }) {
                 failures.push("soft fingers cannot be simulated: Rapier has no torsional friction; synthesis only".into());
@@ -205,6 +206,7 @@ pub fn run_scenario(
                             }
                         }
                         stability = sim.stability.clone();
+                        slip = sim.slip.clone();
                         let full_eigs = normalized_eigenvalues(&sim.K_full, object.size, &axes);
                         predicted.K = rows6(&sim.K_full);
                         predicted.K_finger = rows6(&(sim.K_full - thesis.k));
@@ -262,7 +264,7 @@ pub fn run_scenario(
             measured,
             comparison,
             stability,
-            slip: Vec::new(),
+            slip,
             failures,
         });
     }
@@ -328,6 +330,8 @@ pub struct SimResult {
     pub steps: u64,
     /// Stability protocol results.
     pub stability: Option<StabilityReport>,
+    /// Slip protocol result.
+    pub slip: Vec<SlipReport>,
 }
 
 fn simulate(
@@ -463,6 +467,36 @@ fn simulate(
         }
         None => None,
     };
+    let mut slip = Vec::new();
+    if let Some(sl) = &scn.protocols.slip {
+        let dir = nalgebra::Vector3::new(sl.direction_O.0, sl.direction_O.1, sl.direction_O.2)
+            .normalize();
+        let com = Point3::from(object.poly.centroid());
+        // Ch. 4 prediction (thesis springs, quasi-static x = K⁻¹W, first order).
+        let unit = crate::screw::Wrench::from_force_at(dir, &com).about(&plan.reference_O);
+        let predicted =
+            crate::slip::SlipModel::new(&plan.contacts, &plan.springs, plan.reference_O)
+                .and_then(|m| m.wrench_onset(&unit))
+                .ok()
+                .and_then(|l| l.first);
+        let r = ex.slip_ramp(
+            &dir,
+            &com,
+            sl.rate_n_per_s,
+            sl.max_force,
+            scn.contact.mu(),
+            obs,
+        )?;
+        slip.push(SlipReport {
+            direction_O: [dir.x, dir.y, dir.z],
+            predicted_onset_n: predicted.as_ref().map(|e| e.scale),
+            predicted_finger: predicted.as_ref().map(|e| e.contact),
+            measured_onset_n: r.onset,
+            measured_finger: r.finger,
+            slip_m: r.slip,
+            max_ratio: r.max_ratio,
+        });
+    }
     Ok(SimResult {
         K_measured,
         amplitudes: amps,
@@ -471,5 +505,6 @@ fn simulate(
         K_glued,
         steps: ex.sim.steps(),
         stability,
+        slip,
     })
 }

@@ -555,6 +555,89 @@ impl Execution<'_> {
     }
 }
 
+/// Result of the slip protocol in one direction.
+#[derive(Debug, Clone)]
+pub struct SlipRun {
+    /// External force magnitude when the first finger slipped, N.
+    pub onset: Option<f64>,
+    /// That finger.
+    pub finger: Option<usize>,
+    /// Integrated tangential slip per finger, m.
+    pub slip: Vec<f64>,
+    /// Largest |f_t|/(μ f_n) per finger.
+    pub max_ratio: Vec<f64>,
+}
+
+/// A finger has slipped once its integrated tangential slip exceeds this, m (creep in the
+/// stick phase stays below 1e-8 m here).
+pub const SLIP_ONSET_M: f64 = 2e-6;
+
+impl Execution<'_> {
+    /// The slip protocol: release the object and push it through its centre of mass with a force
+    /// ramping at `rate` N/s along `dir_O` (unit, O axes) until a finger slips or `max_force`;
+    /// then hold it again and bring it back.
+    pub fn slip_ramp(
+        &mut self,
+        dir_O: &Vector3<f64>,
+        com_O: &Point3<f64>,
+        rate: f64,
+        max_force: f64,
+        mu: f64,
+        obs: &mut dyn Observer,
+    ) -> Result<SlipRun, RunError> {
+        let X_hold = self.sim.object_pose();
+        obs.phase("slip ramp", self.sim.steps(), self.sim.time());
+        let dt = self.sim.config().dt;
+        let n = self.hand.fingers.len();
+        let tips: Vec<usize> = self.hand.fingers.iter().map(|f| f.links[2]).collect();
+        let mut slip = vec![0.0; n];
+        let mut max_ratio = vec![0.0f64; n];
+        let (mut onset, mut finger) = (None, None);
+        self.sim.set_object_kinematic(false);
+        let t0 = self.sim.time();
+        loop {
+            let f = rate * (self.sim.time() - t0);
+            if f > max_force {
+                break;
+            }
+            let X = self.sim.object_pose();
+            let w = Wrench::new(X.rotation * (dir_O * f), Vector3::zeros());
+            self.sim
+                .apply_object_wrench(&w, &(X * com_O))
+                .map_err(RunError::Sim)?;
+            self.step(obs)?;
+            for c in self.sim.contacts() {
+                let Some(i) = tips.iter().position(|t| *t == c.link) else {
+                    continue;
+                };
+                slip[i] += c.sliding_velocity_W.norm() * dt;
+                if c.normal_force > 1e-9 && mu > 0.0 {
+                    max_ratio[i] = max_ratio[i].max(c.tangential_force / (mu * c.normal_force));
+                }
+            }
+            if let Some(i) = (0..n).find(|&i| slip[i] > SLIP_ONSET_M) {
+                onset = Some(f);
+                finger = Some(i);
+                break;
+            }
+            let moved =
+                (self.sim.object_pose().translation.vector - X_hold.translation.vector).norm();
+            if moved > 0.1 * self.size {
+                break;
+            }
+        }
+        self.sim.set_object_kinematic(true);
+        let x_now = self.displacement_from(&X_hold);
+        self.ramp_to(&X_hold, &x_now, &Vector6::zeros(), 0.05, obs)?;
+        Ok(SlipRun {
+            onset,
+            finger,
+            slip,
+            max_ratio,
+        })
+    }
+}
+
 /// C¹ ramp 0 → 1.
 pub fn smoothstep(s: f64) -> f64 {
     let s = s.clamp(0.0, 1.0);
