@@ -243,7 +243,7 @@ pub fn run_scenario(
                                 .collect(),
                             hysteresis: sim.hysteresis,
                         });
-                        let rot = sim_rotational_sign(&m_eigs, &full_eigs, scn);
+                        let rot = rz_sign(&sim.K_measured[0], scn.grasps[gi].expect_rz_stiffness);
                         if let Some(msg) = rot {
                             failures.push(format!("grasp `{}`: {msg}", plan.label));
                         }
@@ -302,14 +302,14 @@ pub fn run_scenario(
     })
 }
 
-fn sim_rotational_sign(measured: &[f64], _full: &[f64], scn: &Scenario) -> Option<String> {
-    let min = measured.iter().copied().fold(f64::INFINITY, f64::min);
-    match scn.pass.rotational_sign {
+fn rz_sign(K: &Matrix6<f64>, expect: SignExpectation) -> Option<String> {
+    let k = K[(5, 5)];
+    match expect {
         SignExpectation::Any => None,
-        SignExpectation::Positive if min > 0.0 => None,
-        SignExpectation::Negative if min < 0.0 => None,
+        SignExpectation::Positive if k > 0.0 => None,
+        SignExpectation::Negative if k < 0.0 => None,
         s => Some(format!(
-            "expected a {s:?} smallest stiffness, measured {min:.4e} N/m"
+            "expected a {s:?} rotational stiffness K[rz][rz], measured {k:.4e} N·m/rad"
         )),
     }
 }
@@ -353,6 +353,10 @@ fn simulate(
             natural_frequency: scn.sim.contact_hz,
             damping_ratio: 1.0,
         },
+        collide: crate::sim::CollisionFilter {
+            palm: true,
+            finger_links: scn.sim.finger_links_collide,
+        },
         static_contact_softness: crate::sim::ContactSoftness {
             natural_frequency: scn.sim.contact_hz,
             damping_ratio: 1.0,
@@ -360,7 +364,7 @@ fn simulate(
         ..Default::default()
     };
     let X_WO = scn.X_WH * scn.X_HO;
-    let ospec = run::object_spec(&object.poly, scn.mass, X_WO);
+    let ospec = run::object_spec(object, scn.mass, X_WO);
     let mut ex = run::Execution::new(
         cfg,
         hand,
@@ -370,7 +374,7 @@ fn simulate(
         scn.control.servo_rate_hz,
         object.size,
     )?;
-    ex.grasp(opts.quick, obs)?;
+    ex.grasp(opts.quick, !scn.hold_in_fixture, obs)?;
     // Full model about the settled equilibrium.
     let X_HO_eq = scn.X_WH.inverse() * ex.sim.object_pose();
     let q = ex.sim.joint_positions();
@@ -471,7 +475,7 @@ fn simulate(
     if let Some(sl) = &scn.protocols.slip {
         let dir = nalgebra::Vector3::new(sl.direction_O.0, sl.direction_O.1, sl.direction_O.2)
             .normalize();
-        let com = Point3::from(object.poly.centroid());
+        let com = object.com;
         // Ch. 4 prediction (thesis springs, quasi-static x = K⁻¹W, first order).
         let unit = crate::screw::Wrench::from_force_at(dir, &com).about(&plan.reference_O);
         let predicted =

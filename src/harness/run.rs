@@ -284,7 +284,12 @@ impl<'h> Execution<'h> {
     }
 
     /// Executes approach, close, release and settle; returns the settle time, s.
-    pub fn grasp(&mut self, quick: bool, obs: &mut dyn Observer) -> Result<f64, RunError> {
+    pub fn grasp(
+        &mut self,
+        quick: bool,
+        release: bool,
+        obs: &mut dyn Observer,
+    ) -> Result<f64, RunError> {
         let dt = self.sim.config().dt;
         let (t_move, t_hold, t_ramp, t_settle) = if quick {
             (0.08, 0.02, 0.06, 0.05)
@@ -322,6 +327,10 @@ impl<'h> Execution<'h> {
         }
         self.run_for(t_settle, obs)?;
         self.check_contacts("close")?;
+        if !release {
+            obs.phase("hold", self.sim.steps(), self.sim.time());
+            return Ok(0.0);
+        }
         obs.phase("release", self.sim.steps(), self.sim.time());
         let X0 = self.sim.object_pose();
         self.sim.set_object_kinematic(false);
@@ -372,6 +381,7 @@ impl<'h> Execution<'h> {
     /// Checks that every finger touches its planned face.
     pub fn check_contacts(&self, phase: &str) -> Result<(), RunError> {
         let contacts = self.sim.contacts();
+        }
         let X = self.sim.object_pose();
         for (f, pf) in self.hand.fingers.iter().zip(&self.plan.fingers) {
             let tip = f.links[2];
@@ -644,20 +654,21 @@ pub fn smoothstep(s: f64) -> f64 {
     s * s * (3.0 - 2.0 * s)
 }
 
-/// The object's simulator description from its polyhedron.
-pub fn object_spec(
-    poly: &crate::geometry::Polyhedron,
-    mass: f64,
-    X_WO: Isometry3<f64>,
-) -> ObjectSpec {
-    let mp = poly.mass_properties();
-    let density = mass / poly.volume();
+/// The object's simulator description.
+pub fn object_spec(object: &super::setup::Object, mass: f64, X_WO: Isometry3<f64>) -> ObjectSpec {
+    let density = mass / object.volume;
     ObjectSpec {
-        vertices_O: poly.vertices().iter().map(|v| Point3::from(*v)).collect(),
+        vertices_O: object
+            .poly
+            .vertices()
+            .iter()
+            .map(|v| Point3::from(*v))
+            .collect(),
         X_WO,
         mass,
-        com_O: Point3::from(poly.centroid()),
-        inertia_O: mp.inertia(density),
+        com_O: object.com,
+        inertia_O: object.unit_inertia * density,
+        pieces_O: object.pieces.clone(),
     }
 }
 

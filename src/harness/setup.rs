@@ -18,15 +18,133 @@ use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
 pub struct Object {
     /// Shape name for reports.
     pub name: String,
-    /// Convex geometry in O.
+    /// Convex geometry in O (for a non-convex object, its convex hull: rendering, size).
     pub poly: Polyhedron,
     /// Size L (circumscribed-sphere diameter), m.
     pub size: f64,
+    /// Grasp faces of cavities (the ring's hole), whose material normal is the opposite of the
+    /// face's own: `(name, face)`.
+    pub cavity_faces: Vec<(String, crate::geometry::Face)>,
+    /// Convex pieces whose union is the object (empty: `poly` itself), in O.
+    pub pieces: Vec<Vec<Point3<f64>>>,
+    /// Volume, m³.
+    pub volume: f64,
+    /// Centre of mass, in O.
+    pub com: Point3<f64>,
+    /// Inertia per unit density about the centre of mass, m⁵.
+    pub unit_inertia: Matrix3<f64>,
+}
+
+impl Object {
+    fn convex(name: &str, poly: Polyhedron) -> Self {
+        let mp = poly.mass_properties();
+        Self {
+            name: name.into(),
+            size: poly.size(),
+            cavity_faces: Vec::new(),
+            pieces: Vec::new(),
+            volume: mp.volume,
+            com: Point3::from(mp.centroid),
+            unit_inertia: mp.unit_inertia,
+            poly,
+        }
+    }
+
+    /// A named grasp face and whether its material normal is the opposite of the face's own
+    /// (cavity faces). The ring's outer faces are also reachable as `outer{i}`.
+    pub fn face(&self, name: &str) -> Option<(&crate::geometry::Face, bool)> {
+        if let Some(i) = self.poly.face_by_name(name) {
+            return self.poly.face(i).map(|f| (f, false));
+        }
+        if let Some(rest) = name.strip_prefix("outer") {
+            return self
+                .poly
+                .face_by_name(&format!("side{rest}"))
+                .and_then(|i| self.poly.face(i))
+                .map(|f| (f, false));
+        }
+        self.cavity_faces
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, f)| (f, true))
+    }
+
+    /// All grasp face names.
+    pub fn face_names(&self) -> Vec<String> {
+        self.poly
+            .faces()
+            .iter()
+            .filter_map(|f| f.name().map(str::to_string))
+            .chain(self.cavity_faces.iter().map(|(n, _)| n.clone()))
+            .collect()
+    }
+}
+
+/// The triangular ring of Fig. 3.6: three convex trapezoidal prisms, its outer prism as the
+/// hull (faces `side{i}` = `outer{i}`), and its hole's faces `inner{i}` (parallel to outer i).
+fn ring(outer: f64, inner: f64, height: f64) -> Result<Object, RunError> {
+    let g = RunError::Geometry;
+    let shape = primitives::triangular_ring(outer, inner).map_err(g)?;
+    let hull = primitives::triangular_ring_prism(outer, height).map_err(g)?;
+    let hole_prism = primitives::prism(&shape.holes()[0], height).map_err(g)?;
+    let edges = shape.boundary_edges();
+    let h = height / 2.0;
+    let mut pieces = Vec::new();
+    for i in 0..3 {
+        let (o, n) = (&edges[i], &edges[3 + i]);
+        let mut pts = Vec::new();
+        for q in [o.p_OA, o.p_OB, n.p_OA, n.p_OB] {
+            pts.push(Point3::new(q.x, q.y, -h));
+            pts.push(Point3::new(q.x, q.y, h));
+        }
+        pieces.push(pts);
+    }
+    let mo = hull.mass_properties();
+    let mi = hole_prism.mass_properties();
+    // Hole face k lies over hole edge k; name it after the parallel outer face.
+    let mut cavity_faces = Vec::new();
+    for f in hole_prism.faces() {
+        let Some(name) = f.name() else { continue };
+        if !name.starts_with("side") {
+            continue;
+        }
+        let n = f.normal();
+        let outer_i = (0..3)
+            .max_by(|&a, &b| {
+                let na = hull
+                    .face(hull.face_by_name(&format!("side{a}")).unwrap_or(0))
+                    .map_or(0.0, |x| x.normal().dot(&n));
+                let nb = hull
+                    .face(hull.face_by_name(&format!("side{b}")).unwrap_or(0))
+                    .map_or(0.0, |x| x.normal().dot(&n));
+                na.total_cmp(&nb)
+            })
+            .unwrap_or(0);
+        cavity_faces.push((format!("inner{outer_i}"), f.clone()));
+    }
+    Ok(Object {
+        name: "triangular_ring".into(),
+        size: hull.size(),
+        cavity_faces,
+        pieces,
+        volume: mo.volume - mi.volume,
+        com: Point3::origin(),
+        unit_inertia: mo.unit_inertia - mi.unit_inertia,
+        poly: hull,
+    })
 }
 
 /// Builds the object's polyhedron.
 pub fn build_object(shape: &Shape) -> Result<Object, RunError> {
-    let g = |e| RunError::Geometry(e);
+    let g = RunError::Geometry;
+    if let Shape::TriangularRing {
+        outer_edge,
+        inner_edge,
+        height,
+    } = shape
+    {
+        return ring(*outer_edge, *inner_edge, *height);
+    }
     let (name, poly) = match shape {
         Shape::Box { size } => (
             "box",
@@ -53,24 +171,14 @@ pub fn build_object(shape: &Shape) -> Result<Object, RunError> {
             "triangular_prism",
             primitives::triangular_prism(*edge, *height).map_err(g)?,
         ),
-        Shape::TriangularRing {
-            outer_edge, height, ..
-        } => (
-            "triangular_ring",
-            primitives::triangular_ring_prism(*outer_edge, *height).map_err(g)?,
-        ),
+        Shape::TriangularRing { .. } => unreachable!("handled above"),
         Shape::Points { points } => {
             let pts: Vec<Vector3<f64>> =
                 points.iter().map(|p| Vector3::new(p.0, p.1, p.2)).collect();
             ("points", Polyhedron::from_points(&pts).map_err(g)?)
         }
     };
-    let size = poly.size();
-    Ok(Object {
-        name: name.into(),
-        poly,
-        size,
-    })
+    Ok(Object::convex(name, poly))
 }
 
 /// One planned finger placement.
@@ -134,24 +242,14 @@ pub fn plan_grasp(
     let mut contacts = Vec::new();
     let mut faces = Vec::new();
     for (j, (face, uv)) in grasp.points.iter().enumerate() {
-        let fi = object
-            .poly
-            .face_by_name(face)
-            .ok_or_else(|| RunError::Input {
-                field: field(j, "face"),
-                message: format!(
-                    "no face `{face}` on the {}; faces: {}",
-                    object.name,
-                    object
-                        .poly
-                        .faces()
-                        .iter()
-                        .filter_map(|f| f.name())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
-            })?;
-        let f = object.poly.face(fi).expect("index from face_by_name");
+        let (f, flipped) = object.face(face).ok_or_else(|| RunError::Input {
+            field: field(j, "face"),
+            message: format!(
+                "no face `{face}` on the {}; faces: {}",
+                object.name,
+                object.face_names().join(", ")
+            ),
+        })?;
         let q = match grasp.points_O[j] {
             Some(a) => f.frame().to_2d(&a.coords),
             None => nalgebra::Vector2::new(uv[0], uv[1]),
@@ -167,19 +265,19 @@ pub fn plan_grasp(
             });
         }
         let p = f.frame().to_3d(&q);
-        let c = PointContact::new(Point3::from(p), f.normal(), scn.contact).map_err(|e| {
-            RunError::Input {
+        let n = if flipped { -f.normal() } else { f.normal() };
+        let c =
+            PointContact::new(Point3::from(p), n, scn.contact).map_err(|e| RunError::Input {
                 field: "contact".into(),
                 message: e.to_string(),
-            }
-        })?;
+            })?;
         contacts.push(c);
-        faces.push((face.clone(), fi));
+        faces.push((face.clone(), j));
     }
     // Equilibrium forces with the internal force; gravity on the object if any.
     let g_W = Vector3::new(scn.sim.gravity.0, scn.sim.gravity.1, scn.sim.gravity.2);
     let X_WO = scn.X_WH * scn.X_HO;
-    let com = Point3::from(object.poly.centroid());
+    let com = object.com;
     let weight_O = Wrench::from_force_at(X_WO.rotation.inverse() * (g_W * scn.mass), &com);
     let opts = EquilibriumOptions {
         internal: InternalForce::TotalNormal(grasp.internal_force),

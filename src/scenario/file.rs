@@ -55,9 +55,13 @@ pub struct ObjectFile {
     /// Mass, kg.
     pub mass: f64,
     /// Constrain the object to planar motion (x, y translation and rotation about z of O):
-    /// used for the planar triangular-ring scenario.
+    /// only those axes are perturbed and compared (the planar triangular-ring scenario).
     #[serde(default)]
     pub planar: bool,
+    /// Keep the object in its fixture (kinematic) after the grasp closes instead of releasing
+    /// it: needed to measure a grasp that is unstable (negative stiffness).
+    #[serde(default)]
+    pub hold_in_fixture: bool,
 }
 
 /// Object shapes (SI metres).
@@ -195,6 +199,10 @@ pub struct GraspFile {
     /// Approach back-off along the normal before closing, m.
     #[serde(default = "default_backoff")]
     pub approach_backoff: f64,
+    /// Expected sign of the measured rotational stiffness about the reference point's z axis
+    /// (`K[rz][rz]`), e.g. outside-in vs inside-out grasps (Fig. 3.6).
+    #[serde(default)]
+    pub expect_rz_stiffness: SignExpectation,
 }
 
 fn default_label() -> String {
@@ -283,6 +291,8 @@ pub struct SimFile {
     pub pgs_iterations: usize,
     /// Contact natural frequency, Hz.
     pub contact_hz: f64,
+    /// Whether the finger links other than the fingertips collide with the object.
+    pub finger_links_collide: bool,
 }
 
 impl Default for SimFile {
@@ -293,6 +303,7 @@ impl Default for SimFile {
             substeps: 8,
             pgs_iterations: 32,
             contact_hz: 2000.0,
+            finger_links_collide: true,
         }
     }
 }
@@ -385,16 +396,12 @@ pub struct SlipProtocolFile {
 pub struct PassFile {
     /// Relative tolerance measured vs the full model, per eigenvalue of K̃.
     pub eigen_rel_tol: f64,
-    /// Expected sign of the rotational stiffness (for the ring): `Positive`, `Negative` or `Any`.
-    #[serde(default)]
-    pub rotational_sign: SignExpectation,
 }
 
 impl Default for PassFile {
     fn default() -> Self {
         Self {
             eigen_rel_tol: 0.02,
-            rotational_sign: SignExpectation::Any,
         }
     }
 }

@@ -77,6 +77,8 @@ pub struct Grasp {
     pub springs: SpringsFile,
     /// Approach back-off, m.
     pub approach_backoff: f64,
+    /// Expected sign of the measured `K[rz][rz]`.
+    pub expect_rz_stiffness: SignExpectation,
 }
 
 /// A validated scenario.
@@ -96,6 +98,8 @@ pub struct Scenario {
     pub mass: f64,
     /// Planar-constrained object.
     pub planar: bool,
+    /// Measure in the fixture (no release).
+    pub hold_in_fixture: bool,
     /// Contact model.
     pub contact: ContactModel,
     /// URDF path (resolved).
@@ -336,6 +340,7 @@ impl Validator<'_> {
                 internal_force: g.internal_force,
                 springs: g.springs.clone(),
                 approach_backoff: g.approach_backoff,
+                expect_rz_stiffness: g.expect_rz_stiffness,
             });
         }
         let c = &f.control;
@@ -426,6 +431,7 @@ impl Validator<'_> {
             X_HO,
             mass,
             planar: f.object.planar,
+            hold_in_fixture: f.object.hold_in_fixture,
             contact,
             urdf,
             tendons,

@@ -124,6 +124,9 @@ pub struct ObjectSpec {
     pub com_O: Point3<f64>,
     /// Rotational inertia about the centre of mass, in O, kg·m² (symmetric positive definite).
     pub inertia_O: Matrix3<f64>,
+    /// A non-convex object as the union of convex pieces (each given by its hull points in O);
+    /// empty for the convex hull of `vertices_O`. Pieces are not rounded.
+    pub pieces_O: Vec<Vec<Point3<f64>>>,
 }
 
 /// Why an inertia matrix is rejected, with the offending number.
@@ -383,6 +386,7 @@ impl ObjectSpec {
             mass,
             com_O: Point3::origin(),
             inertia_O,
+            pieces_O: Vec::new(),
         }
     }
 }

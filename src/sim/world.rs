@@ -292,7 +292,22 @@ impl Sim {
 
         // The object.
         let verts = eroded_vertices(&object.vertices_O, cfg.round_radius)?;
-        let hull = if cfg.round_radius > 0.0 {
+        let hull = if !object.pieces_O.is_empty() {
+            let mut shapes = Vec::with_capacity(object.pieces_O.len());
+            for (i, piece) in object.pieces_O.iter().enumerate() {
+                let pts: Vec<Vector> = piece.iter().map(p).collect();
+                let shape =
+                    rapier3d_f64::prelude::SharedShape::convex_hull(&pts).ok_or_else(|| {
+                        SimError::InvalidObject {
+                            field: format!("pieces_O[{i}]"),
+                            value: piece.len() as f64,
+                            reason: "the convex hull of this piece is degenerate",
+                        }
+                    })?;
+                shapes.push((Pose::IDENTITY, shape));
+            }
+            Some(ColliderBuilder::compound(shapes))
+        } else if cfg.round_radius > 0.0 {
             ColliderBuilder::round_convex_hull(&verts, cfg.round_radius)
         } else {
             ColliderBuilder::convex_hull(&verts)
