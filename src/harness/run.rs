@@ -381,7 +381,6 @@ impl<'h> Execution<'h> {
     /// Checks that every finger touches its planned face.
     pub fn check_contacts(&self, phase: &str) -> Result<(), RunError> {
         let contacts = self.sim.contacts();
-        }
         let X = self.sim.object_pose();
         for (f, pf) in self.hand.fingers.iter().zip(&self.plan.fingers) {
             let tip = f.links[2];
