@@ -59,6 +59,9 @@ pub fn run_and_record(
     if let Some(o) = obs {
         o.finish(Some(&report)).map_err(CliError::Record)?;
     }
+    if scn.outputs.svg {
+        write_region_figures(scn, out)?;
+    }
     let path = out.join("report.json");
     let json = serde_json::to_string_pretty(&report).expect("report serializes");
     std::fs::write(&path, json).map_err(|source| CliError::Io {
@@ -348,4 +351,62 @@ impl harness::run::Observer for RecordingObserver {
         let r = self.rec.step(&frame);
         self.keep(r);
     }
+}
+
+/// Writes `<label>_regions.svg` for every three-hard-finger grasp on a convex object: the
+/// independent regions of its three faces (thesis §2.4.3, Fig. 2.17) in a projected view, with
+/// the planned grasp points. Grasps for which the faces admit no regions get no figure (the
+/// reason is printed).
+fn write_region_figures(scn: &Scenario, out: &Path) -> Result<(), CliError> {
+    let crate::contact::ContactModel::HardFinger { mu } = scn.contact else {
+        return Ok(());
+    };
+    let Ok(object) = harness::setup::build_object(&scn.shape) else {
+        return Ok(());
+    };
+    if !object.pieces.is_empty() {
+        return Ok(());
+    }
+    for g in &scn.grasps {
+        let faces: Option<Vec<usize>> = g
+            .points
+            .iter()
+            .map(|(f, _)| object.poly.face_by_name(f))
+            .collect();
+        let Some(faces) = faces.filter(|f| f.len() == 3) else {
+            continue;
+        };
+        match crate::regions::hard_finger_regions(
+            &object.poly,
+            [faces[0], faces[1], faces[2]],
+            mu,
+            1e-3,
+        ) {
+            Ok(crate::regions::Outcome::Regions(r)) => {
+                let svg = crate::regions::svg::spatial_figure(
+                    &object.poly,
+                    &r.regions,
+                    &nalgebra::Vector3::new(1.0, -1.4, 1.1),
+                    mu,
+                    &format!(
+                        "{} — {}: independent regions, class {}",
+                        scn.name, g.label, r.class
+                    ),
+                );
+                let path = out.join(format!("{}_regions.svg", g.label));
+                std::fs::write(&path, svg).map_err(|source| CliError::Io {
+                    path: path.display().to_string(),
+                    source,
+                })?;
+            }
+            Ok(crate::regions::Outcome::NoRegions(reason)) => {
+                eprintln!(
+                    "note: grasp `{}`: no independent regions on its faces: {reason:?}",
+                    g.label
+                );
+            }
+            Err(e) => eprintln!("note: grasp `{}`: regions: {e}", g.label),
+        }
+    }
+    Ok(())
 }
