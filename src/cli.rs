@@ -170,6 +170,8 @@ struct RecordingObserver {
     tips: Vec<usize>,
     mu: f64,
     slip: Vec<f64>,
+    tendon_count: usize,
+    zero_tensions: Vec<f64>,
     last_time: f64,
     last_step: u64,
     error: Option<crate::record::RecordError>,
@@ -246,13 +248,27 @@ impl RecordingObserver {
                 tips.push(f.links[2]);
             }
             scene.joints = h.joints.iter().map(|j| j.name.clone()).collect();
+            scene.tendons = h
+                .fingers
+                .iter()
+                .flat_map(|f| {
+                    h.tendons
+                        .names
+                        .iter()
+                        .map(move |n| format!("finger{}_{n}", f.index))
+                })
+                .collect();
         }
         let mut cfg = r::RecordConfig::new(out, scn.name.clone());
         cfg.seed = opts.seed;
         cfg.decimation = scn.outputs.decimation as u64;
         let rec = r::Recorder::new(cfg, &scene)?;
+        let scene_tendons = scene.tendons.len();
         let n = tips.len();
+        let tendon_count = scene_tendons;
         Ok(Self {
+            tendon_count,
+            zero_tensions: vec![0.0; tendon_count],
             rec,
             hand_fingers,
             tips,
@@ -345,6 +361,11 @@ impl harness::run::Observer for RecordingObserver {
             X_WL: s.link_poses,
             contacts: &contacts,
             joint_angles: s.joints,
+            tendon_tensions: if s.tensions.len() == self.tendon_count {
+                s.tensions
+            } else {
+                &self.zero_tensions
+            },
             restoring: Some(restoring),
             ..StepFrame::new(Stamp::new(s.step, s.time), s.X_WO)
         };

@@ -177,6 +177,16 @@ pub struct Execution<'h> {
     /// Object size, m.
     pub size: f64,
     last_tau: Vec<f64>,
+    /// Tension distribution (the controller's QP, one per finger tick).
+    distributor: crate::hand::TensionDistributor,
+    /// Held motor positions per finger (zero-order hold between servo ticks), m.
+    motors: Vec<nalgebra::Vector4<f64>>,
+    /// Last commanded tensions per finger (the QP's t_pre), N.
+    t_pre: Vec<nalgebra::Vector4<f64>>,
+    /// Actual series-elastic tendon tensions of the last step, per finger, N.
+    tensions: Vec<f64>,
+    /// Physics step of the next servo tick (ticks start when stiffness control starts).
+    next_tick: u64,
 }
 
 impl<'h> Execution<'h> {
@@ -207,7 +217,14 @@ impl<'h> Execution<'h> {
         sim.set_joint_positions(&q0).map_err(RunError::Sim)?;
         let n = hand.joints.len();
         let Q_O = plan.reference_O;
+        let distributor = crate::hand::TensionDistributor::new(&hand.tendons)?;
+        let nf = hand.fingers.len();
         Ok(Self {
+            distributor,
+            motors: vec![nalgebra::Vector4::zeros(); nf],
+            t_pre: vec![hand.tendons.internal; nf],
+            tensions: vec![0.0; 4 * nf],
+            next_tick: 0,
             sim,
             hand,
             plan,
@@ -225,12 +242,6 @@ impl<'h> Execution<'h> {
         })
     }
 
-    fn tensions(&self) -> Vec<f64> {
-        // Tension distribution of the held torques (for observers): minimal-norm consistent
-        // tensions are computed by the hand's controller when present; here the torques.
-        Vec::new()
-    }
-
     /// Contact wrench on the object about the (current) reference point, in the current O axes.
     pub fn wrench_O(&self) -> Wrench {
         let X = self.sim.object_pose();
@@ -241,16 +252,60 @@ impl<'h> Execution<'h> {
     }
 
     /// One physics step with the servo.
+    ///
+    /// In stiffness mode the controller runs at the servo rate: the joint torque of the law is
+    /// distributed over each finger's four tendons (`hand::TensionDistributor`, t ≥ t_min) and
+    /// turned into motor positions `x = ℓ(θ) + t/k_t`, held until the next tick. Every physics
+    /// step the series-elastic tendons give the tensions `k_t·max(0, x − ℓ(θ))` at the current
+    /// posture, and the joints get `τ = Rᵀt`. A torque outside the tendons' reach is an
+    /// execution failure (tendon saturated), not a silent clip.
     pub fn step(&mut self, obs: &mut dyn Observer) -> Result<(), RunError> {
         if self.stiffness_mode {
-            if self.sim.steps().is_multiple_of(self.servo.every) {
-                let q = self.sim.joint_positions();
+            let q = self.sim.joint_positions();
+            let routing = &self.hand.tendons;
+            if self.sim.steps() >= self.next_tick {
+                self.next_tick = self.sim.steps() + self.servo.every;
                 self.servo.held = self.servo.command(self.hand, &self.plan, &q);
+                for (i, f) in self.hand.fingers.iter().enumerate() {
+                    let th = Vector3::from_fn(|k, _| q[f.joints[k]]);
+                    let tau = Vector3::from_fn(|k, _| self.servo.held[f.joints[k]]);
+                    let out = self.distributor.distribute(&tau, &self.t_pre[i])?;
+                    if let crate::hand::TensionOutcome::Saturated {
+                        requested,
+                        achieved,
+                        ..
+                    } = out
+                    {
+                        return Err(RunError::Execution {
+                            step: self.sim.steps(),
+                            reason: format!(
+                                "finger {i}: tendons saturated: joint torque {:?} N·m requested, {:?} reachable within [{}, {}] N",
+                                requested.as_slice(),
+                                achieved.as_slice(),
+                                routing.t_min,
+                                routing.t_max
+                            ),
+                        });
+                    }
+                    let t = out.tensions();
+                    self.t_pre[i] = t;
+                    self.motors[i] = routing.motor_positions(&th, &t);
+                }
             }
-            self.last_tau.clone_from(&self.servo.held);
-            self.sim
-                .set_joint_torques(&self.servo.held)
-                .map_err(RunError::Sim)?;
+            let mut tau = vec![0.0; q.len()];
+            for (i, f) in self.hand.fingers.iter().enumerate() {
+                let th = Vector3::from_fn(|k, _| q[f.joints[k]]);
+                let t = routing.tensions(&self.motors[i], &th);
+                let tj = routing.torque(&t);
+                for k in 0..3 {
+                    tau[f.joints[k]] = tj[k];
+                }
+                for k in 0..4 {
+                    self.tensions[4 * i + k] = t[k];
+                }
+            }
+            self.last_tau.clone_from(&tau);
+            self.sim.set_joint_torques(&tau).map_err(RunError::Sim)?;
         }
         self.sim.step().map_err(|e| RunError::Execution {
             step: self.sim.steps(),
@@ -259,7 +314,7 @@ impl<'h> Execution<'h> {
         let links = self.sim.link_poses();
         let joints = self.sim.joint_positions();
         let contacts = self.sim.contacts();
-        let tensions = self.tensions();
+        let tensions = self.tensions.clone();
         obs.step(&StepSample {
             step: self.sim.steps(),
             time: self.sim.time(),
@@ -320,6 +375,7 @@ impl<'h> Execution<'h> {
         obs.phase("close", self.sim.steps(), self.sim.time());
         self.sim.clear_joint_position_targets();
         self.stiffness_mode = true;
+        self.next_tick = self.sim.steps();
         let steps = (t_ramp / dt).round() as u64;
         for i in 0..=steps {
             self.servo.blend = smoothstep(i as f64 / steps as f64);
