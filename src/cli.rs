@@ -147,6 +147,23 @@ pub fn summary_table(r: &Report) -> String {
                 sl.predicted_finger
             );
         }
+        for d in &g.disturbance {
+            let _ = writeln!(
+                s,
+                "  disturbance {} {:.3e} along {:?}: peak {:.1} µm, final {:.2} µm{}, settles in {}",
+                d.kind,
+                d.magnitude,
+                d.direction_O,
+                d.peak_m * 1e6,
+                d.final_m * 1e6,
+                d.predicted_m.map_or(String::new(), |p| format!(
+                    " (K⁻¹W predicts {:.2} µm)",
+                    p * 1e6
+                )),
+                d.settle_time_s
+                    .map_or("—".into(), |t| format!("{:.0} ms", t * 1e3))
+            );
+        }
         for f in &g.failures {
             let _ = writeln!(s, "  FAILURE: {f}");
         }

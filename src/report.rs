@@ -174,6 +174,26 @@ pub struct SlipReport {
     pub max_ratio: Vec<f64>,
 }
 
+/// Response to one disturbance.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DisturbanceReport {
+    /// `impulse` or `sustained`.
+    pub kind: String,
+    /// Direction, in O.
+    pub direction_O: [f64; 3],
+    /// Impulse (N·s) or force (N).
+    pub magnitude: f64,
+    /// Largest translation of the reference point from the hold pose, m.
+    pub peak_m: f64,
+    /// Translation of the reference point at the end of the observation, m (the static
+    /// deflection for a sustained force).
+    pub final_m: f64,
+    /// For a sustained force: the full model's static deflection `|(K⁻¹ W)_d|`, m.
+    pub predicted_m: Option<f64>,
+    /// Time until the motion stays within 10% of its final value, s.
+    pub settle_time_s: Option<f64>,
+}
+
 /// Stability protocol.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct StabilityReport {
@@ -232,6 +252,9 @@ pub struct GraspReport {
     pub stability: Option<StabilityReport>,
     /// Slip.
     pub slip: Vec<SlipReport>,
+    /// Disturbances.
+    #[serde(default)]
+    pub disturbance: Vec<DisturbanceReport>,
     /// Failures during execution of this grasp.
     pub failures: Vec<String>,
 }

@@ -184,6 +184,7 @@ pub fn run_scenario(
         let mut comparison = None;
         let mut stability = None;
         let mut slip = Vec::new();
+        let mut disturbance = Vec::new();
         if !opts.no_sim {
             if matches!(scn.contact, ContactModel::SoftFinger { .. }) {
                 failures.push("soft fingers cannot be simulated: Rapier has no torsional friction; synthesis only".into());
@@ -207,6 +208,7 @@ pub fn run_scenario(
                         }
                         stability = sim.stability.clone();
                         slip = sim.slip.clone();
+                        disturbance = sim.disturbance.clone();
                         let full_eigs = normalized_eigenvalues(&sim.K_full, object.size, &axes);
                         predicted.K = rows6(&sim.K_full);
                         predicted.K_finger = rows6(&(sim.K_full - thesis.k));
@@ -265,6 +267,7 @@ pub fn run_scenario(
             comparison,
             stability,
             slip,
+            disturbance,
             failures,
         });
     }
@@ -332,6 +335,8 @@ pub struct SimResult {
     pub stability: Option<StabilityReport>,
     /// Slip protocol result.
     pub slip: Vec<SlipReport>,
+    /// Disturbance responses.
+    pub disturbance: Vec<DisturbanceReport>,
 }
 
 fn simulate(
@@ -471,6 +476,49 @@ fn simulate(
         }
         None => None,
     };
+    let mut disturbance = Vec::new();
+    if let Some(d) = &scn.protocols.disturbance {
+        let dir =
+            nalgebra::Vector3::new(d.direction_O.0, d.direction_O.1, d.direction_O.2).normalize();
+        let com = object.com;
+        let observe = if opts.quick {
+            d.observe_s.min(0.15)
+        } else {
+            d.observe_s
+        };
+        let dir_a = [dir.x, dir.y, dir.z];
+        if d.impulse_n_s > 0.0 {
+            let r = ex.disturb(&dir, &com, Some(d.impulse_n_s), 0.0, observe, obs)?;
+            disturbance.push(DisturbanceReport {
+                kind: "impulse".into(),
+                direction_O: dir_a,
+                magnitude: d.impulse_n_s,
+                peak_m: r.peak,
+                final_m: r.last.fixed_rows::<3>(0).norm(),
+                predicted_m: None,
+                settle_time_s: r.settle_time,
+            });
+        }
+        if d.sustained_n > 0.0 {
+            let r = ex.disturb(&dir, &com, None, d.sustained_n, observe, obs)?;
+            // Static deflection of the full model: K x = W (W about Q, O axes).
+            let w = crate::screw::Wrench::from_force_at(dir * d.sustained_n, &com)
+                .about(&plan.reference_O);
+            let predicted = K_full.try_inverse().map(|ki| {
+                let x = ki * w.to_vector();
+                x.fixed_rows::<3>(0).norm()
+            });
+            disturbance.push(DisturbanceReport {
+                kind: "sustained".into(),
+                direction_O: dir_a,
+                magnitude: d.sustained_n,
+                peak_m: r.peak,
+                final_m: r.last.fixed_rows::<3>(0).norm(),
+                predicted_m: predicted,
+                settle_time_s: r.settle_time,
+            });
+        }
+    }
     let mut slip = Vec::new();
     if let Some(sl) = &scn.protocols.slip {
         let dir = nalgebra::Vector3::new(sl.direction_O.0, sl.direction_O.1, sl.direction_O.2)
@@ -510,5 +558,6 @@ fn simulate(
         steps: ex.sim.steps(),
         stability,
         slip,
+        disturbance,
     })
 }

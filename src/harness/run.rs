@@ -703,6 +703,91 @@ impl Execution<'_> {
     }
 }
 
+/// Response of the released object to one disturbance.
+#[derive(Debug, Clone)]
+pub struct Response {
+    /// Largest translation of Q from the hold pose, m.
+    pub peak: f64,
+    /// Translation of Q from the hold pose at the end, m.
+    pub last: Vector6<f64>,
+    /// Time until |x − x_end| stays within 10% of the peak, s.
+    pub settle_time: Option<f64>,
+}
+
+impl Execution<'_> {
+    /// Releases the object and pushes it through `com_O` along `dir_O` (O axes) with `force`
+    /// (N) for the whole observation, or with `impulse` (N·s) over the first step only; then
+    /// holds it again and brings it back.
+    #[allow(clippy::too_many_arguments)]
+    pub fn disturb(
+        &mut self,
+        dir_O: &Vector3<f64>,
+        com_O: &Point3<f64>,
+        impulse: Option<f64>,
+        force: f64,
+        observe: f64,
+        obs: &mut dyn Observer,
+    ) -> Result<Response, RunError> {
+        let X_hold = self.sim.object_pose();
+        let dt = self.sim.config().dt;
+        obs.phase(
+            if impulse.is_some() {
+                "disturbance impulse"
+            } else {
+                "disturbance sustained"
+            },
+            self.sim.steps(),
+            self.sim.time(),
+        );
+        self.sim.set_object_kinematic(false);
+        let t0 = self.sim.time();
+        let mut history = Vec::new();
+        let mut first = true;
+        while self.sim.time() - t0 < observe {
+            let f = match impulse {
+                Some(j) if first => j / dt,
+                Some(_) => 0.0,
+                None => force,
+            };
+            first = false;
+            if f != 0.0 {
+                let X = self.sim.object_pose();
+                let w = Wrench::new(X.rotation * (dir_O * f), Vector3::zeros());
+                self.sim
+                    .apply_object_wrench(&w, &(X * com_O))
+                    .map_err(RunError::Sim)?;
+            }
+            self.step(obs)?;
+            let x = self.displacement_from(&X_hold);
+            history.push((self.sim.time() - t0, x));
+            if x.fixed_rows::<3>(0).norm() > 0.1 * self.size {
+                break;
+            }
+        }
+        let last = history.last().map_or(Vector6::zeros(), |h| h.1);
+        let peak = history
+            .iter()
+            .map(|h| h.1.fixed_rows::<3>(0).norm())
+            .fold(0.0, f64::max);
+        let band = 0.1 * peak.max(1e-12);
+        let settle_time = history
+            .iter()
+            .rposition(|h| (h.1 - last).fixed_rows::<3>(0).norm() > band)
+            .map(|i| history.get(i + 1).map_or(observe, |h| h.0))
+            .or(Some(0.0))
+            .filter(|t| *t < observe);
+        self.sim.set_object_kinematic(true);
+        let x_now = self.displacement_from(&X_hold);
+        self.ramp_to(&X_hold, &x_now, &Vector6::zeros(), 0.05, obs)?;
+        self.run_for(0.02, obs)?;
+        Ok(Response {
+            peak,
+            last,
+            settle_time,
+        })
+    }
+}
+
 /// C¹ ramp 0 → 1.
 pub fn smoothstep(s: f64) -> f64 {
     let s = s.clamp(0.0, 1.0);

@@ -318,6 +318,9 @@ pub struct ProtocolsFile {
     pub stability: Option<StabilityProtocolFile>,
     /// The slip protocol (None to skip).
     pub slip: Option<SlipProtocolFile>,
+    /// The disturbance protocol (None to skip).
+    #[serde(default)]
+    pub disturbance: Option<DisturbanceProtocolFile>,
 }
 
 impl Default for ProtocolsFile {
@@ -326,6 +329,7 @@ impl Default for ProtocolsFile {
             stiffness: Some(StiffnessProtocolFile::default()),
             stability: None,
             slip: None,
+            disturbance: None,
         }
     }
 }
@@ -388,6 +392,20 @@ pub struct SlipProtocolFile {
     pub rate_n_per_s: f64,
     /// Maximum force, N.
     pub max_force: f64,
+}
+
+/// Disturbance protocol: a short impulse, then a sustained force, on the released object.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisturbanceProtocolFile {
+    /// Direction of the disturbing force through the centre of mass, in O.
+    pub direction_O: (f64, f64, f64),
+    /// Impulse, N·s (delivered over one physics step).
+    pub impulse_n_s: f64,
+    /// Sustained force, N.
+    pub sustained_n: f64,
+    /// Observation time after each disturbance, s.
+    pub observe_s: f64,
 }
 
 /// Pass criteria.

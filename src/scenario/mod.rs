@@ -419,6 +419,15 @@ impl Validator<'_> {
             self.positive("protocols.slip.rate_n_per_s", sl.rate_n_per_s)?;
             self.positive("protocols.slip.max_force", sl.max_force)?;
         }
+        if let Some(d) = &f.protocols.disturbance {
+            let v = self.finite3("protocols.disturbance.direction_O", d.direction_O)?;
+            if v.norm() == 0.0 {
+                return Err(self.err("protocols.disturbance.direction_O", "must be non-zero"));
+            }
+            self.non_negative("protocols.disturbance.impulse_n_s", d.impulse_n_s)?;
+            self.non_negative("protocols.disturbance.sustained_n", d.sustained_n)?;
+            self.positive("protocols.disturbance.observe_s", d.observe_s)?;
+        }
         self.positive("pass.eigen_rel_tol", f.pass.eigen_rel_tol)?;
         if f.outputs.decimation == 0 {
             return Err(self.err("outputs.decimation", "must be ≥ 1"));
