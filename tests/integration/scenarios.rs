@@ -183,3 +183,22 @@ fn bad_scenarios_are_errors_with_file_line_and_field() {
         .to_string();
     assert!(msg.contains("sid"), "{msg}");
 }
+
+#[test]
+fn a_run_that_fails_midway_reports_the_step_and_the_reason() {
+    let scn = Scenario::load(&root().join("tests/fixtures/weak_tendons.ron"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let opts = RunOptions {
+        quick: true,
+        no_sim: false,
+        seed: 0,
+    };
+    let report =
+        run_scenario(&scn, &opts, &mut ()).expect("an execution failure is a report, not an error");
+    assert!(!report.pass);
+    let f = report.failures.join("; ");
+    assert!(
+        f.contains("execution failed at step") && f.contains("tendons saturated"),
+        "{f}"
+    );
+}
