@@ -12,7 +12,7 @@ pub mod synthesis;
 use crate::contact::ContactModel;
 use crate::report::*;
 use crate::scenario::{Scenario, SignExpectation};
-use model::{FullModel, GluedSpring, ModelFinger};
+use model::{FullModel, ModelFinger};
 use nalgebra::{DMatrix, Matrix6, Point3, SymmetricEigen};
 use std::time::Instant;
 
@@ -327,8 +327,6 @@ pub struct SimResult {
     pub hysteresis: f64,
     /// Full model K at the settled equilibrium.
     pub K_full: Matrix6<f64>,
-    /// Thesis model (glued springs) at the settled equilibrium.
-    pub K_glued: Matrix6<f64>,
     /// Physics steps.
     pub steps: u64,
     /// Stability protocol results.
@@ -409,23 +407,8 @@ fn simulate(
         });
     }
     let full = FullModel::new(fingers, X_HO_eq, plan.reference_O)?;
-    let K_full = full.stiffness(1e-7 * object.size.max(1e-3) * 10.0, 1e-5)?;
-    let glued: Vec<GluedSpring> = plan
-        .fingers
-        .iter()
-        .zip(full.equilibrium())
-        .map(|(pf, e)| GluedSpring {
-            p_O: e.p_O,
-            K_F: pf.K_F_O,
-            F0: X_HO_eq.rotation.inverse() * e.F_H,
-        })
-        .collect();
-    let K_glued = model::central_stiffness(
-        |x| Ok::<_, ()>(model::glued_wrench(&glued, &plan.reference_O, x)),
-        1e-6,
-        1e-5,
-    )
-    .unwrap_or_else(|_| Matrix6::zeros());
+    // Central-difference steps: 1e-6 of the size in translation, 1e-5 rad in rotation.
+    let K_full = full.stiffness(1e-6 * object.size, 1e-5)?;
     // Measure.
     let st = scn.protocols.stiffness.clone().unwrap_or_default();
     let (ramp, settle, avg) = if opts.quick {
@@ -554,7 +537,6 @@ fn simulate(
         amplitudes: amps,
         hysteresis,
         K_full,
-        K_glued,
         steps: ex.sim.steps(),
         stability,
         slip,

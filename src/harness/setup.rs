@@ -11,7 +11,7 @@ use crate::scenario::file::SpringsFile;
 use crate::scenario::{Grasp, Scenario, Shape};
 use crate::screw::Wrench;
 use crate::stiffness::{ContactStiffness, SpringSet};
-use nalgebra::{Isometry3, Matrix3, Point3, Vector3};
+use nalgebra::{Matrix3, Point3, Vector3};
 
 /// The object as built from the scenario.
 #[derive(Debug, Clone)]
@@ -409,9 +409,4 @@ pub fn joint_damping(
         }
         2.0 * zeta * (K[(j, j)].abs() * inertia).sqrt()
     })
-}
-
-/// The pose of O in H and in W.
-pub fn poses(scn: &Scenario) -> (Isometry3<f64>, Isometry3<f64>) {
-    (scn.X_HO, scn.X_WH * scn.X_HO)
 }
