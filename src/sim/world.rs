@@ -220,8 +220,16 @@ impl Sim {
             } else {
                 (G_FINGER, cfg.collide.finger_links)
             };
-            let filter = if enabled { G_OBJECT } else { Group::NONE };
             for s in &ls.shapes {
+                // On a fingertip link only the sphere is the fingertip; its other shapes (the
+                // distal phalanx) are finger-link shapes and follow `collide.finger_links`.
+                let (member, enabled) =
+                    if ls.is_fingertip && !matches!(s.shape, Primitive::Sphere { .. }) {
+                        (G_FINGER, cfg.collide.finger_links)
+                    } else {
+                        (member, enabled)
+                    };
+                let filter = if enabled { G_OBJECT } else { Group::NONE };
                 let (b, extra) = match s.shape {
                     Primitive::Sphere { radius } => (ColliderBuilder::ball(radius), None),
                     Primitive::Box { half_extents: h } => {
