@@ -117,7 +117,6 @@ pub fn run_scenario(
     opts: &RunOptions,
     obs: &mut dyn run::Observer,
 ) -> Result<Report, RunError> {
-    let t_start = Instant::now();
     let object = setup::build_object(&scn.shape)?;
     let hand = crate::hand::HandModel::load(&scn.urdf, &scn.tendons)?;
     let axes: Vec<usize> = if scn.planar {
@@ -271,7 +270,6 @@ pub fn run_scenario(
             failures,
         });
     }
-    let _ = t_start;
     let first = grasps[0].clone();
     let failures: Vec<String> = grasps.iter().flat_map(|g| g.failures.clone()).collect();
     let pass = failures.is_empty();

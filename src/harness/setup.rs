@@ -324,9 +324,14 @@ pub fn plan_grasp(
                 frame: None,
             })
             .collect(),
-        SpringsFile::ComplianceCenter { .. } => {
-            super::synthesis::compliance_center_springs(scn, gi, &contacts, &forces, &reference_O)?
-        }
+        SpringsFile::ComplianceCenter { .. } => super::synthesis::compliance_center_springs(
+            scn,
+            gi,
+            &contacts,
+            &forces,
+            &reference_O,
+            object.size,
+        )?,
     };
     let springs = SpringSet::from_contacts(&contacts, &forces.contacts, &stiff)
         .map_err(|e| RunError::Synthesis(e.to_string()))?;

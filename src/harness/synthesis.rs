@@ -57,6 +57,7 @@ pub fn compliance_center_springs(
     contacts: &[PointContact],
     forces: &EquilibriumForces,
     center: &Point3<f64>,
+    size: f64,
 ) -> Result<Vec<ContactStiffness>, RunError> {
     let SpringsFile::ComplianceCenter {
         k_translation,
@@ -72,7 +73,6 @@ pub fn compliance_center_springs(
         .copy_from(&(Matrix3::identity() * (k_translation * s)));
     k.fixed_view_mut::<3, 3>(3, 3)
         .copy_from(&(Matrix3::identity() * (k_rotation * s)));
-    let size = super::setup::build_object(&scn.shape)?.size;
     let desired = DesiredStiffness {
         k,
         reference: *center,
