@@ -24,7 +24,7 @@ use crate::sim::{
     ArticulationSpec, JointSpec, LinkSpec, ObjectSpec, Primitive as SimPrimitive, ShapeSpec, Sim,
     SimConfig,
 };
-use nalgebra::{Isometry3, Matrix6, Point3, Vector3, Vector6};
+use nalgebra::{Isometry3, Matrix3, Matrix6, Point3, Vector3, Vector6};
 
 /// One sample of the run for observers (recorders): plain data, world frame.
 #[derive(Debug, Clone)]
@@ -187,6 +187,43 @@ pub struct Execution<'h> {
     tensions: Vec<f64>,
     /// Physics step of the next servo tick (ticks start when stiffness control starts).
     next_tick: u64,
+    /// Per finger, the discrete-time modal damper `D·(I + Δt·M⁻¹·D)⁻¹`, N·m·s/rad.
+    dampers: Vec<Matrix3<f64>>,
+    /// Joint angles after the previous physics step, rad (their difference is the joint rate).
+    q_prev: Vec<f64>,
+}
+
+/// Splits a symmetric PSD joint damping `D` into a diagonal part `β·diag(D)` for the joints'
+/// implicit dampers and the explicit remainder `D − β·diag(D)`, with the largest
+/// `β = min(1, λ_min(diag(D)^-½·D·diag(D)^-½))` that keeps the remainder positive semi-definite.
+/// The implicit part keeps stiff joints stable at the physics rate (an explicit spring needs
+/// `ω·Δt < 2`, implicit damping widens that); the remainder restores the coupling, so no mode is
+/// damped more than `D` asks — a diagonal damper alone over-damps the soft modes of a
+/// near-singular finger by orders of magnitude.
+pub fn split_damping(D: &Matrix3<f64>) -> (Vector3<f64>, Matrix3<f64>) {
+    let d = D.diagonal();
+    if d.iter().any(|x| !(*x > 0.0)) {
+        return (Vector3::zeros(), *D);
+    }
+    let s = d.map(|x| 1.0 / x.sqrt());
+    let S = Matrix3::from_diagonal(&s) * D * Matrix3::from_diagonal(&s);
+    let beta = nalgebra::SymmetricEigen::new((S + S.transpose()) * 0.5)
+        .eigenvalues
+        .min()
+        .clamp(0.0, 1.0);
+    let implicit = d * beta;
+    (implicit, D - Matrix3::from_diagonal(&implicit))
+}
+
+/// The modal damper `D` as applied once per physics step from the last step's joint rate:
+/// `D' = D·(I + Δt·M⁻¹·D)⁻¹ = (D⁻¹ + Δt·M⁻¹)⁻¹`. It equals `D` for modes slower than `1/Δt`
+/// and saturates at `M/Δt` for faster ones, so the explicit damper can never overshoot
+/// (`Δt·λ(M⁻¹D') < 1` for the free finger; contact only adds inertia). `None` when `M` is
+/// singular.
+pub fn discrete_damper(D: &Matrix3<f64>, M: &Matrix3<f64>, dt: f64) -> Option<Matrix3<f64>> {
+    let M_inv = M.try_inverse()?;
+    let Dp = D * (Matrix3::identity() + M_inv * D * dt).try_inverse()?;
+    Some((Dp + Dp.transpose()) * 0.5)
 }
 
 impl<'h> Execution<'h> {
@@ -201,13 +238,24 @@ impl<'h> Execution<'h> {
         servo_rate_hz: f64,
         size: f64,
     ) -> Result<Self, RunError> {
+        // The modal damping is split into the joints' own implicit dampers (the largest
+        // diagonal share that leaves the rest positive semi-definite, see `split_damping`) and an
+        // explicit coupled remainder applied every physics step (see `step`).
         let mut damping = vec![0.0; hand.joints.len()];
         let mut q0 = vec![0.0; hand.joints.len()];
+        let mut dampers = Vec::new();
         for (f, pf) in hand.fingers.iter().zip(&plan.fingers) {
+            let (implicit, explicit) = split_damping(&pf.damping);
             for k in 0..3 {
-                damping[f.joints[k]] = pf.damping[k];
                 q0[f.joints[k]] = pf.theta_approach[k];
+                damping[f.joints[k]] = implicit[k];
             }
+            dampers.push(discrete_damper(&explicit, &pf.mass, cfg.dt).ok_or_else(|| {
+                RunError::Synthesis(format!(
+                    "finger {}: the mass matrix is not invertible",
+                    pf.index
+                ))
+            })?);
         }
         let every = ((1.0 / (servo_rate_hz * cfg.dt)).round() as u64).max(1);
         let g_H = X_WH.rotation.inverse() * cfg.gravity_W;
@@ -219,7 +267,10 @@ impl<'h> Execution<'h> {
         let Q_O = plan.reference_O;
         let distributor = crate::hand::TensionDistributor::new(&hand.tendons)?;
         let nf = hand.fingers.len();
+        let q_prev = q0.clone();
         Ok(Self {
+            dampers,
+            q_prev,
             distributor,
             motors: vec![nalgebra::Vector4::zeros(); nf],
             t_pre: vec![hand.tendons.internal; nf],
@@ -260,8 +311,9 @@ impl<'h> Execution<'h> {
     /// posture, and the joints get `τ = Rᵀt`. A torque outside the tendons' reach is an
     /// execution failure (tendon saturated), not a silent clip.
     pub fn step(&mut self, obs: &mut dyn Observer) -> Result<(), RunError> {
+        let q = self.sim.joint_positions();
+        let q_prev = std::mem::replace(&mut self.q_prev, q.clone());
         if self.stiffness_mode {
-            let q = self.sim.joint_positions();
             let routing = &self.hand.tendons;
             if self.sim.steps() >= self.next_tick {
                 self.next_tick = self.sim.steps() + self.servo.every;
@@ -293,10 +345,13 @@ impl<'h> Execution<'h> {
                 }
             }
             let mut tau = vec![0.0; q.len()];
+            let dt = self.sim.config().dt;
             for (i, f) in self.hand.fingers.iter().enumerate() {
                 let th = Vector3::from_fn(|k, _| q[f.joints[k]]);
                 let t = routing.tensions(&self.motors[i], &th);
-                let tj = routing.torque(&t);
+                // The drive's damper, every physics step, from the joint rate of the last step.
+                let rate = Vector3::from_fn(|k, _| (q[f.joints[k]] - q_prev[f.joints[k]]) / dt);
+                let tj = routing.torque(&t) - self.dampers[i] * rate;
                 for k in 0..3 {
                     tau[f.joints[k]] = tj[k];
                 }
@@ -815,4 +870,78 @@ pub fn object_spec(object: &super::setup::Object, mass: f64, X_WO: Isometry3<f64
 /// The world-frame gravity vector from a scenario tuple.
 pub fn gravity(g: (f64, f64, f64)) -> Vector3<f64> {
     Vector3::new(g.0, g.1, g.2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn spd(a: [f64; 9], scale: f64, eps: f64) -> Matrix3<f64> {
+        let A = Matrix3::from_row_slice(&a) * scale;
+        A * A.transpose() + Matrix3::identity() * (eps * scale * scale)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+        /// The split is exact, its diagonal part non-negative, its remainder PSD, and β is the
+        /// largest such share: below 1 the remainder is singular.
+        #[test]
+        fn split_damping_is_exact_psd_and_maximal(a in proptest::array::uniform9(-1.0..1.0f64)) {
+            let D = spd(a, 0.05, 1e-3);
+            let (d, R) = split_damping(&D);
+            prop_assert!((Matrix3::from_diagonal(&d) + R - D).norm() <= 1e-15 * D.norm());
+            prop_assert!(d.iter().all(|x| *x >= 0.0), "diagonal part {d}");
+            let eig = nalgebra::SymmetricEigen::new(R).eigenvalues;
+            prop_assert!(eig.min() >= -1e-12 * D.norm(), "remainder eigenvalues {eig}");
+            let beta = d[0] / D[(0, 0)];
+            if beta < 1.0 - 1e-12 {
+                prop_assert!(eig.min().abs() <= 1e-9 * D.norm(), "β = {beta} not maximal: {eig}");
+            }
+        }
+
+        /// The discrete damper is symmetric, equals D as Δt → 0, and never overshoots:
+        /// `Δt·λ_max(M⁻¹·D') < 1` however large D is.
+        #[test]
+        fn discrete_damper_is_bounded(
+            a in proptest::array::uniform9(-1.0..1.0f64),
+            b in proptest::array::uniform9(-1.0..1.0f64),
+            big in 0.0..6.0f64,
+        ) {
+            let M = spd(a, 0.01, 0.05);
+            let D = spd(b, 0.01 * 10f64.powf(big), 0.05);
+            let dt = 1e-3;
+            let Dp = discrete_damper(&D, &M, dt).expect("invertible");
+            prop_assert!((Dp - Dp.transpose()).norm() <= 1e-9 * Dp.norm());
+            let rate = (M.try_inverse().expect("M") * Dp).complex_eigenvalues();
+            for z in rate.iter() {
+                prop_assert!(z.re * dt < 1.0 && z.re > -1e-9, "Δt·λ = {}", z.re * dt);
+            }
+            let tiny = 1e-9 / (M.try_inverse().expect("M").norm() * D.norm());
+            let small = discrete_damper(&D, &M, tiny).expect("invertible");
+            prop_assert!((small - D).norm() <= 1e-6 * D.norm(), "Δt → 0: {small} vs {D}");
+        }
+    }
+
+    /// Without the coupled remainder, the implicit diagonal part alone would over-damp a soft
+    /// mode; with it, the soft mode settles as `D` asks. Here: a two-joint-like mode with a
+    /// near-zero stiffness along (1, −1, 0).
+    #[test]
+    fn split_keeps_soft_modes_fast() {
+        let v = Vector3::new(1.0, -1.0, 0.0).normalize();
+        let K = Matrix3::identity() * 5.0 - v * v.transpose() * 4.99;
+        let M = Matrix3::identity() * 1e-4;
+        let D = super::super::setup::modal_damping(&M, &K, 1.0).expect("PD");
+        let (d, _) = split_damping(&D);
+        let soft_d = (v.transpose() * Matrix3::from_diagonal(&d) * v)[0];
+        let want = (v.transpose() * D * v)[0];
+        assert!(
+            soft_d <= want * (1.0 + 1e-12),
+            "implicit part {soft_d} > modal {want}"
+        );
+        // A diagonal damper sized per joint (the old design) would give this mode
+        // D_jj ≈ 2√(K_jj·M_jj) each: far more than critical.
+        let diag_old = 2.0 * (K[(0, 0)] * M[(0, 0)]).sqrt();
+        assert!(diag_old > 5.0 * want, "old {diag_old} vs modal {want}");
+    }
 }

@@ -145,11 +145,44 @@ fn every_shipped_scenario_has_a_golden_and_a_test() {
     }
 }
 
-const TESTED: &[&str] = &["cube", "hexprism", "pegs", "tetrahedron"];
+const TESTED: &[&str] = &["cube", "hexprism", "pegs", "tetrahedron", "triangle_ring"];
 
 #[test]
 fn cube() {
     check("cube");
+}
+
+/// Thesis Fig. 3.6, measured: the same frictionless points are rotationally stable outside-in
+/// (every eigenvalue of the planar K̃ positive) and unstable inside-out (one negative).
+#[test]
+fn triangle_ring() {
+    check("triangle_ring");
+    let scn = Scenario::load(&root().join("scenarios/triangle_ring.ron"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    let opts = RunOptions {
+        quick: true,
+        no_sim: false,
+        seed: 0,
+    };
+    let report = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
+    let lowest = |label: &str| -> f64 {
+        let g = report
+            .grasps
+            .iter()
+            .find(|g| g.label == label)
+            .unwrap_or_else(|| panic!("no grasp `{label}`"));
+        let m = g.measured.as_ref().expect("measured");
+        m.eigenvalues.iter().copied().fold(f64::INFINITY, f64::min)
+    };
+    let (outside, inside) = (lowest("outside-in"), lowest("inside-out"));
+    assert!(
+        outside > 0.0,
+        "outside-in: lowest measured eigenvalue {outside} N/m"
+    );
+    assert!(
+        inside < 0.0,
+        "inside-out: lowest measured eigenvalue {inside} N/m"
+    );
 }
 
 #[test]
