@@ -134,6 +134,21 @@ pub fn summary_table(r: &Report) -> String {
                 "  stability: returned after release on {back}/{} axes",
                 st.axes.len()
             );
+            for l in &st.limits {
+                let u = if l.axis < 3 { "mm" } else { "mrad" };
+                let fmt =
+                    |x: Option<f64>| x.map_or("—".to_string(), |v| format!("{:.2} {u}", v * 1e3));
+                let _ = writeln!(
+                    s,
+                    "    axis {}: returns from {}, not from {}{}",
+                    l.axis,
+                    fmt(l.largest_returned),
+                    fmt(l.first_failed),
+                    l.stopped_by
+                        .as_ref()
+                        .map_or(String::new(), |e| format!(" (search stopped: {e})"))
+                );
+            }
         }
         for sl in &g.slip {
             let fmt = |x: Option<f64>| x.map_or("none".to_string(), |v| format!("{v:.3} N"));

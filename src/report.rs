@@ -199,6 +199,27 @@ pub struct DisturbanceReport {
 pub struct StabilityReport {
     /// Per axis tried.
     pub axes: Vec<StabilityAxis>,
+    /// The largest-return search per axis (`protocols.stability.doublings > 0`).
+    #[serde(default)]
+    pub limits: Vec<StabilityLimit>,
+}
+
+/// The largest-return search along one axis: the amplitude is doubled from the protocol's until
+/// the object no longer returns, so the limit lies in `[largest_returned, first_failed]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct StabilityLimit {
+    /// Axis 0..6 (x, y, z, rx, ry, rz about Q).
+    pub axis: usize,
+    /// Largest amplitude tried that the object returned from (m or rad), if any.
+    pub largest_returned: Option<f64>,
+    /// Smallest amplitude tried that it did not return from, if any within the doublings.
+    pub first_failed: Option<f64>,
+    /// Every release tried, in order.
+    pub trials: Vec<StabilityAxis>,
+    /// Why the search stopped early, when a release broke the execution (the search ends there:
+    /// the hand is no longer in a state to go on).
+    #[serde(default)]
+    pub stopped_by: Option<String>,
 }
 
 /// Stability along one axis.

@@ -453,7 +453,10 @@ fn simulate(
                     predicted_stiffness: K_full[(a, a)],
                 });
             }
-            Some(StabilityReport { axes: out })
+            Some(StabilityReport {
+                axes: out,
+                limits: Vec::new(),
+            })
         }
         None => None,
     };
@@ -529,6 +532,68 @@ fn simulate(
             slip_m: r.slip,
             max_ratio: r.max_ratio,
         });
+    }
+    // The largest-return search runs last: a release it does not return from may leave the
+    // fingers slipped, which must not affect the other protocols.
+    let mut stability = stability;
+    if let (Some(st), Some(rep)) = (&scn.protocols.stability, stability.as_mut()) {
+        let doublings = if opts.quick {
+            st.doublings.min(1)
+        } else {
+            st.doublings
+        };
+        let observe = if opts.quick {
+            st.observe_s.min(0.15)
+        } else {
+            st.observe_s
+        };
+        for base in rep.axes.clone() {
+            if doublings == 0 {
+                break;
+            }
+            let mut limit = StabilityLimit {
+                axis: base.axis,
+                largest_returned: base.returned.then_some(base.amplitude),
+                first_failed: (!base.returned).then_some(base.amplitude),
+                trials: Vec::new(),
+                stopped_by: None,
+            };
+            let mut amp = base.amplitude;
+            for _ in 0..doublings {
+                if limit.first_failed.is_some() {
+                    break;
+                }
+                amp *= 2.0;
+                let r = match ex.release_from(base.axis, amp, observe, obs) {
+                    Ok(r) => r,
+                    Err(e) => {
+                        // The execution cannot go on (e.g. a tendon saturates as the object is
+                        // pushed back): this amplitude is past the limit, and the search ends.
+                        limit.first_failed = Some(amp);
+                        limit.stopped_by = Some(e.to_string());
+                        break;
+                    }
+                };
+                limit.trials.push(StabilityAxis {
+                    axis: base.axis,
+                    amplitude: amp,
+                    returned: r.returned,
+                    residual: r.residual,
+                    settle_time_s: r.settle_time,
+                    predicted_stiffness: base.predicted_stiffness,
+                });
+                if r.returned {
+                    limit.largest_returned = Some(amp);
+                } else {
+                    limit.first_failed = Some(amp);
+                }
+            }
+            let stopped = limit.stopped_by.is_some();
+            rep.limits.push(limit);
+            if stopped {
+                break;
+            }
+        }
     }
     Ok(SimResult {
         K_measured,

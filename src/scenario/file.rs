@@ -380,6 +380,11 @@ pub struct StabilityProtocolFile {
     /// Only these axes (0..6 = x, y, z, rx, ry, rz); empty = all.
     #[serde(default)]
     pub axes: Vec<usize>,
+    /// Largest-return search: after every other protocol, per axis, the amplitude is doubled up
+    /// to this many times, until the object no longer returns (0 = no search; at most 10;
+    /// `--quick` does at most 1).
+    #[serde(default)]
+    pub doublings: usize,
 }
 
 /// Slip protocol: a ramped external force on the object until a finger slips.

@@ -410,6 +410,12 @@ impl Validator<'_> {
                     format!("axis {a} is not in 0..6"),
                 ));
             }
+            if st.doublings > 10 {
+                return Err(self.err(
+                    "protocols.stability.doublings",
+                    format!("must be at most 10, got {}", st.doublings),
+                ));
+            }
         }
         if let Some(sl) = &f.protocols.slip {
             let d = self.finite3("protocols.slip.direction_O", sl.direction_O)?;

@@ -36,7 +36,7 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
-fn check(name: &str) {
+fn check(name: &str) -> graspbench::report::Report {
     let path = root().join("scenarios").join(format!("{name}.ron"));
     let scn = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
     let opts = RunOptions {
@@ -81,7 +81,7 @@ fn check(name: &str) {
             .expect("serializes");
         std::fs::write(&golden_path, format!("// Eigenvalues of K̃ (N/m) for `{name}` with --quick protocols; regenerate with UPDATE_GOLDEN=1.\n{text}\n"))
             .expect("write golden");
-        return;
+        return report;
     }
     let text = std::fs::read_to_string(&golden_path).unwrap_or_else(|e| {
         panic!(
@@ -115,6 +115,7 @@ fn check(name: &str) {
             }
         }
     }
+    report
 }
 
 #[test]
@@ -149,7 +150,39 @@ const TESTED: &[&str] = &["cube", "hexprism", "pegs", "tetrahedron", "triangle_r
 
 #[test]
 fn cube() {
-    check("cube");
+    let report = check("cube");
+    // The largest-return search (`stability.doublings`): every axis was tried beyond the
+    // protocol's amplitude, and its bracket is consistent with the trials.
+    let st = report.grasps[0]
+        .stability
+        .as_ref()
+        .expect("cube runs the stability protocol");
+    assert_eq!(st.limits.len(), st.axes.len(), "{:#?}", st.limits);
+    for l in &st.limits {
+        assert!(
+            !l.trials.is_empty(),
+            "axis {}: no trial beyond the base amplitude",
+            l.axis
+        );
+        let base = st
+            .axes
+            .iter()
+            .find(|a| a.axis == l.axis)
+            .expect("base")
+            .amplitude;
+        if let Some(r) = l.largest_returned {
+            assert!(
+                r >= base
+                    && l.trials
+                        .iter()
+                        .chain(&st.axes)
+                        .any(|t| t.amplitude == r && t.returned)
+            );
+        }
+        if let (Some(r), Some(f)) = (l.largest_returned, l.first_failed) {
+            assert!(f > r, "axis {}: failed at {f} below {r}", l.axis);
+        }
+    }
 }
 
 /// Thesis Fig. 3.6, measured: the same frictionless points are rotationally stable outside-in
