@@ -165,16 +165,20 @@ pub fn summary_table(r: &Report) -> String {
         for d in &g.disturbance {
             let _ = writeln!(
                 s,
-                "  disturbance {} {:.3e} along {:?}: peak {:.1} µm, final {:.2} µm{}, settles in {}",
+                "  disturbance {} {:.3e} along {:?}: peak {:.1} µm / {:.3} mrad, final {:.2} µm / {:.4} mrad{}, settles in {}",
                 d.kind,
                 d.magnitude,
                 d.direction_O,
                 d.peak_m * 1e6,
+                d.peak_rad * 1e3,
                 d.final_m * 1e6,
-                d.predicted_m.map_or(String::new(), |p| format!(
-                    " (K⁻¹W predicts {:.2} µm)",
-                    p * 1e6
-                )),
+                d.final_rad * 1e3,
+                match (d.predicted_m, d.predicted_rad) {
+                    (Some(p), Some(r)) =>
+                        format!(" (K⁻¹W predicts {:.2} µm / {:.4} mrad)", p * 1e6, r * 1e3),
+                    (Some(p), None) => format!(" (K⁻¹W predicts {:.2} µm)", p * 1e6),
+                    _ => String::new(),
+                },
                 d.settle_time_s
                     .map_or("—".into(), |t| format!("{:.0} ms", t * 1e3))
             );

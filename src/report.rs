@@ -177,11 +177,12 @@ pub struct SlipReport {
 /// Response to one disturbance.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct DisturbanceReport {
-    /// `impulse` or `sustained`.
+    /// `impulse` or `sustained` (a force through the centre of mass), `angular_impulse` or
+    /// `sustained_moment` (a moment).
     pub kind: String,
-    /// Direction, in O.
+    /// Direction of the force, or axis of the moment, in O.
     pub direction_O: [f64; 3],
-    /// Impulse (N·s) or force (N).
+    /// Impulse (N·s), force (N), angular impulse (N·m·s) or moment (N·m).
     pub magnitude: f64,
     /// Largest translation of the reference point from the hold pose, m.
     pub peak_m: f64,
@@ -190,6 +191,19 @@ pub struct DisturbanceReport {
     pub final_m: f64,
     /// For a sustained force: the full model's static deflection `|(K⁻¹ W)_d|`, m.
     pub predicted_m: Option<f64>,
+    /// Largest rotation from the hold pose, rad.
+    #[serde(default)]
+    pub peak_rad: f64,
+    /// Rotation at the end of the observation, rad.
+    #[serde(default)]
+    pub final_rad: f64,
+    /// For a sustained force or moment: the full model's static rotation `|(K⁻¹ W)_δ|`, rad.
+    #[serde(default)]
+    pub predicted_rad: Option<f64>,
+    /// For a sustained force or moment: `|x_end − K⁻¹W| / |K⁻¹W|` with `|x| = |(d, L·δ)|`, L the
+    /// object size; above the scenario's `pass.eigen_rel_tol` it is a failure.
+    #[serde(default)]
+    pub static_rel_err: Option<f64>,
     /// Time until the motion stays within 10% of its final value, s.
     pub settle_time_s: Option<f64>,
 }

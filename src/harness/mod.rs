@@ -205,6 +205,19 @@ pub fn run_scenario(
                                 }
                             }
                         }
+                        for d in &sim.disturbance {
+                            if let Some(e) =
+                                d.static_rel_err.filter(|e| *e > scn.pass.eigen_rel_tol)
+                            {
+                                failures.push(format!(
+                                    "grasp `{}`: disturbance {}: static deflection differs from the full model's K⁻¹W by {:.2}% > {:.2}%",
+                                    plan.label,
+                                    d.kind,
+                                    e * 100.0,
+                                    scn.pass.eigen_rel_tol * 100.0
+                                ));
+                            }
+                        }
                         stability = sim.stability.clone();
                         slip = sim.slip.clone();
                         disturbance = sim.disturbance.clone();
@@ -464,41 +477,93 @@ fn simulate(
     if let Some(d) = &scn.protocols.disturbance {
         let dir =
             nalgebra::Vector3::new(d.direction_O.0, d.direction_O.1, d.direction_O.2).normalize();
+        let axis = d
+            .moment_axis_O
+            .map(|a| nalgebra::Vector3::new(a.0, a.1, a.2).normalize())
+            .unwrap_or_else(nalgebra::Vector3::zeros);
         let com = object.com;
         let observe = if opts.quick {
             d.observe_s.min(0.15)
         } else {
             d.observe_s
         };
-        let dir_a = [dir.x, dir.y, dir.z];
-        if d.impulse_n_s > 0.0 {
-            let r = ex.disturb(&dir, &com, Some(d.impulse_n_s), 0.0, observe, obs)?;
+        let zero = nalgebra::Vector3::zeros();
+        // (kind, force, moment, impulse?, magnitude, direction)
+        let cases = [
+            (
+                "impulse",
+                dir * d.impulse_n_s,
+                zero,
+                true,
+                d.impulse_n_s,
+                dir,
+            ),
+            (
+                "sustained",
+                dir * d.sustained_n,
+                zero,
+                false,
+                d.sustained_n,
+                dir,
+            ),
+            (
+                "angular_impulse",
+                zero,
+                axis * d.angular_impulse_n_m_s,
+                true,
+                d.angular_impulse_n_m_s,
+                axis,
+            ),
+            (
+                "sustained_moment",
+                zero,
+                axis * d.sustained_n_m,
+                false,
+                d.sustained_n_m,
+                axis,
+            ),
+        ];
+        for (kind, f, m, impulse, magnitude, along) in cases {
+            if magnitude <= 0.0 {
+                continue;
+            }
+            let r = ex.disturb(&f, &m, &com, impulse, observe, obs)?;
+            // Static deflection of the full model under a sustained wrench: K x = W (W about
+            // Q, O axes).
+            let L = object.size;
+            let scaled = |x: &nalgebra::Vector6<f64>| {
+                (x.fixed_rows::<3>(0).norm_squared() + L * L * x.fixed_rows::<3>(3).norm_squared())
+                    .sqrt()
+            };
+            let mut static_rel_err = None;
+            let (predicted_m, predicted_rad) = if impulse {
+                (None, None)
+            } else {
+                let w = crate::screw::Wrench::from_force_at(f, &com).about(&plan.reference_O);
+                let w = crate::screw::Wrench::new(w.force, w.moment + m);
+                match K_full.try_inverse() {
+                    Some(ki) => {
+                        let x = ki * w.to_vector();
+                        static_rel_err = Some(scaled(&(r.last - x)) / scaled(&x).max(1e-300));
+                        (
+                            Some(x.fixed_rows::<3>(0).norm()),
+                            Some(x.fixed_rows::<3>(3).norm()),
+                        )
+                    }
+                    None => (None, None),
+                }
+            };
             disturbance.push(DisturbanceReport {
-                kind: "impulse".into(),
-                direction_O: dir_a,
-                magnitude: d.impulse_n_s,
+                kind: kind.into(),
+                direction_O: [along.x, along.y, along.z],
+                magnitude,
                 peak_m: r.peak,
                 final_m: r.last.fixed_rows::<3>(0).norm(),
-                predicted_m: None,
-                settle_time_s: r.settle_time,
-            });
-        }
-        if d.sustained_n > 0.0 {
-            let r = ex.disturb(&dir, &com, None, d.sustained_n, observe, obs)?;
-            // Static deflection of the full model: K x = W (W about Q, O axes).
-            let w = crate::screw::Wrench::from_force_at(dir * d.sustained_n, &com)
-                .about(&plan.reference_O);
-            let predicted = K_full.try_inverse().map(|ki| {
-                let x = ki * w.to_vector();
-                x.fixed_rows::<3>(0).norm()
-            });
-            disturbance.push(DisturbanceReport {
-                kind: "sustained".into(),
-                direction_O: dir_a,
-                magnitude: d.sustained_n,
-                peak_m: r.peak,
-                final_m: r.last.fixed_rows::<3>(0).norm(),
-                predicted_m: predicted,
+                predicted_m,
+                peak_rad: r.peak_rotation,
+                final_rad: r.last.fixed_rows::<3>(3).norm(),
+                predicted_rad,
+                static_rel_err,
                 settle_time_s: r.settle_time,
             });
         }

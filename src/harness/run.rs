@@ -202,7 +202,7 @@ pub struct Execution<'h> {
 /// near-singular finger by orders of magnitude.
 pub fn split_damping(D: &Matrix3<f64>) -> (Vector3<f64>, Matrix3<f64>) {
     let d = D.diagonal();
-    if d.iter().any(|x| !(*x > 0.0)) {
+    if d.iter().any(|x| x.is_nan() || *x <= 0.0) {
         return (Vector3::zeros(), *D);
     }
     let s = d.map(|x| 1.0 / x.sqrt());
@@ -758,35 +758,38 @@ impl Execution<'_> {
     }
 }
 
-/// Response of the released object to one disturbance.
+/// The response to one disturbance.
 #[derive(Debug, Clone)]
 pub struct Response {
     /// Largest translation of Q from the hold pose, m.
     pub peak: f64,
-    /// Translation of Q from the hold pose at the end, m.
+    /// Largest rotation from the hold pose, rad.
+    pub peak_rotation: f64,
+    /// Displacement `(d, δ)` of Q from the hold pose at the end, m and rad.
     pub last: Vector6<f64>,
-    /// Time until |x − x_end| stays within 10% of the peak, s.
+    /// Time until the motion stays within 10% of its peak about its final value, s (the
+    /// displacement measured as `|(d, L·δ)|` with L the object size).
     pub settle_time: Option<f64>,
 }
 
 impl Execution<'_> {
-    /// Releases the object and pushes it through `com_O` along `dir_O` (O axes) with `force`
-    /// (N) for the whole observation, or with `impulse` (N·s) over the first step only; then
-    /// holds it again and brings it back.
+    /// Releases the object and disturbs it with the wrench `(force_O, moment_O)` (O axes, the
+    /// force through `com_O`): for the whole observation, or as an impulse (N·s, N·m·s) over the
+    /// first step only; then holds it again and brings it back.
     #[allow(clippy::too_many_arguments)]
     pub fn disturb(
         &mut self,
-        dir_O: &Vector3<f64>,
+        force_O: &Vector3<f64>,
+        moment_O: &Vector3<f64>,
         com_O: &Point3<f64>,
-        impulse: Option<f64>,
-        force: f64,
+        impulse: bool,
         observe: f64,
         obs: &mut dyn Observer,
     ) -> Result<Response, RunError> {
         let X_hold = self.sim.object_pose();
         let dt = self.sim.config().dt;
         obs.phase(
-            if impulse.is_some() {
+            if impulse {
                 "disturbance impulse"
             } else {
                 "disturbance sustained"
@@ -798,16 +801,24 @@ impl Execution<'_> {
         let t0 = self.sim.time();
         let mut history = Vec::new();
         let mut first = true;
+        let L = self.size;
+        let scaled = |x: &Vector6<f64>| {
+            (x.fixed_rows::<3>(0).norm_squared() + L * L * x.fixed_rows::<3>(3).norm_squared())
+                .sqrt()
+        };
         while self.sim.time() - t0 < observe {
-            let f = match impulse {
-                Some(j) if first => j / dt,
-                Some(_) => 0.0,
-                None => force,
+            let scale = match (impulse, first) {
+                (true, true) => 1.0 / dt,
+                (true, false) => 0.0,
+                (false, _) => 1.0,
             };
             first = false;
-            if f != 0.0 {
+            if scale != 0.0 {
                 let X = self.sim.object_pose();
-                let w = Wrench::new(X.rotation * (dir_O * f), Vector3::zeros());
+                let w = Wrench::new(
+                    X.rotation * (force_O * scale),
+                    X.rotation * (moment_O * scale),
+                );
                 self.sim
                     .apply_object_wrench(&w, &(X * com_O))
                     .map_err(RunError::Sim)?;
@@ -824,10 +835,19 @@ impl Execution<'_> {
             .iter()
             .map(|h| h.1.fixed_rows::<3>(0).norm())
             .fold(0.0, f64::max);
-        let band = 0.1 * peak.max(1e-12);
+        let peak_rotation = history
+            .iter()
+            .map(|h| h.1.fixed_rows::<3>(3).norm())
+            .fold(0.0, f64::max);
+        let band = 0.1
+            * history
+                .iter()
+                .map(|h| scaled(&h.1))
+                .fold(0.0, f64::max)
+                .max(1e-15);
         let settle_time = history
             .iter()
-            .rposition(|h| (h.1 - last).fixed_rows::<3>(0).norm() > band)
+            .rposition(|h| scaled(&(h.1 - last)) > band)
             .map(|i| history.get(i + 1).map_or(observe, |h| h.0))
             .or(Some(0.0))
             .filter(|t| *t < observe);
@@ -837,6 +857,7 @@ impl Execution<'_> {
         self.run_for(0.02, obs)?;
         Ok(Response {
             peak,
+            peak_rotation,
             last,
             settle_time,
         })

@@ -409,6 +409,15 @@ pub struct DisturbanceProtocolFile {
     pub impulse_n_s: f64,
     /// Sustained force, N.
     pub sustained_n: f64,
+    /// Axis of the disturbing moment, in O (needed when a moment is asked for).
+    #[serde(default)]
+    pub moment_axis_O: Option<(f64, f64, f64)>,
+    /// Angular impulse about `moment_axis_O`, N·m·s (delivered over one physics step).
+    #[serde(default)]
+    pub angular_impulse_n_m_s: f64,
+    /// Sustained moment about `moment_axis_O`, N·m.
+    #[serde(default)]
+    pub sustained_n_m: f64,
     /// Observation time after each disturbance, s.
     pub observe_s: f64,
 }

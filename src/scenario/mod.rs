@@ -433,6 +433,28 @@ impl Validator<'_> {
             self.non_negative("protocols.disturbance.impulse_n_s", d.impulse_n_s)?;
             self.non_negative("protocols.disturbance.sustained_n", d.sustained_n)?;
             self.positive("protocols.disturbance.observe_s", d.observe_s)?;
+            self.non_negative(
+                "protocols.disturbance.angular_impulse_n_m_s",
+                d.angular_impulse_n_m_s,
+            )?;
+            self.non_negative("protocols.disturbance.sustained_n_m", d.sustained_n_m)?;
+            match d.moment_axis_O {
+                Some(a) => {
+                    let v = self.finite3("protocols.disturbance.moment_axis_O", a)?;
+                    if v.norm() == 0.0 {
+                        return Err(
+                            self.err("protocols.disturbance.moment_axis_O", "must be non-zero")
+                        );
+                    }
+                }
+                None if d.angular_impulse_n_m_s > 0.0 || d.sustained_n_m > 0.0 => {
+                    return Err(self.err(
+                        "protocols.disturbance.moment_axis_O",
+                        "is needed for an angular impulse or a sustained moment",
+                    ));
+                }
+                None => {}
+            }
         }
         self.positive("pass.eigen_rel_tol", f.pass.eigen_rel_tol)?;
         if f.outputs.decimation == 0 {

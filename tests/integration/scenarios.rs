@@ -248,6 +248,24 @@ fn bad_scenarios_are_errors_with_file_line_and_field() {
         .expect_err("unknown field")
         .to_string();
     assert!(msg.contains("sid"), "{msg}");
+    // A moment without an axis, and a search too long.
+    let hex = std::fs::read_to_string(root().join("scenarios/hexprism.ron")).expect("hexprism.ron");
+    let bad = hex.replace("moment_axis_O: Some((0.0, 0.0, 1.0)), ", "");
+    let msg = Scenario::from_str(&bad, Path::new("hexprism.ron"))
+        .expect_err("a moment needs an axis")
+        .to_string();
+    assert!(
+        msg.contains("hexprism.ron:") && msg.contains("protocols.disturbance.moment_axis_O"),
+        "{msg}"
+    );
+    let bad = src.replace("doublings: 4", "doublings: 40");
+    let msg = Scenario::from_str(&bad, Path::new("cube.ron"))
+        .expect_err("too many doublings")
+        .to_string();
+    assert!(
+        msg.contains("protocols.stability.doublings") && msg.contains("40"),
+        "{msg}"
+    );
 }
 
 #[test]
