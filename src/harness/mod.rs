@@ -4,6 +4,7 @@
 
 #![allow(non_snake_case)]
 
+pub mod damping;
 pub mod model;
 pub mod run;
 pub mod setup;

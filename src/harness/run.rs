@@ -193,39 +193,6 @@ pub struct Execution<'h> {
     q_prev: Vec<f64>,
 }
 
-/// Splits a symmetric PSD joint damping `D` into a diagonal part `β·diag(D)` for the joints'
-/// implicit dampers and the explicit remainder `D − β·diag(D)`, with the largest
-/// `β = min(1, λ_min(diag(D)^-½·D·diag(D)^-½))` that keeps the remainder positive semi-definite.
-/// The implicit part keeps stiff joints stable at the physics rate (an explicit spring needs
-/// `ω·Δt < 2`, implicit damping widens that); the remainder restores the coupling, so no mode is
-/// damped more than `D` asks — a diagonal damper alone over-damps the soft modes of a
-/// near-singular finger by orders of magnitude.
-pub fn split_damping(D: &Matrix3<f64>) -> (Vector3<f64>, Matrix3<f64>) {
-    let d = D.diagonal();
-    if d.iter().any(|x| x.is_nan() || *x <= 0.0) {
-        return (Vector3::zeros(), *D);
-    }
-    let s = d.map(|x| 1.0 / x.sqrt());
-    let S = Matrix3::from_diagonal(&s) * D * Matrix3::from_diagonal(&s);
-    let beta = nalgebra::SymmetricEigen::new((S + S.transpose()) * 0.5)
-        .eigenvalues
-        .min()
-        .clamp(0.0, 1.0);
-    let implicit = d * beta;
-    (implicit, D - Matrix3::from_diagonal(&implicit))
-}
-
-/// The modal damper `D` as applied once per physics step from the last step's joint rate:
-/// `D' = D·(I + Δt·M⁻¹·D)⁻¹ = (D⁻¹ + Δt·M⁻¹)⁻¹`. It equals `D` for modes slower than `1/Δt`
-/// and saturates at `M/Δt` for faster ones, so the explicit damper can never overshoot
-/// (`Δt·λ(M⁻¹D') < 1` for the free finger; contact only adds inertia). `None` when `M` is
-/// singular.
-pub fn discrete_damper(D: &Matrix3<f64>, M: &Matrix3<f64>, dt: f64) -> Option<Matrix3<f64>> {
-    let M_inv = M.try_inverse()?;
-    let Dp = D * (Matrix3::identity() + M_inv * D * dt).try_inverse()?;
-    Some((Dp + Dp.transpose()) * 0.5)
-}
-
 impl<'h> Execution<'h> {
     /// Builds the world with the fingers at their approach postures and the object in its
     /// fixture (kinematic).
@@ -245,17 +212,19 @@ impl<'h> Execution<'h> {
         let mut q0 = vec![0.0; hand.joints.len()];
         let mut dampers = Vec::new();
         for (f, pf) in hand.fingers.iter().zip(&plan.fingers) {
-            let (implicit, explicit) = split_damping(&pf.damping);
+            let (implicit, explicit) = super::damping::split_damping(&pf.damping);
             for k in 0..3 {
                 q0[f.joints[k]] = pf.theta_approach[k];
                 damping[f.joints[k]] = implicit[k];
             }
-            dampers.push(discrete_damper(&explicit, &pf.mass, cfg.dt).ok_or_else(|| {
-                RunError::Synthesis(format!(
-                    "finger {}: the mass matrix is not invertible",
-                    pf.index
-                ))
-            })?);
+            dampers.push(
+                super::damping::discrete_damper(&explicit, &pf.mass, cfg.dt).ok_or_else(|| {
+                    RunError::Synthesis(format!(
+                        "finger {}: the mass matrix is not invertible",
+                        pf.index
+                    ))
+                })?,
+            );
         }
         let every = ((1.0 / (servo_rate_hz * cfg.dt)).round() as u64).max(1);
         let g_H = X_WH.rotation.inverse() * cfg.gravity_W;
@@ -891,78 +860,4 @@ pub fn object_spec(object: &super::setup::Object, mass: f64, X_WO: Isometry3<f64
 /// The world-frame gravity vector from a scenario tuple.
 pub fn gravity(g: (f64, f64, f64)) -> Vector3<f64> {
     Vector3::new(g.0, g.1, g.2)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use proptest::prelude::*;
-
-    fn spd(a: [f64; 9], scale: f64, eps: f64) -> Matrix3<f64> {
-        let A = Matrix3::from_row_slice(&a) * scale;
-        A * A.transpose() + Matrix3::identity() * (eps * scale * scale)
-    }
-
-    proptest! {
-        #![proptest_config(ProptestConfig::with_cases(300))]
-        /// The split is exact, its diagonal part non-negative, its remainder PSD, and β is the
-        /// largest such share: below 1 the remainder is singular.
-        #[test]
-        fn split_damping_is_exact_psd_and_maximal(a in proptest::array::uniform9(-1.0..1.0f64)) {
-            let D = spd(a, 0.05, 1e-3);
-            let (d, R) = split_damping(&D);
-            prop_assert!((Matrix3::from_diagonal(&d) + R - D).norm() <= 1e-15 * D.norm());
-            prop_assert!(d.iter().all(|x| *x >= 0.0), "diagonal part {d}");
-            let eig = nalgebra::SymmetricEigen::new(R).eigenvalues;
-            prop_assert!(eig.min() >= -1e-12 * D.norm(), "remainder eigenvalues {eig}");
-            let beta = d[0] / D[(0, 0)];
-            if beta < 1.0 - 1e-12 {
-                prop_assert!(eig.min().abs() <= 1e-9 * D.norm(), "β = {beta} not maximal: {eig}");
-            }
-        }
-
-        /// The discrete damper is symmetric, equals D as Δt → 0, and never overshoots:
-        /// `Δt·λ_max(M⁻¹·D') < 1` however large D is.
-        #[test]
-        fn discrete_damper_is_bounded(
-            a in proptest::array::uniform9(-1.0..1.0f64),
-            b in proptest::array::uniform9(-1.0..1.0f64),
-            big in 0.0..6.0f64,
-        ) {
-            let M = spd(a, 0.01, 0.05);
-            let D = spd(b, 0.01 * 10f64.powf(big), 0.05);
-            let dt = 1e-3;
-            let Dp = discrete_damper(&D, &M, dt).expect("invertible");
-            prop_assert!((Dp - Dp.transpose()).norm() <= 1e-9 * Dp.norm());
-            let rate = (M.try_inverse().expect("M") * Dp).complex_eigenvalues();
-            for z in rate.iter() {
-                prop_assert!(z.re * dt < 1.0 && z.re > -1e-9, "Δt·λ = {}", z.re * dt);
-            }
-            let tiny = 1e-9 / (M.try_inverse().expect("M").norm() * D.norm());
-            let small = discrete_damper(&D, &M, tiny).expect("invertible");
-            prop_assert!((small - D).norm() <= 1e-6 * D.norm(), "Δt → 0: {small} vs {D}");
-        }
-    }
-
-    /// Without the coupled remainder, the implicit diagonal part alone would over-damp a soft
-    /// mode; with it, the soft mode settles as `D` asks. Here: a two-joint-like mode with a
-    /// near-zero stiffness along (1, −1, 0).
-    #[test]
-    fn split_keeps_soft_modes_fast() {
-        let v = Vector3::new(1.0, -1.0, 0.0).normalize();
-        let K = Matrix3::identity() * 5.0 - v * v.transpose() * 4.99;
-        let M = Matrix3::identity() * 1e-4;
-        let D = super::super::setup::modal_damping(&M, &K, 1.0).expect("PD");
-        let (d, _) = split_damping(&D);
-        let soft_d = (v.transpose() * Matrix3::from_diagonal(&d) * v)[0];
-        let want = (v.transpose() * D * v)[0];
-        assert!(
-            soft_d <= want * (1.0 + 1e-12),
-            "implicit part {soft_d} > modal {want}"
-        );
-        // A diagonal damper sized per joint (the old design) would give this mode
-        // D_jj ≈ 2√(K_jj·M_jj) each: far more than critical.
-        let diag_old = 2.0 * (K[(0, 0)] * M[(0, 0)]).sqrt();
-        assert!(diag_old > 5.0 * want, "old {diag_old} vs modal {want}");
-    }
 }

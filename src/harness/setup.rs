@@ -205,7 +205,7 @@ pub struct PlannedFinger {
     /// Joint set-point, rad.
     pub theta_d: Vector3<f64>,
     /// Joint damping, N·m·s/rad: the modal (double-diagonalization) damping of
-    /// [`modal_damping`] for `K_theta` and the finger's mass matrix at `theta_touch` loaded at
+    /// [`super::damping::modal_damping`] for `K_theta` and the finger's mass matrix at `theta_touch` loaded at
     /// the contact point by its share `m/n` of the object's mass.
     pub damping: Matrix3<f64>,
     /// The finger's joint-space mass matrix at `theta_touch`, kg·m² (for the damper's
@@ -380,12 +380,12 @@ pub fn plan_grasp(
         // so the grasped object's modes are damped too.
         let mass = finger.mass_matrix(&touch.theta);
         let loaded = mass + J.transpose() * J * (scn.mass / contacts.len() as f64);
-        let damping =
-            modal_damping(&loaded, &K_theta, scn.control.damping_ratio).ok_or_else(|| {
-                RunError::Synthesis(format!(
-                    "finger {i}: the mass matrix at the touch posture is not positive definite"
-                ))
-            })?;
+        let damping = super::damping::modal_damping(&loaded, &K_theta, scn.control.damping_ratio)
+            .ok_or_else(|| {
+            RunError::Synthesis(format!(
+                "finger {i}: the mass matrix at the touch posture is not positive definite"
+            ))
+        })?;
         fingers.push(PlannedFinger {
             index: i,
             face: faces[i].clone(),
@@ -409,91 +409,4 @@ pub fn plan_grasp(
         fingers,
         reference_O,
     })
-}
-
-/// Modal joint damping for the joint stiffness `K` and mass matrix `M`:
-/// `D = 2ζ·L·(L⁻¹·K·L⁻ᵀ)^½·Lᵀ` with `M = L·Lᵀ` (the "double diagonalization" design of
-/// Albu-Schäffer et al., ICRA 2003). Every mode of the undamped finger `(M, K)` gets the damping
-/// ratio ζ, so a soft mode — a near-singular finger whose tip barely moves along one joint-space
-/// direction, as when a straight finger reaches through a ring's hole — settles in a time set by
-/// its own frequency instead of being held back by dampers sized for the stiff joints. Negative
-/// eigenvalues of `K` (an unstable finger on its own) get no damping. `None` when `M` is not
-/// positive definite.
-pub fn modal_damping(M: &Matrix3<f64>, K: &Matrix3<f64>, zeta: f64) -> Option<Matrix3<f64>> {
-    let L = M.cholesky()?.l();
-    let L_inv = L.try_inverse()?;
-    let A = L_inv * K * L_inv.transpose();
-    let e = nalgebra::SymmetricEigen::new((A + A.transpose()) * 0.5);
-    let root = Matrix3::from_diagonal(&e.eigenvalues.map(|l| l.max(0.0).sqrt()));
-    let S = e.eigenvectors * root * e.eigenvectors.transpose();
-    let D = L * S * L.transpose() * (2.0 * zeta);
-    Some((D + D.transpose()) * 0.5)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use proptest::prelude::*;
-
-    /// A random symmetric positive-definite 3×3 matrix `A·Aᵀ + ε·I` with entries of `scale`.
-    fn spd(a: [f64; 9], scale: f64, eps: f64) -> Matrix3<f64> {
-        let A = Matrix3::from_row_slice(&a) * scale;
-        A * A.transpose() + Matrix3::identity() * (eps * scale * scale)
-    }
-
-    /// Eigenvalues of the first-order system `ẋ = [[0, I], [−M⁻¹K, −M⁻¹D]]·x`.
-    fn poles(M: &Matrix3<f64>, K: &Matrix3<f64>, D: &Matrix3<f64>) -> Vec<nalgebra::Complex<f64>> {
-        let Mi = M.try_inverse().expect("M invertible");
-        let mut A = nalgebra::Matrix6::<f64>::zeros();
-        A.fixed_view_mut::<3, 3>(0, 3)
-            .copy_from(&Matrix3::identity());
-        A.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-Mi * K));
-        A.fixed_view_mut::<3, 3>(3, 3).copy_from(&(-Mi * D));
-        A.complex_eigenvalues().iter().copied().collect()
-    }
-
-    proptest! {
-        #![proptest_config(ProptestConfig::with_cases(200))]
-        /// Every mode of (M, K) gets damping ratio ζ: the poles of the damped system are
-        /// `ω_i·(−ζ ± i·√(1 − ζ²))`, with `ω_i² ` the generalized eigenvalues of (K, M) computed
-        /// independently as the eigenvalues of `M⁻¹K`.
-        #[test]
-        fn modal_damping_gives_every_mode_the_ratio(
-            a in proptest::array::uniform9(-1.0..1.0f64),
-            b in proptest::array::uniform9(-1.0..1.0f64),
-            zeta in 0.1..0.9f64,
-        ) {
-            let M = spd(a, 0.01, 0.05);
-            let K = spd(b, 2.0, 0.05);
-            let D = modal_damping(&M, &K, zeta).expect("M is PD");
-            let Mi = M.try_inverse().expect("M invertible");
-            let mut w2: Vec<f64> = (Mi * K).complex_eigenvalues().iter().map(|z| z.re).collect();
-            w2.sort_by(f64::total_cmp);
-            let mut got: Vec<(f64, f64)> = poles(&M, &K, &D)
-                .iter()
-                .filter(|z| z.im > 0.0)
-                .map(|z| (z.norm(), -z.re / z.norm()))
-                .collect();
-            got.sort_by(|x, y| x.0.total_cmp(&y.0));
-            prop_assert_eq!(got.len(), 3);
-            for (k, (w, z)) in got.iter().enumerate() {
-                let expect = w2[k].sqrt();
-                prop_assert!((w - expect).abs() <= 1e-6 * expect, "mode {k}: |pole| {w} vs ω {expect}");
-                prop_assert!((z - zeta).abs() <= 1e-6, "mode {k}: damping ratio {z} vs {zeta}");
-            }
-            prop_assert!((D - D.transpose()).norm() <= 1e-12 * D.norm());
-        }
-    }
-
-    #[test]
-    fn modal_damping_rejects_an_indefinite_mass_and_leaves_unstable_modes_undamped() {
-        let K = Matrix3::identity();
-        assert!(modal_damping(&-Matrix3::identity(), &K, 1.0).is_none());
-        // K with one negative eigenvalue: that mode gets no damping.
-        let M = Matrix3::identity();
-        let K = Matrix3::from_diagonal(&Vector3::new(4.0, 1.0, -1.0));
-        let D = modal_damping(&M, &K, 1.0).expect("M is PD");
-        let expect = Matrix3::from_diagonal(&Vector3::new(4.0, 2.0, 0.0));
-        assert!((D - expect).norm() < 1e-12, "D = {D}");
-    }
 }
