@@ -318,6 +318,17 @@ impl<'h> Execution<'h> {
             for (i, f) in self.hand.fingers.iter().enumerate() {
                 let th = Vector3::from_fn(|k, _| q[f.joints[k]]);
                 let t = routing.tensions(&self.motors[i], &th);
+                // A slack tendon (zero tension between servo ticks: the finger moved faster
+                // than the servo tracks it) loses the joint torque it carried.
+                if let Some(k) = (0..4).find(|&k| t[k] <= 0.0) {
+                    return Err(RunError::Execution {
+                        step: self.sim.steps(),
+                        reason: format!(
+                            "finger {i}: tendon {k} went slack (commanded {:.3} N at the last servo tick, {} N now)",
+                            self.t_pre[i][k], t[k]
+                        ),
+                    });
+                }
                 // The drive's damper, every physics step, from the joint rate of the last step.
                 let rate = Vector3::from_fn(|k, _| (q[f.joints[k]] - q_prev[f.joints[k]]) / dt);
                 let tj = routing.torque(&t) - self.dampers[i] * rate;
