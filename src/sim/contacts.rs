@@ -603,4 +603,89 @@ mod tests {
             m * g
         );
     }
+
+    /// PROBE (temporary): torque transmission of loaded fingers in a kinematic hold.
+    #[test]
+    #[ignore]
+    fn probe_torque_transmission() {
+        use crate::sim::fixtures::three_finger_hand;
+        let settings = std::env::var("GB_SETTINGS").unwrap_or("4x4 8x32".into());
+        for st in settings.split_whitespace() {
+            let (a, b) = st.split_once('x').unwrap();
+            let cfg = SimConfig {
+                substeps: a.parse().unwrap(),
+                pgs_iterations: b.parse().unwrap(),
+                ..SimConfig::default()
+            };
+            let spec = three_finger_hand(0.045);
+            let cube = ObjectSpec::cuboid(
+                Vector3::repeat(0.02),
+                0.1,
+                Isometry3::translation(0.0, 0.0, 0.0255),
+            );
+            let mut sim = Sim::new(cfg.clone(), &spec, Isometry3::identity(), &cube).unwrap();
+            let tau = [0.02, 0.01, 0.005].repeat(3);
+            if std::env::var("GB_KIN0").is_ok() {
+                sim.set_object_kinematic(true);
+            }
+            for _ in 0..500 {
+                sim.set_joint_torques(&tau).unwrap();
+                sim.step().unwrap();
+            }
+            if std::env::var("GB_DYN").is_err() {
+                sim.set_object_kinematic(true);
+            }
+            if std::env::var("GB_REL").is_ok() {
+                sim.set_object_kinematic(false);
+            }
+            let q0 = sim.joint_positions();
+            let t0 = std::time::Instant::now();
+            let n = 1000;
+            for _ in 0..n {
+                sim.set_joint_torques(&tau).unwrap();
+                sim.step().unwrap();
+            }
+            let el = t0.elapsed().as_secs_f64();
+            let q1 = sim.joint_positions();
+            let qd = sim.joint_velocities();
+            let cs = sim.contacts();
+            let poses = sim.link_poses();
+            let g = cfg.gravity_W;
+            let mut worst: f64 = 0.0;
+            let mut line = String::new();
+            for (j, js) in spec.joints.iter().enumerate() {
+                let X_WJ = poses[js.parent] * js.X_PJ;
+                let o = Point3::from(X_WJ.translation.vector);
+                let a = X_WJ.rotation * js.axis_J.into_inner();
+                // links distal to joint j: same finger, index >= child
+                let distal: Vec<usize> = (js.child..js.child + 3 - (js.child - 1) % 3).collect();
+                let mut m_c = 0.0;
+                for c in &cs {
+                    if distal.contains(&c.link) {
+                        m_c += (c.p_W - o).cross(&c.force_on_object_W).dot(&a);
+                    }
+                }
+                let mut m_g = 0.0;
+                for &l in &distal {
+                    let ls = &spec.links[l];
+                    let com = poses[l] * ls.com_L;
+                    m_g += (com - o).cross(&(g * ls.mass)).dot(&a);
+                }
+                // equilibrium of distal chain: tau + m_g - m_c = 0
+                let r = (tau[j] + m_g - m_c) / tau[j];
+                worst = worst.max(r.abs());
+                line += &format!(" {:+.1e}", r);
+            }
+            let drift = q0.iter().zip(&q1).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            let wmax = qd.iter().map(|w| w.abs()).fold(0.0, f64::max);
+            let ov = sim.object_velocity();
+            let vs = cs.iter().map(|c| c.sliding_velocity_W.norm()).fold(0.0, f64::max);
+            println!("  object v {:.2e} w {:.2e} max sliding {:.2e}", ov.translation.norm(), ov.rotation.norm(), vs);
+            println!(
+                "{st}: {:.0} steps/s worst torque residual {worst:.2e} drift/1s {drift:.2e} |qd| {wmax:.1e} ncontacts {} | {line}",
+                n as f64 / el,
+                cs.len()
+            );
+        }
+    }
 }

@@ -12,7 +12,7 @@ use rapier3d_f64::math::{Pose, Rotation, Vector};
 use rapier3d_f64::prelude::{
     CoefficientCombineRule, ColliderBuilder, ColliderHandle, GenericJointBuilder, Group,
     ImpulseJointHandle, InteractionGroups, InteractionTestMode, JointAxesMask, JointAxis,
-    MassProperties, MotorModel, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle, RigidBodyType,
+    MassProperties, MotorModel, MultibodyJointHandle, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle, RigidBodyType,
 };
 
 /// Collision group of the palm's colliders.
@@ -39,6 +39,8 @@ pub(crate) struct LinkRt {
 #[derive(Debug, Clone)]
 pub(crate) struct JointRt {
     pub(crate) handle: ImpulseJointHandle,
+    /// PROBE: multibody joint handle (reduced coordinates) instead of the impulse joint.
+    pub(crate) mb: Option<MultibodyJointHandle>,
     pub(crate) parent: usize,
     pub(crate) child: usize,
     /// X_PJ as a Rapier pose.
@@ -171,6 +173,20 @@ impl Sim {
             cfg.static_contact_softness.natural_frequency,
             cfg.static_contact_softness.damping_ratio,
         );
+        // PROBE-ENV (temporary)
+        let envf = |k: &str| std::env::var(k).ok().and_then(|s| s.parse::<f64>().ok());
+        if let Some(x) = envf("GB_STAB") { ip.num_internal_stabilization_iterations = x as usize; }
+        if let Some(x) = envf("GB_WARMJ") { ip.warmstart_joints = x != 0.0; }
+        if let Some(x) = envf("GB_WARMC") { ip.warmstart_coefficient = x; }
+        if let Some(x) = envf("GB_FBP") { ip.friction_in_bias_pass = x != 0.0; }
+        if let Some(x) = envf("GB_SUB") { ip.num_solver_iterations = x as usize; }
+        if let Some(x) = envf("GB_PGS") { ip.num_internal_pgs_iterations = x as usize; }
+        if let Some(x) = envf("GB_CLUSTER") { ip.contact_clustering = x != 0.0; }
+        if let Some(x) = envf("GB_RECYCLE") { ip.contact_recycling = x != 0.0; }
+        if let Some(x) = envf("GB_CCD") { ip.max_ccd_substeps = x as usize; }
+        let joint_hz = envf("GB_JHZ");
+        let joint_zeta = envf("GB_JZETA").unwrap_or(1.0);
+        let use_mb = envf("GB_MB").is_some_and(|x| x != 0.0);
 
         // Joint frames. The Rapier joint frame's x axis is the joint axis: frame1 = X_PJ·R_a in
         // the parent, frame2 = R_a in the child (the child frame is J rotated by θ).
@@ -200,7 +216,9 @@ impl Sim {
 
         let mut links = Vec::with_capacity(spec.links.len());
         for (i, ls) in spec.links.iter().enumerate() {
-            let builder = if i == 0 {
+            let builder = if i == 0 && std::env::var("GB_PALMFIXED").is_ok() {
+                RigidBodyBuilder::fixed()
+            } else if i == 0 {
                 RigidBodyBuilder::kinematic_position_based()
             } else {
                 RigidBodyBuilder::dynamic()
@@ -211,7 +229,7 @@ impl Sim {
                 builder
                     .pose(X_WL[i])
                     .additional_mass_properties(mprops)
-                    .can_sleep(false),
+                    .can_sleep(!(i != 0 || std::env::var("GB_PALMSLEEP").is_err())),
             );
             let (member, enabled) = if i == 0 {
                 (G_PALM, cfg.collide.palm)
@@ -276,7 +294,33 @@ impl Sim {
                 .local_frame2(f2)
                 .limits(JointAxis::AngX, [js.lower, js.upper])
                 .contacts_enabled(false);
+            if let Some(hz) = joint_hz {
+                b = b.softness(SpringCoefficients::new(hz, joint_zeta));
+            }
             b = b.motor_model(JointAxis::AngX, MotorModel::ForceBased);
+            if use_mb {
+                let h = world
+                    .insert_multibody_joint(links[js.parent].body, links[js.child].body, b.build())
+                    .expect("multibody tree");
+                if let Some((mb, id)) = world.multibody_joints.get_mut(h) {
+                    let a = mb.link(id).map(|l| l.assembly_id()).unwrap_or(0);
+                    mb.damping_mut()[a] = js.damping;
+                }
+                let axis_J = v(js.axis_J.as_ref());
+                joints.push(JointRt {
+                    handle: ImpulseJointHandle::invalid(),
+                    mb: Some(h),
+                    parent: js.parent,
+                    child: js.child,
+                    X_PJ: pose(&js.X_PJ),
+                    axis_P: pose(&js.X_PJ).rotation * axis_J,
+                    axis_J,
+                    lower: js.lower,
+                    upper: js.upper,
+                    damping: js.damping,
+                });
+                continue;
+            }
             if js.damping > 0.0 {
                 // A motor with zero gains is a rigid velocity lock in Rapier: only add it when
                 // there is damping to apply.
@@ -287,6 +331,7 @@ impl Sim {
             let axis_J = v(js.axis_J.as_ref());
             joints.push(JointRt {
                 handle,
+                mb: None,
                 parent: js.parent,
                 child: js.child,
                 X_PJ: pose(&js.X_PJ),
@@ -432,6 +477,21 @@ impl Sim {
                     * Pose::from_rotation(Rotation::from_axis_angle(jr.axis_J, q[j]));
             }
         }
+        if self.joints.iter().any(|jr| jr.mb.is_some()) {
+            let cur = self.joint_positions();
+            for (j, jr) in self.joints.iter().enumerate() {
+                let Some(h) = jr.mb else { continue };
+                if let Some((mb, id)) = self.world.multibody_joints.get_mut(h) {
+                    let a = mb.link(id).map(|l| l.assembly_id()).unwrap_or(0);
+                    let mut d = vec![0.0; mb.ndofs()];
+                    d[a] = q[j] - cur[j];
+                    mb.apply_displacements(&d);
+                    mb.generalized_velocity_mut().fill(0.0);
+                    mb.forward_kinematics(&self.world.bodies, true);
+                    mb.update_rigid_bodies(&mut self.world.bodies, false);
+                }
+            }
+        }
         for (l, link) in self.links.iter().enumerate().skip(1) {
             let rb = &mut self.world.bodies[link.body];
             rb.set_position(X_WL[l], true);
@@ -446,6 +506,14 @@ impl Sim {
         self.joints
             .iter()
             .map(|jr| {
+                if let Some(h) = jr.mb {
+                    return self
+                        .world
+                        .multibody_joints
+                        .get(h)
+                        .and_then(|(mb, id)| mb.link(id))
+                        .map_or(f64::NAN, |l| l.joint.coords()[3]);
+                }
                 let joint = self.world.impulse_joints.get(jr.handle);
                 let r1 = self.world.bodies[self.links[jr.parent].body].rotation();
                 let r2 = self.world.bodies[self.links[jr.child].body].rotation();
@@ -461,6 +529,14 @@ impl Sim {
         (0..self.joints.len())
             .map(|j| {
                 let jr = &self.joints[j];
+                if let Some(h) = jr.mb {
+                    return self
+                        .world
+                        .multibody_joints
+                        .get(h)
+                        .and_then(|(mb, id)| mb.link(id).map(|l| mb.joint_velocity(l)[0]))
+                        .unwrap_or(f64::NAN);
+                }
                 let w1 = self.world.bodies[self.links[jr.parent].body].angvel();
                 let w2 = self.world.bodies[self.links[jr.child].body].angvel();
                 (w2 - w1).dot(self.axis_W(j))
@@ -499,6 +575,18 @@ impl Sim {
             }
         }
         for (jr, &t) in self.joints.iter().zip(targets) {
+            if let Some(h) = jr.mb {
+                if let Some((mb, id)) = self.world.multibody_joints.get_mut(h) {
+                    if let Some(l) = mb.link_mut(id) {
+                        if kp == 0.0 && kd == 0.0 {
+                            l.joint.data.motor_axes.remove(JointAxesMask::ANG_X);
+                        } else {
+                            l.joint.data.set_motor_position(JointAxis::AngX, t, kp, kd);
+                        }
+                    }
+                }
+                continue;
+            }
             if let Some(j) = self.world.impulse_joints.get_mut(jr.handle, true) {
                 if kp == 0.0 && kd + jr.damping == 0.0 {
                     j.data.motor_axes.remove(JointAxesMask::ANG_X);
@@ -514,6 +602,14 @@ impl Sim {
     /// Back to torque mode: every joint motor is the pure implicit damper again.
     pub fn clear_joint_position_targets(&mut self) {
         for jr in &self.joints {
+            if let Some(h) = jr.mb {
+                if let Some((mb, id)) = self.world.multibody_joints.get_mut(h) {
+                    if let Some(l) = mb.link_mut(id) {
+                        l.joint.data.motor_axes.remove(JointAxesMask::ANG_X);
+                    }
+                }
+                continue;
+            }
             if let Some(j) = self.world.impulse_joints.get_mut(jr.handle, true) {
                 if jr.damping > 0.0 {
                     j.data.set_motor_velocity(JointAxis::AngX, 0.0, jr.damping);
@@ -535,7 +631,9 @@ impl Sim {
     /// than the configured bounds.
     pub fn step(&mut self) -> Result<(), SimError> {
         let palm = self.links[0].body;
-        self.world.bodies[palm].set_next_kinematic_position(self.palm_target);
+        if std::env::var("GB_PALMSKIP").is_err() || *self.world.bodies[palm].position() != self.palm_target {
+            self.world.bodies[palm].set_next_kinematic_position(self.palm_target);
+        }
         let target = self.object_target;
         let obj = &mut self.world.bodies[self.object_body];
         if obj.is_kinematic() {
@@ -646,6 +744,31 @@ impl Sim {
     /// zeroed.
     pub fn set_object_kinematic(&mut self, kinematic: bool) {
         let current = self.body_pose(self.object_body);
+        if std::env::var("GB_RECREATE").is_ok()
+            && self.world.bodies[self.object_body].is_kinematic() != kinematic
+        {
+            let co = self.world.colliders[self.object_collider].clone();
+            self.world.remove_body(self.object_body);
+            let b = if kinematic {
+                RigidBodyBuilder::kinematic_position_based()
+            } else {
+                RigidBodyBuilder::dynamic()
+            };
+            self.object_body = self.world.insert_body(
+                b.pose(current)
+                    .additional_mass_properties(MassProperties::with_inertia_matrix(
+                        p(&self.object.com_O),
+                        self.object.mass,
+                        mat(&self.object.inertia_O),
+                    ))
+                    .can_sleep(false),
+            );
+            self.object_collider = self.world.insert_collider(co, Some(self.object_body));
+            if kinematic {
+                self.object_target = current;
+            }
+            return;
+        }
         let rb = &mut self.world.bodies[self.object_body];
         if kinematic {
             rb.set_body_type(RigidBodyType::KinematicPositionBased, true);
