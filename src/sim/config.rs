@@ -82,19 +82,46 @@ pub struct CollisionFilter {
     pub finger_links: bool,
 }
 
+/// How the finger joints are simulated.
+///
+/// Measured on the scenarios (`scenario <name> --quick`, error of the measured stiffness
+/// eigenvalues vs the full model): impulse joints need 8 substeps × 32 sweeps for 0.08–0.15%
+/// (1.6% on `pegs`) at ≈2,000–3,000 steps/s, and 4 × 4 gives 54% — loaded chains solved by
+/// projected Gauss–Seidel leak torque and creep; multibody fingers give 0.005–0.06% at
+/// 2 × 4 (see [`SimConfig::substeps`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum JointModel {
+    /// Reduced coordinates (a Rapier multibody rooted at the palm): the joints hold exactly and
+    /// only contacts and joint limits go through the iterative solver, against the fingers'
+    /// articulated inertia. Joint damping is Rapier's implicit per-DoF damping. The palm is a
+    /// **fixed** body (a kinematic multibody root is integrated twice per substep by Rapier
+    /// 0.36.1's staged solver — `world::tests::joint_torque_gives_angular_acceleration`
+    /// catches it), so [`Sim::set_palm_pose`](super::Sim::set_palm_pose) moves the hand by
+    /// pose updates, without imparting velocity.
+    Multibody,
+    /// Maximal coordinates (Rapier impulse joints) solved together with the contacts. The palm
+    /// is a kinematic body. Needs many solver sweeps under load (see the type docs).
+    Impulse,
+}
+
 /// Parameters of a [`Sim`](super::Sim). `Default` is the configuration the harness uses.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SimConfig {
     /// Time step, s (0 < dt ≤ 1e-3).
     pub dt: f64,
+    /// How the finger joints are simulated (default [`JointModel::Multibody`]).
+    pub joints: JointModel,
     /// Solver substeps per step (Rapier's `num_solver_iterations`, ≥ 1).
+    ///
+    /// Default 2: with multibody fingers one substep measures the stiffness right but lets a
+    /// released object's contacts slip under 6% of the load the grasp holds (`cube` slip
+    /// onset 0.115 N instead of 1.92 N); two hold it.
     pub substeps: usize,
     /// Gauss–Seidel sweeps per substep (Rapier's `num_internal_pgs_iterations`, ≥ 1).
     ///
-    /// Default 4, not Rapier's 1: with one sweep the joint and contact constraints of a finger
-    /// pressing on a held object never converge — a pseudo-velocity of ~1e-3 rad/s persists
-    /// at rest and friction saturates at μ·f_n; two sweeps cut it 100×, four 4000×
-    /// (measured in `contacts::tests`).
+    /// Default 4, not Rapier's 1: with one sweep the constraints of a finger pressing on a held
+    /// object do not converge within a step (measured for impulse joints in `contacts::tests`:
+    /// a pseudo-velocity of ~1e-3 rad/s at rest; two sweeps cut it 100×, four 4000×).
     pub pgs_iterations: usize,
     /// Stabilization (unbiased relax) sweeps per substep (≥ 1).
     pub stabilization_iterations: usize,
@@ -150,7 +177,8 @@ impl Default for SimConfig {
         };
         Self {
             dt: 1e-3,
-            substeps: 4,
+            joints: JointModel::Multibody,
+            substeps: 2,
             pgs_iterations: 4,
             stabilization_iterations: 1,
             friction_in_bias_pass: true,

@@ -126,10 +126,12 @@ impl Sim {
     }
 
     /// The predicted normal stiffness of a contact, N/m: `k = m_eff·(2πf)²` with the solver's
-    /// effective mass of the contact constraint from the link and the object alone
-    /// (`1/m_eff = Σ 1/m_b + (r_b × n)ᵀ I_b⁻¹ (r_b × n)` over the dynamic ones, see
-    /// [`super::config`]) and `f` = `contact_softness` (no body of the hand scene is fixed).
-    /// Infinite if both sides are kinematic. Exact to 1e-6 with friction in the relax pass
+    /// effective mass of the contact constraint and `f` = `contact_softness` (the object is
+    /// never fixed; see [`super::config`]). `1/m_eff` sums over the dynamic sides: the object
+    /// as a free body, `1/m + (r × n)ᵀ I⁻¹ (r × n)`; an impulse-joint link likewise from the
+    /// link alone; a multibody link through the whole articulation, `j·M̃⁻¹·jᵀ` with `j` the
+    /// generalized Jacobian of the contact point's normal velocity and `M̃` Rapier's augmented
+    /// mass matrix (mass + h·damping, h the substep). Infinite if both sides are kinematic. Exact to 1e-6 with friction in the relax pass
     /// only; with [`SimConfig::friction_in_bias_pass`](super::SimConfig::friction_in_bias_pass)
     /// (the default) the measured F/d is 0.07–0.8% stiffer (module tests).
     pub fn contact_normal_stiffness(&self, c: &SimContact) -> f64 {
@@ -142,7 +144,9 @@ impl Sim {
             1.0 / m + rn.dot(&(iinv * rn))
         };
         let mut inv_m = 0.0;
-        if self.link_is_dynamic(c.link) {
+        if let Some(w) = self.multibody_inverse_effective_mass(c.link, &c.p_W, &n) {
+            inv_m += w;
+        } else if self.link_is_dynamic(c.link) {
             inv_m += term(self.link_world_inertia(c.link));
         }
         if !self.object_is_kinematic() {
@@ -153,6 +157,32 @@ impl Sim {
         }
         self.cfg.contact_softness.stiffness(1.0 / inv_m)
     }
+
+    /// `j·M̃⁻¹·jᵀ` for the normal `n_W` at `p_W` on link `l` if it is a multibody link (see
+    /// [`Sim::contact_normal_stiffness`]): `j = nᵀ·J_v + (r × n)ᵀ·J_ω`, `r = p − c`, from
+    /// Rapier's body Jacobian `[J_v; J_ω]` of the link's centre of mass.
+    fn multibody_inverse_effective_mass(
+        &self,
+        l: usize,
+        p_W: &Point3<f64>,
+        n_W: &Vector3<f64>,
+    ) -> Option<f64> {
+        let body = self.links[l].body;
+        let link = self.world.multibody_joints.rigid_body_link(body)?;
+        let mb = self.world.multibody_joints.get_multibody(link.multibody)?;
+        if link.id == 0 {
+            return None; // the root: the palm, fixed
+        }
+        let jac = mb.body_jacobian(link.id);
+        let rn = (p_W - self.link_world_inertia(l).1).cross(n_W);
+        let row = nalgebra::DVector::from_fn(mb.ndofs(), |k, _| {
+            (0..3)
+                .map(|i| n_W[i] * jac[(i, k)] + rn[i] * jac[(3 + i, k)])
+                .sum::<f64>()
+        });
+        let x = mb.inv_augmented_mass().solve(&row)?;
+        Some(row.dot(&x))
+    }
 }
 
 #[cfg(test)]
@@ -160,8 +190,8 @@ mod tests {
     use super::*;
     use crate::sim::fixtures::palm;
     use crate::sim::{
-        ArticulationSpec, ContactSoftness, JointSpec, LinkSpec, ObjectSpec, Primitive, ShapeSpec,
-        SimConfig,
+        ArticulationSpec, ContactSoftness, JointModel, JointSpec, LinkSpec, ObjectSpec, Primitive,
+        ShapeSpec, SimConfig,
     };
     use nalgebra::{Isometry3, Matrix3, Vector3};
 
@@ -347,12 +377,26 @@ mod tests {
     /// Kinematic hold: the contact force on the held object balances the joint torque through
     /// the lever arm — its moment about the joint axis is τ (exact equilibrium, 1e-6), and its
     /// normal component is τ/ℓ (ℓ = 5 cm) to 1%. Friction in the relax pass only ([`relax_only`]).
+    ///
+    /// Both joint models. With impulse joints (4 substeps × 4 sweeps) friction stays below
+    /// 10% of f_n. With the multibody the friction component along the hinge axis is
+    /// statically indeterminate — the link cannot move along it, so the contact's friction row
+    /// there has zero effective mass on the link side and the solver leaves it anywhere in the
+    /// cone (measured at the edge, |f_t| ≈ μ·f_n): only the in-plane component is asserted.
     #[test]
     fn kinematic_hold_balances_joint_torque() {
-        let cfg = SimConfig {
-            gravity_W: Vector3::zeros(),
-            ..relax_only()
-        };
+        for joints in [JointModel::Multibody, JointModel::Impulse] {
+            let cfg = SimConfig {
+                gravity_W: Vector3::zeros(),
+                joints,
+                substeps: if joints == JointModel::Impulse { 4 } else { 2 },
+                ..relax_only()
+            };
+            kinematic_hold_case(cfg);
+        }
+    }
+
+    fn kinematic_hold_case(cfg: SimConfig) {
         for tau in [0.01, 0.05] {
             let (sim, cs) = pressed(cfg.clone(), tau);
             assert_eq!(cs.len(), 1, "one sphere contact expected");
@@ -369,9 +413,17 @@ mod tests {
                 "f_n {f_n} vs τ/ℓ {}",
                 tau / 0.05
             );
+            // The hinge axis is z; the in-plane friction is the force's x component.
+            let f = cs[0].force_on_object_W;
+            let in_plane = if cfg.joints == JointModel::Impulse {
+                cs[0].tangential_force
+            } else {
+                f.x.abs()
+            };
             assert!(
-                cs[0].tangential_force < 0.1 * f_n,
-                "spurious friction {}",
+                in_plane < 0.1 * f_n && cs[0].tangential_force <= cfg.friction * f_n * (1.0 + 1e-9),
+                "{:?}: spurious friction {in_plane} (|f_t| {}, force {f})",
+                cfg.joints,
                 cs[0].tangential_force
             );
             assert!(
@@ -510,9 +562,10 @@ mod tests {
     /// Buys: a box on the ground under a steady sideways push of μ·m·g/2 (well inside the cone)
     /// creeps 0.35 µm in 1 s with relax-only friction, 4 nm with bias-pass friction (asserted:
     /// more than 0.1 µm vs less than 20 nm). Costs: in the kinematic hold of
-    /// `kinematic_hold_balances_joint_torque` friction reacts to the penetration correction (a
-    /// normal approach of the hinged tip slides its contact point tangentially) and ends at the
-    /// cone's edge, |f_t| ≥ 0.95·μ·f_n, with f_n 14% below τ/ℓ — yet the readout stays exact:
+    /// `kinematic_hold_balances_joint_torque` with impulse joints (4 × 4) friction reacts to the
+    /// penetration correction (a normal approach of the hinged tip slides its contact point
+    /// tangentially) and ends at the cone's edge, |f_t| ≥ 0.95·μ·f_n, with f_n 14% below τ/ℓ —
+    /// yet the readout stays exact:
     /// the moment about the axis is τ to 1e-5, the link is at rest, and the resting box still
     /// has Σ f_n = m·g and a zero net force to 1e-9.
     #[test]
@@ -550,6 +603,8 @@ mod tests {
 
         let cfg = SimConfig {
             gravity_W: Vector3::zeros(),
+            joints: JointModel::Impulse,
+            substeps: 4,
             ..SimConfig::default()
         };
         assert!(
@@ -602,90 +657,5 @@ mod tests {
             w.force,
             m * g
         );
-    }
-
-    /// PROBE (temporary): torque transmission of loaded fingers in a kinematic hold.
-    #[test]
-    #[ignore]
-    fn probe_torque_transmission() {
-        use crate::sim::fixtures::three_finger_hand;
-        let settings = std::env::var("GB_SETTINGS").unwrap_or("4x4 8x32".into());
-        for st in settings.split_whitespace() {
-            let (a, b) = st.split_once('x').unwrap();
-            let cfg = SimConfig {
-                substeps: a.parse().unwrap(),
-                pgs_iterations: b.parse().unwrap(),
-                ..SimConfig::default()
-            };
-            let spec = three_finger_hand(0.045);
-            let cube = ObjectSpec::cuboid(
-                Vector3::repeat(0.02),
-                0.1,
-                Isometry3::translation(0.0, 0.0, 0.0255),
-            );
-            let mut sim = Sim::new(cfg.clone(), &spec, Isometry3::identity(), &cube).unwrap();
-            let tau = [0.02, 0.01, 0.005].repeat(3);
-            if std::env::var("GB_KIN0").is_ok() {
-                sim.set_object_kinematic(true);
-            }
-            for _ in 0..500 {
-                sim.set_joint_torques(&tau).unwrap();
-                sim.step().unwrap();
-            }
-            if std::env::var("GB_DYN").is_err() {
-                sim.set_object_kinematic(true);
-            }
-            if std::env::var("GB_REL").is_ok() {
-                sim.set_object_kinematic(false);
-            }
-            let q0 = sim.joint_positions();
-            let t0 = std::time::Instant::now();
-            let n = 1000;
-            for _ in 0..n {
-                sim.set_joint_torques(&tau).unwrap();
-                sim.step().unwrap();
-            }
-            let el = t0.elapsed().as_secs_f64();
-            let q1 = sim.joint_positions();
-            let qd = sim.joint_velocities();
-            let cs = sim.contacts();
-            let poses = sim.link_poses();
-            let g = cfg.gravity_W;
-            let mut worst: f64 = 0.0;
-            let mut line = String::new();
-            for (j, js) in spec.joints.iter().enumerate() {
-                let X_WJ = poses[js.parent] * js.X_PJ;
-                let o = Point3::from(X_WJ.translation.vector);
-                let a = X_WJ.rotation * js.axis_J.into_inner();
-                // links distal to joint j: same finger, index >= child
-                let distal: Vec<usize> = (js.child..js.child + 3 - (js.child - 1) % 3).collect();
-                let mut m_c = 0.0;
-                for c in &cs {
-                    if distal.contains(&c.link) {
-                        m_c += (c.p_W - o).cross(&c.force_on_object_W).dot(&a);
-                    }
-                }
-                let mut m_g = 0.0;
-                for &l in &distal {
-                    let ls = &spec.links[l];
-                    let com = poses[l] * ls.com_L;
-                    m_g += (com - o).cross(&(g * ls.mass)).dot(&a);
-                }
-                // equilibrium of distal chain: tau + m_g - m_c = 0
-                let r = (tau[j] + m_g - m_c) / tau[j];
-                worst = worst.max(r.abs());
-                line += &format!(" {:+.1e}", r);
-            }
-            let drift = q0.iter().zip(&q1).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-            let wmax = qd.iter().map(|w| w.abs()).fold(0.0, f64::max);
-            let ov = sim.object_velocity();
-            let vs = cs.iter().map(|c| c.sliding_velocity_W.norm()).fold(0.0, f64::max);
-            println!("  object v {:.2e} w {:.2e} max sliding {:.2e}", ov.translation.norm(), ov.rotation.norm(), vs);
-            println!(
-                "{st}: {:.0} steps/s worst torque residual {worst:.2e} drift/1s {drift:.2e} |qd| {wmax:.1e} ncontacts {} | {line}",
-                n as f64 / el,
-                cs.len()
-            );
-        }
     }
 }

@@ -45,7 +45,7 @@ mod hull;
 pub mod spec;
 mod world;
 
-pub use config::{CollisionFilter, ContactSoftness, SimConfig};
+pub use config::{CollisionFilter, ContactSoftness, JointModel, SimConfig};
 pub use contacts::SimContact;
 pub use error::SimError;
 pub use hull::MAX_ERODED_PLANES;

@@ -1,7 +1,7 @@
 //! [`Sim`]: the Rapier world of the hand and the object, and its joint-space interface.
 
 use super::SimError;
-use super::config::SimConfig;
+use super::config::{JointModel, SimConfig};
 use super::convert::{iso, mat, p, pose, to_na, v};
 use super::hull::eroded_vertices;
 use super::spec::{ArticulationSpec, ObjectSpec, Primitive, isometry_is_finite};
@@ -36,11 +36,16 @@ pub(crate) struct LinkRt {
     pub(crate) inertia_L: nalgebra::Matrix3<f64>,
 }
 
+/// The Rapier joint behind a spec joint ([`JointModel`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum JointHandle {
+    Impulse(ImpulseJointHandle),
+    Multibody(MultibodyJointHandle),
+}
+
 #[derive(Debug, Clone)]
 pub(crate) struct JointRt {
-    pub(crate) handle: ImpulseJointHandle,
-    /// PROBE: multibody joint handle (reduced coordinates) instead of the impulse joint.
-    pub(crate) mb: Option<MultibodyJointHandle>,
+    pub(crate) handle: JointHandle,
     pub(crate) parent: usize,
     pub(crate) child: usize,
     /// X_PJ as a Rapier pose.
@@ -173,20 +178,6 @@ impl Sim {
             cfg.static_contact_softness.natural_frequency,
             cfg.static_contact_softness.damping_ratio,
         );
-        // PROBE-ENV (temporary)
-        let envf = |k: &str| std::env::var(k).ok().and_then(|s| s.parse::<f64>().ok());
-        if let Some(x) = envf("GB_STAB") { ip.num_internal_stabilization_iterations = x as usize; }
-        if let Some(x) = envf("GB_WARMJ") { ip.warmstart_joints = x != 0.0; }
-        if let Some(x) = envf("GB_WARMC") { ip.warmstart_coefficient = x; }
-        if let Some(x) = envf("GB_FBP") { ip.friction_in_bias_pass = x != 0.0; }
-        if let Some(x) = envf("GB_SUB") { ip.num_solver_iterations = x as usize; }
-        if let Some(x) = envf("GB_PGS") { ip.num_internal_pgs_iterations = x as usize; }
-        if let Some(x) = envf("GB_CLUSTER") { ip.contact_clustering = x != 0.0; }
-        if let Some(x) = envf("GB_RECYCLE") { ip.contact_recycling = x != 0.0; }
-        if let Some(x) = envf("GB_CCD") { ip.max_ccd_substeps = x as usize; }
-        let joint_hz = envf("GB_JHZ");
-        let joint_zeta = envf("GB_JZETA").unwrap_or(1.0);
-        let use_mb = envf("GB_MB").is_some_and(|x| x != 0.0);
 
         // Joint frames. The Rapier joint frame's x axis is the joint axis: frame1 = X_PJ·R_a in
         // the parent, frame2 = R_a in the child (the child frame is J rotated by θ).
@@ -216,10 +207,11 @@ impl Sim {
 
         let mut links = Vec::with_capacity(spec.links.len());
         for (i, ls) in spec.links.iter().enumerate() {
-            let builder = if i == 0 && std::env::var("GB_PALMFIXED").is_ok() {
-                RigidBodyBuilder::fixed()
-            } else if i == 0 {
-                RigidBodyBuilder::kinematic_position_based()
+            let builder = if i == 0 {
+                match cfg.joints {
+                    JointModel::Multibody => RigidBodyBuilder::fixed(),
+                    JointModel::Impulse => RigidBodyBuilder::kinematic_position_based(),
+                }
             } else {
                 RigidBodyBuilder::dynamic()
             };
@@ -229,7 +221,7 @@ impl Sim {
                 builder
                     .pose(X_WL[i])
                     .additional_mass_properties(mprops)
-                    .can_sleep(!(i != 0 || std::env::var("GB_PALMSLEEP").is_err())),
+                    .can_sleep(false),
             );
             let (member, enabled) = if i == 0 {
                 (G_PALM, cfg.collide.palm)
@@ -294,44 +286,36 @@ impl Sim {
                 .local_frame2(f2)
                 .limits(JointAxis::AngX, [js.lower, js.upper])
                 .contacts_enabled(false);
-            if let Some(hz) = joint_hz {
-                b = b.softness(SpringCoefficients::new(hz, joint_zeta));
-            }
             b = b.motor_model(JointAxis::AngX, MotorModel::ForceBased);
-            if use_mb {
-                let h = world
-                    .insert_multibody_joint(links[js.parent].body, links[js.child].body, b.build())
-                    .expect("multibody tree");
-                if let Some((mb, id)) = world.multibody_joints.get_mut(h) {
-                    let a = mb.link(id).map(|l| l.assembly_id()).unwrap_or(0);
-                    mb.damping_mut()[a] = js.damping;
+            let (pb, cb) = (links[js.parent].body, links[js.child].body);
+            let handle = match cfg.joints {
+                JointModel::Multibody => {
+                    let h = world
+                        .insert_multibody_joint(pb, cb, b.build())
+                        .ok_or_else(|| SimError::NotATree {
+                            reason: format!("Rapier rejected joint {j} (`{}`) as a multibody joint", js.name),
+                        })?;
+                    // Rapier's implicit per-DoF damping (in the augmented mass M + h·D)
+                    // replaces its hidden default of 0.1 N·m·s/rad.
+                    if let Some((mb, id)) = world.multibody_joints.get_mut(h) {
+                        if let Some(dof) = mb.link(id).map(|l| l.assembly_id()) {
+                            mb.damping_mut()[dof] = js.damping;
+                        }
+                    }
+                    JointHandle::Multibody(h)
                 }
-                let axis_J = v(js.axis_J.as_ref());
-                joints.push(JointRt {
-                    handle: ImpulseJointHandle::invalid(),
-                    mb: Some(h),
-                    parent: js.parent,
-                    child: js.child,
-                    X_PJ: pose(&js.X_PJ),
-                    axis_P: pose(&js.X_PJ).rotation * axis_J,
-                    axis_J,
-                    lower: js.lower,
-                    upper: js.upper,
-                    damping: js.damping,
-                });
-                continue;
-            }
-            if js.damping > 0.0 {
-                // A motor with zero gains is a rigid velocity lock in Rapier: only add it when
-                // there is damping to apply.
-                b = b.motor_velocity(JointAxis::AngX, 0.0, js.damping);
-            }
-            let handle =
-                world.insert_impulse_joint(links[js.parent].body, links[js.child].body, b.build());
+                JointModel::Impulse => {
+                    if js.damping > 0.0 {
+                        // A motor with zero gains is a rigid velocity lock in Rapier: only add
+                        // it when there is damping to apply.
+                        b = b.motor_velocity(JointAxis::AngX, 0.0, js.damping);
+                    }
+                    JointHandle::Impulse(world.insert_impulse_joint(pb, cb, b.build()))
+                }
+            };
             let axis_J = v(js.axis_J.as_ref());
             joints.push(JointRt {
                 handle,
-                mb: None,
                 parent: js.parent,
                 child: js.child,
                 X_PJ: pose(&js.X_PJ),
@@ -477,20 +461,23 @@ impl Sim {
                     * Pose::from_rotation(Rotation::from_axis_angle(jr.axis_J, q[j]));
             }
         }
-        if self.joints.iter().any(|jr| jr.mb.is_some()) {
-            let cur = self.joint_positions();
+        if self.cfg.joints == JointModel::Multibody {
+            // The generalized coordinates are the truth: displace them by q − q_now, zero the
+            // generalized velocities, then forward kinematics writes the link poses.
+            let now = self.joint_positions();
             for (j, jr) in self.joints.iter().enumerate() {
-                let Some(h) = jr.mb else { continue };
+                let JointHandle::Multibody(h) = jr.handle else {
+                    continue;
+                };
                 if let Some((mb, id)) = self.world.multibody_joints.get_mut(h) {
-                    let a = mb.link(id).map(|l| l.assembly_id()).unwrap_or(0);
-                    let mut d = vec![0.0; mb.ndofs()];
-                    d[a] = q[j] - cur[j];
-                    mb.apply_displacements(&d);
-                    mb.generalized_velocity_mut().fill(0.0);
-                    mb.forward_kinematics(&self.world.bodies, true);
-                    mb.update_rigid_bodies(&mut self.world.bodies, false);
+                    if let Some(dof) = mb.link(id).map(|l| l.assembly_id()) {
+                        let mut disp = vec![0.0; mb.ndofs()];
+                        disp[dof] = q[j] - now[j];
+                        mb.apply_displacements(&disp);
+                    }
                 }
             }
+            self.sync_multibodies(true);
         }
         for (l, link) in self.links.iter().enumerate().skip(1) {
             let rb = &mut self.world.bodies[link.body];
@@ -501,25 +488,53 @@ impl Sim {
         Ok(())
     }
 
+    /// Forward kinematics of every multibody from its root's (the palm's) current pose,
+    /// written to the link bodies; with `zero_velocity` the generalized velocities are zeroed.
+    fn sync_multibodies(&mut self, zero_velocity: bool) {
+        let mut done = Vec::new();
+        for jr in &self.joints {
+            let JointHandle::Multibody(h) = jr.handle else {
+                continue;
+            };
+            let Some(link) = self.world.multibody_joints.rigid_body_link(self.links[jr.child].body)
+            else {
+                continue;
+            };
+            let index = link.multibody;
+            if done.contains(&index) {
+                continue;
+            }
+            done.push(index);
+            if let Some((mb, _)) = self.world.multibody_joints.get_mut(h) {
+                if zero_velocity {
+                    mb.generalized_velocity_mut().fill(0.0);
+                }
+                mb.forward_kinematics(&self.world.bodies, true);
+                mb.update_rigid_bodies(&mut self.world.bodies, false);
+            }
+        }
+    }
+
     /// Joint angles, rad, in spec joint order (Rapier's revolute angle between the joint frames).
     pub fn joint_positions(&self) -> Vec<f64> {
         self.joints
             .iter()
-            .map(|jr| {
-                if let Some(h) = jr.mb {
-                    return self
-                        .world
-                        .multibody_joints
-                        .get(h)
-                        .and_then(|(mb, id)| mb.link(id))
-                        .map_or(f64::NAN, |l| l.joint.coords()[3]);
+            .map(|jr| match jr.handle {
+                JointHandle::Multibody(h) => self
+                    .world
+                    .multibody_joints
+                    .get(h)
+                    .and_then(|(mb, id)| mb.link(id))
+                    // The free angular coordinate about the joint frame's x (the axis).
+                    .map_or(f64::NAN, |l| l.joint.coords()[3]),
+                JointHandle::Impulse(h) => {
+                    let joint = self.world.impulse_joints.get(h);
+                    let r1 = self.world.bodies[self.links[jr.parent].body].rotation();
+                    let r2 = self.world.bodies[self.links[jr.child].body].rotation();
+                    joint
+                        .and_then(|j| j.data.as_revolute())
+                        .map_or(f64::NAN, |rev| rev.angle(r1, r2))
                 }
-                let joint = self.world.impulse_joints.get(jr.handle);
-                let r1 = self.world.bodies[self.links[jr.parent].body].rotation();
-                let r2 = self.world.bodies[self.links[jr.child].body].rotation();
-                joint
-                    .and_then(|j| j.data.as_revolute())
-                    .map_or(f64::NAN, |rev| rev.angle(r1, r2))
             })
             .collect()
     }
@@ -529,7 +544,7 @@ impl Sim {
         (0..self.joints.len())
             .map(|j| {
                 let jr = &self.joints[j];
-                if let Some(h) = jr.mb {
+                if let JointHandle::Multibody(h) = jr.handle {
                     return self
                         .world
                         .multibody_joints
@@ -575,9 +590,15 @@ impl Sim {
             }
         }
         for (jr, &t) in self.joints.iter().zip(targets) {
-            if let Some(h) = jr.mb {
-                if let Some((mb, id)) = self.world.multibody_joints.get_mut(h) {
-                    if let Some(l) = mb.link_mut(id) {
+            match jr.handle {
+                JointHandle::Multibody(h) => {
+                    // The joint damping stays in the per-DoF damping; the motor adds kp, kd.
+                    let link = self
+                        .world
+                        .multibody_joints
+                        .get_mut(h)
+                        .and_then(|(mb, id)| mb.link_mut(id));
+                    if let Some(l) = link {
                         if kp == 0.0 && kd == 0.0 {
                             l.joint.data.motor_axes.remove(JointAxesMask::ANG_X);
                         } else {
@@ -585,14 +606,15 @@ impl Sim {
                         }
                     }
                 }
-                continue;
-            }
-            if let Some(j) = self.world.impulse_joints.get_mut(jr.handle, true) {
-                if kp == 0.0 && kd + jr.damping == 0.0 {
-                    j.data.motor_axes.remove(JointAxesMask::ANG_X);
-                } else {
-                    j.data
-                        .set_motor_position(JointAxis::AngX, t, kp, kd + jr.damping);
+                JointHandle::Impulse(h) => {
+                    if let Some(j) = self.world.impulse_joints.get_mut(h, true) {
+                        if kp == 0.0 && kd + jr.damping == 0.0 {
+                            j.data.motor_axes.remove(JointAxesMask::ANG_X);
+                        } else {
+                            j.data
+                                .set_motor_position(JointAxis::AngX, t, kp, kd + jr.damping);
+                        }
+                    }
                 }
             }
         }
@@ -602,15 +624,21 @@ impl Sim {
     /// Back to torque mode: every joint motor is the pure implicit damper again.
     pub fn clear_joint_position_targets(&mut self) {
         for jr in &self.joints {
-            if let Some(h) = jr.mb {
-                if let Some((mb, id)) = self.world.multibody_joints.get_mut(h) {
-                    if let Some(l) = mb.link_mut(id) {
+            let h = match jr.handle {
+                JointHandle::Multibody(h) => {
+                    let link = self
+                        .world
+                        .multibody_joints
+                        .get_mut(h)
+                        .and_then(|(mb, id)| mb.link_mut(id));
+                    if let Some(l) = link {
                         l.joint.data.motor_axes.remove(JointAxesMask::ANG_X);
                     }
+                    continue;
                 }
-                continue;
-            }
-            if let Some(j) = self.world.impulse_joints.get_mut(jr.handle, true) {
+                JointHandle::Impulse(h) => h,
+            };
+            if let Some(j) = self.world.impulse_joints.get_mut(h, true) {
                 if jr.damping > 0.0 {
                     j.data.set_motor_velocity(JointAxis::AngX, 0.0, jr.damping);
                 } else {
@@ -631,8 +659,17 @@ impl Sim {
     /// than the configured bounds.
     pub fn step(&mut self) -> Result<(), SimError> {
         let palm = self.links[0].body;
-        if std::env::var("GB_PALMSKIP").is_err() || *self.world.bodies[palm].position() != self.palm_target {
-            self.world.bodies[palm].set_next_kinematic_position(self.palm_target);
+        match self.cfg.joints {
+            JointModel::Impulse => {
+                self.world.bodies[palm].set_next_kinematic_position(self.palm_target);
+            }
+            JointModel::Multibody => {
+                // A fixed palm (see `JointModel::Multibody`): pose updates carry the fingers.
+                if *self.world.bodies[palm].position() != self.palm_target {
+                    self.world.bodies[palm].set_position(self.palm_target, true);
+                    self.sync_multibodies(false);
+                }
+            }
         }
         let target = self.object_target;
         let obj = &mut self.world.bodies[self.object_body];
@@ -744,31 +781,6 @@ impl Sim {
     /// zeroed.
     pub fn set_object_kinematic(&mut self, kinematic: bool) {
         let current = self.body_pose(self.object_body);
-        if std::env::var("GB_RECREATE").is_ok()
-            && self.world.bodies[self.object_body].is_kinematic() != kinematic
-        {
-            let co = self.world.colliders[self.object_collider].clone();
-            self.world.remove_body(self.object_body);
-            let b = if kinematic {
-                RigidBodyBuilder::kinematic_position_based()
-            } else {
-                RigidBodyBuilder::dynamic()
-            };
-            self.object_body = self.world.insert_body(
-                b.pose(current)
-                    .additional_mass_properties(MassProperties::with_inertia_matrix(
-                        p(&self.object.com_O),
-                        self.object.mass,
-                        mat(&self.object.inertia_O),
-                    ))
-                    .can_sleep(false),
-            );
-            self.object_collider = self.world.insert_collider(co, Some(self.object_body));
-            if kinematic {
-                self.object_target = current;
-            }
-            return;
-        }
         let rb = &mut self.world.bodies[self.object_body];
         if kinematic {
             rb.set_body_type(RigidBodyType::KinematicPositionBased, true);
@@ -1017,11 +1029,28 @@ mod tests {
         }
     }
 
-    /// A large torque drives the joint to its limit and not (materially) past it.
+    /// A large torque drives the joint to its limit and not (materially) past it, with both
+    /// joint models.
     #[test]
     fn limits_are_respected() {
+        // Measured overshoot: ≈15% of one step's travel with impulse joints at 4 substeps (≈30%
+        // at 2), ≈30% with the multibody at the default 2 substeps.
+        for (joints, substeps, bound) in [
+            (JointModel::Impulse, 4, 0.25),
+            (JointModel::Multibody, 2, 0.4),
+        ] {
+            limits_case(joints, substeps, bound);
+        }
+    }
+
+    fn limits_case(joints: JointModel, substeps: usize, bound: f64) {
         let spec = single_link(0.01, 0.02, 2e-6, -0.3, 0.5, 1e-4);
-        let mut sim = Sim::new(no_gravity(), &spec, Isometry3::identity(), &far_cube()).unwrap();
+        let cfg = SimConfig {
+            joints,
+            substeps,
+            ..no_gravity()
+        };
+        let mut sim = Sim::new(cfg, &spec, Isometry3::identity(), &far_cube()).unwrap();
         for (tau, limit) in [(0.005, 0.5), (-0.005, -0.3)] {
             let mut extreme: f64 = 0.0;
             let mut w_max: f64 = 0.0;
@@ -1042,11 +1071,11 @@ mod tests {
                 "τ {tau}: rests at {q}, limit {limit}"
             );
             // The limit is not speculative: an impact overshoots by a fraction of one step's
-            // travel (measured ≈ 15%).
+            // travel.
             let travel = w_max * sim.config().dt;
             assert!(
-                (extreme - limit) * tau.signum() < 0.25 * travel,
-                "τ {tau}: overshoot to {extreme}, limit {limit}, step travel {travel}"
+                (extreme - limit) * tau.signum() < bound * travel,
+                "{joints:?} τ {tau}: overshoot to {extreme}, limit {limit}, step travel {travel}"
             );
         }
     }
@@ -1150,6 +1179,76 @@ mod tests {
             prev = w;
         }
         assert!(prev < 1e-6 * w0, "speed {prev} did not decay from {w0}");
+    }
+
+    /// Torque transmission through loaded fingers (issue #5): the three-finger hand closes with
+    /// constant joint torques on a held (kinematic) cube and comes to rest; then, for every
+    /// joint, the moment of the contact forces on the links distal to it about its axis equals
+    /// its torque — the static equilibrium of the distal subchain, `τ_j = Σ ((p − o_j) × f)·a_j`
+    /// (no gravity), independent of how the contact forces are split. At the default
+    /// (multibody, 2 × 4) every joint transmits its torque to 1e-4 and the fingers are at rest;
+    /// impulse joints at 4 substeps × 1 sweep leak ≥ 0.1% at some joint and creep
+    /// (measured: 2e-2 and ~1e-2 rad/s).
+    #[test]
+    fn loaded_fingers_transmit_their_joint_torques() {
+        let run = |cfg: SimConfig| {
+            let spec = three_finger_hand(0.045);
+            let cube = ObjectSpec::cuboid(
+                Vector3::repeat(0.02),
+                0.1,
+                Isometry3::translation(0.0, 0.0, 0.0255),
+            );
+            let mut sim = Sim::new(cfg, &spec, Isometry3::identity(), &cube).unwrap();
+            sim.set_object_kinematic(true);
+            let tau = [0.02, 0.01, 0.005].repeat(3);
+            for _ in 0..1500 {
+                sim.set_joint_torques(&tau).unwrap();
+                sim.step().unwrap();
+            }
+            let cs = sim.contacts();
+            assert!(cs.len() >= 3, "the fingers must touch the cube");
+            let poses = sim.link_poses();
+            let mut worst: f64 = 0.0;
+            for (j, js) in spec.joints.iter().enumerate() {
+                let X_WJ = poses[js.parent] * js.X_PJ;
+                let o = Point3::from(X_WJ.translation.vector);
+                let a = X_WJ.rotation * js.axis_J.into_inner();
+                // The fixture's fingers are chains: the links distal to joint j are the child
+                // and its descendants, down to the tip.
+                let finger = spec.links[js.child].finger;
+                let distal = |l: usize| l >= js.child && spec.links[l].finger == finger;
+                let m: f64 = cs
+                    .iter()
+                    .filter(|c| distal(c.link))
+                    .map(|c| (c.p_W - o).cross(&c.force_on_object_W).dot(&a))
+                    .sum();
+                worst = worst.max(((m - tau[j]) / tau[j]).abs());
+            }
+            let speed = sim
+                .joint_velocities()
+                .iter()
+                .fold(0.0_f64, |s, w| s.max(w.abs()));
+            (worst, speed)
+        };
+        let default = run(no_gravity());
+        assert!(
+            default.0 < 1e-4 && default.1 < 1e-6,
+            "default: torque residual {:e}, joint speed {:e} rad/s",
+            default.0,
+            default.1
+        );
+        let impulse = run(SimConfig {
+            joints: JointModel::Impulse,
+            substeps: 4,
+            pgs_iterations: 1,
+            ..no_gravity()
+        });
+        assert!(
+            impulse.0 > 1e-3,
+            "impulse 4×1 was measured to leak: torque residual {:e}, joint speed {:e} rad/s",
+            impulse.0,
+            impulse.1
+        );
     }
 
     /// Two identical runs of the hand closing on a falling cube give bit-identical states.
