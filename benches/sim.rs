@@ -1,12 +1,17 @@
-//! Physics steps per second of a representative hand scene: a kinematic palm and three fingers
-//! of three links (8 mm sphere tips) closing with constant joint torques on a 4 cm, 100 g cube
-//! resting on the palm, 1 ms steps. Measured after 500 steps, when the fingers are in contact.
+//! Physics steps per second of a representative hand scene: a palm and three fingers of three
+//! links (8 mm sphere tips) closing with constant joint torques on a 4 cm, 100 g cube resting on
+//! the palm, 1 ms steps. Measured after 500 steps, when the fingers are in contact.
+//!
+//! Settings: the scenarios' and `SimConfig`'s default (multibody fingers, 2 substeps × 4
+//! sweeps), neighbouring multibody settings, and impulse-joint fingers at the old scenario
+//! setting 8 × 32 (the fidelity setting before issue #5) and at 4 × 4.
 //!
 //! `cargo bench --bench sim -- --warm-up-time 1 --measurement-time 3`
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use graspbench::sim::{
-    ArticulationSpec, JointSpec, LinkSpec, ObjectSpec, Primitive, ShapeSpec, Sim, SimConfig,
+    ArticulationSpec, JointModel, JointSpec, LinkSpec, ObjectSpec, Primitive, ShapeSpec, Sim,
+    SimConfig,
 };
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
 use std::hint::black_box;
@@ -92,11 +97,24 @@ fn bench_steps(c: &mut Criterion) {
     let tau = [0.02, 0.01, 0.005].repeat(3);
     let mut group = c.benchmark_group("sim_step");
     group.throughput(Throughput::Elements(1));
-    for (substeps, pgs) in [(4, 4), (4, 1), (2, 4), (8, 4)] {
+    let default = SimConfig::default();
+    let settings = [
+        (default.joints, default.substeps, default.pgs_iterations),
+        (JointModel::Multibody, 1, 4),
+        (JointModel::Multibody, 4, 4),
+        (JointModel::Impulse, 8, 32),
+        (JointModel::Impulse, 4, 4),
+    ];
+    for (joints, substeps, pgs) in settings {
         let cfg = SimConfig {
+            joints,
             substeps,
             pgs_iterations: pgs,
             ..SimConfig::default()
+        };
+        let model = match joints {
+            JointModel::Multibody => "multibody",
+            _ => "impulse",
         };
         let mut sim = Sim::new(cfg, &spec, Isometry3::identity(), &cube).expect("valid scene");
         for _ in 0..500 {
@@ -105,7 +123,7 @@ fn bench_steps(c: &mut Criterion) {
         }
         assert!(sim.contacts().len() >= 3, "the scene must be in contact");
         group.bench_function(
-            BenchmarkId::new("hand_3x3_cube", format!("substeps{substeps}_pgs{pgs}")),
+            BenchmarkId::new("hand_3x3_cube", format!("{model}_substeps{substeps}_pgs{pgs}")),
             |b| {
                 b.iter(|| {
                     sim.set_joint_torques(&tau).expect("torques");

@@ -284,10 +284,12 @@ pub struct SimFile {
     pub dt: f64,
     /// Gravity in the world frame, m/s².
     pub gravity: (f64, f64, f64),
-    /// Solver substeps per step.
+    /// Solver substeps per step (default 2: with the multibody fingers of `sim`, one substep
+    /// measures the stiffness right but lets a released object slip early).
     pub substeps: usize,
-    /// Gauss–Seidel iterations per substep. Impulse-joint chains under load need many: with 1
-    /// the joints of a loaded finger drift by milliradians and leak torque (measured here).
+    /// Gauss–Seidel iterations per substep (default 4). The fingers are multibodies, so only
+    /// contacts and joint limits are iterated: 2 × 4 measures the scenarios' stiffness to
+    /// 0.005–0.06% of the full model (impulse-joint fingers needed 8 × 32 for 0.08–1.6%).
     pub pgs_iterations: usize,
     /// Contact natural frequency, Hz.
     pub contact_hz: f64,
@@ -300,8 +302,8 @@ impl Default for SimFile {
         Self {
             dt: 1e-3,
             gravity: (0.0, 0.0, 0.0),
-            substeps: 8,
-            pgs_iterations: 32,
+            substeps: 2,
+            pgs_iterations: 4,
             contact_hz: 2000.0,
             finger_links_collide: true,
         }

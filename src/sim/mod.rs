@@ -5,15 +5,18 @@
 //! glam types never leave it.
 //!
 //! # Model
-//! - The palm (`links[0]`) is a kinematic body: it stays where it is put and can be moved
-//!   smoothly with [`Sim::set_palm_pose`].
-//! - Each finger is a chain of dynamic links connected by Rapier **impulse joints** (revolute,
-//!   with limits). Multibody joints were measured not to settle in frictional contact
-//!   (`notes/RAPIER.md`). Link mass properties are set explicitly from the spec; colliders
-//!   carry no mass.
-//! - Joint damping is the joint's implicit velocity motor (`MotorModel::ForceBased`, target
-//!   velocity 0, factor = damping, in N·m·s/rad), so stiff control stays stable for light links.
-//!   Joint torques are explicit: `+τ·a` on the child, `−τ·a` on the parent.
+//! - The palm (`links[0]`) is a fixed body at the pose it is put; [`Sim::set_palm_pose`]
+//!   moves it (and the fingers with it) by pose updates.
+//! - Each finger is a chain of dynamic links with revolute joints (with limits), simulated as
+//!   a Rapier **multibody** rooted at the palm ([`JointModel::Multibody`], the default): the
+//!   joints hold exactly and the iterative solver only sees contacts and limits. Impulse joints
+//!   ([`JointModel::Impulse`], kinematic palm) remain available; under load they need ~64×
+//!   more solver sweeps for the same fidelity (`SimConfig` docs, `world::tests`). Link mass
+//!   properties are set explicitly from the spec; colliders carry no mass.
+//! - Joint damping is implicit, so stiff control stays stable for light links: Rapier's
+//!   per-DoF multibody damping (in the augmented mass `M + h·D`), or, for impulse joints, the
+//!   joint's velocity motor (`MotorModel::ForceBased`, target 0, factor = damping), both in
+//!   N·m·s/rad. Joint torques are explicit: `+τ·a` on the child, `−τ·a` on the parent.
 //! - The object is a dynamic rounded convex hull that can be switched to kinematic and driven
 //!   along a pose path ([`Sim::set_object_kinematic`], [`Sim::set_object_target_pose`]) — how
 //!   the harness measures grasp stiffness (thesis §3.3: the restoring wrench of a displaced
@@ -24,10 +27,15 @@
 //!
 //! # Limitations (measured)
 //! - Joint limits are not speculative: a link hitting its limit at speed overshoots by up to
-//!   ≈15% of one step's travel before it is pushed back (`limits_are_respected`).
-//! - A pressed contact at rest shows a small solver pseudo-velocity in
-//!   [`Sim::joint_velocities`] (≈2e-7 rad/s with the default 4 Gauss–Seidel sweeps, 1e-3 rad/s
-//!   with Rapier's default of 1 — see [`SimConfig::pgs_iterations`]).
+//!   ≈30% of one step's travel before it is pushed back (`limits_are_respected`).
+//! - With impulse joints a pressed contact at rest shows a small solver pseudo-velocity in
+//!   [`Sim::joint_velocities`] (≈2e-7 rad/s with 4 Gauss–Seidel sweeps, 1e-3 rad/s with
+//!   Rapier's default of 1 — see [`SimConfig::pgs_iterations`]); multibody fingers come to
+//!   rest (`world::tests::loaded_fingers_transmit_their_joint_torques`).
+//! - Multibody fingers are planar chains: friction along a joint axis at a contact with a
+//!   *held* (kinematic) object is statically indeterminate and the solver may leave it
+//!   anywhere in the cone (`contacts::tests::kinematic_hold_balances_joint_torque`). The
+//!   measured grasp stiffness is unaffected (scenarios: 0.005–0.06% of the full model).
 //! - Contact compliance is only normal (`k = m_eff·ω²`); friction is a rigid sticking
 //!   constraint with no tangential compliance, torsional or rolling friction (hard finger).
 //!

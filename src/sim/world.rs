@@ -138,7 +138,7 @@ fn groups(member: Group, filter: Group) -> InteractionGroups {
 }
 
 impl Sim {
-    /// Builds the world: a kinematic palm at `X_WH`, the fingers at joint angle 0 (clamped into
+    /// Builds the world: the palm at `X_WH` (fixed, or kinematic with impulse joints), the fingers at joint angle 0 (clamped into
     /// their limits), and the object at `object.X_WO`.
     ///
     /// Validates the configuration, the articulation and the object (`SimError` names the
@@ -735,8 +735,10 @@ impl Sim {
     // Palm and links
     // ----------------------------------------------------------------------------------------
 
-    /// Moves the palm to `X_WH` over the next step (kinematic; it stays there afterwards).
-    /// A jump is an impact: ramp the pose.
+    /// Moves the palm to `X_WH` at the next step (it stays there afterwards). With
+    /// [`JointModel::Multibody`] the palm is fixed and the hand is moved by a pose update (the
+    /// joint angles are kept; no velocity is imparted); with impulse joints it is kinematic
+    /// and moves over the step. A jump is an impact: ramp the pose.
     pub fn set_palm_pose(&mut self, X_WH: &Isometry3<f64>) -> Result<(), SimError> {
         check_pose("X_WH", X_WH)?;
         self.palm_target = pose(X_WH);
