@@ -123,7 +123,10 @@ fn bench_steps(c: &mut Criterion) {
         }
         assert!(sim.contacts().len() >= 3, "the scene must be in contact");
         group.bench_function(
-            BenchmarkId::new("hand_3x3_cube", format!("{model}_substeps{substeps}_pgs{pgs}")),
+            BenchmarkId::new(
+                "hand_3x3_cube",
+                format!("{model}_substeps{substeps}_pgs{pgs}"),
+            ),
             |b| {
                 b.iter(|| {
                     sim.set_joint_torques(&tau).expect("torques");

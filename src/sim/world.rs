@@ -12,7 +12,8 @@ use rapier3d_f64::math::{Pose, Rotation, Vector};
 use rapier3d_f64::prelude::{
     CoefficientCombineRule, ColliderBuilder, ColliderHandle, GenericJointBuilder, Group,
     ImpulseJointHandle, InteractionGroups, InteractionTestMode, JointAxesMask, JointAxis,
-    MassProperties, MotorModel, MultibodyJointHandle, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle, RigidBodyType,
+    MassProperties, MotorModel, MultibodyJointHandle, PhysicsWorld, RigidBodyBuilder,
+    RigidBodyHandle, RigidBodyType,
 };
 
 /// Collision group of the palm's colliders.
@@ -293,14 +294,17 @@ impl Sim {
                     let h = world
                         .insert_multibody_joint(pb, cb, b.build())
                         .ok_or_else(|| SimError::NotATree {
-                            reason: format!("Rapier rejected joint {j} (`{}`) as a multibody joint", js.name),
+                            reason: format!(
+                                "Rapier rejected joint {j} (`{}`) as a multibody joint",
+                                js.name
+                            ),
                         })?;
                     // Rapier's implicit per-DoF damping (in the augmented mass M + h·D)
                     // replaces its hidden default of 0.1 N·m·s/rad.
-                    if let Some((mb, id)) = world.multibody_joints.get_mut(h) {
-                        if let Some(dof) = mb.link(id).map(|l| l.assembly_id()) {
-                            mb.damping_mut()[dof] = js.damping;
-                        }
+                    if let Some((mb, id)) = world.multibody_joints.get_mut(h)
+                        && let Some(dof) = mb.link(id).map(|l| l.assembly_id())
+                    {
+                        mb.damping_mut()[dof] = js.damping;
                     }
                     JointHandle::Multibody(h)
                 }
@@ -469,12 +473,12 @@ impl Sim {
                 let JointHandle::Multibody(h) = jr.handle else {
                     continue;
                 };
-                if let Some((mb, id)) = self.world.multibody_joints.get_mut(h) {
-                    if let Some(dof) = mb.link(id).map(|l| l.assembly_id()) {
-                        let mut disp = vec![0.0; mb.ndofs()];
-                        disp[dof] = q[j] - now[j];
-                        mb.apply_displacements(&disp);
-                    }
+                if let Some((mb, id)) = self.world.multibody_joints.get_mut(h)
+                    && let Some(dof) = mb.link(id).map(|l| l.assembly_id())
+                {
+                    let mut disp = vec![0.0; mb.ndofs()];
+                    disp[dof] = q[j] - now[j];
+                    mb.apply_displacements(&disp);
                 }
             }
             self.sync_multibodies(true);
@@ -496,7 +500,10 @@ impl Sim {
             let JointHandle::Multibody(h) = jr.handle else {
                 continue;
             };
-            let Some(link) = self.world.multibody_joints.rigid_body_link(self.links[jr.child].body)
+            let Some(link) = self
+                .world
+                .multibody_joints
+                .rigid_body_link(self.links[jr.child].body)
             else {
                 continue;
             };
