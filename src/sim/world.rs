@@ -91,6 +91,9 @@ pub struct Sim {
     /// For every link, the joint whose child it is.
     parent_joint: Vec<Option<usize>>,
     palm_target: Pose,
+    /// With [`JointModel::Multibody`]: the fixed, collider-less bodies at the palm's pose that
+    /// root one multibody per finger (see `Sim::new`).
+    mounts: Vec<RigidBodyHandle>,
     pub(crate) object_body: RigidBodyHandle,
     pub(crate) object_collider: ColliderHandle,
     pub(crate) object: ObjectSpec,
@@ -279,6 +282,11 @@ impl Sim {
             });
         }
 
+        // One multibody per finger: each joint on the palm gets its own fixed mount body at the
+        // palm's pose as the root. A single multibody rooted at the palm would couple every
+        // finger into one articulated mass matrix (9 DoF for three fingers: its assembly and
+        // factorization per substep, and every contact row 9 wide, took ~40% of a step).
+        let mut mounts = Vec::new();
         let mut joints = Vec::with_capacity(spec.joints.len());
         for (j, js) in spec.joints.iter().enumerate() {
             let (f1, f2) = joint_frames[j];
@@ -288,7 +296,11 @@ impl Sim {
                 .limits(JointAxis::AngX, [js.lower, js.upper])
                 .contacts_enabled(false);
             b = b.motor_model(JointAxis::AngX, MotorModel::ForceBased);
-            let (pb, cb) = (links[js.parent].body, links[js.child].body);
+            let (mut pb, cb) = (links[js.parent].body, links[js.child].body);
+            if cfg.joints == JointModel::Multibody && js.parent == 0 {
+                pb = world.insert_body(RigidBodyBuilder::fixed().pose(X_WL[0]));
+                mounts.push(pb);
+            }
             let handle = match cfg.joints {
                 JointModel::Multibody => {
                     let h = world
@@ -392,6 +404,7 @@ impl Sim {
         let n_joints = joints.len();
         Ok(Sim {
             palm_target: pose(&X_WH),
+            mounts,
             object_target: pose(&object.X_WO),
             cfg,
             world,
@@ -674,6 +687,9 @@ impl Sim {
                 // A fixed palm (see `JointModel::Multibody`): pose updates carry the fingers.
                 if *self.world.bodies[palm].position() != self.palm_target {
                     self.world.bodies[palm].set_position(self.palm_target, true);
+                    for &m in &self.mounts {
+                        self.world.bodies[m].set_position(self.palm_target, true);
+                    }
                     self.sync_multibodies(false);
                 }
             }
