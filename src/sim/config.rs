@@ -4,12 +4,14 @@
 //! Rapier's contacts are *soft constraints* (Catto's "soft step"): a contact of natural
 //! frequency f and damping ratio ζ behaves, to the solver, as a spring–damper
 //! `k = m_eff·ω²`, `c = 2ζ·m_eff·ω` (ω = 2πf) acting on the penetration, where `m_eff` is the
-//! effective mass of the contact constraint computed from the **two bodies it touches only**
-//! (for a fingertip: the distal link, not the whole finger; a kinematic or fixed side counts as
-//! infinite mass):
+//! effective mass of the contact constraint (a kinematic or fixed side counts as infinite
+//! mass). A free body — the object, or a link of an impulse-joint finger, which the solver sees
+//! alone — contributes `1/m_b + (r_b × n)ᵀ I_b⁻¹ (r_b × n)`; a multibody link contributes
+//! `j·M̃⁻¹·jᵀ` through its whole finger (`j` the generalized Jacobian of the point's normal
+//! velocity, `M̃` Rapier's augmented mass matrix, mass + h·damping):
 //!
 //! ```text
-//! 1/m_eff = Σ_b [ 1/m_b + (r_b × n)ᵀ I_b⁻¹ (r_b × n) ]   (b over the dynamic bodies)
+//! 1/m_eff = Σ_b [ 1/m_b + (r_b × n)ᵀ I_b⁻¹ (r_b × n) ]  or  j·M̃⁻¹·jᵀ   (b over the dynamic sides)
 //! ```
 //!
 //! with `r_b` the contact point from body b's centre of mass. The solver's coefficients are
@@ -21,9 +23,11 @@
 //! stiffness (FIDELITY.md: ≤ 0.06% at 1000×).
 //!
 //! Measured (`contacts::tests::contact_stiffness_matches_prediction`): an 8 mm fingertip sphere
-//! at the end of a 10 g, 5 cm link (m_eff = m/4 = 2.5 g) pressed on a held cube with 0.2 and
-//! 1 N: ΔF/Δd = 1.5791e6 N/m at the default 4 kHz (predicted 1.5791e6, 6e-6 apart) — 1580× a
-//! 1000 N/m fingertip spring; 2.468e4 N/m at 500 Hz (predicted 2.467e4). Rapier's own contact
+//! at the end of a 10 g, 5 cm multibody link hinged at its other end (m_eff ≈ I_hinge/ℓ² = m/3,
+//! 3.35 g) pressed on a held cube with 0.2 and 1 N: ΔF/Δd = 2.1182e6 N/m at the default 4 kHz
+//! (predicted 2.1182e6, 5e-7 apart) — 2100× a 1000 N/m fingertip spring; 3.310e4 N/m at
+//! 500 Hz (predicted 3.310e4, 2e-4 apart). With impulse joints the solver sees the link as a
+//! free body (m/4 = 2.5 g, 1.5791e6 N/m at 4 kHz, measured before issue #5). Rapier's own contact
 //! distance for a ball on the rounded hull is ≈5 nm shallower than the geometric penetration
 //! at sub-µm depths (a constant offset, invisible in ΔF/Δd). These figures are with
 //! [`SimConfig::friction_in_bias_pass`] off; with it on (the default) friction couples into the
@@ -140,8 +144,8 @@ pub struct SimConfig {
     /// colliders carry it with the `Max` combine rule), ≥ 0.
     pub friction: f64,
     /// Softness of contacts between two non-fixed bodies (fingertip–object, also when the object
-    /// is kinematic). Default 4 kHz, ζ = 1: `k ≈ 1.6e6 N/m` for a 10 g fingertip link
-    /// (module docs).
+    /// is kinematic). Default 4 kHz, ζ = 1: `k ≈ 2.1e6 N/m` for a 10 g fingertip link hinged
+    /// at 5 cm (module docs).
     pub contact_softness: ContactSoftness,
     /// Softness of contacts with a fixed body (unused by the hand scene, whose palm is
     /// kinematic; kept equal to `contact_softness` by default).

@@ -444,14 +444,23 @@ mod tests {
     /// is not used). (Parry's distance for a ball on the rounded hull is ≈5 nm shallower than
     /// the geometric one at sub-µm depths; hence the increment.) Friction in the relax pass only
     /// ([`relax_only`]): bias-pass friction couples into the normal impulse (0.07–0.8% off,
-    /// `friction_in_bias_pass_trade_off`).
+    /// `friction_in_bias_pass_trade_off`). Both joint models: the multibody link's m_eff comes
+    /// through its articulation (m/3 for this hinged rod), the impulse-joint link's is free (m/4).
     #[test]
     fn contact_stiffness_matches_prediction() {
+        for joints in [JointModel::Multibody, JointModel::Impulse] {
+            contact_stiffness_case(joints);
+        }
+    }
+
+    fn contact_stiffness_case(joints: JointModel) {
         for f_hz in [
             SimConfig::default().contact_softness.natural_frequency,
             500.0,
         ] {
             let cfg = SimConfig {
+                joints,
+                substeps: if joints == JointModel::Impulse { 4 } else { 2 },
                 gravity_W: Vector3::zeros(),
                 contact_softness: ContactSoftness {
                     natural_frequency: f_hz,
@@ -474,7 +483,7 @@ mod tests {
                 let k_sep = -c.normal_force / c.separation;
                 assert!(
                     (k_sep - k_pred).abs() < 1e-4 * k_pred,
-                    "f {f_hz} Hz, F {:.3} N: F/Rapier distance {k_sep:.5e} N/m, predicted {k_pred:.5e}",
+                    "{joints:?} f {f_hz} Hz, F {:.3} N: F/Rapier distance {k_sep:.5e} N/m, predicted {k_pred:.5e}",
                     c.normal_force
                 );
                 samples.push((c.normal_force, depth, k_pred));
@@ -488,7 +497,7 @@ mod tests {
             let k_meas = (f1 - f0) / (d1 - d0);
             assert!(
                 (k_meas - k0).abs() < 5e-3 * k0,
-                "f {f_hz} Hz: measured ΔF/Δd {k_meas:.5e} N/m, predicted {k0:.5e} ({:+.3}%)",
+                "{joints:?} f {f_hz} Hz: measured ΔF/Δd {k_meas:.5e} N/m, predicted {k0:.5e} ({:+.3}%)",
                 100.0 * (k_meas - k0) / k0
             );
         }
