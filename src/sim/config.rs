@@ -117,15 +117,17 @@ pub struct SimConfig {
     pub joints: JointModel,
     /// Solver substeps per step (Rapier's `num_solver_iterations`, ≥ 1).
     ///
-    /// Default 2: with multibody fingers one substep measures the stiffness right but lets a
-    /// released object's contacts slip under 6% of the load the grasp holds (`cube` slip
-    /// onset 0.115 N instead of 1.92 N); two hold it.
+    /// Default 2 (with 4 sweeps). With multibody fingers every setting from 1 × 4 up measures
+    /// the scenarios' stiffness to ≤ 0.07% of the full model, but the friction of a *released*
+    /// object converges more slowly: the `cube` slip onset (predicted 1.936 N, thesis Ch. 4) is
+    /// measured at 1.920 N with 2 × 4, 1.535 N with 2 × 2, 0.785 N with 2 × 1 and 0.115 N with
+    /// 1 × 4.
     pub substeps: usize,
     /// Gauss–Seidel sweeps per substep (Rapier's `num_internal_pgs_iterations`, ≥ 1).
     ///
-    /// Default 4, not Rapier's 1: with one sweep the constraints of a finger pressing on a held
-    /// object do not converge within a step (measured for impulse joints in `contacts::tests`:
-    /// a pseudo-velocity of ~1e-3 rad/s at rest; two sweeps cut it 100×, four 4000×).
+    /// Default 4, not Rapier's 1 (see [`SimConfig::substeps`] for the multibody fingers; with
+    /// impulse joints one sweep leaves a pseudo-velocity of ~1e-3 rad/s at rest in a pressed
+    /// hold, two cut it 100×, four 4000×).
     pub pgs_iterations: usize,
     /// Stabilization (unbiased relax) sweeps per substep (≥ 1).
     pub stabilization_iterations: usize,

@@ -1212,8 +1212,8 @@ mod tests {
     /// its torque — the static equilibrium of the distal subchain, `τ_j = Σ ((p − o_j) × f)·a_j`
     /// (no gravity), independent of how the contact forces are split. At the default
     /// (multibody, 2 × 4) every joint transmits its torque to 1e-4 and the fingers are at rest;
-    /// impulse joints at 4 substeps × 1 sweep leak ≥ 0.1% at some joint and creep
-    /// (measured: 2e-2 and ~1e-2 rad/s).
+    /// impulse joints at 4 substeps × 1 sweep leak ≥ 0.1% at some joint and creep (measured:
+    /// default 4e-6 and 3e-12 rad/s; impulse 4 × 1 2.8e-2 and 6e-2 rad/s).
     #[test]
     fn loaded_fingers_transmit_their_joint_torques() {
         let run = |cfg: SimConfig| {
