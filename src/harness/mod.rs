@@ -221,6 +221,27 @@ pub fn run_scenario(
                         }
                         stability = sim.stability.clone();
                         slip = sim.slip.clone();
+                        let max_force = scn.protocols.slip.as_ref().map_or(0.0, |p| p.max_force);
+                        let tol = scn.pass.slip_onset_rel_tol;
+                        for sl in &sim.slip {
+                            match (sl.predicted_onset_n, sl.measured_onset_n) {
+                                (Some(p), Some(m)) if ((m - p) / p).abs() > tol => {
+                                    failures.push(format!(
+                                        "grasp `{}`: slip onset measured {m:.3} N, predicted {p:.3} N by Ch. 4 ({:.1}% > {:.1}%)",
+                                        plan.label,
+                                        ((m - p) / p).abs() * 100.0,
+                                        tol * 100.0
+                                    ));
+                                }
+                                (Some(p), None) if p * (1.0 + tol) < max_force => {
+                                    failures.push(format!(
+                                        "grasp `{}`: no finger slipped up to {max_force:.3} N, Ch. 4 predicts slip at {p:.3} N",
+                                        plan.label
+                                    ));
+                                }
+                                _ => {}
+                            }
+                        }
                         disturbance = sim.disturbance.clone();
                         let full_eigs = normalized_eigenvalues(&sim.K_full, object.size, &axes);
                         predicted.K = rows6(&sim.K_full);

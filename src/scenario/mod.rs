@@ -457,6 +457,7 @@ impl Validator<'_> {
             }
         }
         self.positive("pass.eigen_rel_tol", f.pass.eigen_rel_tol)?;
+        self.positive("pass.slip_onset_rel_tol", f.pass.slip_onset_rel_tol)?;
         if f.outputs.decimation == 0 {
             return Err(self.err("outputs.decimation", "must be ≥ 1"));
         }

@@ -4,12 +4,14 @@
 //! Rapier's contacts are *soft constraints* (Catto's "soft step"): a contact of natural
 //! frequency f and damping ratio ζ behaves, to the solver, as a spring–damper
 //! `k = m_eff·ω²`, `c = 2ζ·m_eff·ω` (ω = 2πf) acting on the penetration, where `m_eff` is the
-//! effective mass of the contact constraint computed from the **two bodies it touches only**
-//! (for a fingertip: the distal link, not the whole finger; a kinematic or fixed side counts as
-//! infinite mass):
+//! effective mass of the contact constraint (a kinematic or fixed side counts as infinite
+//! mass). A free body — the object, or a link of an impulse-joint finger, which the solver sees
+//! alone — contributes `1/m_b + (r_b × n)ᵀ I_b⁻¹ (r_b × n)`; a multibody link contributes
+//! `j·M̃⁻¹·jᵀ` through its whole finger (`j` the generalized Jacobian of the point's normal
+//! velocity, `M̃` Rapier's augmented mass matrix, mass + h·damping):
 //!
 //! ```text
-//! 1/m_eff = Σ_b [ 1/m_b + (r_b × n)ᵀ I_b⁻¹ (r_b × n) ]   (b over the dynamic bodies)
+//! 1/m_eff = Σ_b [ 1/m_b + (r_b × n)ᵀ I_b⁻¹ (r_b × n) ]  or  j·M̃⁻¹·jᵀ   (b over the dynamic sides)
 //! ```
 //!
 //! with `r_b` the contact point from body b's centre of mass. The solver's coefficients are
@@ -21,9 +23,11 @@
 //! stiffness (FIDELITY.md: ≤ 0.06% at 1000×).
 //!
 //! Measured (`contacts::tests::contact_stiffness_matches_prediction`): an 8 mm fingertip sphere
-//! at the end of a 10 g, 5 cm link (m_eff = m/4 = 2.5 g) pressed on a held cube with 0.2 and
-//! 1 N: ΔF/Δd = 1.5791e6 N/m at the default 4 kHz (predicted 1.5791e6, 6e-6 apart) — 1580× a
-//! 1000 N/m fingertip spring; 2.468e4 N/m at 500 Hz (predicted 2.467e4). Rapier's own contact
+//! at the end of a 10 g, 5 cm multibody link hinged at its other end (m_eff ≈ I_hinge/ℓ² = m/3,
+//! 3.35 g) pressed on a held cube with 0.2 and 1 N: ΔF/Δd = 2.1182e6 N/m at the default 4 kHz
+//! (predicted 2.1182e6, 5e-7 apart) — 2100× a 1000 N/m fingertip spring; 3.310e4 N/m at
+//! 500 Hz (predicted 3.310e4, 2e-4 apart). With impulse joints the solver sees the link as a
+//! free body (m/4 = 2.5 g, 1.5791e6 N/m at 4 kHz, measured before issue #5). Rapier's own contact
 //! distance for a ball on the rounded hull is ≈5 nm shallower than the geometric penetration
 //! at sub-µm depths (a constant offset, invisible in ΔF/Δd). These figures are with
 //! [`SimConfig::friction_in_bias_pass`] off; with it on (the default) friction couples into the
@@ -82,19 +86,48 @@ pub struct CollisionFilter {
     pub finger_links: bool,
 }
 
+/// How the finger joints are simulated.
+///
+/// Measured on the scenarios (`scenario <name> --quick`, error of the measured stiffness
+/// eigenvalues vs the full model): impulse joints need 8 substeps × 32 sweeps for 0.08–0.15%
+/// (1.6% on `pegs`) at ≈2,000–3,000 steps/s, and 4 × 4 gives 54% — loaded chains solved by
+/// projected Gauss–Seidel leak torque and creep; multibody fingers give 0.005–0.06% at
+/// 2 × 4 (see [`SimConfig::substeps`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum JointModel {
+    /// Reduced coordinates (a Rapier multibody rooted at the palm): the joints hold exactly and
+    /// only contacts and joint limits go through the iterative solver, against the fingers'
+    /// articulated inertia. Joint damping is Rapier's implicit per-DoF damping. The palm is a
+    /// **fixed** body (a kinematic multibody root is integrated twice per substep by Rapier
+    /// 0.36.1's staged solver — `world::tests::joint_torque_gives_angular_acceleration`
+    /// catches it), so [`Sim::set_palm_pose`](super::Sim::set_palm_pose) moves the hand by
+    /// pose updates, without imparting velocity.
+    Multibody,
+    /// Maximal coordinates (Rapier impulse joints) solved together with the contacts. The palm
+    /// is a kinematic body. Needs many solver sweeps under load (see the type docs).
+    Impulse,
+}
+
 /// Parameters of a [`Sim`](super::Sim). `Default` is the configuration the harness uses.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SimConfig {
     /// Time step, s (0 < dt ≤ 1e-3).
     pub dt: f64,
+    /// How the finger joints are simulated (default [`JointModel::Multibody`]).
+    pub joints: JointModel,
     /// Solver substeps per step (Rapier's `num_solver_iterations`, ≥ 1).
+    ///
+    /// Default 2 (with 4 sweeps). With multibody fingers every setting from 1 × 4 up measures
+    /// the scenarios' stiffness to ≤ 0.07% of the full model, but the friction of a *released*
+    /// object converges more slowly: the `cube` slip onset (predicted 1.936 N, thesis Ch. 4) is
+    /// measured at 1.920 N with 2 × 4, 1.535 N with 2 × 2, 0.785 N with 2 × 1 and 0.115 N with
+    /// 1 × 4.
     pub substeps: usize,
     /// Gauss–Seidel sweeps per substep (Rapier's `num_internal_pgs_iterations`, ≥ 1).
     ///
-    /// Default 4, not Rapier's 1: with one sweep the joint and contact constraints of a finger
-    /// pressing on a held object never converge — a pseudo-velocity of ~1e-3 rad/s persists
-    /// at rest and friction saturates at μ·f_n; two sweeps cut it 100×, four 4000×
-    /// (measured in `contacts::tests`).
+    /// Default 4, not Rapier's 1 (see [`SimConfig::substeps`] for the multibody fingers; with
+    /// impulse joints one sweep leaves a pseudo-velocity of ~1e-3 rad/s at rest in a pressed
+    /// hold, two cut it 100×, four 4000×).
     pub pgs_iterations: usize,
     /// Stabilization (unbiased relax) sweeps per substep (≥ 1).
     pub stabilization_iterations: usize,
@@ -113,8 +146,8 @@ pub struct SimConfig {
     /// colliders carry it with the `Max` combine rule), ≥ 0.
     pub friction: f64,
     /// Softness of contacts between two non-fixed bodies (fingertip–object, also when the object
-    /// is kinematic). Default 4 kHz, ζ = 1: `k ≈ 1.6e6 N/m` for a 10 g fingertip link
-    /// (module docs).
+    /// is kinematic). Default 4 kHz, ζ = 1: `k ≈ 2.1e6 N/m` for a 10 g fingertip link hinged
+    /// at 5 cm (module docs).
     pub contact_softness: ContactSoftness,
     /// Softness of contacts with a fixed body (unused by the hand scene, whose palm is
     /// kinematic; kept equal to `contact_softness` by default).
@@ -150,7 +183,8 @@ impl Default for SimConfig {
         };
         Self {
             dt: 1e-3,
-            substeps: 4,
+            joints: JointModel::Multibody,
+            substeps: 2,
             pgs_iterations: 4,
             stabilization_iterations: 1,
             friction_in_bias_pass: true,

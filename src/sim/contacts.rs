@@ -126,10 +126,12 @@ impl Sim {
     }
 
     /// The predicted normal stiffness of a contact, N/m: `k = m_eff·(2πf)²` with the solver's
-    /// effective mass of the contact constraint from the link and the object alone
-    /// (`1/m_eff = Σ 1/m_b + (r_b × n)ᵀ I_b⁻¹ (r_b × n)` over the dynamic ones, see
-    /// [`super::config`]) and `f` = `contact_softness` (no body of the hand scene is fixed).
-    /// Infinite if both sides are kinematic. Exact to 1e-6 with friction in the relax pass
+    /// effective mass of the contact constraint and `f` = `contact_softness` (the object is
+    /// never fixed; see [`super::config`]). `1/m_eff` sums over the dynamic sides: the object
+    /// as a free body, `1/m + (r × n)ᵀ I⁻¹ (r × n)`; an impulse-joint link likewise from the
+    /// link alone; a multibody link through the whole articulation, `j·M̃⁻¹·jᵀ` with `j` the
+    /// generalized Jacobian of the contact point's normal velocity and `M̃` Rapier's augmented
+    /// mass matrix (mass + h·damping, h the substep). Infinite if both sides are kinematic. Exact to 1e-6 with friction in the relax pass
     /// only; with [`SimConfig::friction_in_bias_pass`](super::SimConfig::friction_in_bias_pass)
     /// (the default) the measured F/d is 0.07–0.8% stiffer (module tests).
     pub fn contact_normal_stiffness(&self, c: &SimContact) -> f64 {
@@ -142,7 +144,9 @@ impl Sim {
             1.0 / m + rn.dot(&(iinv * rn))
         };
         let mut inv_m = 0.0;
-        if self.link_is_dynamic(c.link) {
+        if let Some(w) = self.multibody_inverse_effective_mass(c.link, &c.p_W, &n) {
+            inv_m += w;
+        } else if self.link_is_dynamic(c.link) {
             inv_m += term(self.link_world_inertia(c.link));
         }
         if !self.object_is_kinematic() {
@@ -153,6 +157,32 @@ impl Sim {
         }
         self.cfg.contact_softness.stiffness(1.0 / inv_m)
     }
+
+    /// `j·M̃⁻¹·jᵀ` for the normal `n_W` at `p_W` on link `l` if it is a multibody link (see
+    /// [`Sim::contact_normal_stiffness`]): `j = nᵀ·J_v + (r × n)ᵀ·J_ω`, `r = p − c`, from
+    /// Rapier's body Jacobian `[J_v; J_ω]` of the link's centre of mass.
+    fn multibody_inverse_effective_mass(
+        &self,
+        l: usize,
+        p_W: &Point3<f64>,
+        n_W: &Vector3<f64>,
+    ) -> Option<f64> {
+        let body = self.links[l].body;
+        let link = self.world.multibody_joints.rigid_body_link(body)?;
+        let mb = self.world.multibody_joints.get_multibody(link.multibody)?;
+        if link.id == 0 {
+            return None; // the root: the palm, fixed
+        }
+        let jac = mb.body_jacobian(link.id);
+        let rn = (p_W - self.link_world_inertia(l).1).cross(n_W);
+        let row = nalgebra::DVector::from_fn(mb.ndofs(), |k, _| {
+            (0..3)
+                .map(|i| n_W[i] * jac[(i, k)] + rn[i] * jac[(3 + i, k)])
+                .sum::<f64>()
+        });
+        let x = mb.inv_augmented_mass().solve(&row)?;
+        Some(row.dot(&x))
+    }
 }
 
 #[cfg(test)]
@@ -160,8 +190,8 @@ mod tests {
     use super::*;
     use crate::sim::fixtures::palm;
     use crate::sim::{
-        ArticulationSpec, ContactSoftness, JointSpec, LinkSpec, ObjectSpec, Primitive, ShapeSpec,
-        SimConfig,
+        ArticulationSpec, ContactSoftness, JointModel, JointSpec, LinkSpec, ObjectSpec, Primitive,
+        ShapeSpec, SimConfig,
     };
     use nalgebra::{Isometry3, Matrix3, Vector3};
 
@@ -347,12 +377,26 @@ mod tests {
     /// Kinematic hold: the contact force on the held object balances the joint torque through
     /// the lever arm — its moment about the joint axis is τ (exact equilibrium, 1e-6), and its
     /// normal component is τ/ℓ (ℓ = 5 cm) to 1%. Friction in the relax pass only ([`relax_only`]).
+    ///
+    /// Both joint models. With impulse joints (4 substeps × 4 sweeps) friction stays below
+    /// 10% of f_n. With the multibody the friction component along the hinge axis is
+    /// statically indeterminate — the link cannot move along it, so the contact's friction row
+    /// there has zero effective mass on the link side and the solver leaves it anywhere in the
+    /// cone (measured at the edge, |f_t| ≈ μ·f_n): only the in-plane component is asserted.
     #[test]
     fn kinematic_hold_balances_joint_torque() {
-        let cfg = SimConfig {
-            gravity_W: Vector3::zeros(),
-            ..relax_only()
-        };
+        for joints in [JointModel::Multibody, JointModel::Impulse] {
+            let cfg = SimConfig {
+                gravity_W: Vector3::zeros(),
+                joints,
+                substeps: if joints == JointModel::Impulse { 4 } else { 2 },
+                ..relax_only()
+            };
+            kinematic_hold_case(cfg);
+        }
+    }
+
+    fn kinematic_hold_case(cfg: SimConfig) {
         for tau in [0.01, 0.05] {
             let (sim, cs) = pressed(cfg.clone(), tau);
             assert_eq!(cs.len(), 1, "one sphere contact expected");
@@ -369,9 +413,17 @@ mod tests {
                 "f_n {f_n} vs τ/ℓ {}",
                 tau / 0.05
             );
+            // The hinge axis is z; the in-plane friction is the force's x component.
+            let f = cs[0].force_on_object_W;
+            let in_plane = if cfg.joints == JointModel::Impulse {
+                cs[0].tangential_force
+            } else {
+                f.x.abs()
+            };
             assert!(
-                cs[0].tangential_force < 0.1 * f_n,
-                "spurious friction {}",
+                in_plane < 0.1 * f_n && cs[0].tangential_force <= cfg.friction * f_n * (1.0 + 1e-9),
+                "{:?}: spurious friction {in_plane} (|f_t| {}, force {f})",
+                cfg.joints,
                 cs[0].tangential_force
             );
             assert!(
@@ -392,14 +444,23 @@ mod tests {
     /// is not used). (Parry's distance for a ball on the rounded hull is ≈5 nm shallower than
     /// the geometric one at sub-µm depths; hence the increment.) Friction in the relax pass only
     /// ([`relax_only`]): bias-pass friction couples into the normal impulse (0.07–0.8% off,
-    /// `friction_in_bias_pass_trade_off`).
+    /// `friction_in_bias_pass_trade_off`). Both joint models: the multibody link's m_eff comes
+    /// through its articulation (m/3 for this hinged rod), the impulse-joint link's is free (m/4).
     #[test]
     fn contact_stiffness_matches_prediction() {
+        for joints in [JointModel::Multibody, JointModel::Impulse] {
+            contact_stiffness_case(joints);
+        }
+    }
+
+    fn contact_stiffness_case(joints: JointModel) {
         for f_hz in [
             SimConfig::default().contact_softness.natural_frequency,
             500.0,
         ] {
             let cfg = SimConfig {
+                joints,
+                substeps: if joints == JointModel::Impulse { 4 } else { 2 },
                 gravity_W: Vector3::zeros(),
                 contact_softness: ContactSoftness {
                     natural_frequency: f_hz,
@@ -422,7 +483,7 @@ mod tests {
                 let k_sep = -c.normal_force / c.separation;
                 assert!(
                     (k_sep - k_pred).abs() < 1e-4 * k_pred,
-                    "f {f_hz} Hz, F {:.3} N: F/Rapier distance {k_sep:.5e} N/m, predicted {k_pred:.5e}",
+                    "{joints:?} f {f_hz} Hz, F {:.3} N: F/Rapier distance {k_sep:.5e} N/m, predicted {k_pred:.5e}",
                     c.normal_force
                 );
                 samples.push((c.normal_force, depth, k_pred));
@@ -436,7 +497,7 @@ mod tests {
             let k_meas = (f1 - f0) / (d1 - d0);
             assert!(
                 (k_meas - k0).abs() < 5e-3 * k0,
-                "f {f_hz} Hz: measured ΔF/Δd {k_meas:.5e} N/m, predicted {k0:.5e} ({:+.3}%)",
+                "{joints:?} f {f_hz} Hz: measured ΔF/Δd {k_meas:.5e} N/m, predicted {k0:.5e} ({:+.3}%)",
                 100.0 * (k_meas - k0) / k0
             );
         }
@@ -510,9 +571,10 @@ mod tests {
     /// Buys: a box on the ground under a steady sideways push of μ·m·g/2 (well inside the cone)
     /// creeps 0.35 µm in 1 s with relax-only friction, 4 nm with bias-pass friction (asserted:
     /// more than 0.1 µm vs less than 20 nm). Costs: in the kinematic hold of
-    /// `kinematic_hold_balances_joint_torque` friction reacts to the penetration correction (a
-    /// normal approach of the hinged tip slides its contact point tangentially) and ends at the
-    /// cone's edge, |f_t| ≥ 0.95·μ·f_n, with f_n 14% below τ/ℓ — yet the readout stays exact:
+    /// `kinematic_hold_balances_joint_torque` with impulse joints (4 × 4) friction reacts to the
+    /// penetration correction (a normal approach of the hinged tip slides its contact point
+    /// tangentially) and ends at the cone's edge, |f_t| ≥ 0.95·μ·f_n, with f_n 14% below τ/ℓ —
+    /// yet the readout stays exact:
     /// the moment about the axis is τ to 1e-5, the link is at rest, and the resting box still
     /// has Σ f_n = m·g and a zero net force to 1e-9.
     #[test]
@@ -550,6 +612,8 @@ mod tests {
 
         let cfg = SimConfig {
             gravity_W: Vector3::zeros(),
+            joints: JointModel::Impulse,
+            substeps: 4,
             ..SimConfig::default()
         };
         assert!(

@@ -286,3 +286,24 @@ fn a_run_that_fails_midway_reports_the_step_and_the_reason() {
         "{f}"
     );
 }
+
+/// The slip criterion catches a setting that measures K right but lets the fingers slip early:
+/// one solver substep (the multibody hand at 1 × 4 creeps under friction).
+#[test]
+fn a_solver_setting_that_breaks_slip_fails_the_slip_criterion() {
+    let src = std::fs::read_to_string(root().join("scenarios/cube.ron")).expect("cube.ron");
+    let one = src.replace(
+        "contact: (model: HardFinger, mu: 0.8),",
+        "contact: (model: HardFinger, mu: 0.8),\n    sim: (substeps: 1),",
+    );
+    assert_ne!(one, src, "cube.ron changed: update this test");
+    let scn = Scenario::from_str(&one, Path::new("cube.ron")).unwrap_or_else(|e| panic!("{e}"));
+    let opts = RunOptions {
+        quick: true,
+        no_sim: false,
+        seed: 0,
+    };
+    let report = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
+    let f = report.failures.join("; ");
+    assert!(f.contains("slip onset measured"), "{f}");
+}
