@@ -168,7 +168,7 @@ pub struct SlipReport {
     pub measured_onset_n: Option<f64>,
     /// Which finger slipped first.
     pub measured_finger: Option<usize>,
-    /// Integrated tangential slip per finger at the end, m.
+    /// Net tangential slip per finger at the end (norm of the integrated tangential velocity, in O), m.
     pub slip_m: Vec<f64>,
     /// Max |f_t|/(μ f_n) per finger over the protocol.
     pub max_ratio: Vec<f64>,

@@ -662,13 +662,13 @@ pub struct SlipRun {
     pub onset: Option<f64>,
     /// That finger.
     pub finger: Option<usize>,
-    /// Integrated tangential slip per finger, m.
+    /// Net tangential slip per finger (norm of the integrated tangential velocity, in O), m.
     pub slip: Vec<f64>,
     /// Largest |f_t|/(μ f_n) per finger.
     pub max_ratio: Vec<f64>,
 }
 
-/// A finger has slipped once its integrated tangential slip exceeds this, m (creep in the
+/// A finger has slipped once its net tangential slip exceeds this, m (creep in the
 /// stick phase stays below 1e-8 m here).
 pub const SLIP_ONSET_M: f64 = 2e-6;
 
@@ -691,6 +691,7 @@ impl Execution<'_> {
         let n = self.hand.fingers.len();
         let tips: Vec<usize> = self.hand.fingers.iter().map(|f| f.links[2]).collect();
         let mut slip = vec![0.0; n];
+        let mut slip_O = vec![Vector3::zeros(); n];
         let mut max_ratio = vec![0.0f64; n];
         let (mut onset, mut finger) = (None, None);
         self.sim.set_object_kinematic(false);
@@ -710,7 +711,10 @@ impl Execution<'_> {
                 let Some(i) = tips.iter().position(|t| *t == c.link) else {
                     continue;
                 };
-                slip[i] += c.sliding_velocity_W.norm() * dt;
+                // Net slip, in O: the tangential velocity's vector integral. (Integrating its
+                // magnitude would also count the solver's jitter, which goes back and forth.)
+                slip_O[i] += self.sim.object_pose().rotation.inverse() * c.sliding_velocity_W * dt;
+                slip[i] = slip_O[i].norm();
                 if c.normal_force > 1e-9 && mu > 0.0 {
                     max_ratio[i] = max_ratio[i].max(c.tangential_force / (mu * c.normal_force));
                 }
