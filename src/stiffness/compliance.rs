@@ -158,6 +158,157 @@ pub fn compliance_polyhedron_contains(
     }
 }
 
+/// Outcome of the closed-form planar membership test.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum PlanarRatios {
+    /// Strictly positive stiffnesses (normalized to `Σ k = 1`) with `Σ kᵢ μᵢ k̂ᵢ = 0`.
+    Inside(Vec<f64>),
+    /// No strictly positive stiffnesses exist, with a margin that no rounding explains.
+    Outside,
+    /// Within rounding of the boundary of `Q_G` (or too ill-conditioned to tell): ask the LP.
+    Undecided,
+}
+
+/// Closed form of the planar compliance-centre condition (Eq. 3.13, Cor. 3.3): stiffnesses
+/// `k > 0` with `Σ kᵢ vᵢ = 0`, `vᵢ = μᵢ k̂ᵢ` (`μᵢ = (pᵢ − o) × k̂ᵢ`, the moment of line `i`
+/// about `o`).
+///
+/// Any `k > 0` can be scaled to `min k ≥ 1`, so strictly positive solutions exist iff
+/// `k = 1 + λ` with `λ ≥ 0` and `Σ λᵢ vᵢ = d := −Σ vᵢ`, i.e. iff `d` lies in the cone of the
+/// generators `vᵢ`. In the plane that cone is decided by the two generators angularly adjacent
+/// to `d` on either side: `d` is inside iff they are less than π apart (or one is parallel to
+/// `d`), and then `d` is their non-negative combination by Cramer's rule — the combination of
+/// least added moment `Σ λᵢ |vᵢ|` (the ray `d` meets the hull of the unit generators on the
+/// edge between them). So the construction returns uniform stiffnesses corrected on at most two
+/// springs. O(n), no solver.
+///
+/// Tolerances mirror [`compliance_polyhedron_contains`]: moments are measured in units of the
+/// largest tip distance `R = max |pᵢ − o|`; strict means `min k / Σ k > 1e-7 / n`, the LP's
+/// threshold; angles within 1e-9 rad of the decision boundary are [`PlanarRatios::Undecided`].
+/// The springs must be planar (checked by the callers).
+pub(crate) fn planar_center_ratios(
+    springs: &[super::spring::LinearSpring],
+    o: &Vector2<f64>,
+) -> PlanarRatios {
+    /// Angle (rad) within which a generator counts as parallel to `d`, or a gap as π.
+    const ANGLE_TOL: f64 = 1e-9;
+    /// Generators shorter than this (in units of R) are lines through `o`: no moment.
+    const GEN_TOL: f64 = 1e-12;
+    let n = springs.len();
+    if n == 0 {
+        return PlanarRatios::Outside;
+    }
+    let tip = |s: &super::spring::LinearSpring| Vector2::new(s.p.x, s.p.y) - o;
+    let r = springs.iter().map(|s| tip(s).norm()).fold(0.0, f64::max);
+    let uniform = || PlanarRatios::Inside(vec![1.0 / n as f64; n]);
+    if r == 0.0 {
+        return uniform();
+    }
+    let mut v = [Vector2::zeros(); 16];
+    let mut v_heap = Vec::new();
+    let v: &mut [Vector2<f64>] = if n <= v.len() {
+        &mut v[..n]
+    } else {
+        v_heap.resize(n, Vector2::zeros());
+        &mut v_heap
+    };
+    for (vi, s) in v.iter_mut().zip(springs) {
+        let k = Vector2::new(s.k_hat.x, s.k_hat.y);
+        *vi = k * (cross2(&tip(s), &k) / r);
+    }
+    let d = -v.iter().sum::<Vector2<f64>>();
+    let mut k = vec![1.0; n];
+    if d != Vector2::zeros() {
+        // Nearest generator counter-clockwise of d (angle in [0, π]) and clockwise (−π, 0).
+        let (mut ccw, mut cw): (Option<(usize, f64)>, Option<(usize, f64)>) = (None, None);
+        for (i, vi) in v.iter().enumerate() {
+            if vi.norm() <= GEN_TOL {
+                continue;
+            }
+            let a = cross2(&d, vi).atan2(d.dot(vi));
+            if a >= 0.0 {
+                if ccw.is_none_or(|(_, b)| a < b) {
+                    ccw = Some((i, a));
+                }
+            } else if cw.is_none_or(|(_, b)| a > b) {
+                cw = Some((i, a));
+            }
+        }
+        let nearest = [ccw, cw]
+            .into_iter()
+            .flatten()
+            .min_by(|x, y| x.1.abs().total_cmp(&y.1.abs()));
+        match (ccw, cw, nearest) {
+            (_, _, None) => return PlanarRatios::Outside, // d ≠ 0 but no generator
+            (_, _, Some((i, a))) if a.abs() <= ANGLE_TOL => {
+                // d along one generator.
+                k[i] += d.dot(&v[i]) / v[i].norm_squared();
+            }
+            (Some((ia, aa)), Some((ib, ab)), _) if aa - ab < std::f64::consts::PI - ANGLE_TOL => {
+                // d = λa va + λb vb, both ≥ 0 (va ccw of d, vb cw, less than π apart).
+                let det = cross2(&v[ia], &v[ib]);
+                k[ia] += cross2(&d, &v[ib]) / det;
+                k[ib] += cross2(&v[ia], &d) / det;
+            }
+            (Some((_, aa)), Some((_, ab)), _) if aa - ab > std::f64::consts::PI + ANGLE_TOL => {
+                return PlanarRatios::Outside;
+            }
+            (Some(_), Some(_), _) => return PlanarRatios::Undecided,
+            // All generators on one side of d, none within ANGLE_TOL of it: d is outside
+            // their cone unless one is antiparallel to d... which still leaves d outside.
+            (_, _, Some(_)) => return PlanarRatios::Outside,
+        }
+    }
+    let sum: f64 = k.iter().sum();
+    // Exactness and strictness checks (rounding in an ill-conditioned Cramer solve).
+    let resid = v
+        .iter()
+        .zip(&k)
+        .map(|(vi, ki)| vi * *ki)
+        .sum::<Vector2<f64>>()
+        .norm();
+    let size: f64 = v.iter().zip(&k).map(|(vi, ki)| vi.norm() * ki).sum();
+    if !(sum.is_finite() && resid <= 1e-12 * size.max(1e-300) && 1.0 / sum > 1e-7 / n as f64) {
+        return PlanarRatios::Undecided;
+    }
+    k.iter_mut().for_each(|ki| *ki /= sum);
+    PlanarRatios::Inside(k)
+}
+
+/// Membership of `o` in the compliance polygon `Q_G` of planar linear springs (Cor. 3.3,
+/// Eq. 3.13), in closed form ([`PolyhedronMembership::Inside`] with `strict: true` and
+/// stiffnesses summing to 1: uniform stiffnesses corrected on at most two springs — the
+/// construction is described in the crate source, `planar_center_ratios`). Within rounding of
+/// the polygon's boundary, and outside it, the answer is the LP's
+/// ([`compliance_polyhedron_contains`]). Angular springs do not couple and are ignored. O(n)
+/// inside.
+pub fn compliance_polygon_contains(
+    springs: &SpringSet,
+    o: &Vector2<f64>,
+) -> Result<PolyhedronMembership, StiffnessError> {
+    springs.validate()?;
+    for (i, s) in springs.linear.iter().enumerate() {
+        if s.p.z != 0.0 || s.k_hat.z != 0.0 {
+            return Err(StiffnessError::NotPlanar { index: i });
+        }
+    }
+    if !(o.x.is_finite() && o.y.is_finite()) {
+        return Err(StiffnessError::NonFinite {
+            what: "centre",
+            index: 0,
+        });
+    }
+    match planar_center_ratios(&springs.linear, o) {
+        PlanarRatios::Inside(stiffness) => Ok(PolyhedronMembership::Inside {
+            stiffness,
+            strict: true,
+        }),
+        PlanarRatios::Outside | PlanarRatios::Undecided => {
+            compliance_polyhedron_contains(springs, &Point3::new(o.x, o.y, 0.0))
+        }
+    }
+}
+
 /// The compliance polygon `Q_G` of a planar spring set (Cor. 3.3, Fig. 3.4), clipped to a box.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct CompliancePolygon {
@@ -195,8 +346,9 @@ fn area(poly: &[Vector2<f64>]) -> f64 {
 
 /// Planar compliance polygon (Cor. 3.3): cells of the arrangement of the springs' lines of
 /// action (inside the box `[lo, hi]`) where the moments' signs allow positive stiffnesses with
-/// `Σ kᵢ μᵢ k̂ᵢ = 0` (Eq. 3.13), each cell decided by the LP of
-/// [`compliance_polyhedron_contains`] at its centroid. `O(2ⁿ n)` clipping for n ≤ 14 springs.
+/// `Σ kᵢ μᵢ k̂ᵢ = 0` (Eq. 3.13), each cell decided at its centroid in closed form (see
+/// [`compliance_polygon_contains`]; the LP of [`compliance_polyhedron_contains`] only within
+/// rounding of the boundary). `O(2ⁿ n)` clipping for n ≤ 14 springs.
 pub fn compliance_polygon(
     springs: &SpringSet,
     lo: Vector2<f64>,
@@ -245,9 +397,15 @@ pub fn compliance_polygon(
             continue;
         }
         let cen = poly.iter().sum::<Vector2<f64>>() / poly.len() as f64;
-        if let PolyhedronMembership::Inside { strict: true, .. } =
-            compliance_polyhedron_contains(springs, &Point3::new(cen.x, cen.y, 0.0))?
-        {
+        let inside = match planar_center_ratios(&springs.linear, &cen) {
+            PlanarRatios::Inside(_) => true,
+            PlanarRatios::Outside => false,
+            PlanarRatios::Undecided => matches!(
+                compliance_polyhedron_contains(springs, &Point3::new(cen.x, cen.y, 0.0))?,
+                PolyhedronMembership::Inside { strict: true, .. }
+            ),
+        };
+        if inside {
             cells.push(poly);
         }
     }
@@ -488,6 +646,115 @@ mod tests {
             let k = s2.stiffness(&Point3::new(cen.x, cen.y, 0.0)).unwrap().planar();
             prop_assert!(k.k[(0, 2)].abs() < 1e-6 && k.k[(1, 2)].abs() < 1e-6, "coupling {}", k.k);
         }
+    }
+
+    /// Planar coupling `(K_xθ, K_yθ)` about `o` of the springs with stiffnesses `k`, relative
+    /// to `Σ kᵢ |μᵢ|` (0 ⇔ `o` is the compliance centre, Eq. 3.13).
+    fn planar_coupling(set: &SpringSet, k: &[f64], o: &Vector2<f64>) -> f64 {
+        let mut s2 = set.clone();
+        for (sp, ki) in s2.linear.iter_mut().zip(k) {
+            sp.stiffness = *ki;
+        }
+        let kk = s2.stiffness(&Point3::new(o.x, o.y, 0.0)).unwrap().planar();
+        let scale: f64 = s2
+            .linear
+            .iter()
+            .map(|sp| {
+                let t = Vector2::new(sp.p.x - o.x, sp.p.y - o.y);
+                sp.stiffness * cross2(&t, &Vector2::new(sp.k_hat.x, sp.k_hat.y)).abs()
+            })
+            .sum();
+        Vector2::new(kk.k[(0, 2)], kk.k[(1, 2)]).norm() / scale.max(1e-300)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(96))]
+        /// The closed form of Eq. 3.13 against the LP of Eq. 3.39 on random planar lines and
+        /// centres: inside ⇒ its stiffnesses are positive, sum to 1 and zero the coupling, and
+        /// the LP (accurate to ~1e-6) finds a max-min at least as large; outside ⇒ the LP finds no strictly positive
+        /// stiffnesses (margins ×100 the LP's threshold, for the solver's accuracy).
+        #[test]
+        fn closed_form_polygon_membership_agrees_with_lp(
+            lines in proptest::collection::vec((-0.05..0.05f64, -0.05..0.05f64, 0.0..std::f64::consts::TAU), 2..8),
+            ox in -0.06..0.06f64, oy in -0.06..0.06f64) {
+            let sp: Vec<_> = lines.iter().map(|&(x, y, a)| (Vector2::new(x, y), Vector2::new(a.cos(), a.sin()), 1.0)).collect();
+            let set = planar_set(&sp);
+            let o = Vector2::new(ox, oy);
+            let n = sp.len() as f64;
+            let lp = compliance_polyhedron_contains(&set, &Point3::new(ox, oy, 0.0)).unwrap();
+            let lp_t = match &lp {
+                PolyhedronMembership::Inside { stiffness, .. } => stiffness.iter().copied().fold(f64::INFINITY, f64::min),
+                PolyhedronMembership::Outside => -1.0,
+            };
+            match planar_center_ratios(&set.linear, &o) {
+                PlanarRatios::Inside(k) => {
+                    let (kmin, sum) = (k.iter().copied().fold(f64::INFINITY, f64::min), k.iter().sum::<f64>());
+                    prop_assert!(kmin > 0.0 && (sum - 1.0).abs() < 1e-12, "k = {k:?}");
+                    let c = planar_coupling(&set, &k, &o);
+                    prop_assert!(c < 1e-10, "relative coupling {c:e} with k = {k:?}");
+                    prop_assert!(lp_t >= kmin * (1.0 - 1e-4) || kmin < 1e-5 / n,
+                                 "LP max-min {lp_t:e} below the closed form's {kmin:e}: {lp:?}");
+                }
+                PlanarRatios::Outside => {
+                    prop_assert!(lp_t < 1e-5 / n, "closed form says outside, LP finds min k = {lp_t:e}: {lp:?}");
+                }
+                PlanarRatios::Undecided => {}
+            }
+        }
+    }
+
+    #[test]
+    fn closed_form_handles_collinear_moments_and_lines_through_the_centre() {
+        // ±x springs through o (no moment), ±y springs at x = 0.01 and x = −0.005: both moment
+        // vectors along ŷ with opposite signs, so k₄ = 2 k₃ (Eq. 3.13); k₁, k₂ free (uniform).
+        let set = planar_set(&[
+            (Vector2::new(0.02, 0.0), Vector2::x(), 1.0),
+            (Vector2::new(-0.02, 0.0), -Vector2::x(), 1.0),
+            (Vector2::new(0.01, 0.02), Vector2::y(), 1.0),
+            (Vector2::new(-0.005, -0.02), -Vector2::y(), 1.0),
+        ]);
+        let o = Vector2::zeros();
+        let PlanarRatios::Inside(k) = planar_center_ratios(&set.linear, &o) else {
+            panic!("inside expected")
+        };
+        let expect = [0.2, 0.2, 0.2, 0.4];
+        for (a, b) in k.iter().zip(expect) {
+            assert!((a - b).abs() < 1e-12, "k = {k:?}, expected {expect:?}");
+        }
+        // Same signs: no positive combination (outside, the LP agrees).
+        let set2 = planar_set(&[
+            (Vector2::new(0.02, 0.0), Vector2::x(), 1.0),
+            (Vector2::new(-0.02, 0.0), -Vector2::x(), 1.0),
+            (Vector2::new(0.01, 0.02), Vector2::y(), 1.0),
+            (Vector2::new(0.005, -0.02), -Vector2::y(), 1.0),
+        ]);
+        assert_eq!(
+            planar_center_ratios(&set2.linear, &o),
+            PlanarRatios::Outside
+        );
+        assert!(!matches!(
+            compliance_polygon_contains(&set2, &o).unwrap(),
+            PolyhedronMembership::Inside { strict: true, .. }
+        ));
+        // All lines through o: any stiffnesses, uniform.
+        let set3 = planar_set(&[
+            (Vector2::new(0.02, 0.0), Vector2::x(), 1.0),
+            (Vector2::new(0.0, 0.02), Vector2::y(), 1.0),
+        ]);
+        assert_eq!(
+            compliance_polygon_contains(&set3, &o).unwrap(),
+            PolyhedronMembership::Inside {
+                stiffness: vec![0.5, 0.5],
+                strict: true
+            }
+        );
+        // Non-planar input is an error, not an answer.
+        let mut set4 = set.clone();
+        set4.linear[0].p.z = 0.01;
+        assert_eq!(
+            compliance_polygon_contains(&set4, &o),
+            Err(StiffnessError::NotPlanar { index: 0 })
+        );
     }
 
     #[test]

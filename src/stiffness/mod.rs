@@ -45,7 +45,7 @@ pub mod synthesis;
 pub use compliance::{
     ComplianceCenter2d, ComplianceCenter3d, CompliancePolygon, GraspClass, PolyhedronMembership,
     classify_planar, classify_spatial, compliance_center_2d, compliance_center_3d,
-    compliance_polygon, compliance_polyhedron_contains,
+    compliance_polygon, compliance_polygon_contains, compliance_polyhedron_contains,
 };
 pub use matrix::{
     EigenScrew, GraspStiffness, PlanarEigen, PlanarStiffness, Stability, StiffnessEigen,

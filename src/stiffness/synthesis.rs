@@ -2,7 +2,9 @@
 //! §3.3.3 desired stiffness, Eq. 3.37, Cor. 3.8).
 
 use super::StiffnessError;
-use super::compliance::{PolyhedronMembership, compliance_polyhedron_contains};
+use super::compliance::{
+    PlanarRatios, PolyhedronMembership, compliance_polyhedron_contains, planar_center_ratios,
+};
 use super::matrix::{GraspStiffness, Stability, normalize, sorted_eigen};
 use super::spring::{ContactStiffness, LinearSpring, SpringSet, TipMotion};
 use crate::contact::{ContactModel, PointContact};
@@ -98,13 +100,23 @@ fn synthesize(
     if rank < dof {
         return Ok(SynthesisVerdict::NotStabilizable { rank });
     }
-    // Step 2: ratios.
-    let ratios = match compliance_polyhedron_contains(&set, &o.center)? {
-        PolyhedronMembership::Inside {
-            stiffness,
-            strict: true,
-        } => stiffness,
-        _ => return Ok(SynthesisVerdict::CenterUnreachable),
+    // Step 2: ratios. Planar: closed form (two equations, Eq. 3.13), the LP only within
+    // rounding of the boundary of Q_G; spatial: the LP of Eq. 3.39.
+    let closed = if dof == 3 {
+        planar_center_ratios(&set.linear, &Vector2::new(o.center.x, o.center.y))
+    } else {
+        PlanarRatios::Undecided
+    };
+    let ratios = match closed {
+        PlanarRatios::Inside(r) => r,
+        PlanarRatios::Outside => return Ok(SynthesisVerdict::CenterUnreachable),
+        PlanarRatios::Undecided => match compliance_polyhedron_contains(&set, &o.center)? {
+            PolyhedronMembership::Inside {
+                stiffness,
+                strict: true,
+            } => stiffness,
+            _ => return Ok(SynthesisVerdict::CenterUnreachable),
+        },
     };
     let forces: Vec<f64> = set.linear.iter().map(|l| l.preload()).collect();
     let nl = set.linear.len();
@@ -187,7 +199,9 @@ fn required_scale(a: &Matrix6<f64>, b: &Matrix6<f64>, margin: f64, dof: usize) -
 /// Algorithm 3.1 (§3.2.3) for planar springs given as `(tip p, direction k̂, preload f)`, the
 /// preloads being equilibrium forces along the lines of action (step 1, e.g. from
 /// [`crate::equilibrium`]; `f > 0` pushes). Each spring's tip sticks (`Stick`) or slides
-/// (`Slide`) as given by `motion`. O(n) besides one small LP.
+/// (`Slide`) as given by `motion`. O(n): step 2 in closed form
+/// ([`super::compliance_polygon_contains`]; an LP only within rounding of the boundary of
+/// `Q_G`).
 pub fn synthesize_2d(
     springs: &[(Vector2<f64>, Vector2<f64>, f64)],
     motion: TipMotion,
