@@ -278,10 +278,12 @@ pub(crate) fn planar_center_ratios(
 /// Membership of `o` in the compliance polygon `Q_G` of planar linear springs (Cor. 3.3,
 /// Eq. 3.13), in closed form ([`PolyhedronMembership::Inside`] with `strict: true` and
 /// stiffnesses summing to 1: uniform stiffnesses corrected on at most two springs — the
-/// construction is described in the crate source, `planar_center_ratios`). Within rounding of
-/// the polygon's boundary, and outside it, the answer is the LP's
-/// ([`compliance_polyhedron_contains`]). Angular springs do not couple and are ignored. O(n)
-/// inside.
+/// construction is described in the crate source, `planar_center_ratios`), or
+/// [`PolyhedronMembership::Outside`] when `−Σ vᵢ` is outside the cone of the moment vectors by
+/// more than 1e-9 rad (then no two generators are antiparallel around it, so not even
+/// non-negative stiffnesses with zeros balance). Within rounding of the polygon's boundary the
+/// answer is the LP's ([`compliance_polyhedron_contains`]). Angular springs do not couple and
+/// are ignored. O(n).
 pub fn compliance_polygon_contains(
     springs: &SpringSet,
     o: &Vector2<f64>,
@@ -303,7 +305,10 @@ pub fn compliance_polygon_contains(
             stiffness,
             strict: true,
         }),
-        PlanarRatios::Outside | PlanarRatios::Undecided => {
+        // Outside by a margin: no antiparallel pair of generators brackets d, so not even
+        // non-negative stiffnesses with some zeros balance (the LP's non-strict Inside).
+        PlanarRatios::Outside => Ok(PolyhedronMembership::Outside),
+        PlanarRatios::Undecided => {
             compliance_polyhedron_contains(springs, &Point3::new(o.x, o.y, 0.0))
         }
     }
@@ -681,12 +686,20 @@ mod tests {
             let set = planar_set(&sp);
             let o = Vector2::new(ox, oy);
             let n = sp.len() as f64;
-            let lp = compliance_polyhedron_contains(&set, &Point3::new(ox, oy, 0.0)).unwrap();
+            let lp = compliance_polyhedron_contains(&set, &Point3::new(ox, oy, 0.0));
+            let closed = planar_center_ratios(&set.linear, &o);
+            // Clarabel sometimes stalls (InsufficientProgress) instead of certifying an
+            // infeasible LP; that is only acceptable where the closed form says outside.
+            if lp.is_err() {
+                prop_assert_eq!(&closed, &PlanarRatios::Outside, "LP failed: {:?}", lp);
+                return Ok(());
+            }
+            let lp = lp.unwrap();
             let lp_t = match &lp {
                 PolyhedronMembership::Inside { stiffness, .. } => stiffness.iter().copied().fold(f64::INFINITY, f64::min),
                 PolyhedronMembership::Outside => -1.0,
             };
-            match planar_center_ratios(&set.linear, &o) {
+            match closed {
                 PlanarRatios::Inside(k) => {
                     let (kmin, sum) = (k.iter().copied().fold(f64::INFINITY, f64::min), k.iter().sum::<f64>());
                     prop_assert!(kmin > 0.0 && (sum - 1.0).abs() < 1e-12, "k = {k:?}");

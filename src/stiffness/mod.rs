@@ -53,7 +53,7 @@ pub use matrix::{
 };
 pub use spring::{AngularSpring, ArcShape, ContactStiffness, LinearSpring, SpringSet, TipMotion};
 pub use synthesis::{
-    DesiredStiffness, DesiredStiffnessResult, ParameterReach, SpringLayout, StiffnessScale,
+    DESIRED_STABILITY_MARGIN, DesiredStiffness, DesiredStiffnessResult, ParameterReach, SpringLayout, StiffnessScale,
     SynthesisOptions, SynthesisResult, SynthesisVerdict, desired_stiffness, synthesize_2d,
     synthesize_3d,
 };

@@ -313,14 +313,41 @@ pub struct DesiredStiffnessResult {
     pub residual: f64,
     /// `residual / ‖T K_des T‖_F`.
     pub relative_residual: f64,
+    /// The minimized residual `‖W T(K − K_des)T W‖_F`, `W = (T K_des T)^{-½}` (dimensionless):
+    /// the error of each entry relative to the desired stiffness of its two coordinates
+    /// (`ΔKᵢⱼ / √(K_des,ii K_des,jj)` when `K_des` is diagonal). Independent of the object size
+    /// `L`, of the units and of the reference point. Below 1 (in the spectral norm, which the
+    /// Frobenius norm bounds) the fit is positive definite.
+    pub weighted_residual: f64,
+    /// The part of `weighted_residual` no stiffnesses remove, not even negative ones: the
+    /// component of the target outside the span of the springs' dyads (a lower bound on
+    /// `weighted_residual` before any step-3 rescaling). The rest is the price of `k ≥ k_min`
+    /// and of the exact compliance centre.
+    pub unreachable_residual: f64,
     /// Rank of the map from the decision variables to the 21 entries of `K̃` (≤ 20: `tr K_c ≡ 0`).
     pub rank: usize,
-    /// Reachability of the 21 upper-triangle entries `(i, j)`, `i ≤ j`, row-major.
+    /// Reachability of the 21 upper-triangle entries `(i, j)`, `i ≤ j`, row-major, by the span
+    /// of the springs' dyads (positivity and the exact centre not considered).
     pub reach: Vec<((usize, usize), ParameterReach)>,
+    /// The `21 − rank` directions of `K̃` (symmetric, unit Frobenius norm, orthogonal to every
+    /// change the springs can make in the inner product of `weighted_residual`) no spring
+    /// reaches. Always contains the `tr K_c` direction (§3.3.3), so never empty.
+    pub unreachable: Vec<Matrix6<f64>>,
+    /// Whether the least-squares fit missed `K̃ ⪰ μ K̃_des` ([`DESIRED_STABILITY_MARGIN`]) and
+    /// was refitted under that constraint (the residual is then the least among such fits,
+    /// within the second-order-cone approximation).
+    pub stability_constrained: bool,
     /// Factor (≥ 1) by which all stiffnesses were scaled after the fit to make `K` positive
-    /// definite with margin ½ against `Kp` (Algorithm 3.1 step 3); 1 if the fit was stable.
+    /// definite with margin ½ against `Kp` (Algorithm 3.1 step 3), when even the constrained
+    /// refit was infeasible; 1 otherwise.
     pub stability_scale: f64,
 }
+
+/// Stability margin μ of the desired-stiffness fit: a fit is accepted as it is when
+/// `W K̃ W ⪰ μ I` (`K̃ ⪰ μ K̃_des`: every motion resisted at least a tenth as much as desired),
+/// otherwise it is refitted under that constraint.
+pub const DESIRED_STABILITY_MARGIN: f64 = 0.1;
+const STABILITY_MARGIN: f64 = DESIRED_STABILITY_MARGIN;
 
 /// Fixed-magnitude dyad basis index → (row, col) of the upper triangle with Frobenius weights.
 fn upper() -> impl Iterator<Item = (usize, usize, f64)> {
@@ -452,73 +479,191 @@ pub fn desired_stiffness(
         }
     }
     let m = cols.len();
-    // M (21 × m) on normalized, Frobenius-weighted upper triangle; target b = vec(K̃_des − K̃₀).
+    // Weighted least squares (see the function doc): every matrix X enters through
+    // vec(W X̃ W), W = K̃_des^{-½}, on the √2-weighted upper triangle, so that the Euclidean norm
+    // of the vector is the Frobenius norm of the matrix.
+    let white = Whitening::new(&kdn)?;
     let k0n = normalize(&k0, l)?;
-    let ups: Vec<_> = upper().collect();
+    let b = white.vec(&(kdn - k0n));
+    // Columns, each scaled to unit norm: the variables w̃ = c·w are dimensionless (the part of
+    // the weighted target a dyad covers), so the solver sees O(1) data whatever the units.
     let mut mm = DMatrix::zeros(21, m);
-    let mut b = nalgebra::DVector::zeros(21);
-    for (r, &(i, j, w)) in ups.iter().enumerate() {
-        b[r] = w * (kdn[(i, j)] - k0n[(i, j)]);
-        for (c, (_, dy, _)) in cols.iter().enumerate() {
-            mm[(r, c)] = w * normalize(dy, l)?[(i, j)];
-        }
+    let mut cscale = vec![0.0; m];
+    for (c, (_, dy, _)) in cols.iter().enumerate() {
+        let v = white.vec(&normalize(dy, l)?);
+        let nv = v.norm();
+        // A dyad JᵀeJ with e ≠ 0 is never zero (J has full row rank).
+        debug_assert!(nv > 0.0);
+        cscale[c] = nv;
+        mm.set_column(c, &(v / nv));
     }
-    // QP: min ½‖M w − b‖² = ½ wᵀ MᵀM w − (Mᵀb)ᵀ w, w ≥ 0.
-    let mtm = mm.transpose() * &mm;
-    let mtb = mm.transpose() * &b;
-    let scale = mtm.diagonal().max().max(1e-300);
-    let mut qp = Conic::new(m);
-    for a in 0..m {
-        for c in a..m {
-            let v = mtm[(a, c)] / scale;
-            if v != 0.0 {
-                // `quad` adds to both P[a][c] and P[c][a]: the upper entry alone is stored.
-                qp.quad(a, c, v);
-            }
-        }
-        qp.linear(a, -mtb[a] / scale);
+    // Range of the spring map: left singular vectors of M with σ > 1e-9 σ_max (M padded with
+    // zero columns to at least 21, so that U is square and also spans the complement).
+    let svd = if m >= 21 {
+        mm.clone()
+    } else {
+        mm.clone().resize_horizontally(21, 0.0)
     }
+    .svd(true, false);
+    let u_full = svd.u.ok_or(StiffnessError::Solver {
+        status: "SVD of the spring map did not converge".into(),
+    })?;
+    let smax = svd.singular_values.max().max(1e-300);
+    let (range, null): (Vec<usize>, Vec<usize>) =
+        (0..21).partition(|&k| svd.singular_values[k] > 1e-9 * smax);
+    let rank = range.len();
+    let u_r = DMatrix::from_fn(21, rank, |r, k| u_full[(r, range[k])]);
+    let u_n = DMatrix::from_fn(21, null.len(), |r, k| u_full[(r, null[k])]);
+    // ‖M w̃ − b‖² = ‖U_rᵀ(M w̃ − b)‖² + ‖U_nᵀ b‖²: the second term is the floor no stiffnesses,
+    // even negative ones, remove; the solver sees the rank-sized first term only.
+    let unreachable_residual = (u_n.transpose() * &b).norm();
+    let rm = u_r.transpose() * &mm;
+    let rb = u_r.transpose() * &b;
+    // SOCP: min t + ½ε‖w̃‖²  s.t.  ‖U_rᵀ(M w̃ − b)‖ ≤ t. Minimizing the norm (not its square)
+    // keeps the solver's tolerance on the residual itself. K is fixed by M w̃ (a bijection onto
+    // the 21 entries), so the optimal K is unique; the split among redundant dyads (two frames,
+    // overlapping planes, contacts whose dyads overlap) is not, and the strictly convex
+    // tie-break picks the least-norm split. It moves the weighted residual by at most ½ε‖w̃‖²
+    // (w̃ = O(1) per active dyad).
+    const TIE_BREAK: f64 = 1e-8;
+    // Exact centre rows, built once: K_c(w) + K_c(K₀) = 0 about the reference, in N/m
+    // (K̃_c = K_c / L), each row scaled to unit largest coefficient. tr K_c ≡ 0 for any springs
+    // (§3.3.3), so the (z, z) entry follows from the other two diagonal ones and is left out (a
+    // redundant row).
+    let mut center_rows = Vec::new();
     if desired.exact_center {
-        // K_c(w) + K_c(K₀) = 0 (9 rows, normalized by L).
-        let mut rows = Vec::new();
         for i in 0..3 {
             for j in 3..6 {
+                if (i, j) == (2, 5) {
+                    continue;
+                }
                 let row: Vec<(usize, f64)> = cols
                     .iter()
                     .enumerate()
                     .filter_map(|(c, (_, dy, _))| {
-                        let v = dy[(i, j)] / l;
+                        let v = dy[(i, j)] / (l * cscale[c]);
                         (v != 0.0).then_some((c, v))
                     })
                     .collect();
                 let rhs = -k0[(i, j)] / l;
-                if !row.is_empty() || rhs != 0.0 {
-                    rows.push((row, rhs));
+                let big = row.iter().map(|e| e.1.abs()).fold(0.0, f64::max);
+                if big > 0.0 {
+                    center_rows.push((row.into_iter().map(|(c, v)| (c, v / big)).collect(), rhs / big));
+                } else if rhs.abs() > 1e-12 * kdn.norm() {
+                    // No spring moves this coupling entry, and K₀ has it: no centre there.
+                    return Err(StiffnessError::UnreachableCenter);
                 }
             }
         }
-        qp.eq(rows);
     }
-    let mut in_soc = vec![false; m];
-    for [ia, ib, ic] in &socs {
-        qp.soc(vec![
-            (vec![(*ia, 1.0), (*ic, 1.0)], 0.0),
-            (vec![(*ib, 2.0)], 0.0),
-            (vec![(*ia, 1.0), (*ic, -1.0)], 0.0),
-        ]);
-        in_soc[*ia] = true;
-        in_soc[*ib] = true;
-        in_soc[*ic] = true;
-    }
-    for (a, _) in in_soc.iter().enumerate().filter(|(_, s)| !**s) {
-        qp.ge(vec![(a, 1.0)], 0.0);
-    }
-    let w = match qp.solve()? {
-        Outcome::Solved { x, .. } => x,
-        Outcome::Infeasible { .. } => {
-            return Err(StiffnessError::UnreachableCenter);
+    // K̃ of the full model (Kp always included: stability is a property of K) at the base.
+    let kfull0n = normalize(&g0.k, l)?;
+    // One solve; `cut` = (V, μ): also require Vᵀ W K̃(w) W V − μ I to be a sum of 2×2 PSD blocks
+    // on the coordinate planes (scaled diagonally dominant, an inner approximation of
+    // W K̃ W ⪰ μ I by second-order cones). `None` if infeasible.
+    let solve = |cut: Option<(&Matrix6<f64>, f64)>| -> Result<Option<Vec<f64>>, StiffnessError> {
+        let t = m;
+        let nb = if cut.is_some() { 45 } else { 0 };
+        let mut qp = Conic::new(m + 1 + nb);
+        qp.linear(t, 1.0);
+        for a in 0..m {
+            qp.quad(a, a, TIE_BREAK);
         }
+        let mut cone = Vec::with_capacity(rank + 1);
+        cone.push((vec![(t, 1.0)], 0.0));
+        for r in 0..rank {
+            let row: Vec<(usize, f64)> = (0..m)
+                .filter_map(|c| (rm[(r, c)] != 0.0).then_some((c, rm[(r, c)])))
+                .collect();
+            cone.push((row, -rb[r]));
+        }
+        qp.soc(cone);
+        qp.eq(center_rows.clone());
+        if let Some((v, mu)) = cut {
+            // Rotated whitened columns and base, upper triangle.
+            let rot = |x: &Matrix6<f64>| v.transpose() * x * v;
+            let rcols: Vec<Matrix6<f64>> = (0..m)
+                .map(|c| rot(&unvec(&mm.column(c).into_owned())))
+                .collect();
+            let r0 = rot(&(white.w * kfull0n * white.w));
+            let pairs: Vec<(usize, usize)> =
+                (0..6).flat_map(|a| (a + 1..6).map(move |b| (a, b))).collect();
+            let var = |k: usize, e: usize| m + 1 + 3 * k + e; // block k: [[p, q], [q, r]]
+            let mut rows = Vec::with_capacity(21);
+            for a in 0..6 {
+                for b in a..6 {
+                    let mut row: Vec<(usize, f64)> = (0..m)
+                        .filter_map(|c| {
+                            let x = rcols[c][(a, b)];
+                            (x != 0.0).then_some((c, x))
+                        })
+                        .collect();
+                    for (k, &(i, j)) in pairs.iter().enumerate() {
+                        if a == b && i == a {
+                            row.push((var(k, 0), -1.0));
+                        } else if a == b && j == a {
+                            row.push((var(k, 2), -1.0));
+                        } else if (i, j) == (a, b) {
+                            row.push((var(k, 1), -1.0));
+                        }
+                    }
+                    let rhs = if a == b { mu } else { 0.0 } - r0[(a, b)];
+                    rows.push((row, rhs));
+                }
+            }
+            qp.eq(rows);
+            for k in 0..15 {
+                qp.soc(vec![
+                    (vec![(var(k, 0), 1.0), (var(k, 2), 1.0)], 0.0),
+                    (vec![(var(k, 1), 2.0)], 0.0),
+                    (vec![(var(k, 0), 1.0), (var(k, 2), -1.0)], 0.0),
+                ]);
+            }
+        }
+        let mut in_soc = vec![false; m];
+        for [ia, ib, ic] in &socs {
+            // ‖(2b, a − c)‖ ≤ a + c in w = w̃ / c.
+            let (sa, sb, sc) = (1.0 / cscale[*ia], 1.0 / cscale[*ib], 1.0 / cscale[*ic]);
+            qp.soc(vec![
+                (vec![(*ia, sa), (*ic, sc)], 0.0),
+                (vec![(*ib, 2.0 * sb)], 0.0),
+                (vec![(*ia, sa), (*ic, -sc)], 0.0),
+            ]);
+            in_soc[*ia] = true;
+            in_soc[*ib] = true;
+            in_soc[*ic] = true;
+        }
+        for (a, _) in in_soc.iter().enumerate().filter(|(_, s)| !**s) {
+            qp.ge(vec![(a, 1.0)], 0.0);
+        }
+        Ok(match qp.solve()? {
+            Outcome::Solved { x, .. } => {
+                Some(x[..m].iter().zip(&cscale).map(|(x, c)| x / c).collect())
+            }
+            Outcome::Infeasible { .. } => None,
+        })
     };
+    let Some(mut w) = solve(None)? else {
+        return Err(StiffnessError::UnreachableCenter);
+    };
+    // Stability (Algorithm 3.1 step 3, inside the fit): if the least-squares K is not
+    // W K̃ W ⪰ μ I, refit with that constraint, in the eigenbasis of the first fit (where the
+    // SDD approximation is exact for the fit itself).
+    let kfit = |w: &[f64]| -> Matrix6<f64> {
+        let mut x = white.w * kfull0n * white.w;
+        for (c, wi) in w.iter().enumerate() {
+            x += unvec(&mm.column(c).into_owned()) * (wi * cscale[c]);
+        }
+        (x + x.transpose()) * 0.5
+    };
+    let e1 = SymmetricEigen::new(kfit(&w));
+    let mut stability_refit = false;
+    if e1.eigenvalues.min() < STABILITY_MARGIN {
+        if let Some(w2) = solve(Some((&e1.eigenvectors, STABILITY_MARGIN)))? {
+            w = w2;
+            stability_refit = true;
+        }
+    }
     // Assemble per-contact Cartesian stiffness and re-diagonalize.
     let mut ks: Vec<ContactStiffness> = contacts
         .iter()
@@ -578,6 +723,13 @@ pub fn desired_stiffness(
     // scale every stiffness up keeping the forces (σ₀ ↓); K_c of Ks scales, so an exact
     // compliance centre stays exact.
     let mut stability_scale = 1.0;
+    if std::env::var("GB_DEBUG").is_ok() {
+        let fitd = if desired.include_kp { stiffness.k } else { stiffness.ks };
+        let e = normalize(&(fitd - kd), l)?;
+        eprintln!("DEBUG pre-scale eig {:?} weighted {} w {:?}", stiffness.eigen(l)?.values, white.vec(&e).norm(), w);
+        eprintln!("DEBUG Kn {:.3}", normalize(&fitd, l)?);
+        eprintln!("DEBUG Kp {:.3}", normalize(&stiffness.kp, l)?);
+    }
     if !matches!(stiffness.eigen(l)?.stability, Stability::Stable) {
         let sc = required_scale(&stiffness.ks, &(stiffness.kp + stiffness.kc), 0.5, 6);
         if sc.is_finite() && sc > 1.0 {
@@ -592,27 +744,31 @@ pub fn desired_stiffness(
     } else {
         stiffness.ks
     };
-    let residual = normalize(&(fit - kd), l)?.norm();
+    let err = normalize(&(fit - kd), l)?;
+    let residual = err.norm();
     let relative_residual = residual / kdn.norm();
-    // Reachability.
-    let svd = mm.clone().svd(true, false);
-    let smax = svd.singular_values.max().max(1e-300);
-    let u = svd.u.clone().unwrap_or_else(|| DMatrix::zeros(21, 0));
-    let keep: Vec<usize> = (0..svd.singular_values.len())
-        .filter(|&i| svd.singular_values[i] > 1e-9 * smax)
+    let weighted_residual = white.vec(&err).norm();
+    // Directions no spring reaches, back in K̃ coordinates: x̃ = W Y W ⊥ range ⇒ Y = W⁻¹ x̃ W⁻¹.
+    let unreachable: Vec<Matrix6<f64>> = (0..u_n.ncols())
+        .map(|k| {
+            let y = white.unwhiten(&unvec(&u_n.column(k).into_owned()));
+            y / y.norm()
+        })
         .collect();
-    let rank = keep.len();
-    let reach = ups
-        .iter()
-        .enumerate()
-        .map(|(r, &(i, j, _))| {
-            let row_norm = mm.row(r).norm();
-            let state = if row_norm <= 1e-12 * smax {
+    // Per entry: Independent iff its unit matrix E_ij is in the span (W E_ij W ⊥ every null
+    // vector), Unreachable iff no dyad has the entry.
+    let reach = upper()
+        .map(|(i, j, _)| {
+            let touched = cols.iter().any(|(_, dy, _)| dy[(i, j)] != 0.0);
+            let state = if !touched {
                 ParameterReach::Unreachable
             } else {
-                // Projection of e_r onto range(M).
-                let proj: f64 = keep.iter().map(|&k| u[(r, k)] * u[(r, k)]).sum();
-                if proj > 1.0 - 1e-9 {
+                let mut e = Matrix6::zeros();
+                e[(i, j)] = 1.0;
+                e[(j, i)] = 1.0;
+                let v = white.vec(&e);
+                let out = (u_n.transpose() * &v).norm();
+                if out <= 1e-9 * v.norm() {
                     ParameterReach::Independent
                 } else {
                     ParameterReach::Coupled
@@ -626,10 +782,57 @@ pub fn desired_stiffness(
         stiffness,
         residual,
         relative_residual,
+        weighted_residual,
+        unreachable_residual,
         rank,
         reach,
+        unreachable,
+        stability_constrained: stability_refit,
         stability_scale,
     })
+}
+
+/// The weight of the desired-stiffness fit: `X ↦ W X W`, `W = K̃_des^{-½}`, and the vector of
+/// the √2-weighted upper triangle (Euclidean norm = Frobenius norm).
+struct Whitening {
+    w: Matrix6<f64>,
+    w_inv: Matrix6<f64>,
+}
+
+impl Whitening {
+    fn new(kdn: &Matrix6<f64>) -> Result<Self, StiffnessError> {
+        let e = SymmetricEigen::new((kdn + kdn.transpose()) * 0.5);
+        let min = e.eigenvalues.min();
+        if !(min > 0.0) {
+            return Err(StiffnessError::NotPositiveDefinite {
+                min_eigenvalue: min,
+                asymmetry: 0.0,
+            });
+        }
+        let v = e.eigenvectors;
+        let w = v * Matrix6::from_diagonal(&e.eigenvalues.map(|x| 1.0 / x.sqrt())) * v.transpose();
+        let w_inv = v * Matrix6::from_diagonal(&e.eigenvalues.map(f64::sqrt)) * v.transpose();
+        Ok(Self { w, w_inv })
+    }
+
+    fn vec(&self, x: &Matrix6<f64>) -> nalgebra::DVector<f64> {
+        let y = self.w * x * self.w;
+        nalgebra::DVector::from_iterator(21, upper().map(|(i, j, s)| s * y[(i, j)]))
+    }
+
+    fn unwhiten(&self, x: &Matrix6<f64>) -> Matrix6<f64> {
+        self.w_inv * x * self.w_inv
+    }
+}
+
+/// Inverse of the √2-weighted upper-triangle vectorization.
+fn unvec(v: &nalgebra::DVector<f64>) -> Matrix6<f64> {
+    let mut x = Matrix6::zeros();
+    for (r, (i, j, s)) in upper().enumerate() {
+        x[(i, j)] = v[r] / s;
+        x[(j, i)] = v[r] / s;
+    }
+    x
 }
 
 /// Whether the synthesized grasp is stable (positive definite `K̃`).
@@ -985,5 +1188,41 @@ mod tests {
             desired_stiffness(&c, f, &bad),
             Err(StiffnessError::InvalidStiffness { .. })
         ));
+    }
+}
+#[cfg(test)]
+mod scratch {
+    use super::*;
+    use crate::equilibrium::{self, EquilibriumOptions, InternalForce};
+    #[test]
+    fn scratch_pegs() {
+        let hard = ContactModel::HardFinger { mu: 0.8 };
+        let c = [
+            PointContact::new(Point3::new(0.02, 0.0, -0.02), Vector3::x(), hard).unwrap(),
+            PointContact::new(Point3::new(0.0, 0.02, -0.02), Vector3::y(), hard).unwrap(),
+            PointContact::new(Point3::new(-0.02, 0.0, -0.02), -Vector3::x(), hard).unwrap(),
+        ];
+        let eq = equilibrium::solve(&c, &EquilibriumOptions { internal: InternalForce::TotalNormal(3.0), ..Default::default() }).unwrap();
+        let f = &eq.forces().unwrap().contacts;
+        let l = (0.04f64 * 0.04 * 2.0 + 0.08 * 0.08).sqrt();
+        let mut k = Matrix6::zeros();
+        k.fixed_view_mut::<3, 3>(0, 0).copy_from(&(Matrix3::identity() * 300.0));
+        k.fixed_view_mut::<3, 3>(3, 3).copy_from(&(Matrix3::identity() * 0.3));
+        let d = DesiredStiffness { k, reference: Point3::new(0.0, 0.0, 0.04), size: l, k_min: 0.3, include_kp: true, exact_center: true, layout: SpringLayout::Oriented };
+        let t = std::time::Instant::now();
+        let r = desired_stiffness(&c, f, &d).unwrap();
+        eprintln!("time {:?}", t.elapsed());
+        eprintln!("L {l} Ktilde_des {}", normalize(&k, l).unwrap());
+        eprintln!("K {}", r.stiffness.normalized(l).unwrap());
+        eprintln!("springs {:?}", r.springs.linear.iter().map(|s| s.stiffness).collect::<Vec<_>>());
+        eprintln!("res {} rel {} w {} floor {} rank {} scale {}", r.residual, r.relative_residual, r.weighted_residual, r.unreachable_residual, r.rank, r.stability_scale);
+        for u in &r.unreachable { eprintln!("unreach {u:.3}"); }
+        eprintln!("reach {:?}", r.reach);
+        eprintln!("eig {:?}", r.stiffness.eigen(l).unwrap().values);
+        let mut d10 = d.clone();
+        // length x10: positions x10, K_t same? units: N/m -> N/(10 m')... simply repeat with k_min varied
+        d10.k_min = 3.0;
+        let r2 = desired_stiffness(&c, f, &d10).unwrap();
+        eprintln!("kmin3 springs {:?} rel {}", r2.springs.linear.iter().map(|s| s.stiffness).collect::<Vec<_>>(), r2.relative_residual);
     }
 }
