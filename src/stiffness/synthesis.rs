@@ -333,8 +333,8 @@ pub struct DesiredStiffnessResult {
     /// change the springs can make in the inner product of `weighted_residual`) no spring
     /// reaches. Always contains the `tr K_c` direction (§3.3.3), so never empty.
     pub unreachable: Vec<Matrix6<f64>>,
-    /// Whether the least-squares fit missed `K̃ ⪰ μ K̃_des` ([`DESIRED_STABILITY_MARGIN`]) and
-    /// was refitted under that constraint (the residual is then the least among such fits,
+    /// Whether the least-squares fit was not positive definite and was refitted under
+    /// `K̃ ⪰ μ K̃_des` ([`DESIRED_STABILITY_MARGIN`]) (the residual is then the least among such fits,
     /// within the second-order-cone approximation).
     pub stability_constrained: bool,
     /// Factor (≥ 1) by which all stiffnesses were scaled after the fit to make `K` positive
@@ -343,9 +343,9 @@ pub struct DesiredStiffnessResult {
     pub stability_scale: f64,
 }
 
-/// Stability margin μ of the desired-stiffness fit: a fit is accepted as it is when
-/// `W K̃ W ⪰ μ I` (`K̃ ⪰ μ K̃_des`: every motion resisted at least a tenth as much as desired),
-/// otherwise it is refitted under that constraint.
+/// Stability margin μ of the desired-stiffness fit: a least-squares fit whose `K̃` is not
+/// positive definite is refitted under `W K̃ W ⪰ μ I` (`K̃ ⪰ μ K̃_des`: every motion resisted
+/// at least a tenth as much as desired).
 pub const DESIRED_STABILITY_MARGIN: f64 = 0.1;
 const STABILITY_MARGIN: f64 = DESIRED_STABILITY_MARGIN;
 
@@ -367,9 +367,23 @@ fn upper() -> impl Iterator<Item = (usize, usize, f64)> {
 }
 
 /// Stiffnesses `k ≥ k_min` whose `K` is closest to a desired PD `K_des` (§3.3.3, Eq. 3.37) by
-/// constrained least squares on `K̃` (a Clarabel QP), with `Kp` of the contact forces as a fixed
-/// offset when asked, optionally with an exact compliance centre at the reference. Reports the
-/// residual and which of the free parameters the springs reach.
+/// constrained least squares, with `Kp` of the contact forces as a fixed offset when asked,
+/// optionally with an exact compliance centre at the reference. Reports the residual, the part
+/// of it no springs can remove, the unreachable directions and which of the free parameters the
+/// springs reach.
+///
+/// The residual is relative: `‖W (K̃ − K̃_des) W‖_F` with `W = K̃_des^{-½}`, i.e. each entry's
+/// error over the desired stiffness of its two coordinates, so a 31 N/m rotational entry weighs
+/// as much as a 300 N/m translational one. The residual of a given `K` is thereby independent of
+/// the object size `L`, of the unit of length and of the reference point (each a congruence of
+/// `K`, which cancels), and so are the fitted springs under a change of `L` or of units.
+/// The fit is a Clarabel SOCP, `min t` with `‖U_rᵀ(M x − b)‖ ≤ t`, on the range `U_r` of the
+/// (column-normalized) spring map `M`; the component of the target outside that range is the
+/// unreachable floor. If the least-squares `K` is not positive definite, the fit is redone with
+/// `K̃ ⪰ μ K̃_des` (μ = [`DESIRED_STABILITY_MARGIN`], scaled-diagonally-dominant cones in the
+/// eigenbasis of the first fit); only if that is infeasible are all stiffnesses scaled up as in
+/// Algorithm 3.1 step 3. Complexity: one or two small SOCPs (O(n) variables), an SVD of a
+/// 21 × O(n) matrix.
 pub fn desired_stiffness(
     contacts: &[PointContact],
     forces: &[ContactForce],
@@ -459,7 +473,15 @@ pub fn desired_stiffness(
                 if r.norm() > 0.0 {
                     let rh = r.normalize();
                     let (u1, u2) = crate::contact::tangent_basis(&rh);
-                    frames.push(Matrix3::from_columns(&[rh, u1, u2]));
+                    let radial = Matrix3::from_columns(&[rh, u1, u2]);
+                    // The same axes (up to order and sign) give the same blocks: skip. Then
+                    // |F₁ᵀF₂| is a permutation matrix, so every entry is 0 or 1.
+                    let same = (frames[0].transpose() * radial)
+                        .iter()
+                        .all(|v| v.abs() < 1e-12 || (v.abs() - 1.0).abs() < 1e-12);
+                    if !same {
+                        frames.push(radial);
+                    }
                 }
                 for f in frames {
                     for (x, y) in [(0, 1), (0, 2), (1, 2)] {
@@ -485,21 +507,71 @@ pub fn desired_stiffness(
     let white = Whitening::new(&kdn)?;
     let k0n = normalize(&k0, l)?;
     let b = white.vec(&(kdn - k0n));
-    // Columns, each scaled to unit norm: the variables w̃ = c·w are dimensionless (the part of
-    // the weighted target a dyad covers), so the solver sees O(1) data whatever the units.
-    let mut mm = DMatrix::zeros(21, m);
-    let mut cscale = vec![0.0; m];
-    for (c, (_, dy, _)) in cols.iter().enumerate() {
+    // Fit variables, the columns of the residual: a contact with oriented springs contributes
+    // the six coordinates of its Cartesian stiffness E (dyads JᵀB_kJ), its eighteen plane-block
+    // weights entering only through the sparse link E = Σ w e (so the dense least-squares
+    // block is 6 wide per contact, not 18); every other spring its own weight.
+    let mut fit_dy: Vec<Matrix6<f64>> = Vec::new();
+    let mut fit_var: Vec<usize> = Vec::new(); // solver variable of each fit variable
+    let mut links: Vec<(usize, usize, [f64; 6])> = Vec::new(); // (w, first coordinate, coords)
+    let mut coord_base: Vec<Option<usize>> = vec![None; contacts.len()];
+    let mut n_coord = 0;
+    for (c, (i, dy, e)) in cols.iter().enumerate() {
+        match (desired.layout, e) {
+            (SpringLayout::Oriented, Some(e)) if !socs.is_empty() && in_any_soc(&socs, c) => {
+                let base = match coord_base[*i] {
+                    Some(bi) => bi,
+                    None => {
+                        let j = jac(&(contacts[*i].p - q));
+                        let bi = fit_dy.len();
+                        for (x, y) in [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)] {
+                            let mut bk = Matrix3::zeros();
+                            bk[(x, y)] = 1.0;
+                            bk[(y, x)] = 1.0;
+                            fit_dy.push(j.transpose() * bk * j);
+                            fit_var.push(m + 1 + n_coord);
+                            n_coord += 1;
+                        }
+                        coord_base[*i] = Some(bi);
+                        bi
+                    }
+                };
+                let co = [e[(0, 0)], e[(1, 1)], e[(2, 2)], e[(0, 1)], e[(0, 2)], e[(1, 2)]];
+                links.push((c, base, co));
+            }
+            _ => {
+                fit_dy.push(*dy);
+                fit_var.push(c);
+            }
+        }
+    }
+    let nf = fit_dy.len();
+    let nvar = m + 1 + n_coord;
+    // Columns, each scaled to unit norm: the variables x = c·(stiffness) are dimensionless (the
+    // part of the weighted target a dyad covers), so the solver sees O(1) data whatever the
+    // units. The same for the plane-block weights w, by their own dyads.
+    let mut mm = DMatrix::zeros(21, nf);
+    let mut fscale = vec![0.0; nf];
+    for (f, dy) in fit_dy.iter().enumerate() {
         let v = white.vec(&normalize(dy, l)?);
         let nv = v.norm();
         // A dyad JᵀeJ with e ≠ 0 is never zero (J has full row rank).
         debug_assert!(nv > 0.0);
-        cscale[c] = nv;
-        mm.set_column(c, &(v / nv));
+        fscale[f] = nv;
+        mm.set_column(f, &(v / nv));
+    }
+    let mut wscale = vec![0.0; m];
+    for (f, &v) in fit_var.iter().enumerate() {
+        if v < m {
+            wscale[v] = fscale[f];
+        }
+    }
+    for &(c, _, _) in &links {
+        wscale[c] = white.vec(&normalize(&cols[c].1, l)?).norm();
     }
     // Range of the spring map: left singular vectors of M with σ > 1e-9 σ_max (M padded with
     // zero columns to at least 21, so that U is square and also spans the complement).
-    let svd = if m >= 21 {
+    let svd = if nf >= 21 {
         mm.clone()
     } else {
         mm.clone().resize_horizontally(21, 0.0)
@@ -514,19 +586,19 @@ pub fn desired_stiffness(
     let rank = range.len();
     let u_r = DMatrix::from_fn(21, rank, |r, k| u_full[(r, range[k])]);
     let u_n = DMatrix::from_fn(21, null.len(), |r, k| u_full[(r, null[k])]);
-    // ‖M w̃ − b‖² = ‖U_rᵀ(M w̃ − b)‖² + ‖U_nᵀ b‖²: the second term is the floor no stiffnesses,
+    // ‖M x − b‖² = ‖U_rᵀ(M x − b)‖² + ‖U_nᵀ b‖²: the second term is the floor no stiffnesses,
     // even negative ones, remove; the solver sees the rank-sized first term only.
     let unreachable_residual = (u_n.transpose() * &b).norm();
     let rm = u_r.transpose() * &mm;
     let rb = u_r.transpose() * &b;
-    // SOCP: min t + ½ε‖w̃‖²  s.t.  ‖U_rᵀ(M w̃ − b)‖ ≤ t. Minimizing the norm (not its square)
-    // keeps the solver's tolerance on the residual itself. K is fixed by M w̃ (a bijection onto
+    // SOCP: min t + ½ε‖w̃‖²  s.t.  ‖U_rᵀ(M x − b)‖ ≤ t. Minimizing the norm (not its square)
+    // keeps the solver's tolerance on the residual itself. K is fixed by M x (a bijection onto
     // the 21 entries), so the optimal K is unique; the split among redundant dyads (two frames,
     // overlapping planes, contacts whose dyads overlap) is not, and the strictly convex
     // tie-break picks the least-norm split. It moves the weighted residual by at most ½ε‖w̃‖²
     // (w̃ = O(1) per active dyad).
     const TIE_BREAK: f64 = 1e-8;
-    // Exact centre rows, built once: K_c(w) + K_c(K₀) = 0 about the reference, in N/m
+    // Exact centre rows, built once: K_c(x) + K_c(K₀) = 0 about the reference, in N/m
     // (K̃_c = K_c / L), each row scaled to unit largest coefficient. tr K_c ≡ 0 for any springs
     // (§3.3.3), so the (z, z) entry follows from the other two diagonal ones and is left out (a
     // redundant row).
@@ -537,18 +609,21 @@ pub fn desired_stiffness(
                 if (i, j) == (2, 5) {
                     continue;
                 }
-                let row: Vec<(usize, f64)> = cols
+                let row: Vec<(usize, f64)> = fit_dy
                     .iter()
                     .enumerate()
-                    .filter_map(|(c, (_, dy, _))| {
-                        let v = dy[(i, j)] / (l * cscale[c]);
-                        (v != 0.0).then_some((c, v))
+                    .filter_map(|(f, dy)| {
+                        let v = dy[(i, j)] / (l * fscale[f]);
+                        (v != 0.0).then_some((fit_var[f], v))
                     })
                     .collect();
                 let rhs = -k0[(i, j)] / l;
                 let big = row.iter().map(|e| e.1.abs()).fold(0.0, f64::max);
                 if big > 0.0 {
-                    center_rows.push((row.into_iter().map(|(c, v)| (c, v / big)).collect(), rhs / big));
+                    center_rows.push((
+                        row.into_iter().map(|(c, v)| (c, v / big)).collect(),
+                        rhs / big,
+                    ));
                 } else if rhs.abs() > 1e-12 * kdn.norm() {
                     // No spring moves this coupling entry, and K₀ has it: no centre there.
                     return Err(StiffnessError::UnreachableCenter);
@@ -556,15 +631,32 @@ pub fn desired_stiffness(
             }
         }
     }
+    // Link rows E = Σ w e, scaled by the coordinate's column norm: g̃ − Σ coord (f/c_w) w̃ = 0.
+    let mut link_rows: Vec<(Vec<(usize, f64)>, f64)> = (0..n_coord)
+        .map(|k| (vec![(m + 1 + k, 1.0)], 0.0))
+        .collect();
+    for &(c, base, co) in &links {
+        for (k, v) in co.iter().enumerate() {
+            if *v != 0.0 {
+                let f = base + k;
+                link_rows[fit_var[f] - m - 1]
+                    .0
+                    .push((c, -v * fscale[f] / wscale[c]));
+            }
+        }
+    }
     // K̃ of the full model (Kp always included: stability is a property of K) at the base.
-    let kfull0n = normalize(&g0.k, l)?;
-    // One solve; `cut` = (V, μ): also require Vᵀ W K̃(w) W V − μ I to be a sum of 2×2 PSD blocks
+    let kfull0w = white.w * normalize(&g0.k, l)? * white.w;
+    let fit_cols: Vec<Matrix6<f64>> = (0..nf)
+        .map(|f| unvec(&mm.column(f).into_owned()))
+        .collect();
+    // One solve; `cut` = (V, μ): also require Vᵀ W K̃(x) W V − μ I to be a sum of 2×2 PSD blocks
     // on the coordinate planes (scaled diagonally dominant, an inner approximation of
     // W K̃ W ⪰ μ I by second-order cones). `None` if infeasible.
     let solve = |cut: Option<(&Matrix6<f64>, f64)>| -> Result<Option<Vec<f64>>, StiffnessError> {
         let t = m;
         let nb = if cut.is_some() { 45 } else { 0 };
-        let mut qp = Conic::new(m + 1 + nb);
+        let mut qp = Conic::new(nvar + nb);
         qp.linear(t, 1.0);
         for a in 0..m {
             qp.quad(a, a, TIE_BREAK);
@@ -572,30 +664,29 @@ pub fn desired_stiffness(
         let mut cone = Vec::with_capacity(rank + 1);
         cone.push((vec![(t, 1.0)], 0.0));
         for r in 0..rank {
-            let row: Vec<(usize, f64)> = (0..m)
-                .filter_map(|c| (rm[(r, c)] != 0.0).then_some((c, rm[(r, c)])))
+            let row: Vec<(usize, f64)> = (0..nf)
+                .filter_map(|f| (rm[(r, f)] != 0.0).then_some((fit_var[f], rm[(r, f)])))
                 .collect();
             cone.push((row, -rb[r]));
         }
         qp.soc(cone);
-        qp.eq(center_rows.clone());
+        let mut eqs = center_rows.clone();
+        eqs.extend(link_rows.iter().cloned());
+        qp.eq(eqs);
         if let Some((v, mu)) = cut {
-            // Rotated whitened columns and base, upper triangle.
             let rot = |x: &Matrix6<f64>| v.transpose() * x * v;
-            let rcols: Vec<Matrix6<f64>> = (0..m)
-                .map(|c| rot(&unvec(&mm.column(c).into_owned())))
-                .collect();
-            let r0 = rot(&(white.w * kfull0n * white.w));
+            let rcols: Vec<Matrix6<f64>> = fit_cols.iter().map(rot).collect();
+            let r0 = rot(&kfull0w);
             let pairs: Vec<(usize, usize)> =
                 (0..6).flat_map(|a| (a + 1..6).map(move |b| (a, b))).collect();
-            let var = |k: usize, e: usize| m + 1 + 3 * k + e; // block k: [[p, q], [q, r]]
+            let var = |k: usize, e: usize| nvar + 3 * k + e; // block k: [[p, q], [q, r]]
             let mut rows = Vec::with_capacity(21);
             for a in 0..6 {
                 for b in a..6 {
-                    let mut row: Vec<(usize, f64)> = (0..m)
-                        .filter_map(|c| {
-                            let x = rcols[c][(a, b)];
-                            (x != 0.0).then_some((c, x))
+                    let mut row: Vec<(usize, f64)> = (0..nf)
+                        .filter_map(|f| {
+                            let x = rcols[f][(a, b)];
+                            (x != 0.0).then_some((fit_var[f], x))
                         })
                         .collect();
                     for (k, &(i, j)) in pairs.iter().enumerate() {
@@ -623,7 +714,7 @@ pub fn desired_stiffness(
         let mut in_soc = vec![false; m];
         for [ia, ib, ic] in &socs {
             // ‖(2b, a − c)‖ ≤ a + c in w = w̃ / c.
-            let (sa, sb, sc) = (1.0 / cscale[*ia], 1.0 / cscale[*ib], 1.0 / cscale[*ic]);
+            let (sa, sb, sc) = (1.0 / wscale[*ia], 1.0 / wscale[*ib], 1.0 / wscale[*ic]);
             qp.soc(vec![
                 (vec![(*ia, sa), (*ic, sc)], 0.0),
                 (vec![(*ib, 2.0 * sb)], 0.0),
@@ -637,30 +728,31 @@ pub fn desired_stiffness(
             qp.ge(vec![(a, 1.0)], 0.0);
         }
         Ok(match qp.solve()? {
-            Outcome::Solved { x, .. } => {
-                Some(x[..m].iter().zip(&cscale).map(|(x, c)| x / c).collect())
-            }
+            Outcome::Solved { x, .. } => Some(x),
             Outcome::Infeasible { .. } => None,
         })
     };
-    let Some(mut w) = solve(None)? else {
+    // W K̃ W of the full model for a solution x, and the spring weights w in it.
+    let kfit = |x: &[f64]| -> Matrix6<f64> {
+        let mut k = kfull0w;
+        for (f, col) in fit_cols.iter().enumerate() {
+            k += col * x[fit_var[f]];
+        }
+        (k + k.transpose()) * 0.5
+    };
+    let weights = |x: &[f64]| -> Vec<f64> { (0..m).map(|c| x[c] / wscale[c]).collect() };
+    let Some(x1) = solve(None)? else {
         return Err(StiffnessError::UnreachableCenter);
     };
-    // Stability (Algorithm 3.1 step 3, inside the fit): if the least-squares K is not
-    // W K̃ W ⪰ μ I, refit with that constraint, in the eigenbasis of the first fit (where the
-    // SDD approximation is exact for the fit itself).
-    let kfit = |w: &[f64]| -> Matrix6<f64> {
-        let mut x = white.w * kfull0n * white.w;
-        for (c, wi) in w.iter().enumerate() {
-            x += unvec(&mm.column(c).into_owned()) * (wi * cscale[c]);
-        }
-        (x + x.transpose()) * 0.5
-    };
-    let e1 = SymmetricEigen::new(kfit(&w));
+    // Stability (Algorithm 3.1 step 3, inside the fit): if the least-squares K is not positive
+    // definite, refit under W K̃ W ⪰ μ I, in the eigenbasis of the first fit (where the SDD
+    // approximation is exact for the fit itself).
+    let e1 = SymmetricEigen::new(kfit(&x1));
+    let mut w = weights(&x1);
     let mut stability_refit = false;
-    if e1.eigenvalues.min() < STABILITY_MARGIN {
-        if let Some(w2) = solve(Some((&e1.eigenvectors, STABILITY_MARGIN)))? {
-            w = w2;
+    if e1.eigenvalues.min() <= 0.0 {
+        if let Some(x2) = solve(Some((&e1.eigenvectors, STABILITY_MARGIN)))? {
+            w = weights(&x2);
             stability_refit = true;
         }
     }
@@ -723,13 +815,6 @@ pub fn desired_stiffness(
     // scale every stiffness up keeping the forces (σ₀ ↓); K_c of Ks scales, so an exact
     // compliance centre stays exact.
     let mut stability_scale = 1.0;
-    if std::env::var("GB_DEBUG").is_ok() {
-        let fitd = if desired.include_kp { stiffness.k } else { stiffness.ks };
-        let e = normalize(&(fitd - kd), l)?;
-        eprintln!("DEBUG pre-scale eig {:?} weighted {} w {:?}", stiffness.eigen(l)?.values, white.vec(&e).norm(), w);
-        eprintln!("DEBUG Kn {:.3}", normalize(&fitd, l)?);
-        eprintln!("DEBUG Kp {:.3}", normalize(&stiffness.kp, l)?);
-    }
     if !matches!(stiffness.eigen(l)?.stability, Stability::Stable) {
         let sc = required_scale(&stiffness.ks, &(stiffness.kp + stiffness.kc), 0.5, 6);
         if sc.is_finite() && sc > 1.0 {
@@ -823,6 +908,11 @@ impl Whitening {
     fn unwhiten(&self, x: &Matrix6<f64>) -> Matrix6<f64> {
         self.w_inv * x * self.w_inv
     }
+}
+
+/// Whether weight `c` is one of a 2×2 plane block's (oriented layout).
+fn in_any_soc(socs: &[[usize; 3]], c: usize) -> bool {
+    socs.iter().any(|s| s.contains(&c))
 }
 
 /// Inverse of the √2-weighted upper-triangle vectorization.
@@ -1054,6 +1144,241 @@ mod tests {
         );
     }
 
+    /// Three hard fingers in a plane (the bench grasp) with a desired K of another shape.
+    fn planar_three_fingers(scale: f64) -> (Vec<PointContact>, Vec<ContactForce>) {
+        let hard = ContactModel::HardFinger { mu: 1.0 };
+        let a = 0.02 * scale;
+        let c = vec![
+            PointContact::new(Point3::new(a, 0.0, 0.0), Vector3::x(), hard).unwrap(),
+            PointContact::new(Point3::new(-a, 0.0, 0.0), -Vector3::x(), hard).unwrap(),
+            PointContact::new(Point3::new(0.0, a, 0.0), Vector3::y(), hard).unwrap(),
+        ];
+        let eq = equilibrium::solve(
+            &c,
+            &EquilibriumOptions {
+                internal: InternalForce::TotalNormal(3.0),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let f = eq.forces().unwrap().contacts.clone();
+        (c, f)
+    }
+
+    /// A 6×6 stiffness in lengths ×s: K_t / s, K_c, K_r · s (N/m, N/rad, N·m/rad per new unit).
+    fn rescale_k(k: &Matrix6<f64>, s: f64) -> Matrix6<f64> {
+        let d = Matrix6::from_diagonal(&Vector6::new(
+            s.powf(-0.5),
+            s.powf(-0.5),
+            s.powf(-0.5),
+            s.sqrt(),
+            s.sqrt(),
+            s.sqrt(),
+        ));
+        d * k * d
+    }
+
+    #[test]
+    fn oriented_fit_reproduces_a_reachable_target_with_kp() {
+        // Target: springs in frames tilted off the contact frames, Kp included. The oriented
+        // layout spans every stiffness in one plane of the contact frame, so tilt about the
+        // normal only (a rotation in the tangent plane keeps each E in the SDD cone there).
+        let (c, f) = planar_three_fingers(1.0);
+        let truth: Vec<_> = c
+            .iter()
+            .enumerate()
+            .map(|(i, ci)| {
+                let n = ci.n.into_inner();
+                let (t1, t2) = ci.tangents();
+                let a = 0.3 + 0.4 * i as f64;
+                let (u1, u2) = (t1 * a.cos() + t2 * a.sin(), -t1 * a.sin() + t2 * a.cos());
+                ContactStiffness {
+                    normal: 800.0 + 100.0 * i as f64,
+                    tangential: [300.0, 500.0 - 50.0 * i as f64],
+                    torsional: 0.0,
+                    frame: Some(Matrix3::from_columns(&[n, u1, u2])),
+                }
+            })
+            .collect();
+        let target = SpringSet::from_contacts(&c, &f, &truth)
+            .unwrap()
+            .stiffness(&Point3::origin())
+            .unwrap();
+        let d = DesiredStiffness {
+            k: target.k,
+            reference: Point3::origin(),
+            size: 0.07,
+            k_min: 10.0,
+            include_kp: true,
+            exact_center: false,
+            layout: SpringLayout::Oriented,
+        };
+        let r = desired_stiffness(&c, &f, &d).unwrap();
+        assert!(
+            r.weighted_residual < 1e-6 && r.relative_residual < 1e-6,
+            "weighted {:e}, relative {:e}",
+            r.weighted_residual,
+            r.relative_residual
+        );
+        let err = (r.stiffness.k - target.k).norm() / target.k.norm();
+        assert!(err < 1e-6, "K reproduced to {err:e}");
+        assert!(!r.stability_constrained && r.stability_scale == 1.0);
+    }
+
+    #[test]
+    fn unreachable_target_reports_floor_and_directions() {
+        // Three coplanar hard fingers and a diagonal K they cannot make (the bench case).
+        let (c, f) = planar_three_fingers(1.0);
+        let d = DesiredStiffness {
+            k: Matrix6::from_diagonal(&Vector6::new(2000.0, 2000.0, 1000.0, 0.8, 0.8, 0.8)),
+            reference: Point3::origin(),
+            size: 0.07,
+            k_min: 10.0,
+            include_kp: true,
+            exact_center: false,
+            layout: SpringLayout::Oriented,
+        };
+        let r = desired_stiffness(&c, &f, &d).unwrap();
+        assert!(r.rank < 20, "rank {}", r.rank);
+        assert_eq!(r.unreachable.len(), 21 - r.rank);
+        assert!(
+            r.unreachable_residual > 0.1,
+            "floor {}",
+            r.unreachable_residual
+        );
+        assert!(
+            r.weighted_residual >= r.unreachable_residual * (1.0 - 1e-9),
+            "weighted {} below the floor {}",
+            r.weighted_residual,
+            r.unreachable_residual
+        );
+        // Every direction is symmetric, unit, mutually orthogonal in the weighted product, and
+        // orthogonal to every change a spring at any contact can make (J_iᵀ e J_i).
+        let kdn = normalize(&d.k, d.size).unwrap();
+        let w2 = kdn.try_inverse().unwrap();
+        let ip = |a: &Matrix6<f64>, b: &Matrix6<f64>| (w2 * a * w2 * b).trace();
+        for (k, y) in r.unreachable.iter().enumerate() {
+            assert!((y - y.transpose()).norm() < 1e-12 && (y.norm() - 1.0).abs() < 1e-12);
+            for z in &r.unreachable[..k] {
+                let cos = ip(y, z) / (ip(y, y) * ip(z, z)).sqrt();
+                assert!(cos.abs() < 1e-8, "directions not orthogonal: {cos:e}");
+            }
+            for ci in &c {
+                let rr = ci.p.coords;
+                let mut j = nalgebra::Matrix3x6::zeros();
+                j.fixed_view_mut::<3, 3>(0, 0)
+                    .copy_from(&Matrix3::identity());
+                j.fixed_view_mut::<3, 3>(0, 3)
+                    .copy_from(&(-crate::screw::skew(&rr)));
+                for (a, b) in [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)] {
+                    let mut e = Matrix3::zeros();
+                    e[(a, b)] = 1.0;
+                    e[(b, a)] = 1.0;
+                    let dy = normalize(&(j.transpose() * e * j), d.size).unwrap();
+                    let cos = ip(y, &dy) / (ip(y, y) * ip(&dy, &dy)).sqrt();
+                    assert!(cos.abs() < 1e-8, "direction {k} sees a dyad: cos {cos:e}");
+                }
+            }
+        }
+        // The reported reach agrees with the directions: an entry is independent iff its unit
+        // matrix is weighted-orthogonal to all of them.
+        for ((i, j), state) in &r.reach {
+            let mut e = Matrix6::zeros();
+            e[(*i, *j)] = 1.0;
+            e[(*j, *i)] = 1.0;
+            let out: f64 = r
+                .unreachable
+                .iter()
+                .map(|y| ip(y, &e).powi(2) / ip(y, y))
+                .sum();
+            let indep = out.sqrt() <= 1e-8 * ip(&e, &e).sqrt();
+            assert_eq!(
+                indep,
+                *state == ParameterReach::Independent,
+                "entry ({i}, {j}): {state:?} but out-of-span part {out:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn desired_fit_is_invariant_under_size_and_units() {
+        // Pegs-like (exact centre, stability refit) and the bench case (no refit).
+        let (a, h) = (0.01, 0.06);
+        let hard = ContactModel::HardFinger { mu: 0.8 };
+        let peg = |s: f64| {
+            let c = vec![
+                PointContact::new(Point3::new(a * s, 0.0, h * s), Vector3::x(), hard).unwrap(),
+                PointContact::new(Point3::new(-a * s, 0.0, h * s), -Vector3::x(), hard).unwrap(),
+                PointContact::new(Point3::new(0.0, a * s, h * s), Vector3::y(), hard).unwrap(),
+            ];
+            let eq = equilibrium::solve(
+                &c,
+                &EquilibriumOptions {
+                    internal: InternalForce::TotalNormal(3.0),
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let f = eq.forces().unwrap().contacts.clone();
+            (c, f)
+        };
+        let kd = Matrix6::from_diagonal(&Vector6::new(1500.0, 1500.0, 1500.0, 2.0, 2.0, 1.0));
+        let cases: Vec<(bool, fn(f64) -> (Vec<PointContact>, Vec<ContactForce>))> =
+            vec![(true, |_| unreachable!()), (false, planar_three_fingers)];
+        for (exact, make) in cases {
+            let build = |s: f64| {
+                let (c, f) = if exact { peg(s) } else { make(s) };
+                let d = DesiredStiffness {
+                    k: rescale_k(&kd, s),
+                    reference: Point3::origin(),
+                    size: 0.13 * s,
+                    k_min: 10.0 / s,
+                    include_kp: true,
+                    exact_center: exact,
+                    layout: SpringLayout::Oriented,
+                };
+                (desired_stiffness(&c, &f, &d).unwrap(), d)
+            };
+            let (r1, d1) = build(1.0);
+            let (r10, _) = build(10.0);
+            let ctx = format!("exact centre {exact}");
+            // Springs to the solver's accuracy (the split among redundant dyads is fixed only
+            // by the 1e-8 tie-break), K to 1e-6.
+            for (k1, k10) in r1.springs.stiffnesses().iter().zip(r10.springs.stiffnesses()) {
+                assert!(
+                    (k10 * 10.0 - k1).abs() < 1e-4 * k1.max(1.0),
+                    "{ctx}: spring {k1} N/m vs {} (×10 units)",
+                    k10 * 10.0
+                );
+            }
+            let kback = rescale_k(&r10.stiffness.k, 0.1);
+            let err = (kback - r1.stiffness.k).norm() / r1.stiffness.k.norm();
+            assert!(err < 1e-6, "{ctx}: K differs by {err:e}");
+            for (x1, x10) in [
+                (r1.weighted_residual, r10.weighted_residual),
+                (r1.relative_residual, r10.relative_residual),
+                (r1.unreachable_residual, r10.unreachable_residual),
+                (r1.residual, r10.residual * 10.0),
+            ] {
+                assert!((x1 - x10).abs() < 1e-6 * x1.max(1e-3), "{ctx}: {x1} vs {x10}");
+            }
+            assert_eq!(r1.rank, r10.rank, "{ctx}");
+            assert_eq!(r1.reach, r10.reach, "{ctx}");
+            assert_eq!(r1.stability_constrained, r10.stability_constrained, "{ctx}");
+            assert_eq!(r1.stability_constrained, exact, "{ctx}: refit expected only for the peg");
+            // The object size alone does not change the fit (only the N/m residual).
+            let d2 = DesiredStiffness {
+                size: 3.0 * d1.size,
+                ..d1.clone()
+            };
+            let (c, f) = if exact { peg(1.0) } else { make(1.0) };
+            let r2 = desired_stiffness(&c, &f, &d2).unwrap();
+            for (k1, k2) in r1.springs.stiffnesses().iter().zip(r2.springs.stiffnesses()) {
+                assert!((k1 - k2).abs() < 1e-4 * k1.max(1.0), "{ctx}: size changed spring {k1} → {k2}");
+            }
+        }
+    }
+
     /// The simulator's `pegs` scenario: three hard fingers near the top of a square peg, the
     /// compliance centre at the peg's tip (thesis Fig. 3.7), a decoupled desired K there.
     #[test]
@@ -1165,12 +1490,37 @@ mod tests {
         };
         let r = desired_stiffness(&c, f, &d).unwrap();
         assert!(
-            r.relative_residual < 1e-5,
-            "residual {}",
-            r.relative_residual
+            r.relative_residual < 1e-6 && r.weighted_residual < 1e-6,
+            "residual {} (weighted {})",
+            r.relative_residual,
+            r.weighted_residual
         );
-        // 21 springs, but tr(K_c) ≡ 0: rank 20 (thesis §3.3.3).
+        // (The springs themselves are not unique: 21 of them, rank 20.)
+        let err = (r.stiffness.ks - target.ks).norm() / target.ks.norm();
+        assert!(err < 1e-6, "Ks reproduced to {err:e}");
+        // 21 springs, but tr(K_c) ≡ 0: rank 20 (thesis §3.3.3), and the one unreachable
+        // direction is the trace of K_c: in the weighted inner product ⟨A, B⟩ = tr(W²A W²B) the
+        // direction orthogonal to {tr K_c = 0} is K̃_des Y₀ K̃_des, Y₀ = [[0, I], [I, 0]] / √6.
         assert_eq!(r.rank, 20);
+        assert_eq!(r.unreachable.len(), 1);
+        assert!(r.unreachable_residual < 1e-9, "{}", r.unreachable_residual);
+        let mut y0 = Matrix6::zeros();
+        for i in 0..3 {
+            y0[(i, i + 3)] = 1.0;
+            y0[(i + 3, i)] = 1.0;
+        }
+        let kdn = normalize(&d.k, d.size).unwrap();
+        let y = kdn * y0 * kdn;
+        let y = y / y.norm();
+        let dev = (r.unreachable[0] - y)
+            .norm()
+            .min((r.unreachable[0] + y).norm());
+        assert!(
+            dev < 1e-8,
+            "unreachable direction {:.4} vs K̃ Y₀ K̃ {:.4}",
+            r.unreachable[0],
+            y
+        );
         assert!(
             r.reach.iter().any(|(_, s)| *s == ParameterReach::Coupled),
             "the K_c diagonal is coupled by the trace"
@@ -1188,41 +1538,5 @@ mod tests {
             desired_stiffness(&c, f, &bad),
             Err(StiffnessError::InvalidStiffness { .. })
         ));
-    }
-}
-#[cfg(test)]
-mod scratch {
-    use super::*;
-    use crate::equilibrium::{self, EquilibriumOptions, InternalForce};
-    #[test]
-    fn scratch_pegs() {
-        let hard = ContactModel::HardFinger { mu: 0.8 };
-        let c = [
-            PointContact::new(Point3::new(0.02, 0.0, -0.02), Vector3::x(), hard).unwrap(),
-            PointContact::new(Point3::new(0.0, 0.02, -0.02), Vector3::y(), hard).unwrap(),
-            PointContact::new(Point3::new(-0.02, 0.0, -0.02), -Vector3::x(), hard).unwrap(),
-        ];
-        let eq = equilibrium::solve(&c, &EquilibriumOptions { internal: InternalForce::TotalNormal(3.0), ..Default::default() }).unwrap();
-        let f = &eq.forces().unwrap().contacts;
-        let l = (0.04f64 * 0.04 * 2.0 + 0.08 * 0.08).sqrt();
-        let mut k = Matrix6::zeros();
-        k.fixed_view_mut::<3, 3>(0, 0).copy_from(&(Matrix3::identity() * 300.0));
-        k.fixed_view_mut::<3, 3>(3, 3).copy_from(&(Matrix3::identity() * 0.3));
-        let d = DesiredStiffness { k, reference: Point3::new(0.0, 0.0, 0.04), size: l, k_min: 0.3, include_kp: true, exact_center: true, layout: SpringLayout::Oriented };
-        let t = std::time::Instant::now();
-        let r = desired_stiffness(&c, f, &d).unwrap();
-        eprintln!("time {:?}", t.elapsed());
-        eprintln!("L {l} Ktilde_des {}", normalize(&k, l).unwrap());
-        eprintln!("K {}", r.stiffness.normalized(l).unwrap());
-        eprintln!("springs {:?}", r.springs.linear.iter().map(|s| s.stiffness).collect::<Vec<_>>());
-        eprintln!("res {} rel {} w {} floor {} rank {} scale {}", r.residual, r.relative_residual, r.weighted_residual, r.unreachable_residual, r.rank, r.stability_scale);
-        for u in &r.unreachable { eprintln!("unreach {u:.3}"); }
-        eprintln!("reach {:?}", r.reach);
-        eprintln!("eig {:?}", r.stiffness.eigen(l).unwrap().values);
-        let mut d10 = d.clone();
-        // length x10: positions x10, K_t same? units: N/m -> N/(10 m')... simply repeat with k_min varied
-        d10.k_min = 3.0;
-        let r2 = desired_stiffness(&c, f, &d10).unwrap();
-        eprintln!("kmin3 springs {:?} rel {}", r2.springs.linear.iter().map(|s| s.stiffness).collect::<Vec<_>>(), r2.relative_residual);
     }
 }
