@@ -1379,6 +1379,82 @@ mod tests {
         }
     }
 
+    /// Regression (pegs.ron, issue #3): the least-squares fit for a decoupled K at the peg's
+    /// tip, 6 cm from the fingers, came out indefinite (Kp of the sticking tips, −6.25 N/m about
+    /// the peg axis, against a 31 N/m target weighted 10× less than the translations), and
+    /// Algorithm 3.1's uniform rescaling then multiplied every spring by 240 (up to 37 kN/m,
+    /// relative residual 153). Now the fit is redone under K̃ ⪰ μ K̃_des: stable with that
+    /// margin, no rescaling, exact centre kept, and no uniform rescaling of its springs does
+    /// better while keeping the margin.
+    #[test]
+    fn pegs_scenario_fit_is_stable_without_rescaling() {
+        let hard = ContactModel::HardFinger { mu: 0.8 };
+        let c = [
+            PointContact::new(Point3::new(0.02, 0.0, -0.02), Vector3::x(), hard).unwrap(),
+            PointContact::new(Point3::new(0.0, 0.02, -0.02), Vector3::y(), hard).unwrap(),
+            PointContact::new(Point3::new(-0.02, 0.0, -0.02), -Vector3::x(), hard).unwrap(),
+        ];
+        let eq = equilibrium::solve(
+            &c,
+            &EquilibriumOptions {
+                internal: InternalForce::TotalNormal(3.0),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let f = &eq.forces().unwrap().contacts;
+        let l = (2.0 * 0.04f64.powi(2) + 0.08f64.powi(2)).sqrt();
+        let mut k = Matrix6::zeros();
+        k.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(Matrix3::identity() * 300.0));
+        k.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(Matrix3::identity() * 0.3));
+        let q = Point3::new(0.0, 0.0, 0.04);
+        let d = DesiredStiffness {
+            k,
+            reference: q,
+            size: l,
+            k_min: 0.3,
+            include_kp: true,
+            exact_center: true,
+            layout: SpringLayout::Oriented,
+        };
+        let r = desired_stiffness(&c, f, &d).unwrap();
+        assert!(
+            r.stability_constrained && r.stability_scale == 1.0,
+            "constrained {} scale {}",
+            r.stability_constrained,
+            r.stability_scale
+        );
+        let kdn = normalize(&k, l).unwrap();
+        let e = SymmetricEigen::new(kdn);
+        let w = e.eigenvectors
+            * Matrix6::from_diagonal(&e.eigenvalues.map(|x| 1.0 / x.sqrt()))
+            * e.eigenvectors.transpose();
+        let wkw = |g: &GraspStiffness| w * g.normalized(l).unwrap() * w;
+        let min = SymmetricEigen::new(wkw(&r.stiffness)).eigenvalues.min();
+        assert!(
+            min >= DESIRED_STABILITY_MARGIN * (1.0 - 1e-6),
+            "min eigenvalue of W K̃ W {min}"
+        );
+        let kc = r.stiffness.k.fixed_view::<3, 3>(0, 3).norm();
+        assert!(kc < 1e-6 * r.stiffness.k.norm(), "K_c about the tip {kc}");
+        for s in [0.5, 0.9, 1.1, 2.0, 240.0] {
+            let mut sp = r.springs.clone();
+            let ks: Vec<f64> = sp.stiffnesses().iter().map(|k| k * s).collect();
+            sp.set_stiffnesses_keep_forces(&ks).unwrap();
+            let g = sp.stiffness(&q).unwrap();
+            let x = wkw(&g);
+            let res = (x - Matrix6::identity()).norm();
+            let margin = SymmetricEigen::new(x).eigenvalues.min();
+            assert!(
+                margin < DESIRED_STABILITY_MARGIN || res >= r.weighted_residual * (1.0 - 1e-6),
+                "springs ×{s}: margin {margin}, weighted residual {res} < {}",
+                r.weighted_residual
+            );
+        }
+    }
+
     /// The simulator's `pegs` scenario: three hard fingers near the top of a square peg, the
     /// compliance centre at the peg's tip (thesis Fig. 3.7), a decoupled desired K there.
     #[test]
