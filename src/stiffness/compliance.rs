@@ -220,7 +220,8 @@ pub(crate) fn planar_center_ratios(
     let mut k = vec![1.0; n];
     if d != Vector2::zeros() {
         // Nearest generator counter-clockwise of d (angle in [0, π]) and clockwise (−π, 0).
-        let (mut ccw, mut cw): (Option<(usize, f64)>, Option<(usize, f64)>) = (None, None);
+        let mut ccw: Option<(usize, f64)> = None;
+        let mut cw: Option<(usize, f64)> = None;
         for (i, vi) in v.iter().enumerate() {
             if vi.norm() <= GEN_TOL {
                 continue;

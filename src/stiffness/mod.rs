@@ -53,9 +53,9 @@ pub use matrix::{
 };
 pub use spring::{AngularSpring, ArcShape, ContactStiffness, LinearSpring, SpringSet, TipMotion};
 pub use synthesis::{
-    DESIRED_STABILITY_MARGIN, DesiredStiffness, DesiredStiffnessResult, ParameterReach, SpringLayout, StiffnessScale,
-    SynthesisOptions, SynthesisResult, SynthesisVerdict, desired_stiffness, synthesize_2d,
-    synthesize_3d,
+    DESIRED_STABILITY_MARGIN, DesiredStiffness, DesiredStiffnessResult, ParameterReach,
+    SpringLayout, StiffnessScale, SynthesisOptions, SynthesisResult, SynthesisVerdict,
+    desired_stiffness, synthesize_2d, synthesize_3d,
 };
 
 /// Errors for malformed spring sets or stiffness queries.

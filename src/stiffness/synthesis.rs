@@ -536,7 +536,14 @@ pub fn desired_stiffness(
                         bi
                     }
                 };
-                let co = [e[(0, 0)], e[(1, 1)], e[(2, 2)], e[(0, 1)], e[(0, 2)], e[(1, 2)]];
+                let co = [
+                    e[(0, 0)],
+                    e[(1, 1)],
+                    e[(2, 2)],
+                    e[(0, 1)],
+                    e[(0, 2)],
+                    e[(1, 2)],
+                ];
                 links.push((c, base, co));
             }
             _ => {
@@ -647,9 +654,7 @@ pub fn desired_stiffness(
     }
     // K̃ of the full model (Kp always included: stability is a property of K) at the base.
     let kfull0w = white.w * normalize(&g0.k, l)? * white.w;
-    let fit_cols: Vec<Matrix6<f64>> = (0..nf)
-        .map(|f| unvec(&mm.column(f).into_owned()))
-        .collect();
+    let fit_cols: Vec<Matrix6<f64>> = (0..nf).map(|f| unvec(&mm.column(f).into_owned())).collect();
     // One solve; `cut` = (V, μ): also require Vᵀ W K̃(x) W V − μ I to be a sum of 2×2 PSD blocks
     // on the coordinate planes (scaled diagonally dominant, an inner approximation of
     // W K̃ W ⪰ μ I by second-order cones). `None` if infeasible.
@@ -677,8 +682,9 @@ pub fn desired_stiffness(
             let rot = |x: &Matrix6<f64>| v.transpose() * x * v;
             let rcols: Vec<Matrix6<f64>> = fit_cols.iter().map(rot).collect();
             let r0 = rot(&kfull0w);
-            let pairs: Vec<(usize, usize)> =
-                (0..6).flat_map(|a| (a + 1..6).map(move |b| (a, b))).collect();
+            let pairs: Vec<(usize, usize)> = (0..6)
+                .flat_map(|a| (a + 1..6).map(move |b| (a, b)))
+                .collect();
             let var = |k: usize, e: usize| nvar + 3 * k + e; // block k: [[p, q], [q, r]]
             let mut rows = Vec::with_capacity(21);
             for a in 0..6 {
@@ -750,11 +756,11 @@ pub fn desired_stiffness(
     let e1 = SymmetricEigen::new(kfit(&x1));
     let mut w = weights(&x1);
     let mut stability_refit = false;
-    if e1.eigenvalues.min() <= 0.0 {
-        if let Some(x2) = solve(Some((&e1.eigenvectors, STABILITY_MARGIN)))? {
-            w = weights(&x2);
-            stability_refit = true;
-        }
+    if e1.eigenvalues.min() <= 0.0
+        && let Some(x2) = solve(Some((&e1.eigenvectors, STABILITY_MARGIN)))?
+    {
+        w = weights(&x2);
+        stability_refit = true;
     }
     // Assemble per-contact Cartesian stiffness and re-diagonalize.
     let mut ks: Vec<ContactStiffness> = contacts
@@ -888,7 +894,7 @@ impl Whitening {
     fn new(kdn: &Matrix6<f64>) -> Result<Self, StiffnessError> {
         let e = SymmetricEigen::new((kdn + kdn.transpose()) * 0.5);
         let min = e.eigenvalues.min();
-        if !(min > 0.0) {
+        if min.is_nan() || min <= 0.0 {
             return Err(StiffnessError::NotPositiveDefinite {
                 min_eigenvalue: min,
                 asymmetry: 0.0,
@@ -1323,11 +1329,16 @@ mod tests {
             (c, f)
         };
         let kd = Matrix6::from_diagonal(&Vector6::new(1500.0, 1500.0, 1500.0, 2.0, 2.0, 1.0));
-        let cases: Vec<(bool, fn(f64) -> (Vec<PointContact>, Vec<ContactForce>))> =
-            vec![(true, |_| unreachable!()), (false, planar_three_fingers)];
-        for (exact, make) in cases {
+        for exact in [true, false] {
+            let make = |s: f64| {
+                if exact {
+                    peg(s)
+                } else {
+                    planar_three_fingers(s)
+                }
+            };
             let build = |s: f64| {
-                let (c, f) = if exact { peg(s) } else { make(s) };
+                let (c, f) = make(s);
                 let d = DesiredStiffness {
                     k: rescale_k(&kd, s),
                     reference: Point3::origin(),
@@ -1344,7 +1355,12 @@ mod tests {
             let ctx = format!("exact centre {exact}");
             // Springs to the solver's accuracy (the split among redundant dyads is fixed only
             // by the 1e-8 tie-break), K to 1e-6.
-            for (k1, k10) in r1.springs.stiffnesses().iter().zip(r10.springs.stiffnesses()) {
+            for (k1, k10) in r1
+                .springs
+                .stiffnesses()
+                .iter()
+                .zip(r10.springs.stiffnesses())
+            {
                 assert!(
                     (k10 * 10.0 - k1).abs() < 1e-4 * k1.max(1.0),
                     "{ctx}: spring {k1} N/m vs {} (×10 units)",
@@ -1360,21 +1376,35 @@ mod tests {
                 (r1.unreachable_residual, r10.unreachable_residual),
                 (r1.residual, r10.residual * 10.0),
             ] {
-                assert!((x1 - x10).abs() < 1e-6 * x1.max(1e-3), "{ctx}: {x1} vs {x10}");
+                assert!(
+                    (x1 - x10).abs() < 1e-6 * x1.max(1e-3),
+                    "{ctx}: {x1} vs {x10}"
+                );
             }
             assert_eq!(r1.rank, r10.rank, "{ctx}");
             assert_eq!(r1.reach, r10.reach, "{ctx}");
             assert_eq!(r1.stability_constrained, r10.stability_constrained, "{ctx}");
-            assert_eq!(r1.stability_constrained, exact, "{ctx}: refit expected only for the peg");
+            assert_eq!(
+                r1.stability_constrained, exact,
+                "{ctx}: refit expected only for the peg"
+            );
             // The object size alone does not change the fit (only the N/m residual).
             let d2 = DesiredStiffness {
                 size: 3.0 * d1.size,
                 ..d1.clone()
             };
-            let (c, f) = if exact { peg(1.0) } else { make(1.0) };
+            let (c, f) = make(1.0);
             let r2 = desired_stiffness(&c, &f, &d2).unwrap();
-            for (k1, k2) in r1.springs.stiffnesses().iter().zip(r2.springs.stiffnesses()) {
-                assert!((k1 - k2).abs() < 1e-4 * k1.max(1.0), "{ctx}: size changed spring {k1} → {k2}");
+            for (k1, k2) in r1
+                .springs
+                .stiffnesses()
+                .iter()
+                .zip(r2.springs.stiffnesses())
+            {
+                assert!(
+                    (k1 - k2).abs() < 1e-4 * k1.max(1.0),
+                    "{ctx}: size changed spring {k1} → {k2}"
+                );
             }
         }
     }
