@@ -598,12 +598,13 @@ pub fn desired_stiffness(
     let unreachable_residual = (u_n.transpose() * &b).norm();
     let rm = u_r.transpose() * &mm;
     let rb = u_r.transpose() * &b;
-    // SOCP: min t + ½ε‖w̃‖²  s.t.  ‖U_rᵀ(M x − b)‖ ≤ t. Minimizing the norm (not its square)
+    // SOCP: min t + ½ε‖x‖²  s.t.  ‖U_rᵀ(M x − b)‖ ≤ t. Minimizing the norm (not its square)
     // keeps the solver's tolerance on the residual itself. K is fixed by M x (a bijection onto
-    // the 21 entries), so the optimal K is unique; the split among redundant dyads (two frames,
-    // overlapping planes, contacts whose dyads overlap) is not, and the strictly convex
-    // tie-break picks the least-norm split. It moves the weighted residual by at most ½ε‖w̃‖²
-    // (w̃ = O(1) per active dyad).
+    // the 21 entries), so the optimal K is unique; the fit variables x are not when the rank is
+    // below their count (contacts whose dyads overlap, tr K_c ≡ 0), and the strictly convex
+    // tie-break picks the least-norm x. The springs depend on x only (each contact's Cartesian
+    // stiffness; the split of an oriented contact among its plane blocks is immaterial). It
+    // moves the weighted residual by at most ½ε‖x‖² (x = O(1) per active dyad).
     const TIE_BREAK: f64 = 1e-8;
     // Exact centre rows, built once: K_c(x) + K_c(K₀) = 0 about the reference, in N/m
     // (K̃_c = K_c / L), each row scaled to unit largest coefficient. tr K_c ≡ 0 for any springs
@@ -663,8 +664,8 @@ pub fn desired_stiffness(
         let nb = if cut.is_some() { 45 } else { 0 };
         let mut qp = Conic::new(nvar + nb);
         qp.linear(t, 1.0);
-        for a in 0..m {
-            qp.quad(a, a, TIE_BREAK);
+        for &v in &fit_var {
+            qp.quad(v, v, TIE_BREAK);
         }
         let mut cone = Vec::with_capacity(rank + 1);
         cone.push((vec![(t, 1.0)], 0.0));
@@ -1353,8 +1354,8 @@ mod tests {
             let (r1, d1) = build(1.0);
             let (r10, _) = build(10.0);
             let ctx = format!("exact centre {exact}");
-            // Springs to the solver's accuracy (the split among redundant dyads is fixed only
-            // by the 1e-8 tie-break), K to 1e-6.
+            // Springs to the solver's accuracy, 1e-5 of the stiffest; K to 1e-6.
+            let kmax = r1.springs.stiffnesses().iter().copied().fold(0.0, f64::max);
             for (k1, k10) in r1
                 .springs
                 .stiffnesses()
@@ -1362,7 +1363,7 @@ mod tests {
                 .zip(r10.springs.stiffnesses())
             {
                 assert!(
-                    (k10 * 10.0 - k1).abs() < 1e-4 * k1.max(1.0),
+                    (k10 * 10.0 - k1).abs() < 1e-5 * kmax,
                     "{ctx}: spring {k1} N/m vs {} (×10 units)",
                     k10 * 10.0
                 );
@@ -1402,7 +1403,7 @@ mod tests {
                 .zip(r2.springs.stiffnesses())
             {
                 assert!(
-                    (k1 - k2).abs() < 1e-4 * k1.max(1.0),
+                    (k1 - k2).abs() < 1e-5 * kmax,
                     "{ctx}: size changed spring {k1} → {k2}"
                 );
             }
