@@ -389,6 +389,17 @@ pub fn desired_stiffness(
     forces: &[ContactForce],
     desired: &DesiredStiffness,
 ) -> Result<DesiredStiffnessResult, StiffnessError> {
+    fit_desired(contacts, forces, desired, true).map(|r| r.0)
+}
+
+/// [`desired_stiffness`]; `fast`: try the closed-form least-norm solution before the SOCP.
+/// Also says whether that solution was taken.
+fn fit_desired(
+    contacts: &[PointContact],
+    forces: &[ContactForce],
+    desired: &DesiredStiffness,
+    fast: bool,
+) -> Result<(DesiredStiffnessResult, bool), StiffnessError> {
     let q = desired.reference;
     let kd = desired.k;
     if !kd.iter().all(|v| v.is_finite()) || !q.coords.iter().all(|v| v.is_finite()) {
@@ -442,6 +453,7 @@ pub fn desired_stiffness(
     // parametrization of the scaled-diagonally-dominant cone in each frame.
     let mut cols: Vec<(usize, Matrix6<f64>, Option<Matrix3<f64>>)> = Vec::new();
     let mut socs: Vec<[usize; 3]> = Vec::new();
+    let mut contact_frames: Vec<Vec<Matrix3<f64>>> = vec![Vec::new(); contacts.len()];
     let jac = |r: &Vector3<f64>| {
         let mut j = nalgebra::Matrix3x6::zeros();
         j.fixed_view_mut::<3, 3>(0, 0)
@@ -483,6 +495,7 @@ pub fn desired_stiffness(
                         frames.push(radial);
                     }
                 }
+                contact_frames[i] = frames.clone();
                 for f in frames {
                     for (x, y) in [(0, 1), (0, 2), (1, 2)] {
                         let u = f.column(x).into_owned();
@@ -513,6 +526,8 @@ pub fn desired_stiffness(
     // block is 6 wide per contact, not 18); every other spring its own weight.
     let mut fit_dy: Vec<Matrix6<f64>> = Vec::new();
     let mut fit_var: Vec<usize> = Vec::new(); // solver variable of each fit variable
+    // Contact of each fit variable and its Cartesian 3×3 per unit (None: torsion).
+    let mut fit_cart: Vec<(usize, Option<Matrix3<f64>>)> = Vec::new();
     let mut links: Vec<(usize, usize, [f64; 6])> = Vec::new(); // (w, first coordinate, coords)
     let mut coord_base: Vec<Option<usize>> = vec![None; contacts.len()];
     let mut n_coord = 0;
@@ -530,6 +545,7 @@ pub fn desired_stiffness(
                             bk[(y, x)] = 1.0;
                             fit_dy.push(j.transpose() * bk * j);
                             fit_var.push(m + 1 + n_coord);
+                            fit_cart.push((*i, Some(bk)));
                             n_coord += 1;
                         }
                         coord_base[*i] = Some(bi);
@@ -549,6 +565,7 @@ pub fn desired_stiffness(
             _ => {
                 fit_dy.push(*dy);
                 fit_var.push(c);
+                fit_cart.push((*i, *e));
             }
         }
     }
@@ -583,10 +600,12 @@ pub fn desired_stiffness(
     } else {
         mm.clone().resize_horizontally(21, 0.0)
     }
-    .svd(true, false);
-    let u_full = svd.u.ok_or(StiffnessError::Solver {
-        status: "SVD of the spring map did not converge".into(),
-    })?;
+    .svd(true, true);
+    let (Some(u_full), Some(v_t)) = (svd.u, svd.v_t) else {
+        return Err(StiffnessError::Solver {
+            status: "SVD of the spring map did not converge".into(),
+        });
+    };
     let smax = svd.singular_values.max().max(1e-300);
     let (range, null): (Vec<usize>, Vec<usize>) =
         (0..21).partition(|&k| svd.singular_values[k] > 1e-9 * smax);
@@ -747,20 +766,78 @@ pub fn desired_stiffness(
         }
         (k + k.transpose()) * 0.5
     };
-    let weights = |x: &[f64]| -> Vec<f64> { (0..m).map(|c| x[c] / wscale[c]).collect() };
-    let Some(x1) = solve(None)? else {
+    // Added Cartesian stiffness of an oriented contact for a solution x.
+    let cartesian = |x: &[f64], i: usize| -> Matrix3<f64> {
+        let mut e = Matrix3::zeros();
+        for (f, (ci, bk)) in fit_cart.iter().enumerate() {
+            if *ci == i
+                && fit_var[f] > m
+                && let Some(bk) = bk
+            {
+                e += bk * (x[fit_var[f]] / fscale[f]);
+            }
+        }
+        e
+    };
+    // Fast path, no solver: the minimum-norm least-squares x = M⁺ b is what the SOCP selects
+    // when no constraint is active (t = 0, least ‖x‖), so if it satisfies the constraints —
+    // every direct weight ≥ 0, every oriented contact's added Cartesian stiffness diagonally
+    // dominant in one of its frames (then a sum of the plane blocks, explicitly) — it is the
+    // answer. Not with an exact centre (equality rows).
+    let least_norm = || -> Option<Vec<f64>> {
+        if desired.exact_center || !fast {
+            return None;
+        }
+        let mut x = vec![0.0; nvar];
+        for &k in &range {
+            let c = u_full.column(k).dot(&b) / svd.singular_values[k];
+            for (f, &v) in fit_var.iter().enumerate() {
+                x[v] += c * v_t[(k, f)];
+            }
+        }
+        for (f, &v) in fit_var.iter().enumerate() {
+            let i = &fit_cart[f].0;
+            if v < m && x[v] < 0.0 {
+                return None;
+            }
+            if v > m && coord_base[*i] == Some(f) {
+                let ei = cartesian(&x, *i);
+                let tol = 1e-12 * ei.norm();
+                let dd = |fr: &Matrix3<f64>| {
+                    let y = fr.transpose() * ei * fr;
+                    (0..3).all(|a| {
+                        y[(a, a)] + tol
+                            >= (0..3)
+                                .filter(|&b| b != a)
+                                .map(|b| y[(a, b)].abs())
+                                .sum::<f64>()
+                    })
+                };
+                if !contact_frames[*i].iter().any(dd) {
+                    return None;
+                }
+            }
+        }
+        Some(x)
+    };
+    let least = least_norm();
+    let took_fast = least.is_some();
+    let Some(x1) = (match least {
+        Some(x) => Some(x),
+        None => solve(None)?,
+    }) else {
         return Err(StiffnessError::UnreachableCenter);
     };
     // Stability (Algorithm 3.1 step 3, inside the fit): if the least-squares K is not positive
     // definite, refit under W K̃ W ⪰ μ I, in the eigenbasis of the first fit (where the SDD
     // approximation is exact for the fit itself).
     let e1 = SymmetricEigen::new(kfit(&x1));
-    let mut w = weights(&x1);
+    let mut x = x1;
     let mut stability_refit = false;
     if e1.eigenvalues.min() <= 0.0
         && let Some(x2) = solve(Some((&e1.eigenvectors, STABILITY_MARGIN)))?
     {
-        w = weights(&x2);
+        x = x2;
         stability_refit = true;
     }
     // Assemble per-contact Cartesian stiffness and re-diagonalize.
@@ -773,10 +850,13 @@ pub fn desired_stiffness(
         .map(|_| Matrix3::identity() * desired.k_min)
         .collect();
     let mut tors: Vec<f64> = vec![desired.k_min; contacts.len()];
-    for ((i, _, e), wi) in cols.iter().zip(&w) {
+    // From the fit variables alone (an oriented contact's split among its plane blocks does
+    // not matter).
+    for (f, (i, e)) in fit_cart.iter().enumerate() {
+        let v = x[fit_var[f]] / fscale[f];
         match e {
-            Some(e) => cart[*i] += e * *wi,
-            None => tors[*i] += wi.max(0.0),
+            Some(e) => cart[*i] += e * v,
+            None => tors[*i] += v.max(0.0),
         }
     }
     for (i, c) in contacts.iter().enumerate() {
@@ -869,19 +949,22 @@ pub fn desired_stiffness(
             ((i, j), state)
         })
         .collect();
-    Ok(DesiredStiffnessResult {
-        springs,
-        stiffness,
-        residual,
-        relative_residual,
-        weighted_residual,
-        unreachable_residual,
-        rank,
-        reach,
-        unreachable,
-        stability_constrained: stability_refit,
-        stability_scale,
-    })
+    Ok((
+        DesiredStiffnessResult {
+            springs,
+            stiffness,
+            residual,
+            relative_residual,
+            weighted_residual,
+            unreachable_residual,
+            rank,
+            reach,
+            unreachable,
+            stability_constrained: stability_refit,
+            stability_scale,
+        },
+        took_fast,
+    ))
 }
 
 /// The weight of the desired-stiffness fit: `X ↦ W X W`, `W = K̃_des^{-½}`, and the vector of
@@ -1230,6 +1313,57 @@ mod tests {
         let err = (r.stiffness.k - target.k).norm() / target.k.norm();
         assert!(err < 1e-6, "K reproduced to {err:e}");
         assert!(!r.stability_constrained && r.stability_scale == 1.0);
+    }
+
+    #[test]
+    fn least_norm_fast_path_matches_the_socp() {
+        // The bench case (unreachable, no active constraint) and a reachable oriented target:
+        // the closed-form least-norm solution, when taken, is the SOCP's answer.
+        let (c, f) = planar_three_fingers(1.0);
+        let mut taken = Vec::new();
+        for (k, layout) in [
+            (
+                Matrix6::from_diagonal(&Vector6::new(2000.0, 2000.0, 1000.0, 0.8, 0.8, 0.8)),
+                SpringLayout::Oriented,
+            ),
+            (
+                Matrix6::from_diagonal(&Vector6::new(2000.0, 2000.0, 1000.0, 0.8, 0.8, 0.8)),
+                SpringLayout::Aligned,
+            ),
+            (
+                SpringSet::from_contacts(&c, &f, &[ContactStiffness::isotropic(700.0, 0.0); 3])
+                    .unwrap()
+                    .stiffness(&Point3::origin())
+                    .unwrap()
+                    .k,
+                SpringLayout::Oriented,
+            ),
+        ] {
+            let d = DesiredStiffness {
+                k,
+                reference: Point3::origin(),
+                size: 0.07,
+                k_min: 10.0,
+                include_kp: true,
+                exact_center: false,
+                layout,
+            };
+            let (a, fast) = fit_desired(&c, &f, &d, true).unwrap();
+            let (b, _) = fit_desired(&c, &f, &d, false).unwrap();
+            let err = (a.stiffness.k - b.stiffness.k).norm() / b.stiffness.k.norm();
+            assert!(err < 1e-6, "{layout:?}: K differs by {err:e}");
+            assert!(
+                (a.weighted_residual - b.weighted_residual).abs()
+                    < 1e-6 * b.weighted_residual.max(1.0),
+                "{layout:?}: weighted residual {} vs {}",
+                a.weighted_residual,
+                b.weighted_residual
+            );
+            taken.push(fast);
+        }
+        // Bench case oriented: no constraint active; aligned: a weight at its bound (SOCP);
+        // reachable oriented: exact.
+        assert_eq!(taken, [true, false, true], "fast path taken");
     }
 
     #[test]
