@@ -1,5 +1,7 @@
 //! Hot paths of the stiffness module: Ks + Kp for three hard fingers, Algorithm 3.1 with four
-//! springs, and the desired-stiffness QP.
+//! springs (closed-form step 2), and the desired-stiffness fit (named "QP" for continuity: an
+//! SOCP, or its closed-form least-norm solution when no constraint is active — the oriented
+//! case here; the pegs case has an exact centre and a stability refit, two SOCPs).
 use criterion::{Criterion, criterion_group, criterion_main};
 use graspbench::contact::{ContactModel, PointContact};
 use graspbench::equilibrium::{self, EquilibriumOptions, InternalForce};
@@ -74,6 +76,35 @@ fn bench(c: &mut Criterion) {
     c.bench_function("desired-K QP, three hard fingers (oriented)", |b| {
         b.iter(|| {
             desired_stiffness(black_box(&contacts), black_box(&forces), black_box(&d2)).unwrap()
+        })
+    });
+    // pegs.ron: compliance centre at the peg's tip, 6 cm from the fingers.
+    let peg = [
+        PointContact::new(Point3::new(0.02, 0.0, -0.02), Vector3::x(), hard).unwrap(),
+        PointContact::new(Point3::new(0.0, 0.02, -0.02), Vector3::y(), hard).unwrap(),
+        PointContact::new(Point3::new(-0.02, 0.0, -0.02), -Vector3::x(), hard).unwrap(),
+    ];
+    let peg_eq = equilibrium::solve(
+        &peg,
+        &EquilibriumOptions {
+            internal: InternalForce::TotalNormal(3.0),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let peg_forces = peg_eq.forces().unwrap().contacts.clone();
+    let d3 = DesiredStiffness {
+        k: Matrix6::from_diagonal(&Vector6::new(300.0, 300.0, 300.0, 0.3, 0.3, 0.3)),
+        reference: Point3::new(0.0, 0.0, 0.04),
+        size: 0.098,
+        k_min: 0.3,
+        include_kp: true,
+        exact_center: true,
+        layout: SpringLayout::Oriented,
+    };
+    c.bench_function("desired-K, pegs (exact centre, stability refit)", |b| {
+        b.iter(|| {
+            desired_stiffness(black_box(&peg), black_box(&peg_forces), black_box(&d3)).unwrap()
         })
     });
     c.bench_function("equilibrium, three hard fingers", |b| {
