@@ -2,7 +2,9 @@
 //! §3.3.3 desired stiffness, Eq. 3.37, Cor. 3.8).
 
 use super::StiffnessError;
-use super::compliance::{PolyhedronMembership, compliance_polyhedron_contains};
+use super::compliance::{
+    PlanarRatios, PolyhedronMembership, compliance_polyhedron_contains, planar_center_ratios,
+};
 use super::matrix::{GraspStiffness, Stability, normalize, sorted_eigen};
 use super::spring::{ContactStiffness, LinearSpring, SpringSet, TipMotion};
 use crate::contact::{ContactModel, PointContact};
@@ -98,13 +100,23 @@ fn synthesize(
     if rank < dof {
         return Ok(SynthesisVerdict::NotStabilizable { rank });
     }
-    // Step 2: ratios.
-    let ratios = match compliance_polyhedron_contains(&set, &o.center)? {
-        PolyhedronMembership::Inside {
-            stiffness,
-            strict: true,
-        } => stiffness,
-        _ => return Ok(SynthesisVerdict::CenterUnreachable),
+    // Step 2: ratios. Planar: closed form (two equations, Eq. 3.13), the LP only within
+    // rounding of the boundary of Q_G; spatial: the LP of Eq. 3.39.
+    let closed = if dof == 3 {
+        planar_center_ratios(&set.linear, &Vector2::new(o.center.x, o.center.y))
+    } else {
+        PlanarRatios::Undecided
+    };
+    let ratios = match closed {
+        PlanarRatios::Inside(r) => r,
+        PlanarRatios::Outside => return Ok(SynthesisVerdict::CenterUnreachable),
+        PlanarRatios::Undecided => match compliance_polyhedron_contains(&set, &o.center)? {
+            PolyhedronMembership::Inside {
+                stiffness,
+                strict: true,
+            } => stiffness,
+            _ => return Ok(SynthesisVerdict::CenterUnreachable),
+        },
     };
     let forces: Vec<f64> = set.linear.iter().map(|l| l.preload()).collect();
     let nl = set.linear.len();
@@ -187,7 +199,9 @@ fn required_scale(a: &Matrix6<f64>, b: &Matrix6<f64>, margin: f64, dof: usize) -
 /// Algorithm 3.1 (§3.2.3) for planar springs given as `(tip p, direction k̂, preload f)`, the
 /// preloads being equilibrium forces along the lines of action (step 1, e.g. from
 /// [`crate::equilibrium`]; `f > 0` pushes). Each spring's tip sticks (`Stick`) or slides
-/// (`Slide`) as given by `motion`. O(n) besides one small LP.
+/// (`Slide`) as given by `motion`. O(n): step 2 in closed form
+/// ([`super::compliance_polygon_contains`]; an LP only within rounding of the boundary of
+/// `Q_G`).
 pub fn synthesize_2d(
     springs: &[(Vector2<f64>, Vector2<f64>, f64)],
     motion: TipMotion,
@@ -299,14 +313,41 @@ pub struct DesiredStiffnessResult {
     pub residual: f64,
     /// `residual / ‖T K_des T‖_F`.
     pub relative_residual: f64,
+    /// The minimized residual `‖W T(K − K_des)T W‖_F`, `W = (T K_des T)^{-½}` (dimensionless):
+    /// the error of each entry relative to the desired stiffness of its two coordinates
+    /// (`ΔKᵢⱼ / √(K_des,ii K_des,jj)` when `K_des` is diagonal). Independent of the object size
+    /// `L`, of the units and of the reference point. Below 1 (in the spectral norm, which the
+    /// Frobenius norm bounds) the fit is positive definite.
+    pub weighted_residual: f64,
+    /// The part of `weighted_residual` no stiffnesses remove, not even negative ones: the
+    /// component of the target outside the span of the springs' dyads (a lower bound on
+    /// `weighted_residual` before any step-3 rescaling). The rest is the price of `k ≥ k_min`
+    /// and of the exact compliance centre.
+    pub unreachable_residual: f64,
     /// Rank of the map from the decision variables to the 21 entries of `K̃` (≤ 20: `tr K_c ≡ 0`).
     pub rank: usize,
-    /// Reachability of the 21 upper-triangle entries `(i, j)`, `i ≤ j`, row-major.
+    /// Reachability of the 21 upper-triangle entries `(i, j)`, `i ≤ j`, row-major, by the span
+    /// of the springs' dyads (positivity and the exact centre not considered).
     pub reach: Vec<((usize, usize), ParameterReach)>,
+    /// The `21 − rank` directions of `K̃` (symmetric, unit Frobenius norm, orthogonal to every
+    /// change the springs can make in the inner product of `weighted_residual`) no spring
+    /// reaches. Always contains the `tr K_c` direction (§3.3.3), so never empty.
+    pub unreachable: Vec<Matrix6<f64>>,
+    /// Whether the least-squares fit was not positive definite and was refitted under
+    /// `K̃ ⪰ μ K̃_des` ([`DESIRED_STABILITY_MARGIN`]) (the residual is then the least among such fits,
+    /// within the second-order-cone approximation).
+    pub stability_constrained: bool,
     /// Factor (≥ 1) by which all stiffnesses were scaled after the fit to make `K` positive
-    /// definite with margin ½ against `Kp` (Algorithm 3.1 step 3); 1 if the fit was stable.
+    /// definite with margin ½ against `Kp` (Algorithm 3.1 step 3), when even the constrained
+    /// refit was infeasible; 1 otherwise.
     pub stability_scale: f64,
 }
+
+/// Stability margin μ of the desired-stiffness fit: a least-squares fit whose `K̃` is not
+/// positive definite is refitted under `W K̃ W ⪰ μ I` (`K̃ ⪰ μ K̃_des`: every motion resisted
+/// at least a tenth as much as desired).
+pub const DESIRED_STABILITY_MARGIN: f64 = 0.1;
+const STABILITY_MARGIN: f64 = DESIRED_STABILITY_MARGIN;
 
 /// Fixed-magnitude dyad basis index → (row, col) of the upper triangle with Frobenius weights.
 fn upper() -> impl Iterator<Item = (usize, usize, f64)> {
@@ -326,14 +367,39 @@ fn upper() -> impl Iterator<Item = (usize, usize, f64)> {
 }
 
 /// Stiffnesses `k ≥ k_min` whose `K` is closest to a desired PD `K_des` (§3.3.3, Eq. 3.37) by
-/// constrained least squares on `K̃` (a Clarabel QP), with `Kp` of the contact forces as a fixed
-/// offset when asked, optionally with an exact compliance centre at the reference. Reports the
-/// residual and which of the free parameters the springs reach.
+/// constrained least squares, with `Kp` of the contact forces as a fixed offset when asked,
+/// optionally with an exact compliance centre at the reference. Reports the residual, the part
+/// of it no springs can remove, the unreachable directions and which of the free parameters the
+/// springs reach.
+///
+/// The residual is relative: `‖W (K̃ − K̃_des) W‖_F` with `W = K̃_des^{-½}`, i.e. each entry's
+/// error over the desired stiffness of its two coordinates, so a 31 N/m rotational entry weighs
+/// as much as a 300 N/m translational one. The residual of a given `K` is thereby independent of
+/// the object size `L`, of the unit of length and of the reference point (each a congruence of
+/// `K`, which cancels), and so are the fitted springs under a change of `L` or of units.
+/// The fit is a Clarabel SOCP, `min t` with `‖U_rᵀ(M x − b)‖ ≤ t`, on the range `U_r` of the
+/// (column-normalized) spring map `M`; the component of the target outside that range is the
+/// unreachable floor. If the least-squares `K` is not positive definite, the fit is redone with
+/// `K̃ ⪰ μ K̃_des` (μ = [`DESIRED_STABILITY_MARGIN`], scaled-diagonally-dominant cones in the
+/// eigenbasis of the first fit); only if that is infeasible are all stiffnesses scaled up as in
+/// Algorithm 3.1 step 3. Complexity: one or two small SOCPs (O(n) variables), an SVD of a
+/// 21 × O(n) matrix.
 pub fn desired_stiffness(
     contacts: &[PointContact],
     forces: &[ContactForce],
     desired: &DesiredStiffness,
 ) -> Result<DesiredStiffnessResult, StiffnessError> {
+    fit_desired(contacts, forces, desired, true).map(|r| r.0)
+}
+
+/// [`desired_stiffness`]; `fast`: try the closed-form least-norm solution before the SOCP.
+/// Also says whether that solution was taken.
+fn fit_desired(
+    contacts: &[PointContact],
+    forces: &[ContactForce],
+    desired: &DesiredStiffness,
+    fast: bool,
+) -> Result<(DesiredStiffnessResult, bool), StiffnessError> {
     let q = desired.reference;
     let kd = desired.k;
     if !kd.iter().all(|v| v.is_finite()) || !q.coords.iter().all(|v| v.is_finite()) {
@@ -387,6 +453,7 @@ pub fn desired_stiffness(
     // parametrization of the scaled-diagonally-dominant cone in each frame.
     let mut cols: Vec<(usize, Matrix6<f64>, Option<Matrix3<f64>>)> = Vec::new();
     let mut socs: Vec<[usize; 3]> = Vec::new();
+    let mut contact_frames: Vec<Vec<Matrix3<f64>>> = vec![Vec::new(); contacts.len()];
     let jac = |r: &Vector3<f64>| {
         let mut j = nalgebra::Matrix3x6::zeros();
         j.fixed_view_mut::<3, 3>(0, 0)
@@ -418,8 +485,17 @@ pub fn desired_stiffness(
                 if r.norm() > 0.0 {
                     let rh = r.normalize();
                     let (u1, u2) = crate::contact::tangent_basis(&rh);
-                    frames.push(Matrix3::from_columns(&[rh, u1, u2]));
+                    let radial = Matrix3::from_columns(&[rh, u1, u2]);
+                    // The same axes (up to order and sign) give the same blocks: skip. Then
+                    // |F₁ᵀF₂| is a permutation matrix, so every entry is 0 or 1.
+                    let same = (frames[0].transpose() * radial)
+                        .iter()
+                        .all(|v| v.abs() < 1e-12 || (v.abs() - 1.0).abs() < 1e-12);
+                    if !same {
+                        frames.push(radial);
+                    }
                 }
+                contact_frames[i] = frames.clone();
                 for f in frames {
                     for (x, y) in [(0, 1), (0, 2), (1, 2)] {
                         let u = f.column(x).into_owned();
@@ -438,73 +514,332 @@ pub fn desired_stiffness(
         }
     }
     let m = cols.len();
-    // M (21 × m) on normalized, Frobenius-weighted upper triangle; target b = vec(K̃_des − K̃₀).
+    // Weighted least squares (see the function doc): every matrix X enters through
+    // vec(W X̃ W), W = K̃_des^{-½}, on the √2-weighted upper triangle, so that the Euclidean norm
+    // of the vector is the Frobenius norm of the matrix.
+    let white = Whitening::new(&kdn)?;
     let k0n = normalize(&k0, l)?;
-    let ups: Vec<_> = upper().collect();
-    let mut mm = DMatrix::zeros(21, m);
-    let mut b = nalgebra::DVector::zeros(21);
-    for (r, &(i, j, w)) in ups.iter().enumerate() {
-        b[r] = w * (kdn[(i, j)] - k0n[(i, j)]);
-        for (c, (_, dy, _)) in cols.iter().enumerate() {
-            mm[(r, c)] = w * normalize(dy, l)?[(i, j)];
-        }
-    }
-    // QP: min ½‖M w − b‖² = ½ wᵀ MᵀM w − (Mᵀb)ᵀ w, w ≥ 0.
-    let mtm = mm.transpose() * &mm;
-    let mtb = mm.transpose() * &b;
-    let scale = mtm.diagonal().max().max(1e-300);
-    let mut qp = Conic::new(m);
-    for a in 0..m {
-        for c in a..m {
-            let v = mtm[(a, c)] / scale;
-            if v != 0.0 {
-                // `quad` adds to both P[a][c] and P[c][a]: the upper entry alone is stored.
-                qp.quad(a, c, v);
+    let b = white.vec(&(kdn - k0n));
+    // Fit variables, the columns of the residual: a contact with oriented springs contributes
+    // the six coordinates of its Cartesian stiffness E (dyads JᵀB_kJ), its eighteen plane-block
+    // weights entering only through the sparse link E = Σ w e (so the dense least-squares
+    // block is 6 wide per contact, not 18); every other spring its own weight.
+    let mut fit_dy: Vec<Matrix6<f64>> = Vec::new();
+    let mut fit_var: Vec<usize> = Vec::new(); // solver variable of each fit variable
+    // Contact of each fit variable and its Cartesian 3×3 per unit (None: torsion).
+    let mut fit_cart: Vec<(usize, Option<Matrix3<f64>>)> = Vec::new();
+    let mut links: Vec<(usize, usize, [f64; 6])> = Vec::new(); // (w, first coordinate, coords)
+    let mut coord_base: Vec<Option<usize>> = vec![None; contacts.len()];
+    let mut n_coord = 0;
+    for (c, (i, dy, e)) in cols.iter().enumerate() {
+        match (desired.layout, e) {
+            (SpringLayout::Oriented, Some(e)) if !socs.is_empty() && in_any_soc(&socs, c) => {
+                let base = match coord_base[*i] {
+                    Some(bi) => bi,
+                    None => {
+                        let j = jac(&(contacts[*i].p - q));
+                        let bi = fit_dy.len();
+                        for (x, y) in [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)] {
+                            let mut bk = Matrix3::zeros();
+                            bk[(x, y)] = 1.0;
+                            bk[(y, x)] = 1.0;
+                            fit_dy.push(j.transpose() * bk * j);
+                            fit_var.push(m + 1 + n_coord);
+                            fit_cart.push((*i, Some(bk)));
+                            n_coord += 1;
+                        }
+                        coord_base[*i] = Some(bi);
+                        bi
+                    }
+                };
+                let co = [
+                    e[(0, 0)],
+                    e[(1, 1)],
+                    e[(2, 2)],
+                    e[(0, 1)],
+                    e[(0, 2)],
+                    e[(1, 2)],
+                ];
+                links.push((c, base, co));
+            }
+            _ => {
+                fit_dy.push(*dy);
+                fit_var.push(c);
+                fit_cart.push((*i, *e));
             }
         }
-        qp.linear(a, -mtb[a] / scale);
     }
+    let nf = fit_dy.len();
+    let nvar = m + 1 + n_coord;
+    // Columns, each scaled to unit norm: the variables x = c·(stiffness) are dimensionless (the
+    // part of the weighted target a dyad covers), so the solver sees O(1) data whatever the
+    // units. The same for the plane-block weights w, by their own dyads.
+    let mut mm = DMatrix::zeros(21, nf);
+    let mut fscale = vec![0.0; nf];
+    for (f, dy) in fit_dy.iter().enumerate() {
+        let v = white.vec(&normalize(dy, l)?);
+        let nv = v.norm();
+        // A dyad JᵀeJ with e ≠ 0 is never zero (J has full row rank).
+        debug_assert!(nv > 0.0);
+        fscale[f] = nv;
+        mm.set_column(f, &(v / nv));
+    }
+    let mut wscale = vec![0.0; m];
+    for (f, &v) in fit_var.iter().enumerate() {
+        if v < m {
+            wscale[v] = fscale[f];
+        }
+    }
+    for &(c, _, _) in &links {
+        wscale[c] = white.vec(&normalize(&cols[c].1, l)?).norm();
+    }
+    // Range of the spring map: left singular vectors of M with σ > 1e-9 σ_max (M padded with
+    // zero columns to at least 21, so that U is square and also spans the complement).
+    let svd = if nf >= 21 {
+        mm.clone()
+    } else {
+        mm.clone().resize_horizontally(21, 0.0)
+    }
+    .svd(true, true);
+    let (Some(u_full), Some(v_t)) = (svd.u, svd.v_t) else {
+        return Err(StiffnessError::Solver {
+            status: "SVD of the spring map did not converge".into(),
+        });
+    };
+    let smax = svd.singular_values.max().max(1e-300);
+    let (range, null): (Vec<usize>, Vec<usize>) =
+        (0..21).partition(|&k| svd.singular_values[k] > 1e-9 * smax);
+    let rank = range.len();
+    let u_r = DMatrix::from_fn(21, rank, |r, k| u_full[(r, range[k])]);
+    let u_n = DMatrix::from_fn(21, null.len(), |r, k| u_full[(r, null[k])]);
+    // ‖M x − b‖² = ‖U_rᵀ(M x − b)‖² + ‖U_nᵀ b‖²: the second term is the floor no stiffnesses,
+    // even negative ones, remove; the solver sees the rank-sized first term only.
+    let unreachable_residual = (u_n.transpose() * &b).norm();
+    let rm = u_r.transpose() * &mm;
+    let rb = u_r.transpose() * &b;
+    // SOCP: min t + ½ε‖x‖²  s.t.  ‖U_rᵀ(M x − b)‖ ≤ t. Minimizing the norm (not its square)
+    // keeps the solver's tolerance on the residual itself. K is fixed by M x (a bijection onto
+    // the 21 entries), so the optimal K is unique; the fit variables x are not when the rank is
+    // below their count (contacts whose dyads overlap, tr K_c ≡ 0), and the strictly convex
+    // tie-break picks the least-norm x. The springs depend on x only (each contact's Cartesian
+    // stiffness; the split of an oriented contact among its plane blocks is immaterial). It
+    // moves the weighted residual by at most ½ε‖x‖² (x = O(1) per active dyad).
+    const TIE_BREAK: f64 = 1e-8;
+    // Exact centre rows, built once: K_c(x) + K_c(K₀) = 0 about the reference, in N/m
+    // (K̃_c = K_c / L), each row scaled to unit largest coefficient. tr K_c ≡ 0 for any springs
+    // (§3.3.3), so the (z, z) entry follows from the other two diagonal ones and is left out (a
+    // redundant row).
+    let mut center_rows = Vec::new();
     if desired.exact_center {
-        // K_c(w) + K_c(K₀) = 0 (9 rows, normalized by L).
-        let mut rows = Vec::new();
         for i in 0..3 {
             for j in 3..6 {
-                let row: Vec<(usize, f64)> = cols
+                if (i, j) == (2, 5) {
+                    continue;
+                }
+                let row: Vec<(usize, f64)> = fit_dy
                     .iter()
                     .enumerate()
-                    .filter_map(|(c, (_, dy, _))| {
-                        let v = dy[(i, j)] / l;
-                        (v != 0.0).then_some((c, v))
+                    .filter_map(|(f, dy)| {
+                        let v = dy[(i, j)] / (l * fscale[f]);
+                        (v != 0.0).then_some((fit_var[f], v))
                     })
                     .collect();
                 let rhs = -k0[(i, j)] / l;
-                if !row.is_empty() || rhs != 0.0 {
-                    rows.push((row, rhs));
+                let big = row.iter().map(|e| e.1.abs()).fold(0.0, f64::max);
+                if big > 0.0 {
+                    center_rows.push((
+                        row.into_iter().map(|(c, v)| (c, v / big)).collect(),
+                        rhs / big,
+                    ));
+                } else if rhs.abs() > 1e-12 * kdn.norm() {
+                    // No spring moves this coupling entry, and K₀ has it: no centre there.
+                    return Err(StiffnessError::UnreachableCenter);
                 }
             }
         }
-        qp.eq(rows);
     }
-    let mut in_soc = vec![false; m];
-    for [ia, ib, ic] in &socs {
-        qp.soc(vec![
-            (vec![(*ia, 1.0), (*ic, 1.0)], 0.0),
-            (vec![(*ib, 2.0)], 0.0),
-            (vec![(*ia, 1.0), (*ic, -1.0)], 0.0),
-        ]);
-        in_soc[*ia] = true;
-        in_soc[*ib] = true;
-        in_soc[*ic] = true;
-    }
-    for (a, _) in in_soc.iter().enumerate().filter(|(_, s)| !**s) {
-        qp.ge(vec![(a, 1.0)], 0.0);
-    }
-    let w = match qp.solve()? {
-        Outcome::Solved { x, .. } => x,
-        Outcome::Infeasible { .. } => {
-            return Err(StiffnessError::UnreachableCenter);
+    // Link rows E = Σ w e, scaled by the coordinate's column norm: g̃ − Σ coord (f/c_w) w̃ = 0.
+    let mut link_rows: Vec<(Vec<(usize, f64)>, f64)> = (0..n_coord)
+        .map(|k| (vec![(m + 1 + k, 1.0)], 0.0))
+        .collect();
+    for &(c, base, co) in &links {
+        for (k, v) in co.iter().enumerate() {
+            if *v != 0.0 {
+                let f = base + k;
+                link_rows[fit_var[f] - m - 1]
+                    .0
+                    .push((c, -v * fscale[f] / wscale[c]));
+            }
         }
+    }
+    // K̃ of the full model (Kp always included: stability is a property of K) at the base.
+    let kfull0w = white.w * normalize(&g0.k, l)? * white.w;
+    let fit_cols: Vec<Matrix6<f64>> = (0..nf).map(|f| unvec(&mm.column(f).into_owned())).collect();
+    // One solve; `cut` = (V, μ): also require Vᵀ W K̃(x) W V − μ I to be a sum of 2×2 PSD blocks
+    // on the coordinate planes (scaled diagonally dominant, an inner approximation of
+    // W K̃ W ⪰ μ I by second-order cones). `None` if infeasible.
+    let solve = |cut: Option<(&Matrix6<f64>, f64)>| -> Result<Option<Vec<f64>>, StiffnessError> {
+        let t = m;
+        let nb = if cut.is_some() { 45 } else { 0 };
+        let mut qp = Conic::new(nvar + nb);
+        qp.linear(t, 1.0);
+        for &v in &fit_var {
+            qp.quad(v, v, TIE_BREAK);
+        }
+        let mut cone = Vec::with_capacity(rank + 1);
+        cone.push((vec![(t, 1.0)], 0.0));
+        for r in 0..rank {
+            let row: Vec<(usize, f64)> = (0..nf)
+                .filter_map(|f| (rm[(r, f)] != 0.0).then_some((fit_var[f], rm[(r, f)])))
+                .collect();
+            cone.push((row, -rb[r]));
+        }
+        qp.soc(cone);
+        let mut eqs = center_rows.clone();
+        eqs.extend(link_rows.iter().cloned());
+        qp.eq(eqs);
+        if let Some((v, mu)) = cut {
+            let rot = |x: &Matrix6<f64>| v.transpose() * x * v;
+            let rcols: Vec<Matrix6<f64>> = fit_cols.iter().map(rot).collect();
+            let r0 = rot(&kfull0w);
+            let pairs: Vec<(usize, usize)> = (0..6)
+                .flat_map(|a| (a + 1..6).map(move |b| (a, b)))
+                .collect();
+            let var = |k: usize, e: usize| nvar + 3 * k + e; // block k: [[p, q], [q, r]]
+            let mut rows = Vec::with_capacity(21);
+            for a in 0..6 {
+                for b in a..6 {
+                    let mut row: Vec<(usize, f64)> = (0..nf)
+                        .filter_map(|f| {
+                            let x = rcols[f][(a, b)];
+                            (x != 0.0).then_some((fit_var[f], x))
+                        })
+                        .collect();
+                    for (k, &(i, j)) in pairs.iter().enumerate() {
+                        if a == b && i == a {
+                            row.push((var(k, 0), -1.0));
+                        } else if a == b && j == a {
+                            row.push((var(k, 2), -1.0));
+                        } else if (i, j) == (a, b) {
+                            row.push((var(k, 1), -1.0));
+                        }
+                    }
+                    let rhs = if a == b { mu } else { 0.0 } - r0[(a, b)];
+                    rows.push((row, rhs));
+                }
+            }
+            qp.eq(rows);
+            for k in 0..15 {
+                qp.soc(vec![
+                    (vec![(var(k, 0), 1.0), (var(k, 2), 1.0)], 0.0),
+                    (vec![(var(k, 1), 2.0)], 0.0),
+                    (vec![(var(k, 0), 1.0), (var(k, 2), -1.0)], 0.0),
+                ]);
+            }
+        }
+        let mut in_soc = vec![false; m];
+        for [ia, ib, ic] in &socs {
+            // ‖(2b, a − c)‖ ≤ a + c in w = w̃ / c.
+            let (sa, sb, sc) = (1.0 / wscale[*ia], 1.0 / wscale[*ib], 1.0 / wscale[*ic]);
+            qp.soc(vec![
+                (vec![(*ia, sa), (*ic, sc)], 0.0),
+                (vec![(*ib, 2.0 * sb)], 0.0),
+                (vec![(*ia, sa), (*ic, -sc)], 0.0),
+            ]);
+            in_soc[*ia] = true;
+            in_soc[*ib] = true;
+            in_soc[*ic] = true;
+        }
+        for (a, _) in in_soc.iter().enumerate().filter(|(_, s)| !**s) {
+            qp.ge(vec![(a, 1.0)], 0.0);
+        }
+        Ok(match qp.solve()? {
+            Outcome::Solved { x, .. } => Some(x),
+            Outcome::Infeasible { .. } => None,
+        })
     };
+    // W K̃ W of the full model for a solution x, and the spring weights w in it.
+    let kfit = |x: &[f64]| -> Matrix6<f64> {
+        let mut k = kfull0w;
+        for (f, col) in fit_cols.iter().enumerate() {
+            k += col * x[fit_var[f]];
+        }
+        (k + k.transpose()) * 0.5
+    };
+    // Added Cartesian stiffness of an oriented contact for a solution x.
+    let cartesian = |x: &[f64], i: usize| -> Matrix3<f64> {
+        let mut e = Matrix3::zeros();
+        for (f, (ci, bk)) in fit_cart.iter().enumerate() {
+            if *ci == i
+                && fit_var[f] > m
+                && let Some(bk) = bk
+            {
+                e += bk * (x[fit_var[f]] / fscale[f]);
+            }
+        }
+        e
+    };
+    // Fast path, no solver: the minimum-norm least-squares x = M⁺ b is what the SOCP selects
+    // when no constraint is active (t = 0, least ‖x‖), so if it satisfies the constraints —
+    // every direct weight ≥ 0, every oriented contact's added Cartesian stiffness diagonally
+    // dominant in one of its frames (then a sum of the plane blocks, explicitly) — it is the
+    // answer. Not with an exact centre (equality rows).
+    let least_norm = || -> Option<Vec<f64>> {
+        if desired.exact_center || !fast {
+            return None;
+        }
+        let mut x = vec![0.0; nvar];
+        for &k in &range {
+            let c = u_full.column(k).dot(&b) / svd.singular_values[k];
+            for (f, &v) in fit_var.iter().enumerate() {
+                x[v] += c * v_t[(k, f)];
+            }
+        }
+        for (f, &v) in fit_var.iter().enumerate() {
+            let i = &fit_cart[f].0;
+            if v < m && x[v] < 0.0 {
+                return None;
+            }
+            if v > m && coord_base[*i] == Some(f) {
+                let ei = cartesian(&x, *i);
+                let tol = 1e-12 * ei.norm();
+                let dd = |fr: &Matrix3<f64>| {
+                    let y = fr.transpose() * ei * fr;
+                    (0..3).all(|a| {
+                        y[(a, a)] + tol
+                            >= (0..3)
+                                .filter(|&b| b != a)
+                                .map(|b| y[(a, b)].abs())
+                                .sum::<f64>()
+                    })
+                };
+                if !contact_frames[*i].iter().any(dd) {
+                    return None;
+                }
+            }
+        }
+        Some(x)
+    };
+    let least = least_norm();
+    let took_fast = least.is_some();
+    let Some(x1) = (match least {
+        Some(x) => Some(x),
+        None => solve(None)?,
+    }) else {
+        return Err(StiffnessError::UnreachableCenter);
+    };
+    // Stability (Algorithm 3.1 step 3, inside the fit): if the least-squares K is not positive
+    // definite, refit under W K̃ W ⪰ μ I, in the eigenbasis of the first fit (where the SDD
+    // approximation is exact for the fit itself).
+    let e1 = SymmetricEigen::new(kfit(&x1));
+    let mut x = x1;
+    let mut stability_refit = false;
+    if e1.eigenvalues.min() <= 0.0
+        && let Some(x2) = solve(Some((&e1.eigenvectors, STABILITY_MARGIN)))?
+    {
+        x = x2;
+        stability_refit = true;
+    }
     // Assemble per-contact Cartesian stiffness and re-diagonalize.
     let mut ks: Vec<ContactStiffness> = contacts
         .iter()
@@ -515,10 +850,13 @@ pub fn desired_stiffness(
         .map(|_| Matrix3::identity() * desired.k_min)
         .collect();
     let mut tors: Vec<f64> = vec![desired.k_min; contacts.len()];
-    for ((i, _, e), wi) in cols.iter().zip(&w) {
+    // From the fit variables alone (an oriented contact's split among its plane blocks does
+    // not matter).
+    for (f, (i, e)) in fit_cart.iter().enumerate() {
+        let v = x[fit_var[f]] / fscale[f];
         match e {
-            Some(e) => cart[*i] += e * *wi,
-            None => tors[*i] += wi.max(0.0),
+            Some(e) => cart[*i] += e * v,
+            None => tors[*i] += v.max(0.0),
         }
     }
     for (i, c) in contacts.iter().enumerate() {
@@ -578,27 +916,31 @@ pub fn desired_stiffness(
     } else {
         stiffness.ks
     };
-    let residual = normalize(&(fit - kd), l)?.norm();
+    let err = normalize(&(fit - kd), l)?;
+    let residual = err.norm();
     let relative_residual = residual / kdn.norm();
-    // Reachability.
-    let svd = mm.clone().svd(true, false);
-    let smax = svd.singular_values.max().max(1e-300);
-    let u = svd.u.clone().unwrap_or_else(|| DMatrix::zeros(21, 0));
-    let keep: Vec<usize> = (0..svd.singular_values.len())
-        .filter(|&i| svd.singular_values[i] > 1e-9 * smax)
+    let weighted_residual = white.vec(&err).norm();
+    // Directions no spring reaches, back in K̃ coordinates: x̃ = W Y W ⊥ range ⇒ Y = W⁻¹ x̃ W⁻¹.
+    let unreachable: Vec<Matrix6<f64>> = (0..u_n.ncols())
+        .map(|k| {
+            let y = white.unwhiten(&unvec(&u_n.column(k).into_owned()));
+            y / y.norm()
+        })
         .collect();
-    let rank = keep.len();
-    let reach = ups
-        .iter()
-        .enumerate()
-        .map(|(r, &(i, j, _))| {
-            let row_norm = mm.row(r).norm();
-            let state = if row_norm <= 1e-12 * smax {
+    // Per entry: Independent iff its unit matrix E_ij is in the span (W E_ij W ⊥ every null
+    // vector), Unreachable iff no dyad has the entry.
+    let reach = upper()
+        .map(|(i, j, _)| {
+            let touched = cols.iter().any(|(_, dy, _)| dy[(i, j)] != 0.0);
+            let state = if !touched {
                 ParameterReach::Unreachable
             } else {
-                // Projection of e_r onto range(M).
-                let proj: f64 = keep.iter().map(|&k| u[(r, k)] * u[(r, k)]).sum();
-                if proj > 1.0 - 1e-9 {
+                let mut e = Matrix6::zeros();
+                e[(i, j)] = 1.0;
+                e[(j, i)] = 1.0;
+                let v = white.vec(&e);
+                let out = (u_n.transpose() * &v).norm();
+                if out <= 1e-9 * v.norm() {
                     ParameterReach::Independent
                 } else {
                     ParameterReach::Coupled
@@ -607,15 +949,70 @@ pub fn desired_stiffness(
             ((i, j), state)
         })
         .collect();
-    Ok(DesiredStiffnessResult {
-        springs,
-        stiffness,
-        residual,
-        relative_residual,
-        rank,
-        reach,
-        stability_scale,
-    })
+    Ok((
+        DesiredStiffnessResult {
+            springs,
+            stiffness,
+            residual,
+            relative_residual,
+            weighted_residual,
+            unreachable_residual,
+            rank,
+            reach,
+            unreachable,
+            stability_constrained: stability_refit,
+            stability_scale,
+        },
+        took_fast,
+    ))
+}
+
+/// The weight of the desired-stiffness fit: `X ↦ W X W`, `W = K̃_des^{-½}`, and the vector of
+/// the √2-weighted upper triangle (Euclidean norm = Frobenius norm).
+struct Whitening {
+    w: Matrix6<f64>,
+    w_inv: Matrix6<f64>,
+}
+
+impl Whitening {
+    fn new(kdn: &Matrix6<f64>) -> Result<Self, StiffnessError> {
+        let e = SymmetricEigen::new((kdn + kdn.transpose()) * 0.5);
+        let min = e.eigenvalues.min();
+        if min.is_nan() || min <= 0.0 {
+            return Err(StiffnessError::NotPositiveDefinite {
+                min_eigenvalue: min,
+                asymmetry: 0.0,
+            });
+        }
+        let v = e.eigenvectors;
+        let w = v * Matrix6::from_diagonal(&e.eigenvalues.map(|x| 1.0 / x.sqrt())) * v.transpose();
+        let w_inv = v * Matrix6::from_diagonal(&e.eigenvalues.map(f64::sqrt)) * v.transpose();
+        Ok(Self { w, w_inv })
+    }
+
+    fn vec(&self, x: &Matrix6<f64>) -> nalgebra::DVector<f64> {
+        let y = self.w * x * self.w;
+        nalgebra::DVector::from_iterator(21, upper().map(|(i, j, s)| s * y[(i, j)]))
+    }
+
+    fn unwhiten(&self, x: &Matrix6<f64>) -> Matrix6<f64> {
+        self.w_inv * x * self.w_inv
+    }
+}
+
+/// Whether weight `c` is one of a 2×2 plane block's (oriented layout).
+fn in_any_soc(socs: &[[usize; 3]], c: usize) -> bool {
+    socs.iter().any(|s| s.contains(&c))
+}
+
+/// Inverse of the √2-weighted upper-triangle vectorization.
+fn unvec(v: &nalgebra::DVector<f64>) -> Matrix6<f64> {
+    let mut x = Matrix6::zeros();
+    for (r, (i, j, s)) in upper().enumerate() {
+        x[(i, j)] = v[r] / s;
+        x[(j, i)] = v[r] / s;
+    }
+    x
 }
 
 /// Whether the synthesized grasp is stable (positive definite `K̃`).
@@ -837,6 +1234,392 @@ mod tests {
         );
     }
 
+    /// Three hard fingers in a plane (the bench grasp) with a desired K of another shape.
+    fn planar_three_fingers(scale: f64) -> (Vec<PointContact>, Vec<ContactForce>) {
+        let hard = ContactModel::HardFinger { mu: 1.0 };
+        let a = 0.02 * scale;
+        let c = vec![
+            PointContact::new(Point3::new(a, 0.0, 0.0), Vector3::x(), hard).unwrap(),
+            PointContact::new(Point3::new(-a, 0.0, 0.0), -Vector3::x(), hard).unwrap(),
+            PointContact::new(Point3::new(0.0, a, 0.0), Vector3::y(), hard).unwrap(),
+        ];
+        let eq = equilibrium::solve(
+            &c,
+            &EquilibriumOptions {
+                internal: InternalForce::TotalNormal(3.0),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let f = eq.forces().unwrap().contacts.clone();
+        (c, f)
+    }
+
+    /// A 6×6 stiffness in lengths ×s: K_t / s, K_c, K_r · s (N/m, N/rad, N·m/rad per new unit).
+    fn rescale_k(k: &Matrix6<f64>, s: f64) -> Matrix6<f64> {
+        let d = Matrix6::from_diagonal(&Vector6::new(
+            s.powf(-0.5),
+            s.powf(-0.5),
+            s.powf(-0.5),
+            s.sqrt(),
+            s.sqrt(),
+            s.sqrt(),
+        ));
+        d * k * d
+    }
+
+    #[test]
+    fn oriented_fit_reproduces_a_reachable_target_with_kp() {
+        // Target: springs in frames tilted off the contact frames, Kp included. The oriented
+        // layout spans every stiffness in one plane of the contact frame, so tilt about the
+        // normal only (a rotation in the tangent plane keeps each E in the SDD cone there).
+        let (c, f) = planar_three_fingers(1.0);
+        let truth: Vec<_> = c
+            .iter()
+            .enumerate()
+            .map(|(i, ci)| {
+                let n = ci.n.into_inner();
+                let (t1, t2) = ci.tangents();
+                let a = 0.3 + 0.4 * i as f64;
+                let (u1, u2) = (t1 * a.cos() + t2 * a.sin(), -t1 * a.sin() + t2 * a.cos());
+                ContactStiffness {
+                    normal: 800.0 + 100.0 * i as f64,
+                    tangential: [300.0, 500.0 - 50.0 * i as f64],
+                    torsional: 0.0,
+                    frame: Some(Matrix3::from_columns(&[n, u1, u2])),
+                }
+            })
+            .collect();
+        let target = SpringSet::from_contacts(&c, &f, &truth)
+            .unwrap()
+            .stiffness(&Point3::origin())
+            .unwrap();
+        let d = DesiredStiffness {
+            k: target.k,
+            reference: Point3::origin(),
+            size: 0.07,
+            k_min: 10.0,
+            include_kp: true,
+            exact_center: false,
+            layout: SpringLayout::Oriented,
+        };
+        let r = desired_stiffness(&c, &f, &d).unwrap();
+        assert!(
+            r.weighted_residual < 1e-6 && r.relative_residual < 1e-6,
+            "weighted {:e}, relative {:e}",
+            r.weighted_residual,
+            r.relative_residual
+        );
+        let err = (r.stiffness.k - target.k).norm() / target.k.norm();
+        assert!(err < 1e-6, "K reproduced to {err:e}");
+        assert!(!r.stability_constrained && r.stability_scale == 1.0);
+    }
+
+    #[test]
+    fn least_norm_fast_path_matches_the_socp() {
+        // The bench case (unreachable, no active constraint) and a reachable oriented target:
+        // the closed-form least-norm solution, when taken, is the SOCP's answer.
+        let (c, f) = planar_three_fingers(1.0);
+        let mut taken = Vec::new();
+        for (k, layout) in [
+            (
+                Matrix6::from_diagonal(&Vector6::new(2000.0, 2000.0, 1000.0, 0.8, 0.8, 0.8)),
+                SpringLayout::Oriented,
+            ),
+            (
+                Matrix6::from_diagonal(&Vector6::new(2000.0, 2000.0, 1000.0, 0.8, 0.8, 0.8)),
+                SpringLayout::Aligned,
+            ),
+            (
+                SpringSet::from_contacts(&c, &f, &[ContactStiffness::isotropic(700.0, 0.0); 3])
+                    .unwrap()
+                    .stiffness(&Point3::origin())
+                    .unwrap()
+                    .k,
+                SpringLayout::Oriented,
+            ),
+        ] {
+            let d = DesiredStiffness {
+                k,
+                reference: Point3::origin(),
+                size: 0.07,
+                k_min: 10.0,
+                include_kp: true,
+                exact_center: false,
+                layout,
+            };
+            let (a, fast) = fit_desired(&c, &f, &d, true).unwrap();
+            let (b, _) = fit_desired(&c, &f, &d, false).unwrap();
+            let err = (a.stiffness.k - b.stiffness.k).norm() / b.stiffness.k.norm();
+            assert!(err < 1e-6, "{layout:?}: K differs by {err:e}");
+            assert!(
+                (a.weighted_residual - b.weighted_residual).abs()
+                    < 1e-6 * b.weighted_residual.max(1.0),
+                "{layout:?}: weighted residual {} vs {}",
+                a.weighted_residual,
+                b.weighted_residual
+            );
+            taken.push(fast);
+        }
+        // Bench case oriented: no constraint active; aligned: a weight at its bound (SOCP);
+        // reachable oriented: exact.
+        assert_eq!(taken, [true, false, true], "fast path taken");
+    }
+
+    #[test]
+    fn unreachable_target_reports_floor_and_directions() {
+        // Three coplanar hard fingers and a diagonal K they cannot make (the bench case).
+        let (c, f) = planar_three_fingers(1.0);
+        let d = DesiredStiffness {
+            k: Matrix6::from_diagonal(&Vector6::new(2000.0, 2000.0, 1000.0, 0.8, 0.8, 0.8)),
+            reference: Point3::origin(),
+            size: 0.07,
+            k_min: 10.0,
+            include_kp: true,
+            exact_center: false,
+            layout: SpringLayout::Oriented,
+        };
+        let r = desired_stiffness(&c, &f, &d).unwrap();
+        assert!(r.rank < 20, "rank {}", r.rank);
+        assert_eq!(r.unreachable.len(), 21 - r.rank);
+        assert!(
+            r.unreachable_residual > 0.1,
+            "floor {}",
+            r.unreachable_residual
+        );
+        assert!(
+            r.weighted_residual >= r.unreachable_residual * (1.0 - 1e-9),
+            "weighted {} below the floor {}",
+            r.weighted_residual,
+            r.unreachable_residual
+        );
+        // Every direction is symmetric, unit, mutually orthogonal in the weighted product, and
+        // orthogonal to every change a spring at any contact can make (J_iᵀ e J_i).
+        let kdn = normalize(&d.k, d.size).unwrap();
+        let w2 = kdn.try_inverse().unwrap();
+        let ip = |a: &Matrix6<f64>, b: &Matrix6<f64>| (w2 * a * w2 * b).trace();
+        for (k, y) in r.unreachable.iter().enumerate() {
+            assert!((y - y.transpose()).norm() < 1e-12 && (y.norm() - 1.0).abs() < 1e-12);
+            for z in &r.unreachable[..k] {
+                let cos = ip(y, z) / (ip(y, y) * ip(z, z)).sqrt();
+                assert!(cos.abs() < 1e-8, "directions not orthogonal: {cos:e}");
+            }
+            for ci in &c {
+                let rr = ci.p.coords;
+                let mut j = nalgebra::Matrix3x6::zeros();
+                j.fixed_view_mut::<3, 3>(0, 0)
+                    .copy_from(&Matrix3::identity());
+                j.fixed_view_mut::<3, 3>(0, 3)
+                    .copy_from(&(-crate::screw::skew(&rr)));
+                for (a, b) in [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)] {
+                    let mut e = Matrix3::zeros();
+                    e[(a, b)] = 1.0;
+                    e[(b, a)] = 1.0;
+                    let dy = normalize(&(j.transpose() * e * j), d.size).unwrap();
+                    let cos = ip(y, &dy) / (ip(y, y) * ip(&dy, &dy)).sqrt();
+                    assert!(cos.abs() < 1e-8, "direction {k} sees a dyad: cos {cos:e}");
+                }
+            }
+        }
+        // The reported reach agrees with the directions: an entry is independent iff its unit
+        // matrix is weighted-orthogonal to all of them.
+        for ((i, j), state) in &r.reach {
+            let mut e = Matrix6::zeros();
+            e[(*i, *j)] = 1.0;
+            e[(*j, *i)] = 1.0;
+            let out: f64 = r
+                .unreachable
+                .iter()
+                .map(|y| ip(y, &e).powi(2) / ip(y, y))
+                .sum();
+            let indep = out.sqrt() <= 1e-8 * ip(&e, &e).sqrt();
+            assert_eq!(
+                indep,
+                *state == ParameterReach::Independent,
+                "entry ({i}, {j}): {state:?} but out-of-span part {out:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn desired_fit_is_invariant_under_size_and_units() {
+        // Pegs-like (exact centre, stability refit) and the bench case (no refit).
+        let (a, h) = (0.01, 0.06);
+        let hard = ContactModel::HardFinger { mu: 0.8 };
+        let peg = |s: f64| {
+            let c = vec![
+                PointContact::new(Point3::new(a * s, 0.0, h * s), Vector3::x(), hard).unwrap(),
+                PointContact::new(Point3::new(-a * s, 0.0, h * s), -Vector3::x(), hard).unwrap(),
+                PointContact::new(Point3::new(0.0, a * s, h * s), Vector3::y(), hard).unwrap(),
+            ];
+            let eq = equilibrium::solve(
+                &c,
+                &EquilibriumOptions {
+                    internal: InternalForce::TotalNormal(3.0),
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let f = eq.forces().unwrap().contacts.clone();
+            (c, f)
+        };
+        let kd = Matrix6::from_diagonal(&Vector6::new(1500.0, 1500.0, 1500.0, 2.0, 2.0, 1.0));
+        for exact in [true, false] {
+            let make = |s: f64| {
+                if exact {
+                    peg(s)
+                } else {
+                    planar_three_fingers(s)
+                }
+            };
+            let build = |s: f64| {
+                let (c, f) = make(s);
+                let d = DesiredStiffness {
+                    k: rescale_k(&kd, s),
+                    reference: Point3::origin(),
+                    size: 0.13 * s,
+                    k_min: 10.0 / s,
+                    include_kp: true,
+                    exact_center: exact,
+                    layout: SpringLayout::Oriented,
+                };
+                (desired_stiffness(&c, &f, &d).unwrap(), d)
+            };
+            let (r1, d1) = build(1.0);
+            let (r10, _) = build(10.0);
+            let ctx = format!("exact centre {exact}");
+            // Springs to the solver's accuracy, 1e-5 of the stiffest; K to 1e-6.
+            let kmax = r1.springs.stiffnesses().iter().copied().fold(0.0, f64::max);
+            for (k1, k10) in r1
+                .springs
+                .stiffnesses()
+                .iter()
+                .zip(r10.springs.stiffnesses())
+            {
+                assert!(
+                    (k10 * 10.0 - k1).abs() < 1e-5 * kmax,
+                    "{ctx}: spring {k1} N/m vs {} (×10 units)",
+                    k10 * 10.0
+                );
+            }
+            let kback = rescale_k(&r10.stiffness.k, 0.1);
+            let err = (kback - r1.stiffness.k).norm() / r1.stiffness.k.norm();
+            assert!(err < 1e-6, "{ctx}: K differs by {err:e}");
+            for (x1, x10) in [
+                (r1.weighted_residual, r10.weighted_residual),
+                (r1.relative_residual, r10.relative_residual),
+                (r1.unreachable_residual, r10.unreachable_residual),
+                (r1.residual, r10.residual * 10.0),
+            ] {
+                assert!(
+                    (x1 - x10).abs() < 1e-6 * x1.max(1e-3),
+                    "{ctx}: {x1} vs {x10}"
+                );
+            }
+            assert_eq!(r1.rank, r10.rank, "{ctx}");
+            assert_eq!(r1.reach, r10.reach, "{ctx}");
+            assert_eq!(r1.stability_constrained, r10.stability_constrained, "{ctx}");
+            assert_eq!(
+                r1.stability_constrained, exact,
+                "{ctx}: refit expected only for the peg"
+            );
+            // The object size alone does not change the fit (only the N/m residual).
+            let d2 = DesiredStiffness {
+                size: 3.0 * d1.size,
+                ..d1.clone()
+            };
+            let (c, f) = make(1.0);
+            let r2 = desired_stiffness(&c, &f, &d2).unwrap();
+            for (k1, k2) in r1
+                .springs
+                .stiffnesses()
+                .iter()
+                .zip(r2.springs.stiffnesses())
+            {
+                assert!(
+                    (k1 - k2).abs() < 1e-5 * kmax,
+                    "{ctx}: size changed spring {k1} → {k2}"
+                );
+            }
+        }
+    }
+
+    /// Regression (pegs.ron, issue #3): the least-squares fit for a decoupled K at the peg's
+    /// tip, 6 cm from the fingers, came out indefinite (Kp of the sticking tips, −6.25 N/m about
+    /// the peg axis, against a 31 N/m target weighted 10× less than the translations), and
+    /// Algorithm 3.1's uniform rescaling then multiplied every spring by 240 (up to 37 kN/m,
+    /// relative residual 153). Now the fit is redone under K̃ ⪰ μ K̃_des: stable with that
+    /// margin, no rescaling, exact centre kept, and no uniform rescaling of its springs does
+    /// better while keeping the margin.
+    #[test]
+    fn pegs_scenario_fit_is_stable_without_rescaling() {
+        let hard = ContactModel::HardFinger { mu: 0.8 };
+        let c = [
+            PointContact::new(Point3::new(0.02, 0.0, -0.02), Vector3::x(), hard).unwrap(),
+            PointContact::new(Point3::new(0.0, 0.02, -0.02), Vector3::y(), hard).unwrap(),
+            PointContact::new(Point3::new(-0.02, 0.0, -0.02), -Vector3::x(), hard).unwrap(),
+        ];
+        let eq = equilibrium::solve(
+            &c,
+            &EquilibriumOptions {
+                internal: InternalForce::TotalNormal(3.0),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let f = &eq.forces().unwrap().contacts;
+        let l = (2.0 * 0.04f64.powi(2) + 0.08f64.powi(2)).sqrt();
+        let mut k = Matrix6::zeros();
+        k.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(Matrix3::identity() * 300.0));
+        k.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(Matrix3::identity() * 0.3));
+        let q = Point3::new(0.0, 0.0, 0.04);
+        let d = DesiredStiffness {
+            k,
+            reference: q,
+            size: l,
+            k_min: 0.3,
+            include_kp: true,
+            exact_center: true,
+            layout: SpringLayout::Oriented,
+        };
+        let r = desired_stiffness(&c, f, &d).unwrap();
+        assert!(
+            r.stability_constrained && r.stability_scale == 1.0,
+            "constrained {} scale {}",
+            r.stability_constrained,
+            r.stability_scale
+        );
+        let kdn = normalize(&k, l).unwrap();
+        let e = SymmetricEigen::new(kdn);
+        let w = e.eigenvectors
+            * Matrix6::from_diagonal(&e.eigenvalues.map(|x| 1.0 / x.sqrt()))
+            * e.eigenvectors.transpose();
+        let wkw = |g: &GraspStiffness| w * g.normalized(l).unwrap() * w;
+        let min = SymmetricEigen::new(wkw(&r.stiffness)).eigenvalues.min();
+        assert!(
+            min >= DESIRED_STABILITY_MARGIN * (1.0 - 1e-6),
+            "min eigenvalue of W K̃ W {min}"
+        );
+        let kc = r.stiffness.k.fixed_view::<3, 3>(0, 3).norm();
+        assert!(kc < 1e-6 * r.stiffness.k.norm(), "K_c about the tip {kc}");
+        for s in [0.5, 0.9, 1.1, 2.0, 240.0] {
+            let mut sp = r.springs.clone();
+            let ks: Vec<f64> = sp.stiffnesses().iter().map(|k| k * s).collect();
+            sp.set_stiffnesses_keep_forces(&ks).unwrap();
+            let g = sp.stiffness(&q).unwrap();
+            let x = wkw(&g);
+            let res = (x - Matrix6::identity()).norm();
+            let margin = SymmetricEigen::new(x).eigenvalues.min();
+            assert!(
+                margin < DESIRED_STABILITY_MARGIN || res >= r.weighted_residual * (1.0 - 1e-6),
+                "springs ×{s}: margin {margin}, weighted residual {res} < {}",
+                r.weighted_residual
+            );
+        }
+    }
+
     /// The simulator's `pegs` scenario: three hard fingers near the top of a square peg, the
     /// compliance centre at the peg's tip (thesis Fig. 3.7), a decoupled desired K there.
     #[test]
@@ -948,12 +1731,37 @@ mod tests {
         };
         let r = desired_stiffness(&c, f, &d).unwrap();
         assert!(
-            r.relative_residual < 1e-5,
-            "residual {}",
-            r.relative_residual
+            r.relative_residual < 1e-6 && r.weighted_residual < 1e-6,
+            "residual {} (weighted {})",
+            r.relative_residual,
+            r.weighted_residual
         );
-        // 21 springs, but tr(K_c) ≡ 0: rank 20 (thesis §3.3.3).
+        // (The springs themselves are not unique: 21 of them, rank 20.)
+        let err = (r.stiffness.ks - target.ks).norm() / target.ks.norm();
+        assert!(err < 1e-6, "Ks reproduced to {err:e}");
+        // 21 springs, but tr(K_c) ≡ 0: rank 20 (thesis §3.3.3), and the one unreachable
+        // direction is the trace of K_c: in the weighted inner product ⟨A, B⟩ = tr(W²A W²B) the
+        // direction orthogonal to {tr K_c = 0} is K̃_des Y₀ K̃_des, Y₀ = [[0, I], [I, 0]] / √6.
         assert_eq!(r.rank, 20);
+        assert_eq!(r.unreachable.len(), 1);
+        assert!(r.unreachable_residual < 1e-9, "{}", r.unreachable_residual);
+        let mut y0 = Matrix6::zeros();
+        for i in 0..3 {
+            y0[(i, i + 3)] = 1.0;
+            y0[(i + 3, i)] = 1.0;
+        }
+        let kdn = normalize(&d.k, d.size).unwrap();
+        let y = kdn * y0 * kdn;
+        let y = y / y.norm();
+        let dev = (r.unreachable[0] - y)
+            .norm()
+            .min((r.unreachable[0] + y).norm());
+        assert!(
+            dev < 1e-8,
+            "unreachable direction {:.4} vs K̃ Y₀ K̃ {:.4}",
+            r.unreachable[0],
+            y
+        );
         assert!(
             r.reach.iter().any(|(_, s)| *s == ParameterReach::Coupled),
             "the K_c diagonal is coupled by the trace"
