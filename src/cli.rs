@@ -87,6 +87,21 @@ pub fn summary_table(r: &Report) -> String {
             "\ngrasp `{}`  force closure: {}",
             g.label, g.force_closure.verdict
         );
+        if let Some(f) = &g.predicted.desired_fit {
+            let _ = writeln!(
+                s,
+                "  springs fitted to the desired K (Eq. 3.37): relative residual {:.3} (unreachable {:.3}), rank {}/21, stiffest {:.0} N/m{}",
+                f.weighted_residual,
+                f.unreachable_residual,
+                f.rank,
+                f.max_spring_n_per_m,
+                if f.stability_constrained {
+                    ", refitted for stability"
+                } else {
+                    ""
+                }
+            );
+        }
         let _ = writeln!(
             s,
             "  eigenvalues of K̃ (N/m)   full model     measured    error   Nguyen Ks±Kp   error"

@@ -119,6 +119,27 @@ pub struct PredictedReport {
     pub thesis_eigenvalues: Vec<f64>,
     /// Compliance center of the thesis K (least squares, Eq. 3.38), in O, m.
     pub compliance_center_O: Option<[f64; 3]>,
+    /// The desired-stiffness fit behind the springs (`springs: ComplianceCenter`), if any.
+    #[serde(default)]
+    pub desired_fit: Option<DesiredFitReport>,
+}
+
+/// How well the springs reach the desired stiffness (thesis Eq. 3.37, see
+/// `stiffness::DesiredStiffnessResult`).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct DesiredFitReport {
+    /// `‖W(K̃ − K̃_des)W‖_F` with `W = K̃_des^-½` (dimensionless, relative per entry).
+    pub weighted_residual: f64,
+    /// The part of it that no springs can remove (the target outside their span).
+    pub unreachable_residual: f64,
+    /// Rank of the spring map onto the 21 entries of K̃ (≤ 20).
+    pub rank: usize,
+    /// Whether the plain fit was not positive definite and was refitted under K̃ ⪰ μ·K̃_des.
+    pub stability_constrained: bool,
+    /// The last-resort uniform stiffness scale (1 when not needed).
+    pub stability_scale: f64,
+    /// The stiffest fitted spring, N/m.
+    pub max_spring_n_per_m: f64,
 }
 
 /// Measured stiffness.

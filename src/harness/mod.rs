@@ -179,6 +179,7 @@ pub fn run_scenario(
             eigenvalues: thesis_eigs.clone(),
             thesis_eigenvalues: thesis_eigs.clone(),
             compliance_center_O: synthesis::compliance_center(&thesis.k, &Q).map(|c| p3(&c)),
+            desired_fit: plan.desired_fit.clone(),
         };
         let mut measured = None;
         let mut comparison = None;

@@ -228,6 +228,8 @@ pub struct PlannedGrasp {
     pub fingers: Vec<PlannedFinger>,
     /// Reference point for K, in O.
     pub reference_O: Point3<f64>,
+    /// The desired-stiffness fit behind the springs, when they were synthesized.
+    pub desired_fit: Option<crate::report::DesiredFitReport>,
 }
 
 /// Relative tangential stiffness given to a frictionless finger so that its controller holds
@@ -316,6 +318,7 @@ pub fn plan_grasp(
             _ => com,
         },
     };
+    let mut desired_fit = None;
     let stiff: Vec<ContactStiffness> = match &grasp.springs {
         SpringsFile::PerContact {
             k_normal,
@@ -329,14 +332,18 @@ pub fn plan_grasp(
                 frame: None,
             })
             .collect(),
-        SpringsFile::ComplianceCenter { .. } => super::synthesis::compliance_center_springs(
-            scn,
-            gi,
-            &contacts,
-            &forces,
-            &reference_O,
-            object.size,
-        )?,
+        SpringsFile::ComplianceCenter { .. } => {
+            let (stiff, fit) = super::synthesis::compliance_center_springs(
+                scn,
+                gi,
+                &contacts,
+                &forces,
+                &reference_O,
+                object.size,
+            )?;
+            desired_fit = Some(fit);
+            stiff
+        }
     };
     let springs = SpringSet::from_contacts(&contacts, &forces.contacts, &stiff)
         .map_err(|e| RunError::Synthesis(e.to_string()))?;
@@ -408,5 +415,6 @@ pub fn plan_grasp(
         springs,
         fingers,
         reference_O,
+        desired_fit,
     })
 }

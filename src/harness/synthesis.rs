@@ -58,7 +58,7 @@ pub fn compliance_center_springs(
     forces: &EquilibriumForces,
     center: &Point3<f64>,
     size: f64,
-) -> Result<Vec<ContactStiffness>, RunError> {
+) -> Result<(Vec<ContactStiffness>, crate::report::DesiredFitReport), RunError> {
     let SpringsFile::ComplianceCenter {
         k_translation,
         k_rotation,
@@ -109,5 +109,18 @@ pub fn compliance_center_springs(
             frame: Some(frame),
         });
     }
-    Ok(out)
+    let fit = crate::report::DesiredFitReport {
+        weighted_residual: r.weighted_residual,
+        unreachable_residual: r.unreachable_residual,
+        rank: r.rank,
+        stability_constrained: r.stability_constrained,
+        stability_scale: r.stability_scale,
+        max_spring_n_per_m: r
+            .springs
+            .linear
+            .iter()
+            .map(|s| s.stiffness)
+            .fold(0.0, f64::max),
+    };
+    Ok((out, fit))
 }
