@@ -138,6 +138,40 @@ pub fn compliance_polyhedron_contains(
         }
     }
     rows.retain(|r| !r.0.is_empty());
+    // Stage 1, always feasible and bounded (so it never rests on the solver's infeasibility
+    // detection, which can stall): the least coupling `s = max_r |row_r(k)|` over the simplex.
+    // `o` is in the (closed) polyhedron iff `s* = 0`.
+    let mut c1 = Conic::new(n + 1);
+    c1.eq(vec![((0..n).map(|j| (j, 1.0)).collect(), 1.0)]);
+    for (r, _) in &rows {
+        let mut plus = r.clone();
+        plus.push((n, -1.0));
+        let minus: Vec<(usize, f64)> = r
+            .iter()
+            .map(|&(j, v)| (j, -v))
+            .chain(std::iter::once((n, -1.0)))
+            .collect();
+        c1.le(vec![(plus, 0.0), (minus, 0.0)]);
+    }
+    for j in 0..n {
+        c1.le(vec![(vec![(j, -1.0)], 0.0)]);
+    }
+    c1.linear(n, 1.0);
+    let k1 = match c1.solve()? {
+        Outcome::Solved { x, .. } => {
+            if x[n] > POLYHEDRON_TOL {
+                return Ok(PolyhedronMembership::Outside);
+            }
+            x[..n].iter().map(|v| v.max(0.0)).collect::<Vec<f64>>()
+        }
+        // The simplex is never empty: a solver that says so has failed.
+        Outcome::Infeasible { .. } => {
+            return Err(StiffnessError::Solver {
+                status: "the always-feasible coupling LP was reported infeasible".into(),
+            });
+        }
+    };
+    // Stage 2: the most balanced stiffnesses with zero coupling, `max t`, `kⱼ ≥ t`.
     rows.push(((0..n).map(|j| (j, 1.0)).collect(), 1.0));
     c.eq(rows);
     for j in 0..n {
@@ -145,8 +179,8 @@ pub fn compliance_polyhedron_contains(
     }
     c.le(vec![(vec![(n, 1.0)], 1.0)]);
     c.linear(n, -1.0);
-    match c.solve()? {
-        Outcome::Solved { x, .. } => {
+    match c.solve() {
+        Ok(Outcome::Solved { x, .. }) => {
             let t = x[n];
             let k: Vec<f64> = x[..n].iter().map(|v| v.max(0.0)).collect();
             Ok(PolyhedronMembership::Inside {
@@ -154,9 +188,18 @@ pub fn compliance_polyhedron_contains(
                 strict: t > 1e-7 / n as f64,
             })
         }
-        Outcome::Infeasible { .. } => Ok(PolyhedronMembership::Outside),
+        // On the boundary (stage 1 found coupling within tolerance, the exact equality is
+        // numerically out of reach): inside, not strictly.
+        Ok(Outcome::Infeasible { .. }) | Err(_) => Ok(PolyhedronMembership::Inside {
+            stiffness: k1,
+            strict: false,
+        }),
     }
 }
+
+/// Coupling (in units of the largest tip distance, per unit total stiffness) below which the
+/// stage-1 LP of [`compliance_polyhedron_contains`] counts a point as in the polyhedron.
+const POLYHEDRON_TOL: f64 = 1e-7;
 
 /// Outcome of the closed-form planar membership test.
 #[derive(Debug, Clone, PartialEq)]
@@ -689,12 +732,9 @@ mod tests {
             let n = sp.len() as f64;
             let lp = compliance_polyhedron_contains(&set, &Point3::new(ox, oy, 0.0));
             let closed = planar_center_ratios(&set.linear, &o);
-            // Clarabel sometimes stalls (InsufficientProgress) instead of certifying an
-            // infeasible LP; that is only acceptable where the closed form says outside.
-            if lp.is_err() {
-                prop_assert_eq!(&closed, &PlanarRatios::Outside, "LP failed: {:?}", lp);
-                return Ok(());
-            }
+            // The LP never rests on infeasibility detection (stage 1 is always feasible), so it
+            // always answers.
+            prop_assert!(lp.is_ok(), "LP failed: {:?}", lp);
             let lp = lp.unwrap();
             let lp_t = match &lp {
                 PolyhedronMembership::Inside { stiffness, .. } => stiffness.iter().copied().fold(f64::INFINITY, f64::min),
