@@ -108,31 +108,127 @@ fn solve_once<const D: usize>(
     cones: &[SupportedConeT<f64>],
     attempt: usize,
 ) -> Result<Attempt<D>, ClosureError> {
-    let mut solver = DefaultSolver::new(p, q, a, b, cones, settings(attempt)).map_err(|e| {
+    if attempt == 0 {
+        with_cached_solver(p, q, a, b, cones, |solver| read_solution::<D>(solver, a.n))
+    } else {
+        let mut solver = new_solver(p, q, a, b, cones, attempt)?;
+        solver.solve();
+        Ok(read_solution::<D>(&solver, a.n))
+    }
+}
+
+fn new_solver(
+    p: &CscMatrix<f64>,
+    q: &[f64],
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    cones: &[SupportedConeT<f64>],
+    attempt: usize,
+) -> Result<DefaultSolver<f64>, ClosureError> {
+    DefaultSolver::new(p, q, a, b, cones, settings(attempt)).map_err(|e| {
         ClosureError::SolverSetup {
             message: e.to_string(),
         }
-    })?;
-    solver.solve();
+    })
+}
+
+fn read_solution<const D: usize>(solver: &DefaultSolver<f64>, n: usize) -> Attempt<D> {
     let sol = &solver.solution;
     let dual = SVector::<f64, D>::from_fn(|i, _| sol.z[i]);
     match sol.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Ok((
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok((
             Raw {
-                margin: sol.x[a.n - 1],
+                margin: sol.x[n - 1],
                 dual,
             },
             sol.x.clone(),
-        ))),
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok(Ok((
+        )),
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok((
             Raw {
                 margin: f64::NEG_INFINITY,
                 dual,
             },
             Vec::new(),
-        ))),
-        status => Ok(Err(status)),
+        )),
+        status => Err(status),
     }
+}
+
+/// A solver set up for one problem *shape*: the sparsity pattern of `A`, the cones and the
+/// cost (`P = 0`, `q = (0, …, 0, −1)` here, fixed by the number of columns).
+struct CachedSolver {
+    rows: usize,
+    colptr: Vec<usize>,
+    rowval: Vec<usize>,
+    cones: Vec<SupportedConeT<f64>>,
+    q: Vec<f64>,
+    solver: DefaultSolver<f64>,
+}
+
+/// How many problem shapes each thread keeps set up (most recently used first).
+const CACHE_SHAPES: usize = 8;
+
+thread_local! {
+    static SOLVERS: std::cell::RefCell<Vec<CachedSolver>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Runs `read` on a solved instance of the problem, reusing a solver set up earlier on this
+/// thread for the same shape.
+///
+/// Clarabel's setup (validation, KKT assembly, AMD ordering, symbolic LDLᵀ) depends only on the
+/// sparsity pattern; [`DefaultSolver::update_A`] / [`DefaultSolver::update_b`] overwrite the
+/// values and `solve` restarts from Clarabel's default initial point, so the iterates — and the
+/// result — are bit-for-bit those of a fresh solver (tested). That holds because the attempt-0
+/// settings disable presolve, equilibration (an update would reuse the *old* scaling) and
+/// zero-dropping; the cache is used for attempt 0 only.
+fn with_cached_solver<R>(
+    p: &CscMatrix<f64>,
+    q: &[f64],
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    cones: &[SupportedConeT<f64>],
+    read: impl FnOnce(&DefaultSolver<f64>) -> R,
+) -> Result<R, ClosureError> {
+    debug_assert_eq!(p.nnz(), 0, "cached shapes assume P = 0");
+    SOLVERS.with(|cell| {
+        // A re-entrant call (impossible today: nothing in `solve` calls back) would fall back to
+        // a fresh solver instead of panicking.
+        let Ok(mut cache) = cell.try_borrow_mut() else {
+            let mut solver = new_solver(p, q, a, b, cones, 0)?;
+            solver.solve();
+            return Ok(read(&solver));
+        };
+        let hit = cache.iter().position(|c| {
+            c.rows == a.m
+                && c.colptr == a.colptr
+                && c.rowval == a.rowval
+                && c.cones == cones
+                && c.q == q
+        });
+        let entry = match hit {
+            Some(i) => {
+                let mut e = cache.remove(i);
+                let updated = e.solver.update_A(&a.nzval).and_then(|()| e.solver.update_b(&b.to_vec()));
+                if updated.is_err() {
+                    e.solver = new_solver(p, q, a, b, cones, 0)?;
+                }
+                e
+            }
+            None => CachedSolver {
+                rows: a.m,
+                colptr: a.colptr.clone(),
+                rowval: a.rowval.clone(),
+                cones: cones.to_vec(),
+                q: q.to_vec(),
+                solver: new_solver(p, q, a, b, cones, 0)?,
+            },
+        };
+        cache.insert(0, entry);
+        cache.truncate(CACHE_SHAPES);
+        let solver = &mut cache[0].solver;
+        solver.solve();
+        Ok(read(solver))
+    })
 }
 
 macro_rules! rank_deficiency_fn {
@@ -193,6 +289,11 @@ pub(crate) fn vector_closure_lp<const D: usize>(
     gens: &[SVector<f64, D>],
     weights: &[f64],
 ) -> Result<Raw<D>, ClosureError> {
+    let (a, b, cones) = build_lp(gens, weights);
+    solve::<D>(&a, &b, &cones)
+}
+
+fn build_lp<const D: usize>(gens: &[SVector<f64, D>], weights: &[f64]) -> Problem {
     debug_assert_eq!(gens.len(), weights.len());
     let nn = gens.len();
     // Rows: D equilibrium + 1 normalization (zero cone), N margins + 1 bound s ≥ −1 (≥ 0).
@@ -226,11 +327,11 @@ pub(crate) fn vector_closure_lp<const D: usize>(
     let mut b = vec![0.0; rows];
     b[D] = 1.0;
     b[D + 1 + nn] = S_LOWER;
-    let cones = [
+    let cones = vec![
         SupportedConeT::ZeroConeT(D + 1),
         SupportedConeT::NonnegativeConeT(nn + 1),
     ];
-    solve::<D>(&a, &b, &cones)
+    (a, b, cones)
 }
 
 /// The cone of one contact in the exact SOCP, in local coordinates ordered
@@ -413,4 +514,172 @@ fn build_exact(blocks: &[Block]) -> Problem {
         cones.push(SupportedConeT::SecondOrderConeT(3));
     }
     (a, b, cones)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Solves with a fresh solver (no cache) and returns the full primal and dual solution.
+    fn fresh(a: &CscMatrix<f64>, b: &[f64], cones: &[SupportedConeT<f64>]) -> (SolverStatus, Vec<f64>, Vec<f64>) {
+        let n = a.n;
+        let p = CscMatrix::zeros((n, n));
+        let mut q = vec![0.0; n];
+        q[n - 1] = -1.0;
+        let mut s = new_solver(&p, &q, a, b, cones, 0).unwrap();
+        s.solve();
+        (s.solution.status, s.solution.x.clone(), s.solution.z.clone())
+    }
+
+    fn cached(a: &CscMatrix<f64>, b: &[f64], cones: &[SupportedConeT<f64>]) -> (SolverStatus, Vec<f64>, Vec<f64>) {
+        let n = a.n;
+        let p = CscMatrix::zeros((n, n));
+        let mut q = vec![0.0; n];
+        q[n - 1] = -1.0;
+        with_cached_solver(&p, &q, a, b, cones, |s| {
+            (s.solution.status, s.solution.x.clone(), s.solution.z.clone())
+        })
+        .unwrap()
+    }
+
+    fn blocks_strategy() -> impl Strategy<Value = Vec<Block>> {
+        let block = (
+            proptest::array::uniform6(-1.0..1.0f64),
+            proptest::array::uniform6(-1.0..1.0f64),
+            proptest::array::uniform6(-1.0..1.0f64),
+            0.0..1.0f64,
+        )
+            .prop_map(|(c0, c1, c2, mu)| Block {
+                // μ < 0.1 becomes a frictionless block: two shapes share one cache.
+                cone: if mu < 0.1 { Cone::Normal } else { Cone::Friction { mu } },
+                cols: [c0.into(), c1.into(), c2.into(), Vector6::zeros()],
+            });
+        proptest::collection::vec(block, 2..5)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// A cached solver updated with new values returns bit-for-bit what a fresh solver
+        /// returns: status, primal and dual, for LPs and SOCPs of repeated and changing shapes
+        /// (whatever their status), interleaved so that every cache entry is reused.
+        #[test]
+        fn cached_solver_is_bitwise_fresh(list in proptest::collection::vec(blocks_strategy(), 6),
+                                          gens in proptest::collection::vec(proptest::collection::vec(proptest::array::uniform6(-1.0..1.0f64), 7..9), 6)) {
+            for (blocks, g) in list.iter().zip(&gens) {
+                let (a, b, cones) = build_exact(blocks);
+                prop_assert_eq!(fresh(&a, &b, &cones), cached(&a, &b, &cones));
+                let g: Vec<Vector6<f64>> = g.iter().map(|x| Vector6::from(*x)).collect();
+                let w = vec![1.0; g.len()];
+                let (a, b, cones) = build_lp(&g, &w);
+                prop_assert_eq!(fresh(&a, &b, &cones), cached(&a, &b, &cones));
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod profile {
+    use super::*;
+    use crate::closure::spatial;
+    use crate::contact::{ContactModel, PointContact};
+    use nalgebra::{Point3, Vector3};
+    use std::time::Instant;
+
+    pub(crate) fn grasp() -> Vec<PointContact> {
+        (0..3)
+            .map(|k| {
+                let a = 2.0 * std::f64::consts::PI * k as f64 / 3.0 + 0.1;
+                let n = Vector3::new(a.cos(), a.sin(), 0.2).normalize();
+                PointContact::new(Point3::from(n * 0.04), n, ContactModel::HardFinger { mu: 0.5 })
+                    .unwrap()
+            })
+            .collect()
+    }
+
+    fn time_problem(name: &str, a: &CscMatrix<f64>, b: &[f64], cones: &[SupportedConeT<f64>]) {
+        let n = a.n;
+        let p = CscMatrix::zeros((n, n));
+        let mut q = vec![0.0; n];
+        q[n - 1] = -1.0;
+        let reps = 3000;
+        let t0 = Instant::now();
+        for _ in 0..reps {
+            let s = DefaultSolver::new(&p, &q, a, b, cones, settings(0)).unwrap();
+            std::hint::black_box(&s);
+        }
+        let setup = t0.elapsed().as_secs_f64() / reps as f64 * 1e6;
+        let mut s = DefaultSolver::new(&p, &q, a, b, cones, settings(0)).unwrap();
+        let t0 = Instant::now();
+        for _ in 0..reps {
+            s.solve();
+        }
+        println!("z[..7] {:?}", &s.solution.z[..7]);
+        let solve = t0.elapsed().as_secs_f64() / reps as f64 * 1e6;
+        let t0 = Instant::now();
+        for _ in 0..reps {
+            s.update_A(&a.nzval).unwrap();
+            s.update_b(&b.to_vec()).unwrap();
+            s.solve();
+        }
+        let upd = t0.elapsed().as_secs_f64() / reps as f64 * 1e6;
+        println!("{name}: {}x{} nnz {} setup {setup:.1} µs, solve {solve:.1} µs, update+solve {upd:.1}, iters {}, status {:?}, x_last {}",
+            a.m, a.n, a.nzval.len(), s.info.iterations, s.solution.status, s.solution.x[n-1]);
+    }
+
+    #[test]
+    #[ignore]
+    fn profile_solvers() {
+        let g = grasp();
+        let s = spatial::scaling(&g);
+        let blocks: Vec<Block> = g.iter().map(|c| spatial::block_for_profile(c, &s)).collect();
+        let (a, b, cones) = build_exact(&blocks);
+        time_problem("socp", &a, &b, &cones);
+        if std::env::var("SOCP_ONLY").is_ok() { return; }
+        let (gens, w) = spatial::gens_for_profile(&g, 8, &s);
+        let (a, b, cones) = build_lp(&gens, &w);
+        time_problem("lp", &a, &b, &cones);
+        // Dual form: x = (t, λ, ζ).
+        let nn = gens.len();
+        let mut colptr = vec![0];
+        let mut rowval = vec![];
+        let mut nzval = vec![];
+        for r in 0..6 {
+            rowval.push(0);
+            nzval.push(-gens.iter().zip(&w).map(|(g, w)| w * g[r]).sum::<f64>());
+            for (j, g) in gens.iter().enumerate() {
+                rowval.push(1 + j);
+                nzval.push(g[r]);
+            }
+            colptr.push(rowval.len());
+        }
+        rowval.push(0);
+        nzval.push(w.iter().sum::<f64>());
+        for j in 0..nn {
+            rowval.push(1 + j);
+            nzval.push(-1.0);
+        }
+        colptr.push(rowval.len());
+        rowval.extend([0, 1 + nn]);
+        nzval.extend([-1.0, -1.0]);
+        colptr.push(rowval.len());
+        let a = CscMatrix::new(nn + 2, 8, colptr, rowval, nzval);
+        let mut b = vec![0.0; nn + 2];
+        b[0] = 1.0;
+        let cones = vec![SupportedConeT::ZeroConeT(1), SupportedConeT::NonnegativeConeT(nn + 1)];
+        let n = 8;
+        let p = CscMatrix::zeros((n, n));
+        let mut q = vec![0.0; n];
+        q[6] = 1.0;
+        q[7] = 1.0;
+        let reps = 3000;
+        let t0 = Instant::now();
+        let mut sv = DefaultSolver::new(&p, &q, &a, &b, &cones, settings(0)).unwrap();
+        for _ in 0..reps {
+            sv = DefaultSolver::new(&p, &q, &a, &b, &cones, settings(0)).unwrap();
+            sv.solve();
+        }
+        let tt = t0.elapsed().as_secs_f64() / reps as f64 * 1e6;
+        println!("dual lp: new+solve {tt:.1} µs iters {} status {:?} x {:?}", sv.info.iterations, sv.solution.status, sv.solution.x);
+    }
 }
