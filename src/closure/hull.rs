@@ -5,24 +5,35 @@
 //! point set's extent, deterministically, as qhull's `QJ` option does), which puts them in
 //! general position with probability one, so every facet is a simplex. Starting from a
 //! maximal-volume-greedy `D`-simplex, each further point removes the facets it sees and cones
-//! the horizon ridges (ridges of exactly one visible facet) to itself. Facets are kept as
-//! hyperplanes with an outward unit normal; no adjacency is stored (ridges are matched by
-//! sorting), which is simple and fast enough for the few hundred points of a grasp.
+//! the horizon ridges (ridges between a visible and an invisible facet) to itself. Facets keep
+//! their neighbours across each ridge, so the horizon is read off the adjacency; the new
+//! facet's hyperplane is the combination of the two old facets' hyperplanes that passes through
+//! the new point (`O(D)`, no elimination), and new facets are glued to each other through a
+//! small hash table of the ridges they share.
 //!
-//! Cost: `O(N·F·D + F_new·D³)` for `N` points and `F` facets (F = O(N^⌊D/2⌋) at worst).
+//! Cost: `O(N·F·D)` for `N` points and `F` facets (F = O(N^⌊D/2⌋) at worst).
 //! The joggle perturbs facet distances by at most ≈ `joggle·extent·√D`. The result is
-//! certified (every point beneath every facet); on failure the caller retries with a 10× larger
-//! joggle, as qhull does.
+//! certified (closed adjacency, every facet through its vertices, every point beneath every
+//! facet); on failure the caller retries with a 10× larger joggle, as qhull does.
 
 /// Initial relative joggle applied to every coordinate (multiplied by 10 on each retry).
 pub(crate) const JOGGLE: f64 = 1e-8;
 
+/// A simplicial facet: its vertices, the facet across the ridge opposite each vertex, its
+/// outward unit normal and offset (`normal·x = offset` on the facet).
 #[derive(Clone, Copy)]
 struct Facet<const D: usize> {
     verts: [u32; D],
+    nbr: [u32; D],
     normal: [f64; D],
     offset: f64,
+    /// Index of the last point that saw this facet.
+    mark: u32,
+    alive: bool,
 }
+
+/// No facet / no vertex.
+const NONE: u32 = u32::MAX;
 
 fn dot<const D: usize>(a: &[f64; D], b: &[f64; D]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
@@ -104,6 +115,7 @@ impl Rng {
 /// full-dimensional (no ball fits). `None` only if the joggled construction fails numerically
 /// (the caller retries with a larger joggle).
 pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f64) -> Option<f64> {
+    const { assert!(D >= 2 && D <= 6, "ridge keys pack D − 2 ≤ 4 vertex ids") };
     let extent = points
         .iter()
         .flat_map(|p| p.iter())
@@ -155,102 +167,198 @@ pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f6
         }
     }
     let plane_tol = 1e-14 * extent;
-    let make = |verts: [u32; D]| -> Option<Facet<D>> {
-        let mut verts = verts;
-        verts.sort_unstable();
-        let (mut n, mut off) = hyperplane(&pts, &verts, plane_tol)?;
+    // Outward hyperplane through `D` points by elimination (initial simplex and fallback).
+    let plane = |verts: &[u32; D]| -> Option<([f64; D], f64)> {
+        let (mut n, mut off) = hyperplane(&pts, verts, plane_tol)?;
         if dot(&n, &centre) > off {
             for x in &mut n {
                 *x = -*x;
             }
             off = -off;
         }
-        Some(Facet {
-            verts,
-            normal: n,
-            offset: off,
-        })
+        Some((n, off))
     };
-    let mut facets: Vec<Facet<D>> = Vec::with_capacity(64);
-    for skip in 0..=D {
-        let mut v = [0u32; D];
+    let mut facets: Vec<Facet<D>> = Vec::with_capacity(16 * pts.len());
+    // Facet `a` of the initial simplex omits `chosen[a]`; its ridge opposite `chosen[b]` is
+    // shared with facet `b`.
+    for a in 0..=D {
+        let mut verts = [0u32; D];
+        let mut nbr = [NONE; D];
         let mut k = 0;
-        for (j, &c) in chosen.iter().enumerate() {
-            if j != skip {
-                v[k] = c as u32;
+        for (b, &c) in chosen.iter().enumerate() {
+            if b != a {
+                verts[k] = c as u32;
+                nbr[k] = b as u32;
                 k += 1;
             }
         }
-        facets.push(make(v)?);
+        let (normal, offset) = plane(&verts)?;
+        facets.push(Facet {
+            verts,
+            nbr,
+            normal,
+            offset,
+            mark: NONE,
+            alive: true,
+        });
     }
     // Remaining points, farthest from the centre first (extreme points early prune the rest).
     let mut order: Vec<usize> = (0..pts.len()).filter(|i| !chosen.contains(i)).collect();
     let dist2 = |i: usize| -> f64 { (0..D).map(|k| (pts[i][k] - centre[k]).powi(2)).sum() };
     order.sort_by(|&a, &b| dist2(b).total_cmp(&dist2(a)));
     let vis_tol = 1e-13 * extent;
-    let mut ridges: Vec<[u32; D]> = Vec::new();
+    let mut visible: Vec<u32> = Vec::new();
+
+    // Ridges through the new point: (its other D − 2 ≤ 4 vertices, sorted and packed into a
+    // u128; facet; slot).
+    let mut keys: Vec<(u128, u32, usize)> = Vec::new();
+    let mut table: Vec<(u128, u32, usize)> = Vec::new();
+    const MATCHED: u32 = NONE - 1;
     for &pi in &order {
         let p = &pts[pi];
-        ridges.clear();
-        let mut any = false;
-        for f in &facets {
-            if dot(&f.normal, p) - f.offset > vis_tol {
-                any = true;
-                for skip in 0..D {
-                    // The ridge without vertex `skip`, padded with u32::MAX (keeps it sorted).
-                    let mut r = [u32::MAX; D];
-                    let mut k = 0;
-                    for (j, &v) in f.verts.iter().enumerate() {
-                        if j != skip {
-                            r[k] = v;
-                            k += 1;
-                        }
-                    }
-                    ridges.push(r);
-                }
+        let mark = pi as u32;
+        visible.clear();
+        for (id, f) in facets.iter_mut().enumerate() {
+            if f.alive && dot(&f.normal, p) - f.offset > vis_tol {
+                f.mark = mark;
+                visible.push(id as u32);
             }
         }
-        if !any {
+        if visible.is_empty() {
             continue;
         }
-        facets.retain(|f| dot(&f.normal, p) - f.offset <= vis_tol);
-        ridges.sort_unstable();
-        let mut i = 0;
-        while i < ridges.len() {
-            let mut j = i + 1;
-            while j < ridges.len() && ridges[j] == ridges[i] {
-                j += 1;
-            }
-            match j - i {
-                1 => {
-                    let mut v = ridges[i];
-                    v[D - 1] = pi as u32;
-                    facets.push(make(v)?);
+        keys.clear();
+        for &fv in &visible {
+            let f = facets[fv as usize];
+            let hf = dot(&f.normal, p) - f.offset;
+            for k in 0..D {
+                let g = f.nbr[k] as usize;
+                if facets[g].mark == mark {
+                    continue; // interior ridge of the visible region
                 }
-                2 => {}
-                // A ridge in more than two facets: the joggle did not remove a degeneracy.
-                _ => return None,
+                // Horizon ridge (f without verts[k]): the new facet is its cone to p. Its
+                // hyperplane contains the ridge, so its normal lies in span(n_f, n_g), and
+                // `h_f n_g − h_g n_f` (h = signed height of p, h_f > 0 ≥ h_g up to vis_tol) is
+                // the combination through p: a positive combination, free of cancellation.
+                let gf = &facets[g];
+                let hg = dot(&gf.normal, p) - gf.offset;
+                let mut normal: [f64; D] =
+                    std::array::from_fn(|c| hf * gf.normal[c] - hg * f.normal[c]);
+                let mut offset = hf * gf.offset - hg * f.offset;
+                let mut verts = f.verts;
+                verts[k] = mark;
+                let norm = dot(&normal, &normal).sqrt();
+                if norm > 1e-3 * hf {
+                    for x in &mut normal {
+                        *x /= norm;
+                    }
+                    offset /= norm;
+                } else {
+                    // f and g nearly coplanar: the combination is ill-conditioned.
+                    (normal, offset) = plane(&verts)?;
+                }
+                let id = facets.len() as u32;
+                let slot = facets[g].nbr.iter().position(|&x| x == fv)?;
+                facets[g].nbr[slot] = id;
+                let mut nbr = [NONE; D];
+                nbr[k] = g as u32;
+                facets.push(Facet {
+                    verts,
+                    nbr,
+                    normal,
+                    offset,
+                    mark: NONE,
+                    alive: true,
+                });
+                for j in (0..D).filter(|&j| j != k) {
+                    let mut key = [0u32; D];
+                    let mut m = 0;
+                    for (t, &v) in verts.iter().enumerate() {
+                        if t != j && t != k {
+                            // Insertion into the sorted prefix (at most 4 entries).
+                            let mut q = m;
+                            while q > 0 && key[q - 1] > v {
+                                key[q] = key[q - 1];
+                                q -= 1;
+                            }
+                            key[q] = v;
+                            m += 1;
+                        }
+                    }
+                    let packed = key[..m]
+                        .iter()
+                        .fold(0u128, |acc, &v| (acc << 32) | u128::from(v));
+                    keys.push((packed, id, j));
+                }
             }
-            i = j;
+        }
+        for &fv in &visible {
+            facets[fv as usize].alive = false;
+        }
+
+        // Each ridge through p is shared by exactly two new facets; anything else means the
+        // visible region was not a topological ball (round-off broke a visibility decision).
+        // Pairs are matched in an open-addressing table (keys are distinct vertex sets).
+        let size = (2 * keys.len()).next_power_of_two();
+        let bits = size.trailing_zeros();
+        table.clear();
+        table.resize(size, (0, NONE, 0));
+        for &(key, id, slot) in &keys {
+            // Fibonacci hashing of the packed ids.
+            let mut h = (((key ^ (key >> 64)) as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+                >> (64 - bits)) as usize;
+            loop {
+                let e = &mut table[h];
+                if e.1 == NONE {
+                    *e = (key, id, slot);
+                    break;
+                }
+                if e.0 == key {
+                    if e.1 == MATCHED {
+                        return None; // a third facet on this ridge
+                    }
+                    let (other, oslot) = (e.1, e.2);
+                    e.1 = MATCHED;
+                    facets[id as usize].nbr[slot] = other;
+                    facets[other as usize].nbr[oslot] = id;
+                    break;
+                }
+                h = (h + 1) & (size - 1);
+            }
+        }
+        if table.iter().any(|e| e.1 != NONE && e.1 != MATCHED) {
+            return None; // a ridge of only one new facet
         }
     }
-    // Certify the result: every (joggled) point must lie beneath every facet. A violation
-    // means round-off in a near-degenerate simplex broke a visibility decision; the caller then
-    // retries with a larger joggle.
+
+    // Certify the result: a closed facet complex (every ridge shared with a live neighbour that
+    // points back), every facet through its own vertices, every (joggled) point beneath every
+    // facet. A violation means round-off in a near-degenerate simplex broke a visibility
+    // decision; the caller then retries with a larger joggle.
     // Tolerance: the joggle itself (the accuracy the result claims anyway); round-off in thin
     // simplices is ≈ 1e-16/joggle relative, far below, while a broken hull is off by far more.
     let check_tol = jog;
-    for f in &facets {
+    let mut best = f64::INFINITY;
+    for (id, f) in facets.iter().enumerate().filter(|(_, f)| f.alive) {
+        for &g in &f.nbr {
+            let g = facets.get(g as usize)?;
+            if !g.alive || !g.nbr.contains(&(id as u32)) {
+                return None;
+            }
+        }
+        if f
+            .verts
+            .iter()
+            .any(|&v| (dot(&f.normal, &pts[v as usize]) - f.offset).abs() > check_tol)
+        {
+            return None;
+        }
         if pts.iter().any(|p| dot(&f.normal, p) - f.offset > check_tol) {
             return None;
         }
+        best = best.min(f.offset);
     }
-    Some(
-        facets
-            .iter()
-            .map(|f| f.offset)
-            .fold(f64::INFINITY, f64::min),
-    )
+    Some(best)
 }
 
 #[cfg(test)]
