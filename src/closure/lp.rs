@@ -31,10 +31,21 @@ pub(crate) enum Decision<const D: usize> {
     Not(SVector<f64, D>),
 }
 
-/// Settings tuned for these tiny, well-scaled problems: no printing, and gap / feasibility
-/// tolerances of 1e-9 (the margin threshold [`MARGIN_TOL`] is 100× larger).
-fn settings(attempt: usize) -> DefaultSettings<f64> {
-    let tol = [1e-9, 1e-8, 1e-7][attempt];
+/// Gap / feasibility tolerance of the first attempt at the margin LP: 1e-9, 100× below the
+/// margin threshold [`MARGIN_TOL`].
+pub(crate) const LP_TOL: f64 = 1e-9;
+
+/// Gap / feasibility tolerance of the first attempt at the exact-cone SOCP: 1e-8, 10× below
+/// [`MARGIN_TOL`]. One interior-point iteration fewer than 1e-9 on typical grasps (6 vs 7),
+/// with positive margins within a few 1e-8 of the 1e-9 solution and the same verdicts (tested
+/// in `spatial`).
+pub(crate) const SOCP_TOL: f64 = 1e-8;
+
+/// Settings tuned for these tiny, well-scaled problems: no printing, first attempt at gap /
+/// feasibility tolerance `tol0` without equilibration or refinement; the fallbacks add
+/// equilibration and refinement at 1e-8, then refinement at 1e-7.
+fn settings(attempt: usize, tol0: f64) -> DefaultSettings<f64> {
+    let tol = [tol0, 1e-8, 1e-7][attempt];
     DefaultSettingsBuilder::default()
         .verbose(std::env::var("CLOSURE_VERBOSE").is_ok())
         .presolve_enable(false)
@@ -54,8 +65,9 @@ fn solve<const D: usize>(
     a: &CscMatrix<f64>,
     b: &[f64],
     cones: &[SupportedConeT<f64>],
+    tol0: f64,
 ) -> Result<Raw<D>, ClosureError> {
-    solve_primal(a, b, cones).map(|(r, _)| r)
+    solve_primal(a, b, cones, tol0).map(|(r, _)| r)
 }
 
 /// Solves a margin problem whose first cone is `ZeroConeT(D + 1)` (equilibrium rows, then the
@@ -70,6 +82,7 @@ fn solve_primal<const D: usize>(
     a: &CscMatrix<f64>,
     b: &[f64],
     cones: &[SupportedConeT<f64>],
+    tol0: f64,
 ) -> Result<(Raw<D>, Vec<f64>), ClosureError> {
     let n = a.n;
     let p = CscMatrix::zeros((n, n));
@@ -77,7 +90,7 @@ fn solve_primal<const D: usize>(
     q[n - 1] = -1.0;
     let mut last = SolverStatus::Unsolved;
     for attempt in 0..2 {
-        match solve_once::<D>(&p, &q, a, b, cones, attempt)? {
+        match solve_once::<D>(&p, &q, a, b, cones, attempt, tol0)? {
             Ok(r) => return Ok(r),
             Err(status) => last = status,
         }
@@ -89,7 +102,7 @@ fn solve_primal<const D: usize>(
         relaxed[0] = SupportedConeT::ZeroConeT(z - 1);
         relaxed[1] = SupportedConeT::NonnegativeConeT(nn + 1);
         for attempt in 0..3 {
-            match solve_once::<D>(&p, &q, a, b, &relaxed, attempt)? {
+            match solve_once::<D>(&p, &q, a, b, &relaxed, attempt, tol0)? {
                 Ok(r) => return Ok(r),
                 Err(status) => last = status,
             }
@@ -107,11 +120,14 @@ fn solve_once<const D: usize>(
     b: &[f64],
     cones: &[SupportedConeT<f64>],
     attempt: usize,
+    tol0: f64,
 ) -> Result<Attempt<D>, ClosureError> {
     if attempt == 0 {
-        with_cached_solver(p, q, a, b, cones, |solver| read_solution::<D>(solver, a.n))
+        with_cached_solver(p, q, a, b, cones, tol0, |solver| {
+            read_solution::<D>(solver, a.n)
+        })
     } else {
-        let mut solver = new_solver(p, q, a, b, cones, attempt)?;
+        let mut solver = new_solver(p, q, a, b, cones, attempt, tol0)?;
         solver.solve();
         Ok(read_solution::<D>(&solver, a.n))
     }
@@ -124,8 +140,9 @@ fn new_solver(
     b: &[f64],
     cones: &[SupportedConeT<f64>],
     attempt: usize,
+    tol0: f64,
 ) -> Result<DefaultSolver<f64>, ClosureError> {
-    DefaultSolver::new(p, q, a, b, cones, settings(attempt)).map_err(|e| {
+    DefaultSolver::new(p, q, a, b, cones, settings(attempt, tol0)).map_err(|e| {
         ClosureError::SolverSetup {
             message: e.to_string(),
         }
@@ -162,6 +179,7 @@ struct CachedSolver {
     rowval: Vec<usize>,
     cones: Vec<SupportedConeT<f64>>,
     q: Vec<f64>,
+    tol0: f64,
     solver: DefaultSolver<f64>,
 }
 
@@ -187,6 +205,7 @@ fn with_cached_solver<R>(
     a: &CscMatrix<f64>,
     b: &[f64],
     cones: &[SupportedConeT<f64>],
+    tol0: f64,
     read: impl FnOnce(&DefaultSolver<f64>) -> R,
 ) -> Result<R, ClosureError> {
     debug_assert_eq!(p.nnz(), 0, "cached shapes assume P = 0");
@@ -194,7 +213,7 @@ fn with_cached_solver<R>(
         // A re-entrant call (impossible today: nothing in `solve` calls back) would fall back to
         // a fresh solver instead of panicking.
         let Ok(mut cache) = cell.try_borrow_mut() else {
-            let mut solver = new_solver(p, q, a, b, cones, 0)?;
+            let mut solver = new_solver(p, q, a, b, cones, 0, tol0)?;
             solver.solve();
             return Ok(read(&solver));
         };
@@ -204,13 +223,14 @@ fn with_cached_solver<R>(
                 && c.rowval == a.rowval
                 && c.cones == cones
                 && c.q == q
+                && c.tol0 == tol0
         });
         let entry = match hit {
             Some(i) => {
                 let mut e = cache.remove(i);
                 let updated = e.solver.update_A(&a.nzval).and_then(|()| e.solver.update_b(&b.to_vec()));
                 if updated.is_err() {
-                    e.solver = new_solver(p, q, a, b, cones, 0)?;
+                    e.solver = new_solver(p, q, a, b, cones, 0, tol0)?;
                 }
                 e
             }
@@ -220,7 +240,8 @@ fn with_cached_solver<R>(
                 rowval: a.rowval.clone(),
                 cones: cones.to_vec(),
                 q: q.to_vec(),
-                solver: new_solver(p, q, a, b, cones, 0)?,
+                tol0,
+                solver: new_solver(p, q, a, b, cones, 0, tol0)?,
             },
         };
         cache.insert(0, entry);
@@ -290,7 +311,7 @@ pub(crate) fn vector_closure_lp<const D: usize>(
     weights: &[f64],
 ) -> Result<Raw<D>, ClosureError> {
     let (a, b, cones) = build_lp(gens, weights);
-    solve::<D>(&a, &b, &cones)
+    solve::<D>(&a, &b, &cones, LP_TOL)
 }
 
 fn build_lp<const D: usize>(gens: &[SVector<f64, D>], weights: &[f64]) -> Problem {
@@ -398,14 +419,21 @@ pub(crate) struct Block {
 /// then one 3-dimensional second-order cone per frictional contact.
 pub(crate) fn exact_cone_socp(blocks: &[Block]) -> Result<Raw<6>, ClosureError> {
     let (a, b, cones) = build_exact(blocks);
-    solve::<6>(&a, &b, &cones)
+    solve::<6>(&a, &b, &cones, SOCP_TOL)
+}
+
+/// [`exact_cone_socp`] at another first-attempt tolerance (to test [`SOCP_TOL`]).
+#[cfg(test)]
+pub(crate) fn exact_cone_socp_tol(blocks: &[Block], tol0: f64) -> Result<Raw<6>, ClosureError> {
+    let (a, b, cones) = build_exact(blocks);
+    solve::<6>(&a, &b, &cones, tol0)
 }
 
 /// The primal solution `(c₁, …, c_k, s)` of [`exact_cone_socp`] (empty if infeasible).
 #[cfg(test)]
 pub(crate) fn exact_cone_socp_primal(blocks: &[Block]) -> Result<Vec<f64>, ClosureError> {
     let (a, b, cones) = build_exact(blocks);
-    solve_primal::<6>(&a, &b, &cones).map(|(_, x)| x)
+    solve_primal::<6>(&a, &b, &cones, SOCP_TOL).map(|(_, x)| x)
 }
 
 type Problem = (CscMatrix<f64>, Vec<f64>, Vec<SupportedConeT<f64>>);
@@ -522,22 +550,22 @@ mod tests {
     use proptest::prelude::*;
 
     /// Solves with a fresh solver (no cache) and returns the full primal and dual solution.
-    fn fresh(a: &CscMatrix<f64>, b: &[f64], cones: &[SupportedConeT<f64>]) -> (SolverStatus, Vec<f64>, Vec<f64>) {
+    fn fresh(a: &CscMatrix<f64>, b: &[f64], cones: &[SupportedConeT<f64>], tol: f64) -> (SolverStatus, Vec<f64>, Vec<f64>) {
         let n = a.n;
         let p = CscMatrix::zeros((n, n));
         let mut q = vec![0.0; n];
         q[n - 1] = -1.0;
-        let mut s = new_solver(&p, &q, a, b, cones, 0).unwrap();
+        let mut s = new_solver(&p, &q, a, b, cones, 0, tol).unwrap();
         s.solve();
         (s.solution.status, s.solution.x.clone(), s.solution.z.clone())
     }
 
-    fn cached(a: &CscMatrix<f64>, b: &[f64], cones: &[SupportedConeT<f64>]) -> (SolverStatus, Vec<f64>, Vec<f64>) {
+    fn cached(a: &CscMatrix<f64>, b: &[f64], cones: &[SupportedConeT<f64>], tol: f64) -> (SolverStatus, Vec<f64>, Vec<f64>) {
         let n = a.n;
         let p = CscMatrix::zeros((n, n));
         let mut q = vec![0.0; n];
         q[n - 1] = -1.0;
-        with_cached_solver(&p, &q, a, b, cones, |s| {
+        with_cached_solver(&p, &q, a, b, cones, tol, |s| {
             (s.solution.status, s.solution.x.clone(), s.solution.z.clone())
         })
         .unwrap()
@@ -568,13 +596,14 @@ mod tests {
                                           gens in proptest::collection::vec(proptest::collection::vec(proptest::array::uniform6(-1.0..1.0f64), 7..9), 6)) {
             for (blocks, g) in list.iter().zip(&gens) {
                 let (a, b, cones) = build_exact(blocks);
-                prop_assert_eq!(fresh(&a, &b, &cones), cached(&a, &b, &cones));
+                prop_assert_eq!(fresh(&a, &b, &cones, SOCP_TOL), cached(&a, &b, &cones, SOCP_TOL));
                 let g: Vec<Vector6<f64>> = g.iter().map(|x| Vector6::from(*x)).collect();
                 let w = vec![1.0; g.len()];
                 let (a, b, cones) = build_lp(&g, &w);
-                prop_assert_eq!(fresh(&a, &b, &cones), cached(&a, &b, &cones));
+                prop_assert_eq!(fresh(&a, &b, &cones, LP_TOL), cached(&a, &b, &cones, LP_TOL));
             }
         }
+
     }
 }
 
@@ -605,11 +634,11 @@ mod profile {
         let reps = 3000;
         let t0 = Instant::now();
         for _ in 0..reps {
-            let s = DefaultSolver::new(&p, &q, a, b, cones, settings(0)).unwrap();
+            let s = DefaultSolver::new(&p, &q, a, b, cones, settings(0, SOCP_TOL)).unwrap();
             std::hint::black_box(&s);
         }
         let setup = t0.elapsed().as_secs_f64() / reps as f64 * 1e6;
-        let mut s = DefaultSolver::new(&p, &q, a, b, cones, settings(0)).unwrap();
+        let mut s = DefaultSolver::new(&p, &q, a, b, cones, settings(0, SOCP_TOL)).unwrap();
         let t0 = Instant::now();
         for _ in 0..reps {
             s.solve();
@@ -625,6 +654,42 @@ mod profile {
         let upd = t0.elapsed().as_secs_f64() / reps as f64 * 1e6;
         println!("{name}: {}x{} nnz {} setup {setup:.1} µs, solve {solve:.1} µs, update+solve {upd:.1}, iters {}, status {:?}, x_last {}",
             a.m, a.n, a.nzval.len(), s.info.iterations, s.solution.status, s.solution.x[n-1]);
+    }
+
+    #[test]
+    #[ignore]
+    fn profile_hull() {
+        let g = grasp();
+        let t0 = Instant::now();
+        let mut e = 0.0;
+        for _ in 0..500 { e = crate::closure::quality::ferrari_canny(&g, 8, 0.08, crate::closure::quality::Norm::L1).unwrap(); }
+        println!("eps {e} in {:?} per call", t0.elapsed() / 500);
+    }
+
+    #[test]
+    #[ignore]
+    fn profile_hull_ab() {
+        let g = grasp();
+        let mut pts = vec![[0.0; 6]];
+        for c in &g {
+            for w in c.linearized(8, crate::contact::Linearization::Inscribed).unwrap() {
+                let v = w.to_vector();
+                pts.push(std::array::from_fn(|k| if k < 3 { v[k] } else { v[k] / 0.08 }));
+            }
+        }
+        let txt: String = pts.iter().map(|p| p.iter().map(|x| format!("{x:e}")).collect::<Vec<_>>().join(" ") + "\n").collect();
+        std::fs::write("/tmp/fast2-pts.txt", txt).unwrap();
+        for _ in 0..5 {
+            let t0 = Instant::now();
+            let mut a = None;
+            for _ in 0..200 { a = crate::closure::hull::min_facet_distance(std::hint::black_box(&pts), 1e-8); }
+            let ta = t0.elapsed() / 200;
+            let t0 = Instant::now();
+            let mut b = None;
+            for _ in 0..200 { b = crate::closure::hull_old::min_facet_distance(std::hint::black_box(&pts), 1e-8); }
+            let tb = t0.elapsed() / 200;
+            println!("new {a:?} {ta:?}  old {b:?} {tb:?}");
+        }
     }
 
     #[test]
@@ -674,9 +739,9 @@ mod profile {
         q[7] = 1.0;
         let reps = 3000;
         let t0 = Instant::now();
-        let mut sv = DefaultSolver::new(&p, &q, &a, &b, &cones, settings(0)).unwrap();
+        let mut sv = DefaultSolver::new(&p, &q, &a, &b, &cones, settings(0, SOCP_TOL)).unwrap();
         for _ in 0..reps {
-            sv = DefaultSolver::new(&p, &q, &a, &b, &cones, settings(0)).unwrap();
+            sv = DefaultSolver::new(&p, &q, &a, &b, &cones, settings(0, SOCP_TOL)).unwrap();
             sv.solve();
         }
         let tt = t0.elapsed().as_secs_f64() / reps as f64 * 1e6;
