@@ -14,7 +14,8 @@
 //! Cost: `O(N·F·D)` for `N` points and `F` facets (F = O(N^⌊D/2⌋) at worst).
 //! The joggle perturbs facet distances by at most ≈ `joggle·extent·√D`. The result is
 //! certified (closed adjacency, every facet through its vertices, every point beneath every
-//! facet); on failure the caller retries with a 10× larger joggle, as qhull does.
+//! facet — checked at insertion for the points inserted after the facet, at the end for the
+//! others); on failure the caller retries with a 10× larger joggle, as qhull does.
 
 /// Initial relative joggle applied to every coordinate (multiplied by 10 on each retry).
 pub(crate) const JOGGLE: f64 = 1e-8;
@@ -29,6 +30,9 @@ struct Facet<const D: usize> {
     offset: f64,
     /// Index of the last point that saw this facet.
     mark: u32,
+    /// How many points of the insertion sequence came before this facet (only those need to
+    /// be checked against it at the end: later ones were, when they were inserted).
+    born: u32,
     alive: bool,
 }
 
@@ -178,7 +182,9 @@ pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f6
         }
         Some((n, off))
     };
-    let mut facets: Vec<Facet<D>> = Vec::with_capacity(16 * pts.len());
+    // Room for the ≈ 50 facets per point of a grasp's 6-D hull without reallocation.
+    let mut facets: Vec<Facet<D>> = Vec::with_capacity(64 * pts.len());
+    let mut fresh: Vec<u32> = Vec::new();
     // Facet `a` of the initial simplex omits `chosen[a]`; its ridge opposite `chosen[b]` is
     // shared with facet `b`.
     for a in 0..=D {
@@ -199,6 +205,7 @@ pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f6
             normal,
             offset,
             mark: NONE,
+            born: (D + 1) as u32,
             alive: true,
         });
     }
@@ -214,19 +221,23 @@ pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f6
     let mut keys: Vec<(u128, u32, usize)> = Vec::new();
     let mut table: Vec<(u128, u32, usize)> = Vec::new();
     const MATCHED: u32 = NONE - 1;
-    for &pi in &order {
+    let mut alive: Vec<u32> = (0..=D as u32).collect();
+    for (r, &pi) in order.iter().enumerate() {
         let p = &pts[pi];
         let mark = pi as u32;
+        let born = (D + 1 + r) as u32;
         visible.clear();
-        for (id, f) in facets.iter_mut().enumerate() {
-            if f.alive && dot(&f.normal, p) - f.offset > vis_tol {
+        for &id in &alive {
+            let f = &mut facets[id as usize];
+            if dot(&f.normal, p) - f.offset > vis_tol {
                 f.mark = mark;
-                visible.push(id as u32);
+                visible.push(id);
             }
         }
         if visible.is_empty() {
             continue;
         }
+        fresh.clear();
         keys.clear();
         for &fv in &visible {
             let f = facets[fv as usize];
@@ -262,14 +273,17 @@ pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f6
                 facets[g].nbr[slot] = id;
                 let mut nbr = [NONE; D];
                 nbr[k] = g as u32;
-                facets.push(Facet {
+                let facet = Facet {
                     verts,
                     nbr,
                     normal,
                     offset,
                     mark: NONE,
+                    born,
                     alive: true,
-                });
+                };
+                facets.push(facet);
+                fresh.push(id);
                 for j in (0..D).filter(|&j| j != k) {
                     let mut key = [0u32; D];
                     let mut m = 0;
@@ -295,6 +309,8 @@ pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f6
         for &fv in &visible {
             facets[fv as usize].alive = false;
         }
+        alive.retain(|&id| facets[id as usize].alive);
+        alive.extend_from_slice(&fresh);
 
         // Each ridge through p is shared by exactly two new facets; anything else means the
         // visible region was not a topological ball (round-off broke a visibility decision).
@@ -339,10 +355,12 @@ pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f6
     // simplices is ≈ 1e-16/joggle relative, far below, while a broken hull is off by far more.
     let check_tol = jog;
     let mut best = f64::INFINITY;
-    for (id, f) in facets.iter().enumerate().filter(|(_, f)| f.alive) {
+    let sequence: Vec<usize> = chosen.iter().chain(&order).copied().collect();
+    for &id in &alive {
+        let f = &facets[id as usize];
         for &g in &f.nbr {
             let g = facets.get(g as usize)?;
-            if !g.alive || !g.nbr.contains(&(id as u32)) {
+            if !g.alive || !g.nbr.contains(&id) {
                 return None;
             }
         }
@@ -353,7 +371,10 @@ pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f6
         {
             return None;
         }
-        if pts.iter().any(|p| dot(&f.normal, p) - f.offset > check_tol) {
+        if sequence[..f.born as usize]
+            .iter()
+            .any(|&i| dot(&f.normal, &pts[i]) - f.offset > check_tol)
+        {
             return None;
         }
         best = best.min(f.offset);
