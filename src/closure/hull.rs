@@ -364,8 +364,7 @@ pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f6
                 return None;
             }
         }
-        if f
-            .verts
+        if f.verts
             .iter()
             .any(|&v| (dot(&f.normal, &pts[v as usize]) - f.offset).abs() > check_tol)
         {

@@ -228,7 +228,10 @@ fn with_cached_solver<R>(
         let entry = match hit {
             Some(i) => {
                 let mut e = cache.remove(i);
-                let updated = e.solver.update_A(&a.nzval).and_then(|()| e.solver.update_b(&b.to_vec()));
+                let updated = e
+                    .solver
+                    .update_A(&a.nzval)
+                    .and_then(|()| e.solver.update_b(&b.to_vec()));
                 if updated.is_err() {
                     e.solver = new_solver(p, q, a, b, cones, 0, tol0)?;
                 }
@@ -550,23 +553,41 @@ mod tests {
     use proptest::prelude::*;
 
     /// Solves with a fresh solver (no cache) and returns the full primal and dual solution.
-    fn fresh(a: &CscMatrix<f64>, b: &[f64], cones: &[SupportedConeT<f64>], tol: f64) -> (SolverStatus, Vec<f64>, Vec<f64>) {
+    fn fresh(
+        a: &CscMatrix<f64>,
+        b: &[f64],
+        cones: &[SupportedConeT<f64>],
+        tol: f64,
+    ) -> (SolverStatus, Vec<f64>, Vec<f64>) {
         let n = a.n;
         let p = CscMatrix::zeros((n, n));
         let mut q = vec![0.0; n];
         q[n - 1] = -1.0;
         let mut s = new_solver(&p, &q, a, b, cones, 0, tol).unwrap();
         s.solve();
-        (s.solution.status, s.solution.x.clone(), s.solution.z.clone())
+        (
+            s.solution.status,
+            s.solution.x.clone(),
+            s.solution.z.clone(),
+        )
     }
 
-    fn cached(a: &CscMatrix<f64>, b: &[f64], cones: &[SupportedConeT<f64>], tol: f64) -> (SolverStatus, Vec<f64>, Vec<f64>) {
+    fn cached(
+        a: &CscMatrix<f64>,
+        b: &[f64],
+        cones: &[SupportedConeT<f64>],
+        tol: f64,
+    ) -> (SolverStatus, Vec<f64>, Vec<f64>) {
         let n = a.n;
         let p = CscMatrix::zeros((n, n));
         let mut q = vec![0.0; n];
         q[n - 1] = -1.0;
         with_cached_solver(&p, &q, a, b, cones, tol, |s| {
-            (s.solution.status, s.solution.x.clone(), s.solution.z.clone())
+            (
+                s.solution.status,
+                s.solution.x.clone(),
+                s.solution.z.clone(),
+            )
         })
         .unwrap()
     }
@@ -580,7 +601,11 @@ mod tests {
         )
             .prop_map(|(c0, c1, c2, mu)| Block {
                 // μ < 0.1 becomes a frictionless block: two shapes share one cache.
-                cone: if mu < 0.1 { Cone::Normal } else { Cone::Friction { mu } },
+                cone: if mu < 0.1 {
+                    Cone::Normal
+                } else {
+                    Cone::Friction { mu }
+                },
                 cols: [c0.into(), c1.into(), c2.into(), Vector6::zeros()],
             });
         proptest::collection::vec(block, 2..5)
@@ -604,147 +629,5 @@ mod tests {
             }
         }
 
-    }
-}
-
-#[cfg(test)]
-mod profile {
-    use super::*;
-    use crate::closure::spatial;
-    use crate::contact::{ContactModel, PointContact};
-    use nalgebra::{Point3, Vector3};
-    use std::time::Instant;
-
-    pub(crate) fn grasp() -> Vec<PointContact> {
-        (0..3)
-            .map(|k| {
-                let a = 2.0 * std::f64::consts::PI * k as f64 / 3.0 + 0.1;
-                let n = Vector3::new(a.cos(), a.sin(), 0.2).normalize();
-                PointContact::new(Point3::from(n * 0.04), n, ContactModel::HardFinger { mu: 0.5 })
-                    .unwrap()
-            })
-            .collect()
-    }
-
-    fn time_problem(name: &str, a: &CscMatrix<f64>, b: &[f64], cones: &[SupportedConeT<f64>]) {
-        let n = a.n;
-        let p = CscMatrix::zeros((n, n));
-        let mut q = vec![0.0; n];
-        q[n - 1] = -1.0;
-        let reps = 3000;
-        let t0 = Instant::now();
-        for _ in 0..reps {
-            let s = DefaultSolver::new(&p, &q, a, b, cones, settings(0, SOCP_TOL)).unwrap();
-            std::hint::black_box(&s);
-        }
-        let setup = t0.elapsed().as_secs_f64() / reps as f64 * 1e6;
-        let mut s = DefaultSolver::new(&p, &q, a, b, cones, settings(0, SOCP_TOL)).unwrap();
-        let t0 = Instant::now();
-        for _ in 0..reps {
-            s.solve();
-        }
-        println!("z[..7] {:?}", &s.solution.z[..7]);
-        let solve = t0.elapsed().as_secs_f64() / reps as f64 * 1e6;
-        let t0 = Instant::now();
-        for _ in 0..reps {
-            s.update_A(&a.nzval).unwrap();
-            s.update_b(&b.to_vec()).unwrap();
-            s.solve();
-        }
-        let upd = t0.elapsed().as_secs_f64() / reps as f64 * 1e6;
-        println!("{name}: {}x{} nnz {} setup {setup:.1} µs, solve {solve:.1} µs, update+solve {upd:.1}, iters {}, status {:?}, x_last {}",
-            a.m, a.n, a.nzval.len(), s.info.iterations, s.solution.status, s.solution.x[n-1]);
-    }
-
-    #[test]
-    #[ignore]
-    fn profile_hull() {
-        let g = grasp();
-        let t0 = Instant::now();
-        let mut e = 0.0;
-        for _ in 0..500 { e = crate::closure::quality::ferrari_canny(&g, 8, 0.08, crate::closure::quality::Norm::L1).unwrap(); }
-        println!("eps {e} in {:?} per call", t0.elapsed() / 500);
-    }
-
-    #[test]
-    #[ignore]
-    fn profile_hull_ab() {
-        let g = grasp();
-        let mut pts = vec![[0.0; 6]];
-        for c in &g {
-            for w in c.linearized(8, crate::contact::Linearization::Inscribed).unwrap() {
-                let v = w.to_vector();
-                pts.push(std::array::from_fn(|k| if k < 3 { v[k] } else { v[k] / 0.08 }));
-            }
-        }
-        let txt: String = pts.iter().map(|p| p.iter().map(|x| format!("{x:e}")).collect::<Vec<_>>().join(" ") + "\n").collect();
-        std::fs::write("/tmp/fast2-pts.txt", txt).unwrap();
-        for _ in 0..5 {
-            let t0 = Instant::now();
-            let mut a = None;
-            for _ in 0..200 { a = crate::closure::hull::min_facet_distance(std::hint::black_box(&pts), 1e-8); }
-            let ta = t0.elapsed() / 200;
-            let t0 = Instant::now();
-            let mut b = None;
-            for _ in 0..200 { b = crate::closure::hull_old::min_facet_distance(std::hint::black_box(&pts), 1e-8); }
-            let tb = t0.elapsed() / 200;
-            println!("new {a:?} {ta:?}  old {b:?} {tb:?}");
-        }
-    }
-
-    #[test]
-    #[ignore]
-    fn profile_solvers() {
-        let g = grasp();
-        let s = spatial::scaling(&g);
-        let blocks: Vec<Block> = g.iter().map(|c| spatial::block_for_profile(c, &s)).collect();
-        let (a, b, cones) = build_exact(&blocks);
-        time_problem("socp", &a, &b, &cones);
-        if std::env::var("SOCP_ONLY").is_ok() { return; }
-        let (gens, w) = spatial::gens_for_profile(&g, 8, &s);
-        let (a, b, cones) = build_lp(&gens, &w);
-        time_problem("lp", &a, &b, &cones);
-        // Dual form: x = (t, λ, ζ).
-        let nn = gens.len();
-        let mut colptr = vec![0];
-        let mut rowval = vec![];
-        let mut nzval = vec![];
-        for r in 0..6 {
-            rowval.push(0);
-            nzval.push(-gens.iter().zip(&w).map(|(g, w)| w * g[r]).sum::<f64>());
-            for (j, g) in gens.iter().enumerate() {
-                rowval.push(1 + j);
-                nzval.push(g[r]);
-            }
-            colptr.push(rowval.len());
-        }
-        rowval.push(0);
-        nzval.push(w.iter().sum::<f64>());
-        for j in 0..nn {
-            rowval.push(1 + j);
-            nzval.push(-1.0);
-        }
-        colptr.push(rowval.len());
-        rowval.extend([0, 1 + nn]);
-        nzval.extend([-1.0, -1.0]);
-        colptr.push(rowval.len());
-        let a = CscMatrix::new(nn + 2, 8, colptr, rowval, nzval);
-        let mut b = vec![0.0; nn + 2];
-        b[0] = 1.0;
-        let cones = vec![SupportedConeT::ZeroConeT(1), SupportedConeT::NonnegativeConeT(nn + 1)];
-        let n = 8;
-        let p = CscMatrix::zeros((n, n));
-        let mut q = vec![0.0; n];
-        q[6] = 1.0;
-        q[7] = 1.0;
-        let reps = 3000;
-        let t0 = Instant::now();
-        let mut sv = DefaultSolver::new(&p, &q, &a, &b, &cones, settings(0, SOCP_TOL)).unwrap();
-        for _ in 0..reps {
-            sv = DefaultSolver::new(&p, &q, &a, &b, &cones, settings(0, SOCP_TOL)).unwrap();
-            sv.solve();
-        }
-        let tt = t0.elapsed().as_secs_f64() / reps as f64 * 1e6;
-        println!("dual lp: new+solve {tt:.1} µs iters {} status {:?} x {:?}", sv.info.iterations, sv.solution.status, sv.solution.x);
     }
 }

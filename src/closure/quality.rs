@@ -192,7 +192,7 @@ pub fn summary(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::closure::hull::tests::brute_force;
+    use crate::closure::hull::tests::{brute_force, with_retry};
     use crate::contact::{ContactModel, PlanarModel};
     use nalgebra::{Isometry3, Point3, UnitQuaternion, Vector2, Vector3};
     use proptest::prelude::*;
@@ -375,6 +375,36 @@ mod tests {
                 prop_assert!(e1 <= h1 + 1e-7, "ε₁ {e1} > h₁(u) {h1}");
                 prop_assert!(einf <= hinf + 1e-7, "ε∞ {einf} > h∞(u) {hinf}");
             }
+        }
+
+        /// The hull's ε on real grasp wrench sets — degenerate by construction (each hard
+        /// finger's generators are coplanar) and here also near-degenerate (contacts squeezed
+        /// towards a line or a point, nearly tangent normals) — equals brute-force facet
+        /// enumeration of the unjoggled points to within ten joggles.
+        #[test]
+        fn epsilon_matches_brute_force_on_grasp_wrench_sets(g in grasp(), m in 4usize..7, l in 0.03..0.3f64,
+                                                            squeeze in prop_oneof![Just(1.0), 1e-3..1.0f64, 1e-7..1e-3f64],
+                                                            axis in 0usize..3) {
+            // Squeeze one coordinate of the contact points: towards a plane through O.
+            let g: Vec<PointContact> = g.iter().map(|c| {
+                let mut p = c.p;
+                p[axis] *= squeeze;
+                PointContact { p, ..*c }
+            }).collect();
+            let e = ferrari_canny(&g, m, l, Norm::L1).unwrap();
+            let mut pts = vec![[0.0; 6]];
+            for c in &g {
+                for w in c.linearized(m, Linearization::Inscribed).unwrap() {
+                    let v = w.to_vector();
+                    pts.push(std::array::from_fn(|k| if k < 3 { v[k] } else { v[k] / l }));
+                }
+            }
+            let bf = brute_force(&pts).max(0.0);
+            let extent = pts.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+            let (d, jog) = with_retry(&pts);
+            prop_assert!((d.max(0.0) - bf).abs() <= 10.0 * jog * extent,
+                "hull {d} vs brute force {bf} (joggle {jog:e}, m = {m}, L = {l}, squeeze {squeeze})");
+            prop_assert!(e == 0.0 || e == d, "ε {e} is the hull distance {d} or 0");
         }
 
         /// For frictionless contacts (no pyramid orientation involved) ε is invariant under a

@@ -206,22 +206,6 @@ pub(crate) fn linearized_with(
     Ok((verdict(lp::decide(raw)?, s), raw.margin))
 }
 
-#[cfg(test)]
-pub(crate) fn block_for_profile(c: &PointContact, s: &Scaling<Point3<f64>>) -> Block {
-    block(c, s)
-}
-#[cfg(test)]
-pub(crate) fn gens_for_profile(g: &[PointContact], m: usize, s: &Scaling<Point3<f64>>) -> (Vec<Vector6<f64>>, Vec<f64>) {
-    let mut gens = Vec::new();
-    let mut w = Vec::new();
-    for c in g {
-        let ws = c.linearized(m, Linearization::Inscribed).unwrap();
-        let k = ws.len() as f64;
-        for x in ws { gens.push(scale_wrench(&x, s)); w.push(1.0 / k); }
-    }
-    (gens, w)
-}
-
 fn scale_wrench(w: &Wrench, s: &Scaling<Point3<f64>>) -> Vector6<f64> {
     let w = w.about(&s.reference);
     let m = w.moment / s.length;
