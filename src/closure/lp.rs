@@ -5,6 +5,14 @@
 //! margin `s` (variable last), so `q = (0, …, 0, −1)`, `P = 0`. Rows: the equilibrium rows and the
 //! normalization row form one zero cone, followed by the contact cones. The multipliers `z` of
 //! the first `D` rows are the certificate twist (see the module docs of [`super`]).
+//!
+//! Performance: a grasp's problems are tiny (≈ 10–30 variables), so Clarabel's setup (KKT
+//! assembly, AMD ordering, symbolic factorization) is ≈ 20–25 % of a solve. Each thread keeps the
+//! last few set-up solvers keyed by problem shape and only overwrites their values
+//! (`with_cached_solver`); the result is bit-for-bit that of a fresh solver (tested). The
+//! remaining cost is the interior-point iterations themselves (≈ 3–5 µs each here, 6 for the SOCP
+//! at [`SOCP_TOL`], 9 for the m = 8 pyramid LP), which bounds what any formulation through
+//! Clarabel can reach.
 
 use super::{ClosureError, MARGIN_TOL, RANK_TOL};
 use clarabel::algebra::CscMatrix;

@@ -152,7 +152,7 @@ pub(crate) fn exact_with(
 /// wrench matrix when its rank is deficient).
 ///
 /// Cost: one 6×6 symmetric eigen-decomposition and, if the rank is full, one SOCP with
-/// `Σ dofᵢ + 1` variables and `7 + Σ rowsᵢ` rows (≈ 10 interior-point iterations).
+/// `Σ dofᵢ + 1` variables and `7 + Σ rowsᵢ` rows (≈ 6–10 interior-point iterations).
 ///
 /// ```
 /// use graspbench::closure::spatial;
