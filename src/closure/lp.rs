@@ -10,8 +10,8 @@
 //! assembly, AMD ordering, symbolic factorization) is ≈ 20–25 % of a solve. Each thread keeps the
 //! last few set-up solvers keyed by problem shape and only overwrites their values
 //! (`with_cached_solver`); the result is bit-for-bit that of a fresh solver (tested). The
-//! remaining cost is the interior-point iterations themselves (≈ 3–5 µs each here, 6 for the SOCP
-//! at [`SOCP_TOL`], 9 for the m = 8 pyramid LP), which bounds what any formulation through
+//! remaining cost is the interior-point iterations themselves (≈ 3–5 µs each here, 7 for the SOCP
+//! of three hard fingers, 9 for their m = 8 pyramid LP), which bounds what any formulation through
 //! Clarabel can reach.
 
 use super::{ClosureError, MARGIN_TOL, RANK_TOL};
@@ -39,15 +39,10 @@ pub(crate) enum Decision<const D: usize> {
     Not(SVector<f64, D>),
 }
 
-/// Gap / feasibility tolerance of the first attempt at the margin LP: 1e-9, 100× below the
-/// margin threshold [`MARGIN_TOL`].
-pub(crate) const LP_TOL: f64 = 1e-9;
-
-/// Gap / feasibility tolerance of the first attempt at the exact-cone SOCP: 1e-8, 10× below
-/// [`MARGIN_TOL`]. One interior-point iteration fewer than 1e-9 on typical grasps (6 vs 7),
-/// with positive margins within a few 1e-8 of the 1e-9 solution and the same verdicts (tested
-/// in `spatial`).
-pub(crate) const SOCP_TOL: f64 = 1e-8;
+/// Gap / feasibility tolerance of the first attempt: 1e-9, 100× below the margin threshold
+/// [`MARGIN_TOL`]. (1e-8 saves one of the SOCP's seven iterations, but margins then move by
+/// ≈ 1e-8 and verdicts of grasps within that of the threshold flip under a change of frame.)
+pub(crate) const FIRST_TOL: f64 = 1e-9;
 
 /// Settings tuned for these tiny, well-scaled problems: no printing, first attempt at gap /
 /// feasibility tolerance `tol0` without equilibration or refinement; the fallbacks add
@@ -322,7 +317,7 @@ pub(crate) fn vector_closure_lp<const D: usize>(
     weights: &[f64],
 ) -> Result<Raw<D>, ClosureError> {
     let (a, b, cones) = build_lp(gens, weights);
-    solve::<D>(&a, &b, &cones, LP_TOL)
+    solve::<D>(&a, &b, &cones, FIRST_TOL)
 }
 
 fn build_lp<const D: usize>(gens: &[SVector<f64, D>], weights: &[f64]) -> Problem {
@@ -430,21 +425,14 @@ pub(crate) struct Block {
 /// then one 3-dimensional second-order cone per frictional contact.
 pub(crate) fn exact_cone_socp(blocks: &[Block]) -> Result<Raw<6>, ClosureError> {
     let (a, b, cones) = build_exact(blocks);
-    solve::<6>(&a, &b, &cones, SOCP_TOL)
-}
-
-/// [`exact_cone_socp`] at another first-attempt tolerance (to test [`SOCP_TOL`]).
-#[cfg(test)]
-pub(crate) fn exact_cone_socp_tol(blocks: &[Block], tol0: f64) -> Result<Raw<6>, ClosureError> {
-    let (a, b, cones) = build_exact(blocks);
-    solve::<6>(&a, &b, &cones, tol0)
+    solve::<6>(&a, &b, &cones, FIRST_TOL)
 }
 
 /// The primal solution `(c₁, …, c_k, s)` of [`exact_cone_socp`] (empty if infeasible).
 #[cfg(test)]
 pub(crate) fn exact_cone_socp_primal(blocks: &[Block]) -> Result<Vec<f64>, ClosureError> {
     let (a, b, cones) = build_exact(blocks);
-    solve_primal::<6>(&a, &b, &cones, SOCP_TOL).map(|(_, x)| x)
+    solve_primal::<6>(&a, &b, &cones, FIRST_TOL).map(|(_, x)| x)
 }
 
 type Problem = (CscMatrix<f64>, Vec<f64>, Vec<SupportedConeT<f64>>);
@@ -629,11 +617,11 @@ mod tests {
                                           gens in proptest::collection::vec(proptest::collection::vec(proptest::array::uniform6(-1.0..1.0f64), 7..9), 6)) {
             for (blocks, g) in list.iter().zip(&gens) {
                 let (a, b, cones) = build_exact(blocks);
-                prop_assert_eq!(fresh(&a, &b, &cones, SOCP_TOL), cached(&a, &b, &cones, SOCP_TOL));
+                prop_assert_eq!(fresh(&a, &b, &cones, FIRST_TOL), cached(&a, &b, &cones, FIRST_TOL));
                 let g: Vec<Vector6<f64>> = g.iter().map(|x| Vector6::from(*x)).collect();
                 let w = vec![1.0; g.len()];
                 let (a, b, cones) = build_lp(&g, &w);
-                prop_assert_eq!(fresh(&a, &b, &cones, LP_TOL), cached(&a, &b, &cones, LP_TOL));
+                prop_assert_eq!(fresh(&a, &b, &cones, FIRST_TOL), cached(&a, &b, &cones, FIRST_TOL));
             }
         }
 

@@ -853,28 +853,6 @@ mod tests {
             }
         }
 
-        /// The SOCP's first-attempt tolerance `lp::SOCP_TOL` = 1e-8 moves a positive margin by
-        /// a few 1e-8 (its own tolerance), below MARGIN_TOL, against a 1e-9 solve: verdicts agree away from the threshold
-        /// and both certificates are certificates.
-        #[test]
-        fn socp_tolerance_moves_margins_by_a_few_1e_8(g in grasp_strategy(2..6)) {
-            let s = scaling(&g);
-            let blocks: Vec<_> = g.iter().map(|c| block(c, &s)).collect();
-            let loose = lp::exact_cone_socp_tol(&blocks, lp::SOCP_TOL).unwrap();
-            let tight = lp::exact_cone_socp_tol(&blocks, 1e-9).unwrap();
-            let (ml, mt) = (loose.margin, tight.margin);
-            // Only a positive margin is reported (a negative one is an internal by-product).
-            if mt > 0.0 {
-                prop_assert!((ml - mt).abs() < 3e-8, "margin {ml} at 1e-8 vs {mt} at 1e-9");
-            }
-            if (mt - MARGIN_TOL).abs() > 1e-8 {
-                let (vl, vt) = (verdict(lp::decide(loose).unwrap(), &s), verdict(lp::decide(tight).unwrap(), &s));
-                prop_assert_eq!(vl.is_closure(), vt.is_closure(), "verdicts {:?} vs {:?} (margin {})", vl, vt, mt);
-                check(&g, &vl, "SOCP_TOL");
-                check(&g, &vt, "1e-9");
-            }
-        }
-
         /// Cor 2.6: a non-marginal equilibrium of ≥ 3 non-collinear hard fingers is FC; the
         /// checker agrees with the exact test and its margin is a lower bound.
         #[test]
