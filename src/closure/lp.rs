@@ -7,10 +7,10 @@
 //! the first `D` rows are the certificate twist (see the module docs of [`super`]).
 //!
 //! Performance: a grasp's problems are tiny (≈ 10–30 variables), so Clarabel's setup (KKT
-//! assembly, AMD ordering, symbolic factorization) is ≈ 20–25 % of a solve. Each thread keeps the
+//! assembly, AMD ordering, symbolic factorization) is ≈ 15–25 % of a solve. Each thread keeps the
 //! last few set-up solvers keyed by problem shape and only overwrites their values
 //! (`with_cached_solver`); the result is bit-for-bit that of a fresh solver (tested). The
-//! remaining cost is the interior-point iterations themselves (≈ 3–5 µs each here, 7 for the SOCP
+//! remaining cost is the interior-point iterations themselves (a few µs each here, 7 for the SOCP
 //! of three hard fingers, 9 for their m = 8 pyramid LP), which bounds what any formulation through
 //! Clarabel can reach.
 
@@ -39,16 +39,14 @@ pub(crate) enum Decision<const D: usize> {
     Not(SVector<f64, D>),
 }
 
-/// Gap / feasibility tolerance of the first attempt: 1e-9, 100× below the margin threshold
-/// [`MARGIN_TOL`]. (1e-8 saves one of the SOCP's seven iterations, but margins then move by
-/// ≈ 1e-8 and verdicts of grasps within that of the threshold flip under a change of frame.)
-pub(crate) const FIRST_TOL: f64 = 1e-9;
-
-/// Settings tuned for these tiny, well-scaled problems: no printing, first attempt at gap /
-/// feasibility tolerance `tol0` without equilibration or refinement; the fallbacks add
-/// equilibration and refinement at 1e-8, then refinement at 1e-7.
-fn settings(attempt: usize, tol0: f64) -> DefaultSettings<f64> {
-    let tol = [tol0, 1e-8, 1e-7][attempt];
+/// Settings tuned for these tiny, well-scaled problems: no printing, and gap / feasibility
+/// tolerances of 1e-9 (the margin threshold [`MARGIN_TOL`] is 100× larger) on the first attempt,
+/// without equilibration or refinement; the fallbacks add equilibration and refinement at 1e-8,
+/// then refinement at 1e-7. (1e-8 on the first attempt saves one of the SOCP's seven iterations,
+/// but margins then move by ≈ 1e-8 and verdicts of grasps that close to the threshold flip under
+/// a change of frame.)
+fn settings(attempt: usize) -> DefaultSettings<f64> {
+    let tol = [1e-9, 1e-8, 1e-7][attempt];
     DefaultSettingsBuilder::default()
         .verbose(std::env::var("CLOSURE_VERBOSE").is_ok())
         .presolve_enable(false)
@@ -68,9 +66,8 @@ fn solve<const D: usize>(
     a: &CscMatrix<f64>,
     b: &[f64],
     cones: &[SupportedConeT<f64>],
-    tol0: f64,
 ) -> Result<Raw<D>, ClosureError> {
-    solve_primal(a, b, cones, tol0).map(|(r, _)| r)
+    solve_primal(a, b, cones).map(|(r, _)| r)
 }
 
 /// Solves a margin problem whose first cone is `ZeroConeT(D + 1)` (equilibrium rows, then the
@@ -85,7 +82,6 @@ fn solve_primal<const D: usize>(
     a: &CscMatrix<f64>,
     b: &[f64],
     cones: &[SupportedConeT<f64>],
-    tol0: f64,
 ) -> Result<(Raw<D>, Vec<f64>), ClosureError> {
     let n = a.n;
     let p = CscMatrix::zeros((n, n));
@@ -93,7 +89,7 @@ fn solve_primal<const D: usize>(
     q[n - 1] = -1.0;
     let mut last = SolverStatus::Unsolved;
     for attempt in 0..2 {
-        match solve_once::<D>(&p, &q, a, b, cones, attempt, tol0)? {
+        match solve_once::<D>(&p, &q, a, b, cones, attempt)? {
             Ok(r) => return Ok(r),
             Err(status) => last = status,
         }
@@ -105,7 +101,7 @@ fn solve_primal<const D: usize>(
         relaxed[0] = SupportedConeT::ZeroConeT(z - 1);
         relaxed[1] = SupportedConeT::NonnegativeConeT(nn + 1);
         for attempt in 0..3 {
-            match solve_once::<D>(&p, &q, a, b, &relaxed, attempt, tol0)? {
+            match solve_once::<D>(&p, &q, a, b, &relaxed, attempt)? {
                 Ok(r) => return Ok(r),
                 Err(status) => last = status,
             }
@@ -123,14 +119,11 @@ fn solve_once<const D: usize>(
     b: &[f64],
     cones: &[SupportedConeT<f64>],
     attempt: usize,
-    tol0: f64,
 ) -> Result<Attempt<D>, ClosureError> {
     if attempt == 0 {
-        with_cached_solver(p, q, a, b, cones, tol0, |solver| {
-            read_solution::<D>(solver, a.n)
-        })
+        with_cached_solver(p, q, a, b, cones, |solver| read_solution::<D>(solver, a.n))
     } else {
-        let mut solver = new_solver(p, q, a, b, cones, attempt, tol0)?;
+        let mut solver = new_solver(p, q, a, b, cones, attempt)?;
         solver.solve();
         Ok(read_solution::<D>(&solver, a.n))
     }
@@ -143,9 +136,8 @@ fn new_solver(
     b: &[f64],
     cones: &[SupportedConeT<f64>],
     attempt: usize,
-    tol0: f64,
 ) -> Result<DefaultSolver<f64>, ClosureError> {
-    DefaultSolver::new(p, q, a, b, cones, settings(attempt, tol0)).map_err(|e| {
+    DefaultSolver::new(p, q, a, b, cones, settings(attempt)).map_err(|e| {
         ClosureError::SolverSetup {
             message: e.to_string(),
         }
@@ -182,7 +174,6 @@ struct CachedSolver {
     rowval: Vec<usize>,
     cones: Vec<SupportedConeT<f64>>,
     q: Vec<f64>,
-    tol0: f64,
     solver: DefaultSolver<f64>,
 }
 
@@ -208,7 +199,6 @@ fn with_cached_solver<R>(
     a: &CscMatrix<f64>,
     b: &[f64],
     cones: &[SupportedConeT<f64>],
-    tol0: f64,
     read: impl FnOnce(&DefaultSolver<f64>) -> R,
 ) -> Result<R, ClosureError> {
     debug_assert_eq!(p.nnz(), 0, "cached shapes assume P = 0");
@@ -216,7 +206,7 @@ fn with_cached_solver<R>(
         // A re-entrant call (impossible today: nothing in `solve` calls back) would fall back to
         // a fresh solver instead of panicking.
         let Ok(mut cache) = cell.try_borrow_mut() else {
-            let mut solver = new_solver(p, q, a, b, cones, 0, tol0)?;
+            let mut solver = new_solver(p, q, a, b, cones, 0)?;
             solver.solve();
             return Ok(read(&solver));
         };
@@ -226,7 +216,6 @@ fn with_cached_solver<R>(
                 && c.rowval == a.rowval
                 && c.cones == cones
                 && c.q == q
-                && c.tol0 == tol0
         });
         let entry = match hit {
             Some(i) => {
@@ -236,7 +225,7 @@ fn with_cached_solver<R>(
                     .update_A(&a.nzval)
                     .and_then(|()| e.solver.update_b(&b.to_vec()));
                 if updated.is_err() {
-                    e.solver = new_solver(p, q, a, b, cones, 0, tol0)?;
+                    e.solver = new_solver(p, q, a, b, cones, 0)?;
                 }
                 e
             }
@@ -246,8 +235,7 @@ fn with_cached_solver<R>(
                 rowval: a.rowval.clone(),
                 cones: cones.to_vec(),
                 q: q.to_vec(),
-                tol0,
-                solver: new_solver(p, q, a, b, cones, 0, tol0)?,
+                solver: new_solver(p, q, a, b, cones, 0)?,
             },
         };
         cache.insert(0, entry);
@@ -317,7 +305,7 @@ pub(crate) fn vector_closure_lp<const D: usize>(
     weights: &[f64],
 ) -> Result<Raw<D>, ClosureError> {
     let (a, b, cones) = build_lp(gens, weights);
-    solve::<D>(&a, &b, &cones, FIRST_TOL)
+    solve::<D>(&a, &b, &cones)
 }
 
 fn build_lp<const D: usize>(gens: &[SVector<f64, D>], weights: &[f64]) -> Problem {
@@ -425,14 +413,14 @@ pub(crate) struct Block {
 /// then one 3-dimensional second-order cone per frictional contact.
 pub(crate) fn exact_cone_socp(blocks: &[Block]) -> Result<Raw<6>, ClosureError> {
     let (a, b, cones) = build_exact(blocks);
-    solve::<6>(&a, &b, &cones, FIRST_TOL)
+    solve::<6>(&a, &b, &cones)
 }
 
 /// The primal solution `(c₁, …, c_k, s)` of [`exact_cone_socp`] (empty if infeasible).
 #[cfg(test)]
 pub(crate) fn exact_cone_socp_primal(blocks: &[Block]) -> Result<Vec<f64>, ClosureError> {
     let (a, b, cones) = build_exact(blocks);
-    solve_primal::<6>(&a, &b, &cones, FIRST_TOL).map(|(_, x)| x)
+    solve_primal::<6>(&a, &b, &cones).map(|(_, x)| x)
 }
 
 type Problem = (CscMatrix<f64>, Vec<f64>, Vec<SupportedConeT<f64>>);
@@ -553,13 +541,12 @@ mod tests {
         a: &CscMatrix<f64>,
         b: &[f64],
         cones: &[SupportedConeT<f64>],
-        tol: f64,
     ) -> (SolverStatus, Vec<f64>, Vec<f64>) {
         let n = a.n;
         let p = CscMatrix::zeros((n, n));
         let mut q = vec![0.0; n];
         q[n - 1] = -1.0;
-        let mut s = new_solver(&p, &q, a, b, cones, 0, tol).unwrap();
+        let mut s = new_solver(&p, &q, a, b, cones, 0).unwrap();
         s.solve();
         (
             s.solution.status,
@@ -572,13 +559,12 @@ mod tests {
         a: &CscMatrix<f64>,
         b: &[f64],
         cones: &[SupportedConeT<f64>],
-        tol: f64,
     ) -> (SolverStatus, Vec<f64>, Vec<f64>) {
         let n = a.n;
         let p = CscMatrix::zeros((n, n));
         let mut q = vec![0.0; n];
         q[n - 1] = -1.0;
-        with_cached_solver(&p, &q, a, b, cones, tol, |s| {
+        with_cached_solver(&p, &q, a, b, cones, |s| {
             (
                 s.solution.status,
                 s.solution.x.clone(),
@@ -617,11 +603,11 @@ mod tests {
                                           gens in proptest::collection::vec(proptest::collection::vec(proptest::array::uniform6(-1.0..1.0f64), 7..9), 6)) {
             for (blocks, g) in list.iter().zip(&gens) {
                 let (a, b, cones) = build_exact(blocks);
-                prop_assert_eq!(fresh(&a, &b, &cones, FIRST_TOL), cached(&a, &b, &cones, FIRST_TOL));
+                prop_assert_eq!(fresh(&a, &b, &cones), cached(&a, &b, &cones));
                 let g: Vec<Vector6<f64>> = g.iter().map(|x| Vector6::from(*x)).collect();
                 let w = vec![1.0; g.len()];
                 let (a, b, cones) = build_lp(&g, &w);
-                prop_assert_eq!(fresh(&a, &b, &cones, FIRST_TOL), cached(&a, &b, &cones, FIRST_TOL));
+                prop_assert_eq!(fresh(&a, &b, &cones), cached(&a, &b, &cones));
             }
         }
 
