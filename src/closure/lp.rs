@@ -5,6 +5,14 @@
 //! margin `s` (variable last), so `q = (0, …, 0, −1)`, `P = 0`. Rows: the equilibrium rows and the
 //! normalization row form one zero cone, followed by the contact cones. The multipliers `z` of
 //! the first `D` rows are the certificate twist (see the module docs of [`super`]).
+//!
+//! Performance: a grasp's problems are tiny (≈ 10–30 variables), so Clarabel's setup (KKT
+//! assembly, AMD ordering, symbolic factorization) is ≈ 15–25 % of a solve. Each thread keeps the
+//! last few set-up solvers keyed by problem shape and only overwrites their values
+//! (`with_cached_solver`); the result is bit-for-bit that of a fresh solver (tested). The
+//! remaining cost is the interior-point iterations themselves (a few µs each here, 7 for the SOCP
+//! of three hard fingers, 9 for their m = 8 pyramid LP), which bounds what any formulation through
+//! Clarabel can reach.
 
 use super::{ClosureError, MARGIN_TOL, RANK_TOL};
 use clarabel::algebra::CscMatrix;
@@ -32,7 +40,11 @@ pub(crate) enum Decision<const D: usize> {
 }
 
 /// Settings tuned for these tiny, well-scaled problems: no printing, and gap / feasibility
-/// tolerances of 1e-9 (the margin threshold [`MARGIN_TOL`] is 100× larger).
+/// tolerances of 1e-9 (the margin threshold [`MARGIN_TOL`] is 100× larger) on the first attempt,
+/// without equilibration or refinement; the fallbacks add equilibration and refinement at 1e-8,
+/// then refinement at 1e-7. (1e-8 on the first attempt saves one of the SOCP's seven iterations,
+/// but margins then move by ≈ 1e-8 and verdicts of grasps that close to the threshold flip under
+/// a change of frame.)
 fn settings(attempt: usize) -> DefaultSettings<f64> {
     let tol = [1e-9, 1e-8, 1e-7][attempt];
     DefaultSettingsBuilder::default()
@@ -108,31 +120,130 @@ fn solve_once<const D: usize>(
     cones: &[SupportedConeT<f64>],
     attempt: usize,
 ) -> Result<Attempt<D>, ClosureError> {
-    let mut solver = DefaultSolver::new(p, q, a, b, cones, settings(attempt)).map_err(|e| {
+    if attempt == 0 {
+        with_cached_solver(p, q, a, b, cones, |solver| read_solution::<D>(solver, a.n))
+    } else {
+        let mut solver = new_solver(p, q, a, b, cones, attempt)?;
+        solver.solve();
+        Ok(read_solution::<D>(&solver, a.n))
+    }
+}
+
+fn new_solver(
+    p: &CscMatrix<f64>,
+    q: &[f64],
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    cones: &[SupportedConeT<f64>],
+    attempt: usize,
+) -> Result<DefaultSolver<f64>, ClosureError> {
+    DefaultSolver::new(p, q, a, b, cones, settings(attempt)).map_err(|e| {
         ClosureError::SolverSetup {
             message: e.to_string(),
         }
-    })?;
-    solver.solve();
+    })
+}
+
+fn read_solution<const D: usize>(solver: &DefaultSolver<f64>, n: usize) -> Attempt<D> {
     let sol = &solver.solution;
     let dual = SVector::<f64, D>::from_fn(|i, _| sol.z[i]);
     match sol.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Ok((
+        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok((
             Raw {
-                margin: sol.x[a.n - 1],
+                margin: sol.x[n - 1],
                 dual,
             },
             sol.x.clone(),
-        ))),
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok(Ok((
+        )),
+        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok((
             Raw {
                 margin: f64::NEG_INFINITY,
                 dual,
             },
             Vec::new(),
-        ))),
-        status => Ok(Err(status)),
+        )),
+        status => Err(status),
     }
+}
+
+/// A solver set up for one problem *shape*: the sparsity pattern of `A`, the cones and the
+/// cost (`P = 0`, `q = (0, …, 0, −1)` here, fixed by the number of columns).
+struct CachedSolver {
+    rows: usize,
+    colptr: Vec<usize>,
+    rowval: Vec<usize>,
+    cones: Vec<SupportedConeT<f64>>,
+    q: Vec<f64>,
+    solver: DefaultSolver<f64>,
+}
+
+/// How many problem shapes each thread keeps set up (most recently used first).
+const CACHE_SHAPES: usize = 8;
+
+thread_local! {
+    static SOLVERS: std::cell::RefCell<Vec<CachedSolver>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
+/// Runs `read` on a solved instance of the problem, reusing a solver set up earlier on this
+/// thread for the same shape.
+///
+/// Clarabel's setup (validation, KKT assembly, AMD ordering, symbolic LDLᵀ) depends only on the
+/// sparsity pattern; [`DefaultSolver::update_A`] / [`DefaultSolver::update_b`] overwrite the
+/// values and `solve` restarts from Clarabel's default initial point, so the iterates — and the
+/// result — are bit-for-bit those of a fresh solver (tested). That holds because the attempt-0
+/// settings disable presolve, equilibration (an update would reuse the *old* scaling) and
+/// zero-dropping; the cache is used for attempt 0 only.
+fn with_cached_solver<R>(
+    p: &CscMatrix<f64>,
+    q: &[f64],
+    a: &CscMatrix<f64>,
+    b: &[f64],
+    cones: &[SupportedConeT<f64>],
+    read: impl FnOnce(&DefaultSolver<f64>) -> R,
+) -> Result<R, ClosureError> {
+    debug_assert_eq!(p.nnz(), 0, "cached shapes assume P = 0");
+    SOLVERS.with(|cell| {
+        // A re-entrant call (impossible today: nothing in `solve` calls back) would fall back to
+        // a fresh solver instead of panicking.
+        let Ok(mut cache) = cell.try_borrow_mut() else {
+            let mut solver = new_solver(p, q, a, b, cones, 0)?;
+            solver.solve();
+            return Ok(read(&solver));
+        };
+        let hit = cache.iter().position(|c| {
+            c.rows == a.m
+                && c.colptr == a.colptr
+                && c.rowval == a.rowval
+                && c.cones == cones
+                && c.q == q
+        });
+        let entry = match hit {
+            Some(i) => {
+                let mut e = cache.remove(i);
+                let updated = e
+                    .solver
+                    .update_A(&a.nzval)
+                    .and_then(|()| e.solver.update_b(&b.to_vec()));
+                if updated.is_err() {
+                    e.solver = new_solver(p, q, a, b, cones, 0)?;
+                }
+                e
+            }
+            None => CachedSolver {
+                rows: a.m,
+                colptr: a.colptr.clone(),
+                rowval: a.rowval.clone(),
+                cones: cones.to_vec(),
+                q: q.to_vec(),
+                solver: new_solver(p, q, a, b, cones, 0)?,
+            },
+        };
+        cache.insert(0, entry);
+        cache.truncate(CACHE_SHAPES);
+        let solver = &mut cache[0].solver;
+        solver.solve();
+        Ok(read(solver))
+    })
 }
 
 macro_rules! rank_deficiency_fn {
@@ -193,6 +304,11 @@ pub(crate) fn vector_closure_lp<const D: usize>(
     gens: &[SVector<f64, D>],
     weights: &[f64],
 ) -> Result<Raw<D>, ClosureError> {
+    let (a, b, cones) = build_lp(gens, weights);
+    solve::<D>(&a, &b, &cones)
+}
+
+fn build_lp<const D: usize>(gens: &[SVector<f64, D>], weights: &[f64]) -> Problem {
     debug_assert_eq!(gens.len(), weights.len());
     let nn = gens.len();
     // Rows: D equilibrium + 1 normalization (zero cone), N margins + 1 bound s ≥ −1 (≥ 0).
@@ -226,11 +342,11 @@ pub(crate) fn vector_closure_lp<const D: usize>(
     let mut b = vec![0.0; rows];
     b[D] = 1.0;
     b[D + 1 + nn] = S_LOWER;
-    let cones = [
+    let cones = vec![
         SupportedConeT::ZeroConeT(D + 1),
         SupportedConeT::NonnegativeConeT(nn + 1),
     ];
-    solve::<D>(&a, &b, &cones)
+    (a, b, cones)
 }
 
 /// The cone of one contact in the exact SOCP, in local coordinates ordered
@@ -413,4 +529,87 @@ fn build_exact(blocks: &[Block]) -> Problem {
         cones.push(SupportedConeT::SecondOrderConeT(3));
     }
     (a, b, cones)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Solves with a fresh solver (no cache) and returns the full primal and dual solution.
+    fn fresh(
+        a: &CscMatrix<f64>,
+        b: &[f64],
+        cones: &[SupportedConeT<f64>],
+    ) -> (SolverStatus, Vec<f64>, Vec<f64>) {
+        let n = a.n;
+        let p = CscMatrix::zeros((n, n));
+        let mut q = vec![0.0; n];
+        q[n - 1] = -1.0;
+        let mut s = new_solver(&p, &q, a, b, cones, 0).unwrap();
+        s.solve();
+        (
+            s.solution.status,
+            s.solution.x.clone(),
+            s.solution.z.clone(),
+        )
+    }
+
+    fn cached(
+        a: &CscMatrix<f64>,
+        b: &[f64],
+        cones: &[SupportedConeT<f64>],
+    ) -> (SolverStatus, Vec<f64>, Vec<f64>) {
+        let n = a.n;
+        let p = CscMatrix::zeros((n, n));
+        let mut q = vec![0.0; n];
+        q[n - 1] = -1.0;
+        with_cached_solver(&p, &q, a, b, cones, |s| {
+            (
+                s.solution.status,
+                s.solution.x.clone(),
+                s.solution.z.clone(),
+            )
+        })
+        .unwrap()
+    }
+
+    fn blocks_strategy() -> impl Strategy<Value = Vec<Block>> {
+        let block = (
+            proptest::array::uniform6(-1.0..1.0f64),
+            proptest::array::uniform6(-1.0..1.0f64),
+            proptest::array::uniform6(-1.0..1.0f64),
+            0.0..1.0f64,
+        )
+            .prop_map(|(c0, c1, c2, mu)| Block {
+                // μ < 0.1 becomes a frictionless block: two shapes share one cache.
+                cone: if mu < 0.1 {
+                    Cone::Normal
+                } else {
+                    Cone::Friction { mu }
+                },
+                cols: [c0.into(), c1.into(), c2.into(), Vector6::zeros()],
+            });
+        proptest::collection::vec(block, 2..5)
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// A cached solver updated with new values returns bit-for-bit what a fresh solver
+        /// returns: status, primal and dual, for LPs and SOCPs of repeated and changing shapes
+        /// (whatever their status), interleaved so that every cache entry is reused.
+        #[test]
+        fn cached_solver_is_bitwise_fresh(list in proptest::collection::vec(blocks_strategy(), 6),
+                                          gens in proptest::collection::vec(proptest::collection::vec(proptest::array::uniform6(-1.0..1.0f64), 7..9), 6)) {
+            for (blocks, g) in list.iter().zip(&gens) {
+                let (a, b, cones) = build_exact(blocks);
+                prop_assert_eq!(fresh(&a, &b, &cones), cached(&a, &b, &cones));
+                let g: Vec<Vector6<f64>> = g.iter().map(|x| Vector6::from(*x)).collect();
+                let w = vec![1.0; g.len()];
+                let (a, b, cones) = build_lp(&g, &w);
+                prop_assert_eq!(fresh(&a, &b, &cones), cached(&a, &b, &cones));
+            }
+        }
+
+    }
 }
