@@ -63,7 +63,17 @@ fn main() -> ExitCode {
             }
         }
         Err(graspbench::cli::CliError::Input(e)) => {
-            eprintln!("error: {}: {e}", scn.path.display());
+            // Point at the field in the file when the error names one.
+            let at = match &e {
+                graspbench::harness::RunError::Input { field, .. } => {
+                    std::fs::read_to_string(&scn.path)
+                        .ok()
+                        .and_then(|src| graspbench::scenario::locate(&src, field))
+                        .map_or(String::new(), |(l, c)| format!(":{l}:{c}"))
+                }
+                _ => String::new(),
+            };
+            eprintln!("error: {}{at}: {e}", scn.path.display());
             ExitCode::from(2)
         }
         Err(e) => {

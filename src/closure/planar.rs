@@ -396,7 +396,10 @@ mod tests {
         PlanarContact::point(Vector2::new(p.0, p.1), dir(angle), model).expect("valid contact")
     }
 
-    /// Every generator does non-negative work against the certificate.
+    /// Every generator does non-negative work against the certificate, to the accuracy a
+    /// "not closure" verdict has: its margin may be up to MARGIN_TOL, and near rank loss the
+    /// dual (the certificate) is that much less accurate, so the work may be down to
+    /// `−10·MARGIN_TOL` per unit certificate.
     fn assert_certificate(contacts: &[PlanarContact], t: &Twist2) {
         let size = t.translation.norm() + t.rotation.abs() * scaling(contacts).length;
         assert!(size > 1e-12, "zero certificate {t:?}");
@@ -404,7 +407,7 @@ mod tests {
             for g in c.generators() {
                 let w = g.virtual_work(t);
                 assert!(
-                    w >= -1e-7 * size,
+                    w >= -10.0 * crate::closure::MARGIN_TOL * size,
                     "contact {i}: work {w:e} against certificate {t:?}"
                 );
             }

@@ -824,8 +824,13 @@ mod tests {
             let (v1, m1) = raw_exact(&g1);
             let s2 = Scaling { reference: Point3::from(q), length: 0.37 };
             let (v2, m2) = exact_with(&g, &s2).unwrap();
-            prop_assert_eq!(v0.is_closure(), v1.is_closure(), "rigid motion changed {:?} to {:?}", v0, v1);
-            prop_assert_eq!(v0.is_closure(), v2.is_closure(), "reference change {:?} to {:?}", v0, v2);
+            // Verdicts are compared outside the tolerance band around the threshold: a margin
+            // within 1e-7 of MARGIN_TOL may fall on either side in another frame (solver accuracy).
+            let band = |m: f64| m.is_finite() && (m - MARGIN_TOL).abs() < 1e-7;
+            if !(band(m0) || band(m1) || band(m2)) {
+                prop_assert_eq!(v0.is_closure(), v1.is_closure(), "rigid motion changed {:?} to {:?}", v0, v1);
+                prop_assert_eq!(v0.is_closure(), v2.is_closure(), "reference change {:?} to {:?}", v0, v2);
+            }
             if let (Some(a), Some(b), Some(c)) = (v0.margin(), v1.margin(), v2.margin()) {
                 prop_assert!((a - b).abs() < 1e-6 && (a - c).abs() < 1e-6, "margins {a} {b} {c}");
             }

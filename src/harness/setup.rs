@@ -408,6 +408,9 @@ pub fn plan_grasp(
             mass,
         });
     }
+    if scn.sim.finger_links_collide {
+        check_finger_clearance(scn, gi, object, hand, &fingers)?;
+    }
     Ok(PlannedGrasp {
         label: grasp.label.clone(),
         contacts,
@@ -417,4 +420,137 @@ pub fn plan_grasp(
         reference_O,
         desired_fit,
     })
+}
+
+/// Penetration of a finger link into the object beyond which a planned motion is rejected, m.
+pub const LINK_PENETRATION_TOL: f64 = 1e-4;
+
+/// Checks that no finger link other than the fingertip sphere enters the object on the way from
+/// the approach posture to the touch posture (joint-space straight line, 9 samples): otherwise
+/// the link, not the fingertip, would push the object. The error names the finger, its face,
+/// the link and the depth, and suggests a finger order that is clear, when one exists.
+fn check_finger_clearance(
+    scn: &Scenario,
+    gi: usize,
+    object: &Object,
+    hand: &HandModel,
+    fingers: &[PlannedFinger],
+) -> Result<(), RunError> {
+    let worst = worst_penetration(scn, object, hand, fingers)?;
+    let Some((finger, link, depth, s)) = worst else {
+        return Ok(());
+    };
+    let pf = &fingers[finger];
+    let mut message = format!(
+        "finger {} at face `{}`: its link `{}` would be {:.1} mm inside the object {} (only the fingertip may touch)",
+        pf.index,
+        pf.face.0,
+        hand.links[link].name,
+        depth * 1e3,
+        if s >= 1.0 {
+            "at the touch posture".to_string()
+        } else {
+            format!("{:.0}% of the way from the approach posture", s * 100.0)
+        }
+    );
+    // Suggest an order of the same points that is clear, if one is.
+    let grasp = &scn.grasps[gi];
+    let n = grasp.points.len();
+    if n <= 4 {
+        let mut order: Vec<usize> = (0..n).collect();
+        let mut found = None;
+        permutations(&mut order, 0, &mut |perm| {
+            if found.is_some() || perm.iter().enumerate().all(|(i, j)| i == *j) {
+                return;
+            }
+            let mut alt = scn.clone();
+            alt.grasps[gi].points = perm.iter().map(|&j| grasp.points[j].clone()).collect();
+            let mut alt_scn = alt;
+            alt_scn.sim.finger_links_collide = false;
+            if let Ok(plan) = plan_grasp(&alt_scn, gi, object, hand)
+                && let Ok(None) = worst_penetration(&alt_scn, object, hand, &plan.fingers)
+            {
+                found = Some(perm.to_vec());
+            }
+        });
+        if let Some(perm) = found {
+            let faces: Vec<String> = perm
+                .iter()
+                .map(|&j| format!("`{}`", fingers[j].face.0))
+                .collect();
+            message.push_str(&format!(
+                "; the faces in the finger order [{}] are clear",
+                faces.join(", ")
+            ));
+        }
+    }
+    Err(RunError::Input {
+        field: format!("grasps[{gi}].points[{}]", pf.index),
+        message,
+    })
+}
+
+/// The deepest finger-link penetration along the approach of each finger:
+/// `(finger, link, depth, fraction of the path)`, or `None` when every link stays clear.
+fn worst_penetration(
+    scn: &Scenario,
+    object: &Object,
+    hand: &HandModel,
+    fingers: &[PlannedFinger],
+) -> Result<Option<(usize, usize, f64, f64)>, RunError> {
+    let spec = super::run::articulation(hand, &vec![0.0; hand.joints.len()]);
+    let X_WO = scn.X_WH * scn.X_HO;
+    let ospec = super::run::object_spec(object, scn.mass, X_WO);
+    let mut worst: Option<(usize, usize, f64, f64)> = None;
+    const SAMPLES: usize = 8;
+    for i in 0..=SAMPLES {
+        let s = i as f64 / SAMPLES as f64;
+        let mut theta = [Vector3::zeros(); 3];
+        for (k, pf) in fingers.iter().enumerate().take(3) {
+            theta[k] = pf.theta_approach + (pf.theta_touch - pf.theta_approach) * s;
+        }
+        let X_WL: Vec<_> = hand
+            .link_poses(&theta)
+            .into_iter()
+            .map(|x| scn.X_WH * x)
+            .collect();
+        let cl = crate::sim::link_clearances(
+            &spec,
+            &X_WL,
+            &ospec,
+            &X_WO,
+            crate::sim::ClearanceShapes::FingerLinks,
+            0.0,
+        )
+        .map_err(RunError::Sim)?;
+        for c in cl {
+            let depth = -c.distance;
+            if depth <= LINK_PENETRATION_TOL {
+                continue;
+            }
+            let Some(finger) = fingers
+                .iter()
+                .position(|pf| hand.fingers[pf.index].links.contains(&c.link))
+            else {
+                continue;
+            };
+            if worst.is_none_or(|w| depth > w.2) {
+                worst = Some((finger, c.link, depth, s));
+            }
+        }
+    }
+    Ok(worst)
+}
+
+/// Calls `f` on every permutation of `v[k..]` (Heap-style by swapping), `v[..k]` fixed.
+fn permutations(v: &mut Vec<usize>, k: usize, f: &mut dyn FnMut(&[usize])) {
+    if k == v.len() {
+        f(v);
+        return;
+    }
+    for i in k..v.len() {
+        v.swap(k, i);
+        permutations(v, k + 1, f);
+        v.swap(k, i);
+    }
 }

@@ -45,6 +45,7 @@
 
 #![allow(non_snake_case)]
 
+mod clearance;
 pub mod config;
 mod contacts;
 mod convert;
@@ -53,6 +54,7 @@ mod hull;
 pub mod spec;
 mod world;
 
+pub use clearance::{ClearanceShapes, LinkClearance, link_clearances};
 pub use config::{CollisionFilter, ContactSoftness, JointModel, SimConfig};
 pub use contacts::SimContact;
 pub use error::SimError;

@@ -307,3 +307,46 @@ fn a_solver_setting_that_breaks_slip_fails_the_slip_criterion() {
     let f = report.failures.join("; ");
     assert!(f.contains("slip onset measured"), "{f}");
 }
+
+/// A finger order that would put a finger link inside the object is rejected at planning time,
+/// naming the field and the link, and a clear order of the same faces is suggested; that order
+/// then runs and passes.
+#[test]
+fn a_finger_link_inside_the_object_is_a_planning_error_with_a_better_order() {
+    let src = r#"(
+    name: "triprism",
+    description: "Triangular prism, three hard fingers on its sides.",
+    object: (shape: TriangularPrism(edge: 0.05, height: 0.04), pose: (position: (0.0, 0.0, 0.09)), mass: 0.05),
+    contact: (model: HardFinger, mu: 1.0),
+    grasps: [(label: "g", points: [(face: "side0"), (face: "side1"), (face: "side2")], internal_force: 3.0, springs: PerContact(k_normal: 1200.0, k_tangent: 1200.0))],
+)"#;
+    let scn = Scenario::from_str(src, Path::new("triprism.ron")).unwrap_or_else(|e| panic!("{e}"));
+    let opts = RunOptions {
+        quick: true,
+        no_sim: false,
+        seed: 0,
+    };
+    let e = run_scenario(&scn, &opts, &mut ()).expect_err("a link inside the object");
+    let msg = e.to_string();
+    assert!(
+        msg.contains("grasps[0].points[")
+            && msg.contains("inside the object")
+            && msg.contains("are clear"),
+        "{msg}"
+    );
+    // The suggested order: the faces in backquotes after "finger order [".
+    let tail = &msg[msg.find("finger order [").expect("an order is suggested")..];
+    let faces: Vec<&str> = tail.split('`').skip(1).step_by(2).take(3).collect();
+    assert_eq!(faces.len(), 3, "{msg}");
+    let fixed = src.replace(
+        r#"points: [(face: "side0"), (face: "side1"), (face: "side2")]"#,
+        &format!(
+            r#"points: [(face: "{}"), (face: "{}"), (face: "{}")]"#,
+            faces[0], faces[1], faces[2]
+        ),
+    );
+    let scn =
+        Scenario::from_str(&fixed, Path::new("triprism.ron")).unwrap_or_else(|e| panic!("{e}"));
+    let report = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
+    assert!(report.pass, "{:#?}", report.failures);
+}
