@@ -102,10 +102,12 @@ pub fn summary_table(r: &Report) -> String {
                 }
             );
         }
-        let _ = writeln!(
-            s,
-            "  eigenvalues of K̃ (N/m)   full model     measured    error   Nguyen Ks±Kp   error"
-        );
+        if !g.predicted.eigenvalues.is_empty() {
+            let _ = writeln!(
+                s,
+                "  eigenvalues of K̃ (N/m)   full model     measured    error   Nguyen Ks±Kp   error"
+            );
+        }
         let n = g.predicted.eigenvalues.len();
         for i in 0..n {
             let p = g.predicted.eigenvalues[i];

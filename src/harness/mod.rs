@@ -131,7 +131,16 @@ pub fn run_scenario(
     let mut steps = 0u64;
     for gi in 0..scn.grasps.len() {
         let t0 = Instant::now();
-        let plan = setup::plan_grasp(scn, gi, &object, &hand)?;
+        let plan = match setup::plan_grasp(scn, gi, &object, &hand) {
+            Ok(p) => p,
+            // Infeasible is an answer: the grasp fails, with the certificate, and the other
+            // grasps still run.
+            Err(RunError::Infeasible(why)) => {
+                grasps.push(infeasible_grasp(&scn.grasps[gi].label, why));
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
         let Q = plan.reference_O;
         let thesis = plan
             .springs
@@ -337,6 +346,38 @@ pub fn run_scenario(
         pass,
         failures,
     })
+}
+
+/// The report of a grasp whose synthesis found no equilibrium: only its label and the failure
+/// (with the certificate).
+fn infeasible_grasp(label: &str, why: String) -> GraspReport {
+    GraspReport {
+        label: label.to_string(),
+        contacts: Vec::new(),
+        force_closure: ClosureReport {
+            verdict: "unknown".into(),
+            margin: None,
+            epsilon: None,
+        },
+        springs: Vec::new(),
+        predicted: PredictedReport {
+            reference_O: [0.0; 3],
+            K: Vec::new(),
+            Ks: Vec::new(),
+            Kp: Vec::new(),
+            K_finger: Vec::new(),
+            eigenvalues: Vec::new(),
+            thesis_eigenvalues: Vec::new(),
+            compliance_center_O: None,
+            desired_fit: None,
+        },
+        measured: None,
+        comparison: None,
+        stability: None,
+        slip: Vec::new(),
+        disturbance: Vec::new(),
+        failures: vec![format!("infeasible: {why}")],
+    }
 }
 
 fn rz_sign(K: &Matrix6<f64>, expect: SignExpectation) -> Option<String> {

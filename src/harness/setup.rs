@@ -296,12 +296,22 @@ pub fn plan_grasp(
     };
     let verdict =
         equilibrium::solve(&contacts, &opts).map_err(|e| RunError::Synthesis(e.to_string()))?;
-    let forces = verdict.forces().cloned().ok_or_else(|| {
-        RunError::Infeasible(format!(
-            "grasp `{}`: no equilibrium contact forces: {verdict:?}",
-            grasp.label
-        ))
-    })?;
+    let forces = match &verdict {
+        equilibrium::EquilibriumVerdict::Infeasible(cert) => {
+            let d = cert.twist.translation;
+            let r = cert.twist.rotation;
+            return Err(RunError::Infeasible(format!(
+                "grasp `{}`: no equilibrium contact forces within the friction cones for an internal force of {} N and the weight. Farkas certificate (O axes, about O's origin, unit norm): along the motion d = [{:.4}, {:.4}, {:.4}], δ = [{:.4}, {:.4}, {:.4}] the contact forces allowed by the cones and the internal force cannot balance the external wrench",
+                grasp.label, grasp.internal_force, d.x, d.y, d.z, r.x, r.y, r.z
+            )));
+        }
+        v => v.forces().cloned().ok_or_else(|| {
+            RunError::Infeasible(format!(
+                "grasp `{}`: no equilibrium contact forces: {v:?}",
+                grasp.label
+            ))
+        })?,
+    };
     if forces.worst_ratio > 1.0 + 1e-9 {
         return Err(RunError::Infeasible(format!(
             "grasp `{}`: equilibrium needs |f_t|/(μ f_n) = {:.3} > 1",

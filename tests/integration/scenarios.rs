@@ -350,3 +350,35 @@ fn a_finger_link_inside_the_object_is_a_planning_error_with_a_better_order() {
     let report = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
     assert!(report.pass, "{:#?}", report.failures);
 }
+
+/// Infeasible is an answer: a box whose two friction fingers cannot carry its weight with the
+/// requested squeeze fails with a Farkas certificate in the report, not an input error.
+#[test]
+fn an_infeasible_grasp_is_a_failed_report_with_a_certificate() {
+    let src = r#"(
+    name: "box",
+    description: "A 5×3×4 cm box, three hard fingers; too little squeeze for its weight.",
+    object: (shape: Box(size: (0.05, 0.03, 0.04)), pose: (position: (0.0, 0.0, 0.09), rpy_deg: (0.0, 0.0, 10.0)), mass: 0.12),
+    contact: (model: HardFinger, mu: 0.6),
+    grasps: [(label: "g", points: [(face: "+x"), (face: "+y"), (face: "-x")], internal_force: 2.0, springs: PerContact(k_normal: 700.0, k_tangent: 500.0))],
+    sim: (gravity: (0.0, 0.0, -9.81)),
+)"#;
+    let scn = Scenario::from_str(src, Path::new("box.ron")).unwrap_or_else(|e| panic!("{e}"));
+    let opts = RunOptions {
+        quick: true,
+        no_sim: false,
+        seed: 0,
+    };
+    let report = run_scenario(&scn, &opts, &mut ()).expect("infeasible is a report");
+    assert!(!report.pass);
+    let f = report.failures.join("; ");
+    assert!(
+        f.contains("infeasible") && f.contains("Farkas certificate"),
+        "{f}"
+    );
+    // With twice the squeeze the same grasp is feasible and passes.
+    let more = src.replace("internal_force: 2.0", "internal_force: 4.0");
+    let scn = Scenario::from_str(&more, Path::new("box.ron")).unwrap_or_else(|e| panic!("{e}"));
+    let report = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
+    assert!(report.pass, "{:#?}", report.failures);
+}
