@@ -65,6 +65,16 @@ fn bench(c: &mut Criterion) {
     c.bench_function("spatial/linearized_m8_three_hard_fingers", |b| {
         b.iter(|| spatial::linearized(black_box(&g), 8, Linearization::Inscribed))
     });
+    assert_eq!(
+        spatial::linearized_is_closure(&g, 8, Linearization::Inscribed).ok(),
+        spatial::linearized(&g, 8, Linearization::Inscribed)
+            .ok()
+            .map(|v| v.is_closure()),
+        "the verdict bench must agree with the LP"
+    );
+    c.bench_function("spatial/linearized_m8_three_hard_fingers_verdict", |b| {
+        b.iter(|| spatial::linearized_is_closure(black_box(&g), 8, Linearization::Inscribed))
+    });
     c.bench_function("quality/ferrari_canny_L1_m8_three_hard_fingers", |b| {
         b.iter(|| quality::ferrari_canny(black_box(&g), 8, 0.08, quality::Norm::L1))
     });

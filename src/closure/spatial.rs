@@ -232,6 +232,166 @@ pub fn linearized(
     linearized_with(contacts, m, kind, &scaling(contacts)).map(|(v, _)| v)
 }
 
+/// The force-closure verdict of the `m`-edge linearization, without the margin: the same
+/// answer as [`linearized`]`(…).is_closure()`, faster for three hard fingers.
+///
+/// For three non-collinear point contacts the internal forces are the pairwise compressions
+/// along the sides of the contact triangle, `f₁ = t₁₂û₁₂ + t₁₃û₁₃`, `f₂ = −t₁₂û₁₂ + t₂₃û₂₃`,
+/// `f₃ = −t₁₃û₁₃ − t₂₃û₂₃` (`ûᵢⱼ` the unit vector from `pᵢ` to `pⱼ`), and three non-collinear
+/// points give rank 6. By Thm 2.5 (a strictly positive combination of all the pyramid edges
+/// sums to zero) the grasp is force closure iff some `t ∈ R³` puts every `fᵢ` strictly inside
+/// its pyramid: an open polyhedral cone in R³. Each pyramid cut by the triangle's plane is a
+/// planar wedge bounded by two of its facets, so the cone has six facets; it is non-empty iff
+/// the sum of its extreme rays (among the pairwise intersections of those six planes) is
+/// strictly inside every facet. That is decided with no solver; within 1e-9 (relative) of a
+/// boundary, and for any other contact set, the LP of [`linearized`] decides.
+pub fn linearized_is_closure(
+    contacts: &[PointContact],
+    m: usize,
+    kind: Linearization,
+) -> Result<bool, ClosureError> {
+    validate(contacts)?;
+    if let Some(answer) = three_hard_fingers_closure(contacts, m, kind)? {
+        return Ok(answer);
+    }
+    linearized_with(contacts, m, kind, &scaling(contacts)).map(|(v, _)| v.is_closure())
+}
+
+/// Relative tolerance of [`linearized_is_closure`]'s geometric decision.
+const WEDGE_TOL: f64 = 1e-9;
+
+/// The geometric decision of [`linearized_is_closure`] for three hard fingers (`None`: not
+/// that case, or too close to a boundary to tell).
+fn three_hard_fingers_closure(
+    contacts: &[PointContact],
+    m: usize,
+    kind: Linearization,
+) -> Result<Option<bool>, ClosureError> {
+    if contacts.len() != 3
+        || !contacts
+            .iter()
+            .all(|c| matches!(c.model, ContactModel::HardFinger { mu } if mu > 0.0))
+    {
+        return Ok(None);
+    }
+    let p = [contacts[0].p, contacts[1].p, contacts[2].p];
+    let d12 = p[1] - p[0];
+    let d13 = p[2] - p[0];
+    let d23 = p[2] - p[1];
+    let scale = d12.norm().max(d13.norm()).max(d23.norm());
+    if scale.is_nan() || scale <= 0.0 || d12.cross(&d13).norm() <= 1e-6 * scale * scale {
+        return Ok(None); // (nearly) collinear: rank conditioning, leave it to the LP
+    }
+    let (u12, u13, u23) = (d12.normalize(), d13.normalize(), d23.normalize());
+    // Force of contact i as a linear map of t = (t12, t13, t23): f_i = Σ_j t_j·f_of_t[i][j].
+    let f_of_t: [[Vector3<f64>; 3]; 3] = [
+        [u12, u13, Vector3::zeros()],
+        [-u12, Vector3::zeros(), u23],
+        [Vector3::zeros(), -u13, -u23],
+    ];
+    let mut rows: Vec<Vector3<f64>> = Vec::with_capacity(6);
+    for (i, c) in contacts.iter().enumerate() {
+        let edges = c
+            .linearized(m, kind)
+            .map_err(|source| match source {
+                ContactError::TooFewEdges { m } => ClosureError::InvalidArgument {
+                    field: "m",
+                    value: m as f64,
+                    reason: "a friction-cone linearization needs at least 3 edges",
+                },
+                source => ClosureError::InvalidContact { index: i, source },
+            })?
+            .into_iter()
+            .map(|w| w.force)
+            .collect::<Vec<_>>();
+        // Facet k of the pyramid: inward normal a = e_k × e_{k+1} (edges in angular order).
+        let axis: Vector3<f64> = edges.iter().sum();
+        let mut b: Vec<Vector3<f64>> = Vec::with_capacity(edges.len());
+        for k in 0..edges.len() {
+            let mut a = edges[k].cross(&edges[(k + 1) % edges.len()]);
+            if a.dot(&axis) < 0.0 {
+                a = -a;
+            }
+            let a = a.normalize();
+            // The row a·F_i t, in t coordinates.
+            b.push(Vector3::new(
+                a.dot(&f_of_t[i][0]),
+                a.dot(&f_of_t[i][1]),
+                a.dot(&f_of_t[i][2]),
+            ));
+        }
+        // The two binding facets of the planar wedge {t: b_k·t > 0 ∀k} (it lives in the two
+        // coordinates contact i uses): the ends of the smallest arc holding every b_k.
+        let (ja, jb) = match i {
+            0 => (0, 1),
+            1 => (0, 2),
+            _ => (1, 2),
+        };
+        let mut ang: Vec<(f64, usize)> = Vec::with_capacity(b.len());
+        for (k, r) in b.iter().enumerate() {
+            let (x, y) = (r[ja], r[jb]);
+            if x.hypot(y) <= WEDGE_TOL {
+                // The triangle's plane lies in (or within rounding of) this facet's plane.
+                return Ok(None);
+            }
+            ang.push((y.atan2(x), k));
+        }
+        ang.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let n = ang.len();
+        let (mut gap, mut at) = (ang[0].0 + std::f64::consts::TAU - ang[n - 1].0, 0usize);
+        for k in 1..n {
+            let g = ang[k].0 - ang[k - 1].0;
+            if g > gap {
+                gap = g;
+                at = k;
+            }
+        }
+        // The normals fill an arc of width TAU − gap; the wedge is non-empty iff that is < π.
+        let width = std::f64::consts::TAU - gap;
+        if (width - std::f64::consts::PI).abs() <= WEDGE_TOL {
+            return Ok(None);
+        }
+        if width > std::f64::consts::PI {
+            return Ok(Some(false));
+        }
+        let first = ang[at].1;
+        let last = ang[(at + n - 1) % n].1;
+        rows.push(b[first].normalize());
+        rows.push(b[last].normalize());
+    }
+    // Extreme rays of {t: rows·t ≥ 0} among the pairwise intersections of the six planes.
+    let mut sum = Vector3::zeros();
+    let mut count = 0;
+    for k in 0..rows.len() {
+        for l in k + 1..rows.len() {
+            let r = rows[k].cross(&rows[l]);
+            let len = r.norm();
+            if len <= WEDGE_TOL {
+                continue;
+            }
+            let r = r / len;
+            for cand in [r, -r] {
+                if rows.iter().all(|a| a.dot(&cand) >= -WEDGE_TOL) {
+                    sum += cand;
+                    count += 1;
+                }
+            }
+        }
+    }
+    if count == 0 {
+        return Ok(Some(false));
+    }
+    let sum = sum / sum.norm().max(f64::MIN_POSITIVE);
+    let worst = rows
+        .iter()
+        .map(|a| a.dot(&sum))
+        .fold(f64::INFINITY, f64::min);
+    if worst.abs() <= 1e3 * WEDGE_TOL {
+        return Ok(None);
+    }
+    Ok(Some(worst > 0.0))
+}
+
 /// Vector closure of an arbitrary set of wrenches (Thm 2.5, after Goldman & Tucker): the
 /// wrenches positively span R⁶ iff six of them are independent and a strictly positive
 /// combination of them is zero. Moments are about the origin of O; `length` (m, > 0) is the
@@ -463,6 +623,57 @@ mod tests {
 
     fn hard(mu: f64) -> ContactModel {
         ContactModel::HardFinger { mu }
+    }
+
+    /// On 3,000 random three-finger grasps around a centre (outward normals jittered from the
+    /// radial direction, so both verdicts occur), the geometric path decides nearly all of them
+    /// and agrees with the LP wherever the LP's margin is outside its tolerance band.
+    #[test]
+    fn linearized_verdict_decides_and_agrees_on_random_grasps() {
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let (mut decided, mut closure, mut not, mut total) = (0, 0, 0, 0);
+        for _ in 0..3000 {
+            let mut g = Vec::new();
+            for _ in 0..3 {
+                let p = Vector3::new(rnd(), rnd(), rnd() * 0.3);
+                let n = p.normalize() + Vector3::new(rnd(), rnd(), rnd()) * 0.8;
+                let mu = 0.2 + 0.8 * (rnd() + 1.0);
+                g.push(pc([p.x, p.y, p.z], [n.x, n.y, n.z], hard(mu)));
+            }
+            let (v, margin) =
+                linearized_with(&g, 8, Linearization::Inscribed, &scaling(&g)).unwrap();
+            let fast = three_hard_fingers_closure(&g, 8, Linearization::Inscribed).unwrap();
+            total += 1;
+            if let Some(f) = fast {
+                decided += 1;
+                if (margin - MARGIN_TOL).abs() > 1e-6 {
+                    assert_eq!(
+                        f,
+                        v.is_closure(),
+                        "geometric {f} vs LP {v:?} (margin {margin}) for {g:?}"
+                    );
+                }
+            }
+            if v.is_closure() {
+                closure += 1;
+            } else {
+                not += 1;
+            }
+        }
+        assert!(
+            closure > 100 && not > 100,
+            "closure {closure}, not {not}: the sample must hold both"
+        );
+        assert!(
+            decided as f64 >= 0.99 * total as f64,
+            "decided only {decided} of {total}"
+        );
     }
 
     /// Every contact's exact cone does non-negative work against the certificate.
@@ -855,6 +1066,52 @@ mod tests {
             prop_assert_eq!(l0.is_closure(), l1.is_closure());
             if let (Some(a), Some(b)) = (l0.margin(), l1.margin()) {
                 prop_assert!((a - b).abs() < 1e-6, "LP margins {a} vs {b}");
+            }
+        }
+
+        /// The geometric three-finger verdict agrees with the LP's, outside the LP's tolerance
+        /// band, on random grasps (three hard fingers, any μ, inscribed and circumscribed).
+        #[test]
+        fn linearized_verdict_agrees_with_the_lp(
+            pts in proptest::array::uniform3(proptest::array::uniform3(-1.0..1.0f64)),
+            ns in proptest::array::uniform3(proptest::array::uniform3(-1.0..1.0f64)),
+            mus in proptest::array::uniform3(0.05..1.5f64),
+            m in 3usize..12,
+            circ in proptest::bool::ANY,
+        ) {
+            let mut g = Vec::new();
+            for k in 0..3 {
+                let n = Vector3::from(ns[k]);
+                prop_assume!(n.norm() > 0.1);
+                let u = n.normalize();
+                g.push(pc(pts[k], [u.x, u.y, u.z], hard(mus[k])));
+            }
+            let kind = if circ { Linearization::Circumscribed } else { Linearization::Inscribed };
+            let (v, margin) = linearized_with(&g, m, kind, &scaling(&g)).unwrap();
+            let fast = three_hard_fingers_closure(&g, m, kind).unwrap();
+            if let (Some(f), true) = (fast, margin.is_finite() && (margin - MARGIN_TOL).abs() > 1e-6) {
+                prop_assert_eq!(f, v.is_closure(), "geometric {} vs LP {:?} (margin {})", f, v, margin);
+            }
+            prop_assert_eq!(linearized_is_closure(&g, m, kind).unwrap() == v.is_closure() || (margin - MARGIN_TOL).abs() <= 1e-6, true);
+        }
+
+        /// Inward-facing hard fingers on a ball (the thesis' three-point grasp): the geometric
+        /// path decides them, and agrees.
+        #[test]
+        fn linearized_verdict_decides_ball_grasps(mu in 0.1..1.2f64, tilt in -0.6..0.6f64) {
+            let g = ball_equator(3, 0.03, hard(mu));
+            let g: Vec<PointContact> = g
+                .into_iter()
+                .map(|c| {
+                    let n = (c.n.into_inner() + Vector3::z() * tilt).normalize();
+                    PointContact::new(c.p, n, c.model).expect("valid")
+                })
+                .collect();
+            let (v, margin) = linearized_with(&g, 8, Linearization::Inscribed, &scaling(&g)).unwrap();
+            let fast = three_hard_fingers_closure(&g, 8, Linearization::Inscribed).unwrap();
+            prop_assert!(fast.is_some() || (margin - MARGIN_TOL).abs() <= 1e-6, "undecided, margin {margin}");
+            if let Some(f) = fast {
+                prop_assert!(f == v.is_closure() || (margin - MARGIN_TOL).abs() <= 1e-6, "geometric {f} vs LP {v:?} (margin {margin})");
             }
         }
 
