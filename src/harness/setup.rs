@@ -80,6 +80,31 @@ impl Object {
     }
 }
 
+/// Names the faces of a hull built from points: `+x`, `−x` … (written `-x`) for a face whose
+/// outward normal is a coordinate axis (within 1e-9), `face{i}` for the others, in hull order.
+fn named_faces(poly: Polyhedron) -> Result<Polyhedron, RunError> {
+    let axes = [
+        (Vector3::x(), "+x"),
+        (-Vector3::x(), "-x"),
+        (Vector3::y(), "+y"),
+        (-Vector3::y(), "-y"),
+        (Vector3::z(), "+z"),
+        (-Vector3::z(), "-z"),
+    ];
+    let names = poly
+        .faces()
+        .iter()
+        .enumerate()
+        .map(|(i, f)| {
+            axes.iter()
+                .find(|(a, _)| (f.normal() - a).norm() < 1e-9)
+                .map_or_else(|| format!("face{i}"), |(_, n)| (*n).to_string())
+        })
+        .collect();
+    let loops = poly.faces().iter().map(|f| f.vertices().to_vec()).collect();
+    Polyhedron::from_faces(poly.vertices().to_vec(), loops, Some(names)).map_err(RunError::Geometry)
+}
+
 /// The triangular ring of Fig. 3.6: three convex trapezoidal prisms, its outer prism as the
 /// hull (faces `side{i}` = `outer{i}`), and its hole's faces `inner{i}` (parallel to outer i).
 fn ring(outer: f64, inner: f64, height: f64) -> Result<Object, RunError> {
@@ -172,10 +197,21 @@ pub fn build_object(shape: &Shape) -> Result<Object, RunError> {
             primitives::triangular_prism(*edge, *height).map_err(g)?,
         ),
         Shape::TriangularRing { .. } => unreachable!("handled above"),
+        Shape::Mesh { path, .. } => {
+            return Err(RunError::Input {
+                field: "object.shape".into(),
+                message: format!(
+                    "the mesh `{path}` was not loaded: build scenarios with `Scenario::load`/`from_str`"
+                ),
+            });
+        }
         Shape::Points { points } => {
             let pts: Vec<Vector3<f64>> =
                 points.iter().map(|p| Vector3::new(p.0, p.1, p.2)).collect();
-            ("points", Polyhedron::from_points(&pts).map_err(g)?)
+            (
+                "points",
+                named_faces(Polyhedron::from_points(&pts).map_err(g)?)?,
+            )
         }
     };
     Ok(Object::convex(name, poly))

@@ -121,6 +121,20 @@ pub enum ShapeFile {
         /// Hull points.
         points: Vec<(f64, f64, f64)>,
     },
+    /// A mesh file, Wavefront OBJ (`.obj`) or STL (`.stl`, ASCII or binary): the object is the
+    /// convex hull of its vertices, in O, times `scale`. A relative path is resolved from the
+    /// scenario file's folder. Validation loads it and turns it into [`ShapeFile::Points`].
+    Mesh {
+        /// The file.
+        path: String,
+        /// Factor from the file's units to metres (default 1; 0.001 for millimetres).
+        #[serde(default = "unit_scale")]
+        scale: f64,
+    },
+}
+
+fn unit_scale() -> f64 {
+    1.0
 }
 
 /// A pose: position (m) and XYZ Euler angles (degrees, applied as Rz·Ry·Rx).

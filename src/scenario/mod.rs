@@ -236,6 +236,95 @@ impl Validator<'_> {
         if root.exists() { root } else { p }
     }
 
+    /// Loads a mesh shape's vertices (scaled) into a `Points` shape; other shapes pass.
+    fn load_mesh(&self, s: ShapeFile) -> Result<ShapeFile, ScenarioError> {
+        let ShapeFile::Mesh { path, scale } = s else {
+            return Ok(s);
+        };
+        let field = "object.shape.path";
+        if !(scale.is_finite() && scale > 0.0) {
+            return Err(self.err(
+                "object.shape.scale",
+                format!("must be finite and > 0, got {scale}"),
+            ));
+        }
+        let p = PathBuf::from(&path);
+        let file = if p.is_absolute() {
+            p
+        } else {
+            let beside = self
+                .path
+                .parent()
+                .map(|d| d.join(&p))
+                .filter(|q| q.is_file());
+            beside.unwrap_or_else(|| self.resolve_asset(&path))
+        };
+        if !file.is_file() {
+            return Err(self.err(field, format!("no such file {}", file.display())));
+        }
+        let ext = file
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        let points: Vec<(f64, f64, f64)> = match ext.as_deref() {
+            Some("obj") => {
+                let (models, _) = tobj::load_obj(&file, &tobj::LoadOptions::default())
+                    .map_err(|e| self.err(field, format!("{}: {e}", file.display())))?;
+                models
+                    .iter()
+                    .flat_map(|m| m.mesh.positions.chunks_exact(3))
+                    .map(|v| (v[0] * scale, v[1] * scale, v[2] * scale))
+                    .collect()
+            }
+            Some("stl") => {
+                let mut r = std::fs::File::open(&file)
+                    .map_err(|e| self.err(field, format!("{}: {e}", file.display())))?;
+                let mesh = stl_io::read_stl(&mut r).map_err(|e| {
+                    self.err(
+                        field,
+                        format!("{}: not a readable STL: {e}", file.display()),
+                    )
+                })?;
+                mesh.vertices
+                    .iter()
+                    .map(|v| {
+                        (
+                            f64::from(v.0[0]) * scale,
+                            f64::from(v.0[1]) * scale,
+                            f64::from(v.0[2]) * scale,
+                        )
+                    })
+                    .collect()
+            }
+            _ => {
+                return Err(self.err(
+                    field,
+                    format!(
+                        "{}: not a mesh format read here (use .obj or .stl)",
+                        file.display()
+                    ),
+                ));
+            }
+        };
+        if points.len() < 4 {
+            return Err(self.err(
+                field,
+                format!("{}: {} vertices, need ≥ 4", file.display(), points.len()),
+            ));
+        }
+        if let Some((i, _)) = points
+            .iter()
+            .enumerate()
+            .find(|(_, p)| !(p.0.is_finite() && p.1.is_finite() && p.2.is_finite()))
+        {
+            return Err(self.err(
+                field,
+                format!("{}: vertex {i} is not finite", file.display()),
+            ));
+        }
+        Ok(ShapeFile::Points { points })
+    }
+
     fn validate(&self, f: ScenarioFile) -> Result<Scenario, ScenarioError> {
         if f.name.is_empty()
             || !f
@@ -248,7 +337,8 @@ impl Validator<'_> {
                 format!("must be non-empty [A-Za-z0-9_-], got {:?}", f.name),
             ));
         }
-        self.shape(&f.object.shape)?;
+        let shape = self.load_mesh(f.object.shape.clone())?;
+        self.shape(&shape)?;
         let mass = self.positive("object.mass", f.object.mass)?;
         let X_HO = self.pose("object.pose", &f.object.pose)?;
         let contact = match f.contact.model {
@@ -465,7 +555,7 @@ impl Validator<'_> {
             name: f.name,
             description: f.description,
             path: self.path.into(),
-            shape: f.object.shape,
+            shape,
             X_HO,
             mass,
             planar: f.object.planar,
@@ -531,6 +621,9 @@ impl Validator<'_> {
                         "the hole must be smaller than the triangle",
                     ));
                 }
+            }
+            ShapeFile::Mesh { .. } => {
+                return Err(self.err("object.shape", "a mesh must be loaded before it is checked"));
             }
             ShapeFile::Points { points } => {
                 if points.len() < 4 {

@@ -382,3 +382,70 @@ fn an_infeasible_grasp_is_a_failed_report_with_a_certificate() {
     let report = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
     assert!(report.pass, "{:#?}", report.failures);
 }
+
+/// A mesh object (OBJ and STL, in millimetres) behaves exactly as the primitive it describes:
+/// the 40 mm cube files give the `cube` scenario's eigenvalues; bad mesh input names the field.
+#[test]
+fn mesh_objects_match_the_primitive_and_bad_meshes_are_errors() {
+    let src = std::fs::read_to_string(root().join("scenarios/cube.ron")).expect("cube.ron");
+    let opts = RunOptions {
+        quick: true,
+        no_sim: false,
+        seed: 0,
+    };
+    let here = root().join("scenarios/cube_mesh.ron");
+    let primitive = run_scenario(
+        &Scenario::from_str(&src, &root().join("scenarios/cube.ron")).expect("cube"),
+        &opts,
+        &mut (),
+    )
+    .expect("runs");
+    for file in ["cube40mm.obj", "cube40mm.stl"] {
+        let mesh = src.replace(
+            "shape: Cube(side: 0.04),",
+            &format!(r#"shape: Mesh(path: "../tests/fixtures/meshes/{file}", scale: 0.001),"#),
+        );
+        assert_ne!(mesh, src, "cube.ron changed: update this test");
+        let scn = Scenario::from_str(&mesh, &here).unwrap_or_else(|e| panic!("{file}: {e}"));
+        let report = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert!(report.pass, "{file}: {:#?}", report.failures);
+        let (a, b) = (
+            &report.grasps[0]
+                .measured
+                .as_ref()
+                .expect("measured")
+                .eigenvalues,
+            &primitive.grasps[0]
+                .measured
+                .as_ref()
+                .expect("measured")
+                .eigenvalues,
+        );
+        for (x, y) in eigen_errors(a, b).iter().zip(a) {
+            assert!(
+                *x < 1e-6,
+                "{file}: eigenvalue {y} differs from the primitive's by {x:e}"
+            );
+        }
+    }
+    for (bad, field) in [
+        (
+            r#"shape: Mesh(path: "../tests/fixtures/meshes/none.obj"),"#,
+            "object.shape.path",
+        ),
+        (r#"shape: Mesh(path: "../README.md"),"#, "object.shape.path"),
+        (
+            r#"shape: Mesh(path: "../tests/fixtures/meshes/cube40mm.obj", scale: -1.0),"#,
+            "object.shape.scale",
+        ),
+    ] {
+        let text = src.replace("shape: Cube(side: 0.04),", bad);
+        let msg = Scenario::from_str(&text, &here)
+            .expect_err("bad mesh input")
+            .to_string();
+        assert!(
+            msg.contains(field) && msg.contains("cube_mesh.ron:"),
+            "{msg}"
+        );
+    }
+}
