@@ -178,6 +178,26 @@ pub fn summary_table(r: &Report) -> String {
                 fmt(sl.predicted_onset_n),
                 sl.predicted_finger
             );
+            if !sl.slip_after_hold_m.is_empty() {
+                let per: Vec<String> = sl
+                    .slip_after_hold_m
+                    .iter()
+                    .zip(&sl.stuck_after_hold)
+                    .enumerate()
+                    .map(|(i, (m, st))| {
+                        format!(
+                            "{i} {:.1} µm{}",
+                            m * 1e6,
+                            if *st { " (stuck)" } else { " (still sliding)" }
+                        )
+                    })
+                    .collect();
+                let _ = writeln!(
+                    s,
+                    "    onset force held: net slip of finger {}",
+                    per.join(", ")
+                );
+            }
         }
         for d in &g.disturbance {
             let _ = writeln!(

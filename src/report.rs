@@ -193,6 +193,13 @@ pub struct SlipReport {
     pub slip_m: Vec<f64>,
     /// Max |f_t|/(μ f_n) per finger over the protocol.
     pub max_ratio: Vec<f64>,
+    /// After the onset, with the onset force held (`slip_hold_s`): per finger, the net slip at
+    /// the end, m, …
+    #[serde(default)]
+    pub slip_after_hold_m: Vec<f64>,
+    /// … and whether the finger stuck again (stopped sliding).
+    #[serde(default)]
+    pub stuck_after_hold: Vec<bool>,
 }
 
 /// Response to one disturbance.

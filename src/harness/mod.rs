@@ -650,6 +650,7 @@ fn simulate(
             sl.rate_n_per_s,
             sl.max_force,
             scn.contact.mu(),
+            if opts.quick { 0.05 } else { 0.2 },
             obs,
         )?;
         slip.push(SlipReport {
@@ -660,6 +661,14 @@ fn simulate(
             measured_finger: r.finger,
             slip_m: r.slip,
             max_ratio: r.max_ratio,
+            slip_after_hold_m: r
+                .after
+                .as_ref()
+                .map_or_else(Vec::new, |a| a.iter().map(|x| x.slip_m).collect()),
+            stuck_after_hold: r
+                .after
+                .as_ref()
+                .map_or_else(Vec::new, |a| a.iter().map(|x| x.stuck).collect()),
         });
     }
     // The largest-return search runs last: a release it does not return from may leave the

@@ -666,6 +666,18 @@ pub struct SlipRun {
     pub slip: Vec<f64>,
     /// Largest |f_t|/(μ f_n) per finger.
     pub max_ratio: Vec<f64>,
+    /// After the onset, with the onset force held: per finger, where it sticks again.
+    pub after: Option<Vec<SlipAfter>>,
+}
+
+/// One finger after a slip onset, with the onset force held.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlipAfter {
+    /// Net tangential slip at the end of the hold, m.
+    pub slip_m: f64,
+    /// Whether it stopped sliding (net slip changed by less than `SLIP_ONSET_M / 10` over the
+    /// last 20 ms).
+    pub stuck: bool,
 }
 
 /// A finger has slipped once its net tangential slip exceeds this, m (creep in the
@@ -675,7 +687,8 @@ pub const SLIP_ONSET_M: f64 = 2e-6;
 impl Execution<'_> {
     /// The slip protocol: release the object and push it through its centre of mass with a force
     /// ramping at `rate` N/s along `dir_O` (unit, O axes) until a finger slips or `max_force`;
-    /// then hold it again and bring it back.
+    /// after an onset, hold that force for `hold` s to see where the fingers stick again; then
+    /// hold the object again and bring it back.
     pub fn slip_ramp(
         &mut self,
         dir_O: &Vector3<f64>,
@@ -683,6 +696,7 @@ impl Execution<'_> {
         rate: f64,
         max_force: f64,
         mu: f64,
+        hold: f64,
         obs: &mut dyn Observer,
     ) -> Result<SlipRun, RunError> {
         let X_hold = self.sim.object_pose();
@@ -730,6 +744,50 @@ impl Execution<'_> {
                 break;
             }
         }
+        // Where the fingers stick again: after the onset, hold the onset force for `hold` s and
+        // keep integrating. A finger has stuck again when its net slip moved less than
+        // SLIP_ONSET_M / 10 over the last 20 ms.
+        let mut after = None;
+        if let Some(f_on) = onset {
+            obs.phase("slip hold", self.sim.steps(), self.sim.time());
+            let steps = (hold / dt).round().max(1.0) as usize;
+            let window = ((0.02 / dt).round() as usize).clamp(1, steps);
+            let mut history: Vec<Vec<Vector3<f64>>> = Vec::with_capacity(steps);
+            for _ in 0..steps {
+                let X = self.sim.object_pose();
+                let w = Wrench::new(X.rotation * (dir_O * f_on), Vector3::zeros());
+                self.sim
+                    .apply_object_wrench(&w, &(X * com_O))
+                    .map_err(RunError::Sim)?;
+                self.step(obs)?;
+                for c in self.sim.contacts() {
+                    let Some(i) = tips.iter().position(|t| *t == c.link) else {
+                        continue;
+                    };
+                    slip_O[i] +=
+                        self.sim.object_pose().rotation.inverse() * c.sliding_velocity_W * dt;
+                }
+                history.push(slip_O.clone());
+                let moved =
+                    (self.sim.object_pose().translation.vector - X_hold.translation.vector).norm();
+                if moved > 0.1 * self.size {
+                    break;
+                }
+            }
+            let last = history.last().cloned().unwrap_or_else(|| slip_O.clone());
+            let before = history
+                .len()
+                .checked_sub(window + 1)
+                .map_or_else(|| last.clone(), |k| history[k].clone());
+            after = Some(
+                (0..n)
+                    .map(|i| SlipAfter {
+                        slip_m: last[i].norm(),
+                        stuck: (last[i] - before[i]).norm() < SLIP_ONSET_M / 10.0,
+                    })
+                    .collect(),
+            );
+        }
         self.sim.set_object_kinematic(true);
         let x_now = self.displacement_from(&X_hold);
         self.ramp_to(&X_hold, &x_now, &Vector6::zeros(), 0.05, obs)?;
@@ -738,6 +796,7 @@ impl Execution<'_> {
             finger,
             slip,
             max_ratio,
+            after,
         })
     }
 }
