@@ -689,6 +689,7 @@ impl Execution<'_> {
     /// ramping at `rate` N/s along `dir_O` (unit, O axes) until a finger slips or `max_force`;
     /// after an onset, hold that force for `hold` s to see where the fingers stick again; then
     /// hold the object again and bring it back.
+    #[allow(clippy::too_many_arguments)]
     pub fn slip_ramp(
         &mut self,
         dir_O: &Vector3<f64>,
