@@ -369,12 +369,13 @@ pub fn plan_grasp(
         SpringsFile::PerContact {
             k_normal,
             k_tangent,
+            k_torsion,
         } => contacts
             .iter()
             .map(|_| ContactStiffness {
                 normal: *k_normal * scn.control.stiffness_scale,
                 tangential: [*k_tangent * scn.control.stiffness_scale; 2],
-                torsional: 0.0,
+                torsional: k_torsion.unwrap_or(0.0) * scn.control.stiffness_scale,
                 frame: None,
             })
             .collect(),

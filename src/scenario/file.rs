@@ -252,6 +252,9 @@ pub enum SpringsFile {
         /// Tangential stiffness, N/m (hard/soft fingers).
         #[serde(default)]
         k_tangent: f64,
+        /// Torsional stiffness about the normal, N·m/rad (soft fingers: required).
+        #[serde(default)]
+        k_torsion: Option<f64>,
     },
     /// Springs synthesized so that the grasp has the desired stiffness, decoupled about a
     /// compliance center (thesis §3.3.3, Eq. 3.37; Fig. 3.7).

@@ -392,8 +392,30 @@ impl Validator<'_> {
                 SpringsFile::PerContact {
                     k_normal,
                     k_tangent,
+                    k_torsion,
                 } => {
                     self.positive(&format!("{gp}.springs.k_normal"), *k_normal)?;
+                    match (
+                        k_torsion,
+                        matches!(contact, ContactModel::SoftFinger { .. }),
+                    ) {
+                        (Some(k), true) => {
+                            self.positive(&format!("{gp}.springs.k_torsion"), *k)?;
+                        }
+                        (None, true) => {
+                            return Err(self.err(
+                                &format!("{gp}.springs"),
+                                "soft fingers need a torsional stiffness: add k_torsion (N·m/rad)",
+                            ));
+                        }
+                        (Some(_), false) => {
+                            return Err(self.err(
+                                &format!("{gp}.springs.k_torsion"),
+                                "only soft fingers have a torsional spring: omit it",
+                            ));
+                        }
+                        (None, false) => {}
+                    }
                     if matches!(contact, ContactModel::Frictionless) {
                         if *k_tangent != 0.0 {
                             return Err(self.err(

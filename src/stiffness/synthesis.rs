@@ -834,8 +834,10 @@ fn fit_desired(
     let e1 = SymmetricEigen::new(kfit(&x1));
     let mut x = x1;
     let mut stability_refit = false;
+    // The refit is an improvement, not a requirement: if its solver fails, the step-3
+    // rescaling below still makes K positive definite.
     if e1.eigenvalues.min() <= 0.0
-        && let Some(x2) = solve(Some((&e1.eigenvectors, STABILITY_MARGIN)))?
+        && let Ok(Some(x2)) = solve(Some((&e1.eigenvectors, STABILITY_MARGIN)))
     {
         x = x2;
         stability_refit = true;

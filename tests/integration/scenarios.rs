@@ -266,6 +266,41 @@ fn bad_scenarios_are_errors_with_file_line_and_field() {
         msg.contains("protocols.stability.doublings") && msg.contains("40"),
         "{msg}"
     );
+    // Soft fingers need a torsional spring; other models must not have one.
+    let soft = hex.replace(
+        "contact: (model: HardFinger, mu: 0.7),",
+        "contact: (model: SoftFinger, mu: 0.7, mu_t: 0.005),",
+    );
+    assert_ne!(soft, hex, "hexprism.ron changed: update this test");
+    let msg = Scenario::from_str(&soft, Path::new("hexprism.ron"))
+        .expect_err("soft fingers without k_torsion")
+        .to_string();
+    assert!(
+        msg.contains("grasps[0].springs") && msg.contains("k_torsion"),
+        "{msg}"
+    );
+    let with = soft.replace(
+        "k_tangent: 600.0)",
+        "k_tangent: 600.0, k_torsion: Some(0.01))",
+    );
+    let scn =
+        Scenario::from_str(&with, Path::new("hexprism.ron")).unwrap_or_else(|e| panic!("{e}"));
+    let opts = RunOptions {
+        quick: true,
+        no_sim: true,
+        seed: 0,
+    };
+    let report = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(report.grasps[0].force_closure.verdict, "force_closure");
+    assert!(!report.grasps[0].springs.is_empty());
+    let hard_torsion = hex.replace(
+        "k_tangent: 600.0)",
+        "k_tangent: 600.0, k_torsion: Some(0.01))",
+    );
+    let msg = Scenario::from_str(&hard_torsion, Path::new("hexprism.ron"))
+        .expect_err("k_torsion on hard fingers")
+        .to_string();
+    assert!(msg.contains("k_torsion"), "{msg}");
 }
 
 #[test]
