@@ -145,51 +145,34 @@ impl Conic {
             b.push(bi);
         }
         let a = Self::csc(m, self.n, at);
-        // Clarabel's defaults first; if they end in a numerical failure (not an answer),
-        // retry with stronger regularization and refinement, then looser tolerances — the
-        // problems here are small, so a retry costs little, and a failure is reported only
-        // when every attempt fails.
-        let mut last = SolverStatus::Unsolved;
-        for attempt in 0..3 {
-            let mut b_ = DefaultSettingsBuilder::default();
-            b_.verbose(false).max_iter(200);
-            if attempt >= 1 {
-                b_.static_regularization_constant(1e-7)
-                    .iterative_refinement_max_iter(20)
-                    .equilibrate_max_iter(50);
-            }
-            if attempt >= 2 {
-                b_.tol_gap_abs(1e-7)
-                    .tol_gap_rel(1e-7)
-                    .tol_feas(1e-7)
-                    .presolve_enable(false);
-            }
-            let settings = b_.build().map_err(|e| SolverFailure {
+        let settings = DefaultSettingsBuilder::default()
+            .verbose(false)
+            .max_iter(200)
+            .build()
+            .map_err(|e| SolverFailure {
                 status: format!("settings: {e}"),
             })?;
-            let mut solver = DefaultSolver::new(&p, &self.q, &a, &b, &self.cones, settings)
-                .map_err(|e| SolverFailure {
+        let mut solver =
+            DefaultSolver::new(&p, &self.q, &a, &b, &self.cones, settings).map_err(|e| {
+                SolverFailure {
                     status: format!("setup: {e}"),
-                })?;
-            solver.solve();
-            let s = &solver.solution;
-            match s.status {
-                SolverStatus::Solved | SolverStatus::AlmostSolved => {
-                    return Ok(Outcome::Solved {
-                        x: s.x.clone(),
-                        z: s.z.clone(),
-                        obj: s.obj_val,
-                    });
                 }
-                SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                    return Ok(Outcome::Infeasible { z: s.z.clone() });
-                }
-                other => last = other,
+            })?;
+        solver.solve();
+        let s = &solver.solution;
+        match s.status {
+            SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Outcome::Solved {
+                x: s.x.clone(),
+                z: s.z.clone(),
+                obj: s.obj_val,
+            }),
+            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
+                Ok(Outcome::Infeasible { z: s.z.clone() })
             }
+            other => Err(SolverFailure {
+                status: format!("{other:?}"),
+            }),
         }
-        Err(SolverFailure {
-            status: format!("{last:?}"),
-        })
     }
 }
 
