@@ -594,11 +594,7 @@ fn simulate(
             let r = ex.disturb(&f, &m, &com, impulse, observe, obs)?;
             // Static deflection of the full model under a sustained wrench: K x = W (W about
             // Q, O axes).
-            let L = object.size;
-            let scaled = |x: &nalgebra::Vector6<f64>| {
-                (x.fixed_rows::<3>(0).norm_squared() + L * L * x.fixed_rows::<3>(3).norm_squared())
-                    .sqrt()
-            };
+            let scaled = |x: &nalgebra::Vector6<f64>| run::scaled_norm(x, object.size);
             let mut static_rel_err = None;
             let (predicted_m, predicted_rad) = if impulse {
                 (None, None)

@@ -680,6 +680,58 @@ pub struct SlipAfter {
     pub stuck: bool,
 }
 
+/// `|(d, L·δ)|`: a displacement's size with rotations weighted by the length `L`, m.
+pub fn scaled_norm(x: &Vector6<f64>, L: f64) -> f64 {
+    (x.fixed_rows::<3>(0).norm_squared() + L * L * x.fixed_rows::<3>(3).norm_squared()).sqrt()
+}
+
+impl Execution<'_> {
+    /// One physics step with the wrench (`force_O` through `com_O`, `moment_O`; O axes, N and
+    /// N·m) applied to the object; a zero wrench applies nothing.
+    fn push_step(
+        &mut self,
+        force_O: &Vector3<f64>,
+        moment_O: &Vector3<f64>,
+        com_O: &Point3<f64>,
+        obs: &mut dyn Observer,
+    ) -> Result<(), RunError> {
+        if force_O.norm_squared() + moment_O.norm_squared() > 0.0 {
+            let X = self.sim.object_pose();
+            let w = Wrench::new(X.rotation * force_O, X.rotation * moment_O);
+            self.sim
+                .apply_object_wrench(&w, &(X * com_O))
+                .map_err(RunError::Sim)?;
+        }
+        self.step(obs)
+    }
+
+    /// Adds the last step's tangential slip of each fingertip (`tips[i]`) to `slip_O[i]`, in O:
+    /// the net slip is the tangential velocity's vector integral (integrating its magnitude
+    /// would also count the solver's jitter, which goes back and forth). With `ratio`, also
+    /// keeps each finger's largest `|f_t|/(μ f_n)`.
+    fn accumulate_slip(
+        &self,
+        tips: &[usize],
+        slip_O: &mut [Vector3<f64>],
+        mut ratio: Option<(&mut Vec<f64>, f64)>,
+    ) {
+        let dt = self.sim.config().dt;
+        let R_OW = self.sim.object_pose().rotation.inverse();
+        for c in self.sim.contacts() {
+            let Some(i) = tips.iter().position(|t| *t == c.link) else {
+                continue;
+            };
+            slip_O[i] += R_OW * c.sliding_velocity_W * dt;
+            if let Some((max_ratio, mu)) = ratio.as_mut()
+                && c.normal_force > 1e-9
+                && *mu > 0.0
+            {
+                max_ratio[i] = max_ratio[i].max(c.tangential_force / (*mu * c.normal_force));
+            }
+        }
+    }
+}
+
 /// A finger has slipped once its net tangential slip exceeds this, m (creep in the
 /// stick phase stays below 1e-8 m here).
 pub const SLIP_ONSET_M: f64 = 2e-6;
@@ -716,23 +768,10 @@ impl Execution<'_> {
             if f > max_force {
                 break;
             }
-            let X = self.sim.object_pose();
-            let w = Wrench::new(X.rotation * (dir_O * f), Vector3::zeros());
-            self.sim
-                .apply_object_wrench(&w, &(X * com_O))
-                .map_err(RunError::Sim)?;
-            self.step(obs)?;
-            for c in self.sim.contacts() {
-                let Some(i) = tips.iter().position(|t| *t == c.link) else {
-                    continue;
-                };
-                // Net slip, in O: the tangential velocity's vector integral. (Integrating its
-                // magnitude would also count the solver's jitter, which goes back and forth.)
-                slip_O[i] += self.sim.object_pose().rotation.inverse() * c.sliding_velocity_W * dt;
-                slip[i] = slip_O[i].norm();
-                if c.normal_force > 1e-9 && mu > 0.0 {
-                    max_ratio[i] = max_ratio[i].max(c.tangential_force / (mu * c.normal_force));
-                }
+            self.push_step(&(dir_O * f), &Vector3::zeros(), com_O, obs)?;
+            self.accumulate_slip(&tips, &mut slip_O, Some((&mut max_ratio, mu)));
+            for (s, v) in slip.iter_mut().zip(&slip_O) {
+                *s = v.norm();
             }
             if let Some(i) = (0..n).find(|&i| slip[i] > SLIP_ONSET_M) {
                 onset = Some(f);
@@ -755,19 +794,8 @@ impl Execution<'_> {
             let window = ((0.02 / dt).round() as usize).clamp(1, steps);
             let mut history: Vec<Vec<Vector3<f64>>> = Vec::with_capacity(steps);
             for _ in 0..steps {
-                let X = self.sim.object_pose();
-                let w = Wrench::new(X.rotation * (dir_O * f_on), Vector3::zeros());
-                self.sim
-                    .apply_object_wrench(&w, &(X * com_O))
-                    .map_err(RunError::Sim)?;
-                self.step(obs)?;
-                for c in self.sim.contacts() {
-                    let Some(i) = tips.iter().position(|t| *t == c.link) else {
-                        continue;
-                    };
-                    slip_O[i] +=
-                        self.sim.object_pose().rotation.inverse() * c.sliding_velocity_W * dt;
-                }
+                self.push_step(&(dir_O * f_on), &Vector3::zeros(), com_O, obs)?;
+                self.accumulate_slip(&tips, &mut slip_O, None);
                 history.push(slip_O.clone());
                 let moved =
                     (self.sim.object_pose().translation.vector - X_hold.translation.vector).norm();
@@ -846,10 +874,7 @@ impl Execution<'_> {
         let mut history = Vec::new();
         let mut first = true;
         let L = self.size;
-        let scaled = |x: &Vector6<f64>| {
-            (x.fixed_rows::<3>(0).norm_squared() + L * L * x.fixed_rows::<3>(3).norm_squared())
-                .sqrt()
-        };
+        let scaled = |x: &Vector6<f64>| scaled_norm(x, L);
         while self.sim.time() - t0 < observe {
             let scale = match (impulse, first) {
                 (true, true) => 1.0 / dt,
@@ -857,17 +882,7 @@ impl Execution<'_> {
                 (false, _) => 1.0,
             };
             first = false;
-            if scale != 0.0 {
-                let X = self.sim.object_pose();
-                let w = Wrench::new(
-                    X.rotation * (force_O * scale),
-                    X.rotation * (moment_O * scale),
-                );
-                self.sim
-                    .apply_object_wrench(&w, &(X * com_O))
-                    .map_err(RunError::Sim)?;
-            }
-            self.step(obs)?;
+            self.push_step(&(force_O * scale), &(moment_O * scale), com_O, obs)?;
             let x = self.displacement_from(&X_hold);
             history.push((self.sim.time() - t0, x));
             if x.fixed_rows::<3>(0).norm() > 0.1 * self.size {
