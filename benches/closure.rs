@@ -81,6 +81,22 @@ fn bench(c: &mut Criterion) {
     c.bench_function("quality/ferrari_canny_Linf_m4_three_hard_fingers", |b| {
         b.iter(|| quality::ferrari_canny(black_box(&g), 4, 0.08, quality::Norm::LInf))
     });
+    c.bench_function("quality/ferrari_canny_Linf_m8_three_hard_fingers", |b| {
+        b.iter(|| quality::ferrari_canny(black_box(&g), 8, 0.08, quality::Norm::LInf))
+    });
+    // Outside the polar enumeration's domain (four hard fingers, p = 6): the 6D hull.
+    let mut g4 = g.clone();
+    g4.push(
+        PointContact::new(
+            Point3::new(0.0, 0.0, -0.04),
+            -Vector3::z(),
+            ContactModel::HardFinger { mu: 0.5 },
+        )
+        .expect("valid contact"),
+    );
+    c.bench_function("quality/ferrari_canny_L1_m8_four_hard_fingers_hull", |b| {
+        b.iter(|| quality::ferrari_canny(black_box(&g4), 8, 0.08, quality::Norm::L1))
+    });
 }
 
 criterion_group!(benches, bench);

@@ -76,6 +76,7 @@ pub mod spatial;
 
 mod hull;
 mod lp;
+mod polar;
 
 use crate::contact::ContactError;
 use crate::screw::{Twist, Twist2};

@@ -16,11 +16,20 @@
 //! compute the L1 value with unit normal forces and torques about the centre of mass divided by
 //! a length: put O's origin at the centre of mass to compare.
 //!
-//! Method: a convex hull (`closure::hull`, beneath–beyond with a 1e-8 relative
-//! joggle, certified and retried with 10× the joggle on failure, up to 1e-5), then the minimum
-//! facet distance (values within 10 joggles of zero are reported as 0). Cost: `O(N·F·6)` for `N = Σmᵢ + 1` points (L1)
-//! or `Πᵢ(mᵢ + 1)` points (L∞) and `F` facets. ε is not frame-invariant in general: it depends on
-//! the torque reference point (O's origin) and on `L`, by definition.
+//! Method, in ε's polar form `ε = 1 / max{|v| : v a vertex of W*}`, `W* = {v : h_W(v) ≤ 1}`:
+//! - when the grasp has at most three internal-force dimensions (`Σrᵢ − 6 ≤ 3`, `rᵢ` = 3 per
+//!   hard finger, 1 per frictionless contact: three hard fingers, two hard fingers and up to
+//!   three frictionless contacts, seven to nine frictionless contacts) and no soft finger,
+//!   exact vertex enumeration of `W*` through the basic solutions of a `p × Σmᵢ` system
+//!   (`closure::polar`; 2,024 3×3 solves for three hard fingers at `m = 8`, no joggle);
+//! - otherwise a convex hull (`closure::hull`, beneath–beyond with a 1e-8 relative joggle,
+//!   certified and retried with 10× the joggle on failure, up to 1e-5), then the minimum facet
+//!   distance. Cost: `O(N·F·6)` for `N = Σmᵢ + 1` points (L1) or `Πᵢ(mᵢ + 1)` points (L∞) and
+//!   `F` facets.
+//!
+//! Both report values within 10 joggles (1e-7 of the points' extent) of zero as 0, and agree
+//! to that tolerance on the enumeration's domain (tests). ε is not frame-invariant in general:
+//! it depends on the torque reference point (O's origin) and on `L`, by definition.
 
 use super::hull::{JOGGLE, min_facet_distance};
 use super::spatial::{self, check_length};
@@ -103,6 +112,23 @@ fn sets_to_points<const D: usize>(
     }
 }
 
+/// The largest coordinate magnitude of the points of `W` (those `sets_to_points` would build).
+fn extent<const D: usize>(sets: &[Vec<[f64; D]>], norm: Norm) -> f64 {
+    (0..D)
+        .map(|k| {
+            let (lo, hi) = sets.iter().fold((0.0f64, 0.0f64), |(lo, hi), s| {
+                let smin = s.iter().fold(0.0f64, |m, w| m.min(w[k]));
+                let smax = s.iter().fold(0.0f64, |m, w| m.max(w[k]));
+                match norm {
+                    Norm::L1 => (lo.min(smin), hi.max(smax)),
+                    Norm::LInf => (lo + smin, hi + smax),
+                }
+            });
+            hi.max(-lo)
+        })
+        .fold(0.0, f64::max)
+}
+
 /// Ferrari–Canny ε of a spatial grasp (module docs for the exact definition): contacts in O,
 /// torques about O's origin divided by `length` (m), `m`-edge inscribed pyramids.
 ///
@@ -147,6 +173,21 @@ pub fn ferrari_canny(
                 })
                 .collect::<Vec<[f64; 6]>>(),
         );
+    }
+    if let Ok(r) = super::polar::max_polar_norm_sq(contacts, &sets, length, norm) {
+        match r {
+            None => return Ok(0.0),
+            Some(v2) if v2 > 0.0 && v2.is_finite() => {
+                // The hull's rule: distances within 10 joggles of the extent are zero.
+                let e = 1.0 / v2.sqrt();
+                return Ok(if e > 10.0 * JOGGLE * extent(&sets, norm) {
+                    e
+                } else {
+                    0.0
+                });
+            }
+            Some(_) => {}
+        }
     }
     hull_epsilon(&sets_to_points(&sets, norm)?)
 }
@@ -404,7 +445,10 @@ mod tests {
             let (d, jog) = with_retry(&pts);
             prop_assert!((d.max(0.0) - bf).abs() <= 10.0 * jog * extent,
                 "hull {d} vs brute force {bf} (joggle {jog:e}, m = {m}, L = {l}, squeeze {squeeze})");
-            prop_assert!(e == 0.0 || e == d, "ε {e} is the hull distance {d} or 0");
+            // ε (the polar enumeration for three fingers, the hull for four) is the exact
+            // value to within the hull's tolerance.
+            prop_assert!((e - bf).abs() <= 10.0 * jog * extent,
+                "ε {e} vs brute force {bf} (hull {d}, joggle {jog:e})");
         }
 
         /// For frictionless contacts (no pyramid orientation involved) ε is invariant under a
@@ -426,6 +470,184 @@ mod tests {
             let e2 = ferrari_canny(&sc, 4, k, Norm::L1).unwrap();
             prop_assert!((e0 - e1).abs() < 1e-6 && (e0 - e2).abs() < 1e-6, "ε {e0} rotated {e1} scaled {e2}");
         }
+    }
+
+    /// The scaled generator sets of `ferrari_canny` (same construction).
+    fn scaled_sets(g: &[PointContact], m: usize, l: f64) -> Vec<Vec<[f64; 6]>> {
+        g.iter()
+            .map(|c| {
+                c.linearized(m, Linearization::Inscribed)
+                    .unwrap()
+                    .iter()
+                    .map(|w| {
+                        let v = w.to_vector();
+                        std::array::from_fn(|k| if k < 3 { v[k] } else { v[k] / l })
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// A contact set mixing hard fingers (μ possibly tiny or zero) and frictionless contacts,
+    /// with `p = Σrᵢ − 6 ≤ 3` internal-force dimensions: the polar enumeration's domain. Half
+    /// of the contacts are placed to make force closure likely (hard fingers near a great
+    /// circle with near-radial normals and μ ≥ 0.3; frictionless contacts on the faces of a
+    /// box), the rest anywhere.
+    fn polar_grasp() -> impl Strategy<Value = Vec<PointContact>> {
+        let free = (
+            proptest::array::uniform3(-1.0..1.0f64),
+            proptest::array::uniform3(-0.6..0.6f64),
+        )
+            .prop_map(|(p, tilt)| {
+                let p = Vector3::from(p);
+                let p = if p.norm() < 1e-3 {
+                    Vector3::x()
+                } else {
+                    p.normalize()
+                };
+                (p, (p + Vector3::from(tilt)).normalize())
+            });
+        let ring = (
+            0.0..2.0 * PI,
+            -0.3..0.3f64,
+            proptest::array::uniform3(-0.2..0.2f64),
+        )
+            .prop_map(|(a, z, tilt)| {
+                let p = Vector3::new(a.cos(), a.sin(), z).normalize();
+                (p, (p + Vector3::from(tilt)).normalize())
+            });
+        let boxed = (0usize..6, -0.9..0.9f64, -0.9..0.9f64).prop_map(|(f, u, v)| {
+            let mut n = Vector3::zeros();
+            n[f / 2] = if f % 2 == 0 { 1.0 } else { -1.0 };
+            let mut p = n;
+            p[(f / 2 + 1) % 3] = u;
+            p[(f / 2 + 2) % 3] = v;
+            (p, n)
+        });
+        let hard = prop_oneof![
+            1 => (free.clone(), prop_oneof![Just(0.0), 1e-4..0.05f64, 0.05..1.5f64]),
+            2 => (ring, 0.3..1.5f64),
+        ]
+        .prop_map(|((p, n), mu)| (p, n, ContactModel::HardFinger { mu }));
+        let frictionless =
+            prop_oneof![free, boxed].prop_map(|(p, n)| (p, n, ContactModel::Frictionless));
+        prop_oneof![
+            2 => proptest::collection::vec(hard.clone(), 3),
+            1 => (
+                proptest::collection::vec(hard, 2),
+                proptest::collection::vec(frictionless.clone(), 1..4)
+            )
+                .prop_map(|(mut a, b)| {
+                    a.extend(b);
+                    a
+                }),
+            1 => proptest::collection::vec(frictionless, 7..10),
+        ]
+        .prop_map(|v| {
+            v.into_iter()
+                .map(|(p, n, model)| PointContact::new(Point3::from(p * 0.05), n, model).unwrap())
+                .collect()
+        })
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(1000))]
+        /// The polar vertex enumeration agrees with the joggled hull (and with brute-force
+        /// facet enumeration) on its whole domain: ε to within the hull's tolerance, and the
+        /// same zero / non-zero answer away from it.
+        #[test]
+        fn polar_enumeration_matches_the_hull(g in polar_grasp(), m in 3usize..11, l in 0.02..0.5f64,
+                                              squeeze in prop_oneof![3 => Just(1.0), 1 => 1e-6..1.0f64], axis in 0usize..3) {
+            let g: Vec<PointContact> = g.iter().map(|c| {
+                let mut p = c.p;
+                p[axis] *= squeeze;
+                PointContact { p, ..*c }
+            }).collect();
+            let sets = scaled_sets(&g, m, l);
+            prop_assert!(super::super::polar::max_polar_norm_sq(&g, &sets, l, Norm::L1).is_ok(), "the fast path applies");
+            let e = ferrari_canny(&g, m, l, Norm::L1).unwrap();
+            let pts = sets_to_points(&sets, Norm::L1).unwrap();
+            let extent = pts.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+            let (d, jog) = with_retry(&pts);
+            prop_assert!((e - d.max(0.0)).abs() <= 10.0 * jog * extent,
+                "polar ε {e} vs hull {d} (joggle {jog:e}, m = {m}, L = {l})");
+            if pts.len() <= 22 {
+                // (No facet at all: the points span less than R⁶.)
+                let bf = brute_force(&pts);
+                let bf = if bf.is_finite() { bf.max(0.0) } else { 0.0 };
+                prop_assert!((e - bf).abs() <= 1e-7 * extent, "polar ε {e} vs brute force {bf}");
+            }
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(150))]
+        /// The same for L∞, against the hull of the Minkowski sum (small m keeps it ≤ 256
+        /// points), and ε∞ ≥ ε₁.
+        #[test]
+        fn polar_enumeration_matches_the_hull_linf(g in polar_grasp(), m in 3usize..5, l in 0.02..0.5f64) {
+            let sets = scaled_sets(&g, m, l);
+            let pts = sets_to_points(&sets, Norm::LInf).unwrap();
+            prop_assume!(pts.len() <= 256);
+            prop_assert!(super::super::polar::max_polar_norm_sq(&g, &sets, l, Norm::LInf).is_ok(), "the fast path applies");
+            let e = ferrari_canny(&g, m, l, Norm::LInf).unwrap();
+            let extent = pts.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+            let (d, jog) = with_retry(&pts);
+            prop_assert!((e - d.max(0.0)).abs() <= 10.0 * jog * extent,
+                "polar ε∞ {e} vs hull {d} (joggle {jog:e}, m = {m}, L = {l})");
+            let e1 = ferrari_canny(&g, m, l, Norm::L1).unwrap();
+            prop_assert!(e >= e1 - 1e-12, "ε∞ {e} < ε₁ {e1}");
+        }
+    }
+
+    #[test]
+    fn polar_enumeration_on_symmetric_and_degenerate_grasps() {
+        // Exactly symmetric: three fingers at 120° on the equator (many degenerate bases), the
+        // Fig. 2.17 ball, and μ = 0 hard fingers (frictionless blocks).
+        let ring = |mu: f64, z: f64| -> Vec<PointContact> {
+            (0..3)
+                .map(|k| {
+                    let a = 2.0 * PI * k as f64 / 3.0;
+                    let n = Vector3::new(a.cos(), a.sin(), z).normalize();
+                    PointContact::new(Point3::from(n * 0.04), n, ContactModel::HardFinger { mu })
+                        .unwrap()
+                })
+                .collect()
+        };
+        for (g, m) in [
+            (ring(0.5, 0.0), 8),
+            (ring(0.5, 0.0), 4),
+            (ring(0.2, 0.0), 6),
+            (ring(1.0, 0.3), 8),
+            (ring(0.0, 0.0), 8),
+            (ring(0.05, 0.0), 3),
+        ] {
+            let sets = scaled_sets(&g, m, 0.08);
+            assert!(super::super::polar::max_polar_norm_sq(&g, &sets, 0.08, Norm::L1).is_ok());
+            let e = ferrari_canny(&g, m, 0.08, Norm::L1).unwrap();
+            let pts = sets_to_points(&sets, Norm::L1).unwrap();
+            let h = hull_epsilon(&pts).unwrap();
+            assert!((e - h).abs() < 1e-6, "m = {m}: polar {e} vs hull {h}");
+            if m <= 4 {
+                let e = ferrari_canny(&g, m, 0.08, Norm::LInf).unwrap();
+                let h = hull_epsilon(&sets_to_points(&sets, Norm::LInf).unwrap()).unwrap();
+                assert!((e - h).abs() < 1e-6, "m = {m}: polar ε∞ {e} vs hull {h}");
+            }
+        }
+        // Soft fingers are outside the enumeration's domain: the hull answers.
+        let soft: Vec<_> = ring(0.5, 0.0)
+            .into_iter()
+            .map(|c| PointContact {
+                model: ContactModel::SoftFinger {
+                    mu: 0.5,
+                    mu_t: 0.01,
+                },
+                ..c
+            })
+            .collect();
+        let sets = scaled_sets(&soft, 4, 0.08);
+        assert!(super::super::polar::max_polar_norm_sq(&soft, &sets, 0.08, Norm::L1).is_err());
+        assert!(ferrari_canny(&soft, 4, 0.08, Norm::L1).unwrap() > 0.0);
     }
 
     #[test]
