@@ -348,6 +348,9 @@ pub struct DesiredStiffnessResult {
 /// at least a tenth as much as desired).
 pub const DESIRED_STABILITY_MARGIN: f64 = 0.1;
 const STABILITY_MARGIN: f64 = DESIRED_STABILITY_MARGIN;
+/// Smallest violation of the exact-centre rows (relative to their largest right-hand side)
+/// that makes a centre unreachable when the fit's solver stalls.
+const CENTER_TOL: f64 = 1e-6;
 
 /// Fixed-magnitude dyad basis index → (row, col) of the upper triangle with Frobenius weights.
 fn upper() -> impl Iterator<Item = (usize, usize, f64)> {
@@ -629,7 +632,7 @@ fn fit_desired(
     // (K̃_c = K_c / L), each row scaled to unit largest coefficient. tr K_c ≡ 0 for any springs
     // (§3.3.3), so the (z, z) entry follows from the other two diagonal ones and is left out (a
     // redundant row).
-    let mut center_rows = Vec::new();
+    let mut center_rows: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
     if desired.exact_center {
         for i in 0..3 {
             for j in 3..6 {
@@ -678,13 +681,24 @@ fn fit_desired(
     // One solve; `cut` = (V, μ): also require Vᵀ W K̃(x) W V − μ I to be a sum of 2×2 PSD blocks
     // on the coordinate planes (scaled diagonally dominant, an inner approximation of
     // W K̃ W ⪰ μ I by second-order cones). `None` if infeasible.
-    let solve = |cut: Option<(&Matrix6<f64>, f64)>| -> Result<Option<Vec<f64>>, StiffnessError> {
+    //
+    // `relax`: instead of the fit, the smallest violation `s` of the exact-centre rows,
+    // `|row·x − rhs| ≤ s` (always feasible), under the same spring constraints: decides whether
+    // the centre is reachable when the fit's solver neither solves nor certifies infeasibility.
+    let solve = |cut: Option<(&Matrix6<f64>, f64)>,
+                 relax: bool|
+     -> Result<Option<Vec<f64>>, StiffnessError> {
         let t = m;
         let nb = if cut.is_some() { 45 } else { 0 };
-        let mut qp = Conic::new(nvar + nb);
-        qp.linear(t, 1.0);
-        for &v in &fit_var {
-            qp.quad(v, v, TIE_BREAK);
+        let slack = nvar + nb;
+        let mut qp = Conic::new(nvar + nb + usize::from(relax));
+        if relax {
+            qp.linear(slack, 1.0);
+        } else {
+            qp.linear(t, 1.0);
+            for &v in &fit_var {
+                qp.quad(v, v, TIE_BREAK);
+            }
         }
         let mut cone = Vec::with_capacity(rank + 1);
         cone.push((vec![(t, 1.0)], 0.0));
@@ -695,7 +709,19 @@ fn fit_desired(
             cone.push((row, -rb[r]));
         }
         qp.soc(cone);
-        let mut eqs = center_rows.clone();
+        let mut eqs = if relax {
+            for (row, rhs) in &center_rows {
+                let mut up = row.clone();
+                up.push((slack, 1.0));
+                qp.ge(up, *rhs);
+                let mut down: Vec<(usize, f64)> = row.iter().map(|&(c, v)| (c, -v)).collect();
+                down.push((slack, 1.0));
+                qp.ge(down, -*rhs);
+            }
+            Vec::new()
+        } else {
+            center_rows.clone()
+        };
         eqs.extend(link_rows.iter().cloned());
         qp.eq(eqs);
         if let Some((v, mu)) = cut {
@@ -822,10 +848,22 @@ fn fit_desired(
     };
     let least = least_norm();
     let took_fast = least.is_some();
-    let Some(x1) = (match least {
-        Some(x) => Some(x),
-        None => solve(None)?,
-    }) else {
+    let center_scale = center_rows.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
+    let first = match least {
+        Some(x) => Ok(Some(x)),
+        None => solve(None, false),
+    };
+    let first = match first {
+        // The solver stalled: with an exact centre, ask the always-feasible relaxation
+        // whether the centre rows can be met at all (rows scaled to unit largest coefficient,
+        // dimensionless right-hand sides).
+        Err(StiffnessError::Solver { .. }) if !center_rows.is_empty() => match solve(None, true) {
+            Ok(Some(xr)) if xr[xr.len() - 1] > CENTER_TOL * (1.0 + center_scale) => Ok(None),
+            _ => first,
+        },
+        r => r,
+    };
+    let Some(x1) = first? else {
         return Err(StiffnessError::UnreachableCenter);
     };
     // Stability (Algorithm 3.1 step 3, inside the fit): if the least-squares K is not positive
@@ -837,7 +875,7 @@ fn fit_desired(
     // The refit is an improvement, not a requirement: if its solver fails, the step-3
     // rescaling below still makes K positive definite.
     if e1.eigenvalues.min() <= 0.0
-        && let Ok(Some(x2)) = solve(Some((&e1.eigenvectors, STABILITY_MARGIN)))
+        && let Ok(Some(x2)) = solve(Some((&e1.eigenvectors, STABILITY_MARGIN)), false)
     {
         x = x2;
         stability_refit = true;
@@ -1620,6 +1658,53 @@ mod tests {
                 r.weighted_residual
             );
         }
+    }
+
+    /// A compliance centre in the plane of three hard fingers (the cube's +x, +y, −x face
+    /// centres, centre at the cube's centre) needs the +y finger's stiffness along the line to
+    /// the centre only, which the `k_min I` floor forbids: unreachable. The fit's SOCP stalled
+    /// there (Clarabel's NumericalError, reported as a solver failure); the always-feasible
+    /// relaxation of the centre rows now turns that into the verdict. Off the plane (as for
+    /// the pegs) the same grasp reaches it.
+    #[test]
+    fn in_plane_compliance_centre_is_unreachable_not_a_solver_failure() {
+        let hard = ContactModel::HardFinger { mu: 0.8 };
+        let c = [
+            PointContact::new(Point3::new(0.02, 0.0, 0.0), Vector3::x(), hard).unwrap(),
+            PointContact::new(Point3::new(0.0, 0.02, 0.0), Vector3::y(), hard).unwrap(),
+            PointContact::new(Point3::new(-0.02, 0.0, 0.0), -Vector3::x(), hard).unwrap(),
+        ];
+        let eq = equilibrium::solve(
+            &c,
+            &EquilibriumOptions {
+                internal: InternalForce::TotalNormal(3.0),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let f = &eq.forces().unwrap().contacts;
+        let mut k = Matrix6::zeros();
+        k.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(Matrix3::identity() * 1000.0));
+        k.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(Matrix3::identity() * 0.5));
+        let desired = |reference: Point3<f64>| DesiredStiffness {
+            k,
+            reference,
+            size: 0.04 * 3f64.sqrt(),
+            k_min: 1.0,
+            include_kp: true,
+            exact_center: true,
+            layout: SpringLayout::Oriented,
+        };
+        assert_eq!(
+            desired_stiffness(&c, f, &desired(Point3::origin())).map(|_| ()),
+            Err(StiffnessError::UnreachableCenter)
+        );
+        let q = Point3::new(0.0, 0.0, 0.04);
+        let r = desired_stiffness(&c, f, &desired(q)).unwrap();
+        let kc = r.stiffness.k.fixed_view::<3, 3>(0, 3).norm();
+        assert!(kc < 1e-6 * r.stiffness.k.norm(), "K_c about {q:?}: {kc}");
     }
 
     /// The simulator's `pegs` scenario: three hard fingers near the top of a square peg, the
