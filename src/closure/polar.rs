@@ -51,7 +51,8 @@ pub(crate) const MAX_BASES: usize = 50_000;
 
 /// Relative feasibility tolerance on a basic solution.
 const FEAS_TOL: f64 = 1e-9;
-/// Relative singularity tolerance of a basis (`|det| / Π|column|`).
+/// Relative singularity tolerance of a basis (`|det| / Π|column|` for the 3×3 Cramer solves,
+/// the inverse condition number of the column-normalized basis for the others).
 const SING_TOL: f64 = 1e-12;
 /// Relative tolerance of the unboundedness certificate `B⁻¹c_q ≤ 0`.
 const RAY_TOL: f64 = 1e-12;
@@ -362,8 +363,9 @@ fn subsets(n: usize, k: usize, f: &mut dyn FnMut(&[usize])) {
 }
 
 /// The basic solution `Σⱼ tⱼ colⱼ = rhs` of the columns `basis` in the first `dim ≤ 4`
-/// coordinates (padded 4×4 inverse): `|offset + Σ tⱼ uⱼ|²` and the inverse, or `None` when
-/// the basis is (relatively) singular or infeasible (some `tⱼ < 0`).
+/// coordinates (padded 4×4 closed-form inverse of the column-normalized basis): `|offset +
+/// Σ tⱼ uⱼ|²` and `B⁻¹`, or `None` when the basis is (relatively) singular — condition number
+/// of the normalized basis above `1/SING_TOL` — or infeasible (some `tⱼ < 0`).
 fn basic_solution(
     cols: &[([f64; 4], Vector6<f64>)],
     basis: &[usize],
@@ -372,18 +374,24 @@ fn basic_solution(
     offset: &Vector6<f64>,
 ) -> Option<(f64, Matrix4<f64>)> {
     let mut a = Matrix4::identity();
-    let mut scale = 1.0;
+    let mut norms = [1.0; 4];
     for (j, &q) in basis.iter().enumerate() {
-        for r in 0..dim {
-            a[(r, j)] = cols[q].0[r];
+        let nj = cols[q].0[..dim].iter().map(|x| x * x).sum::<f64>().sqrt();
+        if nj.is_nan() || nj <= 0.0 {
+            return None;
         }
-        scale *= cols[q].0[..dim].iter().map(|x| x * x).sum::<f64>().sqrt();
+        norms[j] = nj;
+        for r in 0..dim {
+            a[(r, j)] = cols[q].0[r] / nj;
+        }
     }
-    let det = a.determinant();
-    if det.is_nan() || det.abs() <= SING_TOL * scale {
+    let inv_n = a.try_inverse()?;
+    let cond = a.norm() * inv_n.norm();
+    if cond.is_nan() || cond * SING_TOL > 1.0 {
         return None;
     }
-    let inv = a.try_inverse()?;
+    // B = A diag(norms) ⇒ B⁻¹ = diag(1/norms) A⁻¹.
+    let inv = Matrix4::from_fn(|r, c| inv_n[(r, c)] / norms[r]);
     let t = inv * Vector4::from(*rhs);
     let tmax = t.iter().take(dim).fold(1.0f64, |m, x| m.max(x.abs()));
     if t.iter().take(dim).any(|&x| x < -FEAS_TOL * tmax) {
