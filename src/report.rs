@@ -244,6 +244,12 @@ pub struct StabilityReport {
     /// The largest-return search per axis (`protocols.stability.doublings > 0`).
     #[serde(default)]
     pub limits: Vec<StabilityLimit>,
+    /// How many times the grasp was executed again from the start during the run, after a
+    /// protocol that may have left the fingers slipped: a release the object did not return
+    /// from, a search trial that broke the execution, the slip protocol (each fresh grasp of
+    /// the deterministic simulation settles in the same state as the first).
+    #[serde(default)]
+    pub regrasps: u32,
 }
 
 /// The largest-return search along one axis: the amplitude is doubled from the protocol's until
@@ -258,10 +264,14 @@ pub struct StabilityLimit {
     pub first_failed: Option<f64>,
     /// Every release tried, in order.
     pub trials: Vec<StabilityAxis>,
-    /// Why the search stopped early, when a release broke the execution (the search ends there:
-    /// the hand is no longer in a state to go on).
+    /// Why the search stopped early, when a release broke the execution (the search on this
+    /// axis ends there; the next axis starts from a fresh grasp).
     #[serde(default)]
     pub stopped_by: Option<String>,
+    /// The search on this axis started from a fresh grasp of the same plan (the previous axis
+    /// or the slip protocol may have left the fingers slipped).
+    #[serde(default)]
+    pub fresh_grasp: bool,
 }
 
 /// Stability along one axis.

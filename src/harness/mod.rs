@@ -443,16 +443,27 @@ fn simulate(
     };
     let X_WO = scn.X_WH * scn.X_HO;
     let ospec = run::object_spec(object, scn.mass, X_WO);
-    let mut ex = run::Execution::new(
-        cfg,
-        hand,
-        plan.clone(),
-        scn.X_WH,
-        ospec,
-        scn.control.servo_rate_hz,
-        object.size,
-    )?;
-    ex.grasp(opts.quick, !scn.hold_in_fixture, obs)?;
+    // One timeline for the recordings across fresh grasps.
+    let mut timeline = run::Continued::new(obs);
+    let obs: &mut run::Continued<'_> = &mut timeline;
+    // The grasp is executed again, from the start, after a protocol that may have left the
+    // fingers slipped (a release the object did not return from, the slip protocol): the
+    // simulation is deterministic, so the fresh grasp settles in the same state as the first.
+    let execute = |obs: &mut run::Continued<'_>| -> Result<run::Execution<'_>, RunError> {
+        let mut ex = run::Execution::new(
+            cfg.clone(),
+            hand,
+            plan.clone(),
+            scn.X_WH,
+            ospec.clone(),
+            scn.control.servo_rate_hz,
+            object.size,
+        )?;
+        ex.grasp(opts.quick, !scn.hold_in_fixture, obs)?;
+        Ok(ex)
+    };
+    let mut ex = execute(obs)?;
+    let mut regrasps = 0u32;
     // Full model about the settled equilibrium.
     let X_HO_eq = scn.X_WH.inverse() * ex.sim.object_pose();
     let q = ex.sim.joint_positions();
@@ -505,6 +516,7 @@ fn simulate(
         amps.truncate(1);
     }
     let (K_measured, hysteresis) = ex.measure_stiffness(&amps, axes, ramp, settle, avg, obs)?;
+    let mut dirty = false;
     let stability = match &scn.protocols.stability {
         Some(st) => {
             let list: Vec<usize> = if st.axes.is_empty() {
@@ -519,8 +531,14 @@ fn simulate(
             };
             let mut out = Vec::new();
             for a in list {
+                if dirty {
+                    obs.advance(&ex.sim);
+                    ex = execute(obs)?;
+                    regrasps += 1;
+                }
                 let amp = if a < 3 { st.translation } else { st.rotation };
                 let r = ex.release_from(a, amp, observe, obs)?;
+                dirty = !r.returned;
                 out.push(StabilityAxis {
                     axis: a,
                     amplitude: amp,
@@ -533,6 +551,7 @@ fn simulate(
             Some(StabilityReport {
                 axes: out,
                 limits: Vec::new(),
+                regrasps: 0,
             })
         }
         None => None,
@@ -587,6 +606,12 @@ fn simulate(
                 axis,
             ),
         ];
+        if dirty {
+            obs.advance(&ex.sim);
+            ex = execute(obs)?;
+            regrasps += 1;
+            dirty = false;
+        }
         for (kind, f, m, impulse, magnitude, along) in cases {
             if magnitude <= 0.0 {
                 continue;
@@ -640,6 +665,11 @@ fn simulate(
                 .and_then(|m| m.wrench_onset(&unit))
                 .ok()
                 .and_then(|l| l.first);
+        if dirty {
+            obs.advance(&ex.sim);
+            ex = execute(obs)?;
+            regrasps += 1;
+        }
         let r = ex.slip_ramp(
             &dir,
             &com,
@@ -649,6 +679,8 @@ fn simulate(
             if opts.quick { 0.05 } else { 0.2 },
             obs,
         )?;
+        // The ramp loads the grasp up to (and past) the friction limit.
+        dirty = true;
         slip.push(SlipReport {
             direction_O: [dir.x, dir.y, dir.z],
             predicted_onset_n: predicted.as_ref().map(|e| e.scale),
@@ -667,8 +699,8 @@ fn simulate(
                 .map_or_else(Vec::new, |a| a.iter().map(|x| x.stuck).collect()),
         });
     }
-    // The largest-return search runs last: a release it does not return from may leave the
-    // fingers slipped, which must not affect the other protocols.
+    // The largest-return search runs last; each axis whose predecessor (or the slip protocol)
+    // may have left the fingers slipped starts from a fresh grasp.
     let mut stability = stability;
     if let (Some(st), Some(rep)) = (&scn.protocols.stability, stability.as_mut()) {
         let doublings = if opts.quick {
@@ -691,7 +723,15 @@ fn simulate(
                 first_failed: (!base.returned).then_some(base.amplitude),
                 trials: Vec::new(),
                 stopped_by: None,
+                fresh_grasp: false,
             };
+            if limit.first_failed.is_none() && dirty {
+                obs.advance(&ex.sim);
+                ex = execute(obs)?;
+                regrasps += 1;
+                dirty = false;
+                limit.fresh_grasp = true;
+            }
             let mut amp = base.amplitude;
             for _ in 0..doublings {
                 if limit.first_failed.is_some() {
@@ -701,10 +741,12 @@ fn simulate(
                 let r = match ex.release_from(base.axis, amp, observe, obs) {
                     Ok(r) => r,
                     Err(e) => {
-                        // The execution cannot go on (e.g. a tendon saturates as the object is
-                        // pushed back): this amplitude is past the limit, and the search ends.
+                        // The execution cannot go on (e.g. a tendon goes slack as the object is
+                        // pushed back): this amplitude is past the limit; the search on this
+                        // axis ends, and the next starts from a fresh grasp.
                         limit.first_failed = Some(amp);
                         limit.stopped_by = Some(e.to_string());
+                        dirty = true;
                         break;
                     }
                 };
@@ -720,21 +762,21 @@ fn simulate(
                     limit.largest_returned = Some(amp);
                 } else {
                     limit.first_failed = Some(amp);
+                    dirty = true;
                 }
             }
-            let stopped = limit.stopped_by.is_some();
             rep.limits.push(limit);
-            if stopped {
-                break;
-            }
         }
+    }
+    if let Some(rep) = stability.as_mut() {
+        rep.regrasps = regrasps;
     }
     Ok(SimResult {
         K_measured,
         amplitudes: amps,
         hysteresis,
         K_full,
-        steps: ex.sim.steps(),
+        steps: obs.steps(&ex.sim),
         stability,
         slip,
         disturbance,

@@ -61,6 +61,50 @@ pub trait Observer {
 
 impl Observer for () {}
 
+/// An observer continuing one timeline across executions: each fresh [`Execution`] restarts
+/// its simulator's step and time at zero, and [`Continued::advance`] adds the finished one's.
+pub struct Continued<'o> {
+    inner: &'o mut dyn Observer,
+    step0: u64,
+    time0: f64,
+}
+
+impl<'o> Continued<'o> {
+    /// Forwards to `inner`, offsets zero.
+    pub fn new(inner: &'o mut dyn Observer) -> Self {
+        Self {
+            inner,
+            step0: 0,
+            time0: 0.0,
+        }
+    }
+
+    /// The execution on `sim` ends: what follows comes after its last step.
+    pub fn advance(&mut self, sim: &Sim) {
+        self.step0 += sim.steps();
+        self.time0 += sim.time();
+    }
+
+    /// Steps on the timeline, `sim` being the current execution's simulator.
+    pub fn steps(&self, sim: &Sim) -> u64 {
+        self.step0 + sim.steps()
+    }
+}
+
+impl Observer for Continued<'_> {
+    fn phase(&mut self, name: &str, step: u64, time: f64) {
+        self.inner.phase(name, self.step0 + step, self.time0 + time);
+    }
+
+    fn step(&mut self, s: &StepSample<'_>) {
+        self.inner.step(&StepSample {
+            step: self.step0 + s.step,
+            time: self.time0 + s.time,
+            ..*s
+        });
+    }
+}
+
 /// Builds the simulator's articulation from the hand model, with per-joint damping.
 pub fn articulation(hand: &HandModel, damping: &[f64]) -> ArticulationSpec {
     use crate::hand::Primitive as HP;

@@ -185,6 +185,70 @@ fn cube() {
     }
 }
 
+/// After a protocol that may leave the fingers slipped (here the slip protocol, before the
+/// largest-return search), the grasp is executed again from the start; the simulation is
+/// deterministic, so every fresh grasp retraces the first one bit for bit, and the recording
+/// timeline continues across executions.
+#[test]
+fn a_fresh_grasp_retraces_the_first_and_continues_the_timeline() {
+    use graspbench::harness::run::{Observer, StepSample};
+    #[derive(Default)]
+    struct Grasps {
+        /// Per execution, (X_WO, joints) over its grasp phases.
+        runs: Vec<Vec<(nalgebra::Isometry3<f64>, Vec<f64>)>>,
+        in_grasp: bool,
+        last_step: Option<u64>,
+        monotonic: bool,
+        steps: u64,
+    }
+    impl Observer for Grasps {
+        fn phase(&mut self, name: &str, _step: u64, _time: f64) {
+            if name == "approach" {
+                self.runs.push(Vec::new());
+            }
+            self.in_grasp = matches!(name, "approach" | "close" | "hold" | "release");
+        }
+        fn step(&mut self, s: &StepSample<'_>) {
+            self.monotonic &= self.last_step.is_none_or(|l| s.step > l);
+            self.last_step = Some(s.step);
+            self.steps += 1;
+            if self.in_grasp
+                && let Some(r) = self.runs.last_mut()
+            {
+                r.push((s.X_WO, s.joints.to_vec()));
+            }
+        }
+    }
+    let scn = Scenario::load(&root().join("scenarios/cube.ron")).unwrap_or_else(|e| panic!("{e}"));
+    let opts = RunOptions {
+        quick: true,
+        no_sim: false,
+        seed: 0,
+    };
+    let mut obs = Grasps {
+        monotonic: true,
+        ..Default::default()
+    };
+    let report = run_scenario(&scn, &opts, &mut obs).unwrap_or_else(|e| panic!("{e}"));
+    let st = report.grasps[0].stability.as_ref().expect("stability");
+    assert!(st.regrasps >= 1, "the slip protocol ran before the search");
+    assert!(st.limits[0].fresh_grasp, "{:#?}", st.limits[0]);
+    assert_eq!(obs.runs.len() as u32, 1 + st.regrasps);
+    assert!(obs.monotonic, "the timeline goes back");
+    assert_eq!(report.timing.steps, obs.steps, "steps on the timeline");
+    let first = &obs.runs[0];
+    assert!(!first.is_empty());
+    for (k, run) in obs.runs.iter().enumerate().skip(1) {
+        assert_eq!(run.len(), first.len(), "execution {k}: grasp length");
+        for (i, (a, b)) in run.iter().zip(first).enumerate() {
+            assert!(
+                a == b,
+                "execution {k} differs from the first at grasp step {i}"
+            );
+        }
+    }
+}
+
 /// Thesis Fig. 3.6, measured: the same frictionless points are rotationally stable outside-in
 /// (every eigenvalue of the planar K̃ positive) and unstable inside-out (one negative).
 #[test]
