@@ -46,8 +46,11 @@ use super::quality::Norm;
 use crate::contact::{ContactModel, PointContact};
 use nalgebra::{DMatrix, Matrix4, Vector3, Vector4, Vector6};
 
-/// Largest number of bases enumerated before the caller falls back to the hull.
-pub(crate) const MAX_BASES: usize = 50_000;
+/// Largest number of bases enumerated before the caller falls back to the hull. A 3×3 basis
+/// costs ≈ 7 ns, and the enumeration beats the hull at every `m` measured (three hard fingers:
+/// 84 µs vs 0.51 ms at m = 8, 0.29 ms vs 3.1 ms at m = 16, for one run each on a busy
+/// machine); the cap (≈ 70 ms) only bounds the work.
+pub(crate) const MAX_BASES: usize = 10_000_000;
 
 /// Relative feasibility tolerance on a basic solution.
 const FEAS_TOL: f64 = 1e-9;

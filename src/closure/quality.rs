@@ -621,6 +621,7 @@ mod tests {
             (ring(1.0, 0.3), 8),
             (ring(0.0, 0.0), 8),
             (ring(0.05, 0.0), 3),
+            (ring(0.7, 0.2), 24),
         ] {
             let sets = scaled_sets(&g, m, 0.08);
             assert!(super::super::polar::max_polar_norm_sq(&g, &sets, 0.08, Norm::L1).is_ok());
