@@ -65,7 +65,9 @@ pub fn compliance_center_3d(
         }
     }
     let b = DVector::from_iterator(9, kc.iter().map(|v| -v));
-    let svd = a.clone().svd(true, true);
+    let svd = a
+        .clone()
+        .try_svd(true, true, f64::EPSILON, super::synthesis::SVD_MAX_ITER)?;
     let smax = svd.singular_values.max();
     if smax.is_nan() || smax <= 0.0 || svd.singular_values.min() < 1e-12 * smax {
         return None;

@@ -87,9 +87,13 @@ fn synthesize(
     check_margin(o.margin)?;
     set.validate()?;
     let s = set.configuration_matrix(&o.center);
+    // `try_svd`: nalgebra's `svd` never returns on non-finite input.
     let rank = s
         .clone()
-        .svd(false, false)
+        .try_svd(false, false, f64::EPSILON, SVD_MAX_ITER)
+        .ok_or_else(|| StiffnessError::Solver {
+            status: "SVD of the configuration matrix did not converge (non-finite input?)".into(),
+        })?
         .rank(1e-9 * s.amax().max(1e-300));
     let dof =
         if set.linear.iter().all(|l| l.p.z == 0.0 && l.k_hat.z == 0.0) && set.angular.is_empty() {
@@ -348,6 +352,8 @@ pub struct DesiredStiffnessResult {
 /// at least a tenth as much as desired).
 pub const DESIRED_STABILITY_MARGIN: f64 = 0.1;
 const STABILITY_MARGIN: f64 = DESIRED_STABILITY_MARGIN;
+/// Iteration cap of the SVDs (nalgebra's unbounded `svd` loops forever on NaN).
+pub(crate) const SVD_MAX_ITER: usize = 10_000;
 /// Smallest violation of the exact-centre rows (relative to their largest right-hand side)
 /// that makes a centre unreachable when the fit's solver stalls.
 const CENTER_TOL: f64 = 1e-6;
@@ -603,7 +609,10 @@ fn fit_desired(
     } else {
         mm.clone().resize_horizontally(21, 0.0)
     }
-    .svd(true, true);
+    .try_svd(true, true, f64::EPSILON, SVD_MAX_ITER)
+    .ok_or_else(|| StiffnessError::Solver {
+        status: "SVD of the spring map did not converge (non-finite input?)".into(),
+    })?;
     let (Some(u_full), Some(v_t)) = (svd.u, svd.v_t) else {
         return Err(StiffnessError::Solver {
             status: "SVD of the spring map did not converge".into(),
@@ -1705,6 +1714,11 @@ mod tests {
         let r = desired_stiffness(&c, f, &desired(q)).unwrap();
         let kc = r.stiffness.k.fixed_view::<3, 3>(0, 3).norm();
         assert!(kc < 1e-6 * r.stiffness.k.norm(), "K_c about {q:?}: {kc}");
+        // A finite but absurd reference overflows the dyads: an error, not an endless SVD.
+        assert!(matches!(
+            desired_stiffness(&c, f, &desired(Point3::new(0.0, 0.0, 1e300))),
+            Err(StiffnessError::Solver { .. })
+        ));
     }
 
     /// The simulator's `pegs` scenario: three hard fingers near the top of a square peg, the
