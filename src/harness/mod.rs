@@ -193,6 +193,8 @@ pub fn run_scenario(
         let mut measured = None;
         let mut comparison = None;
         let mut stability = None;
+        // Whose K̃ `predicted.eigenvalues` holds.
+        let mut which = "Nguyen's";
         let mut slip = Vec::new();
         let mut disturbance = Vec::new();
         if !opts.no_sim {
@@ -257,41 +259,48 @@ pub fn run_scenario(
                         predicted.K = rows6(&sim.K_full);
                         predicted.K_finger = rows6(&(sim.K_full - thesis.k));
                         predicted.eigenvalues = full_eigs.clone();
-                        let m_eigs = normalized_eigenvalues(&sim.K_measured[0], object.size, &axes);
-                        let errs = eigen_errors(&m_eigs, &full_eigs);
-                        let max = errs.iter().fold(0.0f64, |a, b| a.max(*b));
-                        let tol = scn.pass.eigen_rel_tol;
-                        comparison = Some(ComparisonReport {
-                            thesis_rel_err: eigen_errors(&m_eigs, &thesis_eigs),
-                            eigen_rel_err: errs,
-                            max_rel_err: max,
-                            tolerance: tol,
-                            pass: max <= tol,
-                        });
-                        if max > tol {
-                            failures.push(format!(
+                        which = "the full model's";
+                        if let Some(Km) = sim.K_measured.first() {
+                            let m_eigs = normalized_eigenvalues(Km, object.size, &axes);
+                            let errs = eigen_errors(&m_eigs, &full_eigs);
+                            let max = errs.iter().fold(0.0f64, |a, b| a.max(*b));
+                            let tol = scn.pass.eigen_rel_tol;
+                            comparison = Some(ComparisonReport {
+                                thesis_rel_err: eigen_errors(&m_eigs, &thesis_eigs),
+                                eigen_rel_err: errs,
+                                max_rel_err: max,
+                                tolerance: tol,
+                                pass: max <= tol,
+                            });
+                            if max > tol {
+                                failures.push(format!(
                                 "grasp `{}`: measured eigenvalues differ from the full model by {:.2}% > {:.2}%",
                                 plan.label,
                                 max * 100.0,
                                 tol * 100.0
                             ));
-                        }
-                        let Km = &sim.K_measured[0];
-                        measured = Some(MeasuredReport {
-                            K: rows6(Km),
-                            eigenvalues: m_eigs.clone(),
-                            asymmetry: (Km - Km.transpose()).norm() / Km.norm(),
-                            amplitudes: sim.amplitudes.iter().map(|(a, b)| [*a, *b]).collect(),
-                            eigenvalues_per_amplitude: sim
-                                .K_measured
-                                .iter()
-                                .map(|k| normalized_eigenvalues(k, object.size, &axes))
-                                .collect(),
-                            hysteresis: sim.hysteresis,
-                        });
-                        let rot = rz_sign(&sim.K_measured[0], scn.grasps[gi].expect_rz_stiffness);
-                        if let Some(msg) = rot {
-                            failures.push(format!("grasp `{}`: {msg}", plan.label));
+                            }
+                            measured = Some(MeasuredReport {
+                                K: rows6(Km),
+                                eigenvalues: m_eigs.clone(),
+                                asymmetry: (Km - Km.transpose()).norm() / Km.norm(),
+                                amplitudes: sim.amplitudes.iter().map(|(a, b)| [*a, *b]).collect(),
+                                eigenvalues_per_amplitude: sim
+                                    .K_measured
+                                    .iter()
+                                    .map(|k| normalized_eigenvalues(k, object.size, &axes))
+                                    .collect(),
+                                hysteresis: sim.hysteresis,
+                            });
+                            let rot = rz_sign(Km, scn.grasps[gi].expect_rz_stiffness);
+                            if let Some(msg) = rot {
+                                failures.push(format!("grasp `{}`: {msg}", plan.label));
+                            }
+                        } else if scn.grasps[gi].expect_rz_stiffness != SignExpectation::Any {
+                            failures.push(format!(
+                                "grasp `{}`: expect_rz_stiffness needs the stiffness protocol (protocols.stiffness is None)",
+                                plan.label
+                            ));
                         }
                     }
                     Err(e @ RunError::Execution { .. }) => {
@@ -299,6 +308,25 @@ pub fn run_scenario(
                     }
                     Err(e) => return Err(e),
                 }
+            }
+        }
+        // A released grasp must be stable (thesis §3.2: K positive definite); one with a
+        // negative stiffness can only be measured held in its fixture. The full model's K̃
+        // when simulated (the hand's), Nguyen's otherwise.
+        if !scn.hold_in_fixture {
+            let ev = &predicted.eigenvalues;
+            let lmax = ev.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+            if let Some(&l0) = ev.first()
+                && l0 < -1e-6 * lmax
+            {
+                let m = measured
+                    .as_ref()
+                    .and_then(|m: &MeasuredReport| m.eigenvalues.first())
+                    .map_or(String::new(), |m| format!(" (measured {m:.3} N/m)"));
+                failures.push(format!(
+                    "grasp `{}`: unstable: {which} K̃ has λ0 = {l0:.3} N/m < 0{m}, so the released object does not stay; set `object.hold_in_fixture: true` to measure an unstable grasp",
+                    plan.label
+                ));
             }
         }
         grasps.push(GraspReport {
@@ -515,7 +543,13 @@ fn simulate(
     if opts.quick {
         amps.truncate(1);
     }
-    let (K_measured, hysteresis) = ex.measure_stiffness(&amps, axes, ramp, settle, avg, obs)?;
+    // `protocols.stiffness: None` skips the measurement (the model is still reported).
+    let (K_measured, hysteresis) = if scn.protocols.stiffness.is_some() {
+        ex.measure_stiffness(&amps, axes, ramp, settle, avg, obs)?
+    } else {
+        amps.clear();
+        (Vec::new(), 0.0)
+    };
     let mut dirty = false;
     let stability = match &scn.protocols.stability {
         Some(st) => {

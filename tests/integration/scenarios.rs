@@ -548,3 +548,54 @@ fn mesh_objects_match_the_primitive_and_bad_meshes_are_errors() {
         );
     }
 }
+
+/// `protocols.stiffness: None` skips the measurement (nothing measured, nothing compared), and
+/// a released grasp whose K̃ has a negative eigenvalue is a failure (it would not stay), which
+/// holding the object in its fixture turns into a measurement.
+#[test]
+fn no_stiffness_protocol_measures_nothing_and_unstable_released_grasps_fail() {
+    let src = std::fs::read_to_string(root().join("scenarios/cube.ron")).expect("cube.ron");
+    let opts = RunOptions {
+        quick: true,
+        no_sim: false,
+        seed: 0,
+    };
+    let none = src
+        .replace(
+            "stiffness: Some((translation: [2e-5], rotation: [4e-4], ramp_s: 0.05, settle_s: 0.1, average_s: 0.05)),",
+            "stiffness: None,",
+        )
+        .replace(
+            "stability: Some((translation: 2e-4, rotation: 4e-3, observe_s: 0.3, doublings: 4)),",
+            "stability: None,",
+        )
+        .replace("slip: Some((direction_O: (0.0, 0.0, 1.0), rate_n_per_s: 5.0, max_force: 3.0)),", "slip: None,");
+    assert!(
+        none.contains("stiffness: None")
+            && none.contains("stability: None")
+            && none.contains("slip: None"),
+        "{none}"
+    );
+    let scn = Scenario::from_str(&none, Path::new("cube.ron")).unwrap_or_else(|e| panic!("{e}"));
+    let r = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
+    assert!(
+        r.measured.is_none() && r.comparison.is_none(),
+        "{:#?}",
+        r.measured
+    );
+    assert!(r.failures.is_empty(), "{:#?}", r.failures);
+    // Tangential springs of 1 N/m: Kp of the 3 N squeeze wins, λ0 < 0.
+    let soft = none.replace("k_tangent: 1000.0", "k_tangent: 1.0");
+    let scn = Scenario::from_str(&soft, Path::new("cube.ron")).unwrap_or_else(|e| panic!("{e}"));
+    let r = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
+    assert!(
+        r.failures.iter().any(|f| f.contains("unstable")) && r.predicted.eigenvalues[0] < 0.0,
+        "{:#?} {:?}",
+        r.failures,
+        r.predicted.eigenvalues
+    );
+    let held = soft.replace("mass: 0.1,", "mass: 0.1, hold_in_fixture: true,");
+    let scn = Scenario::from_str(&held, Path::new("cube.ron")).unwrap_or_else(|e| panic!("{e}"));
+    let r = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
+    assert!(r.failures.is_empty(), "{:#?}", r.failures);
+}
