@@ -178,6 +178,19 @@ pub fn summary_table(r: &Report) -> String {
                 fmt(sl.predicted_onset_n),
                 sl.predicted_finger
             );
+            if !sl.creep_m.is_empty() {
+                let per: Vec<String> = sl
+                    .creep_m
+                    .iter()
+                    .enumerate()
+                    .map(|(i, m)| format!("{i} {:.2} µm", m * 1e6))
+                    .collect();
+                let _ = writeln!(
+                    s,
+                    "    creep while sticking (before the onset): finger {}",
+                    per.join(", ")
+                );
+            }
             if !sl.slip_after_hold_m.is_empty() {
                 let per: Vec<String> = sl
                     .slip_after_hold_m

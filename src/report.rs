@@ -200,6 +200,11 @@ pub struct SlipReport {
     /// … and whether the finger stuck again (stopped sliding).
     #[serde(default)]
     pub stuck_after_hold: Vec<bool>,
+    /// Per finger, the net tangential motion during the ramp while its friction was inside the
+    /// cone: the contact solver's creep of a sticking contact, m (not counted as slip; above
+    /// `harness::run::CREEP_MAX_M` it is a failure).
+    #[serde(default)]
+    pub creep_m: Vec<f64>,
 }
 
 /// Response to one disturbance.

@@ -234,15 +234,31 @@ pub fn run_scenario(
                         stability = sim.stability.clone();
                         slip = sim.slip.clone();
                         let max_force = scn.protocols.slip.as_ref().map_or(0.0, |p| p.max_force);
+                        let rate = scn.protocols.slip.as_ref().map_or(0.0, |p| p.rate_n_per_s);
                         let tol = scn.pass.slip_onset_rel_tol;
                         for sl in &sim.slip {
+                            if let Some((i, c)) = sl
+                                .creep_m
+                                .iter()
+                                .enumerate()
+                                .max_by(|a, b| a.1.total_cmp(b.1))
+                                && *c > run::CREEP_MAX_M
+                            {
+                                failures.push(format!(
+                                    "grasp `{}`: finger {i} crept {:.1} µm while sticking (> {:.0} µm) during the slip ramp: the contact solver does not hold it under this loading; lower rate_n_per_s or raise sim.substeps",
+                                    plan.label,
+                                    c * 1e6,
+                                    run::CREEP_MAX_M * 1e6
+                                ));
+                            }
                             match (sl.predicted_onset_n, sl.measured_onset_n) {
                                 (Some(p), Some(m)) if ((m - p) / p).abs() > tol => {
                                     failures.push(format!(
-                                        "grasp `{}`: slip onset measured {m:.3} N, predicted {p:.3} N by Ch. 4 ({:.1}% > {:.1}%)",
+                                        "grasp `{}`: slip onset measured {m:.3} N, predicted {p:.3} N by Ch. 4 ({:.1}% > {:.1}%){}",
                                         plan.label,
                                         ((m - p) / p).abs() * 100.0,
-                                        tol * 100.0
+                                        tol * 100.0,
+                                        ramp_hint(&sim.K_full, scn.mass, p, rate)
                                     ));
                                 }
                                 (Some(p), None) if p * (1.0 + tol) < max_force => {
@@ -405,6 +421,30 @@ fn infeasible_grasp(label: &str, why: String) -> GraspReport {
         slip: Vec::new(),
         disturbance: Vec::new(),
         failures: vec![format!("infeasible: {why}")],
+    }
+}
+
+/// Why a slip onset may be off: a ramp reaching the predicted onset `p` (N) at `rate` (N/s)
+/// within a few periods of the object's slowest translational mode on the grasp (mass `m`,
+/// the translational block of K) is not quasi-static, which Ch. 4 assumes. Empty otherwise.
+fn ramp_hint(K: &Matrix6<f64>, m: f64, p: f64, rate: f64) -> String {
+    let kt = K.fixed_view::<3, 3>(0, 0).into_owned();
+    let kmin = nalgebra::SymmetricEigen::new((kt + kt.transpose()) * 0.5)
+        .eigenvalues
+        .min();
+    if !(kmin > 0.0 && m > 0.0 && rate > 0.0) {
+        return String::new();
+    }
+    let period = 2.0 * std::f64::consts::PI * (m / kmin).sqrt();
+    let periods = p / rate / period;
+    if periods < 20.0 {
+        format!(
+            "; the ramp reaches it in {:.3} s, {periods:.1} periods of the slowest translational mode ({:.1} Hz): not quasi-static, lower rate_n_per_s",
+            p / rate,
+            1.0 / period
+        )
+    } else {
+        String::new()
     }
 }
 
@@ -727,6 +767,7 @@ fn simulate(
                 .after
                 .as_ref()
                 .map_or_else(Vec::new, |a| a.iter().map(|x| x.slip_m).collect()),
+            creep_m: r.creep.clone(),
             stuck_after_hold: r
                 .after
                 .as_ref()

@@ -712,6 +712,10 @@ pub struct SlipRun {
     pub max_ratio: Vec<f64>,
     /// After the onset, with the onset force held: per finger, where it sticks again.
     pub after: Option<Vec<SlipAfter>>,
+    /// Per finger, the net tangential motion during the ramp (up to the onset) while its
+    /// friction was inside the cone (`< SLIP_RATIO`): the contact solver's creep of a sticking
+    /// contact, m.
+    pub creep: Vec<f64>,
 }
 
 /// One finger after a slip onset, with the onset force held.
@@ -753,6 +757,26 @@ impl Execution<'_> {
     /// the net slip is the tangential velocity's vector integral (integrating its magnitude
     /// would also count the solver's jitter, which goes back and forth). With `ratio`, also
     /// keeps each finger's largest `|f_t|/(μ f_n)`.
+    /// Per finger, the current `|f_t| / (μ f_n)` of its fingertip contacts (the largest; 0
+    /// without contact; `∞` for μ = 0 with a tangential force, where any motion is sliding).
+    fn tip_ratios(&self, tips: &[usize], mu: f64) -> Vec<f64> {
+        let mut r = vec![0.0f64; tips.len()];
+        for c in self.sim.contacts() {
+            let Some(i) = tips.iter().position(|t| *t == c.link) else {
+                continue;
+            };
+            if c.normal_force > 1e-9 {
+                let x = if mu > 0.0 {
+                    c.tangential_force / (mu * c.normal_force)
+                } else {
+                    f64::INFINITY
+                };
+                r[i] = r[i].max(x);
+            }
+        }
+        r
+    }
+
     fn accumulate_slip(
         &self,
         tips: &[usize],
@@ -776,9 +800,17 @@ impl Execution<'_> {
     }
 }
 
-/// A finger has slipped once its net tangential slip exceeds this, m (creep in the
-/// stick phase stays below 1e-8 m here).
+/// A finger has slipped once its net tangential slip while at the cone's edge exceeds this,
+/// m …
 pub const SLIP_ONSET_M: f64 = 2e-6;
+
+/// … while its friction is at the cone's edge: `|f_t| ≥ SLIP_RATIO·μ f_n` (sliding contacts
+/// of the cube sit at 0.999).
+pub const SLIP_RATIO: f64 = 0.95;
+
+/// Largest creep of a sticking contact during the slip ramp before the run fails, m (`cube`
+/// at 5 N/s: 1.2 µm; 4.8 µm at 20 N/s, 12.5 µm at 50 N/s).
+pub const CREEP_MAX_M: f64 = 10e-6;
 
 impl Execution<'_> {
     /// The slip protocol: release the object and push it through its centre of mass with a force
@@ -805,6 +837,9 @@ impl Execution<'_> {
         let mut slip_O = vec![Vector3::zeros(); n];
         let mut max_ratio = vec![0.0f64; n];
         let (mut onset, mut finger) = (None, None);
+        // Net slip while at the cone's edge, and the net slip at the previous step.
+        let mut edge_O = vec![Vector3::zeros(); n];
+        let mut last_O = vec![Vector3::zeros(); n];
         self.sim.set_object_kinematic(false);
         let t0 = self.sim.time();
         loop {
@@ -817,7 +852,18 @@ impl Execution<'_> {
             for (s, v) in slip.iter_mut().zip(&slip_O) {
                 *s = v.norm();
             }
-            if let Some(i) = (0..n).find(|&i| slip[i] > SLIP_ONSET_M) {
+            // Coulomb slip is sliding at the cone's edge. The solver's creep of a sticking
+            // contact under fast loading also moves the points (about 2e-4 m/s at 20 N/s on
+            // the cube, at |f_t|/(μ f_n) = 0.25), so the onset counts only the motion while at
+            // the edge.
+            let ratio = self.tip_ratios(&tips, mu);
+            for i in 0..n {
+                if ratio[i] >= SLIP_RATIO {
+                    edge_O[i] += slip_O[i] - last_O[i];
+                }
+                last_O[i] = slip_O[i];
+            }
+            if let Some(i) = (0..n).find(|&i| edge_O[i].norm() > SLIP_ONSET_M) {
                 onset = Some(f);
                 finger = Some(i);
                 break;
@@ -828,6 +874,7 @@ impl Execution<'_> {
                 break;
             }
         }
+        let creep: Vec<f64> = (0..n).map(|i| (last_O[i] - edge_O[i]).norm()).collect();
         // Where the fingers stick again: after the onset, hold the onset force for `hold` s and
         // keep integrating. A finger has stuck again when its net slip moved less than
         // SLIP_ONSET_M / 10 over the last 20 ms.
@@ -870,6 +917,7 @@ impl Execution<'_> {
             slip,
             max_ratio,
             after,
+            creep,
         })
     }
 }

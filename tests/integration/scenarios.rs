@@ -386,25 +386,43 @@ fn a_run_that_fails_midway_reports_the_step_and_the_reason() {
     );
 }
 
-/// The slip criterion catches a setting that measures K right but lets the fingers slip early:
-/// one solver substep (the multibody hand at 1 × 4 creeps under friction).
+/// The slip onset counts only motion at the cone's edge, so the contact solver's creep of a
+/// sticking finger under faster loading does not fake an onset (at 20 N/s the cube's sticking
+/// ±x fingers creep 4.8 µm before they slip; counting it put the "onset" at 0.24 N), and a
+/// ramp too fast to be quasi-static fails with the reason.
 #[test]
-fn a_solver_setting_that_breaks_slip_fails_the_slip_criterion() {
+fn slip_onset_ignores_creep_and_a_fast_ramp_is_named() {
     let src = std::fs::read_to_string(root().join("scenarios/cube.ron")).expect("cube.ron");
-    let one = src.replace(
-        "contact: (model: HardFinger, mu: 0.8),",
-        "contact: (model: HardFinger, mu: 0.8),\n    sim: (substeps: 1),",
-    );
-    assert_ne!(one, src, "cube.ron changed: update this test");
-    let scn = Scenario::from_str(&one, Path::new("cube.ron")).unwrap_or_else(|e| panic!("{e}"));
     let opts = RunOptions {
         quick: true,
         no_sim: false,
         seed: 0,
     };
-    let report = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
-    let f = report.failures.join("; ");
-    assert!(f.contains("slip onset measured"), "{f}");
+    let at = |rate: &str| {
+        let s = src.replace("rate_n_per_s: 5.0", &format!("rate_n_per_s: {rate}"));
+        assert_ne!(s, src, "cube.ron changed: update this test");
+        let scn = Scenario::from_str(&s, Path::new("cube.ron")).unwrap_or_else(|e| panic!("{e}"));
+        run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"))
+    };
+    let r = at("20.0");
+    let sl = &r.slip[0];
+    let (m, p) = (
+        sl.measured_onset_n.expect("slips"),
+        sl.predicted_onset_n.expect("Ch. 4"),
+    );
+    assert!((m - p).abs() < 0.05 * p, "onset {m} N vs {p} N");
+    let creep = sl.creep_m.iter().fold(0.0f64, |a, b| a.max(*b));
+    assert!(
+        creep > 1e-6,
+        "the sticking fingers do creep at 20 N/s: {creep}"
+    );
+    assert!(r.failures.is_empty(), "{:#?}", r.failures);
+    let r = at("100.0");
+    let f = r.failures.join("; ");
+    assert!(
+        f.contains("slip onset measured") && f.contains("not quasi-static"),
+        "{f}"
+    );
 }
 
 /// A finger order that would put a finger link inside the object is rejected at planning time,
