@@ -319,7 +319,8 @@ pub fn run_scenario(
                             ));
                         }
                     }
-                    Err(e @ RunError::Execution { .. }) => {
+                    Err(e @ RunError::Execution { step, .. }) => {
+                        steps += step;
                         failures.push(format!("grasp `{}`: {e}", plan.label))
                     }
                     Err(e) => return Err(e),
@@ -489,6 +490,26 @@ fn simulate(
     axes: &[usize],
     obs: &mut dyn run::Observer,
 ) -> Result<SimResult, RunError> {
+    // One timeline for the recordings and the error's step across fresh grasps.
+    let mut timeline = run::Continued::new(obs);
+    simulate_on(scn, opts, object, hand, plan, axes, &mut timeline).map_err(|e| match e {
+        RunError::Execution { step, reason } => RunError::Execution {
+            step: timeline.offset() + step,
+            reason,
+        },
+        e => e,
+    })
+}
+
+fn simulate_on(
+    scn: &Scenario,
+    opts: &RunOptions,
+    object: &setup::Object,
+    hand: &crate::hand::HandModel,
+    plan: setup::PlannedGrasp,
+    axes: &[usize],
+    obs: &mut run::Continued<'_>,
+) -> Result<SimResult, RunError> {
     let cfg = crate::sim::SimConfig {
         dt: scn.sim.dt,
         substeps: scn.sim.substeps,
@@ -511,9 +532,6 @@ fn simulate(
     };
     let X_WO = scn.X_WH * scn.X_HO;
     let ospec = run::object_spec(object, scn.mass, X_WO);
-    // One timeline for the recordings across fresh grasps.
-    let mut timeline = run::Continued::new(obs);
-    let obs: &mut run::Continued<'_> = &mut timeline;
     // The grasp is executed again, from the start, after a protocol that may have left the
     // fingers slipped (a release the object did not return from, the slip protocol): the
     // simulation is deterministic, so the fresh grasp settles in the same state as the first.

@@ -85,6 +85,11 @@ impl<'o> Continued<'o> {
         self.time0 += sim.time();
     }
 
+    /// Steps of the executions before the current one.
+    pub fn offset(&self) -> u64 {
+        self.step0
+    }
+
     /// Steps on the timeline, `sim` being the current execution's simulator.
     pub fn steps(&self, sim: &Sim) -> u64 {
         self.step0 + sim.steps()
