@@ -299,12 +299,23 @@ pub fn plan_grasp(
         };
         let margin = f.polygon().boundary_distance(&q);
         if !f.polygon().contains(&q) {
-            return Err(RunError::Input {
-                field: field(j, "uv"),
-                message: format!(
-                    "point {uv:?} is outside face `{face}` (by {:.2e} m)",
-                    margin.abs()
-                ),
+            return Err(match grasp.points_O[j] {
+                Some(a) => RunError::Input {
+                    field: field(j, "at_O"),
+                    message: format!(
+                        "point {:?} (projected on the face's plane: uv {:?}) is outside face `{face}` (by {:.2e} m)",
+                        [a.x, a.y, a.z],
+                        [q.x, q.y],
+                        margin.abs()
+                    ),
+                },
+                None => RunError::Input {
+                    field: field(j, "uv"),
+                    message: format!(
+                        "point {uv:?} is outside face `{face}` (by {:.2e} m)",
+                        margin.abs()
+                    ),
+                },
             });
         }
         let p = f.frame().to_3d(&q);
@@ -398,7 +409,14 @@ pub fn plan_grasp(
     let R_HO = scn.X_HO.rotation;
     let mut fingers = Vec::new();
     for (i, c) in contacts.iter().enumerate() {
-        let finger: &Finger = hand.finger(i).map_err(RunError::Hand)?;
+        let finger: &Finger = hand.finger(i).map_err(|e| RunError::Input {
+            field: format!("grasps[{gi}].points"),
+            message: format!(
+                "{} points for a hand with {} fingers (one point per finger, in finger order): {e}",
+                contacts.len(),
+                hand.fingers.len()
+            ),
+        })?;
         let mut K_F_O = Matrix3::zeros();
         for s in springs.linear.iter().filter(|s| s.contact == Some(i)) {
             K_F_O += s.k_hat.into_inner() * s.k_hat.transpose() * s.stiffness;
@@ -412,10 +430,26 @@ pub fn plan_grasp(
         let F_O = forces.contacts[i].force_O;
         let p_H = (scn.X_HO * c.p).coords;
         let n_H = R_HO * c.n.into_inner();
-        let touch = finger.ik_tangent(&p_H, &n_H, 0.0).map_err(RunError::Hand)?;
+        let touch = finger
+            .ik_tangent(&p_H, &n_H, 0.0)
+            .map_err(|e| RunError::Input {
+                field: format!("grasps[{gi}].points[{i}]"),
+                message: format!(
+                    "finger {i} cannot touch the object at {:?} on face `{}` (in H: {:?}): {e}; move the object (object.pose) or the point, or change the finger order",
+                    [c.p.x, c.p.y, c.p.z],
+                    faces[i].0,
+                    [p_H.x, p_H.y, p_H.z]
+                ),
+            })?;
         let approach = finger
             .ik_tangent(&p_H, &n_H, grasp.approach_backoff)
-            .map_err(RunError::Hand)?;
+            .map_err(|e| RunError::Input {
+                field: format!("grasps[{gi}].approach_backoff"),
+                message: format!(
+                    "finger {i} reaches its contact on face `{}` but not the approach posture {} m back along the normal: {e}",
+                    faces[i].0, grasp.approach_backoff
+                ),
+            })?;
         let J = finger.jacobian_point(&touch.theta, &touch.p_D_contact);
         let F_H = R_HO * F_O;
         let K_F_H = R_HO.to_rotation_matrix() * K_F_O * R_HO.to_rotation_matrix().transpose();
