@@ -617,3 +617,25 @@ fn no_stiffness_protocol_measures_nothing_and_unstable_released_grasps_fail() {
     let r = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
     assert!(r.failures.is_empty(), "{:#?}", r.failures);
 }
+
+/// A grasp point no finger can reach is an input error naming the point (the CLI adds the
+/// file, line and column), not a hand error.
+#[test]
+fn an_unreachable_point_is_an_input_error_naming_the_point() {
+    let src = std::fs::read_to_string(root().join("scenarios/cube.ron")).expect("cube.ron");
+    let far = src.replace("position: (0.0, 0.0, 0.09)", "position: (0.0, 0.0, 0.3)");
+    assert_ne!(far, src, "cube.ron changed: update this test");
+    let scn = Scenario::from_str(&far, Path::new("cube.ron")).unwrap_or_else(|e| panic!("{e}"));
+    let opts = RunOptions {
+        quick: true,
+        no_sim: true,
+        seed: 0,
+    };
+    match run_scenario(&scn, &opts, &mut ()) {
+        Err(graspbench::harness::RunError::Input { field, message }) => {
+            assert!(field.starts_with("grasps[0].points["), "{field}: {message}");
+            assert!(message.contains("cannot touch"), "{message}");
+        }
+        other => panic!("expected an input error, got {other:?}"),
+    }
+}
