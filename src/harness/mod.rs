@@ -425,6 +425,47 @@ fn infeasible_grasp(label: &str, why: String) -> GraspReport {
     }
 }
 
+/// Periods of the slowest mode a released object is observed for, at least.
+const SETTLE_PERIODS: f64 = 8.0;
+/// Longest automatic observation of a released object, s.
+const MAX_OBSERVE_S: f64 = 3.0;
+
+/// The period of the slowest vibration mode of the rigid object (mass `m`, `object`'s inertia)
+/// on the grasp stiffness `K` about `q` (O axes), over `axes`: `2π/ω_min` with
+/// `K x = ω² M x`, `M` the object's spatial inertia about `q`. `None` when K is not positive
+/// definite on those axes (no oscillation to wait for).
+fn slowest_period(
+    K: &Matrix6<f64>,
+    object: &setup::Object,
+    m: f64,
+    q: &nalgebra::Point3<f64>,
+    axes: &[usize],
+) -> Option<f64> {
+    use nalgebra::{DMatrix, Matrix3};
+    let c = object.com - q;
+    let cx = c.cross_matrix();
+    let i_com = object.unit_inertia * (m / object.volume);
+    let mut mm = Matrix6::zeros();
+    mm.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&(Matrix3::identity() * m));
+    mm.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-cx * m));
+    mm.fixed_view_mut::<3, 3>(3, 0).copy_from(&(cx * m));
+    mm.fixed_view_mut::<3, 3>(3, 3)
+        .copy_from(&(i_com - cx * cx * m));
+    let n = axes.len();
+    let ks = DMatrix::from_fn(n, n, |r, k| {
+        0.5 * (K[(axes[r], axes[k])] + K[(axes[k], axes[r])])
+    });
+    let ms = DMatrix::from_fn(n, n, |r, k| mm[(axes[r], axes[k])]);
+    let l = ms.cholesky()?.l();
+    let li = l.try_inverse()?;
+    let a = &li * ks * li.transpose();
+    let w2 = nalgebra::SymmetricEigen::new((&a + a.transpose()) * 0.5)
+        .eigenvalues
+        .min();
+    (w2.is_finite() && w2 > 0.0).then(|| 2.0 * std::f64::consts::PI / w2.sqrt())
+}
+
 /// Why a slip onset may be off: a ramp reaching the predicted onset `p` (N) at `rate` (N/s)
 /// within a few periods of the object's slowest translational mode on the grasp (mass `m`,
 /// the translational block of K) is not quasi-static, which Ch. 4 assumes. Empty otherwise.
@@ -581,6 +622,12 @@ fn simulate_on(
     let full = FullModel::new(fingers, X_HO_eq, plan.reference_O)?;
     // Central-difference steps: 1e-6 of the size in translation, 1e-5 rad in rotation.
     let K_full = full.stiffness(1e-6 * object.size, 1e-5)?;
+    // A released object needs time to settle: at least SETTLE_PERIODS periods of its slowest
+    // mode on the grasp (rigid object on K_full; the fingers' own inertia is left out), capped.
+    let slowest = slowest_period(&K_full, object, scn.mass, &plan.reference_O, axes);
+    let settle_window = |base: f64| -> f64 {
+        slowest.map_or(base, |t| base.max((SETTLE_PERIODS * t).min(MAX_OBSERVE_S)))
+    };
     // Measure.
     let st = scn.protocols.stiffness.clone().unwrap_or_default();
     let (ramp, settle, avg) = if opts.quick {
@@ -616,11 +663,11 @@ fn simulate_on(
             } else {
                 st.axes.clone()
             };
-            let observe = if opts.quick {
+            let observe = settle_window(if opts.quick {
                 st.observe_s.min(0.15)
             } else {
                 st.observe_s
-            };
+            });
             let mut out = Vec::new();
             for a in list {
                 if dirty {
@@ -657,11 +704,11 @@ fn simulate_on(
             .map(|a| nalgebra::Vector3::new(a.0, a.1, a.2).normalize())
             .unwrap_or_else(nalgebra::Vector3::zeros);
         let com = object.com;
-        let observe = if opts.quick {
+        let observe = settle_window(if opts.quick {
             d.observe_s.min(0.15)
         } else {
             d.observe_s
-        };
+        });
         let zero = nalgebra::Vector3::zeros();
         // (kind, force, moment, impulse?, magnitude, direction)
         let cases = [
@@ -801,11 +848,11 @@ fn simulate_on(
         } else {
             st.doublings
         };
-        let observe = if opts.quick {
+        let observe = settle_window(if opts.quick {
             st.observe_s.min(0.15)
         } else {
             st.observe_s
-        };
+        });
         for base in rep.axes.clone() {
             if doublings == 0 {
                 break;
