@@ -228,12 +228,43 @@ fn default_backoff() -> f64 {
 }
 
 /// A grasp point on a named face, in the face's 2D frame (m from the face centroid).
+///
+/// # Face frames
+/// Every face has a right-handed frame at its area centroid: `u` along the face's first edge,
+/// `v = n × u` with `n` the outward normal of the solid the face belongs to
+/// ([`crate::geometry::FaceFrame`]), so `uv` is the point `centroid + u·uv.0 + v·uv.1` in O.
+/// The axes are **not** mirror images on opposite faces: `uv: (0.01, 0.005)` on `+x` and on `-x`
+/// are not opposite points (on a cube `+x` has v = +z, `-x` has u = +z). Per shape (O axes):
+///
+/// | shape | face | u | v |
+/// |---|---|---|---|
+/// | `Box`, `Cube`, `SquarePeg` | `+x` | +y | +z |
+/// | | `-x` | +z | +y |
+/// | | `+y` | +z | +x |
+/// | | `-y` | +x | +z |
+/// | | `+z` | +x | +y |
+/// | | `-z` | +y | +x |
+/// | `Prism`, `TriangularPrism` | `side{i}` | along base edge i, from base vertex i to i + 1 (counter-clockwise about +z) | +z |
+/// | | `top` | from top vertex 0 to 1 | +z × u |
+/// | | `bottom` | from bottom vertex n − 1 to n − 2 | −z × u |
+/// | `Tetrahedron` | `face0` | (−1, 0, 1)/√2 | (−1, 2, −1)/√6 |
+/// | | `face1` | (−1, 0, −1)/√2 | (−1, −2, 1)/√6 |
+/// | | `face2` | (−1, −1, 0)/√2 | (1, −1, −2)/√6 |
+/// | | `face3` | (0, −1, −1)/√2 | (−2, 1, −1)/√6 |
+/// | `TriangularRing` | `outer{i}` (= `side{i}`) | along outer edge i, counter-clockwise about +z | +z |
+/// | | `inner{i}` | along the hole edge parallel to outer edge i, counter-clockwise about +z | +z |
+/// | `Points`, `Mesh` | `+x` … `-z`, `face{i}` | along the first edge of the hull face (not meaningful) | n × u |
+///
+/// Prism base vertex k is at angle 2πk/n from +x (`TriangularPrism`: vertex 0 on +x); the ring's
+/// triangles have vertex 0 on +y. On the ring's `inner{i}` faces n is the outward normal of the
+/// hole (pointing into the material), so u × v is opposite the contact normal there. For
+/// `Points`/`Mesh` objects, give `at_O` instead of `uv`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GraspPointFile {
-    /// Face name (`+x`, `side0`, `outer1`, …).
+    /// Face name (`+x`, `side0`, `outer1`, …); see the face frames above.
     pub face: String,
-    /// Offset from the face centroid along the face's (u, v) axes, m.
+    /// Offset from the face centroid along the face's (u, v) axes (table above), m.
     #[serde(default)]
     pub uv: (f64, f64),
     /// Alternatively, a point in O (m), projected onto the face plane; overrides `uv`.
@@ -268,9 +299,10 @@ pub enum SpringsFile {
     },
 }
 
-/// Controller settings.
+/// Controller settings. Every field is optional; an absent one takes its value from
+/// [`ControlFile::default`] (the settings used when `control` is absent).
 #[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct ControlFile {
     /// Servo rate, Hz (50–1000).
     pub servo_rate_hz: f64,

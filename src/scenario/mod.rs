@@ -125,6 +125,49 @@ pub struct Scenario {
 /// Number of fingers of the hand; every grasp names one point per finger.
 pub const FINGERS: usize = 3;
 
+/// Most sides of a `Prism`: the simulator rounds the object's convex collider by eroding its
+/// face planes, at most [`crate::sim::MAX_ERODED_PLANES`] of them, and an n-prism has n + 2
+/// faces. The same plane limit applies to the hull of a `Points`/`Mesh` object.
+pub const MAX_PRISM_SIDES: usize = crate::sim::MAX_ERODED_PLANES - 2;
+/// Range of every length of an object (primitive parameters, extents of a point set or mesh), m.
+pub const OBJECT_SIZE_RANGE_M: (f64, f64) = (1e-3, 10.0);
+/// Range of the object mass, kg.
+pub const MASS_RANGE_KG: (f64, f64) = (1e-6, 1e4);
+/// Largest spring stiffness (normal, tangential, compliance-centre translation), N/m.
+pub const MAX_STIFFNESS_N_PER_M: f64 = 1e7;
+/// Largest torsional or rotational stiffness, N·m/rad.
+pub const MAX_TORSION_N_M_PER_RAD: f64 = 1e3;
+/// Largest force (internal grasp force, sustained disturbance, slip ramp maximum), N.
+pub const MAX_FORCE_N: f64 = 1e4;
+/// Largest moment (sustained disturbance moment), N·m.
+pub const MAX_MOMENT_N_M: f64 = 1e3;
+/// Largest linear impulse, N·s.
+pub const MAX_IMPULSE_N_S: f64 = 1e2;
+/// Largest angular impulse, N·m·s.
+pub const MAX_ANGULAR_IMPULSE_N_M_S: f64 = 10.0;
+/// Largest slip ramp rate, N/s.
+pub const MAX_RAMP_RATE_N_PER_S: f64 = 1e4;
+/// Largest gravity magnitude, m/s².
+pub const MAX_GRAVITY_M_PER_S2: f64 = 1e3;
+/// Largest duration of a protocol phase (ramp, settle, average, observe), s.
+pub const MAX_DURATION_S: f64 = 100.0;
+/// A compliance centre or stiffness reference point must lie within this many object sizes of
+/// the object's centre (the synthesis of a centre at 1e300 m does not end).
+pub const MAX_CENTER_DISTANCE_SIZES: f64 = 1e3;
+/// Smallest translation amplitude of the stiffness and stability protocols, m: the simulator's
+/// contact creep (about 1e-8 m over a protocol) makes smaller displacements measure noise.
+pub const MIN_TRANSLATION_AMPLITUDE_M: f64 = 1e-6;
+/// Smallest rotation amplitude of the stiffness and stability protocols, rad (the creep over
+/// the fingertip lever arms).
+pub const MIN_ROTATION_AMPLITUDE_RAD: f64 = 1e-5;
+/// Largest translation amplitude of the stiffness and stability protocols, in object sizes
+/// (the harness counts a move of a tenth of the size as a dropped object).
+pub const MAX_TRANSLATION_AMPLITUDE_SIZES: f64 = 0.1;
+/// Largest rotation amplitude of the stiffness and stability protocols, rad.
+pub const MAX_ROTATION_AMPLITUDE_RAD: f64 = 0.5;
+/// Longest grasp label (labels name output files).
+pub const MAX_LABEL_LEN: usize = 64;
+
 impl Scenario {
     /// Resolves a bare name (`pegs`, `pegs.ron`) against `scenarios/` (relative to the current
     /// directory, then to the crate root), or takes an existing path as is.
@@ -166,24 +209,88 @@ impl Scenario {
     /// Parses and validates scenario source text; `path` is used in messages and to resolve
     /// relative asset paths.
     pub fn from_str(src: &str, path: &Path) -> Result<Scenario, ScenarioError> {
-        let raw: ScenarioFile = ron::from_str(src).map_err(|e| ScenarioError::Parse {
-            path: path.into(),
-            line: e.span.start.line,
-            col: e.span.start.col,
-            message: e.code.to_string(),
-        })?;
-        Validator { src, path }.validate(raw)
+        let raw: ScenarioFile = ron::from_str(src).map_err(|e| parse_error(src, path, &e))?;
+        Validator {
+            path,
+            outline: outline(src, None).fields,
+        }
+        .validate(raw)
     }
 }
 
+/// A RON parse error, with the dotted path of the field whose value is at the error position
+/// (`object.mass: expected a float`) and, for a missing required field, the position of the
+/// struct that lacks it.
+fn parse_error(src: &str, path: &Path, e: &ron::error::SpannedError) -> ScenarioError {
+    let at = byte_at(src, e.span.start.line, e.span.start.col);
+    let here = outline(src, Some(at)).path_at_stop.unwrap_or_default();
+    let join = |a: &str, b: &str| {
+        if a.is_empty() {
+            b.to_string()
+        } else {
+            format!("{a}.{b}")
+        }
+    };
+    use ron::error::Error as E;
+    let (field, message) = match &e.code {
+        E::MissingStructField { field, .. } => (
+            join(&here, field),
+            "is required but missing from the file".to_string(),
+        ),
+        E::ExpectedFloat => (here, "expected a float (e.g. `0.5`)".into()),
+        E::ExpectedInteger => (here, "expected an integer".into()),
+        E::ExpectedBoolean => (here, "expected a boolean (`true` or `false`)".into()),
+        E::ExpectedString | E::ExpectedStringEnd => {
+            (here, "expected a string in double quotes".into())
+        }
+        E::ExpectedOption => (
+            here,
+            "expected an option: write `Some(value)` or `None`".into(),
+        ),
+        E::ExpectedArray => (here, "expected a list `[…]`".into()),
+        other => (here, other.to_string()),
+    };
+    // A missing field is reported where its struct is written.
+    let (line, col) = match &e.code {
+        E::MissingStructField { .. } => locate_nearest(src, &field)
+            .map_or((e.span.start.line, e.span.start.col), |l| (l.line, l.col)),
+        _ => (e.span.start.line, e.span.start.col),
+    };
+    ScenarioError::Parse {
+        path: path.into(),
+        line,
+        col,
+        message: if field.is_empty() {
+            message
+        } else {
+            format!("{field}: {message}")
+        },
+    }
+}
+
+/// The validated shape plus the numbers later checks need.
+struct CheckedShape {
+    shape: ShapeFile,
+    /// Centre of a sphere containing the object, in O, m.
+    centre: Vector3<f64>,
+    /// Diameter of that sphere (bounding-box diagonal), m.
+    size: f64,
+}
+
 struct Validator<'a> {
-    src: &'a str,
     path: &'a Path,
+    /// Every field path written in the file with its byte offset ([`outline`]).
+    outline: Vec<(String, usize, (usize, usize))>,
 }
 
 impl Validator<'_> {
+    /// Whether `field` is written in the file.
+    fn written(&self, field: &str) -> bool {
+        self.outline.iter().any(|(f, ..)| f == field)
+    }
+
     fn err(&self, field: &str, message: impl Into<String>) -> ScenarioError {
-        let (line, col) = locate(self.src, field).unwrap_or((0, 0));
+        let (line, col) = nearest(&self.outline, field).map_or((0, 0), |(_, lc)| lc);
         ScenarioError::Invalid {
             path: self.path.into(),
             line,
@@ -193,11 +300,20 @@ impl Validator<'_> {
         }
     }
 
+    /// "got v", or "missing" when the field is not in the file (its default was invalid).
+    fn got(&self, field: &str, v: impl std::fmt::Display) -> String {
+        if self.written(field) {
+            format!("got {v}")
+        } else {
+            format!("missing from the file (the default, {v}, does not do)")
+        }
+    }
+
     fn positive(&self, field: &str, v: f64) -> Result<f64, ScenarioError> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
-            Err(self.err(field, format!("must be finite and > 0, got {v}")))
+            Err(self.err(field, format!("must be finite and > 0, {}", self.got(field, v))))
         }
     }
 
@@ -205,7 +321,56 @@ impl Validator<'_> {
         if v.is_finite() && v >= 0.0 {
             Ok(v)
         } else {
-            Err(self.err(field, format!("must be finite and ≥ 0, got {v}")))
+            Err(self.err(field, format!("must be finite and ≥ 0, {}", self.got(field, v))))
+        }
+    }
+
+    /// `v` finite and in `[lo, hi]` (`lo = 0` excluded when `open_low`), with the unit and a
+    /// reason in the message.
+    fn within(
+        &self,
+        field: &str,
+        v: f64,
+        (lo, hi): (f64, f64),
+        unit: &str,
+        why: &str,
+    ) -> Result<f64, ScenarioError> {
+        let open_low = lo == 0.0;
+        let ok = v.is_finite() && (if open_low { v > lo } else { v >= lo }) && v <= hi;
+        if ok {
+            return Ok(v);
+        }
+        let range = if open_low {
+            format!("(0, {hi:e}]")
+        } else {
+            format!("[{lo:e}, {hi:e}]")
+        };
+        let why = if why.is_empty() {
+            String::new()
+        } else {
+            format!(" ({why})")
+        };
+        Err(self.err(
+            field,
+            format!(
+                "must be finite and in {range} {unit}{why}, {}",
+                self.got(field, v)
+            ),
+        ))
+    }
+
+    /// `v` finite and in `[0, hi]`.
+    fn at_most(&self, field: &str, v: f64, hi: f64, unit: &str) -> Result<f64, ScenarioError> {
+        if v.is_finite() && (0.0..=hi).contains(&v) {
+            Ok(v)
+        } else {
+            Err(self.err(
+                field,
+                format!(
+                    "must be finite and in [0, {hi:e}] {unit}, {}",
+                    self.got(field, v)
+                ),
+            ))
         }
     }
 
@@ -215,6 +380,42 @@ impl Validator<'_> {
         } else {
             Err(self.err(field, format!("must be finite, got {v:?}")))
         }
+    }
+
+    /// A direction: finite and non-zero; returned as a unit vector. The norm is taken after
+    /// scaling by the largest |component|, so `(1e300, 1e300, 1e300)` and `(0, 0, 5e-324)` are
+    /// directions (their plain norms overflow to ∞ and underflow to 0).
+    fn direction(&self, field: &str, v: (f64, f64, f64)) -> Result<Vector3<f64>, ScenarioError> {
+        let v = self.finite3(field, v)?;
+        let m = v.amax();
+        if m == 0.0 {
+            return Err(self.err(field, "must be non-zero (it is a direction)"));
+        }
+        let u = v / m;
+        Ok(u / u.norm())
+    }
+
+    /// A point in O within [`MAX_CENTER_DISTANCE_SIZES`] object sizes of the object's centre.
+    fn near_object(
+        &self,
+        field: &str,
+        v: (f64, f64, f64),
+        obj: &CheckedShape,
+    ) -> Result<Vector3<f64>, ScenarioError> {
+        let p = self.finite3(field, v)?;
+        let d = p - obj.centre;
+        let limit = MAX_CENTER_DISTANCE_SIZES * obj.size;
+        if d.amax() > limit || d.norm() > limit {
+            return Err(self.err(
+                field,
+                format!(
+                    "{p:?} is {:.3e} m from the object's centre: must be within \
+                     {MAX_CENTER_DISTANCE_SIZES:e} object sizes ({limit:.3e} m)",
+                    d.norm()
+                ),
+            ));
+        }
+        Ok(p)
     }
 
     fn pose(&self, field: &str, p: &PoseFile) -> Result<Isometry3<f64>, ScenarioError> {
@@ -236,19 +437,16 @@ impl Validator<'_> {
         if root.exists() { root } else { p }
     }
 
-    /// Loads a mesh shape's vertices (scaled) into a `Points` shape; other shapes pass.
-    fn load_mesh(&self, s: ShapeFile) -> Result<ShapeFile, ScenarioError> {
-        let ShapeFile::Mesh { path, scale } = s else {
-            return Ok(s);
-        };
+    /// Loads a mesh file's vertices, scaled by `scale`, as the points of a `Points` shape.
+    ///
+    /// OBJ: every `v x y z [w]` line (w, a curve weight, is ignored; `v x y z r g b` vertex
+    /// colours too), whether or not a face uses it — the object is the hull of the vertices.
+    /// STL: every triangle corner.
+    fn load_mesh(&self, path: &str, scale: f64) -> Result<Vec<(f64, f64, f64)>, ScenarioError> {
         let field = "object.shape.path";
-        if !(scale.is_finite() && scale > 0.0) {
-            return Err(self.err(
-                "object.shape.scale",
-                format!("must be finite and > 0, got {scale}"),
-            ));
-        }
-        let p = PathBuf::from(&path);
+        let scale_field = "object.shape.scale";
+        self.positive(scale_field, scale)?;
+        let p = PathBuf::from(path);
         let file = if p.is_absolute() {
             p
         } else {
@@ -257,72 +455,287 @@ impl Validator<'_> {
                 .parent()
                 .map(|d| d.join(&p))
                 .filter(|q| q.is_file());
-            beside.unwrap_or_else(|| self.resolve_asset(&path))
+            beside.unwrap_or_else(|| self.resolve_asset(path))
         };
         if !file.is_file() {
             return Err(self.err(field, format!("no such file {}", file.display())));
         }
+        let shown = file.display();
         let ext = file
             .extension()
             .and_then(|e| e.to_str())
             .map(str::to_ascii_lowercase);
-        let points: Vec<(f64, f64, f64)> = match ext.as_deref() {
+        // (vertex as read, where: "OBJ line 7" / "STL vertex 3")
+        let raw: Vec<([f64; 3], String)> = match ext.as_deref() {
             Some("obj") => {
-                let (models, _) = tobj::load_obj(&file, &tobj::LoadOptions::default())
-                    .map_err(|e| self.err(field, format!("{}: {e}", file.display())))?;
-                models
-                    .iter()
-                    .flat_map(|m| m.mesh.positions.chunks_exact(3))
-                    .map(|v| (v[0] * scale, v[1] * scale, v[2] * scale))
-                    .collect()
+                let bytes = std::fs::read(&file)
+                    .map_err(|e| self.err(field, format!("{shown}: {e}")))?;
+                let text = String::from_utf8_lossy(&bytes);
+                let mut out = Vec::new();
+                for (k, line) in text.lines().enumerate() {
+                    let line = line.split('#').next().unwrap_or("");
+                    let mut tok = line.split_whitespace();
+                    if tok.next() != Some("v") {
+                        continue;
+                    }
+                    let nums: Result<Vec<f64>, _> = tok.map(str::parse::<f64>).collect();
+                    let where_ = format!("OBJ line {}", k + 1);
+                    match nums {
+                        Ok(n) if matches!(n.len(), 3 | 4 | 6) => {
+                            out.push(([n[0], n[1], n[2]], where_));
+                        }
+                        _ => {
+                            return Err(self.err(
+                                field,
+                                format!(
+                                    "{shown}: {where_}: a vertex is `v x y z [w]` with numbers, \
+                                     got {:?}",
+                                    line.trim()
+                                ),
+                            ));
+                        }
+                    }
+                }
+                out
             }
             Some("stl") => {
                 let mut r = std::fs::File::open(&file)
-                    .map_err(|e| self.err(field, format!("{}: {e}", file.display())))?;
-                let mesh = stl_io::read_stl(&mut r).map_err(|e| {
-                    self.err(
-                        field,
-                        format!("{}: not a readable STL: {e}", file.display()),
-                    )
-                })?;
+                    .map_err(|e| self.err(field, format!("{shown}: {e}")))?;
+                let mesh = stl_io::read_stl(&mut r)
+                    .map_err(|e| self.err(field, format!("{shown}: not a readable STL: {e}")))?;
                 mesh.vertices
                     .iter()
-                    .map(|v| {
-                        (
-                            f64::from(v.0[0]) * scale,
-                            f64::from(v.0[1]) * scale,
-                            f64::from(v.0[2]) * scale,
-                        )
-                    })
+                    .enumerate()
+                    .map(|(i, v)| (v.0.map(f64::from), format!("STL vertex {i}")))
                     .collect()
             }
             _ => {
                 return Err(self.err(
                     field,
-                    format!(
-                        "{}: not a mesh format read here (use .obj or .stl)",
-                        file.display()
-                    ),
+                    format!("{shown}: not a mesh format read here (use .obj or .stl)"),
                 ));
             }
         };
-        if points.len() < 4 {
-            return Err(self.err(
-                field,
-                format!("{}: {} vertices, need ≥ 4", file.display(), points.len()),
-            ));
+        if let Some((v, w)) = raw.iter().find(|(v, _)| !v.iter().all(|c| c.is_finite())) {
+            return Err(self.err(field, format!("{shown}: {w}: vertex {v:?} is not finite")));
         }
-        if let Some((i, _)) = points
+        if let Some((v, w)) = raw
             .iter()
-            .enumerate()
-            .find(|(_, p)| !(p.0.is_finite() && p.1.is_finite() && p.2.is_finite()))
+            .find(|(v, _)| !v.iter().all(|c| (c * scale).is_finite()))
         {
             return Err(self.err(
-                field,
-                format!("{}: vertex {i} is not finite", file.display()),
+                scale_field,
+                format!("scale {scale:e} overflows {w} of {shown} ({v:?}): use the factor from the file's units to metres"),
             ));
         }
-        Ok(ShapeFile::Points { points })
+        if raw.len() < 4 {
+            return Err(self.err(
+                field,
+                format!("{shown}: {} vertices, need ≥ 4", raw.len()),
+            ));
+        }
+        Ok(raw
+            .iter()
+            .map(|(v, _)| (v[0] * scale, v[1] * scale, v[2] * scale))
+            .collect())
+    }
+
+    /// A length of the object, in [`OBJECT_SIZE_RANGE_M`].
+    fn length(&self, field: &str, v: f64) -> Result<f64, ScenarioError> {
+        self.within(field, v, OBJECT_SIZE_RANGE_M, "m", "object lengths")
+    }
+
+    /// Validates the object's shape (loading a mesh into points) and returns its extent.
+    fn shape(&self, s: &ShapeFile) -> Result<CheckedShape, ScenarioError> {
+        let f = "object.shape";
+        let primitive = |shape: ShapeFile, half: Vector3<f64>| CheckedShape {
+            shape,
+            centre: Vector3::zeros(),
+            size: 2.0 * half.norm(),
+        };
+        let s = match s {
+            ShapeFile::Box { size } => {
+                for (k, (axis, v)) in ["x", "y", "z"]
+                    .iter()
+                    .zip([size.0, size.1, size.2])
+                    .enumerate()
+                {
+                    self.within(
+                        &format!("{f}.size"),
+                        v,
+                        OBJECT_SIZE_RANGE_M,
+                        "m",
+                        &format!("component {k}, the side along {axis}"),
+                    )?;
+                }
+                primitive(s.clone(), Vector3::new(size.0, size.1, size.2) / 2.0)
+            }
+            ShapeFile::Cube { side } => {
+                let a = self.length(&format!("{f}.side"), *side)? / 2.0;
+                primitive(s.clone(), Vector3::new(a, a, a))
+            }
+            ShapeFile::SquarePeg { side, length } => {
+                let a = self.length(&format!("{f}.side"), *side)? / 2.0;
+                let l = self.length(&format!("{f}.length"), *length)? / 2.0;
+                primitive(s.clone(), Vector3::new(a, a, l))
+            }
+            ShapeFile::Prism {
+                sides,
+                circumradius,
+                height,
+            } => {
+                if !(3..=MAX_PRISM_SIDES).contains(sides) {
+                    return Err(self.err(
+                        &format!("{f}.sides"),
+                        format!(
+                            "must be in 3..={MAX_PRISM_SIDES}, got {sides}: the simulator rounds \
+                             the object's convex collider by eroding its face planes, at most \
+                             {} of them (sim::MAX_ERODED_PLANES), and an n-prism has n + 2 faces",
+                            crate::sim::MAX_ERODED_PLANES
+                        ),
+                    ));
+                }
+                let r = self.length(&format!("{f}.circumradius"), *circumradius)?;
+                let h = self.length(&format!("{f}.height"), *height)?;
+                primitive(s.clone(), Vector3::new(r, 0.0, h / 2.0))
+            }
+            ShapeFile::Tetrahedron { edge } => {
+                let e = self.length(&format!("{f}.edge"), *edge)?;
+                // Circumradius e·√(3/8).
+                primitive(s.clone(), Vector3::new(e * (3.0f64 / 8.0).sqrt(), 0.0, 0.0))
+            }
+            ShapeFile::TriangularPrism { edge, height } => {
+                let e = self.length(&format!("{f}.edge"), *edge)?;
+                let h = self.length(&format!("{f}.height"), *height)?;
+                primitive(s.clone(), Vector3::new(e / 3f64.sqrt(), 0.0, h / 2.0))
+            }
+            ShapeFile::TriangularRing {
+                outer_edge,
+                inner_edge,
+                height,
+            } => {
+                let e = self.length(&format!("{f}.outer_edge"), *outer_edge)?;
+                self.length(&format!("{f}.inner_edge"), *inner_edge)?;
+                let h = self.length(&format!("{f}.height"), *height)?;
+                if inner_edge >= outer_edge {
+                    return Err(self.err(
+                        &format!("{f}.inner_edge"),
+                        format!(
+                            "the hole must be smaller than the triangle: {inner_edge} ≥ \
+                             outer_edge {outer_edge}"
+                        ),
+                    ));
+                }
+                primitive(s.clone(), Vector3::new(e / 3f64.sqrt(), 0.0, h / 2.0))
+            }
+            ShapeFile::Mesh { path, scale } => {
+                let points = self.load_mesh(path, *scale)?;
+                self.points(&points, "object.shape.path", Some("object.shape.scale"))?
+            }
+            ShapeFile::Points { points } => {
+                if points.len() < 4 {
+                    return Err(self.err(
+                        &format!("{f}.points"),
+                        format!("need ≥ 4 points, got {}", points.len()),
+                    ));
+                }
+                for (i, p) in points.iter().enumerate() {
+                    self.finite3(&format!("{f}.points[{i}]"), *p)?;
+                }
+                self.points(points, &format!("{f}.points"), None)?
+            }
+        };
+        Ok(s)
+    }
+
+    /// Checks a point set's extent (errors at `scale_field` for a mesh: the scale is the
+    /// likely culprit), its hull, and the hull's face-plane count against the simulator's limit.
+    fn points(
+        &self,
+        points: &[(f64, f64, f64)],
+        field: &str,
+        scale_field: Option<&str>,
+    ) -> Result<CheckedShape, ScenarioError> {
+        let pts: Vec<Vector3<f64>> = points.iter().map(|p| Vector3::new(p.0, p.1, p.2)).collect();
+        let lo = pts.iter().fold(Vector3::repeat(f64::INFINITY), |a, p| a.inf(p));
+        let hi = pts
+            .iter()
+            .fold(Vector3::repeat(f64::NEG_INFINITY), |a, p| a.sup(p));
+        let ext = hi - lo;
+        let (min, max) = OBJECT_SIZE_RANGE_M;
+        if ext.max() > max || ext.min() < min {
+            let hint = if scale_field.is_some() {
+                " (check the scale: 0.001 for a file in millimetres)"
+            } else {
+                ""
+            };
+            return Err(self.err(
+                scale_field.unwrap_or(field),
+                format!(
+                    "the object's bounding box is {:.3e} × {:.3e} × {:.3e} m: every extent must \
+                     be in [{min:e}, {max:e}] m{hint}",
+                    ext.x, ext.y, ext.z
+                ),
+            ));
+        }
+        let poly = crate::geometry::Polyhedron::from_points(&pts)
+            .map_err(|e| self.err(field, format!("not a solid: {e}")))?;
+        let planes = hull_face_planes(poly.vertices());
+        let limit = crate::sim::MAX_ERODED_PLANES;
+        if planes > limit {
+            return Err(self.err(
+                "object.shape",
+                format!(
+                    "the convex hull has {planes} face planes, more than the {limit} the \
+                     simulator can erode to round its collider (sim::MAX_ERODED_PLANES): \
+                     simplify the hull"
+                ),
+            ));
+        }
+        Ok(CheckedShape {
+            shape: ShapeFile::Points {
+                points: points.to_vec(),
+            },
+            centre: (lo + hi) / 2.0,
+            size: ext.norm(),
+        })
+    }
+
+    fn label(&self, i: usize, label: &str, earlier: &[String]) -> Result<(), ScenarioError> {
+        let field = format!("grasps[{i}].label");
+        let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, ' ' | '_' | '-' | '.');
+        let bad = if label.is_empty() {
+            Some("must not be empty".to_string())
+        } else if label.chars().count() > MAX_LABEL_LEN {
+            Some(format!("must be at most {MAX_LABEL_LEN} characters"))
+        } else if let Some(c) = label.chars().find(|c| !allowed(*c)) {
+            Some(format!("character {c:?} is not allowed"))
+        } else if label.contains("..") {
+            Some("must not contain `..`".to_string())
+        } else {
+            None
+        };
+        if let Some(why) = bad {
+            return Err(self.err(
+                &field,
+                format!(
+                    "{label:?}: {why}: a label names output files, so it is ASCII letters, \
+                     digits, space, `_`, `-` and `.` (no `..`)"
+                ),
+            ));
+        }
+        if let Some(j) = earlier.iter().position(|e| e.eq_ignore_ascii_case(label)) {
+            let how = if self.written(&field) {
+                format!("{label:?} is already the label of grasps[{j}]")
+            } else {
+                format!("missing: grasps[{j}] and grasps[{i}] would both be labelled {label:?}")
+            };
+            return Err(self.err(
+                &field,
+                format!("{how} (case-insensitively): labels name output files, give each grasp its own"),
+            ));
+        }
+        Ok(())
     }
 
     fn validate(&self, f: ScenarioFile) -> Result<Scenario, ScenarioError> {
@@ -337,9 +750,9 @@ impl Validator<'_> {
                 format!("must be non-empty [A-Za-z0-9_-], got {:?}", f.name),
             ));
         }
-        let shape = self.load_mesh(f.object.shape.clone())?;
-        self.shape(&shape)?;
-        let mass = self.positive("object.mass", f.object.mass)?;
+        let obj = self.shape(&f.object.shape)?;
+        let shape = obj.shape.clone();
+        let mass = self.within("object.mass", f.object.mass, MASS_RANGE_KG, "kg", "")?;
         let X_HO = self.pose("object.pose", &f.object.pose)?;
         let contact = match f.contact.model {
             ContactModelName::Frictionless => ContactModel::Frictionless,
@@ -366,9 +779,14 @@ impl Validator<'_> {
         if f.grasps.is_empty() {
             return Err(self.err("grasps", "at least one grasp is required"));
         }
+        let stiffness = (0.0, MAX_STIFFNESS_N_PER_M);
+        let torsion = (0.0, MAX_TORSION_N_M_PER_RAD);
         let mut grasps = Vec::new();
+        let mut labels: Vec<String> = Vec::new();
         for (i, g) in f.grasps.iter().enumerate() {
             let gp = format!("grasps[{i}]");
+            self.label(i, &g.label, &labels)?;
+            labels.push(g.label.clone());
             if g.points.len() != FINGERS {
                 return Err(self.err(
                     &format!("{gp}.points"),
@@ -380,13 +798,22 @@ impl Validator<'_> {
             }
             for (j, p) in g.points.iter().enumerate() {
                 if !(p.uv.0.is_finite() && p.uv.1.is_finite()) {
-                    return Err(self.err(&format!("{gp}.points[{j}].uv"), "must be finite"));
+                    return Err(self.err(
+                        &format!("{gp}.points[{j}].uv"),
+                        format!("must be finite, got {:?}", p.uv),
+                    ));
                 }
                 if let Some(a) = p.at_O {
                     self.finite3(&format!("{gp}.points[{j}].at_O"), a)?;
                 }
             }
-            self.positive(&format!("{gp}.internal_force"), g.internal_force)?;
+            self.within(
+                &format!("{gp}.internal_force"),
+                g.internal_force,
+                (0.0, MAX_FORCE_N),
+                "N",
+                "",
+            )?;
             self.non_negative(&format!("{gp}.approach_backoff"), g.approach_backoff)?;
             match &g.springs {
                 SpringsFile::PerContact {
@@ -394,18 +821,31 @@ impl Validator<'_> {
                     k_tangent,
                     k_torsion,
                 } => {
-                    self.positive(&format!("{gp}.springs.k_normal"), *k_normal)?;
+                    self.within(
+                        &format!("{gp}.springs.k_normal"),
+                        *k_normal,
+                        stiffness,
+                        "N/m",
+                        "",
+                    )?;
                     match (
                         k_torsion,
                         matches!(contact, ContactModel::SoftFinger { .. }),
                     ) {
                         (Some(k), true) => {
-                            self.positive(&format!("{gp}.springs.k_torsion"), *k)?;
+                            self.within(
+                                &format!("{gp}.springs.k_torsion"),
+                                *k,
+                                torsion,
+                                "N·m/rad",
+                                "",
+                            )?;
                         }
                         (None, true) => {
                             return Err(self.err(
-                                &format!("{gp}.springs"),
-                                "soft fingers need a torsional stiffness: add k_torsion (N·m/rad)",
+                                &format!("{gp}.springs.k_torsion"),
+                                "missing: soft fingers need a torsional stiffness: add \
+                                 k_torsion: Some(…) (N·m/rad)",
                             ));
                         }
                         (Some(_), false) => {
@@ -416,15 +856,22 @@ impl Validator<'_> {
                         }
                         (None, false) => {}
                     }
+                    let kt = format!("{gp}.springs.k_tangent");
                     if matches!(contact, ContactModel::Frictionless) {
                         if *k_tangent != 0.0 {
                             return Err(self.err(
-                                &format!("{gp}.springs.k_tangent"),
+                                &kt,
                                 "frictionless contacts have no tangential springs: set 0 or omit",
                             ));
                         }
+                    } else if !self.written(&kt) {
+                        return Err(self.err(
+                            &kt,
+                            "missing: contacts with friction need a tangential stiffness \
+                             (N/m, finite and > 0)",
+                        ));
                     } else {
-                        self.positive(&format!("{gp}.springs.k_tangent"), *k_tangent)?;
+                        self.within(&kt, *k_tangent, stiffness, "N/m", "")?;
                     }
                 }
                 SpringsFile::ComplianceCenter {
@@ -432,9 +879,21 @@ impl Validator<'_> {
                     k_translation,
                     k_rotation,
                 } => {
-                    self.finite3(&format!("{gp}.springs.center_O"), *center_O)?;
-                    self.positive(&format!("{gp}.springs.k_translation"), *k_translation)?;
-                    self.positive(&format!("{gp}.springs.k_rotation"), *k_rotation)?;
+                    self.near_object(&format!("{gp}.springs.center_O"), *center_O, &obj)?;
+                    self.within(
+                        &format!("{gp}.springs.k_translation"),
+                        *k_translation,
+                        stiffness,
+                        "N/m",
+                        "",
+                    )?;
+                    self.within(
+                        &format!("{gp}.springs.k_rotation"),
+                        *k_rotation,
+                        torsion,
+                        "N·m/rad",
+                        "",
+                    )?;
                 }
             }
             grasps.push(Grasp {
@@ -478,7 +937,16 @@ impl Validator<'_> {
                 ),
             ));
         }
-        self.finite3("sim.gravity", s.gravity)?;
+        let g = self.finite3("sim.gravity", s.gravity)?;
+        if g.amax() > MAX_GRAVITY_M_PER_S2 || g.norm() > MAX_GRAVITY_M_PER_S2 {
+            return Err(self.err(
+                "sim.gravity",
+                format!(
+                    "|g| must be at most {MAX_GRAVITY_M_PER_S2:e} m/s², got {:?}",
+                    s.gravity
+                ),
+            ));
+        }
         if s.substeps == 0 || s.substeps > 64 {
             return Err(self.err(
                 "sim.substeps",
@@ -492,6 +960,22 @@ impl Validator<'_> {
             ));
         }
         self.positive("sim.contact_hz", s.contact_hz)?;
+        let mut protocols = f.protocols.clone();
+        let duration = (0.0, MAX_DURATION_S);
+        let translation = (
+            MIN_TRANSLATION_AMPLITUDE_M,
+            MAX_TRANSLATION_AMPLITUDE_SIZES * obj.size,
+        );
+        let rotation = (MIN_ROTATION_AMPLITUDE_RAD, MAX_ROTATION_AMPLITUDE_RAD);
+        let t_why = format!(
+            "below {MIN_TRANSLATION_AMPLITUDE_M:e} m the simulator's contact creep, ~1e-8 m, is \
+             measured instead of the grasp; above {MAX_TRANSLATION_AMPLITUDE_SIZES} object sizes \
+             the object counts as dropped"
+        );
+        let r_why = format!(
+            "below {MIN_ROTATION_AMPLITUDE_RAD:e} rad the simulator's contact creep is measured \
+             instead of the grasp"
+        );
         if let Some(st) = &f.protocols.stiffness {
             if st.translation.is_empty() || st.rotation.is_empty() {
                 return Err(self.err(
@@ -500,72 +984,132 @@ impl Validator<'_> {
                 ));
             }
             for (k, a) in st.translation.iter().enumerate() {
-                self.positive(&format!("protocols.stiffness.translation[{k}]"), *a)?;
+                let field = format!("protocols.stiffness.translation[{k}]");
+                self.within(&field, *a, translation, "m", &t_why)?;
             }
             for (k, a) in st.rotation.iter().enumerate() {
-                self.positive(&format!("protocols.stiffness.rotation[{k}]"), *a)?;
+                let field = format!("protocols.stiffness.rotation[{k}]");
+                self.within(&field, *a, rotation, "rad", &r_why)?;
             }
-            self.positive("protocols.stiffness.ramp_s", st.ramp_s)?;
-            self.non_negative("protocols.stiffness.settle_s", st.settle_s)?;
-            self.positive("protocols.stiffness.average_s", st.average_s)?;
+            self.within("protocols.stiffness.ramp_s", st.ramp_s, duration, "s", "")?;
+            self.at_most(
+                "protocols.stiffness.settle_s",
+                st.settle_s,
+                MAX_DURATION_S,
+                "s",
+            )?;
+            self.within(
+                "protocols.stiffness.average_s",
+                st.average_s,
+                duration,
+                "s",
+                "",
+            )?;
             if let Some(r) = st.reference_O {
-                self.finite3("protocols.stiffness.reference_O", r)?;
+                self.near_object("protocols.stiffness.reference_O", r, &obj)?;
             }
         }
         if let Some(st) = &f.protocols.stability {
-            self.positive("protocols.stability.translation", st.translation)?;
-            self.positive("protocols.stability.rotation", st.rotation)?;
-            self.positive("protocols.stability.observe_s", st.observe_s)?;
-            if let Some(a) = st.axes.iter().find(|a| **a >= 6) {
-                return Err(self.err(
-                    "protocols.stability.axes",
-                    format!("axis {a} is not in 0..6"),
-                ));
+            let p = "protocols.stability";
+            self.within(
+                &format!("{p}.translation"),
+                st.translation,
+                translation,
+                "m",
+                &t_why,
+            )?;
+            self.within(&format!("{p}.rotation"), st.rotation, rotation, "rad", &r_why)?;
+            self.within(&format!("{p}.observe_s"), st.observe_s, duration, "s", "")?;
+            for (k, a) in st.axes.iter().enumerate() {
+                let field = format!("{p}.axes[{k}]");
+                if *a >= 6 {
+                    return Err(self.err(
+                        &field,
+                        format!("axis {a} is not in 0..6 (x, y, z, rx, ry, rz)"),
+                    ));
+                }
+                if let Some(j) = st.axes[..k].iter().position(|b| b == a) {
+                    return Err(self.err(
+                        &field,
+                        format!("axis {a} is listed twice (also at {p}.axes[{j}])"),
+                    ));
+                }
             }
             if st.doublings > 10 {
                 return Err(self.err(
-                    "protocols.stability.doublings",
+                    &format!("{p}.doublings"),
                     format!("must be at most 10, got {}", st.doublings),
                 ));
             }
         }
+        let held = |protocol: &str| {
+            self.err(
+                protocol,
+                format!(
+                    "contradicts `object.hold_in_fixture: true`: holding keeps the object in its \
+                     fixture instead of letting the grasp settle, and this protocol releases it \
+                     from that unsettled pose, so its response mixes the settling with the \
+                     protocol's: drop `{protocol}` or `object.hold_in_fixture`"
+                ),
+            )
+        };
         if let Some(sl) = &f.protocols.slip {
-            let d = self.finite3("protocols.slip.direction_O", sl.direction_O)?;
-            if d.norm() == 0.0 {
-                return Err(self.err("protocols.slip.direction_O", "must be non-zero"));
+            let p = "protocols.slip";
+            if f.object.hold_in_fixture {
+                return Err(held(p));
             }
-            self.positive("protocols.slip.rate_n_per_s", sl.rate_n_per_s)?;
-            self.positive("protocols.slip.max_force", sl.max_force)?;
+            let d = self.direction(&format!("{p}.direction_O"), sl.direction_O)?;
+            self.within(
+                &format!("{p}.rate_n_per_s"),
+                sl.rate_n_per_s,
+                (0.0, MAX_RAMP_RATE_N_PER_S),
+                "N/s",
+                "",
+            )?;
+            self.within(
+                &format!("{p}.max_force"),
+                sl.max_force,
+                (0.0, MAX_FORCE_N),
+                "N",
+                "",
+            )?;
+            if let Some(s) = &mut protocols.slip {
+                s.direction_O = (d.x, d.y, d.z);
+            }
         }
         if let Some(d) = &f.protocols.disturbance {
-            let v = self.finite3("protocols.disturbance.direction_O", d.direction_O)?;
-            if v.norm() == 0.0 {
-                return Err(self.err("protocols.disturbance.direction_O", "must be non-zero"));
+            let p = "protocols.disturbance";
+            if f.object.hold_in_fixture {
+                return Err(held(p));
             }
-            self.non_negative("protocols.disturbance.impulse_n_s", d.impulse_n_s)?;
-            self.non_negative("protocols.disturbance.sustained_n", d.sustained_n)?;
-            self.positive("protocols.disturbance.observe_s", d.observe_s)?;
-            self.non_negative(
-                "protocols.disturbance.angular_impulse_n_m_s",
+            let v = self.direction(&format!("{p}.direction_O"), d.direction_O)?;
+            let bounded = |field: &str, v: f64, hi: f64, unit: &str| {
+                self.at_most(&format!("{p}.{field}"), v, hi, unit)
+            };
+            bounded("impulse_n_s", d.impulse_n_s, MAX_IMPULSE_N_S, "N·s")?;
+            bounded("sustained_n", d.sustained_n, MAX_FORCE_N, "N")?;
+            self.within(&format!("{p}.observe_s"), d.observe_s, duration, "s", "")?;
+            bounded(
+                "angular_impulse_n_m_s",
                 d.angular_impulse_n_m_s,
+                MAX_ANGULAR_IMPULSE_N_M_S,
+                "N·m·s",
             )?;
-            self.non_negative("protocols.disturbance.sustained_n_m", d.sustained_n_m)?;
-            match d.moment_axis_O {
-                Some(a) => {
-                    let v = self.finite3("protocols.disturbance.moment_axis_O", a)?;
-                    if v.norm() == 0.0 {
-                        return Err(
-                            self.err("protocols.disturbance.moment_axis_O", "must be non-zero")
-                        );
-                    }
-                }
+            bounded("sustained_n_m", d.sustained_n_m, MAX_MOMENT_N_M, "N·m")?;
+            let axis = match d.moment_axis_O {
+                Some(a) => Some(self.direction(&format!("{p}.moment_axis_O"), a)?),
                 None if d.angular_impulse_n_m_s > 0.0 || d.sustained_n_m > 0.0 => {
                     return Err(self.err(
-                        "protocols.disturbance.moment_axis_O",
-                        "is needed for an angular impulse or a sustained moment",
+                        &format!("{p}.moment_axis_O"),
+                        "missing: an angular impulse or a sustained moment needs an axis \
+                         (moment_axis_O: Some((x, y, z)))",
                     ));
                 }
-                None => {}
+                None => None,
+            };
+            if let Some(s) = &mut protocols.disturbance {
+                s.direction_O = (v.x, v.y, v.z);
+                s.moment_axis_O = axis.map(|a| (a.x, a.y, a.z));
             }
         }
         self.positive("pass.eigen_rel_tol", f.pass.eigen_rel_tol)?;
@@ -589,144 +1133,326 @@ impl Validator<'_> {
             grasps,
             control: f.control,
             sim: f.sim,
-            protocols: f.protocols,
+            protocols,
             pass: f.pass,
             outputs: f.outputs,
         })
     }
+}
 
-    fn shape(&self, s: &ShapeFile) -> Result<(), ScenarioError> {
-        let f = "object.shape";
-        match s {
-            ShapeFile::Box { size } => {
-                self.positive(&format!("{f}.size"), size.0.min(size.1).min(size.2))?;
+/// The number of distinct face planes of the hull of `vertices`, counted as the simulator
+/// counts them before eroding the hull for its rounded collider (`sim::hull::hull_planes`,
+/// whose limit is [`crate::sim::MAX_ERODED_PLANES`]): hull triangles, slivers skipped, planes
+/// equal within 1e-10 merged. 0 when the hull fails (the geometry check reports that).
+fn hull_face_planes(vertices: &[Vector3<f64>]) -> usize {
+    use rapier3d_f64::math::Vector;
+    let pts: Vec<Vector> = vertices
+        .iter()
+        .map(|v| Vector::new(v.x, v.y, v.z))
+        .collect();
+    let Ok((verts, tris)) = rapier3d_f64::parry::transformation::try_convex_hull(&pts) else {
+        return 0;
+    };
+    let verts: Vec<Vector3<f64>> = verts.iter().map(|q| Vector3::new(q.x, q.y, q.z)).collect();
+    if verts.is_empty() {
+        return 0;
+    }
+    let centroid = verts.iter().sum::<Vector3<f64>>() / verts.len() as f64;
+    let scale = verts
+        .iter()
+        .map(|q| (q - centroid).norm())
+        .fold(0.0, f64::max);
+    let mut planes: Vec<(Vector3<f64>, f64)> = Vec::new();
+    for t in &tris {
+        let [a, b, c] = t.map(|i| verts[i as usize]);
+        let cr = (b - a).cross(&(c - a));
+        let area2 = cr.norm();
+        if area2 <= 1e-14 * scale * scale {
+            continue;
+        }
+        let mut n = cr / area2;
+        if n.dot(&(centroid - a)) > 0.0 {
+            n = -n;
+        }
+        let d = n.dot(&a);
+        if !planes
+            .iter()
+            .any(|(m, e)| m.dot(&n) > 1.0 - 1e-10 && (e - d).abs() <= 1e-10 * scale)
+        {
+            planes.push((n, d));
+        }
+    }
+    planes.len()
+}
+
+/// The result of [`outline`].
+struct Outline {
+    /// Every field written in the file: dotted path (`grasps[1].springs.k_normal`; list
+    /// elements as `protocols.stiffness.translation[0]`), byte offset, 1-based (line, column).
+    fields: Vec<(String, usize, (usize, usize))>,
+    /// The dotted path of the value being written at the stop offset, if one was given.
+    path_at_stop: Option<String>,
+}
+
+/// One nesting level of the RON source.
+struct Frame {
+    open: u8,
+    /// The key whose value is being written at this level (`(` groups).
+    key: Option<String>,
+    /// Element index (`[` lists).
+    index: usize,
+    /// Whether the current list element has started.
+    started: bool,
+}
+
+fn frame_path(stack: &[Frame]) -> String {
+    let mut s = String::new();
+    for f in stack {
+        if f.open == b'[' {
+            s.push_str(&format!("[{}]", f.index));
+        } else if let Some(k) = &f.key {
+            if !s.is_empty() {
+                s.push('.');
             }
-            ShapeFile::Cube { side } => {
-                self.positive(&format!("{f}.side"), *side)?;
-            }
-            ShapeFile::SquarePeg { side, length } => {
-                self.positive(&format!("{f}.side"), *side)?;
-                self.positive(&format!("{f}.length"), *length)?;
-            }
-            ShapeFile::Prism {
-                sides,
-                circumradius,
-                height,
-            } => {
-                if *sides < 3 {
-                    return Err(self.err(
-                        &format!("{f}.sides"),
-                        format!("need ≥ 3 sides, got {sides}"),
-                    ));
+            s.push_str(k);
+        }
+    }
+    s
+}
+
+/// A lexical outline of RON source: the dotted path and position of every written field, and
+/// optionally the path of the value at byte `stop`. Strings, raw strings, chars and (nested)
+/// comments are skipped; unnamed groups (`Some(…)`, `PerContact(…)`, tuples) add no segment,
+/// so paths read as the validator names fields. Linear in the source length.
+fn outline(src: &str, stop: Option<usize>) -> Outline {
+    let b = src.as_bytes();
+    let n = b.len();
+    let mut fields = Vec::new();
+    let mut stack: Vec<Frame> = Vec::new();
+    let (mut line, mut line_start) = (1usize, 0usize);
+    let mut i = 0usize;
+    // Skips from `i` over whitespace and comments, counting lines; returns the new offset.
+    let skip_ws = |mut i: usize, line: &mut usize, line_start: &mut usize| -> usize {
+        while i < n {
+            match b[i] {
+                b'\n' => {
+                    *line += 1;
+                    *line_start = i + 1;
+                    i += 1;
                 }
-                self.positive(&format!("{f}.circumradius"), *circumradius)?;
-                self.positive(&format!("{f}.height"), *height)?;
-            }
-            ShapeFile::Tetrahedron { edge } => {
-                self.positive(&format!("{f}.edge"), *edge)?;
-            }
-            ShapeFile::TriangularPrism { edge, height } => {
-                self.positive(&format!("{f}.edge"), *edge)?;
-                self.positive(&format!("{f}.height"), *height)?;
-            }
-            ShapeFile::TriangularRing {
-                outer_edge,
-                inner_edge,
-                height,
-            } => {
-                self.positive(&format!("{f}.outer_edge"), *outer_edge)?;
-                self.positive(&format!("{f}.inner_edge"), *inner_edge)?;
-                self.positive(&format!("{f}.height"), *height)?;
-                if inner_edge >= outer_edge {
-                    return Err(self.err(
-                        &format!("{f}.inner_edge"),
-                        "the hole must be smaller than the triangle",
-                    ));
+                c if c.is_ascii_whitespace() => i += 1,
+                b'/' if i + 1 < n && b[i + 1] == b'/' => {
+                    while i < n && b[i] != b'\n' {
+                        i += 1;
+                    }
                 }
-            }
-            ShapeFile::Mesh { .. } => {
-                return Err(self.err("object.shape", "a mesh must be loaded before it is checked"));
-            }
-            ShapeFile::Points { points } => {
-                if points.len() < 4 {
-                    return Err(self.err(
-                        &format!("{f}.points"),
-                        format!("need ≥ 4 points, got {}", points.len()),
-                    ));
+                b'/' if i + 1 < n && b[i + 1] == b'*' => {
+                    let mut depth = 0usize;
+                    while i < n {
+                        if b[i] == b'/' && i + 1 < n && b[i + 1] == b'*' {
+                            depth += 1;
+                            i += 2;
+                        } else if b[i] == b'*' && i + 1 < n && b[i + 1] == b'/' {
+                            depth -= 1;
+                            i += 2;
+                            if depth == 0 {
+                                break;
+                            }
+                        } else {
+                            if b[i] == b'\n' {
+                                *line += 1;
+                                *line_start = i + 1;
+                            }
+                            i += 1;
+                        }
+                    }
                 }
-                for (i, p) in points.iter().enumerate() {
-                    self.finite3(&format!("{f}.points[{i}]"), *p)?;
-                }
+                _ => break,
             }
         }
-        Ok(())
+        i
+    };
+    let col_of = |at: usize, line_start: usize| src[line_start..at].chars().count() + 1;
+    loop {
+        i = skip_ws(i, &mut line, &mut line_start);
+        if i >= n || stop.is_some_and(|s| i >= s) {
+            break;
+        }
+        // A list element starts at its first token.
+        if !matches!(b[i], b',' | b')' | b']' | b'}')
+            && let Some(top) = stack.last_mut()
+            && top.open == b'['
+            && !top.started
+        {
+            top.started = true;
+            fields.push((frame_path(&stack), i, (line, col_of(i, line_start))));
+        }
+        match b[i] {
+            b'(' | b'[' | b'{' => {
+                stack.push(Frame {
+                    open: b[i],
+                    key: None,
+                    index: 0,
+                    started: false,
+                });
+                i += 1;
+            }
+            b')' | b']' | b'}' => {
+                stack.pop();
+                i += 1;
+            }
+            b',' => {
+                if let Some(top) = stack.last_mut() {
+                    if top.open == b'[' {
+                        top.index += 1;
+                        top.started = false;
+                    } else {
+                        top.key = None;
+                    }
+                }
+                i += 1;
+            }
+            b'"' => {
+                i += 1;
+                while i < n && b[i] != b'"' {
+                    if b[i] == b'\\' {
+                        i += 1;
+                    } else if b[i] == b'\n' {
+                        line += 1;
+                        line_start = i + 1;
+                    }
+                    i += 1;
+                }
+                i += 1;
+            }
+            b'\'' => {
+                i += 1;
+                while i < n && b[i] != b'\'' {
+                    if b[i] == b'\\' {
+                        i += 1;
+                    }
+                    i += 1;
+                }
+                i += 1;
+            }
+            b'r' if i + 1 < n && matches!(b[i + 1], b'"' | b'#') => {
+                // Raw string r#"…"# (or a raw identifier r#name, skipped as a token).
+                let mut j = i + 1;
+                while j < n && b[j] == b'#' {
+                    j += 1;
+                }
+                let hashes = j - i - 1;
+                if j < n && b[j] == b'"' {
+                    let close: String = std::iter::once('"')
+                        .chain(std::iter::repeat_n('#', hashes))
+                        .collect();
+                    let end = src[j + 1..].find(&close).map_or(n, |k| j + 1 + k + close.len());
+                    for (k, c) in b[i..end].iter().enumerate() {
+                        if *c == b'\n' {
+                            line += 1;
+                            line_start = i + k + 1;
+                        }
+                    }
+                    i = end;
+                } else {
+                    i = j;
+                }
+            }
+            c if c.is_ascii_alphabetic() || c == b'_' => {
+                let start = i;
+                while i < n && (b[i].is_ascii_alphanumeric() || b[i] == b'_') {
+                    i += 1;
+                }
+                let (mut l2, mut s2) = (line, line_start);
+                let j = skip_ws(i, &mut l2, &mut s2);
+                if j < n && b[j] == b':' {
+                    let col = col_of(start, line_start);
+                    if let Some(top) = stack.last_mut() {
+                        top.key = Some(src[start..i].to_string());
+                    }
+                    fields.push((frame_path(&stack), start, (line, col)));
+                }
+            }
+            _ => i += 1,
+        }
+    }
+    let path_at_stop = stop.map(|_| frame_path(&stack));
+    Outline {
+        fields,
+        path_at_stop,
     }
 }
 
-/// Finds the 1-based (line, column) of a dotted field path in RON source, by looking for each
-/// `key:` in turn after the previous one (indices `[i]` select the i-th following `(`-group of
-/// the list, approximately: they are skipped, so the position is that of the first key after
-/// the list key). Returns `None` when the field is not written in the file.
-pub fn locate(src: &str, field: &str) -> Option<(usize, usize)> {
-    let mut pos = 0usize;
-    for seg in field.split('.') {
-        let (key, idx) = match seg.find('[') {
-            Some(b) => (&seg[..b], seg[b + 1..seg.len() - 1].parse::<usize>().ok()),
-            None => (seg, None),
-        };
-        let mut found = None;
-        let mut from = pos;
-        while let Some(off) = src[from..].find(key) {
-            let at = from + off;
-            let before_ok = at == 0
-                || !src[..at]
-                    .chars()
-                    .next_back()
-                    .is_some_and(|c| c.is_ascii_alphanumeric() || c == '_');
-            let rest = src[at + key.len()..].trim_start();
-            if before_ok && rest.starts_with(':') {
-                found = Some(at);
-                break;
-            }
-            from = at + key.len();
-        }
-        pos = found?;
-        if let Some(i) = idx {
-            // Skip to the i-th top-level element of the list that follows.
-            let open = pos + src[pos..].find('[')?;
-            let mut depth = 0i32;
-            let mut count = 0usize;
-            let mut elem_start = open + 1;
-            for (k, ch) in src[open..].char_indices() {
-                match ch {
-                    '[' | '(' | '{' => {
-                        depth += 1;
-                        if depth == 2 && count == i && ch == '(' {
-                            elem_start = open + k;
-                            break;
-                        }
-                    }
-                    ']' | ')' | '}' => depth -= 1,
-                    ',' if depth == 1 => {
-                        count += 1;
-                        elem_start = open + k + 1;
-                    }
-                    _ => {}
-                }
-                if depth == 0 {
-                    break;
-                }
-            }
-            pos = elem_start;
+/// Byte offset of a 1-based (line, column in characters) position, clamped to the source.
+fn byte_at(src: &str, line: usize, col: usize) -> usize {
+    let mut start = 0usize;
+    for _ in 1..line {
+        match src[start..].find('\n') {
+            Some(k) => start += k + 1,
+            None => return src.len(),
         }
     }
-    let line = src[..pos].matches('\n').count() + 1;
-    let col = src[..pos]
-        .rsplit('\n')
-        .next()
-        .map_or(0, |l| l.chars().count())
-        + 1;
-    Some((line, col))
+    src[start..]
+        .char_indices()
+        .nth(col.saturating_sub(1))
+        .map_or(src.len(), |(k, _)| start + k)
+}
+
+/// The parent of a dotted field path (`a.b[2]` → `a.b`, `a.b` → `a`), if any.
+fn parent(field: &str) -> Option<&str> {
+    if field.ends_with(']') {
+        return field.rfind('[').map(|k| &field[..k]);
+    }
+    field.rfind(['.', '[']).map(|k| &field[..k])
+}
+
+/// The written field nearest to `field`: itself, else its closest written ancestor.
+fn nearest<'a>(
+    outline: &'a [(String, usize, (usize, usize))],
+    field: &str,
+) -> Option<(&'a str, (usize, usize))> {
+    let mut f = Some(field);
+    while let Some(name) = f {
+        if let Some((p, _, lc)) = outline.iter().find(|(p, ..)| p == name) {
+            return Some((p.as_str(), *lc));
+        }
+        f = parent(name);
+    }
+    None
+}
+
+/// Where a field, or failing that its closest enclosing field, is written ([`locate_nearest`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FieldLocation {
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column (characters).
+    pub col: usize,
+    /// The field found there: the one asked for, or an ancestor when it is not in the file.
+    pub field: String,
+}
+
+/// Finds the 1-based (line, column) of a dotted field path in RON source
+/// (`grasps[1].springs.k_normal`, `protocols.stiffness.translation[0]`: the key, or the list
+/// element). Returns `None` when the field is not written in the file.
+pub fn locate(src: &str, field: &str) -> Option<(usize, usize)> {
+    outline(src, None)
+        .fields
+        .into_iter()
+        .find(|(p, ..)| p == field)
+        .map(|(_, _, lc)| lc)
+}
+
+/// Like [`locate`], but a field that is not written in the file (it took its default) is
+/// reported at its closest enclosing field that is: `grasps[0].springs.k_tangent` absent →
+/// where `grasps[0].springs` is written.
+pub fn locate_nearest(src: &str, field: &str) -> Option<FieldLocation> {
+    let o = outline(src, None);
+    nearest(&o.fields, field).map(|(f, (line, col))| FieldLocation {
+        line,
+        col,
+        field: f.to_string(),
+    })
 }
 
 /// The object's position in H as a point.
