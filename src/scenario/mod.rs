@@ -223,7 +223,9 @@ impl Scenario {
 /// struct that lacks it.
 fn parse_error(src: &str, path: &Path, e: &ron::error::SpannedError) -> ScenarioError {
     let at = byte_at(src, e.span.start.line, e.span.start.col);
-    let here = outline(src, Some(at)).path_at_stop.unwrap_or_default();
+    let o = outline(src, Some(at));
+    let here = o.path_at_stop.unwrap_or_default();
+    let group = o.group_at_stop.unwrap_or_default();
     let join = |a: &str, b: &str| {
         if a.is_empty() {
             b.to_string()
@@ -234,7 +236,7 @@ fn parse_error(src: &str, path: &Path, e: &ron::error::SpannedError) -> Scenario
     use ron::error::Error as E;
     let (field, message) = match &e.code {
         E::MissingStructField { field, .. } => (
-            join(&here, field),
+            join(&group, field),
             "is required but missing from the file".to_string(),
         ),
         E::ExpectedFloat => (here, "expected a float (e.g. `0.5`)".into()),
@@ -301,11 +303,14 @@ impl Validator<'_> {
     }
 
     /// "got v", or "missing" when the field is not in the file (its default was invalid).
-    fn got(&self, field: &str, v: impl std::fmt::Display) -> String {
+    fn got(&self, field: &str, v: f64) -> String {
         if self.written(field) {
-            format!("got {v}")
+            format!("got {}", num(v))
         } else {
-            format!("missing from the file (the default, {v}, does not do)")
+            format!(
+                "missing from the file (the default, {}, does not do)",
+                num(v)
+            )
         }
     }
 
@@ -313,7 +318,10 @@ impl Validator<'_> {
         if v.is_finite() && v > 0.0 {
             Ok(v)
         } else {
-            Err(self.err(field, format!("must be finite and > 0, {}", self.got(field, v))))
+            Err(self.err(
+                field,
+                format!("must be finite and > 0, {}", self.got(field, v)),
+            ))
         }
     }
 
@@ -321,7 +329,10 @@ impl Validator<'_> {
         if v.is_finite() && v >= 0.0 {
             Ok(v)
         } else {
-            Err(self.err(field, format!("must be finite and ≥ 0, {}", self.got(field, v))))
+            Err(self.err(
+                field,
+                format!("must be finite and ≥ 0, {}", self.got(field, v)),
+            ))
         }
     }
 
@@ -341,9 +352,9 @@ impl Validator<'_> {
             return Ok(v);
         }
         let range = if open_low {
-            format!("(0, {hi:e}]")
+            format!("(0, {}]", num(hi))
         } else {
-            format!("[{lo:e}, {hi:e}]")
+            format!("[{}, {}]", num(lo), num(hi))
         };
         let why = if why.is_empty() {
             String::new()
@@ -367,7 +378,8 @@ impl Validator<'_> {
             Err(self.err(
                 field,
                 format!(
-                    "must be finite and in [0, {hi:e}] {unit}, {}",
+                    "must be finite and in [0, {}] {unit}, {}",
+                    num(hi),
                     self.got(field, v)
                 ),
             ))
@@ -389,7 +401,13 @@ impl Validator<'_> {
         let v = self.finite3(field, v)?;
         let m = v.amax();
         if m == 0.0 {
-            return Err(self.err(field, "must be non-zero (it is a direction)"));
+            return Err(self.err(
+                field,
+                format!(
+                    "must be non-zero (it is a direction), got {:?}",
+                    (v.x, v.y, v.z)
+                ),
+            ));
         }
         let u = v / m;
         Ok(u / u.norm())
@@ -403,15 +421,16 @@ impl Validator<'_> {
         obj: &CheckedShape,
     ) -> Result<Vector3<f64>, ScenarioError> {
         let p = self.finite3(field, v)?;
-        let d = p - obj.centre;
+        let d = robust_norm(&(p - obj.centre));
         let limit = MAX_CENTER_DISTANCE_SIZES * obj.size;
-        if d.amax() > limit || d.norm() > limit {
+        if d > limit {
             return Err(self.err(
                 field,
                 format!(
-                    "{p:?} is {:.3e} m from the object's centre: must be within \
-                     {MAX_CENTER_DISTANCE_SIZES:e} object sizes ({limit:.3e} m)",
-                    d.norm()
+                    "{v:?} is {} m from the object's centre: must be within \
+                     {MAX_CENTER_DISTANCE_SIZES:e} object sizes ({} m)",
+                    num(d),
+                    num(limit)
                 ),
             ));
         }
@@ -468,8 +487,8 @@ impl Validator<'_> {
         // (vertex as read, where: "OBJ line 7" / "STL vertex 3")
         let raw: Vec<([f64; 3], String)> = match ext.as_deref() {
             Some("obj") => {
-                let bytes = std::fs::read(&file)
-                    .map_err(|e| self.err(field, format!("{shown}: {e}")))?;
+                let bytes =
+                    std::fs::read(&file).map_err(|e| self.err(field, format!("{shown}: {e}")))?;
                 let text = String::from_utf8_lossy(&bytes);
                 let mut out = Vec::new();
                 for (k, line) in text.lines().enumerate() {
@@ -529,10 +548,7 @@ impl Validator<'_> {
             ));
         }
         if raw.len() < 4 {
-            return Err(self.err(
-                field,
-                format!("{shown}: {} vertices, need ≥ 4", raw.len()),
-            ));
+            return Err(self.err(field, format!("{shown}: {} vertices, need ≥ 4", raw.len())));
         }
         Ok(raw
             .iter()
@@ -657,7 +673,9 @@ impl Validator<'_> {
         scale_field: Option<&str>,
     ) -> Result<CheckedShape, ScenarioError> {
         let pts: Vec<Vector3<f64>> = points.iter().map(|p| Vector3::new(p.0, p.1, p.2)).collect();
-        let lo = pts.iter().fold(Vector3::repeat(f64::INFINITY), |a, p| a.inf(p));
+        let lo = pts
+            .iter()
+            .fold(Vector3::repeat(f64::INFINITY), |a, p| a.inf(p));
         let hi = pts
             .iter()
             .fold(Vector3::repeat(f64::NEG_INFINITY), |a, p| a.sup(p));
@@ -732,7 +750,9 @@ impl Validator<'_> {
             };
             return Err(self.err(
                 &field,
-                format!("{how} (case-insensitively): labels name output files, give each grasp its own"),
+                format!(
+                    "{how} (case-insensitively): labels name output files, give each grasp its own"
+                ),
             ));
         }
         Ok(())
@@ -938,7 +958,7 @@ impl Validator<'_> {
             ));
         }
         let g = self.finite3("sim.gravity", s.gravity)?;
-        if g.amax() > MAX_GRAVITY_M_PER_S2 || g.norm() > MAX_GRAVITY_M_PER_S2 {
+        if robust_norm(&g) > MAX_GRAVITY_M_PER_S2 {
             return Err(self.err(
                 "sim.gravity",
                 format!(
@@ -1018,7 +1038,13 @@ impl Validator<'_> {
                 "m",
                 &t_why,
             )?;
-            self.within(&format!("{p}.rotation"), st.rotation, rotation, "rad", &r_why)?;
+            self.within(
+                &format!("{p}.rotation"),
+                st.rotation,
+                rotation,
+                "rad",
+                &r_why,
+            )?;
             self.within(&format!("{p}.observe_s"), st.observe_s, duration, "s", "")?;
             for (k, a) in st.axes.iter().enumerate() {
                 let field = format!("{p}.axes[{k}]");
@@ -1140,6 +1166,29 @@ impl Validator<'_> {
     }
 }
 
+/// A number for messages: plain for ordinary magnitudes, 4 significant digits in scientific
+/// notation otherwise (`1e300`, not 301 digits).
+fn num(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || !v.is_finite() || (1e-4..1e4).contains(&a) {
+        let r: f64 = format!("{v:.4e}").parse().unwrap_or(v);
+        format!("{r}")
+    } else {
+        let r: f64 = format!("{v:.3e}").parse().unwrap_or(v);
+        format!("{r:e}")
+    }
+}
+
+/// |v| without overflow or underflow: scaled by the largest |component| first.
+fn robust_norm(v: &Vector3<f64>) -> f64 {
+    let m = v.amax();
+    if m == 0.0 || !m.is_finite() {
+        m
+    } else {
+        m * (v / m).norm()
+    }
+}
+
 /// The number of distinct face planes of the hull of `vertices`, counted as the simulator
 /// counts them before eroding the hull for its rounded collider (`sim::hull::hull_planes`,
 /// whose limit is [`crate::sim::MAX_ERODED_PLANES`]): hull triangles, slivers skipped, planes
@@ -1192,6 +1241,8 @@ struct Outline {
     fields: Vec<(String, usize, (usize, usize))>,
     /// The dotted path of the value being written at the stop offset, if one was given.
     path_at_stop: Option<String>,
+    /// The dotted path of the innermost group (struct, list element) open at the stop offset.
+    group_at_stop: Option<String>,
 }
 
 /// One nesting level of the RON source.
@@ -1346,7 +1397,9 @@ fn outline(src: &str, stop: Option<usize>) -> Outline {
                     let close: String = std::iter::once('"')
                         .chain(std::iter::repeat_n('#', hashes))
                         .collect();
-                    let end = src[j + 1..].find(&close).map_or(n, |k| j + 1 + k + close.len());
+                    let end = src[j + 1..]
+                        .find(&close)
+                        .map_or(n, |k| j + 1 + k + close.len());
                     for (k, c) in b[i..end].iter().enumerate() {
                         if *c == b'\n' {
                             line += 1;
@@ -1377,9 +1430,14 @@ fn outline(src: &str, stop: Option<usize>) -> Outline {
         }
     }
     let path_at_stop = stop.map(|_| frame_path(&stack));
+    if let Some(top) = stack.last_mut() {
+        top.key = None;
+    }
+    let group_at_stop = stop.map(|_| frame_path(&stack));
     Outline {
         fields,
         path_at_stop,
+        group_at_stop,
     }
 }
 
@@ -1517,6 +1575,643 @@ mod tests {
         assert!(
             msg.contains("grasps[0].points") && msg.contains("3 fingers"),
             "{msg}"
+        );
+    }
+
+    /// Validates `src` (as `t.ron`) and returns the error message.
+    fn err_of(src: &str) -> String {
+        match Scenario::from_str(src, Path::new("t.ron")) {
+            Ok(_) => panic!("expected an error for:\n{src}"),
+            Err(e) => e.to_string(),
+        }
+    }
+
+    /// Asserts the message names `field` at a real position (`t.ron:L:C:` with L ≥ 1) and
+    /// contains every `part`.
+    fn assert_names(msg: &str, field: &str, parts: &[&str]) {
+        let rest = msg
+            .strip_prefix("t.ron:")
+            .unwrap_or_else(|| panic!("{msg}"));
+        let line: usize = rest
+            .split(':')
+            .next()
+            .and_then(|l| l.parse().ok())
+            .unwrap_or(0);
+        assert!(line >= 1, "no line in: {msg}");
+        assert!(
+            msg.contains(&format!(": {field}: ")),
+            "field {field} not named in: {msg}"
+        );
+        for p in parts {
+            assert!(msg.contains(p), "{p:?} not in: {msg}");
+        }
+    }
+
+    /// The line (1-based) of the first occurrence of `needle` in `src`.
+    fn line_of(src: &str, needle: &str) -> usize {
+        src[..src
+            .find(needle)
+            .unwrap_or_else(|| panic!("{needle} not in source"))]
+            .matches('\n')
+            .count()
+            + 1
+    }
+
+    fn with(replace: &str, by: &str) -> String {
+        assert!(MINIMAL.contains(replace), "{replace} not in MINIMAL");
+        MINIMAL.replace(replace, by)
+    }
+
+    const GRASP: &str = r#"points: [(face: "+x"), (face: "-x"), (face: "+y")],"#;
+
+    #[test]
+    fn labels_that_are_not_plain_file_name_parts_are_rejected() {
+        for bad in [
+            "../../x",
+            "a/b",
+            r"a\\b",
+            "",
+            "a..b",
+            "tab\there",
+            "µ",
+            "new\nline",
+        ] {
+            let src = with(GRASP, &format!("label: \"{bad}\", {GRASP}"));
+            let msg = err_of(&src);
+            assert_names(&msg, "grasps[0].label", &["label names output files"]);
+            assert!(
+                msg.starts_with(&format!("t.ron:{}:", line_of(&src, "label:"))),
+                "{msg}"
+            );
+        }
+        for good in ["outside-in", "v1.2 grasp_A"] {
+            let src = with(GRASP, &format!("label: \"{good}\", {GRASP}"));
+            let s = Scenario::from_str(&src, Path::new("t.ron")).unwrap_or_else(|e| panic!("{e}"));
+            assert_eq!(s.grasps[0].label, good);
+        }
+    }
+
+    #[test]
+    fn duplicate_labels_are_rejected_even_when_defaulted() {
+        let g = r#"(points: [(face: "+x"), (face: "-x"), (face: "+y")], internal_force: 1.0,
+        springs: PerContact(k_normal: 1000.0, k_tangent: 1000.0))"#;
+        let two = |a: &str, b: &str| {
+            let (ga, gb) = (
+                g.replacen('(', &format!("({a}"), 1),
+                g.replacen('(', &format!("({b}"), 1),
+            );
+            format!(
+                "(name: \"t\", object: (shape: Cube(side: 0.04), mass: 0.1),\n contact: (model: \
+                 HardFinger, mu: 0.8),\n grasps: [{ga},\n {gb}])"
+            )
+        };
+        let src = two(r#"label: "A", "#, r#"label: "a", "#);
+        assert_names(&err_of(&src), "grasps[1].label", &["grasps[0]", "\"a\""]);
+        let src = two("", "");
+        let msg = err_of(&src);
+        assert_names(&msg, "grasps[1].label", &["missing", "\"grasp\""]);
+        // Reported at the second grasp, the nearest written enclosing field.
+        let at = src.rfind("(points").expect("grasp");
+        let line = src[..at].matches('\n').count() + 1;
+        assert!(msg.starts_with(&format!("t.ron:{line}:")), "{msg}");
+        Scenario::from_str(
+            &two(r#"label: "a", "#, r#"label: "b", "#),
+            Path::new("t.ron"),
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+    }
+
+    #[test]
+    fn prism_sides_are_bounded_by_the_simulators_plane_limit() {
+        let sides = |n: &str| {
+            with(
+                "Cube(side: 0.04)",
+                &format!("Prism(sides: {n}, circumradius: 0.02, height: 0.04)"),
+            )
+        };
+        for n in ["2", "127", "2000000"] {
+            assert_names(
+                &err_of(&sides(n)),
+                "object.shape.sides",
+                &[
+                    &format!("got {n}"),
+                    &format!("3..={MAX_PRISM_SIDES}"),
+                    "n + 2 faces",
+                ],
+            );
+        }
+        assert_eq!(MAX_PRISM_SIDES + 2, crate::sim::MAX_ERODED_PLANES);
+        let ok = with(
+            GRASP,
+            r#"points: [(face: "side0"), (face: "side42"), (face: "side84")],"#,
+        );
+        let ok = ok.replace(
+            "Cube(side: 0.04)",
+            &format!("Prism(sides: {MAX_PRISM_SIDES}, circumradius: 0.02, height: 0.04)"),
+        );
+        Scenario::from_str(&ok, Path::new("t.ron")).unwrap_or_else(|e| panic!("{e}"));
+    }
+
+    /// The plane count mirrors the simulator's; on exact prisms it equals the geometry's
+    /// merged face count (an independent construction), n + 2.
+    #[test]
+    fn hull_plane_count_matches_the_prism_face_count() {
+        for n in [3, 6, 40, 126, 200] {
+            let p = crate::geometry::primitives::regular_prism(n, 0.02, 0.04).expect("prism");
+            let planes = hull_face_planes(p.vertices());
+            assert_eq!(planes, n + 2, "n = {n}: {planes} planes");
+            assert_eq!(p.faces().len(), n + 2);
+        }
+    }
+
+    #[test]
+    fn a_point_hull_with_too_many_face_planes_is_rejected_with_the_count() {
+        let points = |n: usize| {
+            let mut s = String::new();
+            for k in 0..n {
+                let t = std::f64::consts::TAU * k as f64 / n as f64;
+                for z in [-0.02, 0.02] {
+                    s.push_str(&format!("({}, {}, {z}), ", 0.02 * t.cos(), 0.02 * t.sin()));
+                }
+            }
+            with("Cube(side: 0.04)", &format!("Points(points: [{s}])"))
+        };
+        let msg = err_of(&points(150));
+        assert_names(&msg, "object.shape", &["152 face planes", "128"]);
+        let ok = points(100).replace(GRASP, r#"points: [(face: "face0", at_O: Some((0.02, 0.0, 0.0))), (face: "face1"), (face: "face2")],"#);
+        Scenario::from_str(&ok, Path::new("t.ron")).unwrap_or_else(|e| panic!("{e}"));
+    }
+
+    #[test]
+    fn every_shape_parameter_must_be_a_finite_positive_length() {
+        let cases = [
+            ("Box(size: (NaN, 0.04, 0.04))", "object.shape.size", "NaN"),
+            (
+                "Box(size: (0.04, inf, 0.04))",
+                "object.shape.size",
+                "component 1",
+            ),
+            (
+                "Box(size: (0.04, 0.04, -1.0))",
+                "object.shape.size",
+                "component 2",
+            ),
+            ("Cube(side: 1e300)", "object.shape.side", "1e300"),
+            ("Cube(side: 1e-300)", "object.shape.side", "1e-300"),
+            (
+                "SquarePeg(side: 0.04, length: NaN)",
+                "object.shape.length",
+                "NaN",
+            ),
+            (
+                "Prism(sides: 6, circumradius: 0.0, height: 0.04)",
+                "object.shape.circumradius",
+                "got 0",
+            ),
+            (
+                "Prism(sides: 6, circumradius: 0.02, height: 20.0)",
+                "object.shape.height",
+                "20",
+            ),
+            ("Tetrahedron(edge: -inf)", "object.shape.edge", "-inf"),
+            (
+                "TriangularPrism(edge: 0.05, height: NaN)",
+                "object.shape.height",
+                "NaN",
+            ),
+            (
+                "TriangularRing(outer_edge: 0.1, inner_edge: NaN, height: 0.04)",
+                "object.shape.inner_edge",
+                "NaN",
+            ),
+            (
+                "TriangularRing(outer_edge: 0.1, inner_edge: 0.2, height: 0.04)",
+                "object.shape.inner_edge",
+                "smaller",
+            ),
+            (
+                r#"Mesh(path: "tests/fixtures/meshes/cube40mm.obj", scale: NaN)"#,
+                "object.shape.scale",
+                "NaN",
+            ),
+        ];
+        for (shape, field, part) in cases {
+            let src = with("Cube(side: 0.04)", shape);
+            assert_names(&err_of(&src), field, &[part]);
+        }
+    }
+
+    #[test]
+    fn a_mesh_scale_that_overflows_or_leaves_the_size_range_names_the_scale() {
+        let mesh = |scale: &str| {
+            with(
+                "Cube(side: 0.04)",
+                &format!(r#"Mesh(path: "tests/fixtures/meshes/cube40mm.obj", scale: {scale})"#),
+            )
+        };
+        // 20 × 1e307 overflows.
+        assert_names(
+            &err_of(&mesh("1e307")),
+            "object.shape.scale",
+            &["overflows", "OBJ line 2"],
+        );
+        assert_names(
+            &err_of(&mesh("1e300")),
+            "object.shape.scale",
+            &["bounding box", "millimetres"],
+        );
+        assert_names(
+            &err_of(&mesh("1e-300")),
+            "object.shape.scale",
+            &["bounding box"],
+        );
+        let s = Scenario::from_str(&mesh("0.001"), Path::new("t.ron"))
+            .unwrap_or_else(|e| panic!("{e}"));
+        assert!(matches!(&s.shape, ShapeFile::Points { points } if points.len() == 8));
+    }
+
+    #[test]
+    fn obj_meshes_use_every_vertex_line_and_report_the_obj_line() {
+        let mesh = |file: &str| {
+            with(
+                "Cube(side: 0.04)",
+                &format!(r#"Mesh(path: "tests/fixtures/meshes/{file}", scale: 0.001)"#),
+            )
+        };
+        let s = Scenario::from_str(&mesh("cube40mm_vertices_only.obj"), Path::new("t.ron"))
+            .unwrap_or_else(|e| panic!("{e}"));
+        let ShapeFile::Points { points } = &s.shape else {
+            panic!("a mesh becomes points")
+        };
+        assert_eq!(points.len(), 8);
+        assert!(
+            points.iter().all(|p| [p.0, p.1, p.2]
+                .iter()
+                .all(|c| (c.abs() - 0.02).abs() < 1e-15)),
+            "{points:?}"
+        );
+        assert_names(
+            &err_of(&mesh("nan_on_line_3.obj")),
+            "object.shape.path",
+            &["OBJ line 3", "not finite"],
+        );
+    }
+
+    #[test]
+    fn directions_are_checked_with_a_scaled_norm_and_stored_as_unit_vectors() {
+        let slip = |d: &str| {
+            with(
+                "contact: (model: HardFinger, mu: 0.8),",
+                &format!(
+                    "contact: (model: HardFinger, mu: 0.8),\n    protocols: (stiffness: None, slip: Some((direction_O: {d}, rate_n_per_s: 5.0, max_force: 3.0))),"
+                ),
+            )
+        };
+        let unit = |d: &str| {
+            let s = Scenario::from_str(&slip(d), Path::new("t.ron"))
+                .unwrap_or_else(|e| panic!("{d}: {e}"));
+            s.protocols.slip.expect("slip").direction_O
+        };
+        let r = 1.0 / 3f64.sqrt();
+        let u = unit("(1e300, 1e300, 1e300)");
+        assert!(
+            (u.0 - r).abs() < 1e-15 && (u.1 - r).abs() < 1e-15 && (u.2 - r).abs() < 1e-15,
+            "{u:?}"
+        );
+        assert_eq!(unit("(0.0, 0.0, 5e-324)"), (0.0, 0.0, 1.0));
+        assert_eq!(unit("(0.0, -2.0, 0.0)"), (0.0, -1.0, 0.0));
+        for bad in ["(0.0, 0.0, 0.0)", "(NaN, 0.0, 1.0)", "(inf, 0.0, 0.0)"] {
+            assert_names(&err_of(&slip(bad)), "protocols.slip.direction_O", &[]);
+        }
+        let dist = |axis: &str| {
+            with(
+                "contact: (model: HardFinger, mu: 0.8),",
+                &format!(
+                    "contact: (model: HardFinger, mu: 0.8),\n    protocols: (stiffness: None, disturbance: Some((direction_O: (1e300, 0.0, 0.0), impulse_n_s: 1e-3, sustained_n: 0.1, moment_axis_O: Some({axis}), sustained_n_m: 1e-3, observe_s: 0.1))),"
+                ),
+            )
+        };
+        let s = Scenario::from_str(&dist("(0.0, 0.0, 5e-324)"), Path::new("t.ron"))
+            .unwrap_or_else(|e| panic!("{e}"));
+        let d = s.protocols.disturbance.expect("disturbance");
+        assert_eq!(
+            (d.direction_O, d.moment_axis_O),
+            ((1.0, 0.0, 0.0), Some((0.0, 0.0, 1.0)))
+        );
+        assert_names(
+            &err_of(&dist("(0.0, 0.0, 0.0)")),
+            "protocols.disturbance.moment_axis_O",
+            &["non-zero"],
+        );
+    }
+
+    #[test]
+    fn stability_axes_must_be_distinct_and_in_range() {
+        let axes = |a: &str| {
+            with(
+                "contact: (model: HardFinger, mu: 0.8),",
+                &format!(
+                    "contact: (model: HardFinger, mu: 0.8),\n    protocols: (stability: Some((translation: 2e-4, rotation: 4e-3, observe_s: 0.3, axes: {a}))),"
+                ),
+            )
+        };
+        assert_names(
+            &err_of(&axes("[0, 6]")),
+            "protocols.stability.axes[1]",
+            &["axis 6"],
+        );
+        assert_names(
+            &err_of(&axes("[5, 2, 5]")),
+            "protocols.stability.axes[2]",
+            &["twice", "axes[0]"],
+        );
+        Scenario::from_str(&axes("[0, 5]"), Path::new("t.ron")).unwrap_or_else(|e| panic!("{e}"));
+    }
+
+    #[test]
+    fn protocol_amplitudes_below_the_noise_floor_are_rejected() {
+        let st = |t: &str, r: &str| {
+            with(
+                "contact: (model: HardFinger, mu: 0.8),",
+                &format!(
+                    "contact: (model: HardFinger, mu: 0.8),\n    protocols: (stiffness: Some((translation: [2e-5, {t}], rotation: [4e-4, {r}], ramp_s: 0.05, settle_s: 0.1, average_s: 0.05)), stability: Some((translation: {t}, rotation: {r}, observe_s: 0.3))),"
+                ),
+            )
+        };
+        assert_names(
+            &err_of(&st("1e-7", "4e-4")),
+            "protocols.stiffness.translation[1]",
+            &["creep", "1e-7"],
+        );
+        assert_names(
+            &err_of(&st("2e-5", "1e-6")),
+            "protocols.stiffness.rotation[1]",
+            &["creep"],
+        );
+        assert_names(
+            &err_of(&st("1.0", "4e-4")),
+            "protocols.stiffness.translation[1]",
+            &["object sizes"],
+        );
+        let stab = st("2e-5", "4e-4")
+            .replace("translation: 2e-5, rotation", "translation: 5e-7, rotation");
+        assert_names(
+            &err_of(&stab),
+            "protocols.stability.translation",
+            &["creep"],
+        );
+        Scenario::from_str(&st("1e-6", "1e-5"), Path::new("t.ron"))
+            .unwrap_or_else(|e| panic!("{e}"));
+    }
+
+    #[test]
+    fn holding_in_the_fixture_contradicts_the_releasing_protocols() {
+        let held = |p: &str| {
+            with(
+                "mass: 0.1)",
+                &format!("mass: 0.1, hold_in_fixture: true),\n    protocols: ({p}),"),
+            )
+            .replace("),,", "),")
+        };
+        let slip = "slip: Some((direction_O: (0.0, 0.0, 1.0), rate_n_per_s: 5.0, max_force: 3.0))";
+        let dist = "disturbance: Some((direction_O: (1.0, 0.0, 0.0), impulse_n_s: 2e-3, sustained_n: 0.3, observe_s: 0.3))";
+        assert_names(
+            &err_of(&held(slip)),
+            "protocols.slip",
+            &["object.hold_in_fixture"],
+        );
+        assert_names(
+            &err_of(&held(dist)),
+            "protocols.disturbance",
+            &["object.hold_in_fixture"],
+        );
+        let stiff = "stiffness: Some((translation: [2e-5], rotation: [4e-4], ramp_s: 0.05, settle_s: 0.1, average_s: 0.05))";
+        Scenario::from_str(&held(stiff), Path::new("t.ron")).unwrap_or_else(|e| panic!("{e}"));
+    }
+
+    #[test]
+    fn control_fields_default_one_by_one() {
+        let src = with(
+            "contact: (model: HardFinger, mu: 0.8),",
+            "contact: (model: HardFinger, mu: 0.8),\n    control: (servo_rate_hz: 500.0),",
+        );
+        let s = Scenario::from_str(&src, Path::new("t.ron")).unwrap_or_else(|e| panic!("{e}"));
+        let d = ControlFile::default();
+        assert_eq!(s.control.servo_rate_hz, 500.0);
+        assert_eq!(
+            (
+                s.control.stiffness_scale,
+                s.control.damping_ratio,
+                s.control.geometric_correction
+            ),
+            (d.stiffness_scale, d.damping_ratio, d.geometric_correction)
+        );
+    }
+
+    #[test]
+    fn an_absent_field_is_reported_missing_at_its_nearest_written_parent() {
+        // k_tangent is absent in grasp 0 but written in grasp 1: the position must be grasp 0's
+        // `springs`, not grasp 1's `k_tangent`.
+        let src = r#"(
+    name: "t",
+    object: (shape: Cube(side: 0.04), mass: 0.1),
+    contact: (model: HardFinger, mu: 0.8),
+    grasps: [
+        (label: "a", points: [(face: "+x"), (face: "-x"), (face: "+y")], internal_force: 1.0,
+            springs: PerContact(k_normal: 1000.0)),
+        (label: "b", points: [(face: "+x"), (face: "-x"), (face: "+y")], internal_force: 1.0,
+            springs: PerContact(k_normal: 1000.0, k_tangent: 1000.0)),
+    ],
+)"#;
+        let msg = err_of(src);
+        assert_names(&msg, "grasps[0].springs.k_tangent", &["missing"]);
+        assert!(msg.starts_with("t.ron:7:13:"), "{msg}");
+        assert!(!msg.contains("got 0"), "{msg}");
+        let src = with(
+            "contact: (model: HardFinger, mu: 0.8),",
+            "contact: (model: HardFinger, mu: 0.8),\n    protocols: (disturbance: Some((direction_O: (0.0, 0.0, 1.0), impulse_n_s: 2e-3, sustained_n: 0.3, sustained_n_m: 1.5e-3, observe_s: 0.3))),",
+        );
+        let msg = err_of(&src);
+        assert_names(&msg, "protocols.disturbance.moment_axis_O", &["missing"]);
+        assert!(
+            msg.starts_with(&format!("t.ron:{}:", line_of(&src, "disturbance:"))),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn ron_type_errors_name_the_field() {
+        let cases = [
+            (
+                "mass: 0.1",
+                r#"mass: "0.1""#,
+                "object.mass",
+                "expected a float",
+            ),
+            (
+                "mass: 0.1",
+                "mass: 0.1, planar: 1",
+                "object.planar",
+                "expected a boolean",
+            ),
+            (
+                r#"(face: "+y")"#,
+                "(face: 3)",
+                "grasps[0].points[2].face",
+                "expected a string",
+            ),
+            (
+                "k_tangent: 1000.0)",
+                "k_tangent: 1000.0, k_torsion: 0.05)",
+                "grasps[0].springs.k_torsion",
+                "Some(",
+            ),
+            (
+                "internal_force: 1.0,",
+                "internal_force: true,",
+                "grasps[0].internal_force",
+                "expected a float",
+            ),
+        ];
+        for (from, to, field, part) in cases {
+            let src = with(from, to);
+            let msg = err_of(&src);
+            assert_names(&msg, field, &[part]);
+            let line = line_of(&src, to.split(':').next().unwrap_or(to));
+            assert!(msg.starts_with(&format!("t.ron:{line}:")), "{msg}");
+        }
+        // A missing required field: named in full, at the struct that lacks it.
+        let msg = err_of(&with("mass: 0.1", "planar: false"));
+        assert_names(&msg, "object.mass", &["required"]);
+        assert!(msg.starts_with("t.ron:3:"), "{msg}");
+    }
+
+    #[test]
+    fn absurd_magnitudes_are_rejected_at_validation() {
+        let cases = [
+            (
+                "k_normal: 1000.0",
+                "k_normal: 1e300",
+                "grasps[0].springs.k_normal",
+                "1e7",
+            ),
+            (
+                "k_tangent: 1000.0",
+                "k_tangent: 1e8",
+                "grasps[0].springs.k_tangent",
+                "1e7",
+            ),
+            (
+                "internal_force: 1.0",
+                "internal_force: 1e5",
+                "grasps[0].internal_force",
+                "1e4",
+            ),
+            ("mass: 0.1", "mass: 1e300", "object.mass", "1e300"),
+            ("mass: 0.1", "mass: 1e-7", "object.mass", "1e-6"),
+            (
+                "contact: (model: HardFinger, mu: 0.8),",
+                "contact: (model: HardFinger, mu: 0.8),\n    sim: (gravity: (0.0, 0.0, -1e300)),",
+                "sim.gravity",
+                "1e3",
+            ),
+            (
+                "springs: PerContact(k_normal: 1000.0, k_tangent: 1000.0)",
+                "springs: ComplianceCenter(center_O: (0.0, 0.0, 1e300), k_translation: 300.0, k_rotation: 0.3)",
+                "grasps[0].springs.center_O",
+                "object sizes",
+            ),
+            (
+                "springs: PerContact(k_normal: 1000.0, k_tangent: 1000.0)",
+                "springs: ComplianceCenter(center_O: (0.0, 0.0, 0.02), k_translation: 300.0, k_rotation: 1e4)",
+                "grasps[0].springs.k_rotation",
+                "N·m/rad",
+            ),
+            (
+                "contact: (model: HardFinger, mu: 0.8),",
+                "contact: (model: HardFinger, mu: 0.8),\n    protocols: (stiffness: Some((translation: [2e-5], rotation: [4e-4], ramp_s: 0.05, settle_s: 0.1, average_s: 0.05, reference_O: Some((1e300, 0.0, 0.0))))),",
+                "protocols.stiffness.reference_O",
+                "object sizes",
+            ),
+        ];
+        for (from, to, field, part) in cases {
+            assert_names(&err_of(&with(from, to)), field, &[part]);
+        }
+        // Soft fingers: the torsional spring is bounded too.
+        let soft = with(
+            "model: HardFinger, mu: 0.8",
+            "model: SoftFinger, mu: 0.8, mu_t: 0.005",
+        )
+        .replace(
+            "k_tangent: 1000.0)",
+            "k_tangent: 1000.0, k_torsion: Some(1e4))",
+        );
+        assert_names(&err_of(&soft), "grasps[0].springs.k_torsion", &["1000]"]);
+    }
+
+    /// The (u, v) table in `file::GraspPointFile`'s docs, checked against the face frames the
+    /// geometry builds.
+    #[test]
+    fn documented_face_axes_match_the_geometry() {
+        use crate::geometry::primitives;
+        let check =
+            |p: &crate::geometry::Polyhedron, name: &str, u: Vector3<f64>, v: Vector3<f64>| {
+                let f = p
+                    .face(p.face_by_name(name).expect(name))
+                    .expect(name)
+                    .frame();
+                let (u, v) = (u.normalize(), v.normalize());
+                assert!(
+                    (f.u - u).norm() < 1e-12 && (f.v - v).norm() < 1e-12,
+                    "{name}: u {:?} v {:?}, documented {u:?} {v:?}",
+                    f.u,
+                    f.v
+                );
+            };
+        let (x, y, z) = (Vector3::x(), Vector3::y(), Vector3::z());
+        let cube = primitives::cuboid(0.04, 0.05, 0.06).expect("box");
+        for (name, u, v) in [
+            ("+x", y, z),
+            ("-x", z, y),
+            ("+y", z, x),
+            ("-y", x, z),
+            ("+z", x, y),
+            ("-z", y, x),
+        ] {
+            check(&cube, name, u, v);
+        }
+        let tet = primitives::regular_tetrahedron(0.06).expect("tetrahedron");
+        let t = |a: f64, b: f64, c: f64| Vector3::new(a, b, c);
+        check(&tet, "face0", t(-1., 0., 1.), t(-1., 2., -1.));
+        check(&tet, "face1", t(-1., 0., -1.), t(-1., -2., 1.));
+        check(&tet, "face2", t(-1., -1., 0.), t(1., -1., -2.));
+        check(&tet, "face3", t(0., -1., -1.), t(-2., 1., -1.));
+        let n = 7;
+        let prism = primitives::regular_prism(n, 0.03, 0.04).expect("prism");
+        let vertex = |k: usize| {
+            let a = std::f64::consts::TAU * k as f64 / n as f64;
+            Vector3::new(a.cos(), a.sin(), 0.0)
+        };
+        for i in 0..n {
+            check(&prism, &format!("side{i}"), vertex(i + 1) - vertex(i), z);
+        }
+        let u = vertex(1) - vertex(0);
+        check(&prism, "top", u, z.cross(&u));
+        let u = vertex(n - 2) - vertex(n - 1);
+        check(&prism, "bottom", u, (-z).cross(&u));
+    }
+
+    #[test]
+    fn the_outline_skips_strings_and_comments_and_scopes_list_elements() {
+        let src = "(\n  // k: not a key\n  name: \"a: b\", /* c: (d */ grasps: [(x: 1), (x: 2, y: [3, 4])],\n)";
+        assert_eq!(locate(src, "name"), Some((3, 3)));
+        assert_eq!(locate(src, "c"), None);
+        assert_eq!(locate(src, "grasps[1].x"), Some((3, 47)));
+        assert_eq!(locate(src, "grasps[1].y[1]"), Some((3, 60)));
+        let near = locate_nearest(src, "grasps[0].y").expect("parent");
+        assert_eq!(
+            (near.line, near.col, near.field.as_str()),
+            (3, 38, "grasps[0]")
         );
     }
 
