@@ -52,14 +52,16 @@ pub struct ObjectFile {
     /// Pose of the object frame O in the palm frame H.
     #[serde(default)]
     pub pose: PoseFile,
-    /// Mass, kg.
+    /// Mass, kg, in [`super::MASS_RANGE_KG`] (1e-6 to 1e4).
     pub mass: f64,
     /// Constrain the object to planar motion (x, y translation and rotation about z of O):
     /// only those axes are perturbed and compared (the planar triangular-ring scenario).
     #[serde(default)]
     pub planar: bool,
     /// Keep the object in its fixture (kinematic) after the grasp closes instead of releasing
-    /// it: needed to measure a grasp that is unstable (negative stiffness).
+    /// it: needed to measure a grasp that is unstable (negative stiffness). The grasp then never
+    /// settles, so the protocols that release the object (`slip`, `disturbance`) are rejected
+    /// with it.
     #[serde(default)]
     pub hold_in_fixture: bool,
 }
@@ -87,7 +89,8 @@ pub enum ShapeFile {
     },
     /// Regular n-prism along z.
     Prism {
-        /// Number of sides (≥ 3).
+        /// Number of sides, 3..=[`super::MAX_PRISM_SIDES`] (126): the simulator's rounded
+        /// collider handles at most [`crate::sim::MAX_ERODED_PLANES`] face planes, n + 2 here.
         sides: usize,
         /// Circumradius of the cross-section, m.
         circumradius: f64,
@@ -116,14 +119,17 @@ pub enum ShapeFile {
         /// Thickness along z, m.
         height: f64,
     },
-    /// A convex polyhedron given by points (its convex hull), in O, m.
+    /// A convex polyhedron given by points (its convex hull), in O, m. The hull may have at
+    /// most [`crate::sim::MAX_ERODED_PLANES`] face planes (the simulator's limit).
     Points {
         /// Hull points.
         points: Vec<(f64, f64, f64)>,
     },
     /// A mesh file, Wavefront OBJ (`.obj`) or STL (`.stl`, ASCII or binary): the object is the
-    /// convex hull of its vertices, in O, times `scale`. A relative path is resolved from the
-    /// scenario file's folder. Validation loads it and turns it into [`ShapeFile::Points`].
+    /// convex hull of its vertices, in O, times `scale`. For OBJ that is every `v x y z [w]`
+    /// line, used by a face or not (w and `v x y z r g b` colours are ignored); for STL every
+    /// triangle corner. A relative path is resolved from the scenario file's folder. Validation
+    /// loads it and turns it into [`ShapeFile::Points`] (same face-plane limit).
     Mesh {
         /// The file.
         path: String,
@@ -201,12 +207,15 @@ impl Default for HandFile {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GraspFile {
-    /// A label for reports (`outside-in`, …).
+    /// A label for reports and output file names (`outside-in`, …): 1 to
+    /// [`super::MAX_LABEL_LEN`] ASCII letters, digits, spaces, `_`, `-`, `.`, without `..`, and
+    /// distinct (ignoring case) from the other grasps' labels. Default `grasp`.
     #[serde(default = "default_label")]
     pub label: String,
     /// Grasp points, one per finger (finger index = position in the list).
     pub points: Vec<GraspPointFile>,
-    /// Total normal force the fingers squeeze with (the internal grasp force), N.
+    /// Total normal force the fingers squeeze with (the internal grasp force), N, at most
+    /// [`super::MAX_FORCE_N`].
     pub internal_force: f64,
     /// The virtual springs.
     pub springs: SpringsFile,
@@ -278,23 +287,28 @@ pub struct GraspPointFile {
 pub enum SpringsFile {
     /// Each contact gets a normal spring and (with friction) two tangential springs.
     PerContact {
-        /// Normal stiffness, N/m.
+        /// Normal stiffness, N/m, at most [`super::MAX_STIFFNESS_N_PER_M`].
         k_normal: f64,
-        /// Tangential stiffness, N/m (hard/soft fingers).
+        /// Tangential stiffness, N/m (hard/soft fingers: required), at most
+        /// [`super::MAX_STIFFNESS_N_PER_M`].
         #[serde(default)]
         k_tangent: f64,
-        /// Torsional stiffness about the normal, N·m/rad (soft fingers: required).
+        /// Torsional stiffness about the normal, N·m/rad (soft fingers: required,
+        /// `Some(k)`), at most [`super::MAX_TORSION_N_M_PER_RAD`].
         #[serde(default)]
         k_torsion: Option<f64>,
     },
     /// Springs synthesized so that the grasp has the desired stiffness, decoupled about a
     /// compliance center (thesis §3.3.3, Eq. 3.37; Fig. 3.7).
     ComplianceCenter {
-        /// The desired compliance center, in O, m.
+        /// The desired compliance center, in O, m, within
+        /// [`super::MAX_CENTER_DISTANCE_SIZES`] object sizes of the object.
         center_O: (f64, f64, f64),
-        /// Desired translational stiffness (isotropic), N/m.
+        /// Desired translational stiffness (isotropic), N/m, at most
+        /// [`super::MAX_STIFFNESS_N_PER_M`].
         k_translation: f64,
-        /// Desired rotational stiffness (isotropic), N·m/rad.
+        /// Desired rotational stiffness (isotropic), N·m/rad, at most
+        /// [`super::MAX_TORSION_N_M_PER_RAD`].
         k_rotation: f64,
     },
 }
@@ -331,7 +345,7 @@ impl Default for ControlFile {
 pub struct SimFile {
     /// Time step, s (≤ 1e-3).
     pub dt: f64,
-    /// Gravity in the world frame, m/s².
+    /// Gravity in the world frame, m/s², |g| at most [`super::MAX_GRAVITY_M_PER_S2`].
     pub gravity: (f64, f64, f64),
     /// Solver substeps per step (default 2: with the multibody fingers of `sim`, one substep
     /// measures the stiffness right but lets a released object slip early).
@@ -389,9 +403,11 @@ impl Default for ProtocolsFile {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StiffnessProtocolFile {
-    /// Translation amplitudes, m.
+    /// Translation amplitudes, m, each from [`super::MIN_TRANSLATION_AMPLITUDE_M`] (1e-6 m:
+    /// below it the simulator's contact creep is measured) to 0.1 × the object's size.
     pub translation: Vec<f64>,
-    /// Rotation amplitudes, rad.
+    /// Rotation amplitudes, rad, each from [`super::MIN_ROTATION_AMPLITUDE_RAD`] to
+    /// [`super::MAX_ROTATION_AMPLITUDE_RAD`].
     pub rotation: Vec<f64>,
     /// Ramp duration, s.
     pub ramp_s: f64,
@@ -422,13 +438,13 @@ impl Default for StiffnessProtocolFile {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct StabilityProtocolFile {
-    /// Initial translation amplitude, m.
+    /// Initial translation amplitude, m (bounds as the stiffness protocol's).
     pub translation: f64,
-    /// Initial rotation amplitude, rad.
+    /// Initial rotation amplitude, rad (bounds as the stiffness protocol's).
     pub rotation: f64,
     /// Observation time after release, s.
     pub observe_s: f64,
-    /// Only these axes (0..6 = x, y, z, rx, ry, rz); empty = all.
+    /// Only these axes (0..6 = x, y, z, rx, ry, rz), each at most once; empty = all.
     #[serde(default)]
     pub axes: Vec<usize>,
     /// Largest-return search: after every other protocol, per axis, the amplitude is doubled up
@@ -442,7 +458,7 @@ pub struct StabilityProtocolFile {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SlipProtocolFile {
-    /// Direction of the ramped force, in O.
+    /// Direction of the ramped force, in O (any non-zero length; normalized on validation).
     pub direction_O: (f64, f64, f64),
     /// Ramp rate, N/s.
     pub rate_n_per_s: f64,
@@ -454,13 +470,15 @@ pub struct SlipProtocolFile {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DisturbanceProtocolFile {
-    /// Direction of the disturbing force through the centre of mass, in O.
+    /// Direction of the disturbing force through the centre of mass, in O (any non-zero
+    /// length; normalized on validation).
     pub direction_O: (f64, f64, f64),
     /// Impulse, N·s (delivered over one physics step).
     pub impulse_n_s: f64,
     /// Sustained force, N.
     pub sustained_n: f64,
-    /// Axis of the disturbing moment, in O (needed when a moment is asked for).
+    /// Axis of the disturbing moment, in O (needed when a moment is asked for; normalized on
+    /// validation).
     #[serde(default)]
     pub moment_axis_O: Option<(f64, f64, f64)>,
     /// Angular impulse about `moment_axis_O`, N·m·s (delivered over one physics step).

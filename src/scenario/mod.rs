@@ -3,7 +3,12 @@
 //! into a typed [`Scenario`] (STYLE.md: raw config → checked config).
 //!
 //! Every error names the file, the line and column, and the field:
-//! `scenarios/cube.ron:12:9: contact.mu: must be finite and ≥ 0, got -0.5`.
+//! `scenarios/cube.ron:12:9: contact.mu: must be finite and ≥ 0, got -0.5`. A field the file
+//! does not write (it took its default) is reported, as missing, where its closest enclosing
+//! field is written; a RON type error names the field whose value is at the error position
+//! (`object.mass: expected a float`). Magnitudes are bounded (the `MAX_*`/`*_RANGE_*`
+//! constants) so that absurd but finite inputs are errors here rather than NaNs, hangs or
+//! solver failures later.
 
 pub mod file;
 
@@ -114,7 +119,8 @@ pub struct Scenario {
     pub control: ControlFile,
     /// Physics settings.
     pub sim: SimFile,
-    /// Protocols.
+    /// Protocols (validated; the slip and disturbance directions and the moment axis are unit
+    /// vectors).
     pub protocols: ProtocolsFile,
     /// Pass criteria.
     pub pass: PassFile,
