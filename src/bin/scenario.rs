@@ -66,10 +66,11 @@ fn main() -> ExitCode {
             // Point at the field in the file when the error names one.
             let at = match &e {
                 graspbench::harness::RunError::Input { field, .. } => {
+                    // The field, or its nearest enclosing field written in the file.
                     std::fs::read_to_string(&scn.path)
                         .ok()
-                        .and_then(|src| graspbench::scenario::locate(&src, field))
-                        .map_or(String::new(), |(l, c)| format!(":{l}:{c}"))
+                        .and_then(|src| graspbench::scenario::locate_nearest(&src, field))
+                        .map_or(String::new(), |l| format!(":{}:{}", l.line, l.col))
                 }
                 _ => String::new(),
             };
