@@ -1195,49 +1195,15 @@ fn robust_norm(v: &Vector3<f64>) -> f64 {
     }
 }
 
-/// The number of distinct face planes of the hull of `vertices`, counted as the simulator
-/// counts them before eroding the hull for its rounded collider (`sim::hull::hull_planes`,
-/// whose limit is [`crate::sim::MAX_ERODED_PLANES`]): hull triangles, slivers skipped, planes
-/// equal within 1e-10 merged. 0 when the hull fails (the geometry check reports that).
+/// The number of distinct face planes of the hull of `vertices`, by the simulator's own count
+/// ([`crate::sim::hull_face_planes`], limit [`crate::sim::MAX_ERODED_PLANES`]). 0 when the hull
+/// fails (the geometry check reports that).
 fn hull_face_planes(vertices: &[Vector3<f64>]) -> usize {
-    use rapier3d_f64::math::Vector;
-    let pts: Vec<Vector> = vertices
+    let pts: Vec<nalgebra::Point3<f64>> = vertices
         .iter()
-        .map(|v| Vector::new(v.x, v.y, v.z))
+        .map(|v| nalgebra::Point3::from(*v))
         .collect();
-    let Ok((verts, tris)) = rapier3d_f64::parry::transformation::try_convex_hull(&pts) else {
-        return 0;
-    };
-    let verts: Vec<Vector3<f64>> = verts.iter().map(|q| Vector3::new(q.x, q.y, q.z)).collect();
-    if verts.is_empty() {
-        return 0;
-    }
-    let centroid = verts.iter().sum::<Vector3<f64>>() / verts.len() as f64;
-    let scale = verts
-        .iter()
-        .map(|q| (q - centroid).norm())
-        .fold(0.0, f64::max);
-    let mut planes: Vec<(Vector3<f64>, f64)> = Vec::new();
-    for t in &tris {
-        let [a, b, c] = t.map(|i| verts[i as usize]);
-        let cr = (b - a).cross(&(c - a));
-        let area2 = cr.norm();
-        if area2 <= 1e-14 * scale * scale {
-            continue;
-        }
-        let mut n = cr / area2;
-        if n.dot(&(centroid - a)) > 0.0 {
-            n = -n;
-        }
-        let d = n.dot(&a);
-        if !planes
-            .iter()
-            .any(|(m, e)| m.dot(&n) > 1.0 - 1e-10 && (e - d).abs() <= 1e-10 * scale)
-        {
-            planes.push((n, d));
-        }
-    }
-    planes.len()
+    crate::sim::hull_face_planes(&pts).unwrap_or(0)
 }
 
 /// The result of [`outline`].

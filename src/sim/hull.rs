@@ -60,6 +60,12 @@ pub(crate) fn hull_planes(points: &[Point3<f64>]) -> Result<Vec<(Vector3<f64>, f
     Ok(planes)
 }
 
+/// How many distinct face planes the simulator finds on the hull of `points` (compare with
+/// [`MAX_ERODED_PLANES`]); an error when the hull is degenerate.
+pub fn hull_face_planes(points: &[Point3<f64>]) -> Result<usize, SimError> {
+    hull_planes(points).map(|p| p.len())
+}
+
 /// Vertices of the hull of `points` eroded by `r ≥ 0` (module docs).
 pub(crate) fn eroded_vertices(points: &[Point3<f64>], r: f64) -> Result<Vec<Vector>, SimError> {
     if r == 0.0 {
