@@ -94,6 +94,21 @@ pub fn compliance_center_springs(
         for sp in r.springs.linear.iter().filter(|sp| sp.contact == Some(i)) {
             kf += sp.k_hat.into_inner() * sp.k_hat.transpose() * sp.stiffness;
         }
+        if matches!(
+            contacts[i].model,
+            crate::contact::ContactModel::Frictionless
+        ) {
+            // One spring along the normal (`SpringSet::from_contacts` ignores any frame): its
+            // stiffness is nᵀ K_F n, not whichever eigenvalue of the rank-one K_F comes first.
+            let n = contacts[i].n.into_inner();
+            out.push(ContactStiffness {
+                normal: (n.transpose() * kf * n)[0].max(desired.k_min),
+                tangential: [desired.k_min; 2],
+                torsional: 0.0,
+                frame: None,
+            });
+            continue;
+        }
         let e = nalgebra::SymmetricEigen::new(kf);
         let v = e.eigenvectors;
         let frame = Matrix3::from_columns(&[
@@ -123,4 +138,122 @@ pub fn compliance_center_springs(
             .fold(0.0, f64::max),
     };
     Ok((out, fit))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::contact::ContactModel;
+    use crate::equilibrium::{self, EquilibriumOptions, InternalForce};
+    use nalgebra::Vector3;
+
+    /// Three frictionless fingers at the centres of alternate sides of a hexagonal prism, the
+    /// compliance centre on the axis (every line of action passes through it): the springs of
+    /// translational stiffness k·I in the plane are, in closed form, Σ kᵢ nᵢnᵢᵀ = k·I with the
+    /// normals 120° apart, so kᵢ = 2k/3 each, and the exact centre costs nothing. The contact
+    /// geometry carries round-off (p × n ≈ 1e-18 m), as the harness's faces do.
+    #[test]
+    fn frictionless_hexagon_springs_are_two_thirds_k_each() {
+        let a = 0.025 * 3f64.sqrt() / 2.0;
+        let contacts: Vec<PointContact> = [-30.0f64, 90.0, 210.0]
+            .iter()
+            .map(|deg| {
+                let t = deg.to_radians();
+                let n = Vector3::new(t.cos(), t.sin(), 0.0);
+                PointContact::new(Point3::from(n * a), n, ContactModel::Frictionless)
+                    .expect("valid contact")
+            })
+            .collect();
+        let forces = equilibrium::solve(
+            &contacts,
+            &EquilibriumOptions {
+                internal: InternalForce::TotalNormal(3.0),
+                min_normal: 0.5,
+                ..Default::default()
+            },
+        )
+        .expect("solves")
+        .forces()
+        .cloned()
+        .expect("equilibrium exists");
+        let k_t = 1000.0;
+        let mut k = Matrix6::zeros();
+        k.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(Matrix3::identity() * k_t));
+        k.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(Matrix3::identity() * 0.5));
+        for exact_center in [false, true] {
+            let d = DesiredStiffness {
+                k,
+                reference: Point3::origin(),
+                size: 0.0707,
+                k_min: 1e-3 * k_t,
+                include_kp: true,
+                exact_center,
+                layout: SpringLayout::Oriented,
+            };
+            let r = desired_stiffness(&contacts, &forces.contacts, &d).expect("fit");
+            let ks: Vec<f64> = r.springs.linear.iter().map(|s| s.stiffness).collect();
+            assert_eq!(
+                ks.len(),
+                3,
+                "one normal spring per frictionless contact: {ks:?}"
+            );
+            for s in &ks {
+                assert!(
+                    (s - 2.0 * k_t / 3.0).abs() < 1e-6 * k_t,
+                    "exact centre {exact_center}: springs {ks:?}, expected {} each",
+                    2.0 * k_t / 3.0
+                );
+            }
+            assert!(
+                (r.weighted_residual - r.unreachable_residual).abs() < 1e-6,
+                "exact centre {exact_center}: residual {} above the unreachable floor {}",
+                r.weighted_residual,
+                r.unreachable_residual
+            );
+        }
+    }
+
+    /// The same grasp through the harness: each frictionless finger gets its fitted normal
+    /// spring (2k/3), never one of the zero eigenvalues of its rank-one Cartesian stiffness
+    /// clamped to `k_min`, and the planned finger's normal stiffness is that spring.
+    #[test]
+    fn frictionless_compliance_center_plan_keeps_the_fitted_normal_springs() {
+        let src = r#"(
+            name: "cc_frictionless",
+            object: (
+                shape: Prism(sides: 6, circumradius: 0.025, height: 0.05),
+                pose: (position: (0.0, 0.0, 0.09)),
+                mass: 0.1,
+            ),
+            contact: (model: Frictionless),
+            grasps: [(
+                label: "g",
+                points: [(face: "side5"), (face: "side1"), (face: "side3")],
+                internal_force: 3.0,
+                springs: ComplianceCenter(center_O: (0.0, 0.0, 0.0), k_translation: 1000.0, k_rotation: 0.5),
+            )],
+        )"#;
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/inline.ron");
+        let scn = Scenario::from_str(src, &path).expect("scenario parses");
+        let object = super::super::setup::build_object(&scn.shape).expect("object");
+        let hand = crate::hand::HandModel::load(&scn.urdf, &scn.tendons).expect("hand");
+        let plan = super::super::setup::plan_grasp(&scn, 0, &object, &hand).expect("plan");
+        let expect = 2.0 * 1000.0 / 3.0;
+        let ks: Vec<f64> = plan.springs.linear.iter().map(|s| s.stiffness).collect();
+        assert!(
+            ks.len() == 3 && ks.iter().all(|k| (k - expect).abs() < 1e-6 * expect),
+            "planned springs {ks:?}, expected three of {expect}"
+        );
+        for f in &plan.fingers {
+            let n = f.contact.n.into_inner();
+            let kn = (n.transpose() * f.K_F_O * n)[0];
+            assert!(
+                (kn - expect).abs() < 1e-6 * expect,
+                "finger {}: normal stiffness {kn}, expected {expect}",
+                f.index
+            );
+        }
+    }
 }

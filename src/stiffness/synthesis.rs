@@ -351,6 +351,9 @@ const STABILITY_MARGIN: f64 = DESIRED_STABILITY_MARGIN;
 /// Smallest violation of the exact-centre rows (relative to their largest right-hand side)
 /// that makes a centre unreachable when the fit's solver stalls.
 const CENTER_TOL: f64 = 1e-6;
+/// Coupling entries of a spring's dyad below this fraction of the dyad's norm (in `K̃`) are
+/// round-off and do not enter the exact-centre rows.
+const CENTER_ROUNDOFF: f64 = 1e-12;
 
 /// Fixed-magnitude dyad basis index → (row, col) of the upper triangle with Frobenius weights.
 fn upper() -> impl Iterator<Item = (usize, usize, f64)> {
@@ -634,6 +637,13 @@ fn fit_desired(
     // redundant row).
     let mut center_rows: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
     if desired.exact_center {
+        // A coupling entry at round-off of its dyad is zero: a spring whose line of action
+        // passes through the reference (p × n ≈ 1e-18 m from the face geometry) has none. Kept,
+        // it would be rescaled to a unit coefficient below and turn noise into a constraint.
+        let dy_norm: Vec<f64> = fit_dy
+            .iter()
+            .map(|dy| normalize(dy, l).map(|d| d.norm()))
+            .collect::<Result<_, _>>()?;
         for i in 0..3 {
             for j in 3..6 {
                 if (i, j) == (2, 5) {
@@ -644,7 +654,8 @@ fn fit_desired(
                     .enumerate()
                     .filter_map(|(f, dy)| {
                         let v = dy[(i, j)] / (l * fscale[f]);
-                        (v != 0.0).then_some((fit_var[f], v))
+                        ((dy[(i, j)] / l).abs() > CENTER_ROUNDOFF * dy_norm[f])
+                            .then_some((fit_var[f], v))
                     })
                     .collect();
                 let rhs = -k0[(i, j)] / l;
