@@ -495,4 +495,41 @@ mod tests {
             "at r = 10 µm the sphere is a point: deviation {c:e}"
         );
     }
+
+    #[test]
+    fn frictionless_finger_normal_stiffness_is_the_schur_complement() {
+        // A frictionless point tip with a Cartesian stiffness not aligned with the normal
+        // slides until it carries no tangential force: along the normal the object sees
+        // 1/(nᵀK_F⁻¹n) = k_nn − k_nt k_tt⁻¹ k_tn, not k_nn (a translation does not turn the
+        // face, so the preload adds nothing).
+        let (mut mf, spring) = finger_setup(0.0, true);
+        let n = mf.n_O;
+        // Normal preload only, as a frictionless contact requires; the set-point realizes it.
+        let F0 = -n * 1.5;
+        let k = mf.finger.forward(&mf.theta0);
+        let q = Point3::from(k.tip_centre);
+        let J = k.jacobian_point_h(&q.coords);
+        let p_D = (k.X_H_D().inverse() * q).coords;
+        let H = mf.finger.jt_f_derivative(&mf.theta0, &p_D, &F0);
+        mf.K_theta = J.transpose() * spring.K_F * J - H;
+        mf.theta_d = mf.theta0 + mf.K_theta.try_inverse().expect("PD") * (J.transpose() * F0);
+        mf.sticking = false;
+        let model =
+            FullModel::new(vec![mf], Isometry3::identity(), Point3::origin()).expect("model");
+        let K = model.stiffness(1e-6, 1e-5).expect("converges");
+        let kt = K.fixed_view::<3, 3>(0, 0).into_owned();
+        let got = (n.transpose() * kt * n)[0];
+        let schur = 1.0 / (n.transpose() * spring.K_F.try_inverse().expect("PD") * n)[0];
+        let k_nn = (n.transpose() * spring.K_F * n)[0];
+        assert!(
+            (got - schur).abs() < 1e-5 * schur && (k_nn - schur).abs() > 1e-3 * schur,
+            "normal stiffness {got} vs Schur complement {schur} (k_nn {k_nn})"
+        );
+        // Nothing tangential: the translational block is the rank-one schur·n nᵀ.
+        let rest = (kt - n * n.transpose() * schur).norm();
+        assert!(
+            rest < 1e-5 * schur,
+            "tangential stiffness left: {rest:e}\n{kt}"
+        );
+    }
 }

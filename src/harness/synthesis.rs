@@ -89,18 +89,15 @@ pub fn compliance_center_springs(
         })?;
     // Regroup the fitted springs by contact: K_F,i = Σ k k̂ k̂ᵀ, then its eigen-frame.
     let mut out = Vec::with_capacity(contacts.len());
-    for i in 0..contacts.len() {
+    for (i, contact) in contacts.iter().enumerate() {
         let mut kf = Matrix3::zeros();
         for sp in r.springs.linear.iter().filter(|sp| sp.contact == Some(i)) {
             kf += sp.k_hat.into_inner() * sp.k_hat.transpose() * sp.stiffness;
         }
-        if matches!(
-            contacts[i].model,
-            crate::contact::ContactModel::Frictionless
-        ) {
+        if matches!(contact.model, crate::contact::ContactModel::Frictionless) {
             // One spring along the normal (`SpringSet::from_contacts` ignores any frame): its
             // stiffness is nᵀ K_F n, not whichever eigenvalue of the rank-one K_F comes first.
-            let n = contacts[i].n.into_inner();
+            let n = contact.n.into_inner();
             out.push(ContactStiffness {
                 normal: (n.transpose() * kf * n)[0].max(desired.k_min),
                 tangential: [desired.k_min; 2],
