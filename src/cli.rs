@@ -171,13 +171,25 @@ pub fn summary_table(r: &Report) -> String {
             let fmt = |x: Option<f64>| x.map_or("none".to_string(), |v| format!("{v:.3} N"));
             let _ = writeln!(
                 s,
-                "  slip along {:?}: onset measured {} (finger {:?}), predicted (Ch. 4) {} (finger {:?})",
+                "  slip along {:?}: onset measured {} (finger {:?}), first event predicted (Ch. 4) {} (finger {:?}, {})",
                 sl.direction_O,
                 fmt(sl.measured_onset_n),
                 sl.measured_finger,
                 fmt(sl.predicted_onset_n),
-                sl.predicted_finger
+                sl.predicted_finger,
+                match sl.predicted_event {
+                    Some(crate::slip::EventKind::LossOfContact) => "loss of contact",
+                    Some(crate::slip::EventKind::TorsionalSlip) => "torsional slip",
+                    _ => "slip",
+                }
             );
+            if let Some(l) = sl.measured_contact_loss_n {
+                let _ = writeln!(
+                    s,
+                    "    contact lost at {l:.3} N (finger {:?})",
+                    sl.measured_contact_loss_finger
+                );
+            }
             if !sl.creep_m.is_empty() {
                 let per: Vec<String> = sl
                     .creep_m

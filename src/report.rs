@@ -181,10 +181,22 @@ pub struct ComparisonReport {
 pub struct SlipReport {
     /// Direction of the ramped force, in O.
     pub direction_O: [f64; 3],
-    /// Predicted external force magnitude at which the first finger slips, N.
+    /// Predicted external force magnitude of the first finger event (Ch. 4), N.
     pub predicted_onset_n: Option<f64>,
     /// Which finger the prediction says slips first.
     pub predicted_finger: Option<usize>,
+    /// What the prediction's first event is (`Slip`, or `LossOfContact`: the finger's normal
+    /// force reaches 0 first, which is compared with `measured_contact_loss_n`, not with the
+    /// slip onset).
+    #[serde(default)]
+    pub predicted_event: Option<crate::slip::EventKind>,
+    /// Measured external force at which a finger first lost contact, N (None: none did
+    /// before the slip onset or the max force) …
+    #[serde(default)]
+    pub measured_contact_loss_n: Option<f64>,
+    /// … and that finger.
+    #[serde(default)]
+    pub measured_contact_loss_finger: Option<usize>,
     /// Measured onset force, N (None if no slip up to the max force).
     pub measured_onset_n: Option<f64>,
     /// Which finger slipped first.

@@ -13,6 +13,7 @@ pub mod synthesis;
 use crate::contact::ContactModel;
 use crate::report::*;
 use crate::scenario::{Scenario, SignExpectation};
+use crate::slip::EventKind;
 use model::{FullModel, ModelFinger};
 use nalgebra::{DMatrix, Matrix6, Point3, SymmetricEigen};
 use std::time::Instant;
@@ -251,10 +252,22 @@ pub fn run_scenario(
                                     run::CREEP_MAX_M * 1e6
                                 ));
                             }
-                            match (sl.predicted_onset_n, sl.measured_onset_n) {
+                            // Like with like: a predicted loss of contact against the measured
+                            // one, a predicted slip against the slip onset.
+                            let measured = if sl.predicted_event == Some(EventKind::LossOfContact) {
+                                sl.measured_contact_loss_n
+                            } else {
+                                sl.measured_onset_n
+                            };
+                            let what = if sl.predicted_event == Some(EventKind::LossOfContact) {
+                                "contact loss"
+                            } else {
+                                "slip onset"
+                            };
+                            match (sl.predicted_onset_n, measured) {
                                 (Some(p), Some(m)) if ((m - p) / p).abs() > tol => {
                                     failures.push(format!(
-                                        "grasp `{}`: slip onset measured {m:.3} N, predicted {p:.3} N by Ch. 4 ({:.1}% > {:.1}%){}",
+                                        "grasp `{}`: {what} measured {m:.3} N, predicted {p:.3} N by Ch. 4 ({:.1}% > {:.1}%){}",
                                         plan.label,
                                         ((m - p) / p).abs() * 100.0,
                                         tol * 100.0,
@@ -263,7 +276,7 @@ pub fn run_scenario(
                                 }
                                 (Some(p), None) if p * (1.0 + tol) < max_force => {
                                     failures.push(format!(
-                                        "grasp `{}`: no finger slipped up to {max_force:.3} N, Ch. 4 predicts slip at {p:.3} N",
+                                        "grasp `{}`: no {what} up to {max_force:.3} N, Ch. 4 predicts it at {p:.3} N",
                                         plan.label
                                     ));
                                 }
@@ -467,7 +480,7 @@ fn slowest_period(
 }
 
 /// Why a slip onset may be off: a ramp reaching the predicted onset `p` (N) at `rate` (N/s)
-/// within a few periods of the object's slowest translational mode on the grasp (mass `m`,
+/// within three periods of the object's slowest translational mode on the grasp (mass `m`,
 /// the translational block of K) is not quasi-static, which Ch. 4 assumes. Empty otherwise.
 fn ramp_hint(K: &Matrix6<f64>, m: f64, p: f64, rate: f64) -> String {
     let kt = K.fixed_view::<3, 3>(0, 0).into_owned();
@@ -479,7 +492,8 @@ fn ramp_hint(K: &Matrix6<f64>, m: f64, p: f64, rate: f64) -> String {
     }
     let period = 2.0 * std::f64::consts::PI * (m / kmin).sqrt();
     let periods = p / rate / period;
-    if periods < 20.0 {
+    // 50 N/s on the cube (1.1 periods) still measures the onset within 2%, 100 N/s (0.5) not.
+    if periods < 3.0 {
         format!(
             "; the ramp reaches it in {:.3} s, {periods:.1} periods of the slowest translational mode ({:.1} Hz): not quasi-static, lower rate_n_per_s",
             p / rate,
@@ -824,6 +838,9 @@ fn simulate_on(
             direction_O: [dir.x, dir.y, dir.z],
             predicted_onset_n: predicted.as_ref().map(|e| e.scale),
             predicted_finger: predicted.as_ref().map(|e| e.contact),
+            predicted_event: predicted.as_ref().map(|e| e.kind),
+            measured_contact_loss_n: r.contact_loss.map(|l| l.0),
+            measured_contact_loss_finger: r.contact_loss.map(|l| l.1),
             measured_onset_n: r.onset,
             measured_finger: r.finger,
             slip_m: r.slip,

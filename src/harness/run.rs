@@ -717,6 +717,9 @@ pub struct SlipRun {
     pub max_ratio: Vec<f64>,
     /// After the onset, with the onset force held: per finger, where it sticks again.
     pub after: Option<Vec<SlipAfter>>,
+    /// External force and finger of the first loss of contact during the ramp (a finger with
+    /// contact at the start has none for `LOSS_STEPS` steps), if any before the onset.
+    pub contact_loss: Option<(f64, usize)>,
     /// Per finger, the net tangential motion during the ramp (up to the onset) while its
     /// friction was inside the cone (`< SLIP_RATIO`): the contact solver's creep of a sticking
     /// contact, m.
@@ -762,6 +765,19 @@ impl Execution<'_> {
     /// the net slip is the tangential velocity's vector integral (integrating its magnitude
     /// would also count the solver's jitter, which goes back and forth). With `ratio`, also
     /// keeps each finger's largest `|f_t|/(μ f_n)`.
+    /// Per finger, whether its fingertip presses on the object (a contact with f_n > 1e-9 N).
+    fn tip_touching(&self, tips: &[usize]) -> Vec<bool> {
+        let mut t = vec![false; tips.len()];
+        for c in self.sim.contacts() {
+            if let Some(i) = tips.iter().position(|x| *x == c.link)
+                && c.normal_force > 1e-9
+            {
+                t[i] = true;
+            }
+        }
+        t
+    }
+
     /// Per finger, the current `|f_t| / (μ f_n)` of its fingertip contacts (the largest; 0
     /// without contact; `∞` for μ = 0 with a tangential force, where any motion is sliding).
     fn tip_ratios(&self, tips: &[usize], mu: f64) -> Vec<f64> {
@@ -813,6 +829,10 @@ pub const SLIP_ONSET_M: f64 = 2e-6;
 /// of the cube sit at 0.999).
 pub const SLIP_RATIO: f64 = 0.95;
 
+/// A finger has lost contact once it has had no contact for this many consecutive steps
+/// (the force recorded is the one at the first of them).
+pub const LOSS_STEPS: usize = 5;
+
 /// Largest creep of a sticking contact during the slip ramp before the run fails, m (`cube`
 /// at 5 N/s: 1.2 µm; 4.8 µm at 20 N/s, 12.5 µm at 50 N/s).
 pub const CREEP_MAX_M: f64 = 10e-6;
@@ -845,6 +865,11 @@ impl Execution<'_> {
         // Net slip while at the cone's edge, and the net slip at the previous step.
         let mut edge_O = vec![Vector3::zeros(); n];
         let mut last_O = vec![Vector3::zeros(); n];
+        // Contact loss: fingers touching at the start, and for how many steps each has not.
+        let touching0 = self.tip_touching(&tips);
+        let mut apart = vec![0usize; n];
+        let mut loss_force = vec![0.0f64; n];
+        let mut contact_loss = None;
         self.sim.set_object_kinematic(false);
         let t0 = self.sim.time();
         loop {
@@ -861,6 +886,20 @@ impl Execution<'_> {
             // contact under fast loading also moves the points (about 2e-4 m/s at 20 N/s on
             // the cube, at |f_t|/(μ f_n) = 0.25), so the onset counts only the motion while at
             // the edge.
+            let touching = self.tip_touching(&tips);
+            for i in 0..n {
+                if touching0[i] && !touching[i] {
+                    if apart[i] == 0 {
+                        loss_force[i] = f;
+                    }
+                    apart[i] += 1;
+                    if apart[i] == LOSS_STEPS && contact_loss.is_none() {
+                        contact_loss = Some((loss_force[i], i));
+                    }
+                } else {
+                    apart[i] = 0;
+                }
+            }
             let ratio = self.tip_ratios(&tips, mu);
             for i in 0..n {
                 if ratio[i] >= SLIP_RATIO {
@@ -923,6 +962,7 @@ impl Execution<'_> {
             max_ratio,
             after,
             creep,
+            contact_loss,
         })
     }
 }

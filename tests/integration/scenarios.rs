@@ -639,3 +639,41 @@ fn an_unreachable_point_is_an_input_error_naming_the_point() {
         other => panic!("expected an input error, got {other:?}"),
     }
 }
+
+/// Pulled away from the +y finger, the cube's first Ch. 4 event is that finger losing contact
+/// (1.500 N), not a slip; the harness measures the loss (the other fingers slip later, at
+/// about 2.0 N, once they carry the load alone) and compares like with like.
+#[test]
+fn a_predicted_contact_loss_is_compared_with_the_measured_one() {
+    let src = std::fs::read_to_string(root().join("scenarios/cube.ron")).expect("cube.ron");
+    let pull = src.replace(
+        "direction_O: (0.0, 0.0, 1.0)",
+        "direction_O: (0.0, -1.0, 0.0)",
+    );
+    assert_ne!(pull, src, "cube.ron changed: update this test");
+    let scn = Scenario::from_str(&pull, Path::new("cube.ron")).unwrap_or_else(|e| panic!("{e}"));
+    let opts = RunOptions {
+        quick: true,
+        no_sim: false,
+        seed: 0,
+    };
+    let r = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
+    let sl = &r.slip[0];
+    assert_eq!(
+        sl.predicted_event,
+        Some(graspbench::slip::EventKind::LossOfContact)
+    );
+    assert_eq!(sl.predicted_finger, Some(1));
+    assert_eq!(sl.measured_contact_loss_finger, Some(1));
+    let (p, m) = (
+        sl.predicted_onset_n.expect("predicted"),
+        sl.measured_contact_loss_n.expect("measured"),
+    );
+    assert!((m - p).abs() < 0.05 * p, "contact loss {m} N vs {p} N");
+    assert!(
+        sl.measured_onset_n.is_some_and(|s| s > m),
+        "{:?}",
+        sl.measured_onset_n
+    );
+    assert!(r.failures.is_empty(), "{:#?}", r.failures);
+}
