@@ -306,6 +306,9 @@ pub struct StabilityAxis {
     pub settle_time_s: Option<f64>,
     /// Predicted sign of the stiffness along this axis (eigen-direction-free diagonal term).
     pub predicted_stiffness: f64,
+    /// Largest net tangential slip of a fingertip while the object moved freely, m.
+    #[serde(default)]
+    pub max_slip_m: f64,
 }
 
 /// Timings.

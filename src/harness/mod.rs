@@ -212,8 +212,17 @@ pub fn run_scenario(
                             for a in &st.axes {
                                 // A stable grasp (K positive along the axis) must bring the object back.
                                 if a.predicted_stiffness > 0.0 && !a.returned {
+                                    let slid = if a.max_slip_m > run::SLIP_ONSET_M {
+                                        format!(
+                                            "; the fingers slid up to {:.1} µm: {:e} is beyond the stick region, try a smaller amplitude",
+                                            a.max_slip_m * 1e6,
+                                            a.amplitude
+                                        )
+                                    } else {
+                                        String::new()
+                                    };
                                     failures.push(format!(
-                                        "grasp `{}`: stability: not back within 10% after release along axis {} (residual {:.3e})",
+                                        "grasp `{}`: stability: not back within 10% after release along axis {} (residual {:.3e}{slid})",
                                         plan.label, a.axis, a.residual
                                     ));
                                 }
@@ -698,6 +707,7 @@ fn simulate_on(
                     returned: r.returned,
                     residual: r.residual,
                     settle_time_s: r.settle_time,
+                    max_slip_m: r.slip,
                     predicted_stiffness: K_full[(a, a)],
                 });
             }
@@ -913,6 +923,7 @@ fn simulate_on(
                     returned: r.returned,
                     residual: r.residual,
                     settle_time_s: r.settle_time,
+                    max_slip_m: r.slip,
                     predicted_stiffness: base.predicted_stiffness,
                 });
                 if r.returned {

@@ -641,6 +641,9 @@ pub struct Release {
     pub settle_time: Option<f64>,
     /// Whether the object came back within 10% and stayed.
     pub returned: bool,
+    /// Largest net tangential slip of a fingertip over the free motion, m (a release beyond
+    /// the stick region slides the fingers, and the object settles elsewhere).
+    pub slip: f64,
 }
 
 impl Execution<'_> {
@@ -677,8 +680,13 @@ impl Execution<'_> {
         let t0 = self.sim.time();
         let mut settle_time = None;
         let mut residual = amp;
+        let tips: Vec<usize> = self.hand.fingers.iter().map(|f| f.links[2]).collect();
+        let mut slip_O = vec![Vector3::zeros(); tips.len()];
+        let mut slip = 0.0f64;
         while self.sim.time() - t0 < observe {
             self.step(obs)?;
+            self.accumulate_slip(&tips, &mut slip_O, None);
+            slip = slip_O.iter().fold(slip, |m, v| m.max(v.norm()));
             residual = self.displacement_from(&X_hold)[axis];
             let inside = residual.abs() <= 0.1 * amp.abs();
             match (inside, settle_time) {
@@ -700,6 +708,7 @@ impl Execution<'_> {
             residual,
             settle_time,
             returned: settle_time.is_some(),
+            slip,
         })
     }
 }
