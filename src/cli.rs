@@ -183,6 +183,33 @@ pub fn summary_table(r: &Report) -> String {
                     _ => "slip",
                 }
             );
+            let kind = |k: Option<crate::slip::EventKind>| match k {
+                Some(crate::slip::EventKind::LossOfContact) => "loss of contact",
+                Some(crate::slip::EventKind::TorsionalSlip) => "torsional slip",
+                _ => "slip",
+            };
+            match (&sl.full_model_error, sl.full_model_onset_n) {
+                (Some(e), _) => {
+                    let _ = writeln!(
+                        s,
+                        "    full model: no prediction ({e}); Ch. 4 is the criterion"
+                    );
+                }
+                (None, Some(p)) => {
+                    let _ = writeln!(
+                        s,
+                        "    full model (the criterion): first event {p:.3} N (finger {:?}, {})",
+                        sl.full_model_finger,
+                        kind(sl.full_model_event)
+                    );
+                }
+                (None, None) => {
+                    let _ = writeln!(
+                        s,
+                        "    full model (the criterion): no event up to the max force"
+                    );
+                }
+            }
             if let Some(l) = sl.measured_contact_loss_n {
                 let _ = writeln!(
                     s,

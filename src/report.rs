@@ -190,6 +190,20 @@ pub struct SlipReport {
     /// slip onset).
     #[serde(default)]
     pub predicted_event: Option<crate::slip::EventKind>,
+    /// The full model's first event under the same ramp (`harness::model::FullModel::
+    /// load_onset`: the hand as built, to all orders in the displacement): load, N …
+    #[serde(default)]
+    pub full_model_onset_n: Option<f64>,
+    /// … finger …
+    #[serde(default)]
+    pub full_model_finger: Option<usize>,
+    /// … and kind. The pass criterion compares the measurement with this prediction (the
+    /// Ch. 4 one when the full model failed).
+    #[serde(default)]
+    pub full_model_event: Option<crate::slip::EventKind>,
+    /// Why the full model gave no prediction, when it failed.
+    #[serde(default)]
+    pub full_model_error: Option<String>,
     /// Measured external force at which a finger first lost contact, N (None: none did
     /// before the slip onset or the max force) …
     #[serde(default)]

@@ -261,22 +261,26 @@ pub fn run_scenario(
                                     run::CREEP_MAX_M * 1e6
                                 ));
                             }
-                            // Like with like: a predicted loss of contact against the measured
-                            // one, a predicted slip against the slip onset.
-                            let measured = if sl.predicted_event == Some(EventKind::LossOfContact) {
+                            // Against the full model (the hand as built; Ch. 4's Nguyen springs
+                            // are reported beside it), or Ch. 4 when the model failed. Like with
+                            // like: a predicted loss of contact against the measured one, a
+                            // predicted slip against the slip onset.
+                            let (predicted, event, source) = if sl.full_model_error.is_none() {
+                                (sl.full_model_onset_n, sl.full_model_event, "the full model")
+                            } else {
+                                (sl.predicted_onset_n, sl.predicted_event, "Ch. 4")
+                            };
+                            let loss = event == Some(EventKind::LossOfContact);
+                            let measured = if loss {
                                 sl.measured_contact_loss_n
                             } else {
                                 sl.measured_onset_n
                             };
-                            let what = if sl.predicted_event == Some(EventKind::LossOfContact) {
-                                "contact loss"
-                            } else {
-                                "slip onset"
-                            };
-                            match (sl.predicted_onset_n, measured) {
+                            let what = if loss { "contact loss" } else { "slip onset" };
+                            match (predicted, measured) {
                                 (Some(p), Some(m)) if ((m - p) / p).abs() > tol => {
                                     failures.push(format!(
-                                        "grasp `{}`: {what} measured {m:.3} N, predicted {p:.3} N by Ch. 4 ({:.1}% > {:.1}%){}",
+                                        "grasp `{}`: {what} measured {m:.3} N, predicted {p:.3} N by {source} ({:.1}% > {:.1}%){}",
                                         plan.label,
                                         ((m - p) / p).abs() * 100.0,
                                         tol * 100.0,
@@ -285,7 +289,7 @@ pub fn run_scenario(
                                 }
                                 (Some(p), None) if p * (1.0 + tol) < max_force => {
                                     failures.push(format!(
-                                        "grasp `{}`: no {what} up to {max_force:.3} N, Ch. 4 predicts it at {p:.3} N",
+                                        "grasp `{}`: no {what} up to {max_force:.3} N, {source} predicts it at {p:.3} N",
                                         plan.label
                                     ));
                                 }
@@ -833,6 +837,20 @@ fn simulate_on(
             ex = execute(obs)?;
             regrasps += 1;
         }
+        // The full model's first event under the same ramp (before the ramp: `full` is the
+        // model of the settled grasp).
+        let X_WO_eq = scn.X_WH * X_HO_eq;
+        let weight_O = X_WO_eq.rotation.inverse() * (run::gravity(scn.sim.gravity) * scn.mass);
+        let full_onset = full.load_onset(
+            &K_full,
+            &dir,
+            &com,
+            &weight_O,
+            scn.contact.mu(),
+            sl.max_force,
+            100,
+            0.1 * object.size,
+        );
         let r = ex.slip_ramp(
             &dir,
             &com,
@@ -849,6 +867,10 @@ fn simulate_on(
             predicted_onset_n: predicted.as_ref().map(|e| e.scale),
             predicted_finger: predicted.as_ref().map(|e| e.contact),
             predicted_event: predicted.as_ref().map(|e| e.kind),
+            full_model_onset_n: full_onset.as_ref().ok().and_then(|o| o.map(|e| e.0)),
+            full_model_finger: full_onset.as_ref().ok().and_then(|o| o.map(|e| e.1)),
+            full_model_event: full_onset.as_ref().ok().and_then(|o| o.map(|e| e.2)),
+            full_model_error: full_onset.as_ref().err().map(|e| e.to_string()),
             measured_contact_loss_n: r.contact_loss.map(|l| l.0),
             measured_contact_loss_finger: r.contact_loss.map(|l| l.1),
             measured_onset_n: r.onset,

@@ -36,6 +36,13 @@ use nalgebra::{
     Isometry3, Matrix3, Point3, SMatrix, SVector, Translation3, UnitQuaternion, Vector3, Vector6,
 };
 
+/// A finger's contact force on the object and the object's outward normal there.
+pub type ForceAndNormal = (Vector3<f64>, Vector3<f64>);
+
+/// Relative extra load within which a slip event followed by the finger's loss of contact
+/// counts as the loss ([`FullModel::load_onset`]).
+const UNLOADING: f64 = 0.02;
+
 /// Errors of the quasi-static model.
 #[derive(Debug, Clone, thiserror::Error)]
 #[non_exhaustive]
@@ -268,6 +275,131 @@ impl FullModel {
         }
         let Rt = X.rotation.inverse();
         Ok(Wrench::new(Rt * w.force, Rt * w.moment))
+    }
+
+    /// Per finger, after the displacement `x`: the contact force on the object and the object's
+    /// outward normal at the contact, both in the displaced O axes.
+    pub fn finger_forces(&self, x: &Vector6<f64>) -> Result<Vec<ForceAndNormal>, ModelError> {
+        let X = self.displaced_pose(x);
+        let Rt = X.rotation.inverse();
+        (0..self.fingers.len())
+            .map(|i| {
+                let y = self.solve_finger(i, &X, x)?;
+                Ok((Rt * Vector3::new(y[5], y[6], y[7]), self.fingers[i].n_O))
+            })
+            .collect()
+    }
+
+    /// The first finger event under a ramped load, quasi-statically and to all orders in the
+    /// displacement: the object is loaded by `λ·f_O` through `c_O` (a force fixed in the
+    /// object's axes, as the slip protocol pushes) on top of its weight `weight_O` (fixed in
+    /// the world, given in the equilibrium's O axes, at `c_O`), and for each `λ` the
+    /// displacement solves `W(x) − W(0) + E(x, λ) − E(0, 0) = 0`
+    /// (Newton with `K`, the model's stiffness, as the Jacobian, continued from the previous
+    /// `λ`). A finger's event is `f_n ≤ 0` (loss of contact) or, for a sticking finger,
+    /// `‖f_t‖ ≥ μ f_n` (slip); it is bracketed on a grid of `steps` loads up to `max` N and
+    /// bisected. `None`: no event up to `max` (or the object moves more than `limit_m`).
+    /// The thesis' Ch. 4 prediction ([`crate::slip::SlipModel`]) is the first-order version of
+    /// this with Nguyen's springs.
+    #[allow(clippy::too_many_arguments)]
+    pub fn load_onset(
+        &self,
+        K: &nalgebra::Matrix6<f64>,
+        f_O: &Vector3<f64>,
+        c_O: &Point3<f64>,
+        weight_O: &Vector3<f64>,
+        mu: f64,
+        max: f64,
+        steps: usize,
+        limit_m: f64,
+    ) -> Result<Option<(f64, usize, crate::slip::EventKind)>, ModelError> {
+        use crate::slip::EventKind;
+        let Some(Kinv) = K.try_inverse() else {
+            return Ok(None);
+        };
+        let zero = Vector6::zeros();
+        let w0 = self.wrench(&zero)?.to_vector();
+        let arm = c_O - self.reference_O;
+        let ext = |x: &Vector6<f64>, lam: f64| -> Vector6<f64> {
+            let Rt = UnitQuaternion::from_scaled_axis(Vector3::new(x[3], x[4], x[5])).inverse();
+            let f = f_O * lam + Rt * weight_O;
+            let m = arm.cross(&f);
+            Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z)
+        };
+        let e0 = ext(&zero, 0.0);
+        let scale = f_O.norm() * max + weight_O.norm() + 1e-9;
+        let solve = |lam: f64, x0: &Vector6<f64>| -> Result<Option<Vector6<f64>>, ModelError> {
+            let mut x = *x0;
+            for _ in 0..40 {
+                let r = self.wrench(&x)?.to_vector() - w0 + ext(&x, lam) - e0;
+                if r.norm() <= 1e-10 * scale {
+                    return Ok(Some(x));
+                }
+                x += Kinv * r;
+                if !x.iter().all(|v| v.is_finite()) || x.fixed_rows::<3>(0).norm() > limit_m {
+                    return Ok(None);
+                }
+            }
+            Ok(None)
+        };
+        // Smallest margin over the fingers: (margin, finger, kind); < 0 is an event.
+        let margin = |x: &Vector6<f64>| -> Result<(f64, usize, EventKind), ModelError> {
+            let mut best = (f64::INFINITY, 0, EventKind::Slip);
+            for (i, (F, n)) in self.finger_forces(x)?.iter().enumerate() {
+                let fnn = -F.dot(n);
+                let ft = (F + n * fnn).norm();
+                let scale_i = F.norm() + 1e-12;
+                if fnn / scale_i < best.0 {
+                    best = (fnn / scale_i, i, EventKind::LossOfContact);
+                }
+                if self.fingers[i].sticking {
+                    let g = (mu * fnn - ft) / scale_i;
+                    if g < best.0 {
+                        best = (g, i, EventKind::Slip);
+                    }
+                }
+            }
+            Ok(best)
+        };
+        let mut x = zero;
+        let mut lam_prev = 0.0;
+        for k in 1..=steps {
+            let lam = max * k as f64 / steps as f64;
+            let Some(xk) = solve(lam, &x)? else {
+                return Ok(None);
+            };
+            if margin(&xk)?.0 < 0.0 {
+                // Bisect in (lam_prev, lam].
+                let (mut lo, mut hi, mut x_lo) = (lam_prev, lam, x);
+                for _ in 0..14 {
+                    let mid = 0.5 * (lo + hi);
+                    match solve(mid, &x_lo)? {
+                        Some(xm) if margin(&xm)?.0 >= 0.0 => {
+                            lo = mid;
+                            x_lo = xm;
+                        }
+                        _ => hi = mid,
+                    }
+                }
+                let xe = solve(hi, &x_lo)?.unwrap_or(xk);
+                let (_, i, mut kind) = margin(&xe)?;
+                // A finger unloading to zero reaches its cone's edge just before f_n = 0 (its
+                // tangential force does not vanish with it): when it loses contact within 2%
+                // more load, the event is the loss.
+                if kind == EventKind::Slip
+                    && let Some(x2) = solve(hi * (1.0 + UNLOADING), &xe)?
+                {
+                    let (F, n) = self.finger_forces(&x2)?[i];
+                    if -F.dot(&n) <= 0.0 {
+                        kind = EventKind::LossOfContact;
+                    }
+                }
+                return Ok(Some((hi, i, kind)));
+            }
+            x = xk;
+            lam_prev = lam;
+        }
+        Ok(None)
     }
 
     /// `K = −∂W/∂x` (6×6, blocks N/m, N/rad, N·m/m, N·m/rad) by central differences with steps

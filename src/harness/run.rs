@@ -770,10 +770,6 @@ impl Execution<'_> {
         self.step(obs)
     }
 
-    /// Adds the last step's tangential slip of each fingertip (`tips[i]`) to `slip_O[i]`, in O:
-    /// the net slip is the tangential velocity's vector integral (integrating its magnitude
-    /// would also count the solver's jitter, which goes back and forth). With `ratio`, also
-    /// keeps each finger's largest `|f_t|/(μ f_n)`.
     /// Per finger, whether its fingertip presses on the object (a contact with f_n > 1e-9 N).
     fn tip_touching(&self, tips: &[usize]) -> Vec<bool> {
         let mut t = vec![false; tips.len()];
@@ -807,6 +803,10 @@ impl Execution<'_> {
         r
     }
 
+    /// Adds the last step's tangential slip of each fingertip (`tips[i]`) to `slip_O[i]`, in O:
+    /// the net slip is the tangential velocity's vector integral (integrating its magnitude
+    /// would also count the solver's jitter, which goes back and forth). With `ratio`, also
+    /// keeps each finger's largest `|f_t|/(μ f_n)`.
     fn accumulate_slip(
         &self,
         tips: &[usize],

@@ -670,10 +670,58 @@ fn a_predicted_contact_loss_is_compared_with_the_measured_one() {
         sl.measured_contact_loss_n.expect("measured"),
     );
     assert!((m - p).abs() < 0.05 * p, "contact loss {m} N vs {p} N");
+    // The full model (the criterion) predicts the same event.
+    assert_eq!(
+        sl.full_model_event,
+        Some(graspbench::slip::EventKind::LossOfContact)
+    );
+    let f = sl.full_model_onset_n.expect("full model");
+    assert!(
+        (m - f).abs() < 0.02 * f,
+        "contact loss {m} N vs full model {f} N"
+    );
     assert!(
         sl.measured_onset_n.is_some_and(|s| s > m),
         "{:?}",
         sl.measured_onset_n
     );
     assert!(r.failures.is_empty(), "{:#?}", r.failures);
+}
+
+/// Off-centre contacts tilt the cube a lot under the slip ramp (0.07 rad/N): Nguyen's springs
+/// (Ch. 4, first order) put the first slip at 1.20 N, the hand as built (the full model, to
+/// all orders) at 1.45 N, and the simulation slips at 1.47 N. The criterion is the full
+/// model; Ch. 4 is reported beside it.
+#[test]
+fn the_slip_criterion_is_the_full_model_and_ch4_is_reported() {
+    let src = std::fs::read_to_string(root().join("scenarios/cube.ron")).expect("cube.ron");
+    let off = src.replace(
+        r#"points: [(face: "+x"), (face: "+y"), (face: "-x")],"#,
+        r#"points: [(face: "+x", at_O: Some((0.02, 0.005, 0.01))), (face: "+y", at_O: Some((0.0, 0.02, 0.01))), (face: "-x", at_O: Some((-0.02, 0.005, 0.01)))],"#,
+    );
+    assert_ne!(off, src, "cube.ron changed: update this test");
+    let scn = Scenario::from_str(&off, Path::new("cube.ron")).unwrap_or_else(|e| panic!("{e}"));
+    let opts = RunOptions {
+        quick: true,
+        no_sim: false,
+        seed: 0,
+    };
+    let r = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
+    let sl = &r.slip[0];
+    let m = sl.measured_onset_n.expect("slips");
+    let f = sl.full_model_onset_n.expect("full model");
+    let c = sl.predicted_onset_n.expect("Ch. 4");
+    assert!(
+        (m - f).abs() < 0.05 * f,
+        "measured {m} N vs full model {f} N"
+    );
+    assert!(
+        (m - c).abs() > 0.1 * c,
+        "Ch. 4 {c} N is this close to {m} N: update the test"
+    );
+    assert!(
+        !r.failures.iter().any(|x| x.contains("slip onset")),
+        "{:#?}",
+        r.failures
+    );
 }
