@@ -287,6 +287,15 @@ pub fn run_scenario(
                                         ramp_hint(&sim.K_full, scn.mass, p, rate)
                                     ));
                                 }
+                                (None, Some(m))
+                                    if sl.full_model_error.is_none()
+                                        && m * (1.0 + tol) < max_force =>
+                                {
+                                    failures.push(format!(
+                                        "grasp `{}`: {what} measured at {m:.3} N, the full model predicts no finger event up to {max_force:.3} N",
+                                        plan.label
+                                    ));
+                                }
                                 (Some(p), None) if p * (1.0 + tol) < max_force => {
                                     failures.push(format!(
                                         "grasp `{}`: no {what} up to {max_force:.3} N, {source} predicts it at {p:.3} N",

@@ -59,6 +59,14 @@ pub enum ModelError {
         /// Final residual norm.
         residual: f64,
     },
+    /// No equilibrium of the loaded object was found along a load ramp.
+    #[error("full model: no equilibrium under a load of {load:.4} N ({reason})")]
+    NoLoadSolution {
+        /// The load, N.
+        load: f64,
+        /// Why.
+        reason: &'static str,
+    },
     /// A finger Jacobian is singular at the equilibrium.
     #[error("full model: finger {finger} is at a singular posture (σ_min = {sigma:e})")]
     Singular {
@@ -298,7 +306,8 @@ impl FullModel {
     /// (Newton with `K`, the model's stiffness, as the Jacobian, continued from the previous
     /// `λ`). A finger's event is `f_n ≤ 0` (loss of contact) or, for a sticking finger,
     /// `‖f_t‖ ≥ μ f_n` (slip); it is bracketed on a grid of `steps` loads up to `max` N and
-    /// bisected. `None`: no event up to `max` (or the object moves more than `limit_m`).
+    /// bisected. `None`: no event up to `max`; an error when no equilibrium is found on the
+    /// way (Newton fails, or the object moves more than `limit_m`).
     /// The thesis' Ch. 4 prediction ([`crate::slip::SlipModel`]) is the first-order version of
     /// this with Nguyen's springs.
     #[allow(clippy::too_many_arguments)]
@@ -328,6 +337,7 @@ impl FullModel {
         };
         let e0 = ext(&zero, 0.0);
         let scale = f_O.norm() * max + weight_O.norm() + 1e-9;
+        // `Ok(None)`: Newton did not converge (or left the displacement limit).
         let solve = |lam: f64, x0: &Vector6<f64>| -> Result<Option<Vector6<f64>>, ModelError> {
             let mut x = *x0;
             for _ in 0..40 {
@@ -366,7 +376,10 @@ impl FullModel {
         for k in 1..=steps {
             let lam = max * k as f64 / steps as f64;
             let Some(xk) = solve(lam, &x)? else {
-                return Ok(None);
+                return Err(ModelError::NoLoadSolution {
+                    load: lam,
+                    reason: "Newton did not converge, or the object moved more than the limit",
+                });
             };
             if margin(&xk)?.0 < 0.0 {
                 // Bisect in (lam_prev, lam].
