@@ -40,7 +40,8 @@
 //! `sⱼ` per contact (`Polar::linf`).
 //!
 //! Cost for three hard fingers, `m = 8`: one 9×6 QR, one 6×6 Cholesky and 2,024 3×3 solves
-//! (L1); three times as many plus 852 4×4 solves (L∞).
+//! (L1); for L∞ the same triples with three right-hand sides plus 852 3×3 solves for the bases
+//! with several budgets.
 
 use super::quality::Norm;
 use crate::contact::{ContactModel, PointContact};
@@ -283,11 +284,10 @@ impl Polar {
         }
         let p = self.p;
         let (n, r) = (self.apexes.len(), self.rays.len());
-        let mut best = if p == 3 {
-            triples(&self.rays, &self.apexes, false)?
-        } else {
-            0.0
-        };
+        if p == 3 {
+            return Some(self.linf3());
+        }
+        let mut best = 0.0f64;
         // Columns in R^{p+1}: contact j's budget (−bⱼ, 1), then the rays (c_q, 0).
         let mut cols: Vec<([f64; 4], Vector6<f64>)> = Vec::with_capacity(n + r);
         for a in &self.apexes {
@@ -304,9 +304,8 @@ impl Polar {
         let mut rhs = [0.0; 4];
         rhs[p] = 1.0;
         let dim = p + 1;
-        let first = if p == 3 { 2 } else { 1 };
         let mut basis = [0usize; 4];
-        for s in first..=n.min(dim) {
+        for s in 1..=n.min(dim) {
             subsets(n, s, &mut |sb| {
                 subsets(r, dim - s, &mut |rb| {
                     basis[..s].copy_from_slice(sb);
@@ -323,6 +322,69 @@ impl Polar {
         }
         Some(best)
     }
+
+    /// [`Polar::linf`] for `p = 3` (bounded), every basis as a 3×3 system: with the budgets
+    /// `S` basic and `l` the last of them, `sₗ = 1 − Σ_{j∈S∖l} sⱼ` turns the `p + 1` equations
+    /// into `Σ_q λ_q c_q + Σ_{j∈S∖l} sⱼ (bₗ − bⱼ) = bₗ`, feasible for `λ, sⱼ ≥ 0`,
+    /// `Σ sⱼ ≤ 1`, with `v = uₗ + Σ sⱼ (uⱼ − uₗ) + Σ λ_q u_q`. One budget is the L1 system
+    /// with right-hand side `bₗ` (shared pair products, [`triples`]).
+    fn linf3(&self) -> f64 {
+        let n = self.apexes.len();
+        let r = self.rays.len();
+        let mut best = triples(&self.rays, &self.apexes, false).unwrap_or(0.0);
+        let mut cols = [Col {
+            c: [0.0; 3],
+            u: Vector6::zeros(),
+        }; 3];
+        for s in 2..=n.min(4) {
+            subsets(n, s, &mut |sb| {
+                let l = &self.apexes[sb[s - 1]];
+                for (k, &j) in sb[..s - 1].iter().enumerate() {
+                    let a = &self.apexes[j];
+                    cols[k] = Col {
+                        c: std::array::from_fn(|i| l.c[i] - a.c[i]),
+                        u: a.u - l.u,
+                    };
+                }
+                subsets(r, 4 - s, &mut |rb| {
+                    for (k, &q) in rb.iter().enumerate() {
+                        cols[s - 1 + k] = self.rays[q];
+                    }
+                    let Some(t) = cramer3(&cols, &l.c) else {
+                        return;
+                    };
+                    let tmax = t.iter().fold(1.0f64, |m, x| m.max(x.abs()));
+                    let budgets: f64 = t[..s - 1].iter().sum();
+                    if t.iter().any(|&x| x < -FEAS_TOL * tmax) || budgets > 1.0 + FEAS_TOL * tmax {
+                        return;
+                    }
+                    let mut v = l.u;
+                    for (k, col) in cols.iter().enumerate() {
+                        v += col.u * t[k].max(0.0);
+                    }
+                    best = best.max(v.norm_squared());
+                });
+            });
+        }
+        best
+    }
+}
+
+/// Cramer solve of `Σⱼ tⱼ cols[j].c = rhs` (3×3); `None` if (relatively) singular.
+fn cramer3(cols: &[Col; 3], rhs: &[f64; 3]) -> Option<[f64; 3]> {
+    let [a, b, c] = [&cols[0].c, &cols[1].c, &cols[2].c];
+    let bc = cross3(b, c);
+    let det = dot3(a, &bc);
+    let scale = dot3(a, a).sqrt() * dot3(b, b).sqrt() * dot3(c, c).sqrt();
+    if det.is_nan() || det.abs() <= SING_TOL * scale {
+        return None;
+    }
+    let inv = 1.0 / det;
+    Some([
+        dot3(rhs, &bc) * inv,
+        dot3(a, &cross3(rhs, c)) * inv,
+        dot3(a, &cross3(b, rhs)) * inv,
+    ])
 }
 
 fn dot3(a: &[f64; 3], b: &[f64; 3]) -> f64 {
