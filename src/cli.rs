@@ -167,6 +167,11 @@ pub fn summary_table(r: &Report) -> String {
                 );
             }
         }
+        let kind = |k: Option<crate::slip::EventKind>| match k {
+            Some(crate::slip::EventKind::LossOfContact) => "loss of contact",
+            Some(crate::slip::EventKind::TorsionalSlip) => "torsional slip",
+            _ => "slip",
+        };
         for sl in &g.slip {
             let fmt = |x: Option<f64>| x.map_or("none".to_string(), |v| format!("{v:.3} N"));
             let _ = writeln!(
@@ -177,17 +182,8 @@ pub fn summary_table(r: &Report) -> String {
                 sl.measured_finger,
                 fmt(sl.predicted_onset_n),
                 sl.predicted_finger,
-                match sl.predicted_event {
-                    Some(crate::slip::EventKind::LossOfContact) => "loss of contact",
-                    Some(crate::slip::EventKind::TorsionalSlip) => "torsional slip",
-                    _ => "slip",
-                }
+                kind(sl.predicted_event)
             );
-            let kind = |k: Option<crate::slip::EventKind>| match k {
-                Some(crate::slip::EventKind::LossOfContact) => "loss of contact",
-                Some(crate::slip::EventKind::TorsionalSlip) => "torsional slip",
-                _ => "slip",
-            };
             match (&sl.full_model_error, sl.full_model_onset_n) {
                 (Some(e), _) => {
                     let _ = writeln!(

@@ -612,7 +612,14 @@ fn simulate_on(
     // The grasp is executed again, from the start, after a protocol that may have left the
     // fingers slipped (a release the object did not return from, the slip protocol): the
     // simulation is deterministic, so the fresh grasp settles in the same state as the first.
-    let execute = |obs: &mut run::Continued<'_>| -> Result<run::Execution<'_>, RunError> {
+    // `after`: the simulator of the execution this one replaces (its steps continue the
+    // timeline).
+    let execute = |obs: &mut run::Continued<'_>,
+                   after: Option<&crate::sim::Sim>|
+     -> Result<run::Execution<'_>, RunError> {
+        if let Some(sim) = after {
+            obs.advance(sim);
+        }
         let mut ex = run::Execution::new(
             cfg.clone(),
             hand,
@@ -625,8 +632,7 @@ fn simulate_on(
         ex.grasp(opts.quick, !scn.hold_in_fixture, obs)?;
         Ok(ex)
     };
-    let mut ex = execute(obs)?;
-    let mut regrasps = 0u32;
+    let mut ex = execute(obs, None)?;
     // Full model about the settled equilibrium.
     let X_HO_eq = scn.X_WH.inverse() * ex.sim.object_pose();
     let q = ex.sim.joint_positions();
@@ -707,9 +713,7 @@ fn simulate_on(
             let mut out = Vec::new();
             for a in list {
                 if dirty {
-                    obs.advance(&ex.sim);
-                    ex = execute(obs)?;
-                    regrasps += 1;
+                    ex = execute(obs, Some(&ex.sim))?;
                 }
                 let amp = if a < 3 { st.translation } else { st.rotation };
                 let r = ex.release_from(a, amp, observe, obs)?;
@@ -783,9 +787,7 @@ fn simulate_on(
             ),
         ];
         if dirty {
-            obs.advance(&ex.sim);
-            ex = execute(obs)?;
-            regrasps += 1;
+            ex = execute(obs, Some(&ex.sim))?;
             dirty = false;
         }
         for (kind, f, m, impulse, magnitude, along) in cases {
@@ -842,9 +844,7 @@ fn simulate_on(
                 .ok()
                 .and_then(|l| l.first);
         if dirty {
-            obs.advance(&ex.sim);
-            ex = execute(obs)?;
-            regrasps += 1;
+            ex = execute(obs, Some(&ex.sim))?;
         }
         // The full model's first event under the same ramp (before the ramp: `full` is the
         // model of the settled grasp).
@@ -924,9 +924,7 @@ fn simulate_on(
                 fresh_grasp: false,
             };
             if limit.first_failed.is_none() && dirty {
-                obs.advance(&ex.sim);
-                ex = execute(obs)?;
-                regrasps += 1;
+                ex = execute(obs, Some(&ex.sim))?;
                 dirty = false;
                 limit.fresh_grasp = true;
             }
@@ -968,7 +966,7 @@ fn simulate_on(
         }
     }
     if let Some(rep) = stability.as_mut() {
-        rep.regrasps = regrasps;
+        rep.regrasps = obs.restarts();
     }
     Ok(SimResult {
         K_measured,

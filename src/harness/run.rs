@@ -67,6 +67,7 @@ pub struct Continued<'o> {
     inner: &'o mut dyn Observer,
     step0: u64,
     time0: f64,
+    restarts: u32,
 }
 
 impl<'o> Continued<'o> {
@@ -76,6 +77,7 @@ impl<'o> Continued<'o> {
             inner,
             step0: 0,
             time0: 0.0,
+            restarts: 0,
         }
     }
 
@@ -83,6 +85,12 @@ impl<'o> Continued<'o> {
     pub fn advance(&mut self, sim: &Sim) {
         self.step0 += sim.steps();
         self.time0 += sim.time();
+        self.restarts += 1;
+    }
+
+    /// How many executions ended before the current one.
+    pub fn restarts(&self) -> u32 {
+        self.restarts
     }
 
     /// Steps of the executions before the current one.
@@ -685,7 +693,7 @@ impl Execution<'_> {
         let mut slip = 0.0f64;
         while self.sim.time() - t0 < observe {
             self.step(obs)?;
-            self.accumulate_slip(&tips, &mut slip_O, None);
+            self.accumulate_slip(&tips, &mut slip_O, 0.0);
             slip = slip_O.iter().fold(slip, |m, v| m.max(v.norm()));
             residual = self.displacement_from(&X_hold)[axis];
             let inside = residual.abs() <= 0.1 * amp.abs();
@@ -770,63 +778,35 @@ impl Execution<'_> {
         self.step(obs)
     }
 
-    /// Per finger, whether its fingertip presses on the object (a contact with f_n > 1e-9 N).
-    fn tip_touching(&self, tips: &[usize]) -> Vec<bool> {
-        let mut t = vec![false; tips.len()];
-        for c in self.sim.contacts() {
-            if let Some(i) = tips.iter().position(|x| *x == c.link)
-                && c.normal_force > 1e-9
-            {
-                t[i] = true;
-            }
-        }
-        t
-    }
-
-    /// Per finger, the current `|f_t| / (μ f_n)` of its fingertip contacts (the largest; 0
-    /// without contact; `∞` for μ = 0 with a tangential force, where any motion is sliding).
-    fn tip_ratios(&self, tips: &[usize], mu: f64) -> Vec<f64> {
-        let mut r = vec![0.0f64; tips.len()];
-        for c in self.sim.contacts() {
-            let Some(i) = tips.iter().position(|t| *t == c.link) else {
-                continue;
-            };
-            if c.normal_force > 1e-9 {
-                let x = if mu > 0.0 {
-                    c.tangential_force / (mu * c.normal_force)
-                } else {
-                    f64::INFINITY
-                };
-                r[i] = r[i].max(x);
-            }
-        }
-        r
-    }
-
     /// Adds the last step's tangential slip of each fingertip (`tips[i]`) to `slip_O[i]`, in O:
     /// the net slip is the tangential velocity's vector integral (integrating its magnitude
-    /// would also count the solver's jitter, which goes back and forth). With `ratio`, also
-    /// keeps each finger's largest `|f_t|/(μ f_n)`.
+    /// would also count the solver's jitter, which goes back and forth). Returns, per finger,
+    /// `None` when its tip does not press on the object (no contact with f_n > 1e-9 N), else the
+    /// largest current `|f_t| / (μ f_n)` of its contacts (`∞` for μ = 0: any motion slides).
     fn accumulate_slip(
         &self,
         tips: &[usize],
         slip_O: &mut [Vector3<f64>],
-        mut ratio: Option<(&mut Vec<f64>, f64)>,
-    ) {
+        mu: f64,
+    ) -> Vec<Option<f64>> {
         let dt = self.sim.config().dt;
         let R_OW = self.sim.object_pose().rotation.inverse();
+        let mut state = vec![None; tips.len()];
         for c in self.sim.contacts() {
             let Some(i) = tips.iter().position(|t| *t == c.link) else {
                 continue;
             };
             slip_O[i] += R_OW * c.sliding_velocity_W * dt;
-            if let Some((max_ratio, mu)) = ratio.as_mut()
-                && c.normal_force > 1e-9
-                && *mu > 0.0
-            {
-                max_ratio[i] = max_ratio[i].max(c.tangential_force / (*mu * c.normal_force));
+            if c.normal_force > 1e-9 {
+                let r = if mu > 0.0 {
+                    c.tangential_force / (mu * c.normal_force)
+                } else {
+                    f64::INFINITY
+                };
+                state[i] = Some(state[i].map_or(r, |x: f64| x.max(r)));
             }
         }
+        state
     }
 }
 
@@ -875,7 +855,12 @@ impl Execution<'_> {
         let mut edge_O = vec![Vector3::zeros(); n];
         let mut last_O = vec![Vector3::zeros(); n];
         // Contact loss: fingers touching at the start, and for how many steps each has not.
-        let touching0 = self.tip_touching(&tips);
+        // (The slip added to the scratch vector is discarded: only who touches matters.)
+        let touching0: Vec<bool> = self
+            .accumulate_slip(&tips, &mut vec![Vector3::zeros(); n], mu)
+            .iter()
+            .map(Option::is_some)
+            .collect();
         let mut apart = vec![0usize; n];
         let mut loss_force = vec![0.0f64; n];
         let mut contact_loss = None;
@@ -887,7 +872,7 @@ impl Execution<'_> {
                 break;
             }
             self.push_step(&(dir_O * f), &Vector3::zeros(), com_O, obs)?;
-            self.accumulate_slip(&tips, &mut slip_O, Some((&mut max_ratio, mu)));
+            let state = self.accumulate_slip(&tips, &mut slip_O, mu);
             for (s, v) in slip.iter_mut().zip(&slip_O) {
                 *s = v.norm();
             }
@@ -895,9 +880,13 @@ impl Execution<'_> {
             // contact under fast loading also moves the points (about 2e-4 m/s at 20 N/s on
             // the cube, at |f_t|/(μ f_n) = 0.25), so the onset counts only the motion while at
             // the edge.
-            let touching = self.tip_touching(&tips);
             for i in 0..n {
-                if touching0[i] && !touching[i] {
+                if mu > 0.0
+                    && let Some(r) = state[i]
+                {
+                    max_ratio[i] = max_ratio[i].max(r);
+                }
+                if touching0[i] && state[i].is_none() {
                     if apart[i] == 0 {
                         loss_force[i] = f;
                     }
@@ -909,9 +898,8 @@ impl Execution<'_> {
                     apart[i] = 0;
                 }
             }
-            let ratio = self.tip_ratios(&tips, mu);
             for i in 0..n {
-                if ratio[i] >= SLIP_RATIO {
+                if state[i].is_some_and(|r| r >= SLIP_RATIO) {
                     edge_O[i] += slip_O[i] - last_O[i];
                 }
                 last_O[i] = slip_O[i];
@@ -939,7 +927,7 @@ impl Execution<'_> {
             let mut history: Vec<Vec<Vector3<f64>>> = Vec::with_capacity(steps);
             for _ in 0..steps {
                 self.push_step(&(dir_O * f_on), &Vector3::zeros(), com_O, obs)?;
-                self.accumulate_slip(&tips, &mut slip_O, None);
+                self.accumulate_slip(&tips, &mut slip_O, 0.0);
                 history.push(slip_O.clone());
                 let moved =
                     (self.sim.object_pose().translation.vector - X_hold.translation.vector).norm();

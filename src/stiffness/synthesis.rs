@@ -1688,21 +1688,8 @@ mod tests {
     /// the pegs) the same grasp reaches it.
     #[test]
     fn in_plane_compliance_centre_is_unreachable_not_a_solver_failure() {
-        let hard = ContactModel::HardFinger { mu: 0.8 };
-        let c = [
-            PointContact::new(Point3::new(0.02, 0.0, 0.0), Vector3::x(), hard).unwrap(),
-            PointContact::new(Point3::new(0.0, 0.02, 0.0), Vector3::y(), hard).unwrap(),
-            PointContact::new(Point3::new(-0.02, 0.0, 0.0), -Vector3::x(), hard).unwrap(),
-        ];
-        let eq = equilibrium::solve(
-            &c,
-            &EquilibriumOptions {
-                internal: InternalForce::TotalNormal(3.0),
-                ..Default::default()
-            },
-        )
-        .unwrap();
-        let f = &eq.forces().unwrap().contacts;
+        let (c, f) = planar_three_fingers(1.0);
+        let f = &f;
         let mut k = Matrix6::zeros();
         k.fixed_view_mut::<3, 3>(0, 0)
             .copy_from(&(Matrix3::identity() * 1000.0));

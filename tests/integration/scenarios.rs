@@ -36,6 +36,19 @@ fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// `--quick` protocols, with the simulation.
+const QUICK: RunOptions = RunOptions {
+    quick: true,
+    no_sim: false,
+    seed: 0,
+};
+
+/// Runs a variant of `cube.ron` (named so in errors) with quick protocols.
+fn run_cube_variant(src: &str) -> graspbench::report::Report {
+    let scn = Scenario::from_str(src, Path::new("cube.ron")).unwrap_or_else(|e| panic!("{e}"));
+    run_scenario(&scn, &QUICK, &mut ()).unwrap_or_else(|e| panic!("{e}"))
+}
+
 fn check(name: &str) -> graspbench::report::Report {
     let path = root().join("scenarios").join(format!("{name}.ron"));
     let scn = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
@@ -393,16 +406,10 @@ fn a_run_that_fails_midway_reports_the_step_and_the_reason() {
 #[test]
 fn slip_onset_ignores_creep_and_a_fast_ramp_is_named() {
     let src = std::fs::read_to_string(root().join("scenarios/cube.ron")).expect("cube.ron");
-    let opts = RunOptions {
-        quick: true,
-        no_sim: false,
-        seed: 0,
-    };
     let at = |rate: &str| {
         let s = src.replace("rate_n_per_s: 5.0", &format!("rate_n_per_s: {rate}"));
         assert_ne!(s, src, "cube.ron changed: update this test");
-        let scn = Scenario::from_str(&s, Path::new("cube.ron")).unwrap_or_else(|e| panic!("{e}"));
-        run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"))
+        run_cube_variant(&s)
     };
     let r = at("20.0");
     let sl = &r.slip[0];
@@ -573,11 +580,6 @@ fn mesh_objects_match_the_primitive_and_bad_meshes_are_errors() {
 #[test]
 fn no_stiffness_protocol_measures_nothing_and_unstable_released_grasps_fail() {
     let src = std::fs::read_to_string(root().join("scenarios/cube.ron")).expect("cube.ron");
-    let opts = RunOptions {
-        quick: true,
-        no_sim: false,
-        seed: 0,
-    };
     let none = src
         .replace(
             "stiffness: Some((translation: [2e-5], rotation: [4e-4], ramp_s: 0.05, settle_s: 0.1, average_s: 0.05)),",
@@ -594,8 +596,7 @@ fn no_stiffness_protocol_measures_nothing_and_unstable_released_grasps_fail() {
             && none.contains("slip: None"),
         "{none}"
     );
-    let scn = Scenario::from_str(&none, Path::new("cube.ron")).unwrap_or_else(|e| panic!("{e}"));
-    let r = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
+    let r = run_cube_variant(&none);
     assert!(
         r.measured.is_none() && r.comparison.is_none(),
         "{:#?}",
@@ -604,8 +605,7 @@ fn no_stiffness_protocol_measures_nothing_and_unstable_released_grasps_fail() {
     assert!(r.failures.is_empty(), "{:#?}", r.failures);
     // Tangential springs of 1 N/m: Kp of the 3 N squeeze wins, λ0 < 0.
     let soft = none.replace("k_tangent: 1000.0", "k_tangent: 1.0");
-    let scn = Scenario::from_str(&soft, Path::new("cube.ron")).unwrap_or_else(|e| panic!("{e}"));
-    let r = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
+    let r = run_cube_variant(&soft);
     assert!(
         r.failures.iter().any(|f| f.contains("unstable")) && r.predicted.eigenvalues[0] < 0.0,
         "{:#?} {:?}",
@@ -613,8 +613,7 @@ fn no_stiffness_protocol_measures_nothing_and_unstable_released_grasps_fail() {
         r.predicted.eigenvalues
     );
     let held = soft.replace("mass: 0.1,", "mass: 0.1, hold_in_fixture: true,");
-    let scn = Scenario::from_str(&held, Path::new("cube.ron")).unwrap_or_else(|e| panic!("{e}"));
-    let r = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
+    let r = run_cube_variant(&held);
     assert!(r.failures.is_empty(), "{:#?}", r.failures);
 }
 
@@ -651,13 +650,7 @@ fn a_predicted_contact_loss_is_compared_with_the_measured_one() {
         "direction_O: (0.0, -1.0, 0.0)",
     );
     assert_ne!(pull, src, "cube.ron changed: update this test");
-    let scn = Scenario::from_str(&pull, Path::new("cube.ron")).unwrap_or_else(|e| panic!("{e}"));
-    let opts = RunOptions {
-        quick: true,
-        no_sim: false,
-        seed: 0,
-    };
-    let r = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
+    let r = run_cube_variant(&pull);
     let sl = &r.slip[0];
     assert_eq!(
         sl.predicted_event,
@@ -700,13 +693,7 @@ fn the_slip_criterion_is_the_full_model_and_ch4_is_reported() {
         r#"points: [(face: "+x", at_O: Some((0.02, 0.005, 0.01))), (face: "+y", at_O: Some((0.0, 0.02, 0.01))), (face: "-x", at_O: Some((-0.02, 0.005, 0.01)))],"#,
     );
     assert_ne!(off, src, "cube.ron changed: update this test");
-    let scn = Scenario::from_str(&off, Path::new("cube.ron")).unwrap_or_else(|e| panic!("{e}"));
-    let opts = RunOptions {
-        quick: true,
-        no_sim: false,
-        seed: 0,
-    };
-    let r = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
+    let r = run_cube_variant(&off);
     let sl = &r.slip[0];
     let m = sl.measured_onset_n.expect("slips");
     let f = sl.full_model_onset_n.expect("full model");
