@@ -60,7 +60,7 @@ fn scene() -> Scene {
             });
             joints.push(format!("f{f}_j{k}"));
         }
-        fingers.push(Finger {
+        fingers.push(FingertipSpec {
             name: format!("f{f}"),
             tip_link: links.len() - 1,
             p_LT: Point3::new(0.0, 0.0, 0.035),

@@ -53,7 +53,7 @@ fn hand() -> ArticulationSpec {
                 ShapeSpec {
                     X_LS: Isometry3::translation(0.0, 0.0, len / 2.0),
                     shape: Primitive::Capsule {
-                        half_height: len / 2.0,
+                        half_length: len / 2.0,
                         radius: 0.004,
                     },
                 }

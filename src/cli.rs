@@ -304,7 +304,7 @@ impl RecordingObserver {
         opts: &RunOptions,
         out: &Path,
     ) -> Result<Self, crate::record::RecordError> {
-        use crate::record::{self as r, LinkGeometry, LinkShape, ObjectMesh};
+        use crate::record::{self as r, ObjectMesh};
         let object = harness::setup::build_object(&scn.shape).ok();
         let hand = crate::hand::HandModel::load(&scn.urdf, &scn.tendons).ok();
         let mut scene = r::Scene::default();
@@ -323,62 +323,11 @@ impl RecordingObserver {
         let mut hand_fingers = Vec::new();
         let mut tips = Vec::new();
         if let Some(h) = &hand {
-            use crate::hand::Primitive as HP;
-            scene.links = h
-                .links
-                .iter()
-                .map(|l| LinkGeometry {
-                    name: l.name.clone(),
-                    shapes: l
-                        .collisions
-                        .iter()
-                        .map(|c| {
-                            LinkShape::new(
-                                c.pose,
-                                match c.shape {
-                                    HP::Box { half_extents } => r::Primitive::Box { half_extents },
-                                    HP::Sphere { radius } => r::Primitive::Sphere { radius },
-                                    HP::Capsule {
-                                        radius,
-                                        half_length,
-                                    } => r::Primitive::Capsule {
-                                        half_length,
-                                        radius,
-                                    },
-                                    HP::Cylinder {
-                                        radius,
-                                        half_length,
-                                    } => r::Primitive::Cylinder {
-                                        half_length,
-                                        radius,
-                                    },
-                                },
-                            )
-                        })
-                        .collect(),
-                })
-                .collect();
+            scene.set_hand(h);
             for f in &h.fingers {
-                scene.fingers.push(r::Finger {
-                    name: format!("finger{}", f.index),
-                    tip_link: f.links[2],
-                    p_LT: nalgebra::Point3::from(f.p_D_tip),
-                });
-                scene.fingertip_radius = f.tip_radius;
                 hand_fingers.push(f.joints);
-                tips.push(f.links[2]);
+                tips.push(f.distal_link());
             }
-            scene.joints = h.joints.iter().map(|j| j.name.clone()).collect();
-            scene.tendons = h
-                .fingers
-                .iter()
-                .flat_map(|f| {
-                    h.tendons
-                        .names
-                        .iter()
-                        .map(move |n| format!("finger{}_{n}", f.index))
-                })
-                .collect();
         }
         let mut cfg = r::RecordConfig::new(out, scn.name.clone());
         cfg.seed = opts.seed;

@@ -15,6 +15,7 @@
 //! - \[Ferrari & Canny 1992\] C. Ferrari, J. Canny, *Planning optimal grasps*, ICRA 1992.
 #![warn(missing_docs)]
 
+mod check;
 pub mod cli;
 pub mod closure;
 pub mod contact;

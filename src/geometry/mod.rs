@@ -9,6 +9,8 @@
 //!   face list ([`Polyhedron::from_faces`], used by the [`primitives`]).
 //! - [`primitives`]: validated constructors (box, regular prism, tetrahedron, peg, ring) with
 //!   stable, named faces ([`Polyhedron::face_by_name`]).
+//! - [`Primitive`]: the collision primitives (box, cylinder, capsule, sphere) of the hand's
+//!   links, one type for the hand model, the simulator and the recorder.
 //!
 //! Vectors are `nalgebra` `Vector2<f64>` / `Vector3<f64>`, in meters, expressed in the object
 //! frame O unless a name says otherwise (`p_OV`: position of vertex V from O's origin).
@@ -17,6 +19,7 @@ mod error;
 mod polygon;
 mod polyhedron;
 pub mod primitives;
+mod shape;
 mod sphere;
 
 pub use error::GeometryError;
@@ -25,4 +28,5 @@ pub use polyhedron::{
     AREA_TOL, Face, FaceFrame, MERGE_TOL, MassProperties, PLANARITY_TOL, Polyhedron,
     PolyhedronEdge, TriangleMesh,
 };
+pub use shape::Primitive;
 pub use sphere::{Sphere, min_enclosing_sphere};

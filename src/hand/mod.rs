@@ -35,6 +35,7 @@ pub mod stiffness_map;
 pub mod tendons;
 pub mod tension;
 
+pub use crate::geometry::Primitive;
 pub use controller::{
     ControlMode, ControllerConfig, FingerCommand, FingerGrasp, FingerGraspPlan, FingerState,
     HandCommand, HandController, HandState, plan_finger_grasp,
@@ -42,7 +43,7 @@ pub use controller::{
 pub use kinematics::{FingerKinematics, IkSolution, LimitViolation, Reachability, SpatialJacobian};
 pub use model::{
     CollisionShape, Finger, GRASPBENCH_HAND_TENDONS, GRASPBENCH_HAND_URDF,
-    GRASPBENCH_NOMINAL_GRASP_CENTRE_H, HandModel, Joint, Link, Primitive,
+    GRASPBENCH_NOMINAL_GRASP_CENTRE_H, HandModel, Joint, Link,
 };
 pub use stiffness_map::{JointStiffness, TendonBound, tendon_bound};
 pub use tendons::{TendonRouting, TensionVerdict};

@@ -18,6 +18,7 @@ use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use super::HandError;
 use super::kinematics::FingerKinematics;
 use super::tendons::TendonRouting;
+use crate::geometry::Primitive;
 
 /// The graspbench hand's URDF (`assets/hand/graspbench_hand.urdf`), embedded at compile time.
 pub const GRASPBENCH_HAND_URDF: &str = include_str!("../../assets/hand/graspbench_hand.urdf");
@@ -29,36 +30,6 @@ pub const GRASPBENCH_HAND_TENDONS: &str =
 /// can be grasped on three sides (checked by the kinematics tests). It follows the rule of
 /// [`HandModel::nominal_grasp_centre`] (straight-tip height − 2 cm on the palm axis).
 pub const GRASPBENCH_NOMINAL_GRASP_CENTRE_H: [f64; 3] = [0.0, 0.0, 0.09];
-
-/// A collision primitive, in its own frame (cylinders and capsules along their local z axis,
-/// as in URDF).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Primitive {
-    /// A box.
-    Box {
-        /// Half extents along x, y, z, m.
-        half_extents: Vector3<f64>,
-    },
-    /// A cylinder along z.
-    Cylinder {
-        /// Radius, m.
-        radius: f64,
-        /// Half of the length along z, m.
-        half_length: f64,
-    },
-    /// A capsule along z (a cylinder of `half_length` plus two hemispheres).
-    Capsule {
-        /// Radius, m.
-        radius: f64,
-        /// Half of the length of the cylindrical part, m.
-        half_length: f64,
-    },
-    /// A sphere.
-    Sphere {
-        /// Radius, m.
-        radius: f64,
-    },
-}
 
 /// One collision primitive attached to a link.
 #[derive(Debug, Clone, PartialEq)]
@@ -146,6 +117,14 @@ pub struct Finger {
     pub tip_radius: f64,
     /// Fingertip sphere centre in the distal link frame D, m.
     pub p_D_tip: Vector3<f64>,
+}
+
+impl Finger {
+    /// The index (into [`HandModel::links`]) of the distal link D, which carries the
+    /// fingertip sphere: `links[2]`.
+    pub fn distal_link(&self) -> usize {
+        self.links[2]
+    }
 }
 
 /// The whole hand: links, joints, fingers and tendon routing.
@@ -337,158 +316,9 @@ impl HandModel {
         robot: &urdf_rs::Robot,
         tendons: TendonRouting,
     ) -> Result<Self, HandError> {
-        let structure = |reason: String| HandError::Structure { reason };
-        // Links, with the palm (the unique root) first.
-        let is_child = |name: &str| robot.joints.iter().any(|j| j.child.link == name);
-        let roots: Vec<usize> = (0..robot.links.len())
-            .filter(|&i| !is_child(&robot.links[i].name))
-            .collect();
-        if roots.len() != 1 {
-            return Err(structure(format!(
-                "expected exactly one root link (the palm), found {}",
-                roots.len()
-            )));
-        }
-        let mut order: Vec<usize> = vec![roots[0]];
-        order.extend((0..robot.links.len()).filter(|&i| i != roots[0]));
-        let mut links = Vec::with_capacity(order.len());
-        for &i in &order {
-            links.push(link_from_urdf(&robot.links[i])?);
-        }
-        let names: Vec<String> = links.iter().map(|l| l.name.clone()).collect();
-        let link_index = |name: &str| -> Result<usize, HandError> {
-            names
-                .iter()
-                .position(|l| l == name)
-                .ok_or_else(|| structure(format!("joint refers to unknown link `{name}`")))
-        };
-        // Joints.
-        let mut joints = Vec::with_capacity(robot.joints.len());
-        for j in &robot.joints {
-            if j.joint_type != urdf_rs::JointType::Revolute {
-                return Err(HandError::UnsupportedJoint {
-                    joint: j.name.clone(),
-                    kind: format!("{:?}", j.joint_type).to_lowercase(),
-                });
-            }
-            let l = &j.limit;
-            // urdf-rs fills a missing <limit> with lower = upper = effort = velocity = 0.
-            if !(l.lower.is_finite()
-                && l.upper.is_finite()
-                && l.lower < l.upper
-                && l.effort.is_finite()
-                && l.effort > 0.0
-                && l.velocity.is_finite()
-                && l.velocity > 0.0)
-            {
-                return Err(HandError::InvalidJointLimit {
-                    joint: j.name.clone(),
-                    lower: l.lower,
-                    upper: l.upper,
-                    effort: l.effort,
-                    velocity: l.velocity,
-                });
-            }
-            let a = Vector3::from(j.axis.xyz.0);
-            let axis = Unit::try_new(a, 1e-9)
-                .filter(|_| a.iter().all(|v| v.is_finite()))
-                .ok_or_else(|| HandError::InvalidAxis {
-                    joint: j.name.clone(),
-                    axis: j.axis.xyz.0,
-                })?;
-            let parent_link = link_index(&j.parent.link)?;
-            let child_link = link_index(&j.child.link)?;
-            if links[child_link].parent_joint.is_some() {
-                return Err(structure(format!(
-                    "link `{}` is the child of two joints",
-                    links[child_link].name
-                )));
-            }
-            links[child_link].parent_joint = Some(joints.len());
-            joints.push(Joint {
-                name: j.name.clone(),
-                parent_link,
-                child_link,
-                origin: pose_to_isometry(&j.origin),
-                axis,
-                lower: l.lower,
-                upper: l.upper,
-                effort: l.effort,
-                velocity: l.velocity,
-                finger: (usize::MAX, usize::MAX),
-            });
-        }
-        // Fingers: chains from the palm.
-        let mut bases: Vec<usize> = (0..joints.len())
-            .filter(|&j| joints[j].parent_link == 0)
-            .collect();
-        bases.sort_by(|&a, &b| joints[a].name.cmp(&joints[b].name));
-        if bases.len() != 3 {
-            return Err(structure(format!(
-                "expected three fingers on the palm, found {}",
-                bases.len()
-            )));
-        }
-        let mut fingers = Vec::with_capacity(3);
-        for (fi, &base) in bases.iter().enumerate() {
-            let mut chain = [base; 3];
-            for k in 1..3 {
-                let parent = joints[chain[k - 1]].child_link;
-                let next: Vec<usize> = (0..joints.len())
-                    .filter(|&j| joints[j].parent_link == parent)
-                    .collect();
-                if next.len() != 1 {
-                    return Err(structure(format!(
-                        "finger {fi}: link `{}` has {} child joints, expected 1",
-                        links[parent].name,
-                        next.len()
-                    )));
-                }
-                chain[k] = next[0];
-            }
-            let distal = joints[chain[2]].child_link;
-            if joints.iter().any(|j| j.parent_link == distal) {
-                return Err(structure(format!(
-                    "finger {fi}: distal link `{}` has child joints; a finger has three joints",
-                    links[distal].name
-                )));
-            }
-            let spheres: Vec<&CollisionShape> = links[distal]
-                .collisions
-                .iter()
-                .filter(|c| matches!(c.shape, Primitive::Sphere { .. }))
-                .collect();
-            let [tip] = spheres.as_slice() else {
-                return Err(structure(format!(
-                    "finger {fi}: distal link `{}` must carry exactly one sphere collision (the fingertip), has {}",
-                    links[distal].name,
-                    spheres.len()
-                )));
-            };
-            let Primitive::Sphere { radius } = tip.shape else {
-                unreachable!("filtered on spheres above");
-            };
-            for (k, &j) in chain.iter().enumerate() {
-                joints[j].finger = (fi, k);
-            }
-            let finger = Finger {
-                index: fi,
-                joints: chain,
-                links: chain.map(|j| joints[j].child_link),
-                joint_names: chain.map(|j| joints[j].name.clone()),
-                origins: chain.map(|j| joints[j].origin),
-                axes: chain.map(|j| joints[j].axis),
-                lower: Vector3::from(chain.map(|j| joints[j].lower)),
-                upper: Vector3::from(chain.map(|j| joints[j].upper)),
-                masses: chain.map(|j| links[joints[j].child_link].mass),
-                coms: chain.map(|j| links[joints[j].child_link].com),
-                inertias: chain.map(|j| links[joints[j].child_link].inertia),
-                tip_radius: radius,
-                p_D_tip: tip.pose.translation.vector,
-            };
-            check_curls_inward(&finger)?;
-            fingers.push(finger);
-        }
+        let mut links = links_palm_first(robot)?;
+        let mut joints = joints_from_urdf(robot, &mut links)?;
+        let fingers = fingers_from_chains(&links, &mut joints)?;
         if links.len() != 1 + 9 {
             return Err(structure(format!(
                 "expected a palm and nine finger links, found {} links",
@@ -643,6 +473,189 @@ impl HandModel {
             materials: Vec::new(),
         }
     }
+}
+
+fn structure(reason: String) -> HandError {
+    HandError::Structure { reason }
+}
+
+/// The URDF's links, with the palm (the unique root) first.
+fn links_palm_first(robot: &urdf_rs::Robot) -> Result<Vec<Link>, HandError> {
+    let is_child = |name: &str| robot.joints.iter().any(|j| j.child.link == name);
+    let roots: Vec<usize> = (0..robot.links.len())
+        .filter(|&i| !is_child(&robot.links[i].name))
+        .collect();
+    if roots.len() != 1 {
+        return Err(structure(format!(
+            "expected exactly one root link (the palm), found {}",
+            roots.len()
+        )));
+    }
+    let mut order: Vec<usize> = vec![roots[0]];
+    order.extend((0..robot.links.len()).filter(|&i| i != roots[0]));
+    let mut links = Vec::with_capacity(order.len());
+    for &i in &order {
+        links.push(link_from_urdf(&robot.links[i])?);
+    }
+    Ok(links)
+}
+
+/// The URDF's joints (revolute, with limits and a unit axis), in URDF order; sets every child
+/// link's `parent_joint`. The fingers are assigned later (`finger` is `(usize::MAX, usize::MAX)`).
+fn joints_from_urdf(robot: &urdf_rs::Robot, links: &mut [Link]) -> Result<Vec<Joint>, HandError> {
+    let names: Vec<String> = links.iter().map(|l| l.name.clone()).collect();
+    let link_index = |name: &str| -> Result<usize, HandError> {
+        names
+            .iter()
+            .position(|l| l == name)
+            .ok_or_else(|| structure(format!("joint refers to unknown link `{name}`")))
+    };
+    let mut joints = Vec::with_capacity(robot.joints.len());
+    for j in &robot.joints {
+        if j.joint_type != urdf_rs::JointType::Revolute {
+            return Err(HandError::UnsupportedJoint {
+                joint: j.name.clone(),
+                kind: format!("{:?}", j.joint_type).to_lowercase(),
+            });
+        }
+        let l = &j.limit;
+        // urdf-rs fills a missing <limit> with lower = upper = effort = velocity = 0.
+        if !(l.lower.is_finite()
+            && l.upper.is_finite()
+            && l.lower < l.upper
+            && l.effort.is_finite()
+            && l.effort > 0.0
+            && l.velocity.is_finite()
+            && l.velocity > 0.0)
+        {
+            return Err(HandError::InvalidJointLimit {
+                joint: j.name.clone(),
+                lower: l.lower,
+                upper: l.upper,
+                effort: l.effort,
+                velocity: l.velocity,
+            });
+        }
+        let a = Vector3::from(j.axis.xyz.0);
+        let axis = Unit::try_new(a, 1e-9)
+            .filter(|_| a.iter().all(|v| v.is_finite()))
+            .ok_or_else(|| HandError::InvalidAxis {
+                joint: j.name.clone(),
+                axis: j.axis.xyz.0,
+            })?;
+        let parent_link = link_index(&j.parent.link)?;
+        let child_link = link_index(&j.child.link)?;
+        if links[child_link].parent_joint.is_some() {
+            return Err(structure(format!(
+                "link `{}` is the child of two joints",
+                links[child_link].name
+            )));
+        }
+        links[child_link].parent_joint = Some(joints.len());
+        joints.push(Joint {
+            name: j.name.clone(),
+            parent_link,
+            child_link,
+            origin: pose_to_isometry(&j.origin),
+            axis,
+            lower: l.lower,
+            upper: l.upper,
+            effort: l.effort,
+            velocity: l.velocity,
+            finger: (usize::MAX, usize::MAX),
+        });
+    }
+    Ok(joints)
+}
+
+/// The fingers: three chains of three joints from the palm, ordered by the name of their base
+/// joint, each ending in a distal link with exactly one sphere (the fingertip). Sets every
+/// joint's `finger`.
+fn fingers_from_chains(links: &[Link], joints: &mut [Joint]) -> Result<Vec<Finger>, HandError> {
+    let mut bases: Vec<usize> = (0..joints.len())
+        .filter(|&j| joints[j].parent_link == 0)
+        .collect();
+    bases.sort_by(|&a, &b| joints[a].name.cmp(&joints[b].name));
+    if bases.len() != 3 {
+        return Err(structure(format!(
+            "expected three fingers on the palm, found {}",
+            bases.len()
+        )));
+    }
+    let mut fingers = Vec::with_capacity(3);
+    for (fi, &base) in bases.iter().enumerate() {
+        let chain = finger_chain(fi, base, links, joints)?;
+        let distal = joints[chain[2]].child_link;
+        let spheres: Vec<&CollisionShape> = links[distal]
+            .collisions
+            .iter()
+            .filter(|c| matches!(c.shape, Primitive::Sphere { .. }))
+            .collect();
+        let [tip] = spheres.as_slice() else {
+            return Err(structure(format!(
+                "finger {fi}: distal link `{}` must carry exactly one sphere collision (the fingertip), has {}",
+                links[distal].name,
+                spheres.len()
+            )));
+        };
+        let Primitive::Sphere { radius } = tip.shape else {
+            unreachable!("filtered on spheres above");
+        };
+        for (k, &j) in chain.iter().enumerate() {
+            joints[j].finger = (fi, k);
+        }
+        let finger = Finger {
+            index: fi,
+            joints: chain,
+            links: chain.map(|j| joints[j].child_link),
+            joint_names: chain.map(|j| joints[j].name.clone()),
+            origins: chain.map(|j| joints[j].origin),
+            axes: chain.map(|j| joints[j].axis),
+            lower: Vector3::from(chain.map(|j| joints[j].lower)),
+            upper: Vector3::from(chain.map(|j| joints[j].upper)),
+            masses: chain.map(|j| links[joints[j].child_link].mass),
+            coms: chain.map(|j| links[joints[j].child_link].com),
+            inertias: chain.map(|j| links[joints[j].child_link].inertia),
+            tip_radius: radius,
+            p_D_tip: tip.pose.translation.vector,
+        };
+        check_curls_inward(&finger)?;
+        fingers.push(finger);
+    }
+    Ok(fingers)
+}
+
+/// The three joints of finger `fi`, from its `base` joint on the palm: each link of the chain
+/// has exactly one child joint, the distal link none.
+fn finger_chain(
+    fi: usize,
+    base: usize,
+    links: &[Link],
+    joints: &[Joint],
+) -> Result<[usize; 3], HandError> {
+    let mut chain = [base; 3];
+    for k in 1..3 {
+        let parent = joints[chain[k - 1]].child_link;
+        let next: Vec<usize> = (0..joints.len())
+            .filter(|&j| joints[j].parent_link == parent)
+            .collect();
+        if next.len() != 1 {
+            return Err(structure(format!(
+                "finger {fi}: link `{}` has {} child joints, expected 1",
+                links[parent].name,
+                next.len()
+            )));
+        }
+        chain[k] = next[0];
+    }
+    let distal = joints[chain[2]].child_link;
+    if joints.iter().any(|j| j.parent_link == distal) {
+        return Err(structure(format!(
+            "finger {fi}: distal link `{}` has child joints; a finger has three joints",
+            links[distal].name
+        )));
+    }
+    Ok(chain)
 }
 
 /// Check that positive flexion curls the finger inward: at θ = 0, a small positive rotation of

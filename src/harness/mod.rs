@@ -642,7 +642,7 @@ fn simulate_on(
         let theta0 = nalgebra::Vector3::from_fn(|k, _| q[f.joints[k]]);
         let kc: Vec<f64> = contacts
             .iter()
-            .filter(|c| c.link == f.links[2] && c.normal_force > 0.0)
+            .filter(|c| c.link == f.distal_link() && c.normal_force > 0.0)
             .map(|c| ex.sim.contact_normal_stiffness(c))
             .collect();
         // Several solver contacts of one manifold act in parallel.

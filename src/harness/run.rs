@@ -20,10 +20,7 @@ use super::RunError;
 use super::setup::PlannedGrasp;
 use crate::hand::HandModel;
 use crate::screw::Wrench;
-use crate::sim::{
-    ArticulationSpec, JointSpec, LinkSpec, ObjectSpec, Primitive as SimPrimitive, ShapeSpec, Sim,
-    SimConfig,
-};
+use crate::sim::{ArticulationSpec, JointSpec, LinkSpec, ObjectSpec, ShapeSpec, Sim, SimConfig};
 use nalgebra::{Isometry3, Matrix3, Matrix6, Point3, Vector3, Vector6};
 
 /// One sample of the run for observers (recorders): plain data, world frame.
@@ -120,14 +117,13 @@ impl Observer for Continued<'_> {
 
 /// Builds the simulator's articulation from the hand model, with per-joint damping.
 pub fn articulation(hand: &HandModel, damping: &[f64]) -> ArticulationSpec {
-    use crate::hand::Primitive as HP;
     let mut finger_of = vec![None; hand.links.len()];
     let mut tip = vec![false; hand.links.len()];
     for f in &hand.fingers {
         for &l in &f.links {
             finger_of[l] = Some(f.index);
         }
-        tip[f.links[2]] = true;
+        tip[f.distal_link()] = true;
     }
     let links = hand
         .links
@@ -143,24 +139,7 @@ pub fn articulation(hand: &HandModel, damping: &[f64]) -> ArticulationSpec {
                 .iter()
                 .map(|c| ShapeSpec {
                     X_LS: c.pose,
-                    shape: match c.shape {
-                        HP::Box { half_extents } => SimPrimitive::Box { half_extents },
-                        HP::Cylinder {
-                            radius,
-                            half_length,
-                        } => SimPrimitive::Cylinder {
-                            half_height: half_length,
-                            radius,
-                        },
-                        HP::Capsule {
-                            radius,
-                            half_length,
-                        } => SimPrimitive::Capsule {
-                            half_height: half_length,
-                            radius,
-                        },
-                        HP::Sphere { radius } => SimPrimitive::Sphere { radius },
-                    },
+                    shape: c.shape,
                 })
                 .collect(),
             finger: finger_of[i],
@@ -531,7 +510,7 @@ impl<'h> Execution<'h> {
         let contacts = self.sim.contacts();
         let X = self.sim.object_pose();
         for (f, pf) in self.hand.fingers.iter().zip(&self.plan.fingers) {
-            let tip = f.links[2];
+            let tip = f.distal_link();
             let mine: Vec<_> = contacts
                 .iter()
                 .filter(|c| c.link == tip && c.normal_force > 0.0)
@@ -688,7 +667,7 @@ impl Execution<'_> {
         let t0 = self.sim.time();
         let mut settle_time = None;
         let mut residual = amp;
-        let tips: Vec<usize> = self.hand.fingers.iter().map(|f| f.links[2]).collect();
+        let tips: Vec<usize> = self.hand.fingers.iter().map(|f| f.distal_link()).collect();
         let mut slip_O = vec![Vector3::zeros(); tips.len()];
         let mut slip = 0.0f64;
         while self.sim.time() - t0 < observe {
@@ -846,7 +825,7 @@ impl Execution<'_> {
         obs.phase("slip ramp", self.sim.steps(), self.sim.time());
         let dt = self.sim.config().dt;
         let n = self.hand.fingers.len();
-        let tips: Vec<usize> = self.hand.fingers.iter().map(|f| f.links[2]).collect();
+        let tips: Vec<usize> = self.hand.fingers.iter().map(|f| f.distal_link()).collect();
         let mut slip = vec![0.0; n];
         let mut slip_O = vec![Vector3::zeros(); n];
         let mut max_ratio = vec![0.0f64; n];

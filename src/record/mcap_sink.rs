@@ -523,6 +523,128 @@ pub(crate) struct McapSink {
     contact_diameter: f64,
 }
 
+/// Registers the schemas and channels of every fixed topic (in this order, which fixes their
+/// ids), with the topic name of each channel id.
+fn add_channels(
+    writer: &mut Writer<BufWriter<File>>,
+) -> Result<(Channels, BTreeMap<u16, String>), RecordError> {
+    let mut topics = BTreeMap::new();
+    let mut add = |w: &mut Writer<_>, schema: u16, topic: &str| -> Result<Chan, RecordError> {
+        let id = w
+            .add_channel(schema, topic, "json", &BTreeMap::new())
+            .map_err(mcap_err("add_channel"))?;
+        topics.insert(id, topic.to_owned());
+        Ok(Chan(id))
+    };
+    let schema = |w: &mut Writer<_>, name: &str, data: &[u8]| {
+        w.add_schema(name, "jsonschema", data)
+            .map_err(mcap_err("add_schema"))
+    };
+    let to_bytes = |v: serde_json::Value| v.to_string().into_bytes();
+
+    let s_tf = schema(
+        writer,
+        "foxglove.FrameTransform",
+        FRAME_TRANSFORM.as_bytes(),
+    )?;
+    let s_pose = schema(writer, "foxglove.PoseInFrame", POSE_IN_FRAME.as_bytes())?;
+    let s_scene = schema(writer, "foxglove.SceneUpdate", SCENE_UPDATE.as_bytes())?;
+    let s_log = schema(writer, "foxglove.Log", LOG.as_bytes())?;
+    let s_phase = schema(
+        writer,
+        "graspbench.Phase",
+        &to_bytes(sampled_schema(
+            "graspbench.Phase",
+            json!({"index": {"type": "integer", "minimum": 0}, "name": {"type": "string"},
+                   "kind": {"enum": ["setup", "protocol"]}}),
+        )),
+    )?;
+    let s_wrench = schema(
+        writer,
+        "graspbench.Wrench",
+        &to_bytes(sampled_schema(
+            "graspbench.Wrench",
+            json!({"force": vec3_schema(), "moment": vec3_schema()}),
+        )),
+    )?;
+    let s_joints = schema(
+        writer,
+        "graspbench.JointAngles",
+        &to_bytes(sampled_schema(
+            "graspbench.JointAngles",
+            json!({"angle": named_numbers_schema()}),
+        )),
+    )?;
+    let s_tendons = schema(
+        writer,
+        "graspbench.TendonTensions",
+        &to_bytes(sampled_schema(
+            "graspbench.TendonTensions",
+            json!({"tension": named_numbers_schema()}),
+        )),
+    )?;
+    let contact = json!({"type": "object", "additionalProperties": false,
+        "required": ["finger", "point", "normal", "force", "normal_force", "tangential_force",
+                     "mu", "slip", "friction_use"],
+        "properties": {"finger": {"type": "string"}, "point": vec3_schema(),
+            "normal": vec3_schema(), "force": vec3_schema(),
+            "normal_force": {"type": "number"}, "tangential_force": {"type": "number", "minimum": 0},
+            "mu": {"type": "number", "minimum": 0}, "slip": {"type": "number"},
+            "friction_use": {"type": ["number", "null"], "minimum": 0}}});
+    let s_contacts = schema(
+        writer,
+        "graspbench.Contacts",
+        &to_bytes(sampled_schema(
+            "graspbench.Contacts",
+            json!({"contacts": {"type": "array", "items": contact}}),
+        )),
+    )?;
+    let numbers = json!({"type": "array", "items": {"type": "number"}});
+    let s_eigen = schema(
+        writer,
+        "graspbench.Eigenvalues",
+        &to_bytes(sampled_schema(
+            "graspbench.Eigenvalues",
+            json!({"label": {"type": "string"}, "predicted": numbers, "measured": numbers,
+                   "rel_err": {"type": "array", "items": {"type": ["number", "null"]}}}),
+        )),
+    )?;
+    let s_scalar = schema(
+        writer,
+        "graspbench.Scalar",
+        &to_bytes(sampled_schema(
+            "graspbench.Scalar",
+            json!({"value": {"type": "number"}}),
+        )),
+    )?;
+    let s_report = schema(
+        writer,
+        "graspbench.Report",
+        &to_bytes(json!({"title": "graspbench.Report", "type": "object",
+            "required": ["timestamp", "markdown", "report"], "additionalProperties": false,
+            "properties": {"timestamp": time_schema(), "markdown": {"type": "string"},
+                           "report": {}}})),
+    )?;
+
+    let ch = Channels {
+        tf: add(writer, s_tf, "/tf")?,
+        object_pose: add(writer, s_pose, "/object/pose")?,
+        scene_static: add(writer, s_scene, "/scene/static")?,
+        scene_contacts: add(writer, s_scene, "/scene/contacts")?,
+        scene_stiffness: add(writer, s_scene, "/scene/stiffness")?,
+        log: add(writer, s_log, "/log")?,
+        phase: add(writer, s_phase, "/phase")?,
+        wrench: add(writer, s_wrench, "/wrench")?,
+        joints: add(writer, s_joints, "/joints")?,
+        tendons: add(writer, s_tendons, "/tendons")?,
+        contacts: add(writer, s_contacts, "/contacts")?,
+        eigenvalues: add(writer, s_eigen, "/eigenvalues")?,
+        report: add(writer, s_report, "/report")?,
+        scalar_schema: s_scalar,
+    };
+    Ok((ch, topics))
+}
+
 impl McapSink {
     pub(crate) fn create(
         path: &Path,
@@ -542,124 +664,7 @@ impl McapSink {
             .profile("")
             .create(BufWriter::new(file))
             .map_err(mcap_err("create"))?;
-        let mut topics = BTreeMap::new();
-        let mut add = |w: &mut Writer<_>, schema: u16, topic: &str| -> Result<Chan, RecordError> {
-            let id = w
-                .add_channel(schema, topic, "json", &BTreeMap::new())
-                .map_err(mcap_err("add_channel"))?;
-            topics.insert(id, topic.to_owned());
-            Ok(Chan(id))
-        };
-        let schema = |w: &mut Writer<_>, name: &str, data: &[u8]| {
-            w.add_schema(name, "jsonschema", data)
-                .map_err(mcap_err("add_schema"))
-        };
-        let to_bytes = |v: serde_json::Value| v.to_string().into_bytes();
-
-        let s_tf = schema(
-            &mut writer,
-            "foxglove.FrameTransform",
-            FRAME_TRANSFORM.as_bytes(),
-        )?;
-        let s_pose = schema(
-            &mut writer,
-            "foxglove.PoseInFrame",
-            POSE_IN_FRAME.as_bytes(),
-        )?;
-        let s_scene = schema(&mut writer, "foxglove.SceneUpdate", SCENE_UPDATE.as_bytes())?;
-        let s_log = schema(&mut writer, "foxglove.Log", LOG.as_bytes())?;
-        let s_phase = schema(
-            &mut writer,
-            "graspbench.Phase",
-            &to_bytes(sampled_schema(
-                "graspbench.Phase",
-                json!({"index": {"type": "integer", "minimum": 0}, "name": {"type": "string"},
-                       "kind": {"enum": ["setup", "protocol"]}}),
-            )),
-        )?;
-        let s_wrench = schema(
-            &mut writer,
-            "graspbench.Wrench",
-            &to_bytes(sampled_schema(
-                "graspbench.Wrench",
-                json!({"force": vec3_schema(), "moment": vec3_schema()}),
-            )),
-        )?;
-        let s_joints = schema(
-            &mut writer,
-            "graspbench.JointAngles",
-            &to_bytes(sampled_schema(
-                "graspbench.JointAngles",
-                json!({"angle": named_numbers_schema()}),
-            )),
-        )?;
-        let s_tendons = schema(
-            &mut writer,
-            "graspbench.TendonTensions",
-            &to_bytes(sampled_schema(
-                "graspbench.TendonTensions",
-                json!({"tension": named_numbers_schema()}),
-            )),
-        )?;
-        let contact = json!({"type": "object", "additionalProperties": false,
-            "required": ["finger", "point", "normal", "force", "normal_force", "tangential_force",
-                         "mu", "slip", "friction_use"],
-            "properties": {"finger": {"type": "string"}, "point": vec3_schema(),
-                "normal": vec3_schema(), "force": vec3_schema(),
-                "normal_force": {"type": "number"}, "tangential_force": {"type": "number", "minimum": 0},
-                "mu": {"type": "number", "minimum": 0}, "slip": {"type": "number"},
-                "friction_use": {"type": ["number", "null"], "minimum": 0}}});
-        let s_contacts = schema(
-            &mut writer,
-            "graspbench.Contacts",
-            &to_bytes(sampled_schema(
-                "graspbench.Contacts",
-                json!({"contacts": {"type": "array", "items": contact}}),
-            )),
-        )?;
-        let numbers = json!({"type": "array", "items": {"type": "number"}});
-        let s_eigen = schema(
-            &mut writer,
-            "graspbench.Eigenvalues",
-            &to_bytes(sampled_schema(
-                "graspbench.Eigenvalues",
-                json!({"label": {"type": "string"}, "predicted": numbers, "measured": numbers,
-                       "rel_err": {"type": "array", "items": {"type": ["number", "null"]}}}),
-            )),
-        )?;
-        let s_scalar = schema(
-            &mut writer,
-            "graspbench.Scalar",
-            &to_bytes(sampled_schema(
-                "graspbench.Scalar",
-                json!({"value": {"type": "number"}}),
-            )),
-        )?;
-        let s_report = schema(
-            &mut writer,
-            "graspbench.Report",
-            &to_bytes(json!({"title": "graspbench.Report", "type": "object",
-                "required": ["timestamp", "markdown", "report"], "additionalProperties": false,
-                "properties": {"timestamp": time_schema(), "markdown": {"type": "string"},
-                               "report": {}}})),
-        )?;
-
-        let ch = Channels {
-            tf: add(&mut writer, s_tf, "/tf")?,
-            object_pose: add(&mut writer, s_pose, "/object/pose")?,
-            scene_static: add(&mut writer, s_scene, "/scene/static")?,
-            scene_contacts: add(&mut writer, s_scene, "/scene/contacts")?,
-            scene_stiffness: add(&mut writer, s_scene, "/scene/stiffness")?,
-            log: add(&mut writer, s_log, "/log")?,
-            phase: add(&mut writer, s_phase, "/phase")?,
-            wrench: add(&mut writer, s_wrench, "/wrench")?,
-            joints: add(&mut writer, s_joints, "/joints")?,
-            tendons: add(&mut writer, s_tendons, "/tendons")?,
-            contacts: add(&mut writer, s_contacts, "/contacts")?,
-            eigenvalues: add(&mut writer, s_eigen, "/eigenvalues")?,
-            report: add(&mut writer, s_report, "/report")?,
-            scalar_schema: s_scalar,
-        };
+        let (ch, topics) = add_channels(&mut writer)?;
         let seq = topics.keys().map(|&k| (k, 0)).collect();
         let mut sink = Self {
             writer,

@@ -42,14 +42,22 @@
 #![doc = include_str!("README.md")]
 
 mod draw;
+mod hand;
 mod mcap_sink;
 mod rerun_sink;
+mod validate;
 
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Matrix6, Point3, Unit, Vector3};
 
+use crate::check::check_len;
+pub use crate::geometry::Primitive;
 use crate::screw::Wrench;
+use validate::{
+    Layout, check_all_finite, check_finite, check_series_name, check_stamp, validate_frame,
+    validate_scene,
+};
 
 use mcap_sink::McapSink;
 use rerun_sink::RerunSink;
@@ -179,6 +187,16 @@ pub enum RecordError {
     },
 }
 
+impl From<crate::check::LengthMismatch> for RecordError {
+    fn from(e: crate::check::LengthMismatch) -> Self {
+        RecordError::LengthMismatch {
+            field: e.what,
+            expected: e.expected,
+            got: e.got,
+        }
+    }
+}
+
 /// Which files to write.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Sinks {
@@ -283,37 +301,6 @@ pub struct ObjectMesh {
     pub triangles: Vec<[u32; 3]>,
 }
 
-/// A collision/visual primitive of a hand link, in its own frame S.
-///
-/// Axis convention of URDF: capsules and cylinders lie along the local z axis, centred at S.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Primitive {
-    /// A box with the given half extents, m.
-    Box {
-        /// Half extents along x, y, z, m.
-        half_extents: Vector3<f64>,
-    },
-    /// A sphere, m.
-    Sphere {
-        /// Radius, m.
-        radius: f64,
-    },
-    /// A capsule along z: segment from −half_length to +half_length, radius, m.
-    Capsule {
-        /// Half the distance between the cap centres, m.
-        half_length: f64,
-        /// Radius, m.
-        radius: f64,
-    },
-    /// A cylinder along z, m.
-    Cylinder {
-        /// Half height, m.
-        half_length: f64,
-        /// Radius, m.
-        radius: f64,
-    },
-}
-
 /// One primitive of a link with its pose in the link frame L.
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -341,10 +328,11 @@ pub struct LinkGeometry {
     pub shapes: Vec<LinkShape>,
 }
 
-/// A finger: its name and the fingertip sphere on its distal link.
+/// What the recorder draws of a finger: its name and the fingertip sphere on its distal link
+/// (plain data; [`Scene::set_hand`] builds it from a [`crate::hand::Finger`]).
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, PartialEq)]
-pub struct Finger {
+pub struct FingertipSpec {
     /// Finger name (unique): labels contacts and names the per-contact series.
     pub name: String,
     /// Index into [`Scene::links`] of the distal link.
@@ -401,7 +389,7 @@ pub struct Scene {
     /// Hand links; [`StepFrame::X_WL`] gives their poses in this order.
     pub links: Vec<LinkGeometry>,
     /// Fingers; [`ContactSample::finger`] indexes this list.
-    pub fingers: Vec<Finger>,
+    pub fingers: Vec<FingertipSpec>,
     /// Fingertip sphere radius, m (0 if the fingers have no tip spheres).
     pub fingertip_radius: f64,
     /// Joint names; [`StepFrame::joint_angles`] follows this order.
@@ -533,15 +521,6 @@ pub struct RecordFiles {
     pub counts: Option<PathBuf>,
     /// The Rerun file, if that sink was on.
     pub rrd: Option<PathBuf>,
-}
-
-/// Validated names and sizes of the scene, used to check every step.
-#[derive(Debug, Clone, Default)]
-struct Layout {
-    links: Vec<String>,
-    fingers: Vec<String>,
-    joints: Vec<String>,
-    tendons: Vec<String>,
 }
 
 /// Writes a run to MCAP and Rerun. See the [module docs](self).
@@ -698,13 +677,7 @@ impl Recorder {
         };
         check_stamp(at)?;
         check_series_name("eigenvalues", label)?;
-        if measured.len() != predicted.len() {
-            return Err(RecordError::LengthMismatch {
-                field: "measured",
-                expected: predicted.len(),
-                got: measured.len(),
-            });
-        }
+        check_len("measured", predicted.len(), measured.len())?;
         check_all_finite("predicted", predicted)?;
         check_all_finite("measured", measured)?;
         if let Some(s) = &mut inner.mcap {
@@ -830,303 +803,6 @@ fn with_ext(stem: &Path, ext: &str) -> PathBuf {
     PathBuf::from(s)
 }
 
-fn check_finite(field: &'static str, index: usize, v: f64) -> Result<(), RecordError> {
-    if v.is_finite() {
-        Ok(())
-    } else {
-        Err(RecordError::NonFinite { field, index })
-    }
-}
-
-fn check_all_finite(field: &'static str, vs: &[f64]) -> Result<(), RecordError> {
-    vs.iter()
-        .enumerate()
-        .try_for_each(|(i, &v)| check_finite(field, i, v))
-}
-
-fn check_point(field: &'static str, index: usize, p: &Point3<f64>) -> Result<(), RecordError> {
-    p.iter().try_for_each(|&v| check_finite(field, index, v))
-}
-
-fn check_vector(field: &'static str, index: usize, v: &Vector3<f64>) -> Result<(), RecordError> {
-    v.iter().try_for_each(|&x| check_finite(field, index, x))
-}
-
-/// A unit vector may drift from norm 1 by rounding; 1e-6 is far above f64 rounding of a
-/// normalized vector and far below any visible error.
-const UNIT_TOL: f64 = 1e-6;
-
-fn check_unit(
-    field: &'static str,
-    index: usize,
-    v: &Unit<Vector3<f64>>,
-) -> Result<(), RecordError> {
-    let norm = v.norm();
-    if (norm - 1.0).abs() <= UNIT_TOL {
-        Ok(())
-    } else {
-        Err(RecordError::NotUnit { field, index, norm })
-    }
-}
-
-fn check_pose(field: &'static str, index: usize, x: &Isometry3<f64>) -> Result<(), RecordError> {
-    check_vector(field, index, &x.translation.vector)?;
-    let q = x.rotation.quaternion();
-    q.coords
-        .iter()
-        .try_for_each(|&v| check_finite(field, index, v))?;
-    let norm = q.norm();
-    if (norm - 1.0).abs() > UNIT_TOL {
-        return Err(RecordError::NotUnit { field, index, norm });
-    }
-    Ok(())
-}
-
-fn check_stamp(at: Stamp) -> Result<(), RecordError> {
-    if at.sim_time.is_finite() && at.sim_time >= 0.0 && at.sim_time < 1.8e10 {
-        Ok(())
-    } else {
-        Err(RecordError::NonFinite {
-            field: "stamp.sim_time",
-            index: 0,
-        })
-    }
-}
-
-fn check_series_name(field: &'static str, name: &str) -> Result<(), RecordError> {
-    if name.is_empty() || name.contains(['/', '\\']) || name.chars().any(char::is_control) {
-        Err(RecordError::InvalidName {
-            field,
-            name: name.into(),
-            reason: "must be non-empty, without '/', '\\' or control characters",
-        })
-    } else {
-        Ok(())
-    }
-}
-
-fn check_unique(field: &'static str, names: &[String]) -> Result<(), RecordError> {
-    let mut seen = std::collections::BTreeSet::new();
-    for n in names {
-        check_series_name(field, n)?;
-        if !seen.insert(n.as_str()) {
-            return Err(RecordError::InvalidName {
-                field,
-                name: n.clone(),
-                reason: "duplicate",
-            });
-        }
-    }
-    Ok(())
-}
-
-fn positive(field: &'static str, index: usize, v: f64) -> Result<(), RecordError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(RecordError::InvalidGeometry {
-            field,
-            index,
-            reason: "size must be finite and > 0",
-        })
-    }
-}
-
-fn validate_scene(scene: &Scene) -> Result<Layout, RecordError> {
-    let mesh = &scene.object;
-    for (i, p) in mesh.vertices_O.iter().enumerate() {
-        check_point("object.vertices_O", i, p)?;
-    }
-    let nv = mesh.vertices_O.len();
-    for (i, t) in mesh.triangles.iter().enumerate() {
-        if let Some(&v) = t.iter().find(|&&v| v as usize >= nv) {
-            return Err(RecordError::IndexOutOfRange {
-                field: "object.triangles",
-                index: i,
-                value: v as usize,
-                len: nv,
-            });
-        }
-    }
-    let links: Vec<String> = scene.links.iter().map(|l| l.name.clone()).collect();
-    check_unique("links", &links)?;
-    for n in &links {
-        if n == mcap_sink::WORLD_FRAME || n == mcap_sink::OBJECT_FRAME {
-            return Err(RecordError::InvalidName {
-                field: "links",
-                name: n.clone(),
-                reason: "reserved frame name",
-            });
-        }
-    }
-    for (i, link) in scene.links.iter().enumerate() {
-        for s in &link.shapes {
-            check_pose("links.shapes.X_LS", i, &s.X_LS)?;
-            match s.primitive {
-                Primitive::Box { half_extents } => half_extents
-                    .iter()
-                    .try_for_each(|&h| positive("links.shapes.half_extents", i, h))?,
-                Primitive::Sphere { radius } => positive("links.shapes.radius", i, radius)?,
-                Primitive::Capsule {
-                    half_length,
-                    radius,
-                }
-                | Primitive::Cylinder {
-                    half_length,
-                    radius,
-                } => {
-                    positive("links.shapes.radius", i, radius)?;
-                    positive("links.shapes.half_length", i, half_length)?;
-                }
-            }
-        }
-    }
-    let fingers: Vec<String> = scene.fingers.iter().map(|f| f.name.clone()).collect();
-    check_unique("fingers", &fingers)?;
-    for (i, f) in scene.fingers.iter().enumerate() {
-        if f.tip_link >= links.len() {
-            return Err(RecordError::IndexOutOfRange {
-                field: "fingers.tip_link",
-                index: i,
-                value: f.tip_link,
-                len: links.len(),
-            });
-        }
-        check_point("fingers.p_LT", i, &f.p_LT)?;
-    }
-    if !(scene.fingertip_radius.is_finite() && scene.fingertip_radius >= 0.0) {
-        return Err(RecordError::InvalidGeometry {
-            field: "fingertip_radius",
-            index: 0,
-            reason: "must be finite and >= 0",
-        });
-    }
-    check_unique("joints", &scene.joints)?;
-    check_unique("tendons", &scene.tendons)?;
-    for (i, r) in scene.regions.iter().enumerate() {
-        if r.vertices_O.len() < 3 {
-            return Err(RecordError::InvalidGeometry {
-                field: "regions",
-                index: i,
-                reason: "a polygon needs at least 3 vertices",
-            });
-        }
-        for p in &r.vertices_O {
-            check_point("regions.vertices_O", i, p)?;
-        }
-        if draw::polygon_normal(&r.vertices_O).is_none() {
-            return Err(RecordError::InvalidGeometry {
-                field: "regions",
-                index: i,
-                reason: "polygon has zero area",
-            });
-        }
-    }
-    for (i, c) in scene.cones.iter().enumerate() {
-        check_point("cones.apex_O", i, &c.apex_O)?;
-        check_vector("cones.axis_O", i, &c.axis_O)?;
-        check_unit("cones.axis_O", i, &c.axis_O)?;
-        if !(c.half_angle >= 0.0 && c.half_angle < std::f64::consts::FRAC_PI_2) {
-            return Err(RecordError::InvalidFriction {
-                field: "cones.half_angle",
-                index: i,
-                mu: c.half_angle.tan(),
-            });
-        }
-    }
-    for (i, s) in scene.springs.iter().enumerate() {
-        check_point("springs.tip_O", i, &s.tip_O)?;
-        check_vector("springs.direction_O", i, &s.direction_O)?;
-        check_unit("springs.direction_O", i, &s.direction_O)?;
-        for (field, v) in [
-            ("springs.stiffness", s.stiffness),
-            ("springs.compression", s.compression),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(RecordError::InvalidGeometry {
-                    field,
-                    index: i,
-                    reason: "must be finite and >= 0",
-                });
-            }
-        }
-    }
-    Ok(Layout {
-        links,
-        fingers,
-        joints: scene.joints.clone(),
-        tendons: scene.tendons.clone(),
-    })
-}
-
-fn check_len(field: &'static str, expected: usize, got: usize) -> Result<(), RecordError> {
-    if expected == got {
-        Ok(())
-    } else {
-        Err(RecordError::LengthMismatch {
-            field,
-            expected,
-            got,
-        })
-    }
-}
-
-fn validate_frame(layout: &Layout, f: &StepFrame<'_>) -> Result<(), RecordError> {
-    check_stamp(f.stamp)?;
-    check_pose("X_WO", 0, &f.X_WO)?;
-    check_len("X_WL", layout.links.len(), f.X_WL.len())?;
-    for (i, x) in f.X_WL.iter().enumerate() {
-        check_pose("X_WL", i, x)?;
-    }
-    check_len("joint_angles", layout.joints.len(), f.joint_angles.len())?;
-    check_all_finite("joint_angles", f.joint_angles)?;
-    check_len(
-        "tendon_tensions",
-        layout.tendons.len(),
-        f.tendon_tensions.len(),
-    )?;
-    check_all_finite("tendon_tensions", f.tendon_tensions)?;
-    for (i, c) in f.contacts.iter().enumerate() {
-        if c.finger >= layout.fingers.len() {
-            return Err(RecordError::IndexOutOfRange {
-                field: "contacts.finger",
-                index: i,
-                value: c.finger,
-                len: layout.fingers.len(),
-            });
-        }
-        check_point("contacts.p_WC", i, &c.p_WC)?;
-        check_vector("contacts.n_W", i, &c.n_W)?;
-        check_unit("contacts.n_W", i, &c.n_W)?;
-        check_vector("contacts.f_W", i, &c.f_W)?;
-        if !(c.mu.is_finite() && c.mu >= 0.0) {
-            return Err(RecordError::InvalidFriction {
-                field: "contacts.mu",
-                index: i,
-                mu: c.mu,
-            });
-        }
-        check_finite("contacts.slip", i, c.slip)?;
-    }
-    if let Some(w) = &f.restoring {
-        check_vector("restoring.force", 0, &w.force)?;
-        check_vector("restoring.moment", 0, &w.moment)?;
-    }
-    for (i, s) in f.springs.iter().enumerate() {
-        check_point("springs.tip_W", i, &s.tip_W)?;
-        check_vector("springs.direction_W", i, &s.direction_W)?;
-        check_unit("springs.direction_W", i, &s.direction_W)?;
-        if !(s.length.is_finite() && s.length >= 0.0) {
-            return Err(RecordError::InvalidGeometry {
-                field: "springs.length",
-                index: i,
-                reason: "must be finite and >= 0",
-            });
-        }
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 #[allow(non_snake_case)]
 mod tests {
@@ -1137,7 +813,7 @@ mod tests {
     /// A fresh output directory for one test. With `GRASPBENCH_RECORD_TEST_DIR` set, the files
     /// are kept there (for `.ci/check_recordings.sh $GRASPBENCH_RECORD_TEST_DIR`); otherwise
     /// they go to a per-process temp dir that is removed when the test passes.
-    struct OutDir {
+    pub(super) struct OutDir {
         path: PathBuf,
         keep: bool,
     }
@@ -1161,7 +837,7 @@ mod tests {
         }
     }
 
-    fn out_dir(test: &str) -> OutDir {
+    pub(super) fn out_dir(test: &str) -> OutDir {
         let (root, keep) = match std::env::var_os("GRASPBENCH_RECORD_TEST_DIR") {
             Some(d) => (PathBuf::from(d), true),
             None => (
@@ -1200,7 +876,7 @@ mod tests {
         }
     }
 
-    fn scene() -> Scene {
+    pub(super) fn scene() -> Scene {
         let h = 0.02;
         Scene {
             object: cube_mesh(h),
@@ -1242,12 +918,12 @@ mod tests {
                 },
             ],
             fingers: vec![
-                Finger {
+                FingertipSpec {
                     name: "f0".into(),
                     tip_link: 1,
                     p_LT: Point3::new(0.0, 0.0, 0.02),
                 },
-                Finger {
+                FingertipSpec {
                     name: "f1".into(),
                     tip_link: 2,
                     p_LT: Point3::new(0.0, 0.0, 0.02),
@@ -1388,7 +1064,7 @@ mod tests {
 
     /// Reads an MCAP file with the `mcap` crate; every message must be a JSON object on a
     /// `json` channel with a `jsonschema` schema.
-    fn read_mcap(path: &Path) -> McapContents {
+    pub(super) fn read_mcap(path: &Path) -> McapContents {
         let bytes = std::fs::read(path).expect("mcap file exists");
         let mut counts = BTreeMap::new();
         let mut payloads = Vec::new();
@@ -1620,244 +1296,6 @@ mod tests {
                 counts: None,
                 rrd: None
             }
-        );
-    }
-
-    #[test]
-    fn bad_input_is_rejected_by_field_and_logs_nothing() {
-        let dir = out_dir("bad_input");
-        let cfg = RecordConfig {
-            decimation: 1,
-            ..RecordConfig::new(&*dir, "bad")
-        };
-        let sc = scene();
-        let mut rec = Recorder::new(cfg, &sc).expect("recorder");
-        let at = Stamp::new(0, 0.0);
-        let links = [Isometry3::identity(); 3];
-        let joints = [0.0; 3];
-        let tendons = [0.0; 2];
-        let good = StepFrame {
-            X_WL: &links,
-            joint_angles: &joints,
-            tendon_tensions: &tendons,
-            ..StepFrame::new(at, Isometry3::identity())
-        };
-        let contact = ContactSample {
-            finger: 0,
-            p_WC: Point3::origin(),
-            n_W: Unit::new_normalize(Vector3::x()),
-            f_W: -Vector3::x(),
-            mu: 0.5,
-            slip: 0.0,
-        };
-        let nan_pose = Isometry3::translation(f64::NAN, 0.0, 0.0);
-        let r = rec.step(&StepFrame {
-            X_WO: nan_pose,
-            ..good
-        });
-        assert!(
-            matches!(
-                r,
-                Err(RecordError::NonFinite {
-                    field: "X_WO",
-                    index: 0
-                })
-            ),
-            "{r:?}"
-        );
-        let r = rec.step(&StepFrame {
-            X_WL: &links[..2],
-            ..good
-        });
-        assert!(
-            matches!(
-                r,
-                Err(RecordError::LengthMismatch {
-                    field: "X_WL",
-                    expected: 3,
-                    got: 2
-                })
-            ),
-            "{r:?}"
-        );
-        let bad_finger = [ContactSample {
-            finger: 2,
-            ..contact
-        }];
-        let r = rec.step(&StepFrame {
-            contacts: &bad_finger,
-            ..good
-        });
-        assert!(
-            matches!(
-                r,
-                Err(RecordError::IndexOutOfRange {
-                    field: "contacts.finger",
-                    value: 2,
-                    len: 2,
-                    ..
-                })
-            ),
-            "{r:?}"
-        );
-        let bad_mu = [
-            contact,
-            ContactSample {
-                mu: -0.1,
-                ..contact
-            },
-        ];
-        let r = rec.step(&StepFrame {
-            contacts: &bad_mu,
-            ..good
-        });
-        assert!(
-            matches!(r, Err(RecordError::InvalidFriction { index: 1, .. })),
-            "{r:?}"
-        );
-        let bad_normal = [ContactSample {
-            n_W: Unit::new_unchecked(Vector3::new(2.0, 0.0, 0.0)),
-            ..contact
-        }];
-        let r = rec.step(&StepFrame {
-            contacts: &bad_normal,
-            ..good
-        });
-        assert!(
-            matches!(
-                r,
-                Err(RecordError::NotUnit {
-                    field: "contacts.n_W",
-                    ..
-                })
-            ),
-            "{r:?}"
-        );
-        let r = rec.scalar(at, "a/b", 1.0);
-        assert!(
-            matches!(
-                r,
-                Err(RecordError::InvalidName {
-                    field: "scalar",
-                    ..
-                })
-            ),
-            "{r:?}"
-        );
-        let r = rec.eigenvalues(at, "K", &[1.0, 2.0], &[1.0]);
-        assert!(
-            matches!(
-                r,
-                Err(RecordError::LengthMismatch {
-                    field: "measured",
-                    ..
-                })
-            ),
-            "{r:?}"
-        );
-        let r = rec.report("x", "{not json");
-        assert!(matches!(r, Err(RecordError::ReportJson { .. })), "{r:?}");
-        let r = rec.stiffness_ellipsoid(at, "zero", &Matrix6::zeros(), Point3::origin(), 0.01);
-        assert!(
-            matches!(r, Err(RecordError::InvalidGeometry { field: "K", .. })),
-            "{r:?}"
-        );
-        let r = rec.phase(Stamp::new(0, f64::NAN), "p", PhaseKind::Setup);
-        assert!(
-            matches!(
-                r,
-                Err(RecordError::NonFinite {
-                    field: "stamp.sim_time",
-                    ..
-                })
-            ),
-            "{r:?}"
-        );
-        assert!(rec.step(&good).expect("good frame"));
-        let files = rec.finish().expect("finish");
-        let (counts, _) = read_mcap(files.mcap.as_ref().expect("mcap"));
-        assert_eq!(
-            counts.values().sum::<u64>(),
-            1 + 4 + 1 + 1 + 1 + 1 + 1,
-            "only the good step: {counts:?}"
-        );
-
-        // Scene and config errors.
-        let mut dup = scene();
-        dup.links[2].name = "palm".into();
-        let r = Recorder::new(RecordConfig::new(&*dir, "dup"), &dup);
-        assert!(
-            matches!(
-                r,
-                Err(RecordError::InvalidName {
-                    field: "links",
-                    reason: "duplicate",
-                    ..
-                })
-            ),
-            "{r:?}"
-        );
-        let mut reserved = scene();
-        reserved.links[0].name = "world".into();
-        let r = Recorder::new(RecordConfig::new(&*dir, "res"), &reserved);
-        assert!(
-            matches!(r, Err(RecordError::InvalidName { field: "links", .. })),
-            "{r:?}"
-        );
-        let mut tri = scene();
-        tri.object.triangles.push([0, 1, 8]);
-        let r = Recorder::new(RecordConfig::new(&*dir, "tri"), &tri);
-        assert!(
-            matches!(
-                r,
-                Err(RecordError::IndexOutOfRange {
-                    field: "object.triangles",
-                    value: 8,
-                    len: 8,
-                    ..
-                })
-            ),
-            "{r:?}"
-        );
-        let mut flat = scene();
-        flat.regions[0].vertices_O.truncate(2);
-        let r = Recorder::new(RecordConfig::new(&*dir, "flat"), &flat);
-        assert!(
-            matches!(
-                r,
-                Err(RecordError::InvalidGeometry {
-                    field: "regions",
-                    index: 0,
-                    ..
-                })
-            ),
-            "{r:?}"
-        );
-        let r = Recorder::new(
-            RecordConfig {
-                decimation: 0,
-                ..RecordConfig::new(&*dir, "d0")
-            },
-            &sc,
-        );
-        assert!(
-            matches!(
-                r,
-                Err(RecordError::InvalidConfig {
-                    field: "decimation",
-                    ..
-                })
-            ),
-            "{r:?}"
-        );
-        let r = Recorder::new(RecordConfig::new(&*dir, "../escape"), &sc);
-        assert!(
-            matches!(r, Err(RecordError::InvalidName { field: "name", .. })),
-            "{r:?}"
-        );
-        assert!(
-            !dir.join("dup.mcap").exists(),
-            "a rejected scene creates no file"
         );
     }
 

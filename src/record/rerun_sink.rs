@@ -371,6 +371,16 @@ impl RerunSink {
             .map_err(err("log object mesh"))?;
         }
 
+        self.log_static_overlays(scene, size, thin)?;
+        self.log_static_links(scene)
+    }
+
+    /// The regions, friction cones and springs on the object (static), drawn at the object's
+    /// `size` (m) with lines `thin` (m) wide.
+    fn log_static_overlays(&self, scene: &Scene, size: f64, thin: f32) -> Result<(), RecordError> {
+        let rec = &self.rec;
+        let err = rr_err::<rerun::RecordingStreamError>;
+        let object = &self.object.entity;
         if !scene.regions.is_empty() {
             let (mut pos, mut tris, mut cols) = (Vec::new(), Vec::new(), Vec::new());
             let mut outlines = Vec::new();
@@ -441,7 +451,13 @@ impl RerunSink {
             )
             .map_err(err("log springs"))?;
         }
+        Ok(())
+    }
 
+    /// Every link's shapes and fingertip spheres, posed in their link frames (static).
+    fn log_static_links(&self, scene: &Scene) -> Result<(), RecordError> {
+        let rec = &self.rec;
+        let err = rr_err::<rerun::RecordingStreamError>;
         let link_color = rerun::Color::from_unmultiplied_rgba(120, 130, 150, 230);
         for (li, (link, col)) in scene.links.iter().zip(&self.links).enumerate() {
             for (si, s) in link.shapes.iter().enumerate() {

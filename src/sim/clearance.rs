@@ -42,13 +42,7 @@ pub fn link_clearances(
     which: ClearanceShapes,
     horizon: f64,
 ) -> Result<Vec<LinkClearance>, SimError> {
-    if X_WL.len() != spec.links.len() {
-        return Err(SimError::WrongLength {
-            what: "X_WL",
-            got: X_WL.len(),
-            expected: spec.links.len(),
-        });
-    }
+    crate::check::check_len("X_WL", spec.links.len(), X_WL.len())?;
     let pieces: Vec<Vec<Vector>> = if object.pieces_O.is_empty() {
         vec![object.vertices_O.iter().map(p).collect()]
     } else {
@@ -89,15 +83,15 @@ pub fn link_clearances(
                     (Box::new(Cuboid::new(Vector::new(h.x, h.y, h.z))), X_S)
                 }
                 Primitive::Capsule {
-                    half_height,
+                    half_length,
                     radius,
-                } => (Box::new(Capsule::new_z(half_height, radius)), X_S),
+                } => (Box::new(Capsule::new_z(half_length, radius)), X_S),
                 // Parry's cylinder axis is y; rotate +90° about x to put it on S's z.
                 Primitive::Cylinder {
-                    half_height,
+                    half_length,
                     radius,
                 } => (
-                    Box::new(Cylinder::new(half_height, radius)),
+                    Box::new(Cylinder::new(half_length, radius)),
                     X_S * Pose::from_rotation(Rotation::from_rotation_x(
                         std::f64::consts::FRAC_PI_2,
                     )),

@@ -96,3 +96,13 @@ pub enum SimError {
         reason: String,
     },
 }
+
+impl From<crate::check::LengthMismatch> for SimError {
+    fn from(e: crate::check::LengthMismatch) -> Self {
+        SimError::WrongLength {
+            what: e.what,
+            got: e.got,
+            expected: e.expected,
+        }
+    }
+}

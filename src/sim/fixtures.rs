@@ -23,7 +23,7 @@ pub(crate) fn rod(name: &str, finger: usize, mass: f64, len: f64, tip: Option<f6
     let mut shapes = vec![ShapeSpec {
         X_LS: Isometry3::translation(0.0, 0.0, len / 2.0),
         shape: Primitive::Capsule {
-            half_height: len / 2.0,
+            half_length: len / 2.0,
             radius: 0.004,
         },
     }];

@@ -15,6 +15,7 @@
 #![allow(non_snake_case)]
 
 use super::SimError;
+pub use crate::geometry::Primitive;
 use nalgebra::{Isometry3, Matrix3, Point3, Unit, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -59,35 +60,6 @@ pub struct ShapeSpec {
     pub X_LS: Isometry3<f64>,
     /// The primitive, centred at S's origin.
     pub shape: Primitive,
-}
-
-/// Collision primitives (all dimensions in m, > 0).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub enum Primitive {
-    /// A ball.
-    Sphere {
-        /// Radius, m.
-        radius: f64,
-    },
-    /// A box with the given half extents along S's axes.
-    Box {
-        /// Half extents along x, y, z of S, m.
-        half_extents: Vector3<f64>,
-    },
-    /// A capsule whose axis is S's z: a segment of length `2·half_height` swept by a ball.
-    Capsule {
-        /// Half the length of the axis segment, m.
-        half_height: f64,
-        /// Radius, m.
-        radius: f64,
-    },
-    /// A cylinder whose axis is S's z.
-    Cylinder {
-        /// Half the height, m.
-        half_height: f64,
-        /// Radius, m.
-        radius: f64,
-    },
 }
 
 /// A revolute joint between a parent and a child link, with limits and viscous damping.
@@ -182,14 +154,16 @@ impl LinkSpec {
                     ("half_extents.y", half_extents.y),
                     ("half_extents.z", half_extents.z),
                 ],
+                // The error names this dimension `half_height` (its name before the shared
+                // `geometry::Primitive`): messages stay as they were.
                 Primitive::Capsule {
-                    half_height,
+                    half_length,
                     radius,
                 }
                 | Primitive::Cylinder {
-                    half_height,
+                    half_length,
                     radius,
-                } => &[("half_height", *half_height), ("radius", *radius)],
+                } => &[("half_height", *half_length), ("radius", *radius)],
             };
             for (name, v) in dims {
                 let ok = v.is_finite() && (*v > 0.0 || (*name == "half_height" && *v == 0.0));
@@ -479,7 +453,7 @@ mod tests {
     fn bad_shape_rejected() {
         let mut s = chain();
         s.links[1].shapes[0].shape = Primitive::Capsule {
-            half_height: 0.01,
+            half_length: 0.01,
             radius: 0.0,
         };
         assert!(matches!(

@@ -4,7 +4,8 @@ use super::SimError;
 use super::config::{JointModel, SimConfig};
 use super::convert::{iso, mat, p, pose, to_na, v};
 use super::hull::eroded_vertices;
-use super::spec::{ArticulationSpec, ObjectSpec, Primitive, isometry_is_finite};
+use super::spec::{ArticulationSpec, LinkSpec, ObjectSpec, Primitive, isometry_is_finite};
+use crate::check::check_len;
 use crate::screw::{Twist, Wrench};
 use nalgebra::{Isometry3, Point3, Vector3};
 use rapier3d_f64::dynamics::{FrictionModel, SpringCoefficients};
@@ -92,7 +93,7 @@ pub struct Sim {
     parent_joint: Vec<Option<usize>>,
     palm_target: Pose,
     /// With [`JointModel::Multibody`]: the fixed, collider-less bodies at the palm's pose that
-    /// root one multibody per finger (see `Sim::new`).
+    /// root one multibody per finger (see `insert_joints`).
     mounts: Vec<RigidBodyHandle>,
     pub(crate) object_body: RigidBodyHandle,
     pub(crate) object_collider: ColliderHandle,
@@ -100,18 +101,6 @@ pub struct Sim {
     object_target: Pose,
     torques: Vec<f64>,
     steps: u64,
-}
-
-fn check_len(what: &'static str, got: usize, expected: usize) -> Result<(), SimError> {
-    if got == expected {
-        Ok(())
-    } else {
-        Err(SimError::WrongLength {
-            what,
-            got,
-            expected,
-        })
-    }
 }
 
 fn check_finite(what: &str, xs: &[f64]) -> Result<(), SimError> {
@@ -141,6 +130,305 @@ fn groups(member: Group, filter: Group) -> InteractionGroups {
     InteractionGroups::new(member, filter, InteractionTestMode::And)
 }
 
+/// An empty Rapier world with the integration parameters of `cfg`.
+fn new_world(cfg: &SimConfig) -> PhysicsWorld {
+    let mut world = PhysicsWorld::new();
+    world.gravity = v(&cfg.gravity_W);
+    let ip = &mut world.integration_parameters;
+    ip.dt = cfg.dt;
+    ip.num_solver_iterations = cfg.substeps;
+    ip.num_internal_pgs_iterations = cfg.pgs_iterations;
+    ip.num_internal_stabilization_iterations = cfg.stabilization_iterations;
+    ip.friction_model = FrictionModel::Coulomb;
+    ip.warmstart_joints = true;
+    ip.friction_in_bias_pass = cfg.friction_in_bias_pass;
+    ip.contact_recycling = false;
+    ip.length_unit = cfg.length_unit;
+    ip.normalized_prediction_distance = cfg.prediction_distance / cfg.length_unit;
+    ip.contact_softness = SpringCoefficients::new(
+        cfg.contact_softness.natural_frequency,
+        cfg.contact_softness.damping_ratio,
+    );
+    ip.static_contact_softness = SpringCoefficients::new(
+        cfg.static_contact_softness.natural_frequency,
+        cfg.static_contact_softness.damping_ratio,
+    );
+    world
+}
+
+/// Joint frames. The Rapier joint frame's x axis is the joint axis: frame1 = X_PJ·R_a in the
+/// parent, frame2 = R_a in the child (the child frame is J rotated by θ).
+fn joint_frames(spec: &ArticulationSpec) -> Vec<(Pose, Pose)> {
+    spec.joints
+        .iter()
+        .map(|j| {
+            let r_a = Rotation::from_rotation_arc(Vector::X, v(j.axis_J.as_ref()));
+            (
+                pose(&j.X_PJ) * Pose::from_rotation(r_a),
+                Pose::from_rotation(r_a),
+            )
+        })
+        .collect()
+}
+
+/// Initial link poses in W: forward kinematics at θ = clamp(0, lower, upper), the palm at
+/// `X_WH`.
+fn initial_link_poses(
+    spec: &ArticulationSpec,
+    order: &[usize],
+    parent_joint: &[Option<usize>],
+    X_WH: &Isometry3<f64>,
+) -> Vec<Pose> {
+    let mut X_WL = vec![pose(X_WH); spec.links.len()];
+    for &l in order.iter().skip(1) {
+        if let Some(j) = parent_joint[l] {
+            let js = &spec.joints[j];
+            let theta = 0.0_f64.clamp(js.lower, js.upper);
+            X_WL[l] = X_WL[js.parent]
+                * pose(&js.X_PJ)
+                * Pose::from_rotation(Rotation::from_axis_angle(v(js.axis_J.as_ref()), theta));
+        }
+    }
+    X_WL
+}
+
+/// Inserts one body per link at `X_WL` (the palm fixed, or kinematic with impulse joints; the
+/// others dynamic), with the spec's mass properties and massless colliders.
+fn insert_links(
+    world: &mut PhysicsWorld,
+    cfg: &SimConfig,
+    spec: &ArticulationSpec,
+    X_WL: &[Pose],
+) -> Vec<LinkRt> {
+    let mut links = Vec::with_capacity(spec.links.len());
+    for (i, ls) in spec.links.iter().enumerate() {
+        let builder = if i == 0 {
+            match cfg.joints {
+                JointModel::Multibody => RigidBodyBuilder::fixed(),
+                JointModel::Impulse => RigidBodyBuilder::kinematic_position_based(),
+            }
+        } else {
+            RigidBodyBuilder::dynamic()
+        };
+        let mprops = MassProperties::with_inertia_matrix(p(&ls.com_L), ls.mass, mat(&ls.inertia_L));
+        let body = world.insert_body(
+            builder
+                .pose(X_WL[i])
+                .additional_mass_properties(mprops)
+                .can_sleep(false),
+        );
+        insert_link_colliders(world, cfg, i, ls, body);
+        links.push(LinkRt {
+            name: ls.name.clone(),
+            body,
+            mass: ls.mass,
+            com_L: ls.com_L,
+            inertia_L: ls.inertia_L,
+        });
+    }
+    links
+}
+
+/// The colliders of link `i` on `body`, in the collision groups of the palm, the finger links
+/// or the fingertips, storing `i` as their `user_data`.
+fn insert_link_colliders(
+    world: &mut PhysicsWorld,
+    cfg: &SimConfig,
+    i: usize,
+    ls: &LinkSpec,
+    body: RigidBodyHandle,
+) {
+    let (member, enabled) = if i == 0 {
+        (G_PALM, cfg.collide.palm)
+    } else if ls.is_fingertip {
+        (G_TIP, true)
+    } else {
+        (G_FINGER, cfg.collide.finger_links)
+    };
+    for s in &ls.shapes {
+        // On a fingertip link only the sphere is the fingertip; its other shapes (the
+        // distal phalanx) are finger-link shapes and follow `collide.finger_links`.
+        let (member, enabled) = if ls.is_fingertip && !matches!(s.shape, Primitive::Sphere { .. }) {
+            (G_FINGER, cfg.collide.finger_links)
+        } else {
+            (member, enabled)
+        };
+        let filter = if enabled { G_OBJECT } else { Group::NONE };
+        let (b, extra) = match s.shape {
+            Primitive::Sphere { radius } => (ColliderBuilder::ball(radius), None),
+            Primitive::Box { half_extents: h } => (ColliderBuilder::cuboid(h.x, h.y, h.z), None),
+            Primitive::Capsule {
+                half_length,
+                radius,
+            } => (ColliderBuilder::capsule_z(half_length, radius), None),
+            // Rapier's cylinder axis is y; rotate +90° about x to put it on S's z.
+            Primitive::Cylinder {
+                half_length,
+                radius,
+            } => (
+                ColliderBuilder::cylinder(half_length, radius),
+                Some(Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2)),
+            ),
+        };
+        let X_LS = pose(&s.X_LS) * Pose::from_rotation(extra.unwrap_or(Rotation::IDENTITY));
+        let c = b
+            .position(X_LS)
+            .density(0.0)
+            .friction(cfg.friction)
+            .friction_combine_rule(CoefficientCombineRule::Max)
+            .restitution(0.0)
+            .collision_groups(groups(member, filter))
+            .user_data(i as u128);
+        world.insert_collider(c, Some(body));
+    }
+}
+
+/// Inserts the joints (multibody or impulse, [`JointModel`]) between the link bodies, and
+/// returns the palm mounts of the multibodies with the joints' runtime data.
+///
+/// One multibody per finger: each joint on the palm gets its own fixed mount body at the
+/// palm's pose as the root. A single multibody rooted at the palm would couple every finger
+/// into one articulated mass matrix (9 DoF for three fingers: its assembly and factorization
+/// per substep, and every contact row 9 wide, took ~40% of a step).
+fn insert_joints(
+    world: &mut PhysicsWorld,
+    cfg: &SimConfig,
+    spec: &ArticulationSpec,
+    links: &[LinkRt],
+    joint_frames: &[(Pose, Pose)],
+    X_WL: &[Pose],
+) -> Result<(Vec<RigidBodyHandle>, Vec<JointRt>), SimError> {
+    let mut mounts = Vec::new();
+    let mut joints = Vec::with_capacity(spec.joints.len());
+    for (j, js) in spec.joints.iter().enumerate() {
+        let (f1, f2) = joint_frames[j];
+        let mut b = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+            .local_frame1(f1)
+            .local_frame2(f2)
+            .limits(JointAxis::AngX, [js.lower, js.upper])
+            .contacts_enabled(false);
+        b = b.motor_model(JointAxis::AngX, MotorModel::ForceBased);
+        let (mut pb, cb) = (links[js.parent].body, links[js.child].body);
+        if cfg.joints == JointModel::Multibody && js.parent == 0 {
+            pb = world.insert_body(RigidBodyBuilder::fixed().pose(X_WL[0]));
+            mounts.push(pb);
+        }
+        let handle = match cfg.joints {
+            JointModel::Multibody => {
+                let h = world
+                    .insert_multibody_joint(pb, cb, b.build())
+                    .ok_or_else(|| SimError::NotATree {
+                        reason: format!(
+                            "Rapier rejected joint {j} (`{}`) as a multibody joint",
+                            js.name
+                        ),
+                    })?;
+                // Rapier's implicit per-DoF damping (in the augmented mass M + h·D)
+                // replaces its hidden default of 0.1 N·m·s/rad.
+                if let Some((mb, id)) = world.multibody_joints.get_mut(h)
+                    && let Some(dof) = mb.link(id).map(|l| l.assembly_id())
+                {
+                    mb.damping_mut()[dof] = js.damping;
+                }
+                JointHandle::Multibody(h)
+            }
+            JointModel::Impulse => {
+                if js.damping > 0.0 {
+                    // A motor with zero gains is a rigid velocity lock in Rapier: only add
+                    // it when there is damping to apply.
+                    b = b.motor_velocity(JointAxis::AngX, 0.0, js.damping);
+                }
+                JointHandle::Impulse(world.insert_impulse_joint(pb, cb, b.build()))
+            }
+        };
+        let axis_J = v(js.axis_J.as_ref());
+        joints.push(JointRt {
+            handle,
+            parent: js.parent,
+            child: js.child,
+            X_PJ: pose(&js.X_PJ),
+            axis_P: pose(&js.X_PJ).rotation * axis_J,
+            axis_J,
+            lower: js.lower,
+            upper: js.upper,
+            damping: js.damping,
+        });
+    }
+    Ok((mounts, joints))
+}
+
+/// The object's collider shape: the compound of its convex pieces, or the hull of
+/// `vertices_O` eroded and rounded by `cfg.round_radius` (plain when the radius is 0).
+fn object_shape(cfg: &SimConfig, object: &ObjectSpec) -> Result<ColliderBuilder, SimError> {
+    let verts = eroded_vertices(&object.vertices_O, cfg.round_radius)?;
+    let shape = if !object.pieces_O.is_empty() {
+        let mut shapes = Vec::with_capacity(object.pieces_O.len());
+        for (i, piece) in object.pieces_O.iter().enumerate() {
+            let pts: Vec<Vector> = piece.iter().map(p).collect();
+            let shape = rapier3d_f64::prelude::SharedShape::convex_hull(&pts).ok_or_else(|| {
+                SimError::InvalidObject {
+                    field: format!("pieces_O[{i}]"),
+                    value: piece.len() as f64,
+                    reason: "the convex hull of this piece is degenerate",
+                }
+            })?;
+            shapes.push((Pose::IDENTITY, shape));
+        }
+        Some(ColliderBuilder::compound(shapes))
+    } else if cfg.round_radius > 0.0 {
+        ColliderBuilder::round_convex_hull(&verts, cfg.round_radius)
+    } else {
+        ColliderBuilder::convex_hull(&verts)
+    };
+    shape.ok_or_else(|| SimError::InvalidObject {
+        field: "vertices_O".into(),
+        value: object.vertices_O.len() as f64,
+        reason: "the convex hull is degenerate",
+    })
+}
+
+/// Inserts the object: a dynamic body at `object.X_WO` with the spec's mass properties and
+/// its massless collider, colliding with the fingertips and, as `cfg.collide` says, with the
+/// finger links and the palm.
+fn insert_object(
+    world: &mut PhysicsWorld,
+    cfg: &SimConfig,
+    object: &ObjectSpec,
+) -> Result<(RigidBodyHandle, ColliderHandle), SimError> {
+    let hull = object_shape(cfg, object)?;
+    let object_filter = G_TIP
+        | if cfg.collide.finger_links {
+            G_FINGER
+        } else {
+            Group::NONE
+        }
+        | if cfg.collide.palm {
+            G_PALM
+        } else {
+            Group::NONE
+        };
+    let object_body = world.insert_body(
+        RigidBodyBuilder::dynamic()
+            .pose(pose(&object.X_WO))
+            .additional_mass_properties(MassProperties::with_inertia_matrix(
+                p(&object.com_O),
+                object.mass,
+                mat(&object.inertia_O),
+            ))
+            .can_sleep(false),
+    );
+    let object_collider = world.insert_collider(
+        hull.density(0.0)
+            .friction(cfg.friction)
+            .friction_combine_rule(CoefficientCombineRule::Max)
+            .restitution(0.0)
+            .collision_groups(groups(G_OBJECT, object_filter))
+            .user_data(OBJECT_USER_DATA),
+        Some(object_body),
+    );
+    Ok((object_body, object_collider))
+}
+
 impl Sim {
     /// Builds the world: the palm at `X_WH` (fixed, or kinematic with impulse joints), the fingers at joint angle 0 (clamped into
     /// their limits), and the object at `object.X_WO`.
@@ -161,245 +449,12 @@ impl Sim {
         let parent_joint = spec.parent_joints()?;
         let order = spec.topological_order(&parent_joint);
 
-        let mut world = PhysicsWorld::new();
-        world.gravity = v(&cfg.gravity_W);
-        let ip = &mut world.integration_parameters;
-        ip.dt = cfg.dt;
-        ip.num_solver_iterations = cfg.substeps;
-        ip.num_internal_pgs_iterations = cfg.pgs_iterations;
-        ip.num_internal_stabilization_iterations = cfg.stabilization_iterations;
-        ip.friction_model = FrictionModel::Coulomb;
-        ip.warmstart_joints = true;
-        ip.friction_in_bias_pass = cfg.friction_in_bias_pass;
-        ip.contact_recycling = false;
-        ip.length_unit = cfg.length_unit;
-        ip.normalized_prediction_distance = cfg.prediction_distance / cfg.length_unit;
-        ip.contact_softness = SpringCoefficients::new(
-            cfg.contact_softness.natural_frequency,
-            cfg.contact_softness.damping_ratio,
-        );
-        ip.static_contact_softness = SpringCoefficients::new(
-            cfg.static_contact_softness.natural_frequency,
-            cfg.static_contact_softness.damping_ratio,
-        );
-
-        // Joint frames. The Rapier joint frame's x axis is the joint axis: frame1 = X_PJ·R_a in
-        // the parent, frame2 = R_a in the child (the child frame is J rotated by θ).
-        let joint_frames: Vec<(Pose, Pose)> = spec
-            .joints
-            .iter()
-            .map(|j| {
-                let r_a = Rotation::from_rotation_arc(Vector::X, v(j.axis_J.as_ref()));
-                (
-                    pose(&j.X_PJ) * Pose::from_rotation(r_a),
-                    Pose::from_rotation(r_a),
-                )
-            })
-            .collect();
-
-        // Initial link poses: forward kinematics at θ = clamp(0, lower, upper).
-        let mut X_WL = vec![pose(&X_WH); spec.links.len()];
-        for &l in order.iter().skip(1) {
-            if let Some(j) = parent_joint[l] {
-                let js = &spec.joints[j];
-                let theta = 0.0_f64.clamp(js.lower, js.upper);
-                X_WL[l] = X_WL[js.parent]
-                    * pose(&js.X_PJ)
-                    * Pose::from_rotation(Rotation::from_axis_angle(v(js.axis_J.as_ref()), theta));
-            }
-        }
-
-        let mut links = Vec::with_capacity(spec.links.len());
-        for (i, ls) in spec.links.iter().enumerate() {
-            let builder = if i == 0 {
-                match cfg.joints {
-                    JointModel::Multibody => RigidBodyBuilder::fixed(),
-                    JointModel::Impulse => RigidBodyBuilder::kinematic_position_based(),
-                }
-            } else {
-                RigidBodyBuilder::dynamic()
-            };
-            let mprops =
-                MassProperties::with_inertia_matrix(p(&ls.com_L), ls.mass, mat(&ls.inertia_L));
-            let body = world.insert_body(
-                builder
-                    .pose(X_WL[i])
-                    .additional_mass_properties(mprops)
-                    .can_sleep(false),
-            );
-            let (member, enabled) = if i == 0 {
-                (G_PALM, cfg.collide.palm)
-            } else if ls.is_fingertip {
-                (G_TIP, true)
-            } else {
-                (G_FINGER, cfg.collide.finger_links)
-            };
-            for s in &ls.shapes {
-                // On a fingertip link only the sphere is the fingertip; its other shapes (the
-                // distal phalanx) are finger-link shapes and follow `collide.finger_links`.
-                let (member, enabled) =
-                    if ls.is_fingertip && !matches!(s.shape, Primitive::Sphere { .. }) {
-                        (G_FINGER, cfg.collide.finger_links)
-                    } else {
-                        (member, enabled)
-                    };
-                let filter = if enabled { G_OBJECT } else { Group::NONE };
-                let (b, extra) = match s.shape {
-                    Primitive::Sphere { radius } => (ColliderBuilder::ball(radius), None),
-                    Primitive::Box { half_extents: h } => {
-                        (ColliderBuilder::cuboid(h.x, h.y, h.z), None)
-                    }
-                    Primitive::Capsule {
-                        half_height,
-                        radius,
-                    } => (ColliderBuilder::capsule_z(half_height, radius), None),
-                    // Rapier's cylinder axis is y; rotate +90° about x to put it on S's z.
-                    Primitive::Cylinder {
-                        half_height,
-                        radius,
-                    } => (
-                        ColliderBuilder::cylinder(half_height, radius),
-                        Some(Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2)),
-                    ),
-                };
-                let X_LS = pose(&s.X_LS) * Pose::from_rotation(extra.unwrap_or(Rotation::IDENTITY));
-                let c = b
-                    .position(X_LS)
-                    .density(0.0)
-                    .friction(cfg.friction)
-                    .friction_combine_rule(CoefficientCombineRule::Max)
-                    .restitution(0.0)
-                    .collision_groups(groups(member, filter))
-                    .user_data(i as u128);
-                world.insert_collider(c, Some(body));
-            }
-            links.push(LinkRt {
-                name: ls.name.clone(),
-                body,
-                mass: ls.mass,
-                com_L: ls.com_L,
-                inertia_L: ls.inertia_L,
-            });
-        }
-
-        // One multibody per finger: each joint on the palm gets its own fixed mount body at the
-        // palm's pose as the root. A single multibody rooted at the palm would couple every
-        // finger into one articulated mass matrix (9 DoF for three fingers: its assembly and
-        // factorization per substep, and every contact row 9 wide, took ~40% of a step).
-        let mut mounts = Vec::new();
-        let mut joints = Vec::with_capacity(spec.joints.len());
-        for (j, js) in spec.joints.iter().enumerate() {
-            let (f1, f2) = joint_frames[j];
-            let mut b = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
-                .local_frame1(f1)
-                .local_frame2(f2)
-                .limits(JointAxis::AngX, [js.lower, js.upper])
-                .contacts_enabled(false);
-            b = b.motor_model(JointAxis::AngX, MotorModel::ForceBased);
-            let (mut pb, cb) = (links[js.parent].body, links[js.child].body);
-            if cfg.joints == JointModel::Multibody && js.parent == 0 {
-                pb = world.insert_body(RigidBodyBuilder::fixed().pose(X_WL[0]));
-                mounts.push(pb);
-            }
-            let handle = match cfg.joints {
-                JointModel::Multibody => {
-                    let h = world
-                        .insert_multibody_joint(pb, cb, b.build())
-                        .ok_or_else(|| SimError::NotATree {
-                            reason: format!(
-                                "Rapier rejected joint {j} (`{}`) as a multibody joint",
-                                js.name
-                            ),
-                        })?;
-                    // Rapier's implicit per-DoF damping (in the augmented mass M + h·D)
-                    // replaces its hidden default of 0.1 N·m·s/rad.
-                    if let Some((mb, id)) = world.multibody_joints.get_mut(h)
-                        && let Some(dof) = mb.link(id).map(|l| l.assembly_id())
-                    {
-                        mb.damping_mut()[dof] = js.damping;
-                    }
-                    JointHandle::Multibody(h)
-                }
-                JointModel::Impulse => {
-                    if js.damping > 0.0 {
-                        // A motor with zero gains is a rigid velocity lock in Rapier: only add
-                        // it when there is damping to apply.
-                        b = b.motor_velocity(JointAxis::AngX, 0.0, js.damping);
-                    }
-                    JointHandle::Impulse(world.insert_impulse_joint(pb, cb, b.build()))
-                }
-            };
-            let axis_J = v(js.axis_J.as_ref());
-            joints.push(JointRt {
-                handle,
-                parent: js.parent,
-                child: js.child,
-                X_PJ: pose(&js.X_PJ),
-                axis_P: pose(&js.X_PJ).rotation * axis_J,
-                axis_J,
-                lower: js.lower,
-                upper: js.upper,
-                damping: js.damping,
-            });
-        }
-
-        // The object.
-        let verts = eroded_vertices(&object.vertices_O, cfg.round_radius)?;
-        let hull = if !object.pieces_O.is_empty() {
-            let mut shapes = Vec::with_capacity(object.pieces_O.len());
-            for (i, piece) in object.pieces_O.iter().enumerate() {
-                let pts: Vec<Vector> = piece.iter().map(p).collect();
-                let shape =
-                    rapier3d_f64::prelude::SharedShape::convex_hull(&pts).ok_or_else(|| {
-                        SimError::InvalidObject {
-                            field: format!("pieces_O[{i}]"),
-                            value: piece.len() as f64,
-                            reason: "the convex hull of this piece is degenerate",
-                        }
-                    })?;
-                shapes.push((Pose::IDENTITY, shape));
-            }
-            Some(ColliderBuilder::compound(shapes))
-        } else if cfg.round_radius > 0.0 {
-            ColliderBuilder::round_convex_hull(&verts, cfg.round_radius)
-        } else {
-            ColliderBuilder::convex_hull(&verts)
-        }
-        .ok_or_else(|| SimError::InvalidObject {
-            field: "vertices_O".into(),
-            value: object.vertices_O.len() as f64,
-            reason: "the convex hull is degenerate",
-        })?;
-        let object_filter = G_TIP
-            | if cfg.collide.finger_links {
-                G_FINGER
-            } else {
-                Group::NONE
-            }
-            | if cfg.collide.palm {
-                G_PALM
-            } else {
-                Group::NONE
-            };
-        let object_body = world.insert_body(
-            RigidBodyBuilder::dynamic()
-                .pose(pose(&object.X_WO))
-                .additional_mass_properties(MassProperties::with_inertia_matrix(
-                    p(&object.com_O),
-                    object.mass,
-                    mat(&object.inertia_O),
-                ))
-                .can_sleep(false),
-        );
-        let object_collider = world.insert_collider(
-            hull.density(0.0)
-                .friction(cfg.friction)
-                .friction_combine_rule(CoefficientCombineRule::Max)
-                .restitution(0.0)
-                .collision_groups(groups(G_OBJECT, object_filter))
-                .user_data(OBJECT_USER_DATA),
-            Some(object_body),
-        );
+        let mut world = new_world(&cfg);
+        let joint_frames = joint_frames(spec);
+        let X_WL = initial_link_poses(spec, &order, &parent_joint, &X_WH);
+        let links = insert_links(&mut world, &cfg, spec, &X_WL);
+        let (mounts, joints) = insert_joints(&mut world, &cfg, spec, &links, &joint_frames, &X_WL)?;
+        let (object_body, object_collider) = insert_object(&mut world, &cfg, object)?;
 
         let n_joints = joints.len();
         Ok(Sim {
@@ -458,7 +513,7 @@ impl Sim {
     /// velocity, by forward kinematics from the palm's current pose: `X_WC = X_WP·X_PJ·Rot(a, θ)`.
     /// For initialization: teleporting into contact is an impact.
     pub fn set_joint_positions(&mut self, q: &[f64]) -> Result<(), SimError> {
-        check_len("q", q.len(), self.joints.len())?;
+        check_len("q", self.joints.len(), q.len())?;
         check_finite("q", q)?;
         for (j, (jr, &theta)) in self.joints.iter().zip(q).enumerate() {
             if theta < jr.lower || theta > jr.upper {
@@ -582,7 +637,7 @@ impl Sim {
     /// Joint torques τ (N·m, spec joint order) applied during the **next step only**: `+τ·a` on
     /// the child, `−τ·a` on the parent, `a` the joint axis in the world. Call it every step.
     pub fn set_joint_torques(&mut self, tau: &[f64]) -> Result<(), SimError> {
-        check_len("tau", tau.len(), self.joints.len())?;
+        check_len("tau", self.joints.len(), tau.len())?;
         check_finite("tau", tau)?;
         self.torques.copy_from_slice(tau);
         Ok(())
@@ -598,7 +653,7 @@ impl Sim {
         kp: f64,
         kd: f64,
     ) -> Result<(), SimError> {
-        check_len("targets", targets.len(), self.joints.len())?;
+        check_len("targets", self.joints.len(), targets.len())?;
         check_finite("targets", targets)?;
         for (what, g) in [("kp", kp), ("kd", kd)] {
             if !(g.is_finite() && g >= 0.0) {
