@@ -17,6 +17,7 @@
 
 pub mod cli;
 pub mod closure;
+mod combinatorics;
 pub mod contact;
 pub mod equilibrium;
 pub mod geometry;
@@ -29,4 +30,5 @@ pub mod scenario;
 pub mod screw;
 pub mod sim;
 pub mod slip;
+mod solver;
 pub mod stiffness;

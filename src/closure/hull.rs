@@ -118,6 +118,10 @@ impl Rng {
 /// (positive when the origin is strictly inside), or `0.0` when the hull is not
 /// full-dimensional (no ball fits). `None` only if the joggled construction fails numerically
 /// (the caller retries with a larger joggle).
+///
+/// Phases: joggle the points ([`joggled`]), pick a greedy initial simplex ([`greedy_simplex`]),
+/// insert the other points farthest first ([`Hull::insert`]), certify the result and read off
+/// the smallest facet offset ([`Hull::certified_min_offset`]).
 pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f64) -> Option<f64> {
     const { assert!(D >= 2 && D <= 6, "ridge keys pack D − 2 ≤ 4 vertex ids") };
     let extent = points
@@ -127,14 +131,51 @@ pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f6
     if points.len() <= D || extent == 0.0 {
         return Some(0.0);
     }
-    let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
     let jog = joggle * extent;
-    let pts: Vec<[f64; D]> = points
+    let pts = joggled(points, jog);
+    let Some(chosen) = greedy_simplex(&pts, 1e-7 * extent) else {
+        return Some(0.0);
+    };
+    let mut centre = [0.0; D];
+    for &i in &chosen {
+        for k in 0..D {
+            centre[k] += pts[i][k] / (D + 1) as f64;
+        }
+    }
+    let points = Points {
+        pts: &pts,
+        centre,
+        plane_tol: 1e-14 * extent,
+    };
+    let mut hull = Hull::simplex(points, &chosen)?;
+    // Remaining points, farthest from the centre first (extreme points early prune the rest).
+    let mut order: Vec<usize> = (0..pts.len()).filter(|i| !chosen.contains(i)).collect();
+    let dist2 = |i: usize| -> f64 { (0..D).map(|k| (pts[i][k] - centre[k]).powi(2)).sum() };
+    order.sort_by(|&a, &b| dist2(b).total_cmp(&dist2(a)));
+    let vis_tol = 1e-13 * extent;
+    for (r, &pi) in order.iter().enumerate() {
+        hull.insert(pi, (D + 1 + r) as u32, vis_tol)?;
+    }
+    // Tolerance: the joggle itself (the accuracy the result claims anyway); round-off in thin
+    // simplices is ≈ 1e-16/joggle relative, far below, while a broken hull is off by far more.
+    let sequence: Vec<usize> = chosen.iter().chain(&order).copied().collect();
+    hull.certified_min_offset(&sequence, jog)
+}
+
+/// The points, every coordinate moved by `jog · [−1, 1]` (a fixed xorshift sequence, so the
+/// result is deterministic).
+fn joggled<const D: usize>(points: &[[f64; D]], jog: f64) -> Vec<[f64; D]> {
+    let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+    points
         .iter()
         .map(|p| std::array::from_fn(|i| p[i] + jog * rng.next()))
-        .collect();
-    let dim_tol = 1e-7 * extent;
-    // Greedy simplex: farthest point from the affine hull of those chosen so far.
+        .collect()
+}
+
+/// The `D + 1` vertices of a greedy initial simplex: the point of largest first coordinate,
+/// then repeatedly the point farthest from the affine hull of those chosen so far. `None` when
+/// that distance drops to `dim_tol`: the points are not full-dimensional.
+fn greedy_simplex<const D: usize>(pts: &[[f64; D]], dim_tol: f64) -> Option<Vec<usize>> {
     let mut chosen: Vec<usize> = Vec::with_capacity(D + 1);
     let start = (0..pts.len())
         .max_by(|&a, &b| pts[a][0].total_cmp(&pts[b][0]))
@@ -158,88 +199,146 @@ pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f6
             }
         }
         if best.0 <= dim_tol {
-            return Some(0.0);
+            return None;
         }
         let (d, i, v) = best;
         basis.push(std::array::from_fn(|k| v[k] / d));
         chosen.push(i);
     }
-    let mut centre = [0.0; D];
-    for &i in &chosen {
-        for k in 0..D {
-            centre[k] += pts[i][k] / (D + 1) as f64;
-        }
-    }
-    let plane_tol = 1e-14 * extent;
-    // Outward hyperplane through `D` points by elimination (initial simplex and fallback).
-    let plane = |verts: &[u32; D]| -> Option<([f64; D], f64)> {
-        let (mut n, mut off) = hyperplane(&pts, verts, plane_tol)?;
-        if dot(&n, &centre) > off {
+    Some(chosen)
+}
+
+/// The (joggled) points and what orienting a facet outward needs.
+#[derive(Clone, Copy)]
+struct Points<'p, const D: usize> {
+    pts: &'p [[f64; D]],
+    /// The centroid of the initial simplex: inside the hull at every stage.
+    centre: [f64; D],
+    /// Pivot tolerance of [`hyperplane`].
+    plane_tol: f64,
+}
+
+impl<const D: usize> Points<'_, D> {
+    /// Outward hyperplane through `D` points by elimination (initial simplex and fallback).
+    fn plane(&self, verts: &[u32; D]) -> Option<([f64; D], f64)> {
+        let (mut n, mut off) = hyperplane(self.pts, verts, self.plane_tol)?;
+        if dot(&n, &self.centre) > off {
             for x in &mut n {
                 *x = -*x;
             }
             off = -off;
         }
         Some((n, off))
-    };
-    // Room for the ≈ 50 facets per point of a grasp's 6-D hull without reallocation.
-    let mut facets: Vec<Facet<D>> = Vec::with_capacity(64 * pts.len());
-    let mut fresh: Vec<u32> = Vec::new();
-    // Facet `a` of the initial simplex omits `chosen[a]`; its ridge opposite `chosen[b]` is
-    // shared with facet `b`.
-    for a in 0..=D {
-        let mut verts = [0u32; D];
-        let mut nbr = [NONE; D];
-        let mut k = 0;
-        for (b, &c) in chosen.iter().enumerate() {
-            if b != a {
-                verts[k] = c as u32;
-                nbr[k] = b as u32;
-                k += 1;
-            }
-        }
-        let (normal, offset) = plane(&verts)?;
-        facets.push(Facet {
-            verts,
-            nbr,
-            normal,
-            offset,
-            mark: NONE,
-            born: (D + 1) as u32,
-            alive: true,
-        });
     }
-    // Remaining points, farthest from the centre first (extreme points early prune the rest).
-    let mut order: Vec<usize> = (0..pts.len()).filter(|i| !chosen.contains(i)).collect();
-    let dist2 = |i: usize| -> f64 { (0..D).map(|k| (pts[i][k] - centre[k]).powi(2)).sum() };
-    order.sort_by(|&a, &b| dist2(b).total_cmp(&dist2(a)));
-    let vis_tol = 1e-13 * extent;
-    let mut visible: Vec<u32> = Vec::new();
+}
 
-    // Ridges through the new point: (its other D − 2 ≤ 4 vertices, sorted and packed into a
-    // u128; facet; slot).
-    let mut keys: Vec<(u128, u32, usize)> = Vec::new();
-    let mut table: Vec<(u128, u32, usize)> = Vec::new();
-    const MATCHED: u32 = NONE - 1;
-    let mut alive: Vec<u32> = (0..=D as u32).collect();
-    for (r, &pi) in order.iter().enumerate() {
+/// A ridge through the new point: (its other D − 2 ≤ 4 vertices, sorted and packed into a
+/// u128; facet; slot).
+type RidgeKey = (u128, u32, usize);
+
+/// Marks a table slot whose ridge has found both of its facets.
+const MATCHED: u32 = NONE - 1;
+
+/// The hull under construction, with the scratch buffers of one insertion.
+struct Hull<'p, const D: usize> {
+    points: Points<'p, D>,
+    /// Every facet ever made (dead ones stay, so ids are stable).
+    facets: Vec<Facet<D>>,
+    /// The ids of the live facets.
+    alive: Vec<u32>,
+    /// Facets the current point sees.
+    visible: Vec<u32>,
+    /// Facets made for the current point.
+    fresh: Vec<u32>,
+    /// The ridges through the current point, one per new facet and ridge.
+    keys: Vec<RidgeKey>,
+    /// Open-addressing table matching the ridges' two facets.
+    table: Vec<RidgeKey>,
+}
+
+impl<'p, const D: usize> Hull<'p, D> {
+    /// The initial simplex on the points `chosen` (`D + 1` of them).
+    fn simplex(points: Points<'p, D>, chosen: &[usize]) -> Option<Self> {
+        // Room for the ≈ 50 facets per point of a grasp's 6-D hull without reallocation.
+        let mut facets: Vec<Facet<D>> = Vec::with_capacity(64 * points.pts.len());
+        // Facet `a` of the initial simplex omits `chosen[a]`; its ridge opposite `chosen[b]` is
+        // shared with facet `b`.
+        for a in 0..=D {
+            let mut verts = [0u32; D];
+            let mut nbr = [NONE; D];
+            let mut k = 0;
+            for (b, &c) in chosen.iter().enumerate() {
+                if b != a {
+                    verts[k] = c as u32;
+                    nbr[k] = b as u32;
+                    k += 1;
+                }
+            }
+            let (normal, offset) = points.plane(&verts)?;
+            facets.push(Facet {
+                verts,
+                nbr,
+                normal,
+                offset,
+                mark: NONE,
+                born: (D + 1) as u32,
+                alive: true,
+            });
+        }
+        Some(Self {
+            points,
+            facets,
+            alive: (0..=D as u32).collect(),
+            visible: Vec::new(),
+            fresh: Vec::new(),
+            keys: Vec::new(),
+            table: Vec::new(),
+        })
+    }
+
+    /// Inserts point `pi` (the `born`-th of the insertion sequence): removes the facets it
+    /// sees (beyond `vis_tol`) and cones the horizon to it. `None` when round-off broke the
+    /// facet complex.
+    fn insert(&mut self, pi: usize, born: u32, vis_tol: f64) -> Option<()> {
+        let pts = self.points.pts;
         let p = &pts[pi];
         let mark = pi as u32;
-        let born = (D + 1 + r) as u32;
-        visible.clear();
-        for &id in &alive {
-            let f = &mut facets[id as usize];
+        self.visible.clear();
+        for &id in &self.alive {
+            let f = &mut self.facets[id as usize];
             if dot(&f.normal, p) - f.offset > vis_tol {
                 f.mark = mark;
-                visible.push(id);
+                self.visible.push(id);
             }
         }
-        if visible.is_empty() {
-            continue;
+        if self.visible.is_empty() {
+            return Some(());
         }
-        fresh.clear();
-        keys.clear();
-        for &fv in &visible {
+        self.fresh.clear();
+        self.keys.clear();
+        self.cone_horizon(p, mark, born)?;
+        for &fv in &self.visible {
+            self.facets[fv as usize].alive = false;
+        }
+        let facets = &self.facets;
+        self.alive.retain(|&id| facets[id as usize].alive);
+        self.alive.extend_from_slice(&self.fresh);
+        self.glue_ridges()
+    }
+
+    /// Cones every horizon ridge (between a visible facet and an invisible one, marked `mark`
+    /// or not) to `p`: one new facet each, linked to the invisible facet, its other ridges
+    /// recorded in `keys`.
+    fn cone_horizon(&mut self, p: &[f64; D], mark: u32, born: u32) -> Option<()> {
+        let Self {
+            points,
+            facets,
+            visible,
+            fresh,
+            keys,
+            ..
+        } = self;
+        for &fv in visible.iter() {
             let f = facets[fv as usize];
             let hf = dot(&f.normal, p) - f.offset;
             for k in 0..D {
@@ -247,27 +346,14 @@ pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f6
                 if facets[g].mark == mark {
                     continue; // interior ridge of the visible region
                 }
-                // Horizon ridge (f without verts[k]): the new facet is its cone to p. Its
-                // hyperplane contains the ridge, so its normal lies in span(n_f, n_g), and
-                // `h_f n_g − h_g n_f` (h = signed height of p, h_f > 0 ≥ h_g up to vis_tol) is
-                // the combination through p: a positive combination, free of cancellation.
-                let gf = &facets[g];
-                let hg = dot(&gf.normal, p) - gf.offset;
-                let mut normal: [f64; D] =
-                    std::array::from_fn(|c| hf * gf.normal[c] - hg * f.normal[c]);
-                let mut offset = hf * gf.offset - hg * f.offset;
+                // Horizon ridge (f without verts[k]): the new facet is its cone to p.
                 let mut verts = f.verts;
                 verts[k] = mark;
-                let norm = dot(&normal, &normal).sqrt();
-                if norm > 1e-3 * hf {
-                    for x in &mut normal {
-                        *x /= norm;
-                    }
-                    offset /= norm;
-                } else {
+                let (normal, offset) = match cone_plane(&f, hf, &facets[g], p) {
+                    Some(plane) => plane,
                     // f and g nearly coplanar: the combination is ill-conditioned.
-                    (normal, offset) = plane(&verts)?;
-                }
+                    None => points.plane(&verts)?,
+                };
                 let id = facets.len() as u32;
                 let slot = facets[g].nbr.iter().position(|&x| x == fv)?;
                 facets[g].nbr[slot] = id;
@@ -284,42 +370,28 @@ pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f6
                 };
                 facets.push(facet);
                 fresh.push(id);
-                for j in (0..D).filter(|&j| j != k) {
-                    let mut key = [0u32; D];
-                    let mut m = 0;
-                    for (t, &v) in verts.iter().enumerate() {
-                        if t != j && t != k {
-                            // Insertion into the sorted prefix (at most 4 entries).
-                            let mut q = m;
-                            while q > 0 && key[q - 1] > v {
-                                key[q] = key[q - 1];
-                                q -= 1;
-                            }
-                            key[q] = v;
-                            m += 1;
-                        }
-                    }
-                    let packed = key[..m]
-                        .iter()
-                        .fold(0u128, |acc, &v| (acc << 32) | u128::from(v));
-                    keys.push((packed, id, j));
-                }
+                push_ridge_keys(keys, &verts, k, id);
             }
         }
-        for &fv in &visible {
-            facets[fv as usize].alive = false;
-        }
-        alive.retain(|&id| facets[id as usize].alive);
-        alive.extend_from_slice(&fresh);
+        Some(())
+    }
 
-        // Each ridge through p is shared by exactly two new facets; anything else means the
-        // visible region was not a topological ball (round-off broke a visibility decision).
-        // Pairs are matched in an open-addressing table (keys are distinct vertex sets).
+    /// Links the new facets to each other across the ridges through the new point. Each ridge
+    /// is shared by exactly two new facets; anything else (`None`) means the visible region was
+    /// not a topological ball (round-off broke a visibility decision). Pairs are matched in an
+    /// open-addressing table (keys are distinct vertex sets).
+    fn glue_ridges(&mut self) -> Option<()> {
+        let Self {
+            facets,
+            keys,
+            table,
+            ..
+        } = self;
         let size = (2 * keys.len()).next_power_of_two();
         let bits = size.trailing_zeros();
         table.clear();
         table.resize(size, (0, NONE, 0));
-        for &(key, id, slot) in &keys {
+        for &(key, id, slot) in keys.iter() {
             // Fibonacci hashing of the packed ids.
             let mut h = (((key ^ (key >> 64)) as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
                 >> (64 - bits)) as usize;
@@ -345,40 +417,92 @@ pub(crate) fn min_facet_distance<const D: usize>(points: &[[f64; D]], joggle: f6
         if table.iter().any(|e| e.1 != NONE && e.1 != MATCHED) {
             return None; // a ridge of only one new facet
         }
+        Some(())
     }
 
-    // Certify the result: a closed facet complex (every ridge shared with a live neighbour that
-    // points back), every facet through its own vertices, every (joggled) point beneath every
-    // facet. A violation means round-off in a near-degenerate simplex broke a visibility
-    // decision; the caller then retries with a larger joggle.
-    // Tolerance: the joggle itself (the accuracy the result claims anyway); round-off in thin
-    // simplices is ≈ 1e-16/joggle relative, far below, while a broken hull is off by far more.
-    let check_tol = jog;
-    let mut best = f64::INFINITY;
-    let sequence: Vec<usize> = chosen.iter().chain(&order).copied().collect();
-    for &id in &alive {
-        let f = &facets[id as usize];
-        for &g in &f.nbr {
-            let g = facets.get(g as usize)?;
-            if !g.alive || !g.nbr.contains(&id) {
+    /// Certifies the result and returns the smallest facet offset: a closed facet complex
+    /// (every ridge shared with a live neighbour that points back), every facet through its own
+    /// vertices, every (joggled) point beneath every facet, each within `check_tol`; `sequence`
+    /// is the insertion order. A violation (`None`) means round-off in a near-degenerate simplex
+    /// broke a visibility decision; the caller then retries with a larger joggle.
+    fn certified_min_offset(&self, sequence: &[usize], check_tol: f64) -> Option<f64> {
+        let (facets, pts) = (&self.facets, self.points.pts);
+        let mut best = f64::INFINITY;
+        for &id in &self.alive {
+            let f = &facets[id as usize];
+            for &g in &f.nbr {
+                let g = facets.get(g as usize)?;
+                if !g.alive || !g.nbr.contains(&id) {
+                    return None;
+                }
+            }
+            if f.verts
+                .iter()
+                .any(|&v| (dot(&f.normal, &pts[v as usize]) - f.offset).abs() > check_tol)
+            {
                 return None;
             }
+            if sequence[..f.born as usize]
+                .iter()
+                .any(|&i| dot(&f.normal, &pts[i]) - f.offset > check_tol)
+            {
+                return None;
+            }
+            best = best.min(f.offset);
         }
-        if f.verts
-            .iter()
-            .any(|&v| (dot(&f.normal, &pts[v as usize]) - f.offset).abs() > check_tol)
-        {
-            return None;
-        }
-        if sequence[..f.born as usize]
-            .iter()
-            .any(|&i| dot(&f.normal, &pts[i]) - f.offset > check_tol)
-        {
-            return None;
-        }
-        best = best.min(f.offset);
+        Some(best)
     }
-    Some(best)
+}
+
+/// The hyperplane of the cone of the ridge shared by `f` (seen from `p` at height `hf > 0`)
+/// and `g` to `p`. It contains the ridge, so its normal lies in span(n_f, n_g), and
+/// `h_f n_g − h_g n_f` (h = signed height of p, h_f > 0 ≥ h_g up to the visibility tolerance) is
+/// the combination through p: a positive combination, free of cancellation. `None` when f and
+/// g are nearly coplanar (the combination's norm below 1e-3·h_f).
+fn cone_plane<const D: usize>(
+    f: &Facet<D>,
+    hf: f64,
+    g: &Facet<D>,
+    p: &[f64; D],
+) -> Option<([f64; D], f64)> {
+    let hg = dot(&g.normal, p) - g.offset;
+    let mut normal: [f64; D] = std::array::from_fn(|c| hf * g.normal[c] - hg * f.normal[c]);
+    let mut offset = hf * g.offset - hg * f.offset;
+    let norm = dot(&normal, &normal).sqrt();
+    if norm > 1e-3 * hf {
+        for x in &mut normal {
+            *x /= norm;
+        }
+        offset /= norm;
+        Some((normal, offset))
+    } else {
+        None
+    }
+}
+
+/// Records the ridges of new facet `id` (vertices `verts`, the new point in slot `k`) that
+/// pass through the new point: the one opposite each other slot `j`.
+fn push_ridge_keys<const D: usize>(keys: &mut Vec<RidgeKey>, verts: &[u32; D], k: usize, id: u32) {
+    for j in (0..D).filter(|&j| j != k) {
+        let mut key = [0u32; D];
+        let mut m = 0;
+        for (t, &v) in verts.iter().enumerate() {
+            if t != j && t != k {
+                // Insertion into the sorted prefix (at most 4 entries).
+                let mut q = m;
+                while q > 0 && key[q - 1] > v {
+                    key[q] = key[q - 1];
+                    q -= 1;
+                }
+                key[q] = v;
+                m += 1;
+            }
+        }
+        let packed = key[..m]
+            .iter()
+            .fold(0u128, |acc, &v| (acc << 32) | u128::from(v));
+        keys.push((packed, id, j));
+    }
 }
 
 #[cfg(test)]
@@ -390,8 +514,7 @@ pub(crate) mod tests {
     pub(crate) fn brute_force<const D: usize>(pts: &[[f64; D]]) -> f64 {
         let n = pts.len();
         let mut best = f64::INFINITY;
-        let mut idx: Vec<usize> = (0..D).collect();
-        loop {
+        crate::combinatorics::for_each_subset(n, D, |idx| {
             let verts: [u32; D] = std::array::from_fn(|i| idx[i] as u32);
             if let Some((nrm, off)) = hyperplane(pts, &verts, 1e-12) {
                 let side: Vec<f64> = pts.iter().map(|p| dot(&nrm, p) - off).collect();
@@ -404,22 +527,8 @@ pub(crate) mod tests {
                     best = best.min(-off);
                 }
             }
-            // Next combination.
-            let mut i = D;
-            loop {
-                if i == 0 {
-                    return best;
-                }
-                i -= 1;
-                if idx[i] < n - D + i {
-                    idx[i] += 1;
-                    for j in i + 1..D {
-                        idx[j] = idx[j - 1] + 1;
-                    }
-                    break;
-                }
-            }
-        }
+        });
+        best
     }
 
     /// The hull distance with the same retry policy as `quality`, and the joggle that worked.

@@ -6,19 +6,19 @@
 //! normalization row form one zero cone, followed by the contact cones. The multipliers `z` of
 //! the first `D` rows are the certificate twist (see the module docs of [`super`]).
 //!
-//! Performance: a grasp's problems are tiny (≈ 10–30 variables), so Clarabel's setup (KKT
-//! assembly, AMD ordering, symbolic factorization) is ≈ 15–25 % of a solve. Each thread keeps the
-//! last few set-up solvers keyed by problem shape and only overwrites their values
-//! (`with_cached_solver`); the result is bit-for-bit that of a fresh solver (tested). The
+//! Settings: [`Settings::margin`] (where the tolerances come from). Performance: a grasp's
+//! problems are tiny (≈ 10–30 variables), so Clarabel's setup (KKT assembly, AMD ordering,
+//! symbolic factorization) is ≈ 15–25 % of a solve. Each thread keeps the last few set-up
+//! solvers keyed by problem shape and only overwrites their values
+//! ([`solver::with_cached_solver`]); the result is bit-for-bit that of a fresh solver (tested). The
 //! remaining cost is the interior-point iterations themselves (a few µs each here, 7 for the SOCP
 //! of three hard fingers, 9 for their m = 8 pyramid LP), which bounds what any formulation through
 //! Clarabel can reach.
 
 use super::{ClosureError, MARGIN_TOL, RANK_TOL};
+use crate::solver::{self, Settings, Status};
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::{DefaultSolver, IPSolver, SolverStatus, SupportedConeT};
 use nalgebra::{SMatrix, SVector, SymmetricEigen, Vector6};
 
 /// What a margin problem returned.
@@ -37,29 +37,6 @@ pub(crate) enum Decision<const D: usize> {
     Closure(f64),
     /// Not closure; unit certificate in scaled coordinates.
     Not(SVector<f64, D>),
-}
-
-/// Settings tuned for these tiny, well-scaled problems: no printing, and gap / feasibility
-/// tolerances of 1e-9 (the margin threshold [`MARGIN_TOL`] is 100× larger) on the first attempt,
-/// without equilibration or refinement; the fallbacks add equilibration and refinement at 1e-8,
-/// then refinement at 1e-7. (1e-8 on the first attempt saves one of the SOCP's seven iterations,
-/// but margins then move by ≈ 1e-8 and verdicts of grasps that close to the threshold flip under
-/// a change of frame.)
-fn settings(attempt: usize) -> DefaultSettings<f64> {
-    let tol = [1e-9, 1e-8, 1e-7][attempt];
-    DefaultSettingsBuilder::default()
-        .verbose(std::env::var("CLOSURE_VERBOSE").is_ok())
-        .presolve_enable(false)
-        .tol_gap_abs(tol)
-        .tol_gap_rel(tol)
-        .tol_feas(tol)
-        .tol_infeas_abs(tol)
-        .tol_infeas_rel(tol)
-        .equilibrate_enable(attempt == 1)
-        .iterative_refinement_enable(attempt != 0)
-        .max_iter(60)
-        .build()
-        .expect("static solver settings are valid")
 }
 
 fn solve<const D: usize>(
@@ -129,6 +106,7 @@ fn solve_once<const D: usize>(
     }
 }
 
+/// A solver set up with the settings of `attempt` ([`Settings::margin`]).
 fn new_solver(
     p: &CscMatrix<f64>,
     q: &[f64],
@@ -137,62 +115,43 @@ fn new_solver(
     cones: &[SupportedConeT<f64>],
     attempt: usize,
 ) -> Result<DefaultSolver<f64>, ClosureError> {
-    DefaultSolver::new(p, q, a, b, cones, settings(attempt)).map_err(|e| {
-        ClosureError::SolverSetup {
-            message: e.to_string(),
-        }
-    })
+    solver::Problem { p, q, a, b, cones }
+        .setup(&Settings::margin(attempt))
+        .map_err(setup_error)
+}
+
+fn setup_error(e: clarabel::solver::SolverError) -> ClosureError {
+    ClosureError::SolverSetup {
+        message: e.to_string(),
+    }
 }
 
 fn read_solution<const D: usize>(solver: &DefaultSolver<f64>, n: usize) -> Attempt<D> {
     let sol = &solver.solution;
     let dual = SVector::<f64, D>::from_fn(|i, _| sol.z[i]);
-    match sol.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok((
+    match Status::from(sol.status) {
+        Status::Solved => Ok((
             Raw {
                 margin: sol.x[n - 1],
                 dual,
             },
             sol.x.clone(),
         )),
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok((
+        Status::Infeasible => Ok((
             Raw {
                 margin: f64::NEG_INFINITY,
                 dual,
             },
             Vec::new(),
         )),
-        status => Err(status),
+        Status::Failed(status) => Err(status),
     }
 }
 
-/// A solver set up for one problem *shape*: the sparsity pattern of `A`, the cones and the
-/// cost (`P = 0`, `q = (0, …, 0, −1)` here, fixed by the number of columns).
-struct CachedSolver {
-    rows: usize,
-    colptr: Vec<usize>,
-    rowval: Vec<usize>,
-    cones: Vec<SupportedConeT<f64>>,
-    q: Vec<f64>,
-    solver: DefaultSolver<f64>,
-}
-
-/// How many problem shapes each thread keeps set up (most recently used first).
-const CACHE_SHAPES: usize = 8;
-
-thread_local! {
-    static SOLVERS: std::cell::RefCell<Vec<CachedSolver>> = const { std::cell::RefCell::new(Vec::new()) };
-}
-
-/// Runs `read` on a solved instance of the problem, reusing a solver set up earlier on this
-/// thread for the same shape.
-///
-/// Clarabel's setup (validation, KKT assembly, AMD ordering, symbolic LDLᵀ) depends only on the
-/// sparsity pattern; [`DefaultSolver::update_A`] / [`DefaultSolver::update_b`] overwrite the
-/// values and `solve` restarts from Clarabel's default initial point, so the iterates — and the
-/// result — are bit-for-bit those of a fresh solver (tested). That holds because the attempt-0
-/// settings disable presolve, equilibration (an update would reuse the *old* scaling) and
-/// zero-dropping; the cache is used for attempt 0 only.
+/// Runs `read` on a solved instance of the problem with the attempt-0 settings, reusing a
+/// solver set up earlier on this thread for the same shape ([`solver::with_cached_solver`]:
+/// bit-for-bit a fresh solver's result, tested below). Attempt 0 disables presolve and
+/// equilibration, which the reuse needs; the fallbacks always set up fresh solvers.
 fn with_cached_solver<R>(
     p: &CscMatrix<f64>,
     q: &[f64],
@@ -201,49 +160,8 @@ fn with_cached_solver<R>(
     cones: &[SupportedConeT<f64>],
     read: impl FnOnce(&DefaultSolver<f64>) -> R,
 ) -> Result<R, ClosureError> {
-    debug_assert_eq!(p.nnz(), 0, "cached shapes assume P = 0");
-    SOLVERS.with(|cell| {
-        // A re-entrant call (impossible today: nothing in `solve` calls back) would fall back to
-        // a fresh solver instead of panicking.
-        let Ok(mut cache) = cell.try_borrow_mut() else {
-            let mut solver = new_solver(p, q, a, b, cones, 0)?;
-            solver.solve();
-            return Ok(read(&solver));
-        };
-        let hit = cache.iter().position(|c| {
-            c.rows == a.m
-                && c.colptr == a.colptr
-                && c.rowval == a.rowval
-                && c.cones == cones
-                && c.q == q
-        });
-        let entry = match hit {
-            Some(i) => {
-                let mut e = cache.remove(i);
-                let updated = e
-                    .solver
-                    .update_A(&a.nzval)
-                    .and_then(|()| e.solver.update_b(&b.to_vec()));
-                if updated.is_err() {
-                    e.solver = new_solver(p, q, a, b, cones, 0)?;
-                }
-                e
-            }
-            None => CachedSolver {
-                rows: a.m,
-                colptr: a.colptr.clone(),
-                rowval: a.rowval.clone(),
-                cones: cones.to_vec(),
-                q: q.to_vec(),
-                solver: new_solver(p, q, a, b, cones, 0)?,
-            },
-        };
-        cache.insert(0, entry);
-        cache.truncate(CACHE_SHAPES);
-        let solver = &mut cache[0].solver;
-        solver.solve();
-        Ok(read(solver))
-    })
+    let problem = solver::Problem { p, q, a, b, cones };
+    solver::with_cached_solver(&Settings::margin(0), &problem, read).map_err(setup_error)
 }
 
 macro_rules! rank_deficiency_fn {

@@ -44,6 +44,7 @@
 //! with several budgets.
 
 use super::quality::Norm;
+use crate::combinatorics::{for_each_subset, n_choose_k};
 use crate::contact::{ContactModel, PointContact};
 use nalgebra::{DMatrix, Matrix4, Vector3, Vector4, Vector6};
 
@@ -78,13 +79,6 @@ struct Polar {
     apexes: Vec<Col>,
     /// `b = Σ bⱼ` and `u₀ = Σ uⱼ`: the stacked apex.
     apex: Col,
-}
-
-fn n_choose_k(n: usize, k: usize) -> usize {
-    if k > n {
-        return 0;
-    }
-    (0..k).fold(1usize, |acc, i| acc.saturating_mul(n - i) / (i + 1))
 }
 
 /// The largest `|v|²` over the vertices of the polar of the `norm` grasp wrench space, or
@@ -255,7 +249,7 @@ impl Polar {
             let rhs = [self.apex.c[0], self.apex.c[1], self.apex.c[2], 0.0];
             let mut best = 0.0f64;
             let mut unbounded = false;
-            subsets(cols.len(), self.p, &mut |basis| {
+            for_each_subset(cols.len(), self.p, |basis| {
                 if unbounded {
                     return;
                 }
@@ -306,8 +300,8 @@ impl Polar {
         let dim = p + 1;
         let mut basis = [0usize; 4];
         for s in 1..=n.min(dim) {
-            subsets(n, s, &mut |sb| {
-                subsets(r, dim - s, &mut |rb| {
+            for_each_subset(n, s, |sb| {
+                for_each_subset(r, dim - s, |rb| {
                     basis[..s].copy_from_slice(sb);
                     for (slot, &q) in basis[s..dim].iter_mut().zip(rb) {
                         *slot = n + q;
@@ -337,7 +331,7 @@ impl Polar {
             u: Vector6::zeros(),
         }; 3];
         for s in 2..=n.min(4) {
-            subsets(n, s, &mut |sb| {
+            for_each_subset(n, s, |sb| {
                 let l = &self.apexes[sb[s - 1]];
                 for (k, &j) in sb[..s - 1].iter().enumerate() {
                     let a = &self.apexes[j];
@@ -346,7 +340,7 @@ impl Polar {
                         u: a.u - l.u,
                     };
                 }
-                subsets(r, 4 - s, &mut |rb| {
+                for_each_subset(r, 4 - s, |rb| {
                     for (k, &q) in rb.iter().enumerate() {
                         cols[s - 1 + k] = self.rays[q];
                     }
@@ -397,34 +391,6 @@ fn cross3(a: &[f64; 3], b: &[f64; 3]) -> [f64; 3] {
         a[2] * b[0] - a[0] * b[2],
         a[0] * b[1] - a[1] * b[0],
     ]
-}
-
-/// Calls `f` with every increasing `k`-subset of `0..n` (`k ≤ 4`).
-fn subsets(n: usize, k: usize, f: &mut dyn FnMut(&[usize])) {
-    if k > n {
-        return;
-    }
-    let mut idx = [0usize; 4];
-    for (j, slot) in idx.iter_mut().enumerate().take(k) {
-        *slot = j;
-    }
-    loop {
-        f(&idx[..k]);
-        let mut i = k;
-        loop {
-            if i == 0 {
-                return;
-            }
-            i -= 1;
-            if idx[i] < n - k + i {
-                idx[i] += 1;
-                for j in i + 1..k {
-                    idx[j] = idx[j - 1] + 1;
-                }
-                break;
-            }
-        }
-    }
 }
 
 /// The basic solution `Σⱼ tⱼ colⱼ = rhs` of the columns `basis` in the first `dim ≤ 4`

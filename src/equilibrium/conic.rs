@@ -1,12 +1,12 @@
 //! A small dense-row builder over Clarabel (`min ½xᵀPx + qᵀx  s.t.  Ax + s = b, s ∈ K`),
 //! shared by the equilibrium, stiffness and slip modules. Rows are added cone by cone, in the
 //! order Clarabel will see them; the builder only assembles the sparse matrices and maps the
-//! solver status to an outcome. It is not a solver.
+//! solver status to an outcome. It is not a solver: settings and status classes are those of
+//! [`crate::solver`].
 
+use crate::solver::{Problem, Settings, Status};
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::SupportedConeT;
 
 /// One sparse row: `(column, coefficient)` pairs and its right-hand side.
 type Row = (Vec<(usize, f64)>, f64);
@@ -130,7 +130,8 @@ impl Conic {
         CscMatrix::new(m, n, colptr, rowval, nzval)
     }
 
-    /// Solves with tolerances suited to forces of order 1e-3–1e3 N.
+    /// Solves with Clarabel's default tolerances (suited to forces of order 1e-3–1e3 N) and at
+    /// most 200 iterations ([`Settings::QUIET`]).
     pub fn solve(self) -> Result<Outcome, SolverFailure> {
         let m = self.rows.len();
         let p = Self::csc(self.n, self.n, self.p);
@@ -145,31 +146,27 @@ impl Conic {
             b.push(bi);
         }
         let a = Self::csc(m, self.n, at);
-        let settings = DefaultSettingsBuilder::default()
-            .verbose(false)
-            .max_iter(200)
-            .build()
+        let problem = Problem {
+            p: &p,
+            q: &self.q,
+            a: &a,
+            b: &b,
+            cones: &self.cones,
+        };
+        let solver = problem
+            .solve(&Settings::QUIET.with_max_iter(200))
             .map_err(|e| SolverFailure {
-                status: format!("settings: {e}"),
+                status: format!("setup: {e}"),
             })?;
-        let mut solver =
-            DefaultSolver::new(&p, &self.q, &a, &b, &self.cones, settings).map_err(|e| {
-                SolverFailure {
-                    status: format!("setup: {e}"),
-                }
-            })?;
-        solver.solve();
         let s = &solver.solution;
-        match s.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Outcome::Solved {
+        match Status::from(s.status) {
+            Status::Solved => Ok(Outcome::Solved {
                 x: s.x.clone(),
                 z: s.z.clone(),
                 obj: s.obj_val,
             }),
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                Ok(Outcome::Infeasible { z: s.z.clone() })
-            }
-            other => Err(SolverFailure {
+            Status::Infeasible => Ok(Outcome::Infeasible { z: s.z.clone() }),
+            Status::Failed(other) => Err(SolverFailure {
                 status: format!("{other:?}"),
             }),
         }

@@ -18,10 +18,9 @@
 //! rank n (= 3) and a strictly positive internal tension `t > 0` with `Rᵀt = 0` exists; then
 //! `t_part + s·t_int` covers every τ for large enough s. Checked at load with a Clarabel LP.
 
+use crate::solver::{Problem, Settings, Status};
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT,
-};
+use clarabel::solver::{NonnegativeConeT, ZeroConeT};
 use nalgebra::{Matrix3, Matrix4x3, Vector3, Vector4};
 use serde::Deserialize;
 
@@ -239,7 +238,9 @@ impl TendonRouting {
     }
 }
 
-/// Clarabel LP: `max s` s.t. `Rᵀt = 0`, `t_i ≥ s`, `t_i ≤ 1`; returns t if s > 0.
+/// Clarabel LP: `max s` s.t. `Rᵀt = 0`, `t_i ≥ s`, `t_i ≤ 1`; returns t if s > 0. Clarabel's
+/// default settings ([`Settings::QUIET`]); infeasibility is a solver failure here (the box
+/// problem is always feasible: `t = 0, s = 0`).
 fn max_min_internal_tension(R: &Matrix4x3<f64>) -> Result<Vector4<f64>, HandError> {
     // variables x = (t₀..t₃, s); minimise −s.
     let P = CscMatrix::zeros((5, 5));
@@ -264,24 +265,25 @@ fn max_min_internal_tension(R: &Matrix4x3<f64>) -> Result<Vector4<f64>, HandErro
     let A = CscMatrix::from(&rows);
     let b = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0, 1.0];
     let cones = [ZeroConeT(3), NonnegativeConeT(8)];
-    let settings = DefaultSettings {
-        verbose: false,
-        ..DefaultSettings::default()
+    let problem = Problem {
+        p: &P,
+        q: &q,
+        a: &A,
+        b: &b,
+        cones: &cones,
     };
-    let mut solver =
-        DefaultSolver::new(&P, &q, &A, &b, &cones, settings).map_err(|e| HandError::Solver {
+    let solver = problem
+        .solve(&Settings::QUIET)
+        .map_err(|e| HandError::Solver {
             what: "n+1 internal-tension LP",
             status: e.to_string(),
         })?;
-    solver.solve();
-    match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => {}
-        status => {
-            return Err(HandError::Solver {
-                what: "n+1 internal-tension LP",
-                status: format!("{status:?}"),
-            });
-        }
+    let status = solver.solution.status;
+    if Status::from(status) != Status::Solved {
+        return Err(HandError::Solver {
+            what: "n+1 internal-tension LP",
+            status: format!("{status:?}"),
+        });
     }
     let x = &solver.solution.x;
     let s = x[4];

@@ -24,12 +24,12 @@
 //!   cross-check the line method against).
 //!
 //! The saturated QP is always solved by Clarabel. Both Clarabel QPs keep their solver between
-//! ticks and only update `q` and `b` (presolve off, so data updates are allowed).
+//! ticks and only update `q` and `b` (presolve off, so data updates are allowed:
+//! [`Settings::TENSION`], and the reuse rule of [`crate::solver`]).
 
+use crate::solver::{Problem, Settings, Status};
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettings, DefaultSolver, IPSolver, NonnegativeConeT, SolverStatus, ZeroConeT,
-};
+use clarabel::solver::{DefaultSolver, IPSolver, NonnegativeConeT, ZeroConeT};
 use nalgebra::{Matrix4x3, Vector3, Vector4};
 
 use super::tendons::TendonRouting;
@@ -108,18 +108,6 @@ impl std::fmt::Debug for TensionDistributor {
 /// the torque error is minimised first, but non-zero so the minimiser is unique.
 const NEAREST_EPS: f64 = 1e-6;
 
-fn settings() -> DefaultSettings<f64> {
-    DefaultSettings {
-        verbose: false,
-        presolve_enable: false,
-        // Tensions are O(1–100) N; 1e-10 relative gaps give sub-µN accuracy.
-        tol_gap_abs: 1e-10,
-        tol_gap_rel: 1e-10,
-        tol_feas: 1e-10,
-        ..DefaultSettings::default()
-    }
-}
-
 fn solver_err(what: &'static str, e: impl std::fmt::Display) -> HandError {
     HandError::Solver {
         what,
@@ -167,14 +155,14 @@ impl TensionDistributor {
             b_exact[7 + i] = -routing.t_min;
         }
         let q = vec![0.0; 4];
-        let exact = DefaultSolver::new(
-            &P,
-            &q,
-            &A,
-            &b_exact,
-            &[ZeroConeT(3), NonnegativeConeT(8)],
-            settings(),
-        )
+        let exact = Problem {
+            p: &P,
+            q: &q,
+            a: &A,
+            b: &b_exact,
+            cones: &[ZeroConeT(3), NonnegativeConeT(8)],
+        }
+        .setup(&Settings::TENSION)
         .map_err(|e| solver_err("tension QP setup", e))?;
         // Nearest QP: P = w·R·Rᵀ + ε·I (upper triangle), A = [I; −I].
         let smax = R.singular_values().max();
@@ -190,14 +178,14 @@ impl TensionDistributor {
         }
         let P2 = CscMatrix::from(&pr);
         let A2 = CscMatrix::from(&rows[3..]);
-        let nearest = DefaultSolver::new(
-            &P2,
-            &q,
-            &A2,
-            &b_exact[3..],
-            &[NonnegativeConeT(8)],
-            settings(),
-        )
+        let nearest = Problem {
+            p: &P2,
+            q: &q,
+            a: &A2,
+            b: &b_exact[3..],
+            cones: &[NonnegativeConeT(8)],
+        }
+        .setup(&Settings::TENSION)
         .map_err(|e| solver_err("saturated tension QP setup", e))?;
         Ok(Self {
             routing: routing.clone(),
@@ -251,15 +239,13 @@ impl TensionDistributor {
             .update_b(&self.b_exact)
             .map_err(|e| solver_err("tension QP update", e))?;
         self.exact.solve();
-        match self.exact.solution.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => {
+        match Status::from(self.exact.solution.status) {
+            Status::Solved => {
                 let t = self.project(&self.exact.solution.x, "tension QP")?;
                 Ok(TensionOutcome::Exact { t })
             }
-            SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => {
-                self.saturated(tau, t_pre)
-            }
-            s => Err(solver_err("tension QP", format!("{s:?}"))),
+            Status::Infeasible => self.saturated(tau, t_pre),
+            Status::Failed(s) => Err(solver_err("tension QP", format!("{s:?}"))),
         }
     }
 
@@ -278,7 +264,7 @@ impl TensionDistributor {
             .map_err(|e| solver_err("saturated tension QP update", e))?;
         self.nearest.solve();
         match self.nearest.solution.status {
-            SolverStatus::Solved | SolverStatus::AlmostSolved => {
+            status if Status::from(status) == Status::Solved => {
                 let t = self.project(&self.nearest.solution.x, "saturated tension QP")?;
                 Ok(TensionOutcome::Saturated {
                     t,

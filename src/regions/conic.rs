@@ -1,14 +1,15 @@
-//! A thin wrapper over Clarabel for the small conic programs of the spatial constructions.
+//! A thin wrapper over Clarabel ([`crate::solver`]) for the small conic programs of the spatial
+//! constructions.
 
+use crate::solver::{Problem, Settings, Status};
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{
-    DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
-};
+use clarabel::solver::SupportedConeT;
 
 use super::RegionsError;
 
 /// Minimizes `q·x` subject to `b − A x ∈ K` (Clarabel's standard form) with `A` given by dense
 /// rows. Returns `Ok(None)` when the problem is infeasible, `Err` on numerical failure.
+/// Clarabel's default tolerances, at most 100 iterations.
 pub(crate) fn minimize(
     q: &[f64],
     rows: &[Vec<f64>],
@@ -18,22 +19,22 @@ pub(crate) fn minimize(
     let n = q.len();
     let p = CscMatrix::<f64>::zeros((n, n));
     let a = CscMatrix::from(rows);
-    let settings = DefaultSettingsBuilder::default()
-        .verbose(false)
-        .max_iter(100)
-        .build()
+    let problem = Problem {
+        p: &p,
+        q,
+        a: &a,
+        b,
+        cones,
+    };
+    let solver = problem
+        .solve(&Settings::QUIET.with_max_iter(100))
         .map_err(|e| RegionsError::Solver {
             status: format!("{e:?}"),
         })?;
-    let mut solver =
-        DefaultSolver::new(&p, q, &a, b, cones, settings).map_err(|e| RegionsError::Solver {
-            status: format!("{e:?}"),
-        })?;
-    solver.solve();
-    match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved => Ok(Some(solver.solution.x.clone())),
-        SolverStatus::PrimalInfeasible | SolverStatus::AlmostPrimalInfeasible => Ok(None),
-        s => Err(RegionsError::Solver {
+    match Status::from(solver.solution.status) {
+        Status::Solved => Ok(Some(solver.solution.x.clone())),
+        Status::Infeasible => Ok(None),
+        Status::Failed(s) => Err(RegionsError::Solver {
             status: format!("{s:?}"),
         }),
     }

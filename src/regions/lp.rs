@@ -6,6 +6,7 @@
 //! point solver by orders of magnitude at this size. Correctness is cross-checked against
 //! Clarabel in the tests of the callers.
 
+use crate::combinatorics::for_each_subset;
 use nalgebra::SVector;
 
 /// Maximizes `x[N-1]` subject to `g[i]·x ≤ h[i]`, assuming the feasible set is bounded (callers
@@ -20,14 +21,8 @@ pub(crate) fn maximize_last<const N: usize>(
     let m = g.len();
     debug_assert_eq!(m, h.len());
     let mut best: Option<SVector<f64, N>> = None;
-    let mut idx = [0usize; N];
-    for (k, i) in idx.iter_mut().enumerate() {
-        *i = k;
-    }
-    if m < N {
-        return None;
-    }
-    loop {
+    // Every N-subset of the constraints, in lexicographic order (ties keep the first vertex).
+    for_each_subset(m, N, |idx| {
         let mut a = [[0.0; N]; N];
         let mut b = [0.0; N];
         for r in 0..N {
@@ -43,22 +38,8 @@ pub(crate) fn maximize_last<const N: usize>(
         {
             best = Some(x);
         }
-        // Next combination.
-        let mut k = N;
-        loop {
-            if k == 0 {
-                return best;
-            }
-            k -= 1;
-            if idx[k] < m - N + k {
-                idx[k] += 1;
-                for j in k + 1..N {
-                    idx[j] = idx[j - 1] + 1;
-                }
-                break;
-            }
-        }
-    }
+    });
+    best
 }
 
 /// Gaussian elimination with partial pivoting; `None` if (numerically) singular.
