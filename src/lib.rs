@@ -18,6 +18,7 @@
 mod check;
 pub mod cli;
 pub mod closure;
+mod combinatorics;
 pub mod contact;
 pub mod equilibrium;
 pub mod geometry;
@@ -30,4 +31,5 @@ pub mod scenario;
 pub mod screw;
 pub mod sim;
 pub mod slip;
+mod solver;
 pub mod stiffness;
