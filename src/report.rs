@@ -1,9 +1,13 @@
 #![allow(non_snake_case)]
-//! `report.json`: the machine-readable result of a scenario run (field names fixed by
-//! DESIGN.md; tests and users parse them). Matrices are row-major arrays of rows; eigenvalues
-//! ascending, of the length-normalized `K̃ = T K T` (N/m).
+//! `report.json`: the machine-readable result of a scenario run. Tests and users parse it, so
+//! its field names are stable; `docs/report.md` describes every field (units, frames, the
+//! verdict vocabulary) and `docs/report.schema.json` is its JSON Schema, generated from these
+//! types (`tests/integration/report_schema.rs`; regenerate with `UPDATE_GOLDEN=1`). Matrices
+//! are row-major arrays of rows; eigenvalues ascending, of the length-normalized `K̃ = T K T`
+//! (N/m). The doc comments below become the schema's descriptions.
 
 use nalgebra::Matrix6;
+use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 
 /// Row-major rows of a 6×6 matrix.
@@ -14,7 +18,7 @@ pub fn rows6(m: &Matrix6<f64>) -> Vec<Vec<f64>> {
 }
 
 /// The whole report.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct Report {
     /// Scenario name.
     pub scenario: String,
@@ -47,7 +51,7 @@ pub struct Report {
 }
 
 /// The object.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct ObjectReport {
     /// Shape name.
     pub name: String,
@@ -56,7 +60,7 @@ pub struct ObjectReport {
 }
 
 /// One contact.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct ContactReport {
     /// Finger index.
     pub finger: usize,
@@ -73,9 +77,11 @@ pub struct ContactReport {
 }
 
 /// Force-closure verdict.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct ClosureReport {
-    /// `force_closure`, `not_closure`, or `unknown` (no test for this model).
+    /// `force_closure` or `not_closure` (the exact-cone test, `closure::spatial::exact`);
+    /// `unknown` for a grasp whose synthesis found no equilibrium (see `failures`); `error: …`
+    /// when the test itself failed (the message follows the prefix).
     pub verdict: String,
     /// Exact-cone margin (see `closure`), when force closure.
     pub margin: Option<f64>,
@@ -84,9 +90,11 @@ pub struct ClosureReport {
 }
 
 /// One virtual spring.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct SpringReport {
-    /// `normal`, `tangent`, `oriented`, `angular`.
+    /// `normal` (along the contact's outward normal) or `tangent` (any other direction,
+    /// including the freely oriented springs of a compliance-center fit). Only the linear
+    /// springs are listed.
     pub kind: String,
     /// Finger index.
     pub finger: usize,
@@ -101,7 +109,7 @@ pub struct SpringReport {
 }
 
 /// Predicted stiffness.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct PredictedReport {
     /// Reference point Q, in O, m.
     pub reference_O: [f64; 3],
@@ -126,7 +134,7 @@ pub struct PredictedReport {
 
 /// How well the springs reach the desired stiffness (thesis Eq. 3.37, see
 /// `stiffness::DesiredStiffnessResult`).
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct DesiredFitReport {
     /// `‖W(K̃ − K̃_des)W‖_F` with `W = K̃_des^-½` (dimensionless, relative per entry).
     pub weighted_residual: f64,
@@ -143,7 +151,7 @@ pub struct DesiredFitReport {
 }
 
 /// Measured stiffness.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct MeasuredReport {
     /// Measured K (6×6, about Q, O axes), first amplitude pair.
     pub K: Vec<Vec<f64>>,
@@ -161,7 +169,7 @@ pub struct MeasuredReport {
 }
 
 /// Predicted vs measured.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct ComparisonReport {
     /// Per eigenvalue: relative error of measured vs full model (zero eigenvalues: absolute
     /// error over λ_max).
@@ -177,7 +185,7 @@ pub struct ComparisonReport {
 }
 
 /// Slip protocol result for one direction.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct SlipReport {
     /// Direction of the ramped force, in O.
     pub direction_O: [f64; 3],
@@ -219,8 +227,8 @@ pub struct SlipReport {
     pub slip_m: Vec<f64>,
     /// Max |f_t|/(μ f_n) per finger over the protocol.
     pub max_ratio: Vec<f64>,
-    /// After the onset, with the onset force held (`slip_hold_s`): per finger, the net slip at
-    /// the end, m, …
+    /// After the onset, with the onset force held (0.2 s, 0.05 s with `--quick`): per finger,
+    /// the net slip at the end, m (empty when there was no onset), …
     #[serde(default)]
     pub slip_after_hold_m: Vec<f64>,
     /// … and whether the finger stuck again (stopped sliding).
@@ -234,7 +242,7 @@ pub struct SlipReport {
 }
 
 /// Response to one disturbance.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct DisturbanceReport {
     /// `impulse` or `sustained` (a force through the centre of mass), `angular_impulse` or
     /// `sustained_moment` (a moment).
@@ -268,7 +276,7 @@ pub struct DisturbanceReport {
 }
 
 /// Stability protocol.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct StabilityReport {
     /// Per axis tried.
     pub axes: Vec<StabilityAxis>,
@@ -285,7 +293,7 @@ pub struct StabilityReport {
 
 /// The largest-return search along one axis: the amplitude is doubled from the protocol's until
 /// the object no longer returns, so the limit lies in `[largest_returned, first_failed]`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct StabilityLimit {
     /// Axis 0..6 (x, y, z, rx, ry, rz about Q).
     pub axis: usize,
@@ -306,7 +314,7 @@ pub struct StabilityLimit {
 }
 
 /// Stability along one axis.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct StabilityAxis {
     /// Axis 0..6 (x, y, z, rx, ry, rz about Q).
     pub axis: usize,
@@ -318,7 +326,8 @@ pub struct StabilityAxis {
     pub residual: f64,
     /// Time to get within 10%, s.
     pub settle_time_s: Option<f64>,
-    /// Predicted sign of the stiffness along this axis (eigen-direction-free diagonal term).
+    /// The full model's diagonal stiffness `K_aa` along this axis, about Q in O axes (N/m, or
+    /// N·m/rad for a rotation): its sign says whether the object should return.
     pub predicted_stiffness: f64,
     /// Largest net tangential slip of a fingertip while the object moved freely, m.
     #[serde(default)]
@@ -326,7 +335,7 @@ pub struct StabilityAxis {
 }
 
 /// Timings.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize, JsonSchema)]
 pub struct TimingReport {
     /// Synthesis (geometry → springs → IK), s.
     pub synthesis_s: f64,
@@ -339,7 +348,7 @@ pub struct TimingReport {
 }
 
 /// Everything about one grasp.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct GraspReport {
     /// Label.
     pub label: String,

@@ -348,7 +348,7 @@ pub enum ContactStatus {
 }
 
 /// The event ending the stick phase of a finger.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 pub enum EventKind {
     /// `‖f_t‖ = μ f_n`.
     Slip,

@@ -1,4 +1,6 @@
 //! Integration tests, linked as one binary: every shipped scenario end to end (quick
-//! protocols), and the eigenvalue regression against `tests/golden/`.
+//! protocols), the eigenvalue regression against `tests/golden/`, and the report schema
+//! against `docs/report.schema.json`.
 
+mod report_schema;
 mod scenarios;
