@@ -19,7 +19,7 @@ use serde::{Deserialize, Serialize};
 const SCAN_SAMPLES: usize = 512;
 
 /// The event ending the stick phase of a finger.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 pub enum EventKind {
     /// `‖f_t‖ = μ f_n`.
     Slip,
