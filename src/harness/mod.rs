@@ -14,8 +14,9 @@ use crate::contact::ContactModel;
 use crate::report::*;
 use crate::scenario::{Scenario, SignExpectation};
 use crate::slip::EventKind;
+use crate::stiffness::{LinearSpring, ZERO_EIGENVALUE_REL};
 use model::{FullModel, ModelFinger};
-use nalgebra::{DMatrix, Matrix6, Point3, SymmetricEigen};
+use nalgebra::{Matrix6, Point3};
 use std::time::Instant;
 
 /// Errors of a run. Input errors name the scenario field.
@@ -69,39 +70,50 @@ pub struct RunOptions {
     pub seed: u64,
 }
 
-/// Eigenvalues of the length-normalized symmetric part `K̃ = T·sym(K)·T`, ascending, with
-/// values below 1e-6·λ_max reported as zero (DESIGN.md).
+/// Eigenvalues of the length-normalized symmetric part `K̃ = T·sym(K)·T` on `axes`, ascending,
+/// with values below `ZERO_EIGENVALUE_REL`·λ_max reported as zero: the comparison rule
+/// [`stiffness::normalized_eigenvalues`](crate::stiffness::normalized_eigenvalues) for an
+/// object's size.
+///
+/// # Panics
+/// If `size` is not finite and positive (an object's size, the diameter of the circumscribed
+/// sphere of a validated shape, always is).
 pub fn normalized_eigenvalues(K: &Matrix6<f64>, size: f64, axes: &[usize]) -> Vec<f64> {
-    let mut t = Matrix6::identity();
-    for i in 3..6 {
-        t[(i, i)] = 1.0 / size;
-    }
-    let kn = t * (K + K.transpose()) * 0.5 * t;
-    let sub = DMatrix::from_fn(axes.len(), axes.len(), |r, c| kn[(axes[r], axes[c])]);
-    let e = SymmetricEigen::new(sub);
-    let mut v: Vec<f64> = e.eigenvalues.iter().copied().collect();
-    v.sort_by(f64::total_cmp);
-    let lmax = v.iter().fold(0.0f64, |a, b| a.max(b.abs()));
-    v.iter()
-        .map(|&x| if x.abs() < 1e-6 * lmax { 0.0 } else { x })
-        .collect()
+    crate::stiffness::normalized_eigenvalues(K, size, axes)
+        .expect("an object's size is finite and positive")
 }
 
-/// Relative errors of measured vs predicted eigenvalues; predicted zeros (|λ| < 1e-6 λ_max)
-/// are compared in absolute terms against λ_max.
+/// Relative errors of measured vs predicted eigenvalues; predicted zeros
+/// (|λ| < `ZERO_EIGENVALUE_REL`·λ_max) are compared in absolute terms against λ_max.
 pub fn eigen_errors(measured: &[f64], predicted: &[f64]) -> Vec<f64> {
     let lmax = predicted.iter().fold(0.0f64, |a, b| a.max(b.abs()));
     measured
         .iter()
         .zip(predicted)
         .map(|(m, p)| {
-            if p.abs() < 1e-6 * lmax || *p == 0.0 {
+            if p.abs() < ZERO_EIGENVALUE_REL * lmax || *p == 0.0 {
                 (m - p).abs() / lmax
             } else {
                 (m - p).abs() / p.abs()
             }
         })
         .collect()
+}
+
+/// The report of linear spring `j`: its role and contact as the spring was built
+/// (`SpringSet::from_contacts` gives every planned spring its contact).
+fn spring_report(j: usize, s: &LinearSpring) -> Result<SpringReport, RunError> {
+    let finger = s
+        .contact
+        .ok_or_else(|| RunError::Synthesis(format!("spring {j} models no contact")))?;
+    Ok(SpringReport {
+        kind: s.role.name().into(),
+        finger,
+        p_O: p3(&s.p),
+        k_O: v3(&s.k_hat),
+        stiffness: s.stiffness,
+        compression: s.compression,
+    })
 }
 
 fn p3(p: &Point3<f64>) -> [f64; 3] {
@@ -159,23 +171,13 @@ pub fn run_scenario(
                 mu: f.contact.model.mu(),
             })
             .collect();
-        let springs: Vec<SpringReport> = plan
+        let springs = plan
             .springs
             .linear
             .iter()
-            .map(|s| SpringReport {
-                kind: if s.k_hat.dot(&plan.contacts[s.contact.unwrap_or(0)].n) > 1.0 - 1e-9 {
-                    "normal".into()
-                } else {
-                    "tangent".into()
-                },
-                finger: s.contact.unwrap_or(0),
-                p_O: p3(&s.p),
-                k_O: v3(&s.k_hat),
-                stiffness: s.stiffness,
-                compression: s.compression,
-            })
-            .collect();
+            .enumerate()
+            .map(|(j, s)| spring_report(j, s))
+            .collect::<Result<Vec<_>, _>>()?;
         let force_closure = synthesis::closure_report(&plan.contacts, object.size);
         let thesis_eigs = normalized_eigenvalues(&thesis.k, object.size, &axes);
         synthesis_s += t0.elapsed().as_secs_f64();

@@ -195,8 +195,30 @@ pub fn normalize(k: &Matrix6<f64>, size: f64) -> Result<Matrix6<f64>, StiffnessE
     Ok(t * k * t)
 }
 
+/// Eigenvalues of the length-normalized symmetric part `K̃ = T·sym(K)·T` (DESIGN.md,
+/// [`normalize`]) restricted to the coordinates `axes` (all six for a spatial grasp,
+/// `[0, 1, 5]` = `(d_x, d_y, δ_z)` for a planar one, as [`planar_block`]), ascending, with
+/// `|λ| < ZERO_EIGENVALUE_REL·max|λ|` reported as exactly 0 ([`ZERO_EIGENVALUE_REL`]). The
+/// rule by which predicted and measured stiffnesses are compared (the harness's pass/fail).
+/// `K` is symmetrized before the normalization, so a measured, slightly asymmetric `K` is
+/// compared by its symmetric part; for an exactly symmetric `K` and all six axes the values are
+/// those of [`eigen`]. O(n³) in `n = axes.len()`.
+///
+/// # Panics
+/// If an entry of `axes` is not below 6.
+pub fn normalized_eigenvalues(
+    k: &Matrix6<f64>,
+    size: f64,
+    axes: &[usize],
+) -> Result<Vec<f64>, StiffnessError> {
+    let kn = normalize(&((k + k.transpose()) * 0.5), size)?;
+    let sub = DMatrix::from_fn(axes.len(), axes.len(), |r, c| kn[(axes[r], axes[c])]);
+    Ok(sorted_eigen(&sub).0)
+}
+
 /// Symmetric eigen-decomposition with ascending eigenvalues (columns of the returned matrix
-/// are the unit eigenvectors); `|λ| < 1e-6·max|λ|` is set to exactly 0 (DESIGN.md).
+/// are the unit eigenvectors); `|λ| < ZERO_EIGENVALUE_REL·max|λ|` is set to exactly 0
+/// (DESIGN.md).
 pub(crate) fn sorted_eigen(m: &DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
     let sym = (m + m.transpose()) * 0.5;
     let n = sym.nrows();
@@ -993,5 +1015,92 @@ pub(crate) mod tests {
             normalize(&Matrix6::identity(), 0.0),
             Err(StiffnessError::InvalidSize { .. })
         ));
+    }
+
+    /// The harness's comparison rule as it was before it moved here (kept verbatim as the
+    /// oracle of bit-identity): `T·sym(K)·T`, sub-block, eigenvalues, sort, zero rule.
+    fn harness_rule_before(k: &Matrix6<f64>, size: f64, axes: &[usize]) -> Vec<f64> {
+        let mut t = Matrix6::identity();
+        for i in 3..6 {
+            t[(i, i)] = 1.0 / size;
+        }
+        let kn = t * (k + k.transpose()) * 0.5 * t;
+        let sub = DMatrix::from_fn(axes.len(), axes.len(), |r, c| kn[(axes[r], axes[c])]);
+        let e = SymmetricEigen::new(sub);
+        let mut v: Vec<f64> = e.eigenvalues.iter().copied().collect();
+        v.sort_by(f64::total_cmp);
+        let lmax = v.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        v.iter()
+            .map(|&x| if x.abs() < 1e-6 * lmax { 0.0 } else { x })
+            .collect()
+    }
+
+    const PLANAR: [usize; 3] = [0, 1, 5];
+    const SPATIAL: [usize; 6] = [0, 1, 2, 3, 4, 5];
+
+    #[test]
+    fn normalized_eigenvalues_zero_small_values_and_ascend() {
+        // Diagonal K̃ (size 1): 1000 N/m, just below and just above the zero threshold.
+        let lmax = 1000.0;
+        let below = 0.99 * ZERO_EIGENVALUE_REL * lmax;
+        let above = 1.01 * ZERO_EIGENVALUE_REL * lmax;
+        let k = Matrix6::from_diagonal(&Vector6::new(lmax, -below, above, 5.0, 300.0, -2.0));
+        let v = normalized_eigenvalues(&k, 1.0, &SPATIAL).unwrap();
+        assert_eq!(v, [-2.0, 0.0, above, 5.0, 300.0, lmax]);
+        // Size L scales the rotational block by 1/L².
+        let v = normalized_eigenvalues(&k, 0.5, &SPATIAL).unwrap();
+        assert_eq!(v, [-8.0, 0.0, above, 20.0, lmax, 1200.0]);
+        assert!(matches!(
+            normalized_eigenvalues(&k, 0.0, &SPATIAL),
+            Err(StiffnessError::InvalidSize { .. })
+        ));
+    }
+
+    #[test]
+    fn normalized_eigenvalues_of_a_sub_block() {
+        // Planar axes (d_x, d_y, δ_z): the coupling K[(0, 5)] enters, the z and tilt rows do not.
+        let mut k = Matrix6::from_diagonal(&Vector6::new(400.0, 100.0, 9.0e4, 7.0, 7.0, 4.0));
+        k[(0, 5)] = 30.0;
+        k[(5, 0)] = 10.0; // asymmetric: compared by its symmetric part, 20
+        let v = normalized_eigenvalues(&k, 0.1, &PLANAR).unwrap();
+        // [[400, 200], [200, 400]] (the δ_z row over L = 0.1) and 100.
+        let want = [100.0, 200.0, 600.0];
+        assert_eq!(v.len(), 3);
+        for (a, b) in v.iter().zip(&want) {
+            assert!((a - b).abs() < 1e-9 * b, "{v:?} vs {want:?}");
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+        /// The one comparison rule gives the harness's numbers bit for bit (asymmetric K, any
+        /// size, spatial and planar axes), and for a symmetric K the values of `eigen` and
+        /// `PlanarStiffness::eigen`.
+        #[test]
+        fn normalized_eigenvalues_match_the_harness_and_eigen_bitwise(
+            entries in proptest::collection::vec(-1.0e3..1.0e3f64, 36),
+            size in 0.01..0.5f64,
+            rank_drop in any::<bool>()) {
+            let mut k = Matrix6::from_column_slice(&entries);
+            if rank_drop {
+                // A near-zero mode to exercise the zero rule.
+                k.set_column(2, &(k.column(1) * 1e-9));
+            }
+            for axes in [&SPATIAL[..], &PLANAR[..]] {
+                let new = normalized_eigenvalues(&k, size, axes).unwrap();
+                let old = harness_rule_before(&k, size, axes);
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                prop_assert_eq!(bits(&new), bits(&old), "{:?} vs {:?}", new, old);
+            }
+            let sym = (k + k.transpose()) * 0.5;
+            let spatial = normalized_eigenvalues(&sym, size, &SPATIAL).unwrap();
+            let e = eigen(&sym, &Point3::origin(), size).unwrap();
+            prop_assert_eq!(&spatial[..], &e.values[..]);
+            let planar = normalized_eigenvalues(&sym, size, &PLANAR).unwrap();
+            let g = GraspStiffness { reference_O: Point3::origin(), ks: sym, kp: Matrix6::zeros(),
+                                     kc: Matrix6::zeros(), k: sym };
+            let pe = g.planar().eigen(size).unwrap();
+            prop_assert_eq!(&planar[..], &pe.values[..]);
+        }
     }
 }

@@ -49,9 +49,12 @@ pub use compliance::{
 };
 pub use matrix::{
     EigenScrew, GraspStiffness, PlanarEigen, PlanarStiffness, Stability, StiffnessEigen,
-    ZERO_EIGENVALUE_REL, change_frame, change_reference, eigen, normalize, planar_block,
+    ZERO_EIGENVALUE_REL, change_frame, change_reference, eigen, normalize, normalized_eigenvalues,
+    planar_block,
 };
-pub use spring::{AngularSpring, ArcShape, ContactStiffness, LinearSpring, SpringSet, TipMotion};
+pub use spring::{
+    AngularSpring, ArcShape, ContactStiffness, LinearSpring, SpringRole, SpringSet, TipMotion,
+};
 pub use synthesis::{
     DESIRED_STABILITY_MARGIN, DesiredStiffness, DesiredStiffnessResult, ParameterReach,
     SpringLayout, StiffnessScale, SynthesisOptions, SynthesisResult, SynthesisVerdict,

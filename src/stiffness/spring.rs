@@ -59,6 +59,35 @@ pub enum TipMotion {
     },
 }
 
+/// What a linear spring models, fixed where it is built (§3.3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum SpringRole {
+    /// Along the contact normal: the spring of a frictionless contact, or the first of a hard or
+    /// soft finger's three springs in its contact frame `(n, t₁, t₂)` (§3.3).
+    Normal,
+    /// Along a tangent `t₁` or `t₂` of a hard or soft finger's contact frame (§3.3).
+    Tangent,
+    /// One of a hard or soft finger's three perpendicular springs in a frame chosen freely
+    /// (active stiffness, §3.2.3 and Fig. 3.7; the desired-stiffness fit, §3.3.3):
+    /// [`ContactStiffness::frame`] is set.
+    Oriented,
+    /// A spring given by its tip and direction ([`LinearSpring::new`], [`LinearSpring::planar`];
+    /// the lines of action of Algorithm 3.1), not derived from a contact model.
+    Free,
+}
+
+impl SpringRole {
+    /// Lower-case name as written in reports: `normal`, `tangent`, `oriented`, `free`.
+    pub fn name(self) -> &'static str {
+        match self {
+            SpringRole::Normal => "normal",
+            SpringRole::Tangent => "tangent",
+            SpringRole::Oriented => "oriented",
+            SpringRole::Free => "free",
+        }
+    }
+}
+
 /// A linear virtual spring (Lemma 3.1, Eq. 3.21).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LinearSpring {
@@ -73,7 +102,10 @@ pub struct LinearSpring {
     pub compression: f64,
     /// How the tip moves.
     pub motion: TipMotion,
-    /// Index of the contact this spring models, if any.
+    /// What the spring models (set by the constructor).
+    pub role: SpringRole,
+    /// Index of the contact this spring models; `None` for a spring built from its tip and
+    /// direction alone ([`SpringRole::Free`], unless the caller assigns a contact).
     pub contact: Option<usize>,
 }
 
@@ -107,6 +139,7 @@ impl LinearSpring {
             stiffness,
             compression,
             motion,
+            role: SpringRole::Free,
             contact: None,
         };
         s.validate(0)?;
@@ -441,33 +474,35 @@ impl SpringSet {
         for (i, ((c, f), ks)) in contacts.iter().zip(forces).zip(stiffness).enumerate() {
             let n = c.n.into_inner();
             let force = f.force_O;
-            let mut push = |k_hat: Vector3<f64>, k: f64, motion| -> Result<(), StiffnessError> {
-                if !(k.is_finite() && k > 0.0) {
-                    return Err(StiffnessError::InvalidStiffness {
-                        index: set.linear.len(),
+            let mut push =
+                |k_hat: Vector3<f64>, k: f64, motion, role| -> Result<(), StiffnessError> {
+                    if !(k.is_finite() && k > 0.0) {
+                        return Err(StiffnessError::InvalidStiffness {
+                            index: set.linear.len(),
+                            stiffness: k,
+                        });
+                    }
+                    set.linear.push(LinearSpring {
+                        p: c.p,
+                        k_hat: Unit::new_normalize(k_hat),
                         stiffness: k,
+                        compression: -force.dot(&k_hat) / k,
+                        motion,
+                        role,
+                        contact: Some(i),
                     });
-                }
-                set.linear.push(LinearSpring {
-                    p: c.p,
-                    k_hat: Unit::new_normalize(k_hat),
-                    stiffness: k,
-                    compression: -force.dot(&k_hat) / k,
-                    motion,
-                    contact: Some(i),
-                });
-                Ok(())
-            };
+                    Ok(())
+                };
             match c.model {
                 ContactModel::Frictionless => {
                     let ft = force - n * force.dot(&n);
                     if ft.norm() > 1e-9 * (1.0 + force.norm()) {
                         return Err(StiffnessError::TangentialOnFrictionless { index: i });
                     }
-                    push(n, ks.normal, TipMotion::Slide)?;
+                    push(n, ks.normal, TipMotion::Slide, SpringRole::Normal)?;
                 }
                 ContactModel::HardFinger { .. } | ContactModel::SoftFinger { .. } => {
-                    let frame = match ks.frame {
+                    let (frame, roles) = match ks.frame {
                         Some(m) => {
                             let err = (m.transpose() * m - Matrix3::identity()).norm();
                             if err.is_nan() || err >= 1e-9 {
@@ -476,16 +511,24 @@ impl SpringSet {
                                     error: err,
                                 });
                             }
-                            m
+                            (m, [SpringRole::Oriented; 3])
                         }
                         None => {
                             let (t1, t2) = c.tangents();
-                            Matrix3::from_columns(&[n, t1, t2])
+                            (
+                                Matrix3::from_columns(&[n, t1, t2]),
+                                [SpringRole::Normal, SpringRole::Tangent, SpringRole::Tangent],
+                            )
                         }
                     };
                     let k = [ks.normal, ks.tangential[0], ks.tangential[1]];
                     for (j, kj) in k.iter().enumerate() {
-                        push(frame.column(j).into_owned(), *kj, TipMotion::Stick)?;
+                        push(
+                            frame.column(j).into_owned(),
+                            *kj,
+                            TipMotion::Stick,
+                            roles[j],
+                        )?;
                     }
                     if let ContactModel::SoftFinger { .. } = c.model {
                         let kt = ks.torsional;
@@ -524,5 +567,121 @@ impl SpringSet {
             u += 0.5 * s.stiffness * sigma * sigma;
         }
         Some(u)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn contact(model: ContactModel) -> PointContact {
+        PointContact::new(Point3::new(0.02, 0.0, 0.0), Vector3::x(), model).unwrap()
+    }
+
+    /// A contact force pushing on the object along −n with a tangential part where allowed.
+    fn force(c: &PointContact, tangential: f64) -> ContactForce {
+        let (t1, _) = c.tangents();
+        let f = -c.n.into_inner() * 2.0 + t1 * tangential;
+        ContactForce {
+            local: [2.0, tangential, 0.0, 0.0],
+            force_O: f,
+            torsion_O: Vector3::zeros(),
+            wrench_O: crate::screw::Wrench::from_force_at(f, &c.p),
+            ratio: 0.0,
+        }
+    }
+
+    #[test]
+    fn springs_from_tip_and_direction_are_free_without_contact() {
+        let s = LinearSpring::new(Point3::origin(), Vector3::z(), 100.0, 0.01, TipMotion::Stick)
+            .unwrap();
+        assert_eq!((s.role, s.contact), (SpringRole::Free, None));
+        let s = LinearSpring::planar(
+            nalgebra::Vector2::new(0.01, 0.0),
+            nalgebra::Vector2::x(),
+            100.0,
+            0.01,
+            TipMotion::Slide,
+        )
+        .unwrap();
+        assert_eq!((s.role, s.contact), (SpringRole::Free, None));
+    }
+
+    #[test]
+    fn frictionless_contact_is_one_normal_spring() {
+        let c = contact(ContactModel::Frictionless);
+        let set = SpringSet::from_contacts(
+            &[c],
+            &[force(&c, 0.0)],
+            &[ContactStiffness::isotropic(500.0, 0.0)],
+        )
+        .unwrap();
+        let roles: Vec<_> = set.linear.iter().map(|s| (s.role, s.contact)).collect();
+        assert_eq!(roles, [(SpringRole::Normal, Some(0))]);
+        assert_eq!(set.linear[0].k_hat.into_inner(), c.n.into_inner());
+    }
+
+    #[test]
+    fn fingers_in_the_contact_frame_are_normal_and_tangent() {
+        let hard = contact(ContactModel::HardFinger { mu: 0.8 });
+        let soft = contact(ContactModel::SoftFinger { mu: 0.8, mu_t: 0.01 });
+        let cs = [hard, soft];
+        let set = SpringSet::from_contacts(
+            &cs,
+            &[force(&hard, 0.3), force(&soft, 0.3)],
+            &[ContactStiffness::isotropic(500.0, 0.05); 2],
+        )
+        .unwrap();
+        let roles: Vec<_> = set.linear.iter().map(|s| (s.role, s.contact)).collect();
+        let (n, t) = (SpringRole::Normal, SpringRole::Tangent);
+        assert_eq!(
+            roles,
+            [0, 0, 0, 1, 1, 1].map(Some).iter().zip([n, t, t, n, t, t]).map(|(c, r)| (r, *c)).collect::<Vec<_>>()
+        );
+        for s in &set.linear {
+            let along = s.k_hat.dot(&cs[s.contact.unwrap()].n);
+            match s.role {
+                SpringRole::Normal => assert_eq!(along, 1.0, "{s:?}"),
+                _ => assert!(along.abs() < 1e-15, "{s:?}"),
+            }
+        }
+        assert_eq!(set.angular.len(), 1);
+        assert_eq!(set.angular[0].contact, Some(1));
+    }
+
+    #[test]
+    fn fingers_in_a_chosen_frame_are_oriented() {
+        // A frame whose first axis is the normal is still a chosen frame: `Oriented`, not a
+        // guess from the geometry.
+        let c = contact(ContactModel::HardFinger { mu: 0.8 });
+        let a: f64 = 0.3;
+        let frame = Matrix3::new(
+            1.0, 0.0, 0.0, //
+            0.0, a.cos(), -a.sin(), //
+            0.0, a.sin(), a.cos(),
+        );
+        let ks = ContactStiffness {
+            frame: Some(frame),
+            ..ContactStiffness::isotropic(500.0, 0.0)
+        };
+        let set = SpringSet::from_contacts(&[c], &[force(&c, 0.3)], &[ks]).unwrap();
+        let roles: Vec<_> = set.linear.iter().map(|s| (s.role, s.contact)).collect();
+        assert_eq!(roles, [(SpringRole::Oriented, Some(0)); 3]);
+        // A frictionless contact ignores the frame: one normal spring.
+        let c = contact(ContactModel::Frictionless);
+        let set = SpringSet::from_contacts(&[c], &[force(&c, 0.0)], &[ks]).unwrap();
+        assert_eq!(set.linear[0].role, SpringRole::Normal);
+    }
+
+    #[test]
+    fn role_names_are_the_report_kinds() {
+        let names = [
+            SpringRole::Normal,
+            SpringRole::Tangent,
+            SpringRole::Oriented,
+            SpringRole::Free,
+        ]
+        .map(SpringRole::name);
+        assert_eq!(names, ["normal", "tangent", "oriented", "free"]);
     }
 }

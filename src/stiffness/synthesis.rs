@@ -406,12 +406,40 @@ pub fn desired_stiffness(
 
 /// [`desired_stiffness`]; `fast`: try the closed-form least-norm solution before the SOCP.
 /// Also says whether that solution was taken.
+///
+/// The phases (§3.3.3): check the input ([`check_desired`]); set up the weighted least squares
+/// of Eq. 3.37 with its exact-centre rows of Eq. 3.38 ([`FitProblem::new`]); solve it, in
+/// closed form or as an SOCP ([`FitProblem::first_fit`]); refit under a stability constraint
+/// if `K` is not positive definite ([`FitProblem::stability_refit`]); turn the fit into three
+/// perpendicular springs per contact ([`FitProblem::contact_stiffnesses`]); rescale as in
+/// Algorithm 3.1 step 3 if still unstable ([`rescale_for_stability`]); report the residuals
+/// and the reach ([`FitProblem::report`]).
 fn fit_desired(
     contacts: &[PointContact],
     forces: &[ContactForce],
     desired: &DesiredStiffness,
     fast: bool,
 ) -> Result<(DesiredStiffnessResult, bool), StiffnessError> {
+    check_desired(contacts, forces, desired)?;
+    let p = FitProblem::new(contacts, forces, desired)?;
+    let least = p.least_norm(fast);
+    let took_fast = least.is_some();
+    let x1 = p.first_fit(least)?;
+    let (x, stability_refit) = p.stability_refit(x1);
+    let ks = p.contact_stiffnesses(&x);
+    let (springs, stiffness, stability_scale) =
+        rescale_for_stability(contacts, forces, &ks, &desired.reference, desired.size)?;
+    let result = p.report(springs, stiffness, stability_refit, stability_scale)?;
+    Ok((result, took_fast))
+}
+
+/// Validates the desired-stiffness problem: `K_des` finite, symmetric and positive definite
+/// (§3.3.3: a desired stiffness is a stable one, Thm. 3.2), `k_min > 0`, one force per contact.
+fn check_desired(
+    contacts: &[PointContact],
+    forces: &[ContactForce],
+    desired: &DesiredStiffness,
+) -> Result<(), StiffnessError> {
     let q = desired.reference;
     let kd = desired.k;
     if !kd.iter().all(|v| v.is_finite()) || !q.coords.iter().all(|v| v.is_finite()) {
@@ -448,42 +476,66 @@ fn fit_desired(
             got: forces.len(),
         });
     }
-    let l = desired.size;
-    let kdn = normalize(&kd, l)?;
-    // Base springs at k_min (aligned frames) give K₀; each decision variable adds a dyad.
-    let base_ks: Vec<_> = contacts
-        .iter()
-        .map(|_| ContactStiffness::isotropic(desired.k_min, desired.k_min))
-        .collect();
-    let base = SpringSet::from_contacts(contacts, forces, &base_ks)?;
-    let g0 = base.stiffness(&q)?;
-    let k0 = if desired.include_kp { g0.k } else { g0.ks };
-    // Columns: (contact, K-matrix of the variable, its Cartesian 3×3 at the contact or None
-    // for torsion). Oriented layout: per contact and per frame (contact frame, and a frame whose
-    // first axis points from the reference to the contact), three 2×2 PSD plane blocks
-    // [[a, b], [b, c]] ⪰ 0 ⇔ ‖(2b, a − c)‖ ≤ a + c (second-order cones): the sum is an exact
-    // parametrization of the scaled-diagonally-dominant cone in each frame.
-    let mut cols: Vec<(usize, Matrix6<f64>, Option<Matrix3<f64>>)> = Vec::new();
+    Ok(())
+}
+
+/// A row `a·x = b` (or `a·x ≥ b`) of the fit's SOCP: sparse coefficients and right-hand side.
+type Row = (Vec<(usize, f64)>, f64);
+
+/// Weight of the SOCP's strictly convex tie-break `½ε‖x‖²` (see [`FitProblem::solve`]).
+const TIE_BREAK: f64 = 1e-8;
+
+/// `J = [I, −[r]×]`: the displacement of a point at `r` from the reference under `x = (d, δ)`;
+/// a Cartesian stiffness `E` at the contact is `Jᵀ E J` about the reference (Eq. 3.30).
+fn contact_jacobian(r: &Vector3<f64>) -> nalgebra::Matrix3x6<f64> {
+    let mut j = nalgebra::Matrix3x6::zeros();
+    j.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&Matrix3::identity());
+    j.fixed_view_mut::<3, 3>(0, 3)
+        .copy_from(&(-crate::screw::skew(r)));
+    j
+}
+
+/// One spring weight of the fit: `(contact, K-matrix of the variable, its Cartesian 3×3 at the
+/// contact or None for torsion)`.
+type Column = (usize, Matrix6<f64>, Option<Matrix3<f64>>);
+
+/// The unknowns of Eq. 3.37 as dyads: per spring weight, its `K` (about the reference) and its
+/// Cartesian 3×3 at the contact.
+struct SpringColumns {
+    /// The spring weights.
+    cols: Vec<Column>,
+    /// The plane blocks `[a, b, c]` (column indices) of the oriented layout.
+    socs: Vec<[usize; 3]>,
+    /// Per contact, the frames of its plane blocks (oriented layout; empty otherwise).
+    contact_frames: Vec<Vec<Matrix3<f64>>>,
+}
+
+/// The dyads offered at the contacts (§3.3.3, Eq. 3.37): aligned — the contact-frame springs
+/// `(n, t₁, t₂)`, the thesis' unknowns `kᵢ`; oriented (active stiffness, Fig. 3.7) — per
+/// contact and per frame (contact frame, and a frame whose first axis points from the reference
+/// to the contact), three 2×2 PSD plane blocks `[[a, b], [b, c]] ⪰ 0 ⇔ ‖(2b, a − c)‖ ≤ a + c`
+/// (second-order cones): the sum is an exact parametrization of the scaled-diagonally-dominant
+/// cone in each frame. Frictionless contacts offer their normal, soft fingers also the torsion
+/// spring (Eq. 3.25).
+fn spring_columns(
+    contacts: &[PointContact],
+    q: &Point3<f64>,
+    layout: SpringLayout,
+) -> SpringColumns {
+    let mut cols: Vec<Column> = Vec::new();
     let mut socs: Vec<[usize; 3]> = Vec::new();
     let mut contact_frames: Vec<Vec<Matrix3<f64>>> = vec![Vec::new(); contacts.len()];
-    let jac = |r: &Vector3<f64>| {
-        let mut j = nalgebra::Matrix3x6::zeros();
-        j.fixed_view_mut::<3, 3>(0, 0)
-            .copy_from(&Matrix3::identity());
-        j.fixed_view_mut::<3, 3>(0, 3)
-            .copy_from(&(-crate::screw::skew(r)));
-        j
-    };
     for (i, c) in contacts.iter().enumerate() {
         let n = c.n.into_inner();
         let (t1, t2) = c.tangents();
         let r = c.p - q;
-        let j = jac(&r);
+        let j = contact_jacobian(&r);
         let mut push = |e: Matrix3<f64>| -> usize {
             cols.push((i, j.transpose() * e * j, Some(e)));
             cols.len() - 1
         };
-        match (c.model, desired.layout) {
+        match (c.model, layout) {
             (ContactModel::Frictionless, _) => {
                 push(n * n.transpose());
             }
@@ -525,17 +577,42 @@ fn fit_desired(
             cols.push((i, s * s.transpose(), None));
         }
     }
+    SpringColumns {
+        cols,
+        socs,
+        contact_frames,
+    }
+}
+
+/// The fit variables, the columns of the least-squares residual.
+struct FitVariables {
+    /// `K` (about the reference) per unit of each fit variable.
+    fit_dy: Vec<Matrix6<f64>>,
+    /// Solver variable of each fit variable.
+    fit_var: Vec<usize>,
+    /// Contact of each fit variable and its Cartesian 3×3 per unit (None: torsion).
+    fit_cart: Vec<(usize, Option<Matrix3<f64>>)>,
+    /// `(w, first coordinate, coords)`: plane-block weight `w` enters the coordinates of its
+    /// contact's Cartesian stiffness with these coefficients.
+    links: Vec<(usize, usize, [f64; 6])>,
+    /// Per oriented contact, its first coordinate fit variable.
+    coord_base: Vec<Option<usize>>,
+    /// Number of coordinate fit variables.
+    n_coord: usize,
+}
+
+/// Fit variables of the columns (Eq. 3.37): a contact with oriented springs contributes the six
+/// coordinates of its Cartesian stiffness `E` (dyads `JᵀB_kJ`), its eighteen plane-block
+/// weights entering only through the sparse link `E = Σ w e` (so the dense least-squares block
+/// is 6 wide per contact, not 18); every other spring its own weight.
+fn fit_variables(
+    contacts: &[PointContact],
+    q: &Point3<f64>,
+    layout: SpringLayout,
+    columns: &SpringColumns,
+) -> FitVariables {
+    let SpringColumns { cols, socs, .. } = columns;
     let m = cols.len();
-    // Weighted least squares (see the function doc): every matrix X enters through
-    // vec(W X̃ W), W = K̃_des^{-½}, on the √2-weighted upper triangle, so that the Euclidean norm
-    // of the vector is the Frobenius norm of the matrix.
-    let white = Whitening::new(&kdn)?;
-    let k0n = normalize(&k0, l)?;
-    let b = white.vec(&(kdn - k0n));
-    // Fit variables, the columns of the residual: a contact with oriented springs contributes
-    // the six coordinates of its Cartesian stiffness E (dyads JᵀB_kJ), its eighteen plane-block
-    // weights entering only through the sparse link E = Σ w e (so the dense least-squares
-    // block is 6 wide per contact, not 18); every other spring its own weight.
     let mut fit_dy: Vec<Matrix6<f64>> = Vec::new();
     let mut fit_var: Vec<usize> = Vec::new(); // solver variable of each fit variable
     // Contact of each fit variable and its Cartesian 3×3 per unit (None: torsion).
@@ -544,12 +621,12 @@ fn fit_desired(
     let mut coord_base: Vec<Option<usize>> = vec![None; contacts.len()];
     let mut n_coord = 0;
     for (c, (i, dy, e)) in cols.iter().enumerate() {
-        match (desired.layout, e) {
-            (SpringLayout::Oriented, Some(e)) if !socs.is_empty() && in_any_soc(&socs, c) => {
+        match (layout, e) {
+            (SpringLayout::Oriented, Some(e)) if !socs.is_empty() && in_any_soc(socs, c) => {
                 let base = match coord_base[*i] {
                     Some(bi) => bi,
                     None => {
-                        let j = jac(&(contacts[*i].p - q));
+                        let j = contact_jacobian(&(contacts[*i].p - q));
                         let bi = fit_dy.len();
                         for (x, y) in [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)] {
                             let mut bk = Matrix3::zeros();
@@ -581,14 +658,32 @@ fn fit_desired(
             }
         }
     }
-    let nf = fit_dy.len();
-    let nvar = m + 1 + n_coord;
-    // Columns, each scaled to unit norm: the variables x = c·(stiffness) are dimensionless (the
-    // part of the weighted target a dyad covers), so the solver sees O(1) data whatever the
-    // units. The same for the plane-block weights w, by their own dyads.
+    FitVariables {
+        fit_dy,
+        fit_var,
+        fit_cart,
+        links,
+        coord_base,
+        n_coord,
+    }
+}
+
+/// The weighted spring map `M` (21 × fit variables) with unit-norm columns, the column norms
+/// `fscale` of the fit variables and `wscale` of the spring weights. The variables
+/// `x = c·(stiffness)` are dimensionless (the part of the weighted target a dyad covers), so the
+/// solver sees O(1) data whatever the units. The same for the plane-block weights `w`, by their
+/// own dyads.
+fn scaled_spring_map(
+    vars: &FitVariables,
+    cols: &[Column],
+    white: &Whitening,
+    l: f64,
+) -> Result<(DMatrix<f64>, Vec<f64>, Vec<f64>), StiffnessError> {
+    let m = cols.len();
+    let nf = vars.fit_dy.len();
     let mut mm = DMatrix::zeros(21, nf);
     let mut fscale = vec![0.0; nf];
-    for (f, dy) in fit_dy.iter().enumerate() {
+    for (f, dy) in vars.fit_dy.iter().enumerate() {
         let v = white.vec(&normalize(dy, l)?);
         let nv = v.norm();
         // A dyad JᵀeJ with e ≠ 0 is never zero (J has full row rank).
@@ -597,117 +692,270 @@ fn fit_desired(
         mm.set_column(f, &(v / nv));
     }
     let mut wscale = vec![0.0; m];
-    for (f, &v) in fit_var.iter().enumerate() {
+    for (f, &v) in vars.fit_var.iter().enumerate() {
         if v < m {
             wscale[v] = fscale[f];
         }
     }
-    for &(c, _, _) in &links {
+    for &(c, _, _) in &vars.links {
         wscale[c] = white.vec(&normalize(&cols[c].1, l)?).norm();
     }
-    // Range of the spring map: left singular vectors of M with σ > 1e-9 σ_max (M padded with
-    // zero columns to at least 21, so that U is square and also spans the complement).
-    let svd = if nf >= 21 {
-        mm.clone()
-    } else {
-        mm.clone().resize_horizontally(21, 0.0)
+    Ok((mm, fscale, wscale))
+}
+
+/// The range and null space of the spring map (an SVD): what stiffnesses can reach of the
+/// 21 entries of `K̃` (§3.3.3: at most 20, `tr K_c ≡ 0`), and the least-squares data projected
+/// on the range.
+struct SpringRange {
+    /// Left singular vectors (21 × 21).
+    u_full: DMatrix<f64>,
+    /// Right singular vectors, transposed.
+    v_t: DMatrix<f64>,
+    /// Singular values.
+    singular_values: nalgebra::DVector<f64>,
+    /// Indices of the singular values above 1e-9 σ_max.
+    range: Vec<usize>,
+    /// `range.len()`.
+    rank: usize,
+    /// The null space `U_n` (21 × (21 − rank)).
+    u_n: DMatrix<f64>,
+    /// `‖U_nᵀ b‖`: the floor no stiffnesses remove.
+    unreachable_residual: f64,
+    /// `U_rᵀ M`.
+    rm: DMatrix<f64>,
+    /// `U_rᵀ b`.
+    rb: nalgebra::DVector<f64>,
+}
+
+impl SpringRange {
+    /// Range of the spring map: left singular vectors of `M` with σ > 1e-9 σ_max (`M` padded
+    /// with zero columns to at least 21, so that `U` is square and also spans the complement).
+    /// `‖M x − b‖² = ‖U_rᵀ(M x − b)‖² + ‖U_nᵀ b‖²`: the second term is the floor no
+    /// stiffnesses, even negative ones, remove; the solver sees the rank-sized first term only.
+    fn new(mm: &DMatrix<f64>, b: &nalgebra::DVector<f64>) -> Result<Self, StiffnessError> {
+        let nf = mm.ncols();
+        let svd = if nf >= 21 {
+            mm.clone()
+        } else {
+            mm.clone().resize_horizontally(21, 0.0)
+        }
+        .try_svd(true, true, f64::EPSILON, SVD_MAX_ITER)
+        .ok_or_else(|| StiffnessError::Solver {
+            status: "SVD of the spring map did not converge (non-finite input?)".into(),
+        })?;
+        let (Some(u_full), Some(v_t)) = (svd.u, svd.v_t) else {
+            return Err(StiffnessError::Solver {
+                status: "SVD of the spring map did not converge".into(),
+            });
+        };
+        let smax = svd.singular_values.max().max(1e-300);
+        let (range, null): (Vec<usize>, Vec<usize>) =
+            (0..21).partition(|&k| svd.singular_values[k] > 1e-9 * smax);
+        let rank = range.len();
+        let u_r = DMatrix::from_fn(21, rank, |r, k| u_full[(r, range[k])]);
+        let u_n = DMatrix::from_fn(21, null.len(), |r, k| u_full[(r, null[k])]);
+        let unreachable_residual = (u_n.transpose() * b).norm();
+        let rm = u_r.transpose() * mm;
+        let rb = u_r.transpose() * b;
+        Ok(Self {
+            u_full,
+            v_t,
+            singular_values: svd.singular_values,
+            range,
+            rank,
+            u_n,
+            unreachable_residual,
+            rm,
+            rb,
+        })
     }
-    .try_svd(true, true, f64::EPSILON, SVD_MAX_ITER)
-    .ok_or_else(|| StiffnessError::Solver {
-        status: "SVD of the spring map did not converge (non-finite input?)".into(),
-    })?;
-    let (Some(u_full), Some(v_t)) = (svd.u, svd.v_t) else {
-        return Err(StiffnessError::Solver {
-            status: "SVD of the spring map did not converge".into(),
-        });
-    };
-    let smax = svd.singular_values.max().max(1e-300);
-    let (range, null): (Vec<usize>, Vec<usize>) =
-        (0..21).partition(|&k| svd.singular_values[k] > 1e-9 * smax);
-    let rank = range.len();
-    let u_r = DMatrix::from_fn(21, rank, |r, k| u_full[(r, range[k])]);
-    let u_n = DMatrix::from_fn(21, null.len(), |r, k| u_full[(r, null[k])]);
-    // ‖M x − b‖² = ‖U_rᵀ(M x − b)‖² + ‖U_nᵀ b‖²: the second term is the floor no stiffnesses,
-    // even negative ones, remove; the solver sees the rank-sized first term only.
-    let unreachable_residual = (u_n.transpose() * &b).norm();
-    let rm = u_r.transpose() * &mm;
-    let rb = u_r.transpose() * &b;
-    // SOCP: min t + ½ε‖x‖²  s.t.  ‖U_rᵀ(M x − b)‖ ≤ t. Minimizing the norm (not its square)
-    // keeps the solver's tolerance on the residual itself. K is fixed by M x (a bijection onto
-    // the 21 entries), so the optimal K is unique; the fit variables x are not when the rank is
-    // below their count (contacts whose dyads overlap, tr K_c ≡ 0), and the strictly convex
-    // tie-break picks the least-norm x. The springs depend on x only (each contact's Cartesian
-    // stiffness; the split of an oriented contact among its plane blocks is immaterial). It
-    // moves the weighted residual by at most ½ε‖x‖² (x = O(1) per active dyad).
-    const TIE_BREAK: f64 = 1e-8;
-    // Exact centre rows, built once: K_c(x) + K_c(K₀) = 0 about the reference, in N/m
-    // (K̃_c = K_c / L), each row scaled to unit largest coefficient. tr K_c ≡ 0 for any springs
-    // (§3.3.3), so the (z, z) entry follows from the other two diagonal ones and is left out (a
-    // redundant row).
-    let mut center_rows: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
-    if desired.exact_center {
-        // A coupling entry at round-off of its dyad is zero: a spring whose line of action
-        // passes through the reference (p × n ≈ 1e-18 m from the face geometry) has none. Kept,
-        // it would be rescaled to a unit coefficient below and turn noise into a constraint.
-        let dy_norm: Vec<f64> = fit_dy
-            .iter()
-            .map(|dy| normalize(dy, l).map(|d| d.norm()))
-            .collect::<Result<_, _>>()?;
-        for i in 0..3 {
-            for j in 3..6 {
-                if (i, j) == (2, 5) {
-                    continue;
-                }
-                let row: Vec<(usize, f64)> = fit_dy
-                    .iter()
-                    .enumerate()
-                    .filter_map(|(f, dy)| {
-                        let v = dy[(i, j)] / (l * fscale[f]);
-                        ((dy[(i, j)] / l).abs() > CENTER_ROUNDOFF * dy_norm[f])
-                            .then_some((fit_var[f], v))
-                    })
-                    .collect();
-                let rhs = -k0[(i, j)] / l;
-                let big = row.iter().map(|e| e.1.abs()).fold(0.0, f64::max);
-                if big > 0.0 {
-                    center_rows.push((
-                        row.into_iter().map(|(c, v)| (c, v / big)).collect(),
-                        rhs / big,
-                    ));
-                } else if rhs.abs() > 1e-12 * kdn.norm() {
-                    // No spring moves this coupling entry, and K₀ has it: no centre there.
-                    return Err(StiffnessError::UnreachableCenter);
-                }
+}
+
+/// Exact centre rows (Eq. 3.38 = 0, Eq. 3.39), built once: `K_c(x) + K_c(K₀) = 0` about the
+/// reference, in N/m (`K̃_c = K_c / L`), each row scaled to unit largest coefficient.
+/// `tr K_c ≡ 0` for any springs (§3.3.3), so the (z, z) entry follows from the other two
+/// diagonal ones and is left out (a redundant row). [`StiffnessError::UnreachableCenter`] if no
+/// spring moves a coupling entry that `K₀` has.
+fn exact_center_rows(
+    vars: &FitVariables,
+    fscale: &[f64],
+    k0: &Matrix6<f64>,
+    kdn: &Matrix6<f64>,
+    l: f64,
+) -> Result<Vec<Row>, StiffnessError> {
+    let fit_dy = &vars.fit_dy;
+    let fit_var = &vars.fit_var;
+    let mut center_rows: Vec<Row> = Vec::new();
+    // A coupling entry at round-off of its dyad is zero: a spring whose line of action
+    // passes through the reference (p × n ≈ 1e-18 m from the face geometry) has none. Kept,
+    // it would be rescaled to a unit coefficient below and turn noise into a constraint.
+    let dy_norm: Vec<f64> = fit_dy
+        .iter()
+        .map(|dy| normalize(dy, l).map(|d| d.norm()))
+        .collect::<Result<_, _>>()?;
+    for i in 0..3 {
+        for j in 3..6 {
+            if (i, j) == (2, 5) {
+                continue;
+            }
+            let row: Vec<(usize, f64)> = fit_dy
+                .iter()
+                .enumerate()
+                .filter_map(|(f, dy)| {
+                    let v = dy[(i, j)] / (l * fscale[f]);
+                    ((dy[(i, j)] / l).abs() > CENTER_ROUNDOFF * dy_norm[f])
+                        .then_some((fit_var[f], v))
+                })
+                .collect();
+            let rhs = -k0[(i, j)] / l;
+            let big = row.iter().map(|e| e.1.abs()).fold(0.0, f64::max);
+            if big > 0.0 {
+                center_rows.push((
+                    row.into_iter().map(|(c, v)| (c, v / big)).collect(),
+                    rhs / big,
+                ));
+            } else if rhs.abs() > 1e-12 * kdn.norm() {
+                // No spring moves this coupling entry, and K₀ has it: no centre there.
+                return Err(StiffnessError::UnreachableCenter);
             }
         }
     }
-    // Link rows E = Σ w e, scaled by the coordinate's column norm: g̃ − Σ coord (f/c_w) w̃ = 0.
-    let mut link_rows: Vec<(Vec<(usize, f64)>, f64)> = (0..n_coord)
+    Ok(center_rows)
+}
+
+/// Link rows `E = Σ w e` of the oriented contacts, scaled by the coordinate's column norm:
+/// `g̃ − Σ coord (f/c_w) w̃ = 0`.
+fn link_rows(vars: &FitVariables, fscale: &[f64], wscale: &[f64], m: usize) -> Vec<Row> {
+    let mut link_rows: Vec<Row> = (0..vars.n_coord)
         .map(|k| (vec![(m + 1 + k, 1.0)], 0.0))
         .collect();
-    for &(c, base, co) in &links {
+    for &(c, base, co) in &vars.links {
         for (k, v) in co.iter().enumerate() {
             if *v != 0.0 {
                 let f = base + k;
-                link_rows[fit_var[f] - m - 1]
+                link_rows[vars.fit_var[f] - m - 1]
                     .0
                     .push((c, -v * fscale[f] / wscale[c]));
             }
         }
     }
-    // K̃ of the full model (Kp always included: stability is a property of K) at the base.
-    let kfull0w = white.w * normalize(&g0.k, l)? * white.w;
-    let fit_cols: Vec<Matrix6<f64>> = (0..nf).map(|f| unvec(&mm.column(f).into_owned())).collect();
-    // One solve; `cut` = (V, μ): also require Vᵀ W K̃(x) W V − μ I to be a sum of 2×2 PSD blocks
-    // on the coordinate planes (scaled diagonally dominant, an inner approximation of
-    // W K̃ W ⪰ μ I by second-order cones). `None` if infeasible.
-    //
-    // `relax`: instead of the fit, the smallest violation `s` of the exact-centre rows,
-    // `|row·x − rhs| ≤ s` (always feasible), under the same spring constraints: decides whether
-    // the centre is reachable when the fit's solver neither solves nor certifies infeasibility.
-    let solve = |cut: Option<(&Matrix6<f64>, f64)>,
-                 relax: bool|
-     -> Result<Option<Vec<f64>>, StiffnessError> {
+    link_rows
+}
+
+/// The desired-stiffness fit (§3.3.3, Eq. 3.37) set up: weighted target, spring map, its range,
+/// and the constraint rows; solved by [`FitProblem::solve`].
+struct FitProblem<'a> {
+    contacts: &'a [PointContact],
+    desired: &'a DesiredStiffness,
+    /// `K̃_des`.
+    kdn: Matrix6<f64>,
+    white: Whitening,
+    columns: SpringColumns,
+    vars: FitVariables,
+    /// Number of spring weights (the objective variable `t` is number `m`).
+    m: usize,
+    /// Number of fit variables.
+    nf: usize,
+    /// Number of solver variables without the stability cut.
+    nvar: usize,
+    fscale: Vec<f64>,
+    wscale: Vec<f64>,
+    /// The weighted target `vec(W (K̃_des − K̃₀) W)`.
+    b: nalgebra::DVector<f64>,
+    span: SpringRange,
+    center_rows: Vec<Row>,
+    link_rows: Vec<Row>,
+    /// `W K̃ W` of the full model (Kp always included: stability is a property of `K`) at the
+    /// base springs.
+    kfull0w: Matrix6<f64>,
+    /// The unit columns of `M` as matrices.
+    fit_cols: Vec<Matrix6<f64>>,
+}
+
+impl<'a> FitProblem<'a> {
+    /// Base springs at `k_min` (aligned frames) give `K₀`; each decision variable adds a dyad
+    /// (Eq. 3.37). Weighted least squares (see [`desired_stiffness`]): every matrix `X` enters
+    /// through `vec(W X̃ W)`, `W = K̃_des^{-½}`, on the √2-weighted upper triangle, so that the
+    /// Euclidean norm of the vector is the Frobenius norm of the matrix.
+    fn new(
+        contacts: &'a [PointContact],
+        forces: &[ContactForce],
+        desired: &'a DesiredStiffness,
+    ) -> Result<Self, StiffnessError> {
+        let q = desired.reference;
+        let l = desired.size;
+        let kdn = normalize(&desired.k, l)?;
+        let base_ks: Vec<_> = contacts
+            .iter()
+            .map(|_| ContactStiffness::isotropic(desired.k_min, desired.k_min))
+            .collect();
+        let base = SpringSet::from_contacts(contacts, forces, &base_ks)?;
+        let g0 = base.stiffness(&q)?;
+        let k0 = if desired.include_kp { g0.k } else { g0.ks };
+        let columns = spring_columns(contacts, &q, desired.layout);
+        let m = columns.cols.len();
+        let white = Whitening::new(&kdn)?;
+        let k0n = normalize(&k0, l)?;
+        let b = white.vec(&(kdn - k0n));
+        let vars = fit_variables(contacts, &q, desired.layout, &columns);
+        let nf = vars.fit_dy.len();
+        let nvar = m + 1 + vars.n_coord;
+        let (mm, fscale, wscale) = scaled_spring_map(&vars, &columns.cols, &white, l)?;
+        let span = SpringRange::new(&mm, &b)?;
+        let center_rows = if desired.exact_center {
+            exact_center_rows(&vars, &fscale, &k0, &kdn, l)?
+        } else {
+            Vec::new()
+        };
+        let link_rows = link_rows(&vars, &fscale, &wscale, m);
+        let kfull0w = white.w * normalize(&g0.k, l)? * white.w;
+        let fit_cols: Vec<Matrix6<f64>> =
+            (0..nf).map(|f| unvec(&mm.column(f).into_owned())).collect();
+        Ok(Self {
+            contacts,
+            desired,
+            kdn,
+            white,
+            columns,
+            vars,
+            m,
+            nf,
+            nvar,
+            fscale,
+            wscale,
+            b,
+            span,
+            center_rows,
+            link_rows,
+            kfull0w,
+            fit_cols,
+        })
+    }
+
+    /// One solve of the SOCP `min t + ½ε‖x‖²  s.t.  ‖U_rᵀ(M x − b)‖ ≤ t`, with the exact-centre
+    /// and link rows as equalities and the springs' cones. Minimizing the norm (not its square)
+    /// keeps the solver's tolerance on the residual itself. `K` is fixed by `M x` (a bijection
+    /// onto the 21 entries), so the optimal `K` is unique; the fit variables `x` are not when
+    /// the rank is below their count (contacts whose dyads overlap, `tr K_c ≡ 0`), and the
+    /// strictly convex tie-break picks the least-norm `x`. The springs depend on `x` only (each
+    /// contact's Cartesian stiffness; the split of an oriented contact among its plane blocks
+    /// is immaterial). It moves the weighted residual by at most `½ε‖x‖²` (`x = O(1)` per
+    /// active dyad).
+    ///
+    /// `cut` = `(V, μ)`: also require `Vᵀ W K̃(x) W V − μ I` to be a sum of 2×2 PSD blocks on
+    /// the coordinate planes ([`FitProblem::add_stability_cut`]). `None` if infeasible.
+    ///
+    /// `relax`: instead of the fit, the smallest violation `s` of the exact-centre rows,
+    /// `|row·x − rhs| ≤ s` (always feasible), under the same spring constraints: decides whether
+    /// the centre is reachable when the fit's solver neither solves nor certifies infeasibility.
+    fn solve(
+        &self,
+        cut: Option<(&Matrix6<f64>, f64)>,
+        relax: bool,
+    ) -> Result<Option<Vec<f64>>, StiffnessError> {
+        let (m, nvar, nf, rank) = (self.m, self.nvar, self.nf, self.span.rank);
+        let (rm, rb) = (&self.span.rm, &self.span.rb);
+        let fit_var = &self.vars.fit_var;
         let t = m;
         let nb = if cut.is_some() { 45 } else { 0 };
         let slack = nvar + nb;
@@ -716,7 +964,7 @@ fn fit_desired(
             qp.linear(slack, 1.0);
         } else {
             qp.linear(t, 1.0);
-            for &v in &fit_var {
+            for &v in fit_var {
                 qp.quad(v, v, TIE_BREAK);
             }
         }
@@ -730,7 +978,7 @@ fn fit_desired(
         }
         qp.soc(cone);
         let mut eqs = if relax {
-            for (row, rhs) in &center_rows {
+            for (row, rhs) in &self.center_rows {
                 let mut up = row.clone();
                 up.push((slack, 1.0));
                 qp.ge(up, *rhs);
@@ -740,51 +988,73 @@ fn fit_desired(
             }
             Vec::new()
         } else {
-            center_rows.clone()
+            self.center_rows.clone()
         };
-        eqs.extend(link_rows.iter().cloned());
+        eqs.extend(self.link_rows.iter().cloned());
         qp.eq(eqs);
         if let Some((v, mu)) = cut {
-            let rot = |x: &Matrix6<f64>| v.transpose() * x * v;
-            let rcols: Vec<Matrix6<f64>> = fit_cols.iter().map(rot).collect();
-            let r0 = rot(&kfull0w);
-            let pairs: Vec<(usize, usize)> = (0..6)
-                .flat_map(|a| (a + 1..6).map(move |b| (a, b)))
-                .collect();
-            let var = |k: usize, e: usize| nvar + 3 * k + e; // block k: [[p, q], [q, r]]
-            let mut rows = Vec::with_capacity(21);
-            for a in 0..6 {
-                for b in a..6 {
-                    let mut row: Vec<(usize, f64)> = (0..nf)
-                        .filter_map(|f| {
-                            let x = rcols[f][(a, b)];
-                            (x != 0.0).then_some((fit_var[f], x))
-                        })
-                        .collect();
-                    for (k, &(i, j)) in pairs.iter().enumerate() {
-                        if a == b && i == a {
-                            row.push((var(k, 0), -1.0));
-                        } else if a == b && j == a {
-                            row.push((var(k, 2), -1.0));
-                        } else if (i, j) == (a, b) {
-                            row.push((var(k, 1), -1.0));
-                        }
+            self.add_stability_cut(&mut qp, v, mu);
+        }
+        self.add_spring_cones(&mut qp);
+        Ok(match qp.solve()? {
+            Outcome::Solved { x, .. } => Some(x),
+            Outcome::Infeasible { .. } => None,
+        })
+    }
+
+    /// The stability cut of the refit (Algorithm 3.1 step 3 inside the fit, Thm. 3.2):
+    /// `Vᵀ W K̃(x) W V − μ I` equals a sum of 2×2 PSD blocks `[[p, q], [q, r]]` on the 15
+    /// coordinate planes (45 extra variables from `nvar`): scaled diagonally dominant, an inner
+    /// approximation of `W K̃ W ⪰ μ I` by second-order cones.
+    fn add_stability_cut(&self, qp: &mut Conic, v: &Matrix6<f64>, mu: f64) {
+        let (nvar, nf) = (self.nvar, self.nf);
+        let fit_var = &self.vars.fit_var;
+        let rot = |x: &Matrix6<f64>| v.transpose() * x * v;
+        let rcols: Vec<Matrix6<f64>> = self.fit_cols.iter().map(rot).collect();
+        let r0 = rot(&self.kfull0w);
+        let pairs: Vec<(usize, usize)> = (0..6)
+            .flat_map(|a| (a + 1..6).map(move |b| (a, b)))
+            .collect();
+        let var = |k: usize, e: usize| nvar + 3 * k + e; // block k: [[p, q], [q, r]]
+        let mut rows = Vec::with_capacity(21);
+        for a in 0..6 {
+            for b in a..6 {
+                let mut row: Vec<(usize, f64)> = (0..nf)
+                    .filter_map(|f| {
+                        let x = rcols[f][(a, b)];
+                        (x != 0.0).then_some((fit_var[f], x))
+                    })
+                    .collect();
+                for (k, &(i, j)) in pairs.iter().enumerate() {
+                    if a == b && i == a {
+                        row.push((var(k, 0), -1.0));
+                    } else if a == b && j == a {
+                        row.push((var(k, 2), -1.0));
+                    } else if (i, j) == (a, b) {
+                        row.push((var(k, 1), -1.0));
                     }
-                    let rhs = if a == b { mu } else { 0.0 } - r0[(a, b)];
-                    rows.push((row, rhs));
                 }
-            }
-            qp.eq(rows);
-            for k in 0..15 {
-                qp.soc(vec![
-                    (vec![(var(k, 0), 1.0), (var(k, 2), 1.0)], 0.0),
-                    (vec![(var(k, 1), 2.0)], 0.0),
-                    (vec![(var(k, 0), 1.0), (var(k, 2), -1.0)], 0.0),
-                ]);
+                let rhs = if a == b { mu } else { 0.0 } - r0[(a, b)];
+                rows.push((row, rhs));
             }
         }
-        let mut in_soc = vec![false; m];
-        for [ia, ib, ic] in &socs {
+        qp.eq(rows);
+        for k in 0..15 {
+            qp.soc(vec![
+                (vec![(var(k, 0), 1.0), (var(k, 2), 1.0)], 0.0),
+                (vec![(var(k, 1), 2.0)], 0.0),
+                (vec![(var(k, 0), 1.0), (var(k, 2), -1.0)], 0.0),
+            ]);
+        }
+    }
+
+    /// The springs' constraints: every oriented plane block `[[a, b], [b, c]] ⪰ 0` as
+    /// `‖(2b, a − c)‖ ≤ a + c` in `w = w̃ / c` (Fig. 3.7), every other weight `≥ 0` (positive
+    /// stiffnesses, §3.3.3).
+    fn add_spring_cones(&self, qp: &mut Conic) {
+        let wscale = &self.wscale;
+        let mut in_soc = vec![false; self.m];
+        for [ia, ib, ic] in &self.columns.socs {
             // ‖(2b, a − c)‖ ≤ a + c in w = w̃ / c.
             let (sa, sb, sc) = (1.0 / wscale[*ia], 1.0 / wscale[*ib], 1.0 / wscale[*ic]);
             qp.soc(vec![
@@ -799,55 +1069,56 @@ fn fit_desired(
         for (a, _) in in_soc.iter().enumerate().filter(|(_, s)| !**s) {
             qp.ge(vec![(a, 1.0)], 0.0);
         }
-        Ok(match qp.solve()? {
-            Outcome::Solved { x, .. } => Some(x),
-            Outcome::Infeasible { .. } => None,
-        })
-    };
-    // W K̃ W of the full model for a solution x, and the spring weights w in it.
-    let kfit = |x: &[f64]| -> Matrix6<f64> {
-        let mut k = kfull0w;
-        for (f, col) in fit_cols.iter().enumerate() {
-            k += col * x[fit_var[f]];
+    }
+
+    /// `W K̃ W` of the full model for a solution `x`.
+    fn kfit(&self, x: &[f64]) -> Matrix6<f64> {
+        let mut k = self.kfull0w;
+        for (f, col) in self.fit_cols.iter().enumerate() {
+            k += col * x[self.vars.fit_var[f]];
         }
         (k + k.transpose()) * 0.5
-    };
-    // Added Cartesian stiffness of an oriented contact for a solution x.
-    let cartesian = |x: &[f64], i: usize| -> Matrix3<f64> {
+    }
+
+    /// Added Cartesian stiffness of an oriented contact `i` for a solution `x`.
+    fn cartesian(&self, x: &[f64], i: usize) -> Matrix3<f64> {
+        let (m, fit_var) = (self.m, &self.vars.fit_var);
         let mut e = Matrix3::zeros();
-        for (f, (ci, bk)) in fit_cart.iter().enumerate() {
+        for (f, (ci, bk)) in self.vars.fit_cart.iter().enumerate() {
             if *ci == i
                 && fit_var[f] > m
                 && let Some(bk) = bk
             {
-                e += bk * (x[fit_var[f]] / fscale[f]);
+                e += bk * (x[fit_var[f]] / self.fscale[f]);
             }
         }
         e
-    };
-    // Fast path, no solver: the minimum-norm least-squares x = M⁺ b is what the SOCP selects
-    // when no constraint is active (t = 0, least ‖x‖), so if it satisfies the constraints —
-    // every direct weight ≥ 0, every oriented contact's added Cartesian stiffness diagonally
-    // dominant in one of its frames (then a sum of the plane blocks, explicitly) — it is the
-    // answer. Not with an exact centre (equality rows).
-    let least_norm = || -> Option<Vec<f64>> {
-        if desired.exact_center || !fast {
+    }
+
+    /// Fast path, no solver: the minimum-norm least-squares `x = M⁺ b` is what the SOCP selects
+    /// when no constraint is active (`t = 0`, least `‖x‖`), so if it satisfies the constraints —
+    /// every direct weight ≥ 0, every oriented contact's added Cartesian stiffness diagonally
+    /// dominant in one of its frames (then a sum of the plane blocks, explicitly) — it is the
+    /// answer. Not with an exact centre (equality rows), nor unless `fast`.
+    fn least_norm(&self, fast: bool) -> Option<Vec<f64>> {
+        if self.desired.exact_center || !fast {
             return None;
         }
-        let mut x = vec![0.0; nvar];
-        for &k in &range {
-            let c = u_full.column(k).dot(&b) / svd.singular_values[k];
+        let (m, fit_var, span) = (self.m, &self.vars.fit_var, &self.span);
+        let mut x = vec![0.0; self.nvar];
+        for &k in &span.range {
+            let c = span.u_full.column(k).dot(&self.b) / span.singular_values[k];
             for (f, &v) in fit_var.iter().enumerate() {
-                x[v] += c * v_t[(k, f)];
+                x[v] += c * span.v_t[(k, f)];
             }
         }
         for (f, &v) in fit_var.iter().enumerate() {
-            let i = &fit_cart[f].0;
+            let i = &self.vars.fit_cart[f].0;
             if v < m && x[v] < 0.0 {
                 return None;
             }
-            if v > m && coord_base[*i] == Some(f) {
-                let ei = cartesian(&x, *i);
+            if v > m && self.vars.coord_base[*i] == Some(f) {
+                let ei = self.cartesian(&x, *i);
                 let tol = 1e-12 * ei.norm();
                 let dd = |fr: &Matrix3<f64>| {
                     let y = fr.transpose() * ei * fr;
@@ -859,172 +1130,220 @@ fn fit_desired(
                                 .sum::<f64>()
                     })
                 };
-                if !contact_frames[*i].iter().any(dd) {
+                if !self.columns.contact_frames[*i].iter().any(dd) {
                     return None;
                 }
             }
         }
         Some(x)
-    };
-    let least = least_norm();
-    let took_fast = least.is_some();
-    let center_scale = center_rows.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
-    let first = match least {
-        Some(x) => Ok(Some(x)),
-        None => solve(None, false),
-    };
-    let first = match first {
-        // The solver stalled: with an exact centre, ask the always-feasible relaxation
-        // whether the centre rows can be met at all (rows scaled to unit largest coefficient,
-        // dimensionless right-hand sides).
-        Err(StiffnessError::Solver { .. }) if !center_rows.is_empty() => match solve(None, true) {
-            Ok(Some(xr)) if xr[xr.len() - 1] > CENTER_TOL * (1.0 + center_scale) => Ok(None),
-            _ => first,
-        },
-        r => r,
-    };
-    let Some(x1) = first? else {
-        return Err(StiffnessError::UnreachableCenter);
-    };
-    // Stability (Algorithm 3.1 step 3, inside the fit): if the least-squares K is not positive
-    // definite, refit under W K̃ W ⪰ μ I, in the eigenbasis of the first fit (where the SDD
-    // approximation is exact for the fit itself).
-    let e1 = SymmetricEigen::new(kfit(&x1));
-    let mut x = x1;
-    let mut stability_refit = false;
-    // The refit is an improvement, not a requirement: if its solver fails, the step-3
-    // rescaling below still makes K positive definite.
-    if e1.eigenvalues.min() <= 0.0
-        && let Ok(Some(x2)) = solve(Some((&e1.eigenvectors, STABILITY_MARGIN)), false)
-    {
-        x = x2;
-        stability_refit = true;
     }
-    // Assemble per-contact Cartesian stiffness and re-diagonalize.
-    let mut ks: Vec<ContactStiffness> = contacts
-        .iter()
-        .map(|_| ContactStiffness::isotropic(desired.k_min, desired.k_min))
-        .collect();
-    let mut cart: Vec<Matrix3<f64>> = contacts
-        .iter()
-        .map(|_| Matrix3::identity() * desired.k_min)
-        .collect();
-    let mut tors: Vec<f64> = vec![desired.k_min; contacts.len()];
-    // From the fit variables alone (an oriented contact's split among its plane blocks does
-    // not matter).
-    for (f, (i, e)) in fit_cart.iter().enumerate() {
-        let v = x[fit_var[f]] / fscale[f];
-        match e {
-            Some(e) => cart[*i] += e * v,
-            None => tors[*i] += v.max(0.0),
-        }
-    }
-    for (i, c) in contacts.iter().enumerate() {
-        match c.model {
-            ContactModel::Frictionless => {
-                let n = c.n.into_inner();
-                ks[i].normal = (n.transpose() * cart[i] * n)[0];
-            }
-            _ => {
-                let e = SymmetricEigen::new(cart[i]);
-                let mut v = e.eigenvectors;
-                // Keep the frame right-handed and the first column closest to the normal.
-                let n = c.n.into_inner();
-                let mut order = [0usize, 1, 2];
-                order.sort_by(|&a, &b2| {
-                    v.column(b2)
-                        .dot(&n)
-                        .abs()
-                        .total_cmp(&v.column(a).dot(&n).abs())
-                });
-                let cols3: Vec<Vector3<f64>> =
-                    order.iter().map(|&j| v.column(j).into_owned()).collect();
-                v = Matrix3::from_columns(&cols3);
-                if v.determinant() < 0.0 {
-                    v.set_column(2, &(-v.column(2)));
+
+    /// The least-squares fit: the fast path's `least` if any, else the SOCP. When the solver
+    /// stalls with an exact centre, the always-feasible relaxation decides whether the centre
+    /// rows can be met at all (rows scaled to unit largest coefficient, dimensionless
+    /// right-hand sides): [`StiffnessError::UnreachableCenter`] if not (Eq. 3.39).
+    fn first_fit(&self, least: Option<Vec<f64>>) -> Result<Vec<f64>, StiffnessError> {
+        let center_scale = self
+            .center_rows
+            .iter()
+            .map(|r| r.1.abs())
+            .fold(0.0, f64::max);
+        let first = match least {
+            Some(x) => Ok(Some(x)),
+            None => self.solve(None, false),
+        };
+        let first = match first {
+            // The solver stalled: with an exact centre, ask the always-feasible relaxation
+            // whether the centre rows can be met at all (rows scaled to unit largest coefficient,
+            // dimensionless right-hand sides).
+            Err(StiffnessError::Solver { .. }) if !self.center_rows.is_empty() => {
+                match self.solve(None, true) {
+                    Ok(Some(xr)) if xr[xr.len() - 1] > CENTER_TOL * (1.0 + center_scale) => {
+                        Ok(None)
+                    }
+                    _ => first,
                 }
-                let vals: Vec<f64> = order
-                    .iter()
-                    .map(|&j| e.eigenvalues[j].max(desired.k_min))
-                    .collect();
-                ks[i] = ContactStiffness {
-                    normal: vals[0],
-                    tangential: [vals[1], vals[2]],
-                    torsional: tors[i],
-                    frame: Some(v),
-                };
+            }
+            r => r,
+        };
+        let Some(x1) = first? else {
+            return Err(StiffnessError::UnreachableCenter);
+        };
+        Ok(x1)
+    }
+
+    /// Stability (Algorithm 3.1 step 3, inside the fit; Thm. 3.2): if the least-squares `K` is
+    /// not positive definite, refit under `W K̃ W ⪰ μ I`, in the eigenbasis of the first fit
+    /// (where the SDD approximation is exact for the fit itself). The refit is an improvement,
+    /// not a requirement: if its solver fails, the step-3 rescaling ([`rescale_for_stability`])
+    /// still makes `K` positive definite. Returns the solution and whether it is the refit.
+    fn stability_refit(&self, x1: Vec<f64>) -> (Vec<f64>, bool) {
+        let e1 = SymmetricEigen::new(self.kfit(&x1));
+        if e1.eigenvalues.min() <= 0.0
+            && let Ok(Some(x2)) = self.solve(Some((&e1.eigenvectors, STABILITY_MARGIN)), false)
+        {
+            return (x2, true);
+        }
+        (x1, false)
+    }
+
+    /// Per-contact Cartesian stiffness of a solution `x` (from the fit variables alone: an
+    /// oriented contact's split among its plane blocks does not matter), re-diagonalized into
+    /// three perpendicular springs (§3.3.3; the frame right-handed, its first axis the one
+    /// closest to the normal) and the torsion spring.
+    fn contact_stiffnesses(&self, x: &[f64]) -> Vec<ContactStiffness> {
+        let (contacts, desired) = (self.contacts, self.desired);
+        let mut ks: Vec<ContactStiffness> = contacts
+            .iter()
+            .map(|_| ContactStiffness::isotropic(desired.k_min, desired.k_min))
+            .collect();
+        let mut cart: Vec<Matrix3<f64>> = contacts
+            .iter()
+            .map(|_| Matrix3::identity() * desired.k_min)
+            .collect();
+        let mut tors: Vec<f64> = vec![desired.k_min; contacts.len()];
+        // From the fit variables alone (an oriented contact's split among its plane blocks does
+        // not matter).
+        for (f, (i, e)) in self.vars.fit_cart.iter().enumerate() {
+            let v = x[self.vars.fit_var[f]] / self.fscale[f];
+            match e {
+                Some(e) => cart[*i] += e * v,
+                None => tors[*i] += v.max(0.0),
             }
         }
+        for (i, c) in contacts.iter().enumerate() {
+            match c.model {
+                ContactModel::Frictionless => {
+                    let n = c.n.into_inner();
+                    ks[i].normal = (n.transpose() * cart[i] * n)[0];
+                }
+                _ => {
+                    let e = SymmetricEigen::new(cart[i]);
+                    let mut v = e.eigenvectors;
+                    // Keep the frame right-handed and the first column closest to the normal.
+                    let n = c.n.into_inner();
+                    let mut order = [0usize, 1, 2];
+                    order.sort_by(|&a, &b2| {
+                        v.column(b2)
+                            .dot(&n)
+                            .abs()
+                            .total_cmp(&v.column(a).dot(&n).abs())
+                    });
+                    let cols3: Vec<Vector3<f64>> =
+                        order.iter().map(|&j| v.column(j).into_owned()).collect();
+                    v = Matrix3::from_columns(&cols3);
+                    if v.determinant() < 0.0 {
+                        v.set_column(2, &(-v.column(2)));
+                    }
+                    let vals: Vec<f64> = order
+                        .iter()
+                        .map(|&j| e.eigenvalues[j].max(desired.k_min))
+                        .collect();
+                    ks[i] = ContactStiffness {
+                        normal: vals[0],
+                        tangential: [vals[1], vals[2]],
+                        torsional: tors[i],
+                        frame: Some(v),
+                    };
+                }
+            }
+        }
+        ks
     }
-    let mut springs = SpringSet::from_contacts(contacts, forces, &ks)?;
-    let mut stiffness = springs.stiffness(&q)?;
-    // Algorithm 3.1 step 3 applied to the fit: if Kp (fixed by the forces) makes K indefinite,
-    // scale every stiffness up keeping the forces (σ₀ ↓); K_c of Ks scales, so an exact
-    // compliance centre stays exact.
+
+    /// The result: residuals of the final springs against `K_des` (plain, relative, weighted),
+    /// the unreachable directions of `K̃` and the reach of each entry (§3.3.3).
+    fn report(
+        &self,
+        springs: SpringSet,
+        stiffness: GraspStiffness,
+        stability_constrained: bool,
+        stability_scale: f64,
+    ) -> Result<DesiredStiffnessResult, StiffnessError> {
+        let (l, kd, white, u_n) = (
+            self.desired.size,
+            self.desired.k,
+            &self.white,
+            &self.span.u_n,
+        );
+        let fit = if self.desired.include_kp {
+            stiffness.k
+        } else {
+            stiffness.ks
+        };
+        let err = normalize(&(fit - kd), l)?;
+        let residual = err.norm();
+        let relative_residual = residual / self.kdn.norm();
+        let weighted_residual = white.vec(&err).norm();
+        // Directions no spring reaches, back in K̃ coordinates: x̃ = W Y W ⊥ range ⇒ Y = W⁻¹ x̃ W⁻¹.
+        let unreachable: Vec<Matrix6<f64>> = (0..u_n.ncols())
+            .map(|k| {
+                let y = white.unwhiten(&unvec(&u_n.column(k).into_owned()));
+                y / y.norm()
+            })
+            .collect();
+        // Per entry: Independent iff its unit matrix E_ij is in the span (W E_ij W ⊥ every null
+        // vector), Unreachable iff no dyad has the entry.
+        let reach = upper()
+            .map(|(i, j, _)| {
+                let touched = self.columns.cols.iter().any(|(_, dy, _)| dy[(i, j)] != 0.0);
+                let state = if !touched {
+                    ParameterReach::Unreachable
+                } else {
+                    let mut e = Matrix6::zeros();
+                    e[(i, j)] = 1.0;
+                    e[(j, i)] = 1.0;
+                    let v = white.vec(&e);
+                    let out = (u_n.transpose() * &v).norm();
+                    if out <= 1e-9 * v.norm() {
+                        ParameterReach::Independent
+                    } else {
+                        ParameterReach::Coupled
+                    }
+                };
+                ((i, j), state)
+            })
+            .collect();
+        Ok(DesiredStiffnessResult {
+            springs,
+            stiffness,
+            residual,
+            relative_residual,
+            weighted_residual,
+            unreachable_residual: self.span.unreachable_residual,
+            rank: self.span.rank,
+            reach,
+            unreachable,
+            stability_constrained,
+            stability_scale,
+        })
+    }
+}
+
+/// Algorithm 3.1 step 3 applied to the fit: the springs of `ks`; if `Kp` (fixed by the forces)
+/// makes `K` indefinite (Thm. 3.2), every stiffness scaled up keeping the forces (`σ₀ ↓`);
+/// `K_c` of `Ks` scales, so an exact compliance centre stays exact. Returns the springs, their
+/// `K` about `q` and the scale (1 if none).
+fn rescale_for_stability(
+    contacts: &[PointContact],
+    forces: &[ContactForce],
+    ks: &[ContactStiffness],
+    q: &Point3<f64>,
+    l: f64,
+) -> Result<(SpringSet, GraspStiffness, f64), StiffnessError> {
+    let mut springs = SpringSet::from_contacts(contacts, forces, ks)?;
+    let mut stiffness = springs.stiffness(q)?;
     let mut stability_scale = 1.0;
     if !matches!(stiffness.eigen(l)?.stability, Stability::Stable) {
         let sc = required_scale(&stiffness.ks, &(stiffness.kp + stiffness.kc), 0.5, 6);
         if sc.is_finite() && sc > 1.0 {
             let k: Vec<f64> = springs.stiffnesses().iter().map(|k| k * sc).collect();
             springs.set_stiffnesses_keep_forces(&k)?;
-            stiffness = springs.stiffness(&q)?;
+            stiffness = springs.stiffness(q)?;
             stability_scale = sc;
         }
     }
-    let fit = if desired.include_kp {
-        stiffness.k
-    } else {
-        stiffness.ks
-    };
-    let err = normalize(&(fit - kd), l)?;
-    let residual = err.norm();
-    let relative_residual = residual / kdn.norm();
-    let weighted_residual = white.vec(&err).norm();
-    // Directions no spring reaches, back in K̃ coordinates: x̃ = W Y W ⊥ range ⇒ Y = W⁻¹ x̃ W⁻¹.
-    let unreachable: Vec<Matrix6<f64>> = (0..u_n.ncols())
-        .map(|k| {
-            let y = white.unwhiten(&unvec(&u_n.column(k).into_owned()));
-            y / y.norm()
-        })
-        .collect();
-    // Per entry: Independent iff its unit matrix E_ij is in the span (W E_ij W ⊥ every null
-    // vector), Unreachable iff no dyad has the entry.
-    let reach = upper()
-        .map(|(i, j, _)| {
-            let touched = cols.iter().any(|(_, dy, _)| dy[(i, j)] != 0.0);
-            let state = if !touched {
-                ParameterReach::Unreachable
-            } else {
-                let mut e = Matrix6::zeros();
-                e[(i, j)] = 1.0;
-                e[(j, i)] = 1.0;
-                let v = white.vec(&e);
-                let out = (u_n.transpose() * &v).norm();
-                if out <= 1e-9 * v.norm() {
-                    ParameterReach::Independent
-                } else {
-                    ParameterReach::Coupled
-                }
-            };
-            ((i, j), state)
-        })
-        .collect();
-    Ok((
-        DesiredStiffnessResult {
-            springs,
-            stiffness,
-            residual,
-            relative_residual,
-            weighted_residual,
-            unreachable_residual,
-            rank,
-            reach,
-            unreachable,
-            stability_constrained: stability_refit,
-            stability_scale,
-        },
-        took_fast,
-    ))
+    Ok((springs, stiffness, stability_scale))
 }
 
 /// The weight of the desired-stiffness fit: `X ↦ W X W`, `W = K̃_des^{-½}`, and the vector of
@@ -1084,6 +1403,7 @@ pub fn is_stable(g: &GraspStiffness, size: f64) -> Result<bool, StiffnessError> 
 mod tests {
     use super::*;
     use crate::equilibrium::{self, EquilibriumOptions, InternalForce};
+    use crate::stiffness::SpringRole;
     use crate::stiffness::compliance::{
         compliance_center_2d, compliance_center_3d, compliance_polygon,
     };
@@ -1266,6 +1586,98 @@ mod tests {
                 PointContact::new(Point3::from(u * a), u, model).unwrap()
             })
             .collect()
+    }
+
+    #[test]
+    fn algorithm_3_1_springs_are_free_at_their_own_contact() {
+        // Algorithm 3.1 takes lines of action, not contact models: every spring is `Free`, the
+        // contact index is the spring's own.
+        let sp = box_springs(0.03, 0.02, 0.01, -0.01, 0.0, 2.0, 3.0).unwrap();
+        let o = opts(Point3::origin());
+        let SynthesisVerdict::Synthesized(r) = synthesize_2d(&sp, TipMotion::Slide, &o).unwrap()
+        else {
+            panic!("synthesis failed")
+        };
+        for (i, s) in r.springs.linear.iter().enumerate() {
+            assert_eq!((s.role, s.contact), (SpringRole::Free, Some(i)), "spring {i}");
+        }
+    }
+
+    #[test]
+    fn synthesis_3d_springs_are_normal_and_tangent() {
+        let c = ring_contacts(ContactModel::SoftFinger { mu: 0.8, mu_t: 0.01 }, 3, 0.03);
+        let eq = equilibrium::solve(
+            &c,
+            &EquilibriumOptions {
+                internal: InternalForce::TotalNormal(6.0),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let f = &eq.forces().unwrap().contacts;
+        let SynthesisVerdict::Synthesized(r) =
+            synthesize_3d(&c, f, &opts(Point3::origin())).unwrap()
+        else {
+            panic!("synthesis failed")
+        };
+        let roles: Vec<_> = r.springs.linear.iter().map(|s| (s.contact, s.role)).collect();
+        let want: Vec<_> = (0..3)
+            .flat_map(|i| {
+                [SpringRole::Normal, SpringRole::Tangent, SpringRole::Tangent]
+                    .map(|role| (Some(i), role))
+            })
+            .collect();
+        assert_eq!(roles, want);
+        let torsion: Vec<_> = r.springs.angular.iter().map(|a| a.contact).collect();
+        assert_eq!(torsion, [Some(0), Some(1), Some(2)]);
+    }
+
+    #[test]
+    fn desired_fit_springs_are_oriented_except_frictionless_normals() {
+        // The fit re-diagonalizes every hard/soft contact's Cartesian stiffness into its own
+        // frame (`Oriented`), whatever the layout; a frictionless contact keeps its normal.
+        let (mut c, f) = planar_three_fingers(1.0);
+        for layout in [SpringLayout::Aligned, SpringLayout::Oriented] {
+            let d = DesiredStiffness {
+                k: Matrix6::from_diagonal(&Vector6::new(900.0, 800.0, 700.0, 2.0, 2.0, 1.5)),
+                reference: Point3::origin(),
+                size: 0.07,
+                k_min: 10.0,
+                include_kp: false,
+                exact_center: false,
+                layout,
+            };
+            let r = desired_stiffness(&c, &f, &d).unwrap();
+            for (j, s) in r.springs.linear.iter().enumerate() {
+                assert_eq!((s.role, s.contact), (SpringRole::Oriented, Some(j / 3)), "{layout:?}");
+            }
+        }
+        // Contact 2 frictionless, the others hold it by friction.
+        c[2] = PointContact::new(c[2].p, c[2].n.into_inner(), ContactModel::Frictionless).unwrap();
+        let eq = equilibrium::solve(
+            &c,
+            &EquilibriumOptions {
+                internal: InternalForce::TotalNormal(3.0),
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let f = eq.forces().unwrap().contacts.clone();
+        let d = DesiredStiffness {
+            k: Matrix6::from_diagonal(&Vector6::new(900.0, 800.0, 700.0, 2.0, 2.0, 1.5)),
+            reference: Point3::origin(),
+            size: 0.07,
+            k_min: 10.0,
+            include_kp: false,
+            exact_center: false,
+            layout: SpringLayout::Oriented,
+        };
+        let r = desired_stiffness(&c, &f, &d).unwrap();
+        let roles: Vec<_> = r.springs.linear.iter().map(|s| (s.contact, s.role)).collect();
+        let o = SpringRole::Oriented;
+        let want = [0, 0, 0, 1, 1, 1].map(|i| (Some(i), o));
+        assert_eq!(roles[..6], want);
+        assert_eq!(roles[6..], [(Some(2), SpringRole::Normal)]);
     }
 
     #[test]
