@@ -4,9 +4,10 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use graspbench::hand::damping::modal_damping;
 use graspbench::hand::{
-    ControllerConfig, FingerGrasp, HandController, HandModel, HandState, TensionDistributor,
-    TensionMethod, plan_finger_grasp,
+    ControllerConfig, FingerGrasp, FingerLaw, HandController, HandModel, HandState,
+    TensionDistributor, TensionMethod, plan_finger_grasp,
 };
 use nalgebra::{Matrix3, Vector3, Vector4};
 
@@ -29,11 +30,22 @@ fn bench(c: &mut Criterion) {
     for (i, p) in plans.iter().enumerate() {
         st.fingers[i].theta = p.contact.theta;
     }
-    let mut ctl = HandController::new(&hand, ControllerConfig::default(), &st).expect("ctl");
-    for (i, p) in plans.iter().enumerate() {
-        ctl.grasp_at(i, &p.stiffness.K_theta, &p.theta_d, 0.0, 0.0)
-            .expect("grasp_at");
-    }
+    let laws: Vec<FingerLaw> = plans
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let mass = hand.fingers[i].mass_matrix(&p.contact.theta);
+            FingerLaw {
+                K_theta: p.stiffness.K_theta,
+                theta_touch: p.contact.theta,
+                theta_d: p.theta_d,
+                damping: modal_damping(&mass, &p.stiffness.K_theta, 1.0).expect("M is PD"),
+                mass,
+            }
+        })
+        .collect();
+    let mut ctl = HandController::new(&hand, ControllerConfig::default(), &laws).expect("ctl");
+    ctl.grasp_at(0, 0);
     let mut k = 0u64;
     c.bench_function("controller_tick_3_fingers", |b| {
         b.iter(|| {
@@ -41,7 +53,7 @@ fn bench(c: &mut Criterion) {
             // perturb the state a little each tick so the QP warm path is realistic
             let mut s = st;
             s.fingers[0].theta[1] += 1e-6 * (k % 7) as f64;
-            black_box(ctl.tick(k, k as f64 * 1e-3, black_box(&s)).expect("tick"))
+            black_box(ctl.tick(k, black_box(&s)).expect("tick"))
         })
     });
     let mut d = TensionDistributor::new(&hand.tendons).expect("dist");

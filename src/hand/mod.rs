@@ -12,8 +12,11 @@
 //! - [`stiffness_map`]: fingertip ⇄ joint stiffness (thesis Eq. 3.14 with the geometric term of
 //!   \[Cutkosky & Kao 1989\]), the stiffness-control set point and the tendon bound.
 //! - [`tension`]: per-tick tendon tension distribution (a Clarabel QP).
-//! - [`controller`]: the servo-rate joint controller (position control for the approach,
-//!   stiffness control for the grasp — the thesis' `move-fingers-to` / `grasp-at`, Fig. 3.12).
+//! - [`damping`]: modal joint damping for the stiffness-controlled fingers, its split into an
+//!   implicit diagonal share and a coupled remainder, and the remainder's discrete-time filter.
+//! - [`controller`]: the one control law: servo-rate joint stiffness control for the grasp (the
+//!   thesis' `grasp-at`, Fig. 3.12) driving the series-elastic tendons, with the modal damping
+//!   at the physics rate.
 //!
 //! # Frames and conventions
 //! - H is the palm frame: origin at the palm centre on its top face, z up out of the palm. Every
@@ -29,6 +32,7 @@
 #![allow(non_snake_case)]
 
 pub mod controller;
+pub mod damping;
 pub mod kinematics;
 pub mod model;
 pub mod stiffness_map;
@@ -36,8 +40,9 @@ pub mod tendons;
 pub mod tension;
 
 pub use controller::{
-    ControlMode, ControllerConfig, FingerCommand, FingerGrasp, FingerGraspPlan, FingerState,
-    HandCommand, HandController, HandState, plan_finger_grasp,
+    Actuation, ControlFault, ControlMode, ControllerConfig, FingerCommand, FingerGrasp,
+    FingerGraspPlan, FingerLaw, FingerState, HandCommand, HandController, HandState,
+    plan_finger_grasp, smoothstep,
 };
 pub use kinematics::{FingerKinematics, IkSolution, LimitViolation, Reachability, SpatialJacobian};
 pub use model::{

@@ -4,7 +4,7 @@
 
 #![allow(non_snake_case)]
 
-pub mod damping;
+pub use crate::hand::damping;
 pub mod model;
 pub mod run;
 pub mod setup;

@@ -18,13 +18,16 @@
 
 use super::RunError;
 use super::setup::PlannedGrasp;
-use crate::hand::HandModel;
+use crate::hand::{
+    Actuation, ControllerConfig, FingerLaw, FingerState, HandController, HandError, HandModel,
+    HandState,
+};
 use crate::screw::Wrench;
 use crate::sim::{
     ArticulationSpec, JointSpec, LinkSpec, ObjectSpec, Primitive as SimPrimitive, ShapeSpec, Sim,
     SimConfig,
 };
-use nalgebra::{Isometry3, Matrix3, Matrix6, Point3, Vector3, Vector6};
+use nalgebra::{Isometry3, Matrix6, Point3, Vector3, Vector6};
 
 /// One sample of the run for observers (recorders): plain data, world frame.
 #[derive(Debug, Clone)]
@@ -185,34 +188,38 @@ pub fn articulation(hand: &HandModel, damping: &[f64]) -> ArticulationSpec {
     ArticulationSpec { links, joints }
 }
 
-/// The joint-space stiffness servo: τ = K_θ(θ_d − θ) + τ_g(θ), evaluated at the servo rate and
-/// held (zero-order hold) between ticks.
-#[derive(Debug, Clone)]
-pub struct Servo {
-    /// Physics steps per servo tick.
-    pub every: u64,
-    /// Held torques per joint (hand order).
-    pub held: Vec<f64>,
-    /// Set-point interpolation 0..1 from the touch posture to θ_d.
-    pub blend: f64,
-    /// Gravity in H, m/s².
-    pub g_H: Vector3<f64>,
-}
-
-impl Servo {
-    /// The torque command for the current measured state (pure in (θ, blend)).
-    pub fn command(&self, hand: &HandModel, plan: &PlannedGrasp, q: &[f64]) -> Vec<f64> {
-        let mut tau = vec![0.0; q.len()];
-        for (f, pf) in hand.fingers.iter().zip(&plan.fingers) {
-            let th = Vector3::from_fn(|k, _| q[f.joints[k]]);
-            let target = pf.theta_touch + (pf.theta_d - pf.theta_touch) * self.blend;
-            let t = pf.K_theta * (target - th) + f.gravity_torque(&th, &self.g_H);
-            for k in 0..3 {
-                tau[f.joints[k]] = t[k];
-            }
-        }
-        tau
-    }
+/// The hand's controller for the planned grasp: per finger, the stiffness law from the touch
+/// posture to θ_d with the planned modal damping; gravity `g_H` in H, m/s²; physics step `dt`, s.
+fn stiffness_controller(
+    hand: &HandModel,
+    plan: &PlannedGrasp,
+    g_H: Vector3<f64>,
+    dt: f64,
+    servo_rate_hz: f64,
+) -> Result<HandController, RunError> {
+    let laws: Vec<FingerLaw> = plan
+        .fingers
+        .iter()
+        .map(|pf| FingerLaw {
+            K_theta: pf.K_theta,
+            theta_touch: pf.theta_touch,
+            theta_d: pf.theta_d,
+            damping: pf.damping,
+            mass: pf.mass,
+        })
+        .collect();
+    let config = ControllerConfig {
+        servo_rate_hz,
+        dt,
+        gravity: g_H,
+    };
+    HandController::new(hand, config, &laws).map_err(|e| match e {
+        HandError::InvalidInput {
+            field: "mass",
+            reason,
+        } => RunError::Synthesis(reason),
+        e => e.into(),
+    })
 }
 
 /// A grasp being executed.
@@ -225,27 +232,16 @@ pub struct Execution<'h> {
     pub plan: PlannedGrasp,
     /// Palm pose.
     pub X_WH: Isometry3<f64>,
-    /// Servo state.
-    pub servo: Servo,
-    /// Stiffness control active (else position control or passive).
-    pub stiffness_mode: bool,
+    /// The hand's controller: the stiffness law, its servo ticks and the damper (passive during
+    /// the approach, which the simulator's position servo drives).
+    pub controller: HandController,
     /// Reference point Q in O.
     pub Q_O: Point3<f64>,
     /// Object size, m.
     pub size: f64,
     last_tau: Vec<f64>,
-    /// Tension distribution (the controller's QP, one per finger tick).
-    distributor: crate::hand::TensionDistributor,
-    /// Held motor positions per finger (zero-order hold between servo ticks), m.
-    motors: Vec<nalgebra::Vector4<f64>>,
-    /// Last commanded tensions per finger (the QP's t_pre), N.
-    t_pre: Vec<nalgebra::Vector4<f64>>,
     /// Actual series-elastic tendon tensions of the last step, per finger, N.
     tensions: Vec<f64>,
-    /// Physics step of the next servo tick (ticks start when stiffness control starts).
-    next_tick: u64,
-    /// Per finger, the discrete-time modal damper `D·(I + Δt·M⁻¹·D)⁻¹`, N·m·s/rad.
-    dampers: Vec<Matrix3<f64>>,
     /// Joint angles after the previous physics step, rad (their difference is the joint rate).
     q_prev: Vec<f64>,
 }
@@ -262,57 +258,40 @@ impl<'h> Execution<'h> {
         servo_rate_hz: f64,
         size: f64,
     ) -> Result<Self, RunError> {
-        // The modal damping is split into the joints' own implicit dampers (the largest
-        // diagonal share that leaves the rest positive semi-definite, see `split_damping`) and an
-        // explicit coupled remainder applied every physics step (see `step`).
+        // The controller splits the modal damping into the joints' own implicit dampers (the
+        // largest diagonal share that leaves the rest positive semi-definite) and an explicit
+        // coupled remainder it applies every physics step (see `step`).
+        let g_H = X_WH.rotation.inverse() * cfg.gravity_W;
+        let controller = stiffness_controller(hand, &plan, g_H, cfg.dt, servo_rate_hz)?;
         let mut damping = vec![0.0; hand.joints.len()];
         let mut q0 = vec![0.0; hand.joints.len()];
-        let mut dampers = Vec::new();
-        for (f, pf) in hand.fingers.iter().zip(&plan.fingers) {
-            let (implicit, explicit) = super::damping::split_damping(&pf.damping);
+        for ((f, pf), implicit) in hand
+            .fingers
+            .iter()
+            .zip(&plan.fingers)
+            .zip(controller.implicit_damping())
+        {
             for k in 0..3 {
                 q0[f.joints[k]] = pf.theta_approach[k];
                 damping[f.joints[k]] = implicit[k];
             }
-            dampers.push(
-                super::damping::discrete_damper(&explicit, &pf.mass, cfg.dt).ok_or_else(|| {
-                    RunError::Synthesis(format!(
-                        "finger {}: the mass matrix is not invertible",
-                        pf.index
-                    ))
-                })?,
-            );
         }
-        let every = ((1.0 / (servo_rate_hz * cfg.dt)).round() as u64).max(1);
-        let g_H = X_WH.rotation.inverse() * cfg.gravity_W;
         let spec = articulation(hand, &damping);
         let mut sim = Sim::new(cfg, &spec, X_WH, &object).map_err(RunError::Sim)?;
         sim.set_object_kinematic(true);
         sim.set_joint_positions(&q0).map_err(RunError::Sim)?;
         let n = hand.joints.len();
         let Q_O = plan.reference_O;
-        let distributor = crate::hand::TensionDistributor::new(&hand.tendons)?;
         let nf = hand.fingers.len();
         let q_prev = q0.clone();
         Ok(Self {
-            dampers,
             q_prev,
-            distributor,
-            motors: vec![nalgebra::Vector4::zeros(); nf],
-            t_pre: vec![hand.tendons.internal; nf],
             tensions: vec![0.0; 4 * nf],
-            next_tick: 0,
             sim,
             hand,
             plan,
             X_WH,
-            servo: Servo {
-                every,
-                held: vec![0.0; n],
-                blend: 0.0,
-                g_H,
-            },
-            stiffness_mode: false,
+            controller,
             Q_O,
             size,
             last_tau: vec![0.0; n],
@@ -330,74 +309,17 @@ impl<'h> Execution<'h> {
 
     /// One physics step with the servo.
     ///
-    /// In stiffness mode the controller runs at the servo rate: the joint torque of the law is
-    /// distributed over each finger's four tendons (`hand::TensionDistributor`, t ≥ t_min) and
-    /// turned into motor positions `x = ℓ(θ) + t/k_t`, held until the next tick. Every physics
-    /// step the series-elastic tendons give the tensions `k_t·max(0, x − ℓ(θ))` at the current
-    /// posture, and the joints get `τ = Rᵀt`. A torque outside the tendons' reach is an
+    /// In stiffness mode the controller ([`HandController`]) runs its law: at the servo rate the
+    /// joint torque is distributed over each finger's four tendons (t ≥ t_min) and turned into
+    /// motor positions `x = ℓ(θ) + t/k_t`, held until the next tick. Every physics step the
+    /// series-elastic tendons give the tensions `k_t·max(0, x − ℓ(θ))` at the current posture,
+    /// and the joints get `τ = Rᵀt − D'·θ̇`. A torque outside the tendons' reach is an
     /// execution failure (tendon saturated), not a silent clip.
     pub fn step(&mut self, obs: &mut dyn Observer) -> Result<(), RunError> {
         let q = self.sim.joint_positions();
         let q_prev = std::mem::replace(&mut self.q_prev, q.clone());
-        if self.stiffness_mode {
-            let routing = &self.hand.tendons;
-            if self.sim.steps() >= self.next_tick {
-                self.next_tick = self.sim.steps() + self.servo.every;
-                self.servo.held = self.servo.command(self.hand, &self.plan, &q);
-                for (i, f) in self.hand.fingers.iter().enumerate() {
-                    let th = Vector3::from_fn(|k, _| q[f.joints[k]]);
-                    let tau = Vector3::from_fn(|k, _| self.servo.held[f.joints[k]]);
-                    let out = self.distributor.distribute(&tau, &self.t_pre[i])?;
-                    if let crate::hand::TensionOutcome::Saturated {
-                        requested,
-                        achieved,
-                        ..
-                    } = out
-                    {
-                        return Err(RunError::Execution {
-                            step: self.sim.steps(),
-                            reason: format!(
-                                "finger {i}: tendons saturated: joint torque {:?} N·m requested, {:?} reachable within [{}, {}] N",
-                                requested.as_slice(),
-                                achieved.as_slice(),
-                                routing.t_min,
-                                routing.t_max
-                            ),
-                        });
-                    }
-                    let t = out.tensions();
-                    self.t_pre[i] = t;
-                    self.motors[i] = routing.motor_positions(&th, &t);
-                }
-            }
-            let mut tau = vec![0.0; q.len()];
-            let dt = self.sim.config().dt;
-            for (i, f) in self.hand.fingers.iter().enumerate() {
-                let th = Vector3::from_fn(|k, _| q[f.joints[k]]);
-                let t = routing.tensions(&self.motors[i], &th);
-                // A slack tendon (zero tension between servo ticks: the finger moved faster
-                // than the servo tracks it) loses the joint torque it carried.
-                if let Some(k) = (0..4).find(|&k| t[k] <= 0.0) {
-                    return Err(RunError::Execution {
-                        step: self.sim.steps(),
-                        reason: format!(
-                            "finger {i}: tendon {k} went slack (commanded {:.3} N at the last servo tick, {} N now)",
-                            self.t_pre[i][k], t[k]
-                        ),
-                    });
-                }
-                // The drive's damper, every physics step, from the joint rate of the last step.
-                let rate = Vector3::from_fn(|k, _| (q[f.joints[k]] - q_prev[f.joints[k]]) / dt);
-                let tj = routing.torque(&t) - self.dampers[i] * rate;
-                for k in 0..3 {
-                    tau[f.joints[k]] = tj[k];
-                }
-                for k in 0..4 {
-                    self.tensions[4 * i + k] = t[k];
-                }
-            }
-            self.last_tau.clone_from(&tau);
-            self.sim.set_joint_torques(&tau).map_err(RunError::Sim)?;
+        if self.controller.is_active() {
+            self.stiffness_step(&q, &q_prev)?;
         }
         self.sim.step().map_err(|e| RunError::Execution {
             step: self.sim.steps(),
@@ -419,6 +341,45 @@ impl<'h> Execution<'h> {
             wrench_O: self.wrench_O(),
             reference_O: self.Q_O,
         });
+        Ok(())
+    }
+
+    /// The stiffness-control part of a physics step: the controller's command for the measured
+    /// joint angles `q` and rates (over the last step, from `q_prev`), applied as joint torques.
+    /// A command the tendons cannot realise (saturated, slack) is an execution failure.
+    fn stiffness_step(&mut self, q: &[f64], q_prev: &[f64]) -> Result<(), RunError> {
+        let dt = self.sim.config().dt;
+        let step = self.sim.steps();
+        let fingers = &self.hand.fingers;
+        let state = HandState {
+            fingers: std::array::from_fn(|i| {
+                let j = &fingers[i].joints;
+                FingerState {
+                    theta: Vector3::from_fn(|k, _| q[j[k]]),
+                    theta_dot: Vector3::from_fn(|k, _| (q[j[k]] - q_prev[j[k]]) / dt),
+                }
+            }),
+        };
+        let cmd = match self.controller.update(step, &state)? {
+            Actuation::Torques(cmd) => cmd,
+            Actuation::Fault(fault) => {
+                return Err(RunError::Execution {
+                    step,
+                    reason: fault.to_string(),
+                });
+            }
+        };
+        let mut tau = vec![0.0; q.len()];
+        for (i, (f, fc)) in fingers.iter().zip(&cmd.fingers).enumerate() {
+            for k in 0..3 {
+                tau[f.joints[k]] = fc.torque[k];
+            }
+            for k in 0..4 {
+                self.tensions[4 * i + k] = fc.tensions[k];
+            }
+        }
+        self.last_tau.clone_from(&tau);
+        self.sim.set_joint_torques(&tau).map_err(RunError::Sim)?;
         Ok(())
     }
 
@@ -466,11 +427,9 @@ impl<'h> Execution<'h> {
         self.run_for(t_hold, obs)?;
         obs.phase("close", self.sim.steps(), self.sim.time());
         self.sim.clear_joint_position_targets();
-        self.stiffness_mode = true;
-        self.next_tick = self.sim.steps();
         let steps = (t_ramp / dt).round() as u64;
-        for i in 0..=steps {
-            self.servo.blend = smoothstep(i as f64 / steps as f64);
+        self.controller.grasp_at(self.sim.steps(), steps);
+        for _ in 0..=steps {
             self.step(obs)?;
         }
         self.run_for(t_settle, obs)?;
@@ -1057,11 +1016,7 @@ impl Execution<'_> {
     }
 }
 
-/// C¹ ramp 0 → 1.
-pub fn smoothstep(s: f64) -> f64 {
-    let s = s.clamp(0.0, 1.0);
-    s * s * (3.0 - 2.0 * s)
-}
+pub use crate::hand::smoothstep;
 
 /// The object's simulator description.
 pub fn object_spec(object: &super::setup::Object, mass: f64, X_WO: Isometry3<f64>) -> ObjectSpec {

@@ -3,8 +3,9 @@
 //! A finger under the joint stiffness `K_θ` gets the modal ("double diagonalization") damping of
 //! [`modal_damping`], so every mode settles at the same damping ratio. The simulator can damp
 //! each joint implicitly but not couple them, so [`split_damping`] gives the joints the largest
-//! diagonal share and leaves a positive semi-definite coupled remainder, which the execution
-//! applies once per physics step through the filter of [`discrete_damper`].
+//! diagonal share and leaves a positive semi-definite coupled remainder, which the controller
+//! ([`super::HandController`]) applies once per physics step through the filter of
+//! [`discrete_damper`].
 
 use nalgebra::{Matrix3, Vector3};
 
