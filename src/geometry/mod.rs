@@ -7,6 +7,8 @@
 //! - [`Polyhedron`]: convex 3D objects of thesis §2.4 (Fig. 2.15, 2.17), built from points via
 //!   parry's quickhull with coplanar triangles merged into planar convex faces, or from an explicit
 //!   face list ([`Polyhedron::from_faces`], used by the [`primitives`]).
+//! - [`hull_planes()`]: the distinct face planes of a point set's hull, bounded by
+//!   [`MAX_ERODED_PLANES`] for the simulator's rounded collider.
 //! - [`primitives`]: validated constructors (box, regular prism, tetrahedron, peg, ring) with
 //!   stable, named faces ([`Polyhedron::face_by_name`]).
 //!
@@ -14,12 +16,14 @@
 //! frame O unless a name says otherwise (`p_OV`: position of vertex V from O's origin).
 
 mod error;
+mod hull_planes;
 mod polygon;
 mod polyhedron;
 pub mod primitives;
 mod sphere;
 
 pub use error::GeometryError;
+pub use hull_planes::{MAX_ERODED_PLANES, hull_planes};
 pub use polygon::{Edge2, Polygon, PolygonWithHoles};
 pub use polyhedron::{
     AREA_TOL, Face, FaceFrame, MERGE_TOL, MassProperties, PLANARITY_TOL, Polyhedron,

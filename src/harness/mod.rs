@@ -591,7 +591,7 @@ fn simulate_on(
         dt: scn.sim.dt,
         substeps: scn.sim.substeps,
         pgs_iterations: scn.sim.pgs_iterations,
-        gravity_W: run::gravity(scn.sim.gravity),
+        gravity_W: scn.sim.gravity,
         friction: scn.contact.mu(),
         contact_softness: crate::sim::ContactSoftness {
             natural_frequency: scn.sim.contact_hz,
@@ -738,11 +738,10 @@ fn simulate_on(
     };
     let mut disturbance = Vec::new();
     if let Some(d) = &scn.protocols.disturbance {
-        let dir =
-            nalgebra::Vector3::new(d.direction_O.0, d.direction_O.1, d.direction_O.2).normalize();
+        let dir = d.direction_O.into_inner();
         let axis = d
             .moment_axis_O
-            .map(|a| nalgebra::Vector3::new(a.0, a.1, a.2).normalize())
+            .map(|a| a.into_inner())
             .unwrap_or_else(nalgebra::Vector3::zeros);
         let com = object.com;
         let observe = settle_window(if opts.quick {
@@ -833,8 +832,7 @@ fn simulate_on(
     }
     let mut slip = Vec::new();
     if let Some(sl) = &scn.protocols.slip {
-        let dir = nalgebra::Vector3::new(sl.direction_O.0, sl.direction_O.1, sl.direction_O.2)
-            .normalize();
+        let dir = sl.direction_O.into_inner();
         let com = object.com;
         // Ch. 4 prediction (thesis springs, quasi-static x = K⁻¹W, first order).
         let unit = crate::screw::Wrench::from_force_at(dir, &com).about(&plan.reference_O);
@@ -849,7 +847,7 @@ fn simulate_on(
         // The full model's first event under the same ramp (before the ramp: `full` is the
         // model of the settled grasp).
         let X_WO_eq = scn.X_WH * X_HO_eq;
-        let weight_O = X_WO_eq.rotation.inverse() * (run::gravity(scn.sim.gravity) * scn.mass);
+        let weight_O = X_WO_eq.rotation.inverse() * (scn.sim.gravity * scn.mass);
         let full_onset = full.load_onset(
             &K_full,
             &dir,

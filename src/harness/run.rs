@@ -1080,8 +1080,3 @@ pub fn object_spec(object: &super::setup::Object, mass: f64, X_WO: Isometry3<f64
         pieces_O: object.pieces.clone(),
     }
 }
-
-/// The world-frame gravity vector from a scenario tuple.
-pub fn gravity(g: (f64, f64, f64)) -> Vector3<f64> {
-    Vector3::new(g.0, g.1, g.2)
-}

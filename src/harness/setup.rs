@@ -7,8 +7,7 @@ use crate::contact::{ContactModel, PointContact};
 use crate::equilibrium::{self, EquilibriumForces, EquilibriumOptions, InternalForce};
 use crate::geometry::{Polyhedron, primitives};
 use crate::hand::{Finger, HandModel};
-use crate::scenario::file::SpringsFile;
-use crate::scenario::{Grasp, Scenario, Shape};
+use crate::scenario::{Grasp, Scenario, Shape, SpringSynthesis};
 use crate::screw::Wrench;
 use crate::stiffness::{ContactStiffness, SpringSet};
 use nalgebra::{Matrix3, Point3, Vector3};
@@ -173,7 +172,7 @@ pub fn build_object(shape: &Shape) -> Result<Object, RunError> {
     let (name, poly) = match shape {
         Shape::Box { size } => (
             "box",
-            primitives::cuboid(size.0, size.1, size.2).map_err(g)?,
+            primitives::cuboid(size.x, size.y, size.z).map_err(g)?,
         ),
         Shape::Cube { side } => ("cube", primitives::cuboid(*side, *side, *side).map_err(g)?),
         Shape::SquarePeg { side, length } => (
@@ -197,17 +196,8 @@ pub fn build_object(shape: &Shape) -> Result<Object, RunError> {
             primitives::triangular_prism(*edge, *height).map_err(g)?,
         ),
         Shape::TriangularRing { .. } => unreachable!("handled above"),
-        Shape::Mesh { path, .. } => {
-            return Err(RunError::Input {
-                field: "object.shape".into(),
-                message: format!(
-                    "the mesh `{path}` was not loaded: build scenarios with `Scenario::load`/`from_str`"
-                ),
-            });
-        }
         Shape::Points { points } => {
-            let pts: Vec<Vector3<f64>> =
-                points.iter().map(|p| Vector3::new(p.0, p.1, p.2)).collect();
+            let pts: Vec<Vector3<f64>> = points.iter().map(|p| p.coords).collect();
             (
                 "points",
                 named_faces(Polyhedron::from_points(&pts).map_err(g)?)?,
@@ -329,7 +319,7 @@ pub fn plan_grasp(
         faces.push((face.clone(), j));
     }
     // Equilibrium forces with the internal force; gravity on the object if any.
-    let g_W = Vector3::new(scn.sim.gravity.0, scn.sim.gravity.1, scn.sim.gravity.2);
+    let g_W = scn.sim.gravity;
     let X_WO = scn.X_WH * scn.X_HO;
     let com = object.com;
     let weight_O = Wrench::from_force_at(X_WO.rotation.inverse() * (g_W * scn.mass), &com);
@@ -367,17 +357,15 @@ pub fn plan_grasp(
     }
     // Springs.
     let reference_O = match scn.protocols.stiffness.as_ref().and_then(|s| s.reference_O) {
-        Some(r) => Point3::new(r.0, r.1, r.2),
+        Some(r) => r,
         None => match &grasp.springs {
-            SpringsFile::ComplianceCenter { center_O, .. } => {
-                Point3::new(center_O.0, center_O.1, center_O.2)
-            }
+            SpringSynthesis::ComplianceCenter(cc) => cc.center_O,
             _ => com,
         },
     };
     let mut desired_fit = None;
     let stiff: Vec<ContactStiffness> = match &grasp.springs {
-        SpringsFile::PerContact {
+        SpringSynthesis::PerContact {
             k_normal,
             k_tangent,
             k_torsion,
@@ -390,9 +378,10 @@ pub fn plan_grasp(
                 frame: None,
             })
             .collect(),
-        SpringsFile::ComplianceCenter { .. } => {
+        SpringSynthesis::ComplianceCenter(cc) => {
             let (stiff, fit) = super::synthesis::compliance_center_springs(
-                scn,
+                cc,
+                scn.control.stiffness_scale,
                 gi,
                 &contacts,
                 &forces,

@@ -8,8 +8,7 @@ use crate::closure::{self, ClosureVerdict, quality::Norm};
 use crate::contact::PointContact;
 use crate::equilibrium::EquilibriumForces;
 use crate::report::ClosureReport;
-use crate::scenario::Scenario;
-use crate::scenario::file::SpringsFile;
+use crate::scenario::ComplianceCenterSpec;
 use crate::stiffness::{ContactStiffness, DesiredStiffness, SpringLayout, desired_stiffness};
 use nalgebra::{Matrix3, Matrix6, Point3};
 
@@ -50,24 +49,23 @@ pub fn compliance_center(k: &Matrix6<f64>, q: &Point3<f64>) -> Option<Point3<f64
 /// rotational `k_r·I` there, fitted by the desired-stiffness QP with freely oriented springs
 /// (active stiffness, Fig. 3.7) and the compliance center imposed exactly; `Kp` of the contact
 /// forces is part of the fit. Each contact's three perpendicular springs become one
-/// [`ContactStiffness`] with its own frame.
+/// [`ContactStiffness`] with its own frame. `spec`: grasp `gi`'s desired stiffness, scaled by
+/// `stiffness_scale` (the controller's).
 pub fn compliance_center_springs(
-    scn: &Scenario,
+    spec: &ComplianceCenterSpec,
+    stiffness_scale: f64,
     gi: usize,
     contacts: &[PointContact],
     forces: &EquilibriumForces,
     center: &Point3<f64>,
     size: f64,
 ) -> Result<(Vec<ContactStiffness>, crate::report::DesiredFitReport), RunError> {
-    let SpringsFile::ComplianceCenter {
+    let ComplianceCenterSpec {
         k_translation,
         k_rotation,
         ..
-    } = scn.grasps[gi].springs
-    else {
-        unreachable!("called for ComplianceCenter springs only")
-    };
-    let s = scn.control.stiffness_scale;
+    } = *spec;
+    let s = stiffness_scale;
     let mut k = Matrix6::zeros();
     k.fixed_view_mut::<3, 3>(0, 0)
         .copy_from(&(Matrix3::identity() * (k_translation * s)));
@@ -142,6 +140,7 @@ mod tests {
     use super::*;
     use crate::contact::ContactModel;
     use crate::equilibrium::{self, EquilibriumOptions, InternalForce};
+    use crate::scenario::Scenario;
     use nalgebra::Vector3;
 
     /// Three frictionless fingers at the centres of alternate sides of a hexagonal prism, the

@@ -5,6 +5,7 @@
 //! column, not a silently ignored setting. Units are SI unless a field's name says otherwise
 //! (`*_deg`, `*_hz`). Validation into the typed [`super::Scenario`] happens in `super::validate`.
 
+use super::model::SignExpectation;
 use serde::Deserialize;
 
 /// Top level of a scenario file.
@@ -90,7 +91,8 @@ pub enum ShapeFile {
     /// Regular n-prism along z.
     Prism {
         /// Number of sides, 3..=[`super::MAX_PRISM_SIDES`] (126): the simulator's rounded
-        /// collider handles at most [`crate::sim::MAX_ERODED_PLANES`] face planes, n + 2 here.
+        /// collider handles at most [`crate::geometry::MAX_ERODED_PLANES`] face planes, n + 2
+        /// here.
         sides: usize,
         /// Circumradius of the cross-section, m.
         circumradius: f64,
@@ -120,7 +122,7 @@ pub enum ShapeFile {
         height: f64,
     },
     /// A convex polyhedron given by points (its convex hull), in O, m. The hull may have at
-    /// most [`crate::sim::MAX_ERODED_PLANES`] face planes (the simulator's limit).
+    /// most [`crate::geometry::MAX_ERODED_PLANES`] face planes (the simulator's limit).
     Points {
         /// Hull points.
         points: Vec<(f64, f64, f64)>,
@@ -129,7 +131,7 @@ pub enum ShapeFile {
     /// convex hull of its vertices, in O, times `scale`. For OBJ that is every `v x y z [w]`
     /// line, used by a face or not (w and `v x y z r g b` colours are ignored); for STL every
     /// triangle corner. A relative path is resolved from the scenario file's folder. Validation
-    /// loads it and turns it into [`ShapeFile::Points`] (same face-plane limit).
+    /// loads it and turns it into [`super::Shape::Points`] (same face-plane limit).
     Mesh {
         /// The file.
         path: String,
@@ -236,44 +238,14 @@ fn default_backoff() -> f64 {
     0.01
 }
 
-/// A grasp point on a named face, in the face's 2D frame (m from the face centroid).
-///
-/// # Face frames
-/// Every face has a right-handed frame at its area centroid: `u` along the face's first edge,
-/// `v = n × u` with `n` the outward normal of the solid the face belongs to
-/// ([`crate::geometry::FaceFrame`]), so `uv` is the point `centroid + u·uv.0 + v·uv.1` in O.
-/// The axes are **not** mirror images on opposite faces: `uv: (0.01, 0.005)` on `+x` and on `-x`
-/// are not opposite points (on a cube `+x` has v = +z, `-x` has u = +z). Per shape (O axes):
-///
-/// | shape | face | u | v |
-/// |---|---|---|---|
-/// | `Box`, `Cube`, `SquarePeg` | `+x` | +y | +z |
-/// | | `-x` | +z | +y |
-/// | | `+y` | +z | +x |
-/// | | `-y` | +x | +z |
-/// | | `+z` | +x | +y |
-/// | | `-z` | +y | +x |
-/// | `Prism`, `TriangularPrism` | `side{i}` | along base edge i, from base vertex i to i + 1 (counter-clockwise about +z) | +z |
-/// | | `top` | from top vertex 0 to 1 | +z × u |
-/// | | `bottom` | from bottom vertex n − 1 to n − 2 | −z × u |
-/// | `Tetrahedron` | `face0` | (−1, 0, 1)/√2 | (−1, 2, −1)/√6 |
-/// | | `face1` | (−1, 0, −1)/√2 | (−1, −2, 1)/√6 |
-/// | | `face2` | (−1, −1, 0)/√2 | (1, −1, −2)/√6 |
-/// | | `face3` | (0, −1, −1)/√2 | (−2, 1, −1)/√6 |
-/// | `TriangularRing` | `outer{i}` (= `side{i}`) | along outer edge i, counter-clockwise about +z | +z |
-/// | | `inner{i}` | along the hole edge parallel to outer edge i, counter-clockwise about +z | +z |
-/// | `Points`, `Mesh` | `+x` … `-z`, `face{i}` | along the first edge of the hull face (not meaningful) | n × u |
-///
-/// Prism base vertex k is at angle 2πk/n from +x (`TriangularPrism`: vertex 0 on +x); the ring's
-/// triangles have vertex 0 on +y. On the ring's `inner{i}` faces n is the outward normal of the
-/// hole (pointing into the material), so u × v is opposite the contact normal there. For
-/// `Points`/`Mesh` objects, give `at_O` instead of `uv`.
+/// A grasp point on a named face, in the face's 2D frame (m from the face centroid). The face
+/// frames, the (u, v) axes of every named face, are tabled in the docs of [`super::Grasp`].
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GraspPointFile {
-    /// Face name (`+x`, `side0`, `outer1`, …); see the face frames above.
+    /// Face name (`+x`, `side0`, `outer1`, …); see the face frames of [`super::Grasp`].
     pub face: String,
-    /// Offset from the face centroid along the face's (u, v) axes (table above), m.
+    /// Offset from the face centroid along the face's (u, v) axes ([`super::Grasp`]), m.
     #[serde(default)]
     pub uv: (f64, f64),
     /// Alternatively, a point in O (m), projected onto the face plane; overrides `uv`.
@@ -508,18 +480,6 @@ impl Default for PassFile {
             slip_onset_rel_tol: 0.05,
         }
     }
-}
-
-/// Expected sign of a quantity.
-#[derive(Debug, Clone, Copy, Default, Deserialize, PartialEq, Eq)]
-pub enum SignExpectation {
-    /// No expectation.
-    #[default]
-    Any,
-    /// Strictly positive.
-    Positive,
-    /// Strictly negative.
-    Negative,
 }
 
 /// Outputs.

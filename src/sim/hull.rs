@@ -7,63 +7,22 @@
 //! corners of radius r.
 
 use super::SimError;
-use super::convert::{p, to_na};
+use super::convert::p;
+use crate::geometry::MAX_ERODED_PLANES;
 use nalgebra::{Matrix3, Point3, Vector3};
 use rapier3d_f64::math::Vector;
 use rapier3d_f64::parry::transformation::try_convex_hull;
 
-/// At most this many distinct face planes are eroded (the vertex enumeration is O(F⁴)).
-pub const MAX_ERODED_PLANES: usize = 128;
-
-/// The distinct face planes `(n, d)` (outward unit normal, `n·x = d` on the face) of the hull.
+/// The distinct face planes `(n, d)` (outward unit normal, `n·x = d` on the face) of the hull
+/// ([`crate::geometry::hull_planes`], the count the scenario checks against
+/// [`MAX_ERODED_PLANES`]).
 pub(crate) fn hull_planes(points: &[Point3<f64>]) -> Result<Vec<(Vector3<f64>, f64)>, SimError> {
-    let pts: Vec<Vector> = points.iter().map(p).collect();
-    let degenerate = |reason: &'static str| SimError::InvalidObject {
+    let pts: Vec<Vector3<f64>> = points.iter().map(|q| q.coords).collect();
+    crate::geometry::hull_planes(&pts).map_err(|_| SimError::InvalidObject {
         field: "vertices_O".into(),
         value: points.len() as f64,
-        reason,
-    };
-    let (verts, tris) =
-        try_convex_hull(&pts).map_err(|_| degenerate("the convex hull is degenerate"))?;
-    let verts: Vec<Vector3<f64>> = verts.into_iter().map(to_na).collect();
-    if verts.len() < 4 {
-        return Err(degenerate("the convex hull is degenerate"));
-    }
-    let centroid = verts.iter().sum::<Vector3<f64>>() / verts.len() as f64;
-    let scale = verts
-        .iter()
-        .map(|q| (q - centroid).norm())
-        .fold(0.0, f64::max);
-    let mut planes: Vec<(Vector3<f64>, f64)> = Vec::new();
-    for t in &tris {
-        let [a, b, c] = t.map(|i| verts[i as usize]);
-        let cr = (b - a).cross(&(c - a));
-        let area2 = cr.norm();
-        if area2 <= 1e-14 * scale * scale {
-            continue; // sliver triangle: its plane is carried by its neighbours
-        }
-        let mut n = cr / area2;
-        if n.dot(&(centroid - a)) > 0.0 {
-            n = -n;
-        }
-        let d = n.dot(&a);
-        let dup = planes
-            .iter()
-            .any(|(m, e)| m.dot(&n) > 1.0 - 1e-10 && (e - d).abs() <= 1e-10 * scale);
-        if !dup {
-            planes.push((n, d));
-        }
-    }
-    if planes.len() < 4 {
-        return Err(degenerate("the convex hull is degenerate"));
-    }
-    Ok(planes)
-}
-
-/// How many distinct face planes the simulator finds on the hull of `points` (compare with
-/// [`MAX_ERODED_PLANES`]); an error when the hull is degenerate.
-pub fn hull_face_planes(points: &[Point3<f64>]) -> Result<usize, SimError> {
-    hull_planes(points).map(|p| p.len())
+        reason: "the convex hull is degenerate",
+    })
 }
 
 /// Vertices of the hull of `points` eroded by `r ≥ 0` (module docs).
@@ -130,6 +89,7 @@ pub(crate) fn eroded_vertices(points: &[Point3<f64>], r: f64) -> Result<Vec<Vect
 
 #[cfg(test)]
 mod tests {
+    use super::super::convert::to_na;
     use super::*;
     use rapier3d_f64::parry::shape::RoundShape;
 

@@ -58,7 +58,6 @@ pub use clearance::{ClearanceShapes, LinkClearance, link_clearances};
 pub use config::{CollisionFilter, ContactSoftness, JointModel, SimConfig};
 pub use contacts::SimContact;
 pub use error::SimError;
-pub use hull::{MAX_ERODED_PLANES, hull_face_planes};
 pub use spec::{ArticulationSpec, JointSpec, LinkSpec, ObjectSpec, Primitive, ShapeSpec};
 pub use world::Sim;
 

@@ -1,0 +1,1165 @@
+#![allow(non_snake_case)]
+//! Validation: a parsed [`super::file::ScenarioFile`] checked, field by field in file order, into
+//! a typed [`Scenario`]. The first invalid field is the error, with its position in the file.
+
+use super::file::*;
+use super::locate::nearest;
+use super::model::*;
+use super::{
+    FINGERS, MASS_RANGE_KG, MAX_ANGULAR_IMPULSE_N_M_S, MAX_CENTER_DISTANCE_SIZES, MAX_DURATION_S,
+    MAX_FORCE_N, MAX_GRAVITY_M_PER_S2, MAX_IMPULSE_N_S, MAX_LABEL_LEN, MAX_MOMENT_N_M,
+    MAX_PRISM_SIDES, MAX_RAMP_RATE_N_PER_S, MAX_ROTATION_AMPLITUDE_RAD, MAX_STIFFNESS_N_PER_M,
+    MAX_TORSION_N_M_PER_RAD, MAX_TRANSLATION_AMPLITUDE_SIZES, MIN_ROTATION_AMPLITUDE_RAD,
+    MIN_TRANSLATION_AMPLITUDE_M, OBJECT_SIZE_RANGE_M, ScenarioError,
+};
+use crate::contact::ContactModel;
+use crate::geometry::MAX_ERODED_PLANES;
+use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
+use std::path::{Path, PathBuf};
+
+/// The validated shape plus the numbers later checks need.
+struct CheckedShape {
+    shape: Shape,
+    /// Centre of a sphere containing the object, in O, m.
+    centre: Vector3<f64>,
+    /// Diameter of that sphere (bounding-box diagonal), m.
+    size: f64,
+}
+
+/// Validates a parsed scenario file; `path` names it in messages and resolves relative asset
+/// paths, `src` (its text) locates the fields.
+pub(super) fn validate(f: ScenarioFile, path: &Path, src: &str) -> Result<Scenario, ScenarioError> {
+    Validator {
+        path,
+        outline: super::locate::outline(src, None).fields,
+    }
+    .validate(f)
+}
+
+/// The default stiffness protocol: the file layer's default (what a scenario without
+/// `protocols` runs), typed.
+pub(super) fn default_stiffness_protocol() -> StiffnessProtocol {
+    stiffness_protocol(&StiffnessProtocolFile::default())
+}
+
+/// A stiffness protocol as written (checked by [`Validator::stiffness_protocol`]).
+fn stiffness_protocol(st: &StiffnessProtocolFile) -> StiffnessProtocol {
+    StiffnessProtocol {
+        translation: st.translation.clone(),
+        rotation: st.rotation.clone(),
+        ramp_s: st.ramp_s,
+        settle_s: st.settle_s,
+        average_s: st.average_s,
+        reference_O: st.reference_O.map(|r| Point3::new(r.0, r.1, r.2)),
+    }
+}
+
+struct Validator<'a> {
+    path: &'a Path,
+    /// Every field path written in the file with its byte offset
+    /// ([`super::locate::outline`]).
+    outline: Vec<(String, usize, (usize, usize))>,
+}
+
+impl Validator<'_> {
+    /// Whether `field` is written in the file.
+    fn written(&self, field: &str) -> bool {
+        self.outline.iter().any(|(f, ..)| f == field)
+    }
+
+    fn err(&self, field: &str, message: impl Into<String>) -> ScenarioError {
+        let (line, col) = nearest(&self.outline, field).map_or((0, 0), |(_, lc)| lc);
+        ScenarioError::Invalid {
+            path: self.path.into(),
+            line,
+            col,
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+
+    /// "got v", or "missing" when the field is not in the file (its default was invalid).
+    fn got(&self, field: &str, v: f64) -> String {
+        if self.written(field) {
+            format!("got {}", num(v))
+        } else {
+            format!(
+                "missing from the file (the default, {}, does not do)",
+                num(v)
+            )
+        }
+    }
+
+    fn positive(&self, field: &str, v: f64) -> Result<f64, ScenarioError> {
+        if v.is_finite() && v > 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(
+                field,
+                format!("must be finite and > 0, {}", self.got(field, v)),
+            ))
+        }
+    }
+
+    fn non_negative(&self, field: &str, v: f64) -> Result<f64, ScenarioError> {
+        if v.is_finite() && v >= 0.0 {
+            Ok(v)
+        } else {
+            Err(self.err(
+                field,
+                format!("must be finite and ≥ 0, {}", self.got(field, v)),
+            ))
+        }
+    }
+
+    /// `v` finite and in `[lo, hi]` (`lo = 0` excluded when `open_low`), with the unit and a
+    /// reason in the message.
+    fn within(
+        &self,
+        field: &str,
+        v: f64,
+        (lo, hi): (f64, f64),
+        unit: &str,
+        why: &str,
+    ) -> Result<f64, ScenarioError> {
+        let open_low = lo == 0.0;
+        let ok = v.is_finite() && (if open_low { v > lo } else { v >= lo }) && v <= hi;
+        if ok {
+            return Ok(v);
+        }
+        let range = if open_low {
+            format!("(0, {}]", num(hi))
+        } else {
+            format!("[{}, {}]", num(lo), num(hi))
+        };
+        let why = if why.is_empty() {
+            String::new()
+        } else {
+            format!(" ({why})")
+        };
+        Err(self.err(
+            field,
+            format!(
+                "must be finite and in {range} {unit}{why}, {}",
+                self.got(field, v)
+            ),
+        ))
+    }
+
+    /// `v` finite and in `[0, hi]`.
+    fn at_most(&self, field: &str, v: f64, hi: f64, unit: &str) -> Result<f64, ScenarioError> {
+        if v.is_finite() && (0.0..=hi).contains(&v) {
+            Ok(v)
+        } else {
+            Err(self.err(
+                field,
+                format!(
+                    "must be finite and in [0, {}] {unit}, {}",
+                    num(hi),
+                    self.got(field, v)
+                ),
+            ))
+        }
+    }
+
+    fn finite3(&self, field: &str, v: (f64, f64, f64)) -> Result<Vector3<f64>, ScenarioError> {
+        if [v.0, v.1, v.2].iter().all(|x| x.is_finite()) {
+            Ok(Vector3::new(v.0, v.1, v.2))
+        } else {
+            Err(self.err(field, format!("must be finite, got {v:?}")))
+        }
+    }
+
+    /// A direction: finite and non-zero; returned as a unit vector. The norm is taken after
+    /// scaling by the largest |component|, so `(1e300, 1e300, 1e300)` and `(0, 0, 5e-324)` are
+    /// directions (their plain norms overflow to ∞ and underflow to 0). The unit vector is
+    /// normalized once more, as the pipeline did with the stored direction before directions
+    /// were typed: the reports' numbers depend on that last rounding.
+    fn direction(
+        &self,
+        field: &str,
+        v: (f64, f64, f64),
+    ) -> Result<Unit<Vector3<f64>>, ScenarioError> {
+        let v = self.finite3(field, v)?;
+        let m = v.amax();
+        if m == 0.0 {
+            return Err(self.err(
+                field,
+                format!(
+                    "must be non-zero (it is a direction), got {:?}",
+                    (v.x, v.y, v.z)
+                ),
+            ));
+        }
+        let u = v / m;
+        Ok(Unit::new_normalize(u / u.norm()))
+    }
+
+    /// A point in O within [`MAX_CENTER_DISTANCE_SIZES`] object sizes of the object's centre.
+    fn near_object(
+        &self,
+        field: &str,
+        v: (f64, f64, f64),
+        obj: &CheckedShape,
+    ) -> Result<Vector3<f64>, ScenarioError> {
+        let p = self.finite3(field, v)?;
+        let d = robust_norm(&(p - obj.centre));
+        let limit = MAX_CENTER_DISTANCE_SIZES * obj.size;
+        if d > limit {
+            return Err(self.err(
+                field,
+                format!(
+                    "{v:?} is {} m from the object's centre: must be within \
+                     {MAX_CENTER_DISTANCE_SIZES:e} object sizes ({} m)",
+                    num(d),
+                    num(limit)
+                ),
+            ));
+        }
+        Ok(p)
+    }
+
+    fn pose(&self, field: &str, p: &PoseFile) -> Result<Isometry3<f64>, ScenarioError> {
+        let t = self.finite3(&format!("{field}.position"), p.position)?;
+        let r =
+            self.finite3(&format!("{field}.rpy_deg"), p.rpy_deg)? * (std::f64::consts::PI / 180.0);
+        Ok(Isometry3::from_parts(
+            Translation3::from(t),
+            UnitQuaternion::from_euler_angles(r.x, r.y, r.z),
+        ))
+    }
+
+    fn resolve_asset(&self, s: &str) -> PathBuf {
+        let p = PathBuf::from(s);
+        if p.is_absolute() || p.exists() {
+            return p;
+        }
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join(&p);
+        if root.exists() { root } else { p }
+    }
+
+    /// Loads a mesh file's vertices, scaled by `scale`, as the points of a `Points` shape.
+    ///
+    /// OBJ: every `v x y z [w]` line (w, a curve weight, is ignored; `v x y z r g b` vertex
+    /// colours too), whether or not a face uses it — the object is the hull of the vertices.
+    /// STL: every triangle corner.
+    fn load_mesh(&self, path: &str, scale: f64) -> Result<Vec<(f64, f64, f64)>, ScenarioError> {
+        let field = "object.shape.path";
+        let scale_field = "object.shape.scale";
+        self.positive(scale_field, scale)?;
+        let p = PathBuf::from(path);
+        let file = if p.is_absolute() {
+            p
+        } else {
+            let beside = self
+                .path
+                .parent()
+                .map(|d| d.join(&p))
+                .filter(|q| q.is_file());
+            beside.unwrap_or_else(|| self.resolve_asset(path))
+        };
+        if !file.is_file() {
+            return Err(self.err(field, format!("no such file {}", file.display())));
+        }
+        let shown = file.display();
+        let ext = file
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        // (vertex as read, where: "OBJ line 7" / "STL vertex 3")
+        let raw: Vec<([f64; 3], String)> = match ext.as_deref() {
+            Some("obj") => {
+                let bytes =
+                    std::fs::read(&file).map_err(|e| self.err(field, format!("{shown}: {e}")))?;
+                let text = String::from_utf8_lossy(&bytes);
+                let mut out = Vec::new();
+                for (k, line) in text.lines().enumerate() {
+                    let line = line.split('#').next().unwrap_or("");
+                    let mut tok = line.split_whitespace();
+                    if tok.next() != Some("v") {
+                        continue;
+                    }
+                    let nums: Result<Vec<f64>, _> = tok.map(str::parse::<f64>).collect();
+                    let where_ = format!("OBJ line {}", k + 1);
+                    match nums {
+                        Ok(n) if matches!(n.len(), 3 | 4 | 6) => {
+                            out.push(([n[0], n[1], n[2]], where_));
+                        }
+                        _ => {
+                            return Err(self.err(
+                                field,
+                                format!(
+                                    "{shown}: {where_}: a vertex is `v x y z [w]` with numbers, \
+                                     got {:?}",
+                                    line.trim()
+                                ),
+                            ));
+                        }
+                    }
+                }
+                out
+            }
+            Some("stl") => {
+                let mut r = std::fs::File::open(&file)
+                    .map_err(|e| self.err(field, format!("{shown}: {e}")))?;
+                let mesh = stl_io::read_stl(&mut r)
+                    .map_err(|e| self.err(field, format!("{shown}: not a readable STL: {e}")))?;
+                mesh.vertices
+                    .iter()
+                    .enumerate()
+                    .map(|(i, v)| (v.0.map(f64::from), format!("STL vertex {i}")))
+                    .collect()
+            }
+            _ => {
+                return Err(self.err(
+                    field,
+                    format!("{shown}: not a mesh format read here (use .obj or .stl)"),
+                ));
+            }
+        };
+        if let Some((v, w)) = raw.iter().find(|(v, _)| !v.iter().all(|c| c.is_finite())) {
+            return Err(self.err(field, format!("{shown}: {w}: vertex {v:?} is not finite")));
+        }
+        if let Some((v, w)) = raw
+            .iter()
+            .find(|(v, _)| !v.iter().all(|c| (c * scale).is_finite()))
+        {
+            return Err(self.err(
+                scale_field,
+                format!("scale {scale:e} overflows {w} of {shown} ({v:?}): use the factor from the file's units to metres"),
+            ));
+        }
+        if raw.len() < 4 {
+            return Err(self.err(field, format!("{shown}: {} vertices, need ≥ 4", raw.len())));
+        }
+        Ok(raw
+            .iter()
+            .map(|(v, _)| (v[0] * scale, v[1] * scale, v[2] * scale))
+            .collect())
+    }
+
+    /// A length of the object, in [`OBJECT_SIZE_RANGE_M`].
+    fn length(&self, field: &str, v: f64) -> Result<f64, ScenarioError> {
+        self.within(field, v, OBJECT_SIZE_RANGE_M, "m", "object lengths")
+    }
+
+    /// Validates the object's shape (loading a mesh into points) and returns its extent.
+    fn shape(&self, s: &ShapeFile) -> Result<CheckedShape, ScenarioError> {
+        let f = "object.shape";
+        let primitive = |shape: Shape, half: Vector3<f64>| CheckedShape {
+            shape,
+            centre: Vector3::zeros(),
+            size: 2.0 * half.norm(),
+        };
+        let s = match s {
+            ShapeFile::Box { size } => {
+                for (k, (axis, v)) in ["x", "y", "z"]
+                    .iter()
+                    .zip([size.0, size.1, size.2])
+                    .enumerate()
+                {
+                    self.within(
+                        &format!("{f}.size"),
+                        v,
+                        OBJECT_SIZE_RANGE_M,
+                        "m",
+                        &format!("component {k}, the side along {axis}"),
+                    )?;
+                }
+                let size = Vector3::new(size.0, size.1, size.2);
+                primitive(Shape::Box { size }, size / 2.0)
+            }
+            ShapeFile::Cube { side } => {
+                let a = self.length(&format!("{f}.side"), *side)? / 2.0;
+                primitive(Shape::Cube { side: *side }, Vector3::new(a, a, a))
+            }
+            ShapeFile::SquarePeg { side, length } => {
+                let a = self.length(&format!("{f}.side"), *side)? / 2.0;
+                let l = self.length(&format!("{f}.length"), *length)? / 2.0;
+                let shape = Shape::SquarePeg {
+                    side: *side,
+                    length: *length,
+                };
+                primitive(shape, Vector3::new(a, a, l))
+            }
+            ShapeFile::Prism {
+                sides,
+                circumradius,
+                height,
+            } => {
+                if !(3..=MAX_PRISM_SIDES).contains(sides) {
+                    return Err(self.err(
+                        &format!("{f}.sides"),
+                        format!(
+                            "must be in 3..={MAX_PRISM_SIDES}, got {sides}: the simulator rounds \
+                             the object's convex collider by eroding its face planes, at most \
+                             {MAX_ERODED_PLANES} of them (geometry::MAX_ERODED_PLANES), and an \
+                             n-prism has n + 2 faces"
+                        ),
+                    ));
+                }
+                let r = self.length(&format!("{f}.circumradius"), *circumradius)?;
+                let h = self.length(&format!("{f}.height"), *height)?;
+                let shape = Shape::Prism {
+                    sides: *sides,
+                    circumradius: *circumradius,
+                    height: *height,
+                };
+                primitive(shape, Vector3::new(r, 0.0, h / 2.0))
+            }
+            ShapeFile::Tetrahedron { edge } => {
+                let e = self.length(&format!("{f}.edge"), *edge)?;
+                // Circumradius e·√(3/8).
+                let shape = Shape::Tetrahedron { edge: *edge };
+                primitive(shape, Vector3::new(e * (3.0f64 / 8.0).sqrt(), 0.0, 0.0))
+            }
+            ShapeFile::TriangularPrism { edge, height } => {
+                let e = self.length(&format!("{f}.edge"), *edge)?;
+                let h = self.length(&format!("{f}.height"), *height)?;
+                let shape = Shape::TriangularPrism {
+                    edge: *edge,
+                    height: *height,
+                };
+                primitive(shape, Vector3::new(e / 3f64.sqrt(), 0.0, h / 2.0))
+            }
+            ShapeFile::TriangularRing {
+                outer_edge,
+                inner_edge,
+                height,
+            } => {
+                let e = self.length(&format!("{f}.outer_edge"), *outer_edge)?;
+                self.length(&format!("{f}.inner_edge"), *inner_edge)?;
+                let h = self.length(&format!("{f}.height"), *height)?;
+                if inner_edge >= outer_edge {
+                    return Err(self.err(
+                        &format!("{f}.inner_edge"),
+                        format!(
+                            "the hole must be smaller than the triangle: {inner_edge} ≥ \
+                             outer_edge {outer_edge}"
+                        ),
+                    ));
+                }
+                let shape = Shape::TriangularRing {
+                    outer_edge: *outer_edge,
+                    inner_edge: *inner_edge,
+                    height: *height,
+                };
+                primitive(shape, Vector3::new(e / 3f64.sqrt(), 0.0, h / 2.0))
+            }
+            ShapeFile::Mesh { path, scale } => {
+                let points = self.load_mesh(path, *scale)?;
+                self.points(&points, "object.shape.path", Some("object.shape.scale"))?
+            }
+            ShapeFile::Points { points } => {
+                if points.len() < 4 {
+                    return Err(self.err(
+                        &format!("{f}.points"),
+                        format!("need ≥ 4 points, got {}", points.len()),
+                    ));
+                }
+                for (i, p) in points.iter().enumerate() {
+                    self.finite3(&format!("{f}.points[{i}]"), *p)?;
+                }
+                self.points(points, &format!("{f}.points"), None)?
+            }
+        };
+        Ok(s)
+    }
+
+    /// Checks a point set's extent (errors at `scale_field` for a mesh: the scale is the
+    /// likely culprit), its hull, and the hull's face-plane count against the simulator's limit.
+    fn points(
+        &self,
+        points: &[(f64, f64, f64)],
+        field: &str,
+        scale_field: Option<&str>,
+    ) -> Result<CheckedShape, ScenarioError> {
+        let pts: Vec<Vector3<f64>> = points.iter().map(|p| Vector3::new(p.0, p.1, p.2)).collect();
+        let lo = pts
+            .iter()
+            .fold(Vector3::repeat(f64::INFINITY), |a, p| a.inf(p));
+        let hi = pts
+            .iter()
+            .fold(Vector3::repeat(f64::NEG_INFINITY), |a, p| a.sup(p));
+        let ext = hi - lo;
+        let (min, max) = OBJECT_SIZE_RANGE_M;
+        if ext.max() > max || ext.min() < min {
+            let hint = if scale_field.is_some() {
+                " (check the scale: 0.001 for a file in millimetres)"
+            } else {
+                ""
+            };
+            return Err(self.err(
+                scale_field.unwrap_or(field),
+                format!(
+                    "the object's bounding box is {:.3e} × {:.3e} × {:.3e} m: every extent must \
+                     be in [{min:e}, {max:e}] m{hint}",
+                    ext.x, ext.y, ext.z
+                ),
+            ));
+        }
+        let poly = crate::geometry::Polyhedron::from_points(&pts)
+            .map_err(|e| self.err(field, format!("not a solid: {e}")))?;
+        let planes = hull_face_planes(poly.vertices());
+        let limit = MAX_ERODED_PLANES;
+        if planes > limit {
+            return Err(self.err(
+                "object.shape",
+                format!(
+                    "the convex hull has {planes} face planes, more than the {limit} the \
+                     simulator can erode to round its collider (geometry::MAX_ERODED_PLANES): \
+                     simplify the hull"
+                ),
+            ));
+        }
+        Ok(CheckedShape {
+            shape: Shape::Points {
+                points: pts.iter().map(|p| Point3::from(*p)).collect(),
+            },
+            centre: (lo + hi) / 2.0,
+            size: ext.norm(),
+        })
+    }
+
+    fn label(&self, i: usize, label: &str, earlier: &[String]) -> Result<(), ScenarioError> {
+        let field = format!("grasps[{i}].label");
+        let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, ' ' | '_' | '-' | '.');
+        let bad = if label.is_empty() {
+            Some("must not be empty".to_string())
+        } else if label.chars().count() > MAX_LABEL_LEN {
+            Some(format!("must be at most {MAX_LABEL_LEN} characters"))
+        } else if let Some(c) = label.chars().find(|c| !allowed(*c)) {
+            Some(format!("character {c:?} is not allowed"))
+        } else if label.contains("..") {
+            Some("must not contain `..`".to_string())
+        } else {
+            None
+        };
+        if let Some(why) = bad {
+            return Err(self.err(
+                &field,
+                format!(
+                    "{label:?}: {why}: a label names output files, so it is ASCII letters, \
+                     digits, space, `_`, `-` and `.` (no `..`)"
+                ),
+            ));
+        }
+        if let Some(j) = earlier.iter().position(|e| e.eq_ignore_ascii_case(label)) {
+            let how = if self.written(&field) {
+                format!("{label:?} is already the label of grasps[{j}]")
+            } else {
+                format!("missing: grasps[{j}] and grasps[{i}] would both be labelled {label:?}")
+            };
+            return Err(self.err(
+                &field,
+                format!(
+                    "{how} (case-insensitively): labels name output files, give each grasp its own"
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn validate(&self, f: ScenarioFile) -> Result<Scenario, ScenarioError> {
+        if f.name.is_empty()
+            || !f
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            return Err(self.err(
+                "name",
+                format!("must be non-empty [A-Za-z0-9_-], got {:?}", f.name),
+            ));
+        }
+        let obj = self.shape(&f.object.shape)?;
+        let shape = obj.shape.clone();
+        let mass = self.within("object.mass", f.object.mass, MASS_RANGE_KG, "kg", "")?;
+        let X_HO = self.pose("object.pose", &f.object.pose)?;
+        let contact = self.contact(&f.contact)?;
+        let (urdf, tendons, X_WH) = self.hand(&f.hand)?;
+        let grasps = self.grasps(&f.grasps, contact, &obj)?;
+        let control = self.control(&f.control)?;
+        let sim = self.sim(&f.sim, &control)?;
+        let protocols = self.protocols(&f.protocols, f.object.hold_in_fixture, &obj)?;
+        let pass = self.pass(&f.pass)?;
+        let outputs = self.outputs(&f.outputs)?;
+        Ok(Scenario {
+            name: f.name,
+            description: f.description,
+            path: self.path.into(),
+            shape,
+            X_HO,
+            mass,
+            planar: f.object.planar,
+            hold_in_fixture: f.object.hold_in_fixture,
+            contact,
+            urdf,
+            tendons,
+            X_WH,
+            grasps,
+            control,
+            sim,
+            protocols,
+            pass,
+            outputs,
+        })
+    }
+
+    /// The contact model, with its friction coefficients checked.
+    fn contact(&self, c: &ContactFile) -> Result<ContactModel, ScenarioError> {
+        Ok(match c.model {
+            ContactModelName::Frictionless => ContactModel::Frictionless,
+            ContactModelName::HardFinger => ContactModel::HardFinger {
+                mu: self.non_negative("contact.mu", c.mu)?,
+            },
+            ContactModelName::SoftFinger => ContactModel::SoftFinger {
+                mu: self.non_negative("contact.mu", c.mu)?,
+                mu_t: self.non_negative("contact.mu_t", c.mu_t)?,
+            },
+        })
+    }
+
+    /// The hand's files (resolved, existing) and the palm pose `X_WH`.
+    fn hand(&self, h: &HandFile) -> Result<(PathBuf, PathBuf, Isometry3<f64>), ScenarioError> {
+        let urdf = self.resolve_asset(&h.urdf);
+        if !urdf.is_file() {
+            return Err(self.err("hand.urdf", format!("no such file {}", urdf.display())));
+        }
+        let tendons = self.resolve_asset(&h.tendons);
+        if !tendons.is_file() {
+            return Err(self.err(
+                "hand.tendons",
+                format!("no such file {}", tendons.display()),
+            ));
+        }
+        let X_WH = self.pose("hand.pose", &h.pose)?;
+        Ok((urdf, tendons, X_WH))
+    }
+
+    /// The grasps, in order: labels distinct, one finite point per finger, forces and springs
+    /// bounded.
+    fn grasps(
+        &self,
+        gs: &[GraspFile],
+        contact: ContactModel,
+        obj: &CheckedShape,
+    ) -> Result<Vec<Grasp>, ScenarioError> {
+        if gs.is_empty() {
+            return Err(self.err("grasps", "at least one grasp is required"));
+        }
+        let mut grasps = Vec::new();
+        let mut labels: Vec<String> = Vec::new();
+        for (i, g) in gs.iter().enumerate() {
+            let gp = format!("grasps[{i}]");
+            self.label(i, &g.label, &labels)?;
+            labels.push(g.label.clone());
+            if g.points.len() != FINGERS {
+                return Err(self.err(
+                    &format!("{gp}.points"),
+                    format!(
+                        "the hand has {FINGERS} fingers: give {FINGERS} grasp points, got {}",
+                        g.points.len()
+                    ),
+                ));
+            }
+            for (j, p) in g.points.iter().enumerate() {
+                if !(p.uv.0.is_finite() && p.uv.1.is_finite()) {
+                    return Err(self.err(
+                        &format!("{gp}.points[{j}].uv"),
+                        format!("must be finite, got {:?}", p.uv),
+                    ));
+                }
+                if let Some(a) = p.at_O {
+                    self.finite3(&format!("{gp}.points[{j}].at_O"), a)?;
+                }
+            }
+            self.within(
+                &format!("{gp}.internal_force"),
+                g.internal_force,
+                (0.0, MAX_FORCE_N),
+                "N",
+                "",
+            )?;
+            self.non_negative(&format!("{gp}.approach_backoff"), g.approach_backoff)?;
+            let springs = self.springs(&gp, &g.springs, contact, obj)?;
+            grasps.push(Grasp {
+                label: g.label.clone(),
+                points: g
+                    .points
+                    .iter()
+                    .map(|p| (p.face.clone(), [p.uv.0, p.uv.1]))
+                    .collect(),
+                points_O: g
+                    .points
+                    .iter()
+                    .map(|p| p.at_O.map(|a| Point3::new(a.0, a.1, a.2)))
+                    .collect(),
+                internal_force: g.internal_force,
+                springs,
+                approach_backoff: g.approach_backoff,
+                expect_rz_stiffness: g.expect_rz_stiffness,
+            });
+        }
+        Ok(grasps)
+    }
+
+    /// A grasp's springs (`gp`: the grasp's field path), checked against the contact model.
+    fn springs(
+        &self,
+        gp: &str,
+        s: &SpringsFile,
+        contact: ContactModel,
+        obj: &CheckedShape,
+    ) -> Result<SpringSynthesis, ScenarioError> {
+        let stiffness = (0.0, MAX_STIFFNESS_N_PER_M);
+        let torsion = (0.0, MAX_TORSION_N_M_PER_RAD);
+        match s {
+            SpringsFile::PerContact {
+                k_normal,
+                k_tangent,
+                k_torsion,
+            } => {
+                self.within(
+                    &format!("{gp}.springs.k_normal"),
+                    *k_normal,
+                    stiffness,
+                    "N/m",
+                    "",
+                )?;
+                match (
+                    k_torsion,
+                    matches!(contact, ContactModel::SoftFinger { .. }),
+                ) {
+                    (Some(k), true) => {
+                        self.within(
+                            &format!("{gp}.springs.k_torsion"),
+                            *k,
+                            torsion,
+                            "N·m/rad",
+                            "",
+                        )?;
+                    }
+                    (None, true) => {
+                        return Err(self.err(
+                            &format!("{gp}.springs.k_torsion"),
+                            "missing: soft fingers need a torsional stiffness: add \
+                             k_torsion: Some(…) (N·m/rad)",
+                        ));
+                    }
+                    (Some(_), false) => {
+                        return Err(self.err(
+                            &format!("{gp}.springs.k_torsion"),
+                            "only soft fingers have a torsional spring: omit it",
+                        ));
+                    }
+                    (None, false) => {}
+                }
+                let kt = format!("{gp}.springs.k_tangent");
+                if matches!(contact, ContactModel::Frictionless) {
+                    if *k_tangent != 0.0 {
+                        return Err(self.err(
+                            &kt,
+                            "frictionless contacts have no tangential springs: set 0 or omit",
+                        ));
+                    }
+                } else if !self.written(&kt) {
+                    return Err(self.err(
+                        &kt,
+                        "missing: contacts with friction need a tangential stiffness \
+                         (N/m, finite and > 0)",
+                    ));
+                } else {
+                    self.within(&kt, *k_tangent, stiffness, "N/m", "")?;
+                }
+                Ok(SpringSynthesis::PerContact {
+                    k_normal: *k_normal,
+                    k_tangent: *k_tangent,
+                    k_torsion: *k_torsion,
+                })
+            }
+            SpringsFile::ComplianceCenter {
+                center_O,
+                k_translation,
+                k_rotation,
+            } => {
+                let c = self.near_object(&format!("{gp}.springs.center_O"), *center_O, obj)?;
+                self.within(
+                    &format!("{gp}.springs.k_translation"),
+                    *k_translation,
+                    stiffness,
+                    "N/m",
+                    "",
+                )?;
+                self.within(
+                    &format!("{gp}.springs.k_rotation"),
+                    *k_rotation,
+                    torsion,
+                    "N·m/rad",
+                    "",
+                )?;
+                Ok(SpringSynthesis::ComplianceCenter(ComplianceCenterSpec {
+                    center_O: Point3::from(c),
+                    k_translation: *k_translation,
+                    k_rotation: *k_rotation,
+                }))
+            }
+        }
+    }
+
+    /// The controller settings (the servo rate against the physics rate is checked with
+    /// [`Self::sim`]).
+    fn control(&self, c: &ControlFile) -> Result<Control, ScenarioError> {
+        if !(c.servo_rate_hz.is_finite() && (50.0..=1000.0).contains(&c.servo_rate_hz)) {
+            return Err(self.err(
+                "control.servo_rate_hz",
+                format!("must be in [50, 1000] Hz, got {}", c.servo_rate_hz),
+            ));
+        }
+        self.positive("control.stiffness_scale", c.stiffness_scale)?;
+        self.non_negative("control.damping_ratio", c.damping_ratio)?;
+        Ok(Control {
+            servo_rate_hz: c.servo_rate_hz,
+            stiffness_scale: c.stiffness_scale,
+            damping_ratio: c.damping_ratio,
+            geometric_correction: c.geometric_correction,
+        })
+    }
+
+    /// The physics settings; the servo rate `c` may not exceed the physics rate.
+    fn sim(&self, s: &SimFile, c: &Control) -> Result<SimSettings, ScenarioError> {
+        if !(s.dt.is_finite() && s.dt > 0.0 && s.dt <= 1e-3) {
+            return Err(self.err("sim.dt", format!("must be in (0, 1e-3] s, got {}", s.dt)));
+        }
+        if c.servo_rate_hz * s.dt > 1.0 + 1e-9 {
+            return Err(self.err(
+                "control.servo_rate_hz",
+                format!(
+                    "servo rate {} Hz exceeds the physics rate {} Hz",
+                    c.servo_rate_hz,
+                    1.0 / s.dt
+                ),
+            ));
+        }
+        let g = self.finite3("sim.gravity", s.gravity)?;
+        if robust_norm(&g) > MAX_GRAVITY_M_PER_S2 {
+            return Err(self.err(
+                "sim.gravity",
+                format!(
+                    "|g| must be at most {MAX_GRAVITY_M_PER_S2:e} m/s², got {:?}",
+                    s.gravity
+                ),
+            ));
+        }
+        if s.substeps == 0 || s.substeps > 64 {
+            return Err(self.err(
+                "sim.substeps",
+                format!("must be in 1..=64, got {}", s.substeps),
+            ));
+        }
+        if s.pgs_iterations == 0 || s.pgs_iterations > 256 {
+            return Err(self.err(
+                "sim.pgs_iterations",
+                format!("must be in 1..=256, got {}", s.pgs_iterations),
+            ));
+        }
+        self.positive("sim.contact_hz", s.contact_hz)?;
+        Ok(SimSettings {
+            dt: s.dt,
+            gravity: g,
+            substeps: s.substeps,
+            pgs_iterations: s.pgs_iterations,
+            contact_hz: s.contact_hz,
+            finger_links_collide: s.finger_links_collide,
+        })
+    }
+
+    /// The protocols, in file order; `held`: the object stays in its fixture, which the
+    /// releasing protocols (slip, disturbance) contradict.
+    fn protocols(
+        &self,
+        p: &ProtocolsFile,
+        held: bool,
+        obj: &CheckedShape,
+    ) -> Result<Protocols, ScenarioError> {
+        let amplitudes = Amplitudes::new(obj);
+        let stiffness = match &p.stiffness {
+            Some(st) => Some(self.stiffness_protocol(st, &amplitudes, obj)?),
+            None => None,
+        };
+        let stability = match &p.stability {
+            Some(st) => Some(self.stability_protocol(st, &amplitudes)?),
+            None => None,
+        };
+        let contradicts = |protocol: &str| {
+            self.err(
+                protocol,
+                format!(
+                    "contradicts `object.hold_in_fixture: true`: holding keeps the object in its \
+                     fixture instead of letting the grasp settle, and this protocol releases it \
+                     from that unsettled pose, so its response mixes the settling with the \
+                     protocol's: drop `{protocol}` or `object.hold_in_fixture`"
+                ),
+            )
+        };
+        let slip = match &p.slip {
+            Some(_) if held => return Err(contradicts("protocols.slip")),
+            Some(sl) => Some(self.slip_protocol(sl)?),
+            None => None,
+        };
+        let disturbance = match &p.disturbance {
+            Some(_) if held => return Err(contradicts("protocols.disturbance")),
+            Some(d) => Some(self.disturbance_protocol(d)?),
+            None => None,
+        };
+        Ok(Protocols {
+            stiffness,
+            stability,
+            slip,
+            disturbance,
+        })
+    }
+
+    fn stiffness_protocol(
+        &self,
+        st: &StiffnessProtocolFile,
+        amp: &Amplitudes,
+        obj: &CheckedShape,
+    ) -> Result<StiffnessProtocol, ScenarioError> {
+        let duration = (0.0, MAX_DURATION_S);
+        if st.translation.is_empty() || st.rotation.is_empty() {
+            return Err(self.err(
+                "protocols.stiffness",
+                "give at least one translation and one rotation amplitude",
+            ));
+        }
+        for (k, v) in st.translation.iter().enumerate() {
+            let field = format!("protocols.stiffness.translation[{k}]");
+            self.within(&field, *v, amp.translation, "m", &amp.t_why)?;
+        }
+        for (k, v) in st.rotation.iter().enumerate() {
+            let field = format!("protocols.stiffness.rotation[{k}]");
+            self.within(&field, *v, amp.rotation, "rad", &amp.r_why)?;
+        }
+        self.within("protocols.stiffness.ramp_s", st.ramp_s, duration, "s", "")?;
+        self.at_most(
+            "protocols.stiffness.settle_s",
+            st.settle_s,
+            MAX_DURATION_S,
+            "s",
+        )?;
+        self.within(
+            "protocols.stiffness.average_s",
+            st.average_s,
+            duration,
+            "s",
+            "",
+        )?;
+        if let Some(r) = st.reference_O {
+            self.near_object("protocols.stiffness.reference_O", r, obj)?;
+        }
+        Ok(stiffness_protocol(st))
+    }
+
+    fn stability_protocol(
+        &self,
+        st: &StabilityProtocolFile,
+        amp: &Amplitudes,
+    ) -> Result<StabilityProtocol, ScenarioError> {
+        let p = "protocols.stability";
+        let duration = (0.0, MAX_DURATION_S);
+        self.within(
+            &format!("{p}.translation"),
+            st.translation,
+            amp.translation,
+            "m",
+            &amp.t_why,
+        )?;
+        self.within(
+            &format!("{p}.rotation"),
+            st.rotation,
+            amp.rotation,
+            "rad",
+            &amp.r_why,
+        )?;
+        self.within(&format!("{p}.observe_s"), st.observe_s, duration, "s", "")?;
+        for (k, a) in st.axes.iter().enumerate() {
+            let field = format!("{p}.axes[{k}]");
+            if *a >= 6 {
+                return Err(self.err(
+                    &field,
+                    format!("axis {a} is not in 0..6 (x, y, z, rx, ry, rz)"),
+                ));
+            }
+            if let Some(j) = st.axes[..k].iter().position(|b| b == a) {
+                return Err(self.err(
+                    &field,
+                    format!("axis {a} is listed twice (also at {p}.axes[{j}])"),
+                ));
+            }
+        }
+        if st.doublings > 10 {
+            return Err(self.err(
+                &format!("{p}.doublings"),
+                format!("must be at most 10, got {}", st.doublings),
+            ));
+        }
+        Ok(StabilityProtocol {
+            translation: st.translation,
+            rotation: st.rotation,
+            observe_s: st.observe_s,
+            axes: st.axes.clone(),
+            doublings: st.doublings,
+        })
+    }
+
+    fn slip_protocol(&self, sl: &SlipProtocolFile) -> Result<SlipProtocol, ScenarioError> {
+        let p = "protocols.slip";
+        let direction_O = self.direction(&format!("{p}.direction_O"), sl.direction_O)?;
+        self.within(
+            &format!("{p}.rate_n_per_s"),
+            sl.rate_n_per_s,
+            (0.0, MAX_RAMP_RATE_N_PER_S),
+            "N/s",
+            "",
+        )?;
+        self.within(
+            &format!("{p}.max_force"),
+            sl.max_force,
+            (0.0, MAX_FORCE_N),
+            "N",
+            "",
+        )?;
+        Ok(SlipProtocol {
+            direction_O,
+            rate_n_per_s: sl.rate_n_per_s,
+            max_force: sl.max_force,
+        })
+    }
+
+    fn disturbance_protocol(
+        &self,
+        d: &DisturbanceProtocolFile,
+    ) -> Result<DisturbanceProtocol, ScenarioError> {
+        let p = "protocols.disturbance";
+        let duration = (0.0, MAX_DURATION_S);
+        let direction_O = self.direction(&format!("{p}.direction_O"), d.direction_O)?;
+        let bounded = |field: &str, v: f64, hi: f64, unit: &str| {
+            self.at_most(&format!("{p}.{field}"), v, hi, unit)
+        };
+        bounded("impulse_n_s", d.impulse_n_s, MAX_IMPULSE_N_S, "N·s")?;
+        bounded("sustained_n", d.sustained_n, MAX_FORCE_N, "N")?;
+        self.within(&format!("{p}.observe_s"), d.observe_s, duration, "s", "")?;
+        bounded(
+            "angular_impulse_n_m_s",
+            d.angular_impulse_n_m_s,
+            MAX_ANGULAR_IMPULSE_N_M_S,
+            "N·m·s",
+        )?;
+        bounded("sustained_n_m", d.sustained_n_m, MAX_MOMENT_N_M, "N·m")?;
+        let moment_axis_O = match d.moment_axis_O {
+            Some(a) => Some(self.direction(&format!("{p}.moment_axis_O"), a)?),
+            None if d.angular_impulse_n_m_s > 0.0 || d.sustained_n_m > 0.0 => {
+                return Err(self.err(
+                    &format!("{p}.moment_axis_O"),
+                    "missing: an angular impulse or a sustained moment needs an axis \
+                     (moment_axis_O: Some((x, y, z)))",
+                ));
+            }
+            None => None,
+        };
+        Ok(DisturbanceProtocol {
+            direction_O,
+            impulse_n_s: d.impulse_n_s,
+            sustained_n: d.sustained_n,
+            moment_axis_O,
+            angular_impulse_n_m_s: d.angular_impulse_n_m_s,
+            sustained_n_m: d.sustained_n_m,
+            observe_s: d.observe_s,
+        })
+    }
+
+    fn pass(&self, p: &PassFile) -> Result<PassCriteria, ScenarioError> {
+        self.positive("pass.eigen_rel_tol", p.eigen_rel_tol)?;
+        self.positive("pass.slip_onset_rel_tol", p.slip_onset_rel_tol)?;
+        Ok(PassCriteria {
+            eigen_rel_tol: p.eigen_rel_tol,
+            slip_onset_rel_tol: p.slip_onset_rel_tol,
+        })
+    }
+
+    fn outputs(&self, o: &OutputsFile) -> Result<Outputs, ScenarioError> {
+        if o.decimation == 0 {
+            return Err(self.err("outputs.decimation", "must be ≥ 1"));
+        }
+        Ok(Outputs {
+            record: o.record,
+            svg: o.svg,
+            decimation: o.decimation,
+        })
+    }
+}
+
+/// The amplitude bounds of the stiffness and stability protocols, with the reasons the
+/// messages give.
+struct Amplitudes {
+    /// Translation amplitude range, m.
+    translation: (f64, f64),
+    /// Rotation amplitude range, rad.
+    rotation: (f64, f64),
+    /// Why the translation range is what it is.
+    t_why: String,
+    /// Why the rotation range is what it is.
+    r_why: String,
+}
+
+impl Amplitudes {
+    fn new(obj: &CheckedShape) -> Self {
+        Self {
+            translation: (
+                MIN_TRANSLATION_AMPLITUDE_M,
+                MAX_TRANSLATION_AMPLITUDE_SIZES * obj.size,
+            ),
+            rotation: (MIN_ROTATION_AMPLITUDE_RAD, MAX_ROTATION_AMPLITUDE_RAD),
+            t_why: format!(
+                "below {MIN_TRANSLATION_AMPLITUDE_M:e} m the simulator's contact creep, ~1e-8 m, \
+                 is measured instead of the grasp; above {MAX_TRANSLATION_AMPLITUDE_SIZES} object \
+                 sizes the object counts as dropped"
+            ),
+            r_why: format!(
+                "below {MIN_ROTATION_AMPLITUDE_RAD:e} rad the simulator's contact creep is \
+                 measured instead of the grasp"
+            ),
+        }
+    }
+}
+
+/// A number for messages: plain for ordinary magnitudes, 4 significant digits in scientific
+/// notation otherwise (`1e300`, not 301 digits).
+fn num(v: f64) -> String {
+    let a = v.abs();
+    if v == 0.0 || !v.is_finite() || (1e-4..1e4).contains(&a) {
+        let r: f64 = format!("{v:.4e}").parse().unwrap_or(v);
+        format!("{r}")
+    } else {
+        let r: f64 = format!("{v:.3e}").parse().unwrap_or(v);
+        format!("{r:e}")
+    }
+}
+
+/// |v| without overflow or underflow: scaled by the largest |component| first.
+fn robust_norm(v: &Vector3<f64>) -> f64 {
+    let m = v.amax();
+    if m == 0.0 || !m.is_finite() {
+        m
+    } else {
+        m * (v / m).norm()
+    }
+}
+
+/// The number of distinct face planes of the hull of `vertices`, the planes the simulator
+/// erodes ([`crate::geometry::hull_planes`], limit [`MAX_ERODED_PLANES`]). 0 when the hull fails
+/// (the geometry check reports that).
+fn hull_face_planes(vertices: &[Vector3<f64>]) -> usize {
+    crate::geometry::hull_planes(vertices).map_or(0, |p| p.len())
+}
