@@ -36,12 +36,43 @@ pub enum RunError {
     /// The hand cannot do it (unreachable point, joint limit, bad model).
     #[error("hand: {0}")]
     Hand(#[from] crate::hand::HandError),
-    /// No equilibrium / springs can be synthesized.
+    /// No equilibrium can be synthesized: an answer about the grasp (see [`InfeasibleGrasp`]),
+    /// which [`run_scenario`] records as the grasp's failure.
     #[error("infeasible: {0}")]
-    Infeasible(String),
-    /// Synthesis failed numerically.
+    Infeasible(InfeasibleGrasp),
+    /// The equilibrium solver failed (bad input or numerical failure; an infeasible grasp is
+    /// [`RunError::Infeasible`]).
     #[error("synthesis: {0}")]
-    Synthesis(String),
+    Equilibrium(#[source] crate::equilibrium::EquilibriumError),
+    /// The springs or their stiffness matrix cannot be built.
+    #[error("synthesis: {0}")]
+    Stiffness(#[from] crate::stiffness::StiffnessError),
+    /// The force-closure test failed numerically (a grasp that is not force closure is an
+    /// answer, `not_closure`, not this error).
+    #[error("synthesis: force closure: {0}")]
+    Closure(#[source] crate::closure::ClosureError),
+    /// A finger's joint stiffness `Jᵀ K_F J − H` (thesis Eq. 3.14) is singular, so no joint
+    /// set-point realizes the planned contact force.
+    #[error("synthesis: finger {finger}: joint stiffness is singular")]
+    SingularJointStiffness {
+        /// Finger index.
+        finger: usize,
+    },
+    /// A finger's loaded mass matrix at the touch posture is not positive definite, so its
+    /// modal damping does not exist.
+    #[error(
+        "synthesis: finger {finger}: the mass matrix at the touch posture is not positive definite"
+    )]
+    MassMatrixNotPositiveDefinite {
+        /// Finger index.
+        finger: usize,
+    },
+    /// A finger's mass matrix is not invertible, so its discrete-time damper does not exist.
+    #[error("synthesis: finger {finger}: the mass matrix is not invertible")]
+    MassMatrixNotInvertible {
+        /// Finger index.
+        finger: usize,
+    },
     /// The simulator rejected its input.
     #[error("simulator: {0}")]
     Sim(#[from] crate::sim::SimError),
@@ -56,6 +87,41 @@ pub enum RunError {
     /// The prediction model failed.
     #[error("model: {0}")]
     Model(#[from] model::ModelError),
+}
+
+/// Why a grasp has no equilibrium: an answer about the grasp, not a failure of the run. The
+/// data to act on (the Farkas certificate, the friction ratio) are fields; `Display` is the
+/// sentence of the report.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum InfeasibleGrasp {
+    /// No contact forces inside the friction cones balance the weight with the requested
+    /// internal force; the certificate is the dual ray of Farkas' lemma.
+    #[error(
+        "grasp `{label}`: no equilibrium contact forces within the friction cones for an internal force of {internal_force} N and the weight. Farkas certificate (O axes, about O's origin, unit norm): along the motion d = [{:.4}, {:.4}, {:.4}], δ = [{:.4}, {:.4}, {:.4}] the contact forces allowed by the cones and the internal force cannot balance the external wrench",
+        .certificate.twist.translation.x,
+        .certificate.twist.translation.y,
+        .certificate.twist.translation.z,
+        .certificate.twist.rotation.x,
+        .certificate.twist.rotation.y,
+        .certificate.twist.rotation.z
+    )]
+    NoEquilibrium {
+        /// Grasp label.
+        label: String,
+        /// Requested total normal (internal) force, N.
+        internal_force: f64,
+        /// The dual ray: a motion along which the cones cannot balance the external wrench.
+        certificate: crate::equilibrium::InfeasibilityCertificate,
+    },
+    /// The solver's forces leave a friction cone.
+    #[error("grasp `{label}`: equilibrium needs |f_t|/(μ f_n) = {worst_ratio:.3} > 1")]
+    OutsideFrictionCone {
+        /// Grasp label.
+        label: String,
+        /// Worst friction ratio `|f_t|/(μ f_n)` of the forces.
+        worst_ratio: f64,
+    },
 }
 
 /// Options of a run.
@@ -126,44 +192,174 @@ pub fn run_scenario(
     } else {
         (0..6).collect()
     };
+    let bench = Bench {
+        scn,
+        opts,
+        object: &object,
+        hand: &hand,
+        axes: &axes,
+    };
     let mut grasps = Vec::new();
-    let mut synthesis_s = 0.0;
-    let mut sim_s = 0.0;
-    let mut steps = 0u64;
+    let mut clock = Clock::default();
     for gi in 0..scn.grasps.len() {
-        let t0 = Instant::now();
-        let plan = match setup::plan_grasp(scn, gi, &object, &hand) {
-            Ok(p) => p,
-            // Infeasible is an answer: the grasp fails, with the certificate, and the other
-            // grasps still run.
-            Err(RunError::Infeasible(why)) => {
-                grasps.push(infeasible_grasp(&scn.grasps[gi].label, why));
-                continue;
+        grasps.push(run_grasp(&bench, gi, obs, &mut clock)?);
+    }
+    Ok(assemble_report(&scn.name, &object, grasps, &clock))
+}
+
+/// What every grasp of a run shares.
+struct Bench<'a> {
+    scn: &'a Scenario,
+    opts: &'a RunOptions,
+    object: &'a setup::Object,
+    hand: &'a crate::hand::HandModel,
+    /// The measured axes (`[0, 1, 5]` for a planar scenario).
+    axes: &'a [usize],
+}
+
+/// Wall-clock time and physics steps of a run, summed over its grasps.
+#[derive(Debug, Default)]
+struct Clock {
+    synthesis_s: f64,
+    sim_s: f64,
+    steps: u64,
+}
+
+/// The synthesis side of one grasp's report: what is known without a simulator.
+struct Synthesized {
+    /// Nguyen's K = Ks + Kp of the planned springs about the reference point.
+    thesis: crate::stiffness::GraspStiffness,
+    /// Length-normalized eigenvalues of Nguyen's K.
+    thesis_eigs: Vec<f64>,
+    contacts: Vec<ContactReport>,
+    springs: Vec<SpringReport>,
+    force_closure: ClosureReport,
+}
+
+/// What the simulation of one grasp adds to its report.
+#[derive(Default)]
+struct Measurement {
+    measured: Option<MeasuredReport>,
+    comparison: Option<ComparisonReport>,
+    stability: Option<StabilityReport>,
+    slip: Vec<SlipReport>,
+    disturbance: Vec<DisturbanceReport>,
+}
+
+/// Plans, simulates and judges grasp `gi`. An infeasible grasp is an answer: its report
+/// carries the certificate as its failure, and the other grasps still run.
+fn run_grasp(
+    bench: &Bench<'_>,
+    gi: usize,
+    obs: &mut dyn run::Observer,
+    clock: &mut Clock,
+) -> Result<GraspReport, RunError> {
+    let (scn, opts, object) = (bench.scn, bench.opts, bench.object);
+    let t0 = Instant::now();
+    let plan = match setup::plan_grasp(scn, gi, object, bench.hand) {
+        Ok(p) => p,
+        // Infeasible is an answer: the grasp fails, with the certificate, and the other
+        // grasps still run.
+        Err(RunError::Infeasible(why)) => {
+            return Ok(infeasible_grasp(&scn.grasps[gi].label, &why));
+        }
+        Err(e) => return Err(e),
+    };
+    let syn = synthesize(&plan, object.size, bench.axes)?;
+    clock.synthesis_s += t0.elapsed().as_secs_f64();
+    let Q = plan.reference_O;
+    let mut failures = Vec::new();
+    let mut predicted = PredictedReport {
+        reference_O: p3(&Q),
+        K: rows6(&syn.thesis.k),
+        Ks: rows6(&syn.thesis.ks),
+        Kp: rows6(&syn.thesis.kp),
+        K_finger: rows6(&Matrix6::zeros()),
+        eigenvalues: syn.thesis_eigs.clone(),
+        thesis_eigenvalues: syn.thesis_eigs.clone(),
+        compliance_center_O: synthesis::compliance_center(&syn.thesis.k, &Q).map(|c| p3(&c)),
+        desired_fit: plan.desired_fit.clone(),
+    };
+    let mut m = Measurement::default();
+    // Whose K̃ `predicted.eigenvalues` holds.
+    let mut which = "Nguyen's";
+    if !opts.no_sim {
+        if matches!(scn.contact, ContactModel::SoftFinger { .. }) {
+            failures.push("soft fingers cannot be simulated: Rapier has no torsional friction; synthesis only".into());
+        } else {
+            let t1 = Instant::now();
+            let r = simulate(scn, opts, object, bench.hand, plan.clone(), bench.axes, obs);
+            clock.sim_s += t1.elapsed().as_secs_f64();
+            match r {
+                Ok(sim) => {
+                    clock.steps += sim.steps;
+                    let full_eigs = normalized_eigenvalues(&sim.K_full, object.size, bench.axes);
+                    m = judge_simulation(bench, gi, &plan, &syn, &sim, &full_eigs, &mut failures);
+                    predicted.K = rows6(&sim.K_full);
+                    predicted.K_finger = rows6(&(sim.K_full - syn.thesis.k));
+                    predicted.eigenvalues = full_eigs;
+                    which = "the full model's";
+                }
+                Err(e @ RunError::Execution { step, .. }) => {
+                    clock.steps += step;
+                    failures.push(format!("grasp `{}`: {e}", plan.label))
+                }
+                Err(e) => return Err(e),
             }
-            Err(e) => return Err(e),
-        };
-        let Q = plan.reference_O;
-        let thesis = plan
-            .springs
-            .stiffness(&Q)
-            .map_err(|e| RunError::Synthesis(e.to_string()))?;
-        let contacts: Vec<ContactReport> = plan
-            .fingers
-            .iter()
-            .map(|f| ContactReport {
-                finger: f.index,
-                face: f.face.0.clone(),
-                p_O: p3(&f.contact.p),
-                n_O: v3(&f.contact.n),
-                model: f.contact.model.name().into(),
-                mu: f.contact.model.mu(),
-            })
-            .collect();
-        let springs: Vec<SpringReport> = plan
-            .springs
-            .linear
-            .iter()
-            .map(|s| SpringReport {
+        }
+    }
+    // A released grasp must be stable (thesis §3.2: K positive definite); one with a
+    // negative stiffness can only be measured held in its fixture. The full model's K̃
+    // when simulated (the hand's), Nguyen's otherwise.
+    if !scn.hold_in_fixture {
+        failures.extend(unstable_failure(
+            &plan.label,
+            &predicted.eigenvalues,
+            which,
+            m.measured.as_ref(),
+        ));
+    }
+    Ok(GraspReport {
+        label: plan.label.clone(),
+        contacts: syn.contacts,
+        force_closure: syn.force_closure,
+        springs: syn.springs,
+        predicted,
+        measured: m.measured,
+        comparison: m.comparison,
+        stability: m.stability,
+        slip: m.slip,
+        disturbance: m.disturbance,
+        failures,
+    })
+}
+
+/// The synthesis report of a planned grasp: Nguyen's stiffness and its normalized
+/// eigenvalues, the contacts, the springs and the force-closure verdict.
+fn synthesize(
+    plan: &setup::PlannedGrasp,
+    size: f64,
+    axes: &[usize],
+) -> Result<Synthesized, RunError> {
+    let Q = plan.reference_O;
+    let thesis = plan.springs.stiffness(&Q)?;
+    let contacts: Vec<ContactReport> = plan
+        .fingers
+        .iter()
+        .map(|f| ContactReport {
+            finger: f.index,
+            face: f.face.0.clone(),
+            p_O: p3(&f.contact.p),
+            n_O: v3(&f.contact.n),
+            model: f.contact.model.name().into(),
+            mu: f.contact.model.mu(),
+        })
+        .collect();
+    let springs: Vec<SpringReport> = plan
+        .springs
+        .linear
+        .iter()
+        .map(|s| SpringReport {
                 kind: if s.k_hat.dot(&plan.contacts[s.contact.unwrap_or(0)].n) > 1.0 - 1e-9 {
                     "normal".into()
                 } else {
@@ -175,231 +371,276 @@ pub fn run_scenario(
                 stiffness: s.stiffness,
                 compression: s.compression,
             })
-            .collect();
-        let force_closure = synthesis::closure_report(&plan.contacts, object.size);
-        let thesis_eigs = normalized_eigenvalues(&thesis.k, object.size, &axes);
-        synthesis_s += t0.elapsed().as_secs_f64();
-        let mut failures = Vec::new();
-        let mut predicted = PredictedReport {
-            reference_O: p3(&Q),
-            K: rows6(&thesis.k),
-            Ks: rows6(&thesis.ks),
-            Kp: rows6(&thesis.kp),
-            K_finger: rows6(&Matrix6::zeros()),
-            eigenvalues: thesis_eigs.clone(),
-            thesis_eigenvalues: thesis_eigs.clone(),
-            compliance_center_O: synthesis::compliance_center(&thesis.k, &Q).map(|c| p3(&c)),
-            desired_fit: plan.desired_fit.clone(),
-        };
-        let mut measured = None;
-        let mut comparison = None;
-        let mut stability = None;
-        // Whose K̃ `predicted.eigenvalues` holds.
-        let mut which = "Nguyen's";
-        let mut slip = Vec::new();
-        let mut disturbance = Vec::new();
-        if !opts.no_sim {
-            if matches!(scn.contact, ContactModel::SoftFinger { .. }) {
-                failures.push("soft fingers cannot be simulated: Rapier has no torsional friction; synthesis only".into());
-            } else {
-                let t1 = Instant::now();
-                let r = simulate(scn, opts, &object, &hand, plan.clone(), &axes, obs);
-                sim_s += t1.elapsed().as_secs_f64();
-                match r {
-                    Ok(sim) => {
-                        steps += sim.steps;
-                        if let Some(st) = &sim.stability {
-                            for a in &st.axes {
-                                // A stable grasp (K positive along the axis) must bring the object back.
-                                if a.predicted_stiffness > 0.0 && !a.returned {
-                                    let slid = if a.max_slip_m > run::SLIP_ONSET_M {
-                                        format!(
-                                            "; the fingers slid up to {:.1} µm: {:e} is beyond the stick region, try a smaller amplitude",
-                                            a.max_slip_m * 1e6,
-                                            a.amplitude
-                                        )
-                                    } else {
-                                        String::new()
-                                    };
-                                    failures.push(format!(
-                                        "grasp `{}`: stability: not back within 10% after release along axis {} (residual {:.3e}{slid})",
-                                        plan.label, a.axis, a.residual
-                                    ));
-                                }
-                            }
-                        }
-                        for d in &sim.disturbance {
-                            if let Some(e) =
-                                d.static_rel_err.filter(|e| *e > scn.pass.eigen_rel_tol)
-                            {
-                                failures.push(format!(
-                                    "grasp `{}`: disturbance {}: static deflection differs from the full model's K⁻¹W by {:.2}% > {:.2}%",
-                                    plan.label,
-                                    d.kind,
-                                    e * 100.0,
-                                    scn.pass.eigen_rel_tol * 100.0
-                                ));
-                            }
-                        }
-                        stability = sim.stability.clone();
-                        slip = sim.slip.clone();
-                        let max_force = scn.protocols.slip.as_ref().map_or(0.0, |p| p.max_force);
-                        let rate = scn.protocols.slip.as_ref().map_or(0.0, |p| p.rate_n_per_s);
-                        let tol = scn.pass.slip_onset_rel_tol;
-                        for sl in &sim.slip {
-                            if let Some((i, c)) = sl
-                                .creep_m
-                                .iter()
-                                .enumerate()
-                                .max_by(|a, b| a.1.total_cmp(b.1))
-                                && *c > run::CREEP_MAX_M
-                            {
-                                failures.push(format!(
-                                    "grasp `{}`: finger {i} crept {:.1} µm while sticking (> {:.0} µm) during the slip ramp: the contact solver does not hold it under this loading; lower rate_n_per_s or raise sim.substeps",
-                                    plan.label,
-                                    c * 1e6,
-                                    run::CREEP_MAX_M * 1e6
-                                ));
-                            }
-                            // Against the full model (the hand as built; Ch. 4's Nguyen springs
-                            // are reported beside it), or Ch. 4 when the model failed. Like with
-                            // like: a predicted loss of contact against the measured one, a
-                            // predicted slip against the slip onset.
-                            let (predicted, event, source) = if sl.full_model_error.is_none() {
-                                (sl.full_model_onset_n, sl.full_model_event, "the full model")
-                            } else {
-                                (sl.predicted_onset_n, sl.predicted_event, "Ch. 4")
-                            };
-                            let loss = event == Some(EventKind::LossOfContact);
-                            let measured = if loss {
-                                sl.measured_contact_loss_n
-                            } else {
-                                sl.measured_onset_n
-                            };
-                            let what = if loss { "contact loss" } else { "slip onset" };
-                            match (predicted, measured) {
-                                (Some(p), Some(m)) if ((m - p) / p).abs() > tol => {
-                                    failures.push(format!(
-                                        "grasp `{}`: {what} measured {m:.3} N, predicted {p:.3} N by {source} ({:.1}% > {:.1}%){}",
-                                        plan.label,
-                                        ((m - p) / p).abs() * 100.0,
-                                        tol * 100.0,
-                                        ramp_hint(&sim.K_full, scn.mass, p, rate)
-                                    ));
-                                }
-                                (None, Some(m))
-                                    if sl.full_model_error.is_none()
-                                        && m * (1.0 + tol) < max_force =>
-                                {
-                                    failures.push(format!(
-                                        "grasp `{}`: {what} measured at {m:.3} N, the full model predicts no finger event up to {max_force:.3} N",
-                                        plan.label
-                                    ));
-                                }
-                                (Some(p), None) if p * (1.0 + tol) < max_force => {
-                                    failures.push(format!(
-                                        "grasp `{}`: no {what} up to {max_force:.3} N, {source} predicts it at {p:.3} N",
-                                        plan.label
-                                    ));
-                                }
-                                _ => {}
-                            }
-                        }
-                        disturbance = sim.disturbance.clone();
-                        let full_eigs = normalized_eigenvalues(&sim.K_full, object.size, &axes);
-                        predicted.K = rows6(&sim.K_full);
-                        predicted.K_finger = rows6(&(sim.K_full - thesis.k));
-                        predicted.eigenvalues = full_eigs.clone();
-                        which = "the full model's";
-                        if let Some(Km) = sim.K_measured.first() {
-                            let m_eigs = normalized_eigenvalues(Km, object.size, &axes);
-                            let errs = eigen_errors(&m_eigs, &full_eigs);
-                            let max = errs.iter().fold(0.0f64, |a, b| a.max(*b));
-                            let tol = scn.pass.eigen_rel_tol;
-                            comparison = Some(ComparisonReport {
-                                thesis_rel_err: eigen_errors(&m_eigs, &thesis_eigs),
-                                eigen_rel_err: errs,
-                                max_rel_err: max,
-                                tolerance: tol,
-                                pass: max <= tol,
-                            });
-                            if max > tol {
-                                failures.push(format!(
-                                "grasp `{}`: measured eigenvalues differ from the full model by {:.2}% > {:.2}%",
-                                plan.label,
-                                max * 100.0,
-                                tol * 100.0
-                            ));
-                            }
-                            measured = Some(MeasuredReport {
-                                K: rows6(Km),
-                                eigenvalues: m_eigs.clone(),
-                                asymmetry: (Km - Km.transpose()).norm() / Km.norm(),
-                                amplitudes: sim.amplitudes.iter().map(|(a, b)| [*a, *b]).collect(),
-                                eigenvalues_per_amplitude: sim
-                                    .K_measured
-                                    .iter()
-                                    .map(|k| normalized_eigenvalues(k, object.size, &axes))
-                                    .collect(),
-                                hysteresis: sim.hysteresis,
-                            });
-                            let rot = rz_sign(Km, scn.grasps[gi].expect_rz_stiffness);
-                            if let Some(msg) = rot {
-                                failures.push(format!("grasp `{}`: {msg}", plan.label));
-                            }
-                        } else if scn.grasps[gi].expect_rz_stiffness != SignExpectation::Any {
-                            failures.push(format!(
-                                "grasp `{}`: expect_rz_stiffness needs the stiffness protocol (protocols.stiffness is None)",
-                                plan.label
-                            ));
-                        }
-                    }
-                    Err(e @ RunError::Execution { step, .. }) => {
-                        steps += step;
-                        failures.push(format!("grasp `{}`: {e}", plan.label))
-                    }
-                    Err(e) => return Err(e),
-                }
-            }
+        .collect();
+    let force_closure = synthesis::closure_report(&plan.contacts, size)?;
+    let thesis_eigs = normalized_eigenvalues(&thesis.k, size, axes);
+    Ok(Synthesized {
+        thesis,
+        thesis_eigs,
+        contacts,
+        springs,
+        force_closure,
+    })
+}
+
+/// Judges a simulated grasp against the scenario's pass criteria (each protocol's failures
+/// go to `failures`, in protocol order) and gathers its measured reports.
+fn judge_simulation(
+    bench: &Bench<'_>,
+    gi: usize,
+    plan: &setup::PlannedGrasp,
+    syn: &Synthesized,
+    sim: &SimResult,
+    full_eigs: &[f64],
+    failures: &mut Vec<String>,
+) -> Measurement {
+    let (scn, object, axes) = (bench.scn, bench.object, bench.axes);
+    if let Some(st) = &sim.stability {
+        failures.extend(stability_failures(&plan.label, st));
+    }
+    let eigen_tol = scn.pass.eigen_rel_tol;
+    failures.extend(disturbance_failures(
+        &plan.label,
+        &sim.disturbance,
+        eigen_tol,
+    ));
+    let criteria = SlipCriteria {
+        max_force: scn.protocols.slip.as_ref().map_or(0.0, |p| p.max_force),
+        rate_n_per_s: scn.protocols.slip.as_ref().map_or(0.0, |p| p.rate_n_per_s),
+        onset_rel_tol: scn.pass.slip_onset_rel_tol,
+    };
+    failures.extend(slip_failures(
+        &plan.label,
+        &sim.slip,
+        &criteria,
+        &sim.K_full,
+        scn.mass,
+    ));
+    let mut m = Measurement {
+        stability: sim.stability.clone(),
+        slip: sim.slip.clone(),
+        disturbance: sim.disturbance.clone(),
+        ..Default::default()
+    };
+    if let Some(Km) = sim.K_measured.first() {
+        let m_eigs = normalized_eigenvalues(Km, object.size, axes);
+        let tol = scn.pass.eigen_rel_tol;
+        let comparison = compare_eigenvalues(&m_eigs, full_eigs, &syn.thesis_eigs, tol);
+        failures.extend(comparison_failure(&plan.label, &comparison));
+        m.comparison = Some(comparison);
+        m.measured = Some(MeasuredReport {
+            K: rows6(Km),
+            eigenvalues: m_eigs.clone(),
+            asymmetry: (Km - Km.transpose()).norm() / Km.norm(),
+            amplitudes: sim.amplitudes.iter().map(|(a, b)| [*a, *b]).collect(),
+            eigenvalues_per_amplitude: sim
+                .K_measured
+                .iter()
+                .map(|k| normalized_eigenvalues(k, object.size, axes))
+                .collect(),
+            hysteresis: sim.hysteresis,
+        });
+        let rot = rz_sign(Km, scn.grasps[gi].expect_rz_stiffness);
+        if let Some(msg) = rot {
+            failures.push(format!("grasp `{}`: {msg}", plan.label));
         }
-        // A released grasp must be stable (thesis §3.2: K positive definite); one with a
-        // negative stiffness can only be measured held in its fixture. The full model's K̃
-        // when simulated (the hand's), Nguyen's otherwise.
-        if !scn.hold_in_fixture {
-            let ev = &predicted.eigenvalues;
-            let lmax = ev.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-            if let Some(&l0) = ev.first()
-                && l0 < -1e-6 * lmax
-            {
-                let m = measured
-                    .as_ref()
-                    .and_then(|m: &MeasuredReport| m.eigenvalues.first())
-                    .map_or(String::new(), |m| format!(" (measured {m:.3} N/m)"));
+    } else if scn.grasps[gi].expect_rz_stiffness != SignExpectation::Any {
+        failures.push(format!(
+            "grasp `{}`: expect_rz_stiffness needs the stiffness protocol (protocols.stiffness is None)",
+            plan.label
+        ));
+    }
+    m
+}
+
+/// Stability protocol judgement: a stable axis (K positive along it) whose released object did
+/// not come back is a failure (thesis §3.2).
+fn stability_failures(label: &str, st: &StabilityReport) -> Vec<String> {
+    let mut failures = Vec::new();
+    for a in &st.axes {
+        // A stable grasp (K positive along the axis) must bring the object back.
+        if a.predicted_stiffness > 0.0 && !a.returned {
+            let slid = if a.max_slip_m > run::SLIP_ONSET_M {
+                format!(
+                    "; the fingers slid up to {:.1} µm: {:e} is beyond the stick region, try a smaller amplitude",
+                    a.max_slip_m * 1e6,
+                    a.amplitude
+                )
+            } else {
+                String::new()
+            };
+            failures.push(format!(
+                "grasp `{label}`: stability: not back within 10% after release along axis {} (residual {:.3e}{slid})",
+                a.axis, a.residual
+            ));
+        }
+    }
+    failures
+}
+
+/// Disturbance protocol judgement: a static deflection under a sustained wrench that differs
+/// from the full model's `K⁻¹W` by more than `tol` (relative) is a failure.
+fn disturbance_failures(label: &str, disturbance: &[DisturbanceReport], tol: f64) -> Vec<String> {
+    let mut failures = Vec::new();
+    for d in disturbance {
+        if let Some(e) = d.static_rel_err.filter(|e| *e > tol) {
+            failures.push(format!(
+                "grasp `{label}`: disturbance {}: static deflection differs from the full model's K⁻¹W by {:.2}% > {:.2}%",
+                d.kind,
+                e * 100.0,
+                tol * 100.0
+            ));
+        }
+    }
+    failures
+}
+
+/// The slip protocol's pass criteria.
+#[derive(Debug, Clone, Copy)]
+struct SlipCriteria {
+    /// Largest force of the ramp, N (0 without a slip protocol).
+    max_force: f64,
+    /// Ramp rate, N/s (0 without a slip protocol).
+    rate_n_per_s: f64,
+    /// Tolerance on the relative error of the measured onset.
+    onset_rel_tol: f64,
+}
+
+/// Slip protocol judgement: creep while sticking beyond [`run::CREEP_MAX_M`], and the measured
+/// first finger event against the prediction (thesis Ch. 4), like with like: a predicted loss
+/// of contact against the measured one, a predicted slip against the slip onset. `K` (the
+/// full model's stiffness) and `mass` (kg) explain a ramp that is not quasi-static.
+fn slip_failures(
+    label: &str,
+    slips: &[SlipReport],
+    criteria: &SlipCriteria,
+    K: &Matrix6<f64>,
+    mass: f64,
+) -> Vec<String> {
+    let mut failures = Vec::new();
+    let max_force = criteria.max_force;
+    let rate = criteria.rate_n_per_s;
+    let tol = criteria.onset_rel_tol;
+    for sl in slips {
+        if let Some((i, c)) = sl
+            .creep_m
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.total_cmp(b.1))
+            && *c > run::CREEP_MAX_M
+        {
+            failures.push(format!(
+                "grasp `{label}`: finger {i} crept {:.1} µm while sticking (> {:.0} µm) during the slip ramp: the contact solver does not hold it under this loading; lower rate_n_per_s or raise sim.substeps",
+                c * 1e6,
+                run::CREEP_MAX_M * 1e6
+            ));
+        }
+        // Against the full model (the hand as built; Ch. 4's Nguyen springs
+        // are reported beside it), or Ch. 4 when the model failed. Like with
+        // like: a predicted loss of contact against the measured one, a
+        // predicted slip against the slip onset.
+        let (predicted, event, source) = if sl.full_model_error.is_none() {
+            (sl.full_model_onset_n, sl.full_model_event, "the full model")
+        } else {
+            (sl.predicted_onset_n, sl.predicted_event, "Ch. 4")
+        };
+        let loss = event == Some(EventKind::LossOfContact);
+        let measured = if loss {
+            sl.measured_contact_loss_n
+        } else {
+            sl.measured_onset_n
+        };
+        let what = if loss { "contact loss" } else { "slip onset" };
+        match (predicted, measured) {
+            (Some(p), Some(m)) if ((m - p) / p).abs() > tol => {
                 failures.push(format!(
-                    "grasp `{}`: unstable: {which} K̃ has λ0 = {l0:.3} N/m < 0{m}, so the released object does not stay; set `object.hold_in_fixture: true` to measure an unstable grasp",
-                    plan.label
+                    "grasp `{label}`: {what} measured {m:.3} N, predicted {p:.3} N by {source} ({:.1}% > {:.1}%){}",
+                    ((m - p) / p).abs() * 100.0,
+                    tol * 100.0,
+                    ramp_hint(K, mass, p, rate)
                 ));
             }
+            (None, Some(m)) if sl.full_model_error.is_none() && m * (1.0 + tol) < max_force => {
+                failures.push(format!(
+                    "grasp `{label}`: {what} measured at {m:.3} N, the full model predicts no finger event up to {max_force:.3} N"
+                ));
+            }
+            (Some(p), None) if p * (1.0 + tol) < max_force => {
+                failures.push(format!(
+                    "grasp `{label}`: no {what} up to {max_force:.3} N, {source} predicts it at {p:.3} N"
+                ));
+            }
+            _ => {}
         }
-        grasps.push(GraspReport {
-            label: plan.label.clone(),
-            contacts,
-            force_closure,
-            springs,
-            predicted,
-            measured,
-            comparison,
-            stability,
-            slip,
-            disturbance,
-            failures,
-        });
     }
+    failures
+}
+
+/// The comparison of measured eigenvalues of K̃ with the full model's (the pass criterion, at
+/// tolerance `tol`) and with Nguyen's.
+fn compare_eigenvalues(
+    measured: &[f64],
+    full: &[f64],
+    thesis: &[f64],
+    tol: f64,
+) -> ComparisonReport {
+    let errs = eigen_errors(measured, full);
+    let max = errs.iter().fold(0.0f64, |a, b| a.max(*b));
+    ComparisonReport {
+        thesis_rel_err: eigen_errors(measured, thesis),
+        eigen_rel_err: errs,
+        max_rel_err: max,
+        tolerance: tol,
+        pass: max <= tol,
+    }
+}
+
+/// The failure of a comparison beyond its tolerance.
+fn comparison_failure(label: &str, c: &ComparisonReport) -> Option<String> {
+    (c.max_rel_err > c.tolerance).then(|| {
+        format!(
+            "grasp `{label}`: measured eigenvalues differ from the full model by {:.2}% > {:.2}%",
+            c.max_rel_err * 100.0,
+            c.tolerance * 100.0
+        )
+    })
+}
+
+/// A released grasp must be stable (thesis §3.2: K positive definite): the failure when the
+/// smallest of the `predicted` eigenvalues of K̃ (`which` model's, ascending) is negative
+/// beyond round-off (1e-6 of the largest).
+fn unstable_failure(
+    label: &str,
+    predicted: &[f64],
+    which: &str,
+    measured: Option<&MeasuredReport>,
+) -> Option<String> {
+    let lmax = predicted.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let &l0 = predicted.first()?;
+    (l0 < -1e-6 * lmax).then(|| {
+        let m = measured
+            .and_then(|m| m.eigenvalues.first())
+            .map_or(String::new(), |m| format!(" (measured {m:.3} N/m)"));
+        format!(
+            "grasp `{label}`: unstable: {which} K̃ has λ0 = {l0:.3} N/m < 0{m}, so the released object does not stay; set `object.hold_in_fixture: true` to measure an unstable grasp"
+        )
+    })
+}
+
+/// The report of a run: its grasps, the first one's results at the top level (the report
+/// format of single-grasp scenarios), every grasp's failures, and the timing.
+fn assemble_report(
+    scenario: &str,
+    object: &setup::Object,
+    grasps: Vec<GraspReport>,
+    clock: &Clock,
+) -> Report {
     let first = grasps[0].clone();
     let failures: Vec<String> = grasps.iter().flat_map(|g| g.failures.clone()).collect();
     let pass = failures.is_empty();
-    Ok(Report {
-        scenario: scn.name.clone(),
+    let (synthesis_s, sim_s, steps) = (clock.synthesis_s, clock.sim_s, clock.steps);
+    Report {
+        scenario: scenario.to_string(),
         object: ObjectReport {
             name: object.name.clone(),
             size_m: object.size,
@@ -425,12 +666,12 @@ pub fn run_scenario(
         grasps,
         pass,
         failures,
-    })
+    }
 }
 
 /// The report of a grasp whose synthesis found no equilibrium: only its label and the failure
 /// (with the certificate).
-fn infeasible_grasp(label: &str, why: String) -> GraspReport {
+fn infeasible_grasp(label: &str, why: &InfeasibleGrasp) -> GraspReport {
     GraspReport {
         label: label.to_string(),
         contacts: Vec::new(),

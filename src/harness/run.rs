@@ -275,12 +275,8 @@ impl<'h> Execution<'h> {
                 damping[f.joints[k]] = implicit[k];
             }
             dampers.push(
-                super::damping::discrete_damper(&explicit, &pf.mass, cfg.dt).ok_or_else(|| {
-                    RunError::Synthesis(format!(
-                        "finger {}: the mass matrix is not invertible",
-                        pf.index
-                    ))
-                })?,
+                super::damping::discrete_damper(&explicit, &pf.mass, cfg.dt)
+                    .ok_or(RunError::MassMatrixNotInvertible { finger: pf.index })?,
             );
         }
         let every = ((1.0 / (servo_rate_hz * cfg.dt)).round() as u64).max(1);

@@ -2,7 +2,7 @@
 //! hand's postures and joint-space stiffness that realize them (thesis Eq. 3.14 with the
 //! Cutkosky–Kao correction). No simulator here.
 
-use super::RunError;
+use super::{InfeasibleGrasp, RunError};
 use crate::contact::{ContactModel, PointContact};
 use crate::equilibrium::{self, EquilibriumForces, EquilibriumOptions, InternalForce};
 use crate::geometry::{Polyhedron, primitives};
@@ -280,6 +280,38 @@ pub fn plan_grasp(
     hand: &HandModel,
 ) -> Result<PlannedGrasp, RunError> {
     let grasp: &Grasp = &scn.grasps[gi];
+    let (contacts, faces) = place_contacts(scn, gi, object)?;
+    let forces = equilibrium_forces(scn, grasp, object, &contacts)?;
+    let (springs, reference_O, desired_fit) = plan_springs(scn, gi, object, &contacts, &forces)?;
+    // Hand postures and joint stiffness.
+    let mut fingers = Vec::new();
+    for (i, c) in contacts.iter().enumerate() {
+        fingers.push(plan_finger(
+            scn, gi, hand, &contacts, &faces, &forces, &springs, i, c,
+        )?);
+    }
+    if scn.sim.finger_links_collide {
+        check_finger_clearance(scn, gi, object, hand, &fingers)?;
+    }
+    Ok(PlannedGrasp {
+        label: grasp.label.clone(),
+        contacts,
+        forces,
+        springs,
+        fingers,
+        reference_O,
+        desired_fit,
+    })
+}
+
+/// The contacts of grasp `gi` on its named faces, in finger order, with each one's
+/// `(face name, point index)`. Errors name the point's field.
+fn place_contacts(
+    scn: &Scenario,
+    gi: usize,
+    object: &Object,
+) -> Result<(Vec<PointContact>, Vec<(String, usize)>), RunError> {
+    let grasp: &Grasp = &scn.grasps[gi];
     let field = |j: usize, f: &str| format!("grasps[{gi}].points[{j}].{f}");
     // Contacts on named faces.
     let mut contacts = Vec::new();
@@ -328,6 +360,18 @@ pub fn plan_grasp(
         contacts.push(c);
         faces.push((face.clone(), j));
     }
+    Ok((contacts, faces))
+}
+
+/// Equilibrium contact forces of the grasp with its internal force and the object's weight
+/// (thesis §2.4): `Err(RunError::Infeasible)` with the Farkas certificate when the cones
+/// cannot balance the weight.
+fn equilibrium_forces(
+    scn: &Scenario,
+    grasp: &Grasp,
+    object: &Object,
+    contacts: &[PointContact],
+) -> Result<EquilibriumForces, RunError> {
     // Equilibrium forces with the internal force; gravity on the object if any.
     let g_W = Vector3::new(scn.sim.gravity.0, scn.sim.gravity.1, scn.sim.gravity.2);
     let X_WO = scn.X_WH * scn.X_HO;
@@ -341,30 +385,37 @@ pub fn plan_grasp(
         min_normal: grasp.internal_force / (2.0 * contacts.len() as f64),
         ..Default::default()
     };
-    let verdict =
-        equilibrium::solve(&contacts, &opts).map_err(|e| RunError::Synthesis(e.to_string()))?;
-    let forces = match &verdict {
-        equilibrium::EquilibriumVerdict::Infeasible(cert) => {
-            let d = cert.twist.translation;
-            let r = cert.twist.rotation;
-            return Err(RunError::Infeasible(format!(
-                "grasp `{}`: no equilibrium contact forces within the friction cones for an internal force of {} N and the weight. Farkas certificate (O axes, about O's origin, unit norm): along the motion d = [{:.4}, {:.4}, {:.4}], δ = [{:.4}, {:.4}, {:.4}] the contact forces allowed by the cones and the internal force cannot balance the external wrench",
-                grasp.label, grasp.internal_force, d.x, d.y, d.z, r.x, r.y, r.z
-            )));
+    let verdict = equilibrium::solve(contacts, &opts).map_err(RunError::Equilibrium)?;
+    let forces = match verdict {
+        equilibrium::EquilibriumVerdict::Infeasible(certificate) => {
+            return Err(RunError::Infeasible(InfeasibleGrasp::NoEquilibrium {
+                label: grasp.label.clone(),
+                internal_force: grasp.internal_force,
+                certificate,
+            }));
         }
-        v => v.forces().cloned().ok_or_else(|| {
-            RunError::Infeasible(format!(
-                "grasp `{}`: no equilibrium contact forces: {v:?}",
-                grasp.label
-            ))
-        })?,
+        equilibrium::EquilibriumVerdict::Feasible(forces) => forces,
     };
     if forces.worst_ratio > 1.0 + 1e-9 {
-        return Err(RunError::Infeasible(format!(
-            "grasp `{}`: equilibrium needs |f_t|/(μ f_n) = {:.3} > 1",
-            grasp.label, forces.worst_ratio
-        )));
+        return Err(RunError::Infeasible(InfeasibleGrasp::OutsideFrictionCone {
+            label: grasp.label.clone(),
+            worst_ratio: forces.worst_ratio,
+        }));
     }
+    Ok(forces)
+}
+
+/// The grasp's virtual springs (thesis §3.3), the reference point of K in O, and the
+/// desired-stiffness fit behind the springs when they were synthesized.
+fn plan_springs(
+    scn: &Scenario,
+    gi: usize,
+    object: &Object,
+    contacts: &[PointContact],
+    forces: &EquilibriumForces,
+) -> Result<(SpringSet, Point3<f64>, Option<crate::report::DesiredFitReport>), RunError> {
+    let grasp: &Grasp = &scn.grasps[gi];
+    let com = object.com;
     // Springs.
     let reference_O = match scn.protocols.stiffness.as_ref().and_then(|s| s.reference_O) {
         Some(r) => Point3::new(r.0, r.1, r.2),
@@ -394,8 +445,8 @@ pub fn plan_grasp(
             let (stiff, fit) = super::synthesis::compliance_center_springs(
                 scn,
                 gi,
-                &contacts,
-                &forces,
+                contacts,
+                forces,
                 &reference_O,
                 object.size,
             )?;
@@ -403,103 +454,102 @@ pub fn plan_grasp(
             stiff
         }
     };
-    let springs = SpringSet::from_contacts(&contacts, &forces.contacts, &stiff)
-        .map_err(|e| RunError::Synthesis(e.to_string()))?;
-    // Hand postures and joint stiffness.
+    let springs = SpringSet::from_contacts(contacts, &forces.contacts, &stiff)?;
+    Ok((springs, reference_O, desired_fit))
+}
+
+/// Finger `i`'s plan for contact `c`: the Cartesian stiffness of its springs, the touch and
+/// approach postures (inverse kinematics), the joint stiffness `Jᵀ K_F J − H` (thesis Eq. 3.14
+/// with the Cutkosky–Kao correction `H`), the set-point that produces the planned force, and
+/// the modal damping.
+#[allow(clippy::too_many_arguments)]
+fn plan_finger(
+    scn: &Scenario,
+    gi: usize,
+    hand: &HandModel,
+    contacts: &[PointContact],
+    faces: &[(String, usize)],
+    forces: &EquilibriumForces,
+    springs: &SpringSet,
+    i: usize,
+    c: &PointContact,
+) -> Result<PlannedFinger, RunError> {
+    let grasp: &Grasp = &scn.grasps[gi];
     let R_HO = scn.X_HO.rotation;
-    let mut fingers = Vec::new();
-    for (i, c) in contacts.iter().enumerate() {
-        let finger: &Finger = hand.finger(i).map_err(|e| RunError::Input {
-            field: format!("grasps[{gi}].points"),
+    let finger: &Finger = hand.finger(i).map_err(|e| RunError::Input {
+        field: format!("grasps[{gi}].points"),
+        message: format!(
+            "{} points for a hand with {} fingers (one point per finger, in finger order): {e}",
+            contacts.len(),
+            hand.fingers.len()
+        ),
+    })?;
+    let mut K_F_O = Matrix3::zeros();
+    for s in springs.linear.iter().filter(|s| s.contact == Some(i)) {
+        K_F_O += s.k_hat.into_inner() * s.k_hat.transpose() * s.stiffness;
+    }
+    if matches!(c.model, ContactModel::Frictionless) {
+        let n = c.n.into_inner();
+        let kn = (n.transpose() * K_F_O * n)[0];
+        K_F_O += (Matrix3::identity() - n * n.transpose()) * (FRICTIONLESS_TANGENT_FRACTION * kn);
+    }
+    let F_O = forces.contacts[i].force_O;
+    let p_H = (scn.X_HO * c.p).coords;
+    let n_H = R_HO * c.n.into_inner();
+    let touch = finger
+        .ik_tangent(&p_H, &n_H, 0.0)
+        .map_err(|e| RunError::Input {
+            field: format!("grasps[{gi}].points[{i}]"),
             message: format!(
-                "{} points for a hand with {} fingers (one point per finger, in finger order): {e}",
-                contacts.len(),
-                hand.fingers.len()
+                "finger {i} cannot touch the object at {:?} on face `{}` (in H: {:?}): {e}; move the object (object.pose) or the point, or change the finger order",
+                [c.p.x, c.p.y, c.p.z],
+                faces[i].0,
+                [p_H.x, p_H.y, p_H.z]
             ),
         })?;
-        let mut K_F_O = Matrix3::zeros();
-        for s in springs.linear.iter().filter(|s| s.contact == Some(i)) {
-            K_F_O += s.k_hat.into_inner() * s.k_hat.transpose() * s.stiffness;
-        }
-        if matches!(c.model, ContactModel::Frictionless) {
-            let n = c.n.into_inner();
-            let kn = (n.transpose() * K_F_O * n)[0];
-            K_F_O +=
-                (Matrix3::identity() - n * n.transpose()) * (FRICTIONLESS_TANGENT_FRACTION * kn);
-        }
-        let F_O = forces.contacts[i].force_O;
-        let p_H = (scn.X_HO * c.p).coords;
-        let n_H = R_HO * c.n.into_inner();
-        let touch = finger
-            .ik_tangent(&p_H, &n_H, 0.0)
-            .map_err(|e| RunError::Input {
-                field: format!("grasps[{gi}].points[{i}]"),
-                message: format!(
-                    "finger {i} cannot touch the object at {:?} on face `{}` (in H: {:?}): {e}; move the object (object.pose) or the point, or change the finger order",
-                    [c.p.x, c.p.y, c.p.z],
-                    faces[i].0,
-                    [p_H.x, p_H.y, p_H.z]
-                ),
-            })?;
-        let approach = finger
-            .ik_tangent(&p_H, &n_H, grasp.approach_backoff)
-            .map_err(|e| RunError::Input {
-                field: format!("grasps[{gi}].approach_backoff"),
-                message: format!(
-                    "finger {i} reaches its contact on face `{}` but not the approach posture {} m back along the normal: {e}",
-                    faces[i].0, grasp.approach_backoff
-                ),
-            })?;
-        let J = finger.jacobian_point(&touch.theta, &touch.p_D_contact);
-        let F_H = R_HO * F_O;
-        let K_F_H = R_HO.to_rotation_matrix() * K_F_O * R_HO.to_rotation_matrix().transpose();
-        let H = if scn.control.geometric_correction {
-            finger.jt_f_derivative(&touch.theta, &touch.p_D_contact, &F_H)
-        } else {
-            Matrix3::zeros()
-        };
-        let K_theta = J.transpose() * K_F_H * J - H;
-        let K_theta = (K_theta + K_theta.transpose()) * 0.5;
-        let theta_d = touch.theta
-            + K_theta.try_inverse().ok_or_else(|| {
-                RunError::Synthesis(format!("finger {i}: joint stiffness is singular"))
-            })? * (J.transpose() * F_H);
-        // Damping: modal for the finger carrying its share of the object's mass at the contact,
-        // so the grasped object's modes are damped too.
-        let mass = finger.mass_matrix(&touch.theta);
-        let loaded = mass + J.transpose() * J * (scn.mass / contacts.len() as f64);
-        let damping = super::damping::modal_damping(&loaded, &K_theta, scn.control.damping_ratio)
-            .ok_or_else(|| {
-            RunError::Synthesis(format!(
-                "finger {i}: the mass matrix at the touch posture is not positive definite"
-            ))
+    let approach = finger
+        .ik_tangent(&p_H, &n_H, grasp.approach_backoff)
+        .map_err(|e| RunError::Input {
+            field: format!("grasps[{gi}].approach_backoff"),
+            message: format!(
+                "finger {i} reaches its contact on face `{}` but not the approach posture {} m back along the normal: {e}",
+                faces[i].0, grasp.approach_backoff
+            ),
         })?;
-        fingers.push(PlannedFinger {
-            index: i,
-            face: faces[i].clone(),
-            contact: *c,
-            K_F_O,
-            F_O,
-            theta_touch: touch.theta,
-            theta_approach: approach.theta,
-            p_D: touch.p_D_contact,
-            K_theta,
-            theta_d,
-            damping,
-            mass,
-        });
-    }
-    if scn.sim.finger_links_collide {
-        check_finger_clearance(scn, gi, object, hand, &fingers)?;
-    }
-    Ok(PlannedGrasp {
-        label: grasp.label.clone(),
-        contacts,
-        forces,
-        springs,
-        fingers,
-        reference_O,
-        desired_fit,
+    let J = finger.jacobian_point(&touch.theta, &touch.p_D_contact);
+    let F_H = R_HO * F_O;
+    let K_F_H = R_HO.to_rotation_matrix() * K_F_O * R_HO.to_rotation_matrix().transpose();
+    let H = if scn.control.geometric_correction {
+        finger.jt_f_derivative(&touch.theta, &touch.p_D_contact, &F_H)
+    } else {
+        Matrix3::zeros()
+    };
+    let K_theta = J.transpose() * K_F_H * J - H;
+    let K_theta = (K_theta + K_theta.transpose()) * 0.5;
+    let theta_d = touch.theta
+        + K_theta
+            .try_inverse()
+            .ok_or(RunError::SingularJointStiffness { finger: i })?
+            * (J.transpose() * F_H);
+    // Damping: modal for the finger carrying its share of the object's mass at the contact,
+    // so the grasped object's modes are damped too.
+    let mass = finger.mass_matrix(&touch.theta);
+    let loaded = mass + J.transpose() * J * (scn.mass / contacts.len() as f64);
+    let damping = super::damping::modal_damping(&loaded, &K_theta, scn.control.damping_ratio)
+        .ok_or(RunError::MassMatrixNotPositiveDefinite { finger: i })?;
+    Ok(PlannedFinger {
+        index: i,
+        face: faces[i].clone(),
+        contact: *c,
+        K_F_O,
+        F_O,
+        theta_touch: touch.theta,
+        theta_approach: approach.theta,
+        p_D: touch.p_D_contact,
+        K_theta,
+        theta_d,
+        damping,
+        mass,
     })
 }
 

@@ -18,27 +18,24 @@ pub const EPSILON_PYRAMID_EDGES: usize = 8;
 
 /// The force-closure verdict of the contacts with the exact cones (SOCP), its margin, and the
 /// Ferrari–Canny ε (L1, torques over the object size L) for comparison with GraspIt!/Dex-Net.
-pub fn closure_report(contacts: &[PointContact], size: f64) -> ClosureReport {
-    let verdict = closure::spatial::exact(contacts);
+/// The verdict is `force_closure` or `not_closure`; a closure test that fails numerically is
+/// [`RunError::Closure`]. An ε that cannot be computed is reported as none.
+pub fn closure_report(contacts: &[PointContact], size: f64) -> Result<ClosureReport, RunError> {
+    let verdict = closure::spatial::exact(contacts).map_err(RunError::Closure)?;
     let epsilon =
         closure::quality::ferrari_canny(contacts, EPSILON_PYRAMID_EDGES, size, Norm::L1).ok();
-    match verdict {
-        Ok(ClosureVerdict::ForceClosure { margin }) => ClosureReport {
+    Ok(match verdict {
+        ClosureVerdict::ForceClosure { margin } => ClosureReport {
             verdict: "force_closure".into(),
             margin: Some(margin),
             epsilon,
         },
-        Ok(ClosureVerdict::NotClosure { .. }) => ClosureReport {
+        ClosureVerdict::NotClosure { .. } => ClosureReport {
             verdict: "not_closure".into(),
             margin: None,
             epsilon,
         },
-        Err(e) => ClosureReport {
-            verdict: format!("error: {e}"),
-            margin: None,
-            epsilon: None,
-        },
-    }
+    })
 }
 
 /// The least-squares compliance center of K about `q` (thesis Eq. 3.38).
