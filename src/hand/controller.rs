@@ -353,10 +353,8 @@ impl HandController {
             let (d, explicit) = split_damping(&l.damping);
             implicit[i] = d;
             dampers[i] =
-                discrete_damper(&explicit, &l.mass, config.dt).ok_or(HandError::InvalidInput {
-                    field: "mass",
-                    reason: format!("finger {i}: the mass matrix is not invertible"),
-                })?;
+                discrete_damper(&explicit, &l.mass, config.dt)
+                    .ok_or(HandError::SingularMass { finger: i })?;
         }
         let every = ((1.0 / (config.servo_rate_hz * config.dt)).round() as u64).max(1);
         let routing = hand.tendons.clone();

@@ -176,6 +176,12 @@ pub enum HandError {
         /// What is wrong.
         reason: String,
     },
+    /// A finger's mass matrix is not invertible, so its discrete-time damper does not exist.
+    #[error("finger {finger}: the mass matrix is not invertible")]
+    SingularMass {
+        /// Index of the finger's law in the controller.
+        finger: usize,
+    },
     /// No posture of the finger places its fingertip at the target (even ignoring limits).
     #[error(
         "finger {finger}: target out of reach, closest tip-centre distance {residual_m:.3e} m (within limits)"

@@ -193,10 +193,9 @@ fn stiffness_controller(
         gravity: g_H,
     };
     HandController::new(hand, config, &laws).map_err(|e| match e {
-        HandError::InvalidInput {
-            field: "mass",
-            reason,
-        } => RunError::Synthesis(reason),
+        HandError::SingularMass { finger } => RunError::MassMatrixNotInvertible {
+            finger: plan.fingers[finger].index,
+        },
         e => e.into(),
     })
 }
