@@ -477,7 +477,7 @@ mod tests {
 
     #[test]
     fn three_fingers_on_a_cube_with_gravity() {
-        // The MuJoCo reference scene of notes/FIDELITY.md: +x, −x, +y faces of a 4 cm cube.
+        // The MuJoCo reference scene of `docs/simulation-fidelity.md`: +x, −x, +y faces of a 4 cm cube.
         let a = 0.02;
         let c = [
             hard([a, 0.0, 0.0], [1.0, 0.0, 0.0], 1.0),

@@ -80,8 +80,8 @@ pub struct ContactReport {
 #[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct ClosureReport {
     /// `force_closure` or `not_closure` (the exact-cone test, `closure::spatial::exact`);
-    /// `unknown` for a grasp whose synthesis found no equilibrium (see `failures`); `error: …`
-    /// when the test itself failed (the message follows the prefix).
+    /// `unknown` for a grasp whose synthesis found no equilibrium (see `failures`). A test that
+    /// fails numerically is an error of the run (`harness::RunError::Closure`), not a verdict.
     pub verdict: String,
     /// Exact-cone margin (see `closure`), when force closure.
     pub margin: Option<f64>,
@@ -92,9 +92,9 @@ pub struct ClosureReport {
 /// One virtual spring.
 #[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct SpringReport {
-    /// `normal` (along the contact's outward normal) or `tangent` (any other direction,
-    /// including the freely oriented springs of a compliance-center fit). Only the linear
-    /// springs are listed.
+    /// What the spring models, fixed where it is built (`stiffness::SpringRole::name`):
+    /// `normal`, `tangent`, `oriented` (a freely oriented frame: the compliance-center fit) or
+    /// `free` (a line of action alone). Only the linear springs are listed.
     pub kind: String,
     /// Finger index.
     pub finger: usize,

@@ -8,7 +8,7 @@
 //!   `t = (δ, r × δ)`; note that the displacement of the origin is `δ × (0 − r) = r × δ`.
 //! - Virtual work (Def. 2.1, Eq. 2.4): `W·t = f·d + m·δ`.
 //! - Stiffness acts on the *spatial transpose* `x = tˢ = (d, δ)` of the twist; the restoring
-//!   wrench is `W = −K·x` (thesis Eq. 3.36; DESIGN.md).
+//!   wrench is `W = −K·x` (thesis Eq. 3.36; `docs/architecture.md`, Conventions).
 //! - Planar versions (Eq. 2.11–2.12): `t = (δ_z, d_x, d_y)`, `W = (f_x, f_y, m_z)`.
 //!
 //! All quantities are in SI: N, N·m, rad, m. The frame a vector is expressed in is the

@@ -25,7 +25,9 @@
 //! few per problem shape on each thread ([`with_cached_solver`]).
 
 use clarabel::algebra::CscMatrix;
-use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, SolverError, SolverStatus, SupportedConeT};
+use clarabel::solver::{
+    DefaultSettings, DefaultSolver, IPSolver, SolverError, SolverStatus, SupportedConeT,
+};
 
 /// Whether the environment variable `CLOSURE_VERBOSE` is set: print the closure solves' logs.
 static CLOSURE_VERBOSE: std::sync::LazyLock<bool> =
@@ -166,7 +168,14 @@ pub(crate) struct Problem<'a> {
 impl Problem<'_> {
     /// A solver set up for this problem (not yet solved).
     pub(crate) fn setup(&self, settings: &Settings) -> Result<DefaultSolver<f64>, SolverError> {
-        DefaultSolver::new(self.p, self.q, self.a, self.b, self.cones, settings.clarabel())
+        DefaultSolver::new(
+            self.p,
+            self.q,
+            self.a,
+            self.b,
+            self.cones,
+            settings.clarabel(),
+        )
     }
 
     /// A fresh solver set up for this problem and solved; read its `solution`.

@@ -13,7 +13,7 @@ const REL_TOL: f64 = 1e-12;
 /// A directed boundary edge of a planar object, with the material on its left.
 ///
 /// The outward unit normal is the tangent turned clockwise by 90°: it points away from the
-/// material, i.e. at a finger touching the edge (the contact-frame z of DESIGN.md). For the outer
+/// material, i.e. at a finger touching the edge (the contact-frame z of `docs/architecture.md`). For the outer
 /// boundary of a CCW polygon this is the usual outward normal; for a hole it points into the hole.
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -1,5 +1,5 @@
 //! Minimum enclosing sphere — the thesis' object "size" is its diameter (used to normalize
-//! stiffness, DESIGN.md).
+//! stiffness, `docs/architecture.md`, Normalization).
 
 use nalgebra::{Matrix3, Vector3};
 

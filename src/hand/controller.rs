@@ -352,9 +352,8 @@ impl HandController {
             check_finite33("mass", &l.mass)?;
             let (d, explicit) = split_damping(&l.damping);
             implicit[i] = d;
-            dampers[i] =
-                discrete_damper(&explicit, &l.mass, config.dt)
-                    .ok_or(HandError::SingularMass { finger: i })?;
+            dampers[i] = discrete_damper(&explicit, &l.mass, config.dt)
+                .ok_or(HandError::SingularMass { finger: i })?;
         }
         let every = ((1.0 / (config.servo_rate_hz * config.dt)).round() as u64).max(1);
         let routing = hand.tendons.clone();
@@ -802,9 +801,7 @@ mod tests {
                 Actuation::Torques(cmd) => *cmd,
                 Actuation::Fault(_) => return f64::INFINITY,
             };
-            for i in 0..3 {
-                let f = &hand.fingers[i];
-                let s = &mut st.fingers[i];
+            for (i, (f, s)) in hand.fingers.iter().zip(st.fingers.iter_mut()).enumerate() {
                 let M = f.mass_matrix(&s.theta);
                 let rhs = accel_rhs(f, &s.theta, &s.theta_dot, &cmd.fingers[i].torque, &g);
                 let A = M + Matrix3::from_diagonal(&implicit[i]) * dt;
@@ -876,8 +873,10 @@ mod tests {
     }
 
     /// Thesis §3.4.2: "High stiffness requires faster servo rates". The joint stiffness of a
-    /// 1 kN/m fingertip, sampled at 50 Hz, does not settle from a disturbance (ω_max·T ≫ 2);
-    /// at 1 kHz it does.
+    /// 1 kN/m fingertip, sampled at 50 Hz (ω_max·T ≫ 2), has not settled 0.5 s after a
+    /// disturbance (the planned modal damping, implicit on the diagonal, keeps it from
+    /// diverging, but it is still ~10% of the kick); at 1 kHz it is gone to rounding. The same
+    /// criterion (tail error 1e-4 rad) judges both.
     #[test]
     fn stiffness_mode_needs_a_fast_servo_rate() {
         let hand = HandModel::graspbench_hand().unwrap();
@@ -895,32 +894,13 @@ mod tests {
         }
         let msg = format!("(rate Hz, ω_max·T, tail error rad): {results:?}");
         assert!(
-            results[0].1 > 2.0 && results[0].2 > 0.01,
+            results[0].1 > 2.0 && results[0].2 > 1e-4,
             "50 Hz must not settle: {msg}"
         );
         assert!(
             results[1].1 < 0.5 && results[1].2 < 1e-4,
             "1 kHz must settle: {msg}"
         );
-    }
-
-    #[test]
-    fn tmp_probe() {
-        let hand = HandModel::graspbench_hand().unwrap();
-        let laws = laws(&hand, &plans(&hand, 0.0, 1000.0), 1.0);
-        let target = laws[0].theta_touch;
-        for rate in [50.0, 100.0, 200.0, 1000.0] {
-            let mut st = at_touch(&laws);
-            let mut c = HandController::new(&hand, config(rate, 1e-4), &laws).unwrap();
-            c.grasp_at(0, 0);
-            st.fingers[0].theta += Vector3::new(0.01, -0.01, 0.02);
-            let mut tr = vec![];
-            for k in 0..40 {
-                let e = simulate(&mut c, &hand, &mut st, k * 500, 500, &target);
-                tr.push(format!("{:.2e}/{:.2e}", e, (st.fingers[0].theta - target).amax()));
-            }
-            eprintln!("{rate}: {}", tr.join(" "));
-        }
     }
 
     #[test]

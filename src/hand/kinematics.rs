@@ -518,7 +518,7 @@ impl Finger {
     /// Highest natural frequency (rad/s) of the finger under joint stiffness `K` (N·m/rad) at
     /// θ: `ω_max = √λ_max(M⁻¹·K)` (generalized eigenvalue via the Cholesky factor of M).
     /// Explicitly integrated or sampled springs need `ω_max·Δt` well below 2 (see
-    /// /work/shared/notes/RAPIER.md); thesis §3.4.2: high stiffness needs fast servo rates.
+    /// `docs/simulation-fidelity.md`, Damping and the control loop); thesis §3.4.2: high stiffness needs fast servo rates.
     ///
     /// # Errors
     /// [`HandError::InvalidInput`] for a non-finite K; [`HandError::Singular`] if M is not
@@ -699,7 +699,7 @@ mod tests {
         let mut failures = Vec::new();
         for size in [0.03, 0.04, 0.06, 0.08] {
             let a = size / 2.0;
-            // Cube: finger 0 on +x, finger 1 on +y, finger 2 on −x (FIDELITY.md's grasp),
+            // Cube: finger 0 on +x, finger 1 on +y, finger 2 on −x (the grasp of `docs/simulation-fidelity.md`),
             // at the face centres and at points 30% of the half-width off-centre.
             let faces = [Vector3::x(), Vector3::y(), -Vector3::x()];
             for (f, n) in faces.iter().enumerate() {

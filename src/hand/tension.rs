@@ -25,7 +25,7 @@
 //!
 //! The saturated QP is always solved by Clarabel. Both Clarabel QPs keep their solver between
 //! ticks and only update `q` and `b` (presolve off, so data updates are allowed:
-//! [`Settings::TENSION`], and the reuse rule of [`crate::solver`]).
+//! `solver::Settings::TENSION`, and the reuse rule of `crate::solver`).
 
 use crate::solver::{Problem, Settings, Status};
 use clarabel::algebra::CscMatrix;

@@ -4,7 +4,7 @@
 //!
 //! # The full model
 //! A quasi-static linearization of the rigid system — computed from the hand model and the
-//! control law alone, never from the simulator's contact solver (FIDELITY.md): for a small
+//! control law alone, never from the simulator's contact solver (`docs/simulation-fidelity.md`): for a small
 //! displacement `x = (d, δ)` of the object about the reference point Q (in O axes), each finger
 //! `i` settles to a posture θᵢ, a contact location sᵢ on the face and a contact force Fᵢ (on the
 //! object, in H) satisfying, per finger (8 equations, 8 unknowns):
@@ -487,7 +487,7 @@ mod tests {
     #[test]
     fn glued_springs_match_ks_minus_kp_closed_form() {
         // Three springs with preloads in equilibrium; compare the numeric stiffness with
-        // Ks − Kp (DESIGN.md) about Q.
+        // Ks − Kp (`docs/architecture.md`, Conventions) about Q.
         let Q = Point3::new(0.01, -0.02, 0.005);
         let pts = [
             Point3::new(0.02, 0.0, 0.0),
@@ -515,7 +515,7 @@ mod tests {
             central_stiffness(|x| Ok::<_, ()>(glued_wrench(&springs, &Q, x)), 1e-6, 1e-6).unwrap();
         // Closed form (displaced axes, displaced reference): Ks = Σ Sᵢ K_F Sᵢᵀ with
         // Sᵢ = [I; [rᵢ]×]; the preloads add −[rᵢ]×[Fᵢ]× to the rotational block (whose symmetric
-        // part is DESIGN.md's sticking Kp term) and −[Fᵢ]× to the force/rotation block (the
+        // part is the sticking Kp term of Eq. 3.31–3.35) and −[Fᵢ]× to the force/rotation block (the
         // force seen in rotated axes).
         let mut Kexp = nalgebra::Matrix6::zeros();
         for i in 0..3 {

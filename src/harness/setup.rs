@@ -294,13 +294,16 @@ pub fn plan_grasp(
     })
 }
 
+/// Each contact's `(face name, point index)`.
+type ContactFaces = Vec<(String, usize)>;
+
 /// The contacts of grasp `gi` on its named faces, in finger order, with each one's
 /// `(face name, point index)`. Errors name the point's field.
 fn place_contacts(
     scn: &Scenario,
     gi: usize,
     object: &Object,
-) -> Result<(Vec<PointContact>, Vec<(String, usize)>), RunError> {
+) -> Result<(Vec<PointContact>, ContactFaces), RunError> {
     let grasp: &Grasp = &scn.grasps[gi];
     let field = |j: usize, f: &str| format!("grasps[{gi}].points[{j}].{f}");
     // Contacts on named faces.
@@ -403,7 +406,14 @@ fn plan_springs(
     object: &Object,
     contacts: &[PointContact],
     forces: &EquilibriumForces,
-) -> Result<(SpringSet, Point3<f64>, Option<crate::report::DesiredFitReport>), RunError> {
+) -> Result<
+    (
+        SpringSet,
+        Point3<f64>,
+        Option<crate::report::DesiredFitReport>,
+    ),
+    RunError,
+> {
     let grasp: &Grasp = &scn.grasps[gi];
     let com = object.com;
     // Springs.

@@ -609,7 +609,12 @@ mod tests {
     /// tuples (the validated unit vector, normalized once more on use), bit for bit.
     #[test]
     fn typed_directions_keep_the_pipelines_rounding() {
-        for d in [(1.0, 2.0, 3.0), (0.3, -0.7, 0.1), (1e300, 1e300, 1e300), (-5.0, 1e-3, 7.0)] {
+        for d in [
+            (1.0, 2.0, 3.0),
+            (0.3, -0.7, 0.1),
+            (1e300, 1e300, 1e300),
+            (-5.0, 1e-3, 7.0),
+        ] {
             let src = with(
                 "contact: (model: HardFinger, mu: 0.8),",
                 &format!(
@@ -661,7 +666,11 @@ mod tests {
         );
         assert_eq!(s.protocols.stiffness, Some(StiffnessProtocol::default()));
         assert_eq!(
-            (&s.protocols.stability, &s.protocols.slip, &s.protocols.disturbance),
+            (
+                &s.protocols.stability,
+                &s.protocols.slip,
+                &s.protocols.disturbance
+            ),
             (&None, &None, &None)
         );
         assert_eq!(StiffnessProtocol::default().translation, vec![2e-5]);

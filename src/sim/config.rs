@@ -20,7 +20,7 @@
 //! of h and ζ. [`ContactSoftness::stiffness`] returns this `k`,
 //! [`Sim::contact_normal_stiffness`](super::Sim::contact_normal_stiffness) evaluates it for a
 //! contact. In series with a grasp's virtual springs it is negligible once `k ≫` the spring
-//! stiffness (FIDELITY.md: ≤ 0.06% at 1000×).
+//! stiffness (`docs/simulation-fidelity.md`: ≤ 0.06% at 1000×).
 //!
 //! Measured (`contacts::tests::contact_stiffness_matches_prediction`): an 8 mm fingertip sphere
 //! at the end of a 10 g, 5 cm multibody link hinged at its other end (m_eff ≈ I_hinge/ℓ² = m/3,

@@ -1,7 +1,7 @@
 //! Contact forces on the object, read exactly from Rapier's solver impulses.
 //!
 //! For every solver contact of every manifold between the object and a hand link
-//! (`notes/RAPIER.md`): the impulse on collider 1's body is
+//! (`docs/simulation-fidelity.md`, Rapier 0.36.1 pitfalls): the impulse on collider 1's body is
 //! `Λ = −n·λ + t₁·λ_t1 + t₂·λ_t2`, with `n` the manifold normal (outward from collider 1),
 //! `(t₁, t₂)` the solver's deterministic tangent basis of `−n`, and the impulses the totals of
 //! the step. The force is `Λ/dt` (the full step, not the substep). Speculative contacts (zero

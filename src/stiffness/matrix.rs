@@ -9,7 +9,7 @@ use crate::screw::{Twist, skew};
 use nalgebra::{DMatrix, Matrix3, Matrix6, Point3, Rotation3, SymmetricEigen, Unit, Vector3};
 use serde::{Deserialize, Serialize};
 
-/// Relative threshold below which an eigenvalue of `K̃` is reported as zero (DESIGN.md).
+/// Relative threshold below which an eigenvalue of `K̃` is reported as zero (`docs/architecture.md`, Normalization).
 pub const ZERO_EIGENVALUE_REL: f64 = 1e-6;
 
 /// The stiffness of a grasp about a reference point, acting on `x = (d, δ)` with `W = −K x`.
@@ -65,7 +65,7 @@ pub struct EigenScrew {
 }
 
 /// Eigen-decomposition of the length-normalized stiffness `K̃ = T K T`,
-/// `T = diag(1,1,1,1/L,1/L,1/L)` (DESIGN.md).
+/// `T = diag(1,1,1,1/L,1/L,1/L)` (`docs/architecture.md`, Normalization).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct StiffnessEigen {
     /// Object size `L` used for the normalization, m.
@@ -183,7 +183,7 @@ pub fn change_frame(k: &Matrix6<f64>, rot: &Rotation3<f64>) -> Matrix6<f64> {
     b * k * b.transpose()
 }
 
-/// `K̃ = T K T`, `T = diag(1,1,1,1/L,1/L,1/L)`: all entries in N/m (DESIGN.md).
+/// `K̃ = T K T`, `T = diag(1,1,1,1/L,1/L,1/L)`: all entries in N/m (`docs/architecture.md`, Normalization).
 pub fn normalize(k: &Matrix6<f64>, size: f64) -> Result<Matrix6<f64>, StiffnessError> {
     if !(size.is_finite() && size > 0.0) {
         return Err(StiffnessError::InvalidSize { size });
@@ -195,7 +195,7 @@ pub fn normalize(k: &Matrix6<f64>, size: f64) -> Result<Matrix6<f64>, StiffnessE
     Ok(t * k * t)
 }
 
-/// Eigenvalues of the length-normalized symmetric part `K̃ = T·sym(K)·T` (DESIGN.md,
+/// Eigenvalues of the length-normalized symmetric part `K̃ = T·sym(K)·T` (`docs/architecture.md`,
 /// [`normalize`]) restricted to the coordinates `axes` (all six for a spatial grasp,
 /// `[0, 1, 5]` = `(d_x, d_y, δ_z)` for a planar one, as [`planar_block`]), ascending, with
 /// `|λ| < ZERO_EIGENVALUE_REL·max|λ|` reported as exactly 0 ([`ZERO_EIGENVALUE_REL`]). The
@@ -218,7 +218,7 @@ pub fn normalized_eigenvalues(
 
 /// Symmetric eigen-decomposition with ascending eigenvalues (columns of the returned matrix
 /// are the unit eigenvectors); `|λ| < ZERO_EIGENVALUE_REL·max|λ|` is set to exactly 0
-/// (DESIGN.md).
+/// (`docs/architecture.md`, Normalization).
 pub(crate) fn sorted_eigen(m: &DMatrix<f64>) -> (Vec<f64>, DMatrix<f64>) {
     let sym = (m + m.transpose()) * 0.5;
     let n = sym.nrows();
@@ -307,7 +307,7 @@ pub fn eigen(
 }
 
 impl GraspStiffness {
-    /// `K̃ = T K T` (DESIGN.md).
+    /// `K̃ = T K T` (`docs/architecture.md`, Normalization).
     pub fn normalized(&self, size: f64) -> Result<Matrix6<f64>, StiffnessError> {
         normalize(&self.k, size)
     }
@@ -1047,9 +1047,10 @@ pub(crate) mod tests {
         let k = Matrix6::from_diagonal(&Vector6::new(lmax, -below, above, 5.0, 300.0, -2.0));
         let v = normalized_eigenvalues(&k, 1.0, &SPATIAL).unwrap();
         assert_eq!(v, [-2.0, 0.0, above, 5.0, 300.0, lmax]);
-        // Size L scales the rotational block by 1/L².
+        // Size L scales the rotational block by 1/L²; λ_max is now 1200, so `above` (relative
+        // to 1000) falls under the threshold too.
         let v = normalized_eigenvalues(&k, 0.5, &SPATIAL).unwrap();
-        assert_eq!(v, [-8.0, 0.0, above, 20.0, lmax, 1200.0]);
+        assert_eq!(v, [-8.0, 0.0, 0.0, 20.0, lmax, 1200.0]);
         assert!(matches!(
             normalized_eigenvalues(&k, 0.0, &SPATIAL),
             Err(StiffnessError::InvalidSize { .. })

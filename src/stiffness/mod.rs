@@ -9,7 +9,7 @@
 //! - [`synthesis`]: Algorithm 3.1 (2D) and its 3D counterpart (§3.3.2), desired stiffness by
 //!   constrained least squares (§3.3.3, Eq. 3.37).
 //!
-//! Conventions (DESIGN.md): `W = −K x`, `x = (d, δ)`, blocks `[[K_t, K_c], [K_cᵀ, K_r]]`; a
+//! Conventions (`docs/architecture.md`): `W = −K x`, `x = (d, δ)`, blocks `[[K_t, K_c], [K_cᵀ, K_r]]`; a
 //! linear spring pushes on the object with `−k σ₀ k̂` at its tip; `Kp` carries − for sticking
 //! tips and + for frictionless sliding. Every formula here is checked in the tests against the
 //! finite-difference Hessian of the exact potential ([`SpringSet::exact_potential`]).

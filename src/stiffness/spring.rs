@@ -22,7 +22,7 @@
 //!   `ψ = k̂·δ + O(|δ|³)`.
 //!
 //! The force of a linear spring on the object at equilibrium is `−k σ₀ k̂` at `p` (Eq. 3.20,
-//! DESIGN.md); an angular spring exerts the moment `−k σ₀ k̂` (Eq. 3.24).
+//! `docs/architecture.md`, Conventions); an angular spring exerts the moment `−k σ₀ k̂` (Eq. 3.24).
 
 use super::StiffnessError;
 use crate::contact::{ContactModel, PointContact, UNIT_NORMAL_TOL};
@@ -593,8 +593,14 @@ mod tests {
 
     #[test]
     fn springs_from_tip_and_direction_are_free_without_contact() {
-        let s = LinearSpring::new(Point3::origin(), Vector3::z(), 100.0, 0.01, TipMotion::Stick)
-            .unwrap();
+        let s = LinearSpring::new(
+            Point3::origin(),
+            Vector3::z(),
+            100.0,
+            0.01,
+            TipMotion::Stick,
+        )
+        .unwrap();
         assert_eq!((s.role, s.contact), (SpringRole::Free, None));
         let s = LinearSpring::planar(
             nalgebra::Vector2::new(0.01, 0.0),
@@ -624,7 +630,10 @@ mod tests {
     #[test]
     fn fingers_in_the_contact_frame_are_normal_and_tangent() {
         let hard = contact(ContactModel::HardFinger { mu: 0.8 });
-        let soft = contact(ContactModel::SoftFinger { mu: 0.8, mu_t: 0.01 });
+        let soft = contact(ContactModel::SoftFinger {
+            mu: 0.8,
+            mu_t: 0.01,
+        });
         let cs = [hard, soft];
         let set = SpringSet::from_contacts(
             &cs,
@@ -636,7 +645,12 @@ mod tests {
         let (n, t) = (SpringRole::Normal, SpringRole::Tangent);
         assert_eq!(
             roles,
-            [0, 0, 0, 1, 1, 1].map(Some).iter().zip([n, t, t, n, t, t]).map(|(c, r)| (r, *c)).collect::<Vec<_>>()
+            [0, 0, 0, 1, 1, 1]
+                .map(Some)
+                .iter()
+                .zip([n, t, t, n, t, t])
+                .map(|(c, r)| (r, *c))
+                .collect::<Vec<_>>()
         );
         for s in &set.linear {
             let along = s.k_hat.dot(&cs[s.contact.unwrap()].n);
@@ -656,9 +670,15 @@ mod tests {
         let c = contact(ContactModel::HardFinger { mu: 0.8 });
         let a: f64 = 0.3;
         let frame = Matrix3::new(
-            1.0, 0.0, 0.0, //
-            0.0, a.cos(), -a.sin(), //
-            0.0, a.sin(), a.cos(),
+            1.0,
+            0.0,
+            0.0, //
+            0.0,
+            a.cos(),
+            -a.sin(), //
+            0.0,
+            a.sin(),
+            a.cos(),
         );
         let ks = ContactStiffness {
             frame: Some(frame),

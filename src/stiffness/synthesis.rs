@@ -668,6 +668,16 @@ fn fit_variables(
     }
 }
 
+/// The weighted spring map of a fit, [`scaled_spring_map`].
+struct ScaledSpringMap {
+    /// `M`, 21 × fit variables, unit-norm columns.
+    mm: DMatrix<f64>,
+    /// Column norms of the fit variables.
+    fscale: Vec<f64>,
+    /// Scales of the spring weights.
+    wscale: Vec<f64>,
+}
+
 /// The weighted spring map `M` (21 × fit variables) with unit-norm columns, the column norms
 /// `fscale` of the fit variables and `wscale` of the spring weights. The variables
 /// `x = c·(stiffness)` are dimensionless (the part of the weighted target a dyad covers), so the
@@ -678,7 +688,7 @@ fn scaled_spring_map(
     cols: &[Column],
     white: &Whitening,
     l: f64,
-) -> Result<(DMatrix<f64>, Vec<f64>, Vec<f64>), StiffnessError> {
+) -> Result<ScaledSpringMap, StiffnessError> {
     let m = cols.len();
     let nf = vars.fit_dy.len();
     let mut mm = DMatrix::zeros(21, nf);
@@ -700,7 +710,7 @@ fn scaled_spring_map(
     for &(c, _, _) in &vars.links {
         wscale[c] = white.vec(&normalize(&cols[c].1, l)?).norm();
     }
-    Ok((mm, fscale, wscale))
+    Ok(ScaledSpringMap { mm, fscale, wscale })
 }
 
 /// The range and null space of the spring map (an SVD): what stiffnesses can reach of the
@@ -900,7 +910,8 @@ impl<'a> FitProblem<'a> {
         let vars = fit_variables(contacts, &q, desired.layout, &columns);
         let nf = vars.fit_dy.len();
         let nvar = m + 1 + vars.n_coord;
-        let (mm, fscale, wscale) = scaled_spring_map(&vars, &columns.cols, &white, l)?;
+        let ScaledSpringMap { mm, fscale, wscale } =
+            scaled_spring_map(&vars, &columns.cols, &white, l)?;
         let span = SpringRange::new(&mm, &b)?;
         let center_rows = if desired.exact_center {
             exact_center_rows(&vars, &fscale, &k0, &kdn, l)?
@@ -1593,19 +1604,41 @@ mod tests {
         // Algorithm 3.1 takes lines of action, not contact models: every spring is `Free`, the
         // contact index is the spring's own.
         let sp = box_springs(0.03, 0.02, 0.01, -0.01, 0.0, 2.0, 3.0).unwrap();
-        let o = opts(Point3::origin());
+        // A reachable centre: the centroid of a cell of the compliance polygon.
+        let set = SpringSet {
+            linear: sp
+                .iter()
+                .map(|(p, k, _)| LinearSpring::planar(*p, *k, 1.0, 0.0, TipMotion::Slide).unwrap())
+                .collect(),
+            angular: vec![],
+        };
+        let poly =
+            compliance_polygon(&set, Vector2::new(-0.1, -0.1), Vector2::new(0.1, 0.1)).unwrap();
+        let cen = poly.cells[0].iter().sum::<Vector2<f64>>() / poly.cells[0].len() as f64;
+        let o = opts(Point3::new(cen.x, cen.y, 0.0));
         let SynthesisVerdict::Synthesized(r) = synthesize_2d(&sp, TipMotion::Slide, &o).unwrap()
         else {
             panic!("synthesis failed")
         };
         for (i, s) in r.springs.linear.iter().enumerate() {
-            assert_eq!((s.role, s.contact), (SpringRole::Free, Some(i)), "spring {i}");
+            assert_eq!(
+                (s.role, s.contact),
+                (SpringRole::Free, Some(i)),
+                "spring {i}"
+            );
         }
     }
 
     #[test]
     fn synthesis_3d_springs_are_normal_and_tangent() {
-        let c = ring_contacts(ContactModel::SoftFinger { mu: 0.8, mu_t: 0.01 }, 3, 0.03);
+        let c = ring_contacts(
+            ContactModel::SoftFinger {
+                mu: 0.8,
+                mu_t: 0.01,
+            },
+            3,
+            0.03,
+        );
         let eq = equilibrium::solve(
             &c,
             &EquilibriumOptions {
@@ -1620,7 +1653,12 @@ mod tests {
         else {
             panic!("synthesis failed")
         };
-        let roles: Vec<_> = r.springs.linear.iter().map(|s| (s.contact, s.role)).collect();
+        let roles: Vec<_> = r
+            .springs
+            .linear
+            .iter()
+            .map(|s| (s.contact, s.role))
+            .collect();
         let want: Vec<_> = (0..3)
             .flat_map(|i| {
                 [SpringRole::Normal, SpringRole::Tangent, SpringRole::Tangent]
@@ -1649,7 +1687,11 @@ mod tests {
             };
             let r = desired_stiffness(&c, &f, &d).unwrap();
             for (j, s) in r.springs.linear.iter().enumerate() {
-                assert_eq!((s.role, s.contact), (SpringRole::Oriented, Some(j / 3)), "{layout:?}");
+                assert_eq!(
+                    (s.role, s.contact),
+                    (SpringRole::Oriented, Some(j / 3)),
+                    "{layout:?}"
+                );
             }
         }
         // Contact 2 frictionless, the others hold it by friction.
@@ -1673,7 +1715,12 @@ mod tests {
             layout: SpringLayout::Oriented,
         };
         let r = desired_stiffness(&c, &f, &d).unwrap();
-        let roles: Vec<_> = r.springs.linear.iter().map(|s| (s.contact, s.role)).collect();
+        let roles: Vec<_> = r
+            .springs
+            .linear
+            .iter()
+            .map(|s| (s.contact, s.role))
+            .collect();
         let o = SpringRole::Oriented;
         let want = [0, 0, 0, 1, 1, 1].map(|i| (Some(i), o));
         assert_eq!(roles[..6], want);

@@ -102,6 +102,7 @@ fn check(root: &Value, node: &Value, v: &Value, at: &str) -> Result<(), String> 
             "$defs",
             "title",
             "description",
+            "default",
             "format",
             "anyOf",
             "oneOf",
