@@ -102,171 +102,15 @@ pub fn summary_table(r: &Report) -> String {
                 }
             );
         }
-        if !g.predicted.eigenvalues.is_empty() {
-            let _ = writeln!(
-                s,
-                "  eigenvalues of K̃ (N/m)   full model     measured    error   Nguyen Ks±Kp   error"
-            );
-        }
-        let n = g.predicted.eigenvalues.len();
-        for i in 0..n {
-            let p = g.predicted.eigenvalues[i];
-            let t = g
-                .predicted
-                .thesis_eigenvalues
-                .get(i)
-                .copied()
-                .unwrap_or(f64::NAN);
-            match (&g.measured, &g.comparison) {
-                (Some(m), Some(c)) => {
-                    let _ = writeln!(
-                        s,
-                        "  λ{i}                    {p:>12.3} {:>12.3} {:>7.2}%  {t:>12.3} {:>7.2}%",
-                        m.eigenvalues[i],
-                        c.eigen_rel_err[i] * 100.0,
-                        c.thesis_rel_err[i] * 100.0
-                    );
-                }
-                _ => {
-                    let _ = writeln!(
-                        s,
-                        "  λ{i}                    {p:>12.3}            -        -  {t:>12.3}"
-                    );
-                }
-            }
-        }
-        if let Some(c) = &g.comparison {
-            let _ = writeln!(
-                s,
-                "  max error {:.3}% (tolerance {:.1}%): {}",
-                c.max_rel_err * 100.0,
-                c.tolerance * 100.0,
-                if c.pass { "PASS" } else { "FAIL" }
-            );
-        }
+        write_eigenvalues(&mut s, g);
         if let Some(st) = &g.stability {
-            let back = st.axes.iter().filter(|a| a.returned).count();
-            let _ = writeln!(
-                s,
-                "  stability: returned after release on {back}/{} axes",
-                st.axes.len()
-            );
-            for l in &st.limits {
-                let u = if l.axis < 3 { "mm" } else { "mrad" };
-                let fmt =
-                    |x: Option<f64>| x.map_or("—".to_string(), |v| format!("{:.2} {u}", v * 1e3));
-                let _ = writeln!(
-                    s,
-                    "    axis {}: returns from {}, not from {}{}",
-                    l.axis,
-                    fmt(l.largest_returned),
-                    fmt(l.first_failed),
-                    l.stopped_by
-                        .as_ref()
-                        .map_or(String::new(), |e| format!(" (search stopped: {e})"))
-                );
-            }
+            write_stability(&mut s, st);
         }
-        let kind = |k: Option<crate::slip::EventKind>| match k {
-            Some(crate::slip::EventKind::LossOfContact) => "loss of contact",
-            Some(crate::slip::EventKind::TorsionalSlip) => "torsional slip",
-            _ => "slip",
-        };
         for sl in &g.slip {
-            let fmt = |x: Option<f64>| x.map_or("none".to_string(), |v| format!("{v:.3} N"));
-            let _ = writeln!(
-                s,
-                "  slip along {:?}: onset measured {} (finger {:?}), first event predicted (Ch. 4) {} (finger {:?}, {})",
-                sl.direction_O,
-                fmt(sl.measured_onset_n),
-                sl.measured_finger,
-                fmt(sl.predicted_onset_n),
-                sl.predicted_finger,
-                kind(sl.predicted_event)
-            );
-            match (&sl.full_model_error, sl.full_model_onset_n) {
-                (Some(e), _) => {
-                    let _ = writeln!(
-                        s,
-                        "    full model: no prediction ({e}); Ch. 4 is the criterion"
-                    );
-                }
-                (None, Some(p)) => {
-                    let _ = writeln!(
-                        s,
-                        "    full model (the criterion): first event {p:.3} N (finger {:?}, {})",
-                        sl.full_model_finger,
-                        kind(sl.full_model_event)
-                    );
-                }
-                (None, None) => {
-                    let _ = writeln!(
-                        s,
-                        "    full model (the criterion): no event up to the max force"
-                    );
-                }
-            }
-            if let Some(l) = sl.measured_contact_loss_n {
-                let _ = writeln!(
-                    s,
-                    "    contact lost at {l:.3} N (finger {:?})",
-                    sl.measured_contact_loss_finger
-                );
-            }
-            if !sl.creep_m.is_empty() {
-                let per: Vec<String> = sl
-                    .creep_m
-                    .iter()
-                    .enumerate()
-                    .map(|(i, m)| format!("{i} {:.2} µm", m * 1e6))
-                    .collect();
-                let _ = writeln!(
-                    s,
-                    "    creep while sticking (before the onset): finger {}",
-                    per.join(", ")
-                );
-            }
-            if !sl.slip_after_hold_m.is_empty() {
-                let per: Vec<String> = sl
-                    .slip_after_hold_m
-                    .iter()
-                    .zip(&sl.stuck_after_hold)
-                    .enumerate()
-                    .map(|(i, (m, st))| {
-                        format!(
-                            "{i} {:.1} µm{}",
-                            m * 1e6,
-                            if *st { " (stuck)" } else { " (still sliding)" }
-                        )
-                    })
-                    .collect();
-                let _ = writeln!(
-                    s,
-                    "    onset force held: net slip of finger {}",
-                    per.join(", ")
-                );
-            }
+            write_slip(&mut s, sl);
         }
         for d in &g.disturbance {
-            let _ = writeln!(
-                s,
-                "  disturbance {} {:.3e} along {:?}: peak {:.1} µm / {:.3} mrad, final {:.2} µm / {:.4} mrad{}, settles in {}",
-                d.kind,
-                d.magnitude,
-                d.direction_O,
-                d.peak_m * 1e6,
-                d.peak_rad * 1e3,
-                d.final_m * 1e6,
-                d.final_rad * 1e3,
-                match (d.predicted_m, d.predicted_rad) {
-                    (Some(p), Some(r)) =>
-                        format!(" (K⁻¹W predicts {:.2} µm / {:.4} mrad)", p * 1e6, r * 1e3),
-                    (Some(p), None) => format!(" (K⁻¹W predicts {:.2} µm)", p * 1e6),
-                    _ => String::new(),
-                },
-                d.settle_time_s
-                    .map_or("—".into(), |t| format!("{:.0} ms", t * 1e3))
-            );
+            write_disturbance(&mut s, d);
         }
         for f in &g.failures {
             let _ = writeln!(s, "  FAILURE: {f}");
@@ -282,6 +126,187 @@ pub fn summary_table(r: &Report) -> String {
         if r.pass { "PASS" } else { "FAIL" }
     );
     s
+}
+
+/// The eigenvalue table of one grasp: the full model (or Nguyen's K without a simulation),
+/// measured, and Nguyen's Ks ± Kp, with the errors and the verdict.
+fn write_eigenvalues(s: &mut String, g: &crate::report::GraspReport) {
+    if !g.predicted.eigenvalues.is_empty() {
+        let _ = writeln!(
+            s,
+            "  eigenvalues of K̃ (N/m)   full model     measured    error   Nguyen Ks±Kp   error"
+        );
+    }
+    let n = g.predicted.eigenvalues.len();
+    for i in 0..n {
+        let p = g.predicted.eigenvalues[i];
+        let t = g
+            .predicted
+            .thesis_eigenvalues
+            .get(i)
+            .copied()
+            .unwrap_or(f64::NAN);
+        match (&g.measured, &g.comparison) {
+            (Some(m), Some(c)) => {
+                let _ = writeln!(
+                    s,
+                    "  λ{i}                    {p:>12.3} {:>12.3} {:>7.2}%  {t:>12.3} {:>7.2}%",
+                    m.eigenvalues[i],
+                    c.eigen_rel_err[i] * 100.0,
+                    c.thesis_rel_err[i] * 100.0
+                );
+            }
+            _ => {
+                let _ = writeln!(
+                    s,
+                    "  λ{i}                    {p:>12.3}            -        -  {t:>12.3}"
+                );
+            }
+        }
+    }
+    if let Some(c) = &g.comparison {
+        let _ = writeln!(
+            s,
+            "  max error {:.3}% (tolerance {:.1}%): {}",
+            c.max_rel_err * 100.0,
+            c.tolerance * 100.0,
+            if c.pass { "PASS" } else { "FAIL" }
+        );
+    }
+}
+
+/// The releases and the largest-return search.
+fn write_stability(s: &mut String, st: &crate::report::StabilityReport) {
+    let back = st.axes.iter().filter(|a| a.returned).count();
+    let _ = writeln!(
+        *s,
+        "  stability: returned after release on {back}/{} axes",
+        st.axes.len()
+    );
+    for l in &st.limits {
+        let u = if l.axis < 3 { "mm" } else { "mrad" };
+        let fmt = |x: Option<f64>| x.map_or("—".to_string(), |v| format!("{:.2} {u}", v * 1e3));
+        let _ = writeln!(
+            s,
+            "    axis {}: returns from {}, not from {}{}",
+            l.axis,
+            fmt(l.largest_returned),
+            fmt(l.first_failed),
+            l.stopped_by
+                .as_ref()
+                .map_or(String::new(), |e| format!(" (search stopped: {e})"))
+        );
+    }
+}
+
+/// The name of a finger event.
+fn event_name(k: Option<crate::slip::EventKind>) -> &'static str {
+    match k {
+        Some(crate::slip::EventKind::LossOfContact) => "loss of contact",
+        Some(crate::slip::EventKind::TorsionalSlip) => "torsional slip",
+        _ => "slip",
+    }
+}
+
+/// One slip ramp: measured onset, Ch. 4's and the full model's predictions, contact loss,
+/// creep and the hold.
+fn write_slip(s: &mut String, sl: &crate::report::SlipReport) {
+    let fmt = |x: Option<f64>| x.map_or("none".to_string(), |v| format!("{v:.3} N"));
+    let _ = writeln!(
+        *s,
+        "  slip along {:?}: onset measured {} (finger {:?}), first event predicted (Ch. 4) {} (finger {:?}, {})",
+        sl.direction_O,
+        fmt(sl.measured_onset_n),
+        sl.measured_finger,
+        fmt(sl.predicted_onset_n),
+        sl.predicted_finger,
+        event_name(sl.predicted_event)
+    );
+    match (&sl.full_model_error, sl.full_model_onset_n) {
+        (Some(e), _) => {
+            let _ = writeln!(
+                s,
+                "    full model: no prediction ({e}); Ch. 4 is the criterion"
+            );
+        }
+        (None, Some(p)) => {
+            let _ = writeln!(
+                s,
+                "    full model (the criterion): first event {p:.3} N (finger {:?}, {})",
+                sl.full_model_finger,
+                event_name(sl.full_model_event)
+            );
+        }
+        (None, None) => {
+            let _ = writeln!(
+                s,
+                "    full model (the criterion): no event up to the max force"
+            );
+        }
+    }
+    if let Some(l) = sl.measured_contact_loss_n {
+        let _ = writeln!(
+            s,
+            "    contact lost at {l:.3} N (finger {:?})",
+            sl.measured_contact_loss_finger
+        );
+    }
+    if !sl.creep_m.is_empty() {
+        let per: Vec<String> = sl
+            .creep_m
+            .iter()
+            .enumerate()
+            .map(|(i, m)| format!("{i} {:.2} µm", m * 1e6))
+            .collect();
+        let _ = writeln!(
+            s,
+            "    creep while sticking (before the onset): finger {}",
+            per.join(", ")
+        );
+    }
+    if !sl.slip_after_hold_m.is_empty() {
+        let per: Vec<String> = sl
+            .slip_after_hold_m
+            .iter()
+            .zip(&sl.stuck_after_hold)
+            .enumerate()
+            .map(|(i, (m, st))| {
+                format!(
+                    "{i} {:.1} µm{}",
+                    m * 1e6,
+                    if *st { " (stuck)" } else { " (still sliding)" }
+                )
+            })
+            .collect();
+        let _ = writeln!(
+            s,
+            "    onset force held: net slip of finger {}",
+            per.join(", ")
+        );
+    }
+}
+
+/// One disturbance response.
+fn write_disturbance(s: &mut String, d: &crate::report::DisturbanceReport) {
+    let _ = writeln!(
+        *s,
+        "  disturbance {} {:.3e} along {:?}: peak {:.1} µm / {:.3} mrad, final {:.2} µm / {:.4} mrad{}, settles in {}",
+        d.kind,
+        d.magnitude,
+        d.direction_O,
+        d.peak_m * 1e6,
+        d.peak_rad * 1e3,
+        d.final_m * 1e6,
+        d.final_rad * 1e3,
+        match (d.predicted_m, d.predicted_rad) {
+            (Some(p), Some(r)) =>
+                format!(" (K⁻¹W predicts {:.2} µm / {:.4} mrad)", p * 1e6, r * 1e3),
+            (Some(p), None) => format!(" (K⁻¹W predicts {:.2} µm)", p * 1e6),
+            _ => String::new(),
+        },
+        d.settle_time_s
+            .map_or("—".into(), |t| format!("{:.0} ms", t * 1e3))
+    );
 }
 
 /// Feeds the harness's plain data to the MCAP/Rerun recorder.

@@ -1,0 +1,592 @@
+//! The simulated side of one grasp: execute it, build the full model at the settled
+//! equilibrium, then run the scenario's protocols in a fixed order (stiffness, stability
+//! releases, disturbances, the slip ramp, the largest-return search) on one timeline.
+//!
+//! A protocol that may leave the fingers slipped (a release the object did not return from,
+//! the slip ramp) marks the grasp dirty; the next protocol then starts from a fresh execution
+//! of the same plan. The simulation is deterministic, so a fresh grasp settles in the same
+//! state as the first.
+
+#![allow(non_snake_case)]
+
+use super::model::{FullModel, ModelFinger};
+use super::{MAX_OBSERVE_S, RunError, RunOptions, SETTLE_PERIODS, SimResult, run, setup};
+use crate::contact::ContactModel;
+use crate::hand::HandModel;
+use crate::report::{
+    DisturbanceReport, SlipReport, StabilityAxis, StabilityLimit, StabilityReport,
+};
+use crate::scenario::{DisturbanceProtocol, Scenario, SlipProtocol, StabilityProtocol};
+use crate::sim::{ObjectSpec, Sim, SimConfig};
+use nalgebra::{Isometry3, Matrix6, Vector3, Vector6};
+
+/// Executes `plan` and runs the scenario's protocols on it. Steps in errors and observations
+/// count from the first execution (one timeline across fresh grasps).
+pub(super) fn simulate(
+    scn: &Scenario,
+    opts: &RunOptions,
+    object: &setup::Object,
+    hand: &HandModel,
+    plan: setup::PlannedGrasp,
+    axes: &[usize],
+    obs: &mut dyn run::Observer,
+) -> Result<SimResult, RunError> {
+    let mut timeline = run::Continued::new(obs);
+    let bench = Grasping {
+        scn,
+        opts,
+        object,
+        hand,
+        plan: &plan,
+        cfg: sim_config(scn),
+        ospec: run::object_spec(object, scn.mass, scn.X_WH * scn.X_HO),
+    };
+    simulate_on(&bench, axes, &mut timeline).map_err(|e| match e {
+        RunError::Execution { step, reason } => RunError::Execution {
+            step: timeline.offset() + step,
+            reason,
+        },
+        e => e,
+    })
+}
+
+/// The simulator's settings for a scenario.
+fn sim_config(scn: &Scenario) -> SimConfig {
+    let softness = crate::sim::ContactSoftness {
+        natural_frequency: scn.sim.contact_hz,
+        damping_ratio: 1.0,
+    };
+    SimConfig {
+        dt: scn.sim.dt,
+        substeps: scn.sim.substeps,
+        pgs_iterations: scn.sim.pgs_iterations,
+        gravity_W: scn.sim.gravity,
+        friction: scn.contact.mu(),
+        contact_softness: softness,
+        collide: crate::sim::CollisionFilter {
+            palm: true,
+            finger_links: scn.sim.finger_links_collide,
+        },
+        static_contact_softness: softness,
+        ..Default::default()
+    }
+}
+
+/// What every execution of one planned grasp shares.
+struct Grasping<'a> {
+    scn: &'a Scenario,
+    opts: &'a RunOptions,
+    object: &'a setup::Object,
+    hand: &'a HandModel,
+    plan: &'a setup::PlannedGrasp,
+    cfg: SimConfig,
+    ospec: ObjectSpec,
+}
+
+impl<'a> Grasping<'a> {
+    /// A fresh execution of the plan, closed and settled. `after`: the simulator of the
+    /// execution this one replaces (its steps continue the timeline).
+    fn execute(
+        &self,
+        obs: &mut run::Continued<'_>,
+        after: Option<&Sim>,
+    ) -> Result<run::Execution<'a>, RunError> {
+        if let Some(sim) = after {
+            obs.advance(sim);
+        }
+        let mut ex = run::Execution::new(
+            self.cfg.clone(),
+            self.hand,
+            self.plan.clone(),
+            self.scn.X_WH,
+            self.ospec.clone(),
+            self.scn.control.servo_rate_hz,
+            self.object.size,
+        )?;
+        ex.grasp(self.opts.quick, !self.scn.hold_in_fixture, obs)?;
+        Ok(ex)
+    }
+
+    /// `base`, or long enough for SETTLE_PERIODS periods of the grasp's slowest mode (capped at
+    /// MAX_OBSERVE_S), whichever is longer; shortened first with `--quick`.
+    fn observe_window(&self, base: f64, slowest: Option<f64>) -> f64 {
+        let base = if self.opts.quick {
+            base.min(0.15)
+        } else {
+            base
+        };
+        slowest.map_or(base, |t| base.max((SETTLE_PERIODS * t).min(MAX_OBSERVE_S)))
+    }
+}
+
+/// The grasp under test: its current execution, and whether a protocol may have left the
+/// fingers slipped.
+struct Session<'a> {
+    g: &'a Grasping<'a>,
+    ex: run::Execution<'a>,
+    dirty: bool,
+}
+
+impl Session<'_> {
+    /// Starts over from a fresh grasp when the last protocol may have left the fingers
+    /// slipped; says whether it did.
+    fn fresh_if_dirty(&mut self, obs: &mut run::Continued<'_>) -> Result<bool, RunError> {
+        if !self.dirty {
+            return Ok(false);
+        }
+        self.ex = self.g.execute(obs, Some(&self.ex.sim))?;
+        self.dirty = false;
+        Ok(true)
+    }
+}
+
+/// The full model about the settled grasp, its stiffness `K_full` and the settled pose X_HO.
+struct Settled {
+    full: FullModel,
+    K_full: Matrix6<f64>,
+    X_HO_eq: Isometry3<f64>,
+}
+
+fn simulate_on(
+    g: &Grasping<'_>,
+    axes: &[usize],
+    obs: &mut run::Continued<'_>,
+) -> Result<SimResult, RunError> {
+    let (scn, object) = (g.scn, g.object);
+    let ex = g.execute(obs, None)?;
+    let settled = full_model(g, &ex)?;
+    let K_full = settled.K_full;
+    // A released object needs time to settle: at least SETTLE_PERIODS periods of its slowest
+    // mode on the grasp (rigid object on K_full; the fingers' own inertia is left out), capped.
+    let slowest = super::slowest_period(&K_full, object, scn.mass, &g.plan.reference_O, axes);
+    let mut s = Session {
+        g,
+        ex,
+        dirty: false,
+    };
+    let StiffnessMeasurement {
+        K_measured,
+        hysteresis,
+        amplitudes,
+    } = stiffness_protocol(&mut s, axes, obs)?;
+    let mut stability = match &scn.protocols.stability {
+        Some(st) => Some(stability_protocol(&mut s, st, axes, &K_full, slowest, obs)?),
+        None => None,
+    };
+    let disturbance = match &scn.protocols.disturbance {
+        Some(d) => disturbance_protocol(&mut s, d, &K_full, slowest, obs)?,
+        None => Vec::new(),
+    };
+    let mut slip = Vec::new();
+    if let Some(sl) = &scn.protocols.slip {
+        slip.push(slip_protocol(&mut s, sl, &settled, obs)?);
+    }
+    // The largest-return search runs last; each axis whose predecessor (or the slip protocol)
+    // may have left the fingers slipped starts from a fresh grasp.
+    if let (Some(st), Some(rep)) = (&scn.protocols.stability, stability.as_mut()) {
+        stability_limits(&mut s, st, rep, slowest, obs)?;
+    }
+    if let Some(rep) = stability.as_mut() {
+        rep.regrasps = obs.restarts();
+    }
+    Ok(SimResult {
+        K_measured,
+        amplitudes,
+        hysteresis,
+        K_full,
+        steps: obs.steps(&s.ex.sim),
+        stability,
+        slip,
+        disturbance,
+    })
+}
+
+/// The full model of the hand as built about the settled equilibrium of `ex` (the fingers'
+/// settled postures, their planned laws, the simulator's contact stiffness), and its K.
+fn full_model(g: &Grasping<'_>, ex: &run::Execution<'_>) -> Result<Settled, RunError> {
+    let X_HO_eq = g.scn.X_WH.inverse() * ex.sim.object_pose();
+    let q = ex.sim.joint_positions();
+    let contacts = ex.sim.contacts();
+    let mut fingers = Vec::new();
+    for (f, pf) in g.hand.fingers.iter().zip(&g.plan.fingers) {
+        let theta0 = Vector3::from_fn(|k, _| q[f.joints[k]]);
+        let kc: Vec<f64> = contacts
+            .iter()
+            .filter(|c| c.link == f.distal_link() && c.normal_force > 0.0)
+            .map(|c| ex.sim.contact_normal_stiffness(c))
+            .collect();
+        // Several solver contacts of one manifold act in parallel.
+        let k_contact = if kc.is_empty() {
+            f64::INFINITY
+        } else {
+            kc.iter().sum::<f64>()
+        };
+        fingers.push(ModelFinger {
+            finger: f.clone(),
+            theta0,
+            K_theta: pf.K_theta,
+            theta_d: pf.theta_d,
+            n_O: pf.contact.n.into_inner(),
+            k_contact,
+            sticking: !matches!(g.scn.contact, ContactModel::Frictionless),
+        });
+    }
+    let full = FullModel::new(fingers, X_HO_eq, g.plan.reference_O)?;
+    // Central-difference steps: 1e-6 of the size in translation, 1e-5 rad in rotation.
+    let K_full = full.stiffness(1e-6 * g.object.size, 1e-5)?;
+    Ok(Settled {
+        full,
+        K_full,
+        X_HO_eq,
+    })
+}
+
+/// What the stiffness measurement gives.
+struct StiffnessMeasurement {
+    /// Measured K per amplitude pair.
+    K_measured: Vec<Matrix6<f64>>,
+    /// The hysteresis between the ramps.
+    hysteresis: f64,
+    /// The (translation, rotation) amplitude pairs measured.
+    amplitudes: Vec<(f64, f64)>,
+}
+
+/// The stiffness measurement: per amplitude pair (only the first with `--quick`) the measured
+/// K, the hysteresis, and the amplitude pairs used. `protocols.stiffness: None` skips the
+/// measurement (the model is still reported).
+fn stiffness_protocol(
+    s: &mut Session<'_>,
+    axes: &[usize],
+    obs: &mut run::Continued<'_>,
+) -> Result<StiffnessMeasurement, RunError> {
+    let (scn, quick) = (s.g.scn, s.g.opts.quick);
+    let st = scn.protocols.stiffness.clone().unwrap_or_default();
+    let (ramp, settle, avg) = if quick {
+        (
+            st.ramp_s.min(0.03),
+            st.settle_s.min(0.06),
+            st.average_s.min(0.03),
+        )
+    } else {
+        (st.ramp_s, st.settle_s, st.average_s)
+    };
+    let mut amps: Vec<(f64, f64)> = st
+        .translation
+        .iter()
+        .zip(&st.rotation)
+        .map(|(a, b)| (*a, *b))
+        .collect();
+    if quick {
+        amps.truncate(1);
+    }
+    if scn.protocols.stiffness.is_none() {
+        return Ok(StiffnessMeasurement {
+            K_measured: Vec::new(),
+            hysteresis: 0.0,
+            amplitudes: Vec::new(),
+        });
+    }
+    let (K_measured, hysteresis) =
+        s.ex.measure_stiffness(&amps, axes, ramp, settle, avg, obs)?;
+    Ok(StiffnessMeasurement {
+        K_measured,
+        hysteresis,
+        amplitudes: amps,
+    })
+}
+
+/// One release per axis (the protocol's axes, or all measured ones) at the protocol's
+/// amplitude; the sign of the full model's diagonal term says whether it should return.
+fn stability_protocol(
+    s: &mut Session<'_>,
+    st: &StabilityProtocol,
+    axes: &[usize],
+    K_full: &Matrix6<f64>,
+    slowest: Option<f64>,
+    obs: &mut run::Continued<'_>,
+) -> Result<StabilityReport, RunError> {
+    let list: Vec<usize> = if st.axes.is_empty() {
+        axes.to_vec()
+    } else {
+        st.axes.clone()
+    };
+    let observe = s.g.observe_window(st.observe_s, slowest);
+    let mut out = Vec::new();
+    for a in list {
+        s.fresh_if_dirty(obs)?;
+        let amp = if a < 3 { st.translation } else { st.rotation };
+        let r = s.ex.release_from(a, amp, observe, obs)?;
+        s.dirty = !r.returned;
+        out.push(StabilityAxis {
+            axis: a,
+            amplitude: amp,
+            returned: r.returned,
+            residual: r.residual,
+            settle_time_s: r.settle_time,
+            max_slip_m: r.slip,
+            predicted_stiffness: K_full[(a, a)],
+        });
+    }
+    Ok(StabilityReport {
+        axes: out,
+        limits: Vec::new(),
+        regrasps: 0,
+    })
+}
+
+/// One disturbance case: a force and a moment at the centre of mass, as an impulse or
+/// sustained.
+struct Disturbance {
+    kind: &'static str,
+    force: Vector3<f64>,
+    moment: Vector3<f64>,
+    impulse: bool,
+    magnitude: f64,
+    along: Vector3<f64>,
+}
+
+/// Impulses and sustained loads (force and moment) through the centre of mass; a sustained
+/// one is compared with the full model's static deflection `K x = W`.
+fn disturbance_protocol(
+    s: &mut Session<'_>,
+    d: &DisturbanceProtocol,
+    K_full: &Matrix6<f64>,
+    slowest: Option<f64>,
+    obs: &mut run::Continued<'_>,
+) -> Result<Vec<DisturbanceReport>, RunError> {
+    let (object, plan) = (s.g.object, s.g.plan);
+    let dir = d.direction_O.into_inner();
+    let axis = d
+        .moment_axis_O
+        .map(|a| a.into_inner())
+        .unwrap_or_else(Vector3::zeros);
+    let com = object.com;
+    let observe = s.g.observe_window(d.observe_s, slowest);
+    let zero = Vector3::zeros();
+    let case = |kind, force, moment, impulse, magnitude, along| Disturbance {
+        kind,
+        force,
+        moment,
+        impulse,
+        magnitude,
+        along,
+    };
+    let cases = [
+        case(
+            "impulse",
+            dir * d.impulse_n_s,
+            zero,
+            true,
+            d.impulse_n_s,
+            dir,
+        ),
+        case(
+            "sustained",
+            dir * d.sustained_n,
+            zero,
+            false,
+            d.sustained_n,
+            dir,
+        ),
+        case(
+            "angular_impulse",
+            zero,
+            axis * d.angular_impulse_n_m_s,
+            true,
+            d.angular_impulse_n_m_s,
+            axis,
+        ),
+        case(
+            "sustained_moment",
+            zero,
+            axis * d.sustained_n_m,
+            false,
+            d.sustained_n_m,
+            axis,
+        ),
+    ];
+    s.fresh_if_dirty(obs)?;
+    let mut out = Vec::new();
+    for c in cases {
+        if c.magnitude <= 0.0 {
+            continue;
+        }
+        let r =
+            s.ex.disturb(&c.force, &c.moment, &com, c.impulse, observe, obs)?;
+        // Static deflection of the full model under a sustained wrench: K x = W (W about
+        // Q, O axes).
+        let scaled = |x: &Vector6<f64>| run::scaled_norm(x, object.size);
+        let mut static_rel_err = None;
+        let (predicted_m, predicted_rad) = if c.impulse {
+            (None, None)
+        } else {
+            let w = crate::screw::Wrench::from_force_at(c.force, &com).about(&plan.reference_O);
+            let w = crate::screw::Wrench::new(w.force, w.moment + c.moment);
+            match K_full.try_inverse() {
+                Some(ki) => {
+                    let x = ki * w.to_vector();
+                    static_rel_err = Some(scaled(&(r.last - x)) / scaled(&x).max(1e-300));
+                    (
+                        Some(x.fixed_rows::<3>(0).norm()),
+                        Some(x.fixed_rows::<3>(3).norm()),
+                    )
+                }
+                None => (None, None),
+            }
+        };
+        out.push(DisturbanceReport {
+            kind: c.kind.into(),
+            direction_O: [c.along.x, c.along.y, c.along.z],
+            magnitude: c.magnitude,
+            peak_m: r.peak,
+            final_m: r.last.fixed_rows::<3>(0).norm(),
+            predicted_m,
+            peak_rad: r.peak_rotation,
+            final_rad: r.last.fixed_rows::<3>(3).norm(),
+            predicted_rad,
+            static_rel_err,
+            settle_time_s: r.settle_time,
+        });
+    }
+    Ok(out)
+}
+
+/// The slip ramp: a force along `direction_O` through the centre of mass, ramped until a
+/// finger slips or loses contact, then held; with Ch. 4's prediction (Nguyen's springs,
+/// first order) and the full model's (the hand as built, to all orders) beside it.
+fn slip_protocol(
+    s: &mut Session<'_>,
+    sl: &SlipProtocol,
+    settled: &Settled,
+    obs: &mut run::Continued<'_>,
+) -> Result<SlipReport, RunError> {
+    let (scn, object, plan) = (s.g.scn, s.g.object, s.g.plan);
+    let dir = sl.direction_O.into_inner();
+    let com = object.com;
+    // Ch. 4 prediction (thesis springs, quasi-static x = K⁻¹W, first order).
+    let unit = crate::screw::Wrench::from_force_at(dir, &com).about(&plan.reference_O);
+    let predicted = crate::slip::SlipModel::new(&plan.contacts, &plan.springs, plan.reference_O)
+        .and_then(|m| m.wrench_onset(&unit))
+        .ok()
+        .and_then(|l| l.first);
+    s.fresh_if_dirty(obs)?;
+    // The full model's first event under the same ramp (before the ramp: `full` is the
+    // model of the settled grasp).
+    let X_WO_eq = scn.X_WH * settled.X_HO_eq;
+    let weight_O = X_WO_eq.rotation.inverse() * (scn.sim.gravity * scn.mass);
+    let full_onset = settled.full.load_onset(
+        &settled.K_full,
+        &dir,
+        &com,
+        &weight_O,
+        scn.contact.mu(),
+        sl.max_force,
+        100,
+        0.1 * object.size,
+    );
+    let r = s.ex.slip_ramp(
+        &dir,
+        &com,
+        sl.rate_n_per_s,
+        sl.max_force,
+        scn.contact.mu(),
+        if s.g.opts.quick { 0.05 } else { 0.2 },
+        obs,
+    )?;
+    // The ramp loads the grasp up to (and past) the friction limit.
+    s.dirty = true;
+    Ok(SlipReport {
+        direction_O: [dir.x, dir.y, dir.z],
+        predicted_onset_n: predicted.as_ref().map(|e| e.scale),
+        predicted_finger: predicted.as_ref().map(|e| e.contact),
+        predicted_event: predicted.as_ref().map(|e| e.kind),
+        full_model_onset_n: full_onset.as_ref().ok().and_then(|o| o.map(|e| e.0)),
+        full_model_finger: full_onset.as_ref().ok().and_then(|o| o.map(|e| e.1)),
+        full_model_event: full_onset.as_ref().ok().and_then(|o| o.map(|e| e.2)),
+        full_model_error: full_onset.as_ref().err().map(|e| e.to_string()),
+        measured_contact_loss_n: r.contact_loss.map(|l| l.0),
+        measured_contact_loss_finger: r.contact_loss.map(|l| l.1),
+        measured_onset_n: r.onset,
+        measured_finger: r.finger,
+        slip_m: r.slip,
+        max_ratio: r.max_ratio,
+        slip_after_hold_m: r
+            .after
+            .as_ref()
+            .map_or_else(Vec::new, |a| a.iter().map(|x| x.slip_m).collect()),
+        creep_m: r.creep.clone(),
+        stuck_after_hold: r
+            .after
+            .as_ref()
+            .map_or_else(Vec::new, |a| a.iter().map(|x| x.stuck).collect()),
+    })
+}
+
+/// The largest-return search: along each released axis, the amplitude doubles (at most
+/// `doublings` times, once with `--quick`) until the object no longer returns.
+fn stability_limits(
+    s: &mut Session<'_>,
+    st: &StabilityProtocol,
+    rep: &mut StabilityReport,
+    slowest: Option<f64>,
+    obs: &mut run::Continued<'_>,
+) -> Result<(), RunError> {
+    let doublings = if s.g.opts.quick {
+        st.doublings.min(1)
+    } else {
+        st.doublings
+    };
+    let observe = s.g.observe_window(st.observe_s, slowest);
+    if doublings == 0 {
+        return Ok(());
+    }
+    for base in rep.axes.clone() {
+        let mut limit = StabilityLimit {
+            axis: base.axis,
+            largest_returned: base.returned.then_some(base.amplitude),
+            first_failed: (!base.returned).then_some(base.amplitude),
+            trials: Vec::new(),
+            stopped_by: None,
+            fresh_grasp: false,
+        };
+        if limit.first_failed.is_none() {
+            limit.fresh_grasp = s.fresh_if_dirty(obs)?;
+        }
+        let mut amp = base.amplitude;
+        for _ in 0..doublings {
+            if limit.first_failed.is_some() {
+                break;
+            }
+            amp *= 2.0;
+            let r = match s.ex.release_from(base.axis, amp, observe, obs) {
+                Ok(r) => r,
+                Err(e) => {
+                    // The execution cannot go on (e.g. a tendon goes slack as the object is
+                    // pushed back): this amplitude is past the limit; the search on this
+                    // axis ends, and the next starts from a fresh grasp.
+                    limit.first_failed = Some(amp);
+                    limit.stopped_by = Some(e.to_string());
+                    s.dirty = true;
+                    break;
+                }
+            };
+            limit.trials.push(StabilityAxis {
+                axis: base.axis,
+                amplitude: amp,
+                returned: r.returned,
+                residual: r.residual,
+                settle_time_s: r.settle_time,
+                max_slip_m: r.slip,
+                predicted_stiffness: base.predicted_stiffness,
+            });
+            if r.returned {
+                limit.largest_returned = Some(amp);
+            } else {
+                limit.first_failed = Some(amp);
+                s.dirty = true;
+            }
+        }
+        rep.limits.push(limit);
+    }
+    Ok(())
+}
