@@ -12,10 +12,10 @@ use std::path::Path;
 pub enum CliError {
     /// The scenario cannot be run as written.
     #[error("{0}")]
-    Input(RunError),
+    Input(#[source] RunError),
     /// The recorder failed.
     #[error("recording: {0}")]
-    Record(crate::record::RecordError),
+    Record(#[source] crate::record::RecordError),
     /// Writing outputs failed.
     #[error("writing {path}: {source}")]
     Io {
@@ -24,6 +24,24 @@ pub enum CliError {
         /// The cause.
         source: std::io::Error,
     },
+}
+
+/// The message of `e` followed by each of its causes (`Error::source`, outermost first) that
+/// the message does not already quote, separated by `: `. Most errors of the crate embed their
+/// cause (`"simulator: {0}"`); this adds the rest, e.g. the operating system's reason behind an
+/// i/o error.
+pub fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut msg = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        let m = c.to_string();
+        if !msg.contains(&m) {
+            msg.push_str(": ");
+            msg.push_str(&m);
+        }
+        cause = c.source();
+    }
+    msg
 }
 
 /// Runs a scenario, writes `report.json` (and `<name>.mcap` / `<name>.rrd` when `record`) into
@@ -525,4 +543,36 @@ fn write_region_figures(scn: &Scenario, out: &Path) -> Result<(), CliError> {
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, thiserror::Error)]
+    enum Outer {
+        #[error("simulator: {0}")]
+        Quoting(#[source] Inner),
+        #[error("recording: i/o error")]
+        Hiding(#[source] Inner),
+    }
+
+    #[derive(Debug, thiserror::Error)]
+    #[error("inner failed")]
+    struct Inner(#[source] std::io::Error);
+
+    #[test]
+    fn error_chain_adds_only_the_causes_not_quoted() {
+        let io = || std::io::Error::other("File name too long");
+        assert_eq!(
+            error_chain(&Outer::Quoting(Inner(io()))),
+            "simulator: inner failed: File name too long"
+        );
+        assert_eq!(
+            error_chain(&Outer::Hiding(Inner(io()))),
+            "recording: i/o error: inner failed: File name too long"
+        );
+        let plain = std::io::Error::other("plain");
+        assert_eq!(error_chain(&plain), "plain");
+    }
 }

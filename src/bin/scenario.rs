@@ -38,7 +38,7 @@ fn main() -> ExitCode {
     let scn = match Scenario::resolve(&args.scenario).and_then(|p| Scenario::load(&p)) {
         Ok(s) => s,
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", graspbench::cli::error_chain(&e));
             return ExitCode::from(2);
         }
     };
@@ -74,11 +74,15 @@ fn main() -> ExitCode {
                 }
                 _ => String::new(),
             };
-            eprintln!("error: {}{at}: {e}", scn.path.display());
+            eprintln!(
+                "error: {}{at}: {}",
+                scn.path.display(),
+                graspbench::cli::error_chain(&e)
+            );
             ExitCode::from(2)
         }
         Err(e) => {
-            eprintln!("error: {e}");
+            eprintln!("error: {}", graspbench::cli::error_chain(&e));
             ExitCode::from(1)
         }
     }

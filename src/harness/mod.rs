@@ -807,3 +807,6 @@ pub struct SimResult {
     /// Disturbance responses.
     pub disturbance: Vec<DisturbanceReport>,
 }
+
+#[cfg(test)]
+mod tests;

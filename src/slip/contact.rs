@@ -1,4 +1,4 @@
-//! One contact of a spring grasp: its springs lumped ([`Finger`]: `K_F = Σ k k̂ k̂ᵀ`, the
+//! One contact of a spring grasp: its springs lumped ([`ContactSprings`]: `K_F = Σ k k̂ k̂ᵀ`, the
 //! equilibrium force `F₀`, the bias position of Eq. 4.4) and its state after a displacement of
 //! the object (thesis §4.2.1, Eq. 4.1–4.2): exact ([`SlipModel::contact_state`]) and to first
 //! order ([`SlipModel::contact_state_linear`]), classified against the friction cone.
@@ -30,7 +30,7 @@ pub struct Torsion {
 /// The springs of one contact, lumped.
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Finger {
+pub struct ContactSprings {
     /// Index of the contact.
     pub contact: usize,
     /// Contact point in O, m.
@@ -55,7 +55,7 @@ pub struct Finger {
     pub springs: Vec<usize>,
 }
 
-impl Finger {
+impl ContactSprings {
     /// Equilibrium normal force `f_n₀ = −F₀·n`, N.
     pub fn normal_force(&self) -> f64 {
         -self.force_O.dot(&self.n_O)
@@ -346,7 +346,7 @@ impl SlipModel {
 /// Classifies a force against the cone of finger `f` with displaced normal `n` (and the
 /// undisplaced normal `n0` for `psi_fixed`).
 fn classify(
-    f: &Finger,
+    f: &ContactSprings,
     force: Vector3<f64>,
     n: Vector3<f64>,
     n0: Vector3<f64>,

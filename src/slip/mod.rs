@@ -5,7 +5,7 @@
 //!
 //! # Model
 //! A [`SlipModel`] lumps the virtual springs of each contact ([`SpringSet::from_contacts`](crate::stiffness::SpringSet::from_contacts)) into a
-//! [`Finger`]. A *sticking* finger (hard or soft finger, [`TipMotion::Stick`](crate::stiffness::TipMotion::Stick) springs) has the
+//! [`ContactSprings`]. A *sticking* finger (hard or soft finger, [`TipMotion::Stick`](crate::stiffness::TipMotion::Stick) springs) has the
 //! 3×3 stiffness `K_F = Σ k k̂ k̂ᵀ` of its linear springs and the equilibrium force
 //! `F₀ = −Σ k σ₀ k̂` on the object. The springs' lines of action are fixed in space and the tip is
 //! glued to the material point `p` of the object, so after the finite displacement
@@ -31,7 +31,7 @@
 //! # What is computed, and where
 //! - [`model`]: [`SlipModel::new`] lumps the springs per contact and computes the grasp
 //!   stiffness about the reference point.
-//! - [`contact`]: the lumped springs of one contact ([`Finger`]) and
+//! - [`contact`]: the lumped springs of one contact ([`ContactSprings`]) and
 //!   [`SlipModel::contact_state`]: force, friction angle, normal/tangential force of a contact
 //!   after a finite displacement (§4.2.1, Eq. 4.1–4.3), 2D and 3D; its first-order version
 //!   [`SlipModel::contact_state_linear`].
@@ -57,7 +57,7 @@ pub mod stick;
 #[cfg(test)]
 mod fixtures;
 
-pub use contact::{ContactState, ContactStatus, Finger, FingerKind, Torsion};
+pub use contact::{ContactSprings, ContactState, ContactStatus, FingerKind, Torsion};
 pub use model::SlipModel;
 pub use onset::{AxisLimit, EventKind, FingerEvent, Kinematics, Limit};
 pub use scaling::{StiffnessScale, WrenchBound};

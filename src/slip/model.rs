@@ -1,8 +1,8 @@
-//! The slip model (thesis Ch. 4): the springs of a grasp lumped per contact ([`Finger`],
+//! The slip model (thesis Ch. 4): the springs of a grasp lumped per contact ([`ContactSprings`],
 //! [`super::contact`]) and the grasp stiffness `K = Ks + Kp + Kc` about a reference point
 //! (Eq. 3.29–3.35, 4.6), with its compliance `K⁻¹` when `K̃` is positive definite (Thm. 3.2).
 
-use super::{Finger, FingerKind, SlipError, Torsion};
+use super::{ContactSprings, FingerKind, SlipError, Torsion};
 use crate::contact::{ContactModel, PointContact};
 use crate::stiffness::{GraspStiffness, SpringSet, TipMotion, ZERO_EIGENVALUE_REL};
 use nalgebra::{Matrix3, Matrix6, Point3, SymmetricEigen, Vector3};
@@ -15,7 +15,7 @@ const TIP_TOL: f64 = 1e-9;
 #[allow(non_snake_case)]
 #[derive(Debug, Clone, PartialEq)]
 pub struct SlipModel {
-    pub(super) fingers: Vec<Finger>,
+    pub(super) fingers: Vec<ContactSprings>,
     pub(super) springs: SpringSet,
     pub(super) stiffness: GraspStiffness,
 }
@@ -63,7 +63,7 @@ impl SlipModel {
         }
         let stiffness = springs.stiffness(&reference_O)?;
         let count = contacts.len();
-        let mut fingers: Vec<Option<Finger>> = vec![None; count];
+        let mut fingers: Vec<Option<ContactSprings>> = vec![None; count];
         for (j, s) in springs.linear.iter().enumerate() {
             let Some(i) = s.contact else { continue };
             let c = contacts.get(i).ok_or(SlipError::UnknownContact {
@@ -86,7 +86,7 @@ impl SlipModel {
             if kind == FingerKind::Stick && matches!(c.model, ContactModel::Frictionless) {
                 return Err(SlipError::StickOnFrictionless { contact: i });
             }
-            let f = fingers[i].get_or_insert_with(|| Finger {
+            let f = fingers[i].get_or_insert_with(|| ContactSprings {
                 contact: i,
                 p_O: c.p,
                 n_O: c.n,
@@ -131,7 +131,7 @@ impl SlipModel {
                 compression: a.compression,
             });
         }
-        let fingers: Vec<Finger> = fingers.into_iter().flatten().collect();
+        let fingers: Vec<ContactSprings> = fingers.into_iter().flatten().collect();
         if fingers.is_empty() {
             return Err(SlipError::NoFingers);
         }
@@ -143,7 +143,7 @@ impl SlipModel {
     }
 
     /// The fingers, in increasing contact index.
-    pub fn fingers(&self) -> &[Finger] {
+    pub fn fingers(&self) -> &[ContactSprings] {
         &self.fingers
     }
 

@@ -7,7 +7,7 @@
 //! of a quadratic; the exact state is searched by bracketing.
 
 use super::{
-    ContactState, ContactStatus, Finger, FingerKind, SlipError, SlipModel, check_twist,
+    ContactSprings, ContactState, ContactStatus, FingerKind, SlipError, SlipModel, check_twist,
     displacement_vector,
 };
 use crate::screw::{Twist, Wrench};
@@ -298,7 +298,7 @@ impl SlipModel {
 
 /// Event function of the exact state: `≥ 0` once the finger slips (or, with `slip == false`,
 /// only once it loses contact); the kind of the largest violated condition.
-fn event_value(f: &Finger, st: &ContactState, slip: bool) -> (f64, EventKind) {
+fn event_value(f: &ContactSprings, st: &ContactState, slip: bool) -> (f64, EventKind) {
     if st.status == ContactStatus::Lost {
         return (1.0, EventKind::LossOfContact);
     }
@@ -319,7 +319,7 @@ fn event_value(f: &Finger, st: &ContactState, slip: bool) -> (f64, EventKind) {
 }
 
 /// First event of a finger along an affine ray (closed form).
-fn ray_event(f: &Finger, r: &Ray, slip: bool) -> Option<FingerEvent> {
+fn ray_event(f: &ContactSprings, r: &Ray, slip: bool) -> Option<FingerEvent> {
     let ev = |scale: f64, kind| {
         Some(FingerEvent {
             contact: f.contact,

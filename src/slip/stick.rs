@@ -4,7 +4,7 @@
 //! the scale of the compressions that keeps every slipping finger inside its region of the face
 //! ([`SlipModel::compression_scale`]).
 
-use super::{Finger, FingerKind, SlipError, SlipModel, maximize_on_circle};
+use super::{ContactSprings, FingerKind, SlipError, SlipModel, maximize_on_circle};
 use nalgebra::{Matrix2, Matrix3, Point3, SymmetricEigen, Unit, Vector2, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -374,7 +374,7 @@ fn check_spd(contact: usize, k: &Matrix3<f64>) -> Result<(), SlipError> {
 
 /// Half-planes `g·ξ ≤ d` (g a unit in-face direction in O, `ξ = y − p`) of a face region.
 fn face_half_planes(
-    f: &Finger,
+    f: &ContactSprings,
     region: &FaceRegion,
     t1: &Vector3<f64>,
     t2: &Vector3<f64>,

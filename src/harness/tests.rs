@@ -1,0 +1,271 @@
+//! Fast tests of the harness' seams without a simulator: planning on a primitive, the
+//! judgements (comparison, stability, slip, stability of a released grasp), and the report
+//! assembly. The simulated side is covered end to end by `tests/integration/`.
+
+use super::*;
+use crate::contact::ContactModel;
+use crate::hand::HandModel;
+use crate::stiffness::SpringRole;
+use nalgebra::Vector3;
+use std::path::PathBuf;
+
+fn scenario(name: &str) -> Scenario {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(format!("{name}.ron"));
+    Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn no_sim() -> RunOptions {
+    RunOptions {
+        quick: true,
+        no_sim: true,
+        seed: 0,
+    }
+}
+
+/// The cube's plan, built as `run_scenario` builds it: contacts at the face centres named in
+/// the file, forces that balance the weight in O, one contact per spring, postures per finger.
+#[test]
+fn planning_the_cube_without_a_simulator() {
+    let scn = scenario("cube");
+    let object = setup::build_object(&scn.shape).unwrap();
+    let hand = HandModel::load(&scn.urdf, &scn.tendons).unwrap();
+    let plan = setup::plan_grasp(&scn, 0, &object, &hand).unwrap();
+    let half = 0.02;
+    let expect = [
+        Vector3::new(half, 0.0, 0.0),
+        Vector3::new(0.0, half, 0.0),
+        Vector3::new(-half, 0.0, 0.0),
+    ];
+    assert_eq!(plan.contacts.len(), 3);
+    for (c, p) in plan.contacts.iter().zip(&expect) {
+        assert!((c.p.coords - p).norm() < 1e-12, "contact at {:?}", c.p);
+        assert!(
+            (c.n.into_inner() - p / half).norm() < 1e-12,
+            "normal {:?}",
+            c.n
+        );
+    }
+    // Equilibrium in O: the planned finger forces and the weight sum to a zero wrench about
+    // the centre of mass.
+    let X_WO = scn.X_WH * scn.X_HO;
+    let weight_O = X_WO.rotation.inverse() * (scn.sim.gravity * scn.mass);
+    let com = object.com;
+    let mut force = weight_O;
+    let mut moment = Vector3::zeros();
+    for (f, c) in plan.fingers.iter().zip(&plan.contacts) {
+        force += f.F_O;
+        moment += (c.p - com).cross(&f.F_O);
+    }
+    assert!(force.norm() < 1e-6, "net force {force:?}");
+    assert!(moment.norm() < 1e-7, "net moment {moment:?}");
+    // Hard fingers: a normal and two tangent springs per contact, each knowing its contact.
+    assert_eq!(plan.springs.linear.len(), 9);
+    for (j, s) in plan.springs.linear.iter().enumerate() {
+        let c = s.contact.expect("every planned spring models a contact");
+        assert_eq!(c, j / 3, "spring {j}");
+        let want = if j % 3 == 0 {
+            SpringRole::Normal
+        } else {
+            SpringRole::Tangent
+        };
+        assert_eq!(s.role, want, "spring {j}");
+        assert_eq!(spring_report(j, s).unwrap().kind, want.name());
+    }
+    for (i, f) in plan.fingers.iter().enumerate() {
+        assert_eq!(f.index, i);
+        assert!(f.theta_touch.iter().all(|x| x.is_finite()));
+        // The set-point loads the planned force: it differs from the touch posture.
+        assert!((f.theta_d - f.theta_touch).norm() > 0.0, "finger {i}");
+    }
+}
+
+/// Synthesis only: the report carries the plan and Nguyen's K, with the full model's and the
+/// measured sides empty, and passes.
+#[test]
+fn a_synthesis_only_report() {
+    let scn = scenario("cube");
+    let r = run_scenario(&scn, &no_sim(), &mut ()).unwrap();
+    assert!(r.pass, "{:?}", r.failures);
+    assert_eq!(r.grasps.len(), 1);
+    assert_eq!(r.contacts.len(), 3);
+    assert_eq!(r.springs.len(), 9);
+    assert_eq!(r.force_closure.verdict, "force_closure");
+    assert_eq!(r.predicted.eigenvalues, r.predicted.thesis_eigenvalues);
+    assert_eq!(r.predicted.eigenvalues.len(), 6);
+    assert!(r.measured.is_none() && r.comparison.is_none());
+    assert_eq!((r.timing.steps, r.timing.steps_per_s), (0, 0.0));
+}
+
+/// Infeasible is an answer: with μ = 0.05 nothing holds the cube's weight; the grasp fails
+/// with the Farkas certificate in its failure, and the run is not an error.
+#[test]
+fn an_infeasible_grasp_is_a_failed_report() {
+    let mut scn = scenario("cube");
+    scn.contact = ContactModel::HardFinger { mu: 0.05 };
+    let r = run_scenario(&scn, &no_sim(), &mut ()).unwrap();
+    assert!(!r.pass);
+    assert_eq!(r.grasps[0].force_closure.verdict, "unknown");
+    assert_eq!(r.failures.len(), 1, "{:?}", r.failures);
+    assert!(
+        r.failures[0].contains("Farkas certificate"),
+        "{}",
+        r.failures[0]
+    );
+    assert!(r.grasps[0].contacts.is_empty() && r.grasps[0].springs.is_empty());
+}
+
+#[test]
+fn the_comparison_treats_predicted_zeros_against_the_largest_eigenvalue() {
+    let c = compare_eigenvalues(
+        &[0.001, 10.0, 20.2],
+        &[0.0, 10.0, 20.0],
+        &[0.0, 9.0, 20.0],
+        0.02,
+    );
+    assert_eq!(c.eigen_rel_err.len(), 3);
+    assert!((c.eigen_rel_err[0] - 0.001 / 20.0).abs() < 1e-15);
+    assert_eq!(c.eigen_rel_err[1], 0.0);
+    assert!((c.eigen_rel_err[2] - 0.01).abs() < 1e-12);
+    assert!((c.thesis_rel_err[1] - 1.0 / 9.0).abs() < 1e-12);
+    assert!((c.max_rel_err - 0.01).abs() < 1e-12);
+    assert!(c.pass);
+    assert_eq!(comparison_failure("g", &c), None);
+    let strict = compare_eigenvalues(&[0.001, 10.0, 20.2], &[0.0, 10.0, 20.0], &[], 0.005);
+    assert!(!strict.pass);
+    let msg = comparison_failure("g", &strict).unwrap();
+    assert!(msg.contains("1.00% > 0.50%"), "{msg}");
+    // A predicted value under the zero threshold is a zero too.
+    let tiny = 0.5 * ZERO_EIGENVALUE_REL * 20.0;
+    let z = compare_eigenvalues(&[0.01, 20.0], &[tiny, 20.0], &[], 1.0);
+    assert!((z.eigen_rel_err[0] - (0.01 - tiny).abs() / 20.0).abs() < 1e-15);
+}
+
+#[test]
+fn a_released_grasp_must_be_stable_beyond_round_off() {
+    assert!(unstable_failure("g", &[-1e-9, 1.0, 100.0], "the full model's", None).is_none());
+    let msg = unstable_failure("g", &[-2.5, 1.0, 100.0], "the full model's", None).unwrap();
+    assert!(
+        msg.contains("λ0 = -2.500") && msg.contains("hold_in_fixture"),
+        "{msg}"
+    );
+    assert!(unstable_failure("g", &[], "Nguyen's", None).is_none());
+}
+
+fn axis(predicted_stiffness: f64, returned: bool, max_slip_m: f64) -> StabilityAxis {
+    StabilityAxis {
+        axis: 0,
+        amplitude: 2e-4,
+        returned,
+        residual: 0.5,
+        settle_time_s: None,
+        predicted_stiffness,
+        max_slip_m,
+    }
+}
+
+#[test]
+fn only_a_stable_axis_must_return() {
+    let st = |axes| StabilityReport {
+        axes,
+        limits: Vec::new(),
+        regrasps: 0,
+    };
+    assert!(stability_failures("g", &st(vec![axis(100.0, true, 0.0)])).is_empty());
+    // Predicted unstable: not returning is what the thesis says.
+    assert!(stability_failures("g", &st(vec![axis(-5.0, false, 0.0)])).is_empty());
+    let f = stability_failures("g", &st(vec![axis(100.0, false, 0.0)]));
+    assert_eq!(f.len(), 1);
+    assert!(!f[0].contains("slid"), "{}", f[0]);
+    let f = stability_failures("g", &st(vec![axis(100.0, false, 5.0 * run::SLIP_ONSET_M)]));
+    assert!(f[0].contains("beyond the stick region"), "{}", f[0]);
+}
+
+fn slip(full: Option<(f64, EventKind)>, onset: Option<f64>, loss: Option<f64>) -> SlipReport {
+    SlipReport {
+        direction_O: [0.0, 0.0, 1.0],
+        predicted_onset_n: Some(1.0),
+        predicted_finger: Some(0),
+        predicted_event: Some(EventKind::Slip),
+        full_model_onset_n: full.map(|f| f.0),
+        full_model_finger: full.map(|_| 0),
+        full_model_event: full.map(|f| f.1),
+        full_model_error: None,
+        measured_contact_loss_n: loss,
+        measured_contact_loss_finger: loss.map(|_| 0),
+        measured_onset_n: onset,
+        measured_finger: onset.map(|_| 0),
+        slip_m: vec![0.0; 3],
+        max_ratio: vec![0.5; 3],
+        slip_after_hold_m: Vec::new(),
+        creep_m: vec![0.0; 3],
+        stuck_after_hold: Vec::new(),
+    }
+}
+
+/// Like with like: a predicted slip against the measured onset, a predicted loss of contact
+/// against the measured loss; the full model is the criterion, Ch. 4 only when it failed.
+#[test]
+fn slip_is_judged_like_with_like() {
+    let criteria = SlipCriteria {
+        max_force: 3.0,
+        rate_n_per_s: 5.0,
+        onset_rel_tol: 0.05,
+    };
+    let k = Matrix6::identity() * 1000.0;
+    let judge = |s: SlipReport| slip_failures("g", &[s], &criteria, &k, 0.1);
+    assert!(judge(slip(Some((2.0, EventKind::Slip)), Some(2.05), None)).is_empty());
+    let f = judge(slip(Some((2.0, EventKind::Slip)), Some(2.5), None));
+    assert!(
+        f[0].contains("slip onset measured 2.500 N, predicted 2.000 N by the full model"),
+        "{}",
+        f[0]
+    );
+    // A predicted loss of contact is compared with the measured loss, not the onset.
+    let loss = slip(Some((2.0, EventKind::LossOfContact)), Some(0.5), Some(2.02));
+    assert!(judge(loss).is_empty());
+    let f = judge(slip(Some((2.0, EventKind::LossOfContact)), None, None));
+    assert!(f[0].contains("no contact loss up to 3.000 N"), "{}", f[0]);
+    // Nothing predicted but an event measured well below the ramp's end.
+    let f = judge(slip(None, Some(1.0), None));
+    assert!(f[0].contains("predicts no finger event"), "{}", f[0]);
+    // The full model failed: Ch. 4 (1.0 N, slip) is the criterion.
+    let mut ch4 = slip(None, Some(1.02), None);
+    ch4.full_model_error = Some("no equilibrium".into());
+    assert!(judge(ch4).is_empty());
+    // Creep while sticking beyond the limit.
+    let mut creep = slip(Some((2.0, EventKind::Slip)), Some(2.0), None);
+    creep.creep_m = vec![0.0, 2.0 * run::CREEP_MAX_M, 0.0];
+    let f = judge(creep);
+    assert!(f[0].contains("finger 1 crept"), "{}", f[0]);
+}
+
+/// The report's top level is the first grasp's, its failures every grasp's, and the timing
+/// the sum.
+#[test]
+fn assembling_a_report_of_two_grasps() {
+    let scn = scenario("cube");
+    let object = setup::build_object(&scn.shape).unwrap();
+    let ok = run_scenario(&scn, &no_sim(), &mut ()).unwrap().grasps[0].clone();
+    let why = InfeasibleGrasp::OutsideFrictionCone {
+        label: "second".into(),
+        worst_ratio: 1.5,
+    };
+    let bad = infeasible_grasp("second", &why);
+    let failure = format!("infeasible: {why}");
+    assert_eq!(bad.failures, vec![failure.clone()]);
+    let clock = Clock {
+        synthesis_s: 0.5,
+        sim_s: 2.0,
+        steps: 1000,
+    };
+    let r = assemble_report("two", &object, vec![ok.clone(), bad], &clock);
+    assert!(!r.pass);
+    assert_eq!(r.failures, vec![failure]);
+    assert_eq!(r.grasps.len(), 2);
+    assert_eq!(r.contacts.len(), ok.contacts.len());
+    assert_eq!(r.force_closure.verdict, ok.force_closure.verdict);
+    assert_eq!(r.object.size_m, object.size);
+    assert_eq!(r.timing.steps_per_s, 500.0);
+}
