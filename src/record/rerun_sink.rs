@@ -7,6 +7,18 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+/// The Rerun SDK under the names the `rerun` crate gives it (its `sdk` module: `re_sdk`, and the
+/// archetypes, components and datatypes of `re_sdk_types`), so the code reads as Rerun's docs
+/// do. Depending on `re_sdk` directly leaves out what the `rerun` crate always pulls in for its
+/// other features (the redap gRPC client and its TLS stack): file recording needs none of it.
+mod rerun {
+    pub use re_sdk::log::TimeColumn;
+    pub use re_sdk::*;
+    pub use re_sdk_types::archetypes::*;
+    pub use re_sdk_types::components::{self, Color};
+    pub use re_sdk_types::datatypes::{Quaternion, Rgba32};
+}
+
 use nalgebra::Isometry3;
 use rerun::blueprint::{
     Blueprint, Horizontal, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimeSeriesView,
