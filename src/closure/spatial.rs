@@ -612,7 +612,7 @@ pub fn non_marginal_equilibrium(
 mod tests {
     use super::*;
     use crate::closure::MARGIN_TOL;
-    use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion};
+    use nalgebra::{Isometry3, SymmetricEigen, Translation3, Unit, UnitQuaternion};
     use proptest::prelude::*;
     use std::f64::consts::PI;
 
@@ -677,16 +677,51 @@ mod tests {
     }
 
     /// Every contact's exact cone does non-negative work against the certificate.
+    /// σ_max of the length-normalized wrench matrix whose columns are `gens`.
+    fn sigma_max(gens: impl IntoIterator<Item = Vector6<f64>>) -> f64 {
+        let gram = gens
+            .into_iter()
+            .fold(Matrix6::zeros(), |acc, g| acc + g * g.transpose());
+        SymmetricEigen::new(gram).eigenvalues.max().max(0.0).sqrt()
+    }
+
+    /// How far a certificate may fall short of reciprocity, per unit of the twist's
+    /// length-normalized size: 1e-6, or, for a certificate of the rank test
+    /// (`lp::rank_deficiency6`: the smallest singular vector of the wrench matrix, reciprocal to
+    /// every column up to σ_min ≤ `RANK_TOL·σ_max`), `RANK_TOL·σ_max` of the largest wrench
+    /// matrix the tests build for these contacts (the exact cones' blocks, the 64-edge
+    /// pyramids), times `1 + μ` for a cone's worst generator.
+    fn certificate_slack(contacts: &[PointContact]) -> f64 {
+        let s = scaling(contacts);
+        let exact = sigma_max(
+            contacts
+                .iter()
+                .flat_map(|c| block_cols(&block(c, &s)).to_vec()),
+        );
+        let pyramids = [Linearization::Inscribed, Linearization::Circumscribed].map(|kind| {
+            sigma_max(
+                contacts
+                    .iter()
+                    .flat_map(|c| c.linearized(64, kind).unwrap())
+                    .map(|w| scale_wrench(&w, &s)),
+            )
+        });
+        let mu = contacts.iter().map(|c| c.model.mu()).fold(0.0, f64::max);
+        (1e-6f64)
+            .max(crate::closure::RANK_TOL * exact.max(pyramids[0]).max(pyramids[1]) * (1.0 + mu))
+    }
+
     fn assert_certificate(contacts: &[PointContact], t: &Twist, what: &str) {
         let s = scaling(contacts);
         // Work is compared with the twist's size in length-normalized units.
         let size = t.translation.norm() + t.rotation.norm() * s.length;
         assert!(size > 1e-9, "{what}: certificate is zero: {t:?}");
+        let tol = certificate_slack(contacts) * size;
         for (i, c) in contacts.iter().enumerate() {
             let w = min_virtual_work(c, t);
             assert!(
-                w >= -1e-6 * size,
-                "{what}: contact {i} does work {w:e} < 0 against certificate {t:?}"
+                w >= -tol,
+                "{what}: contact {i} does work {w:e} < -{tol:e} against certificate {t:?}"
             );
         }
     }
@@ -697,16 +732,18 @@ mod tests {
         }
     }
 
-    /// An inscribed-pyramid certificate only has to hold against the pyramid's generators.
+    /// An inscribed-pyramid certificate only has to hold against the pyramid's generators, to
+    /// the tolerance of the test that produced it ([`certificate_slack`]).
     fn check_pyramid(contacts: &[PointContact], m: usize, v: &ClosureVerdict) {
         if let ClosureVerdict::NotClosure { certificate: t } = v {
             let size = t.translation.norm() + t.rotation.norm() * scaling(contacts).length;
+            let tol = certificate_slack(contacts) * size;
             for (i, c) in contacts.iter().enumerate() {
                 for w in c.linearized(m, Linearization::Inscribed).unwrap() {
                     let work = w.virtual_work(t);
                     assert!(
-                        work >= -1e-6 * size,
-                        "pyramid generator of contact {i}: work {work:e} against {t:?}"
+                        work >= -tol,
+                        "pyramid generator of contact {i}: work {work:e} < -{tol:e} against {t:?}"
                     );
                 }
             }
