@@ -713,7 +713,7 @@ fn infeasible_grasp(label: &str, why: &InfeasibleGrasp) -> GraspReport {
 /// Periods of the slowest mode a released object is observed for, at least.
 const SETTLE_PERIODS: f64 = 8.0;
 /// Longest automatic observation of a released object, s.
-const MAX_OBSERVE_S: f64 = 3.0;
+const MAX_OBSERVE_S: f64 = crate::scenario::MAX_OBSERVE_S;
 
 /// The period of the slowest vibration mode of the rigid object (mass `m`, `object`'s inertia)
 /// on the grasp stiffness `K` about `q` (O axes), over `axes`: `2π/ω_min` with

@@ -20,8 +20,21 @@ use crate::scenario::{DisturbanceProtocol, Scenario, SlipProtocol, StabilityProt
 use crate::sim::{ObjectSpec, Sim, SimConfig};
 use nalgebra::{Isometry3, Matrix6, Vector3, Vector6};
 
-/// Executes `plan` and runs the scenario's protocols on it. Steps in errors and observations
-/// count from the first execution (one timeline across fresh grasps).
+/// The watchdog's budget is this many times the scenario's bound on a grasp's simulated time
+/// ([`Scenario::simulated_seconds`], itself about five times what the shipped scenarios take).
+pub(super) const WATCHDOG_FACTOR: f64 = 2.0;
+
+/// The watchdog's physics-step budget for one grasp of `scn` (all its executions on one
+/// timeline): [`WATCHDOG_FACTOR`] × [`Scenario::simulated_seconds`] / dt, plus 1000 steps.
+pub(super) fn step_budget(scn: &Scenario) -> u64 {
+    let steps = WATCHDOG_FACTOR * scn.simulated_seconds() / scn.sim.dt;
+    // Validation caps the bound at MAX_RUN_STEPS, so the cast does not saturate.
+    (steps.ceil() as u64).saturating_add(1000)
+}
+
+/// Executes `plan` and runs the scenario's protocols on it, within the watchdog's
+/// [`step_budget`]. Steps in errors and observations count from the first execution (one
+/// timeline across fresh grasps).
 pub(super) fn simulate(
     scn: &Scenario,
     opts: &RunOptions,
@@ -30,6 +43,24 @@ pub(super) fn simulate(
     plan: setup::PlannedGrasp,
     axes: &[usize],
     obs: &mut dyn run::Observer,
+) -> Result<SimResult, RunError> {
+    let budget = step_budget(scn);
+    simulate_within(scn, opts, object, hand, plan, axes, obs, budget)
+}
+
+/// [`simulate`] with the watchdog's budget given: the run fails with
+/// [`RunError::Execution`] (step, phase, budget) at the step that would exceed `budget`
+/// physics steps on the timeline; the observer has seen every step before it.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn simulate_within(
+    scn: &Scenario,
+    opts: &RunOptions,
+    object: &setup::Object,
+    hand: &HandModel,
+    plan: setup::PlannedGrasp,
+    axes: &[usize],
+    obs: &mut dyn run::Observer,
+    budget: u64,
 ) -> Result<SimResult, RunError> {
     let mut timeline = run::Continued::new(obs);
     let bench = Grasping {
@@ -40,6 +71,7 @@ pub(super) fn simulate(
         plan: &plan,
         cfg: sim_config(scn),
         ospec: run::object_spec(object, scn.mass, scn.X_WH * scn.X_HO),
+        budget,
     };
     simulate_on(&bench, axes, &mut timeline).map_err(|e| match e {
         RunError::Execution { step, reason } => RunError::Execution {
@@ -81,6 +113,8 @@ struct Grasping<'a> {
     plan: &'a setup::PlannedGrasp,
     cfg: SimConfig,
     ospec: ObjectSpec,
+    /// The watchdog's budget of physics steps for the whole timeline.
+    budget: u64,
 }
 
 impl<'a> Grasping<'a> {
@@ -103,6 +137,7 @@ impl<'a> Grasping<'a> {
             self.scn.control.servo_rate_hz,
             self.object.size,
         )?;
+        ex.set_step_budget(self.budget.saturating_sub(obs.offset()), self.budget);
         ex.grasp(self.opts.quick, !self.scn.hold_in_fixture, obs)?;
         Ok(ex)
     }
@@ -560,6 +595,8 @@ fn stability_limits(
             amp *= 2.0;
             let r = match s.ex.release_from(base.axis, amp, observe, obs) {
                 Ok(r) => r,
+                // The watchdog ends the run, not just this axis' search.
+                Err(e) if s.ex.watchdog_tripped() => return Err(e),
                 Err(e) => {
                     // The execution cannot go on (e.g. a tendon goes slack as the object is
                     // pushed back): this amplitude is past the limit; the search on this

@@ -222,6 +222,15 @@ pub struct Execution<'h> {
     tensions: Vec<f64>,
     /// Joint angles after the previous physics step, rad (their difference is the joint rate).
     q_prev: Vec<f64>,
+    /// The watchdog: the simulator's step count this execution may not reach
+    /// ([`Execution::set_step_budget`]; unlimited by default).
+    step_limit: u64,
+    /// The steps the budget allowed for the run, for the message.
+    budget: u64,
+    /// The current protocol phase (the last one announced to the observer).
+    phase: String,
+    /// Whether the watchdog stopped this execution.
+    tripped: bool,
 }
 
 impl<'h> Execution<'h> {
@@ -273,7 +282,31 @@ impl<'h> Execution<'h> {
             Q_O,
             size,
             last_tau: vec![0.0; n],
+            step_limit: u64::MAX,
+            budget: u64::MAX,
+            phase: String::new(),
+            tripped: false,
         })
+    }
+
+    /// Arms the watchdog: this execution may take `remaining` physics steps of a run whose
+    /// budget is `budget` steps; the step that would exceed it fails with
+    /// [`RunError::Execution`] naming the step, the phase and the budget.
+    pub fn set_step_budget(&mut self, remaining: u64, budget: u64) {
+        self.step_limit = self.sim.steps().saturating_add(remaining);
+        self.budget = budget;
+    }
+
+    /// Whether the watchdog stopped this execution (its error must end the run: nothing may
+    /// carry on past it).
+    pub fn watchdog_tripped(&self) -> bool {
+        self.tripped
+    }
+
+    /// Announces a protocol phase to the observer and remembers it for the watchdog.
+    fn phase(&mut self, obs: &mut dyn Observer, name: &str) {
+        obs.phase(name, self.sim.steps(), self.sim.time());
+        name.clone_into(&mut self.phase);
     }
 
     /// Contact wrench on the object about the (current) reference point, in the current O axes.
@@ -294,6 +327,18 @@ impl<'h> Execution<'h> {
     /// and the joints get `τ = Rᵀt − D'·θ̇`. A torque outside the tendons' reach is an
     /// execution failure (tendon saturated), not a silent clip.
     pub fn step(&mut self, obs: &mut dyn Observer) -> Result<(), RunError> {
+        if self.sim.steps() >= self.step_limit {
+            self.tripped = true;
+            return Err(RunError::Execution {
+                step: self.sim.steps(),
+                reason: format!(
+                    "watchdog: the run's budget of {} physics steps (twice the scenario's \
+                     longest protocols, Scenario::simulated_seconds / dt) is spent in phase `{}`: \
+                     a phase did not end when its duration said",
+                    self.budget, self.phase
+                ),
+            });
+        }
         let q = self.sim.joint_positions();
         let q_prev = std::mem::replace(&mut self.q_prev, q.clone());
         if self.controller.is_active() {
@@ -382,7 +427,7 @@ impl<'h> Execution<'h> {
         } else {
             (0.15, 0.05, 0.1, 0.1)
         };
-        obs.phase("approach", self.sim.steps(), self.sim.time());
+        self.phase(obs, "approach");
         let n = self.hand.joints.len();
         let mut from = vec![0.0; n];
         let mut to = vec![0.0; n];
@@ -403,7 +448,7 @@ impl<'h> Execution<'h> {
             self.step(obs)?;
         }
         self.run_for(t_hold, obs)?;
-        obs.phase("close", self.sim.steps(), self.sim.time());
+        self.phase(obs, "close");
         self.sim.clear_joint_position_targets();
         let steps = (t_ramp / dt).round() as u64;
         self.controller.grasp_at(self.sim.steps(), steps);
@@ -413,10 +458,10 @@ impl<'h> Execution<'h> {
         self.run_for(t_settle, obs)?;
         self.check_contacts("close")?;
         if !release {
-            obs.phase("hold", self.sim.steps(), self.sim.time());
+            self.phase(obs, "hold");
             return Ok(0.0);
         }
-        obs.phase("release", self.sim.steps(), self.sim.time());
+        self.phase(obs, "release");
         let X0 = self.sim.object_pose();
         self.sim.set_object_kinematic(false);
         let t0 = self.sim.time();
@@ -456,7 +501,7 @@ impl<'h> Execution<'h> {
         }
         let settle = self.sim.time() - t0;
         self.check_contacts("release")?;
-        obs.phase("hold", self.sim.steps(), self.sim.time());
+        self.phase(obs, "hold");
         self.sim.set_object_kinematic(true);
         let X = self.sim.object_pose();
         self.sim.set_object_target_pose(&X).map_err(RunError::Sim)?;
@@ -548,11 +593,7 @@ impl<'h> Execution<'h> {
         for &(at, ar) in amplitudes {
             let mut K = Matrix6::zeros();
             for &a in axes {
-                obs.phase(
-                    &format!("stiffness axis {a} ±{}", if a < 3 { at } else { ar }),
-                    self.sim.steps(),
-                    self.sim.time(),
-                );
+                self.phase(obs, &format!("stiffness axis {a} ±{}", if a < 3 { at } else { ar }));
                 let amp = if a < 3 { at } else { ar };
                 let zero = Vector6::zeros();
                 let mut xp = Vector6::zeros();
@@ -612,11 +653,7 @@ impl Execution<'_> {
         obs: &mut dyn Observer,
     ) -> Result<Release, RunError> {
         let X_hold = self.sim.object_pose();
-        obs.phase(
-            &format!("stability axis {axis} {amp:+e}"),
-            self.sim.steps(),
-            self.sim.time(),
-        );
+        self.phase(obs, &format!("stability axis {axis} {amp:+e}"));
         let mut x = Vector6::zeros();
         x[axis] = amp;
         self.ramp_to(&X_hold, &Vector6::zeros(), &x, 0.05, obs)?;
@@ -780,7 +817,7 @@ impl Execution<'_> {
         obs: &mut dyn Observer,
     ) -> Result<SlipRun, RunError> {
         let X_hold = self.sim.object_pose();
-        obs.phase("slip ramp", self.sim.steps(), self.sim.time());
+        self.phase(obs, "slip ramp");
         let dt = self.sim.config().dt;
         let n = self.hand.fingers.len();
         let tips: Vec<usize> = self.hand.fingers.iter().map(|f| f.distal_link()).collect();
@@ -858,7 +895,7 @@ impl Execution<'_> {
         // SLIP_ONSET_M / 10 over the last 20 ms.
         let mut after = None;
         if let Some(f_on) = onset {
-            obs.phase("slip hold", self.sim.steps(), self.sim.time());
+            self.phase(obs, "slip hold");
             let steps = (hold / dt).round().max(1.0) as usize;
             let window = ((0.02 / dt).round() as usize).clamp(1, steps);
             let mut history: Vec<Vec<Vector3<f64>>> = Vec::with_capacity(steps);
@@ -931,15 +968,11 @@ impl Execution<'_> {
     ) -> Result<Response, RunError> {
         let X_hold = self.sim.object_pose();
         let dt = self.sim.config().dt;
-        obs.phase(
-            if impulse {
+        self.phase(obs, if impulse {
                 "disturbance impulse"
             } else {
                 "disturbance sustained"
-            },
-            self.sim.steps(),
-            self.sim.time(),
-        );
+            });
         self.sim.set_object_kinematic(false);
         let t0 = self.sim.time();
         let mut history = Vec::new();

@@ -269,3 +269,56 @@ fn assembling_a_report_of_two_grasps() {
     assert_eq!(r.object.size_m, object.size);
     assert_eq!(r.timing.steps_per_s, 500.0);
 }
+
+/// Records what a recorder would get: every step index and every phase.
+#[derive(Default)]
+struct Tape {
+    steps: Vec<u64>,
+    phases: Vec<(String, u64)>,
+}
+
+impl run::Observer for Tape {
+    fn phase(&mut self, name: &str, step: u64, _time: f64) {
+        self.phases.push((name.into(), step));
+    }
+    fn step(&mut self, s: &run::StepSample<'_>) {
+        self.steps.push(s.step);
+    }
+}
+
+/// The watchdog: with a budget of 300 physics steps the cube's run stops at step 300, in the
+/// `close` phase (approach 151 steps, hold 50, close 101), with an execution failure naming
+/// the step, the phase and the budget; the observer (the recorder) has every step up to it,
+/// none missing. The shipped scenarios' budgets are far above what they take.
+#[test]
+fn the_watchdog_stops_a_run_at_its_step_budget_with_the_recording_complete() {
+    let scn = scenario("cube");
+    let object = setup::build_object(&scn.shape).unwrap();
+    let hand = HandModel::load(&scn.urdf, &scn.tendons).unwrap();
+    let plan = setup::plan_grasp(&scn, 0, &object, &hand).unwrap();
+    let axes: Vec<usize> = (0..6).collect();
+    let mut tape = Tape::default();
+    let opts = RunOptions {
+        quick: false,
+        no_sim: false,
+        seed: 0,
+    };
+    let r = protocols::simulate_within(&scn, &opts, &object, &hand, plan, &axes, &mut tape, 300);
+    match r {
+        Err(RunError::Execution { step, reason }) => {
+            assert_eq!(step, 300, "{reason}");
+            assert!(
+                reason.contains("watchdog") && reason.contains("`close`") && reason.contains("300"),
+                "{reason}"
+            );
+        }
+        Err(e) => panic!("expected the watchdog, got {e}"),
+        Ok(_) => panic!("expected the watchdog to stop the run"),
+    }
+    assert_eq!(tape.steps, (1..=300).collect::<Vec<u64>>());
+    let names: Vec<&str> = tape.phases.iter().map(|p| p.0.as_str()).collect();
+    assert_eq!(names, ["approach", "close"]);
+    // The real budget: twice the bound, which the cube's full run (25 513 steps) stays under.
+    let budget = protocols::step_budget(&scn);
+    assert!(budget > 4 * 25_513, "budget {budget} steps");
+}

@@ -121,6 +121,65 @@ pub const MAX_TRANSLATION_AMPLITUDE_SIZES: f64 = 0.1;
 pub const MAX_ROTATION_AMPLITUDE_RAD: f64 = 0.5;
 /// Longest grasp label (labels name output files).
 pub const MAX_LABEL_LEN: usize = 64;
+/// Range of the physics time step, s. Above 1 ms the fingers' stiffness servo and the contacts
+/// are under-resolved; below 1 µs a run's step count passes [`MAX_RUN_STEPS`] for any protocol.
+pub const DT_RANGE_S: (f64, f64) = (1e-6, 1e-3);
+/// Smallest contact natural frequency, Hz: Rapier's contact softness (ERP/CFM from the
+/// frequency and the step) makes a slower contact take longer than a second to push a
+/// penetration out, longer than the protocols' phases, and its CFM overflows as the frequency
+/// goes to 0.
+pub const MIN_CONTACT_HZ: f64 = 1.0;
+/// Largest contact natural frequency times the step, `contact_hz·dt`: at 1000 Rapier's contact
+/// is rigid to 0.03% (its ERP `ω·dt/(ω·dt + 2ζ)` is 0.9997), so a stiffer setting changes nothing,
+/// and near 1e307 Hz `ω = 2π·f` overflows and its joint motor constraints panic.
+pub const MAX_CONTACT_HZ_DT: f64 = 1e3;
+/// Largest joint damping ratio of the controller: the modal damping `D = 2ζ√(K M)` of a finger
+/// with ζ = 100 has a time constant 200× its natural period, longer than any protocol phase,
+/// and a huge ζ overflows D to a non-finite damping.
+pub const MAX_DAMPING_RATIO: f64 = 100.0;
+/// Range of the controller's stiffness scale (applied to every synthesized spring; the scaled
+/// springs must stay within the spring ranges too).
+pub const STIFFNESS_SCALE_RANGE: (f64, f64) = (1e-3, 1e3);
+/// Smallest spring stiffness (normal, tangential, compliance-centre translation), N/m, after
+/// [`Control::stiffness_scale`]: the fingers' set-points are offset by force / stiffness, which
+/// at 1 N/m is already metres; the synthesis divides by it (a denormal one overflows).
+pub const MIN_STIFFNESS_N_PER_M: f64 = 1.0;
+/// Smallest torsional or rotational stiffness, N·m/rad, after [`Control::stiffness_scale`]
+/// (as [`MIN_STIFFNESS_N_PER_M`] over a 1 mm lever arm).
+pub const MIN_TORSION_N_M_PER_RAD: f64 = 1e-6;
+/// Smallest internal grasp force, N: the synthesis' equilibrium tolerance is relative to it
+/// (a denormal force made it underflow), and a millinewton is below the contact forces the
+/// simulator resolves on a gram-scale object.
+pub const MIN_FORCE_N: f64 = 1e-3;
+/// Largest Coulomb friction coefficient: a friction cone of half-angle atan(10) = 84° already
+/// holds any tangential load the fingers make; a wider one ruins the conditioning of the
+/// force-closure and equilibrium solvers (`mu: 1e308` ended as a solver `NumericalError`).
+pub const MAX_MU: f64 = 10.0;
+/// Largest position of the object in the palm frame or of the palm in the world, m (the hand
+/// reaches a few decimetres; the simulator's contact tolerances are absolute, about 1e-6 m,
+/// so far from the origin its f64 positions lose them).
+pub const MAX_POSITION_M: f64 = 100.0;
+/// Largest |angle| of a pose's roll, pitch, yaw, degrees (larger angles are the same rotations,
+/// written with fewer correct digits).
+pub const MAX_ANGLE_DEG: f64 = 360.0;
+/// Largest relative tolerance of the pass criteria: at 1 a measured value of 0 passes.
+pub const MAX_REL_TOL: f64 = 1.0;
+/// Longest stretch of simulated time the harness spends on one grasp execution (approach
+/// 0.15 s, hold 0.05 s, close 0.1 s, settle 0.1 s, release up to 1 s), s, rounded up: the
+/// basis of [`Scenario::simulated_seconds`].
+pub const GRASP_EXECUTION_MAX_S: f64 = 1.5;
+/// Longest observation window of a release or disturbance, s: the harness lengthens a short
+/// `observe_s` to 8 periods of the grasp's slowest mode, at most this.
+pub const MAX_OBSERVE_S: f64 = 3.0;
+/// Simulated time a release, disturbance or slip ramp adds besides its observation (the ramps
+/// out and back and their holds, 0.14 s; the slip hold, 0.2 s), s, rounded up.
+pub const PROTOCOL_OVERHEAD_S: f64 = 0.3;
+/// Most physics steps one grasp may take ([`Scenario::simulated_seconds`] / dt): about ten
+/// minutes at the 16 000 steps/s the shipped scenarios run at.
+pub const MAX_RUN_STEPS: f64 = 1e7;
+/// Most solver iterations one grasp may take (steps × substeps × PGS iterations), bounding the
+/// run time when each step is expensive (about ten minutes at the shipped scenarios' rate).
+pub const MAX_SOLVER_ITERATIONS: f64 = 4e8;
 
 impl Scenario {
     /// Resolves a bare name (`pegs`, `pegs.ron`) against `scenarios/` (relative to the current
@@ -165,6 +224,51 @@ impl Scenario {
     pub fn from_str(src: &str, path: &Path) -> Result<Scenario, ScenarioError> {
         let raw: ScenarioFile = ron::from_str(src).map_err(|e| parse_error(src, path, &e))?;
         validate::validate(raw, path, src)
+    }
+
+    /// An upper bound on the simulated time of one grasp, s (the harness' watchdog budget is
+    /// derived from it; validation caps it at [`MAX_RUN_STEPS`] steps). It counts every
+    /// execution the protocols may start (the first; one fresh grasp per released axis and per
+    /// largest-return search axis; one before the disturbances and one before the slip ramp) at
+    /// [`GRASP_EXECUTION_MAX_S`], and every protocol phase at its longest: observation windows
+    /// at `max(observe_s, MAX_OBSERVE_S)`, [`PROTOCOL_OVERHEAD_S`] per release, disturbance and
+    /// slip ramp, one step more per phase for rounding, the slip ramp up to `max_force / rate`.
+    /// `--quick` only shortens phases, so the bound holds for it too.
+    pub fn simulated_seconds(&self) -> f64 {
+        let dt = self.sim.dt;
+        // A phase of t seconds takes at most round(t/dt).max(1) ≤ t/dt + 1 steps.
+        let phase = |t: f64| t + dt;
+        let axes = if self.planar { 3.0 } else { 6.0 };
+        let p = &self.protocols;
+        let released = p.stability.as_ref().map_or(0.0, |s| {
+            if s.axes.is_empty() {
+                axes
+            } else {
+                s.axes.len() as f64
+            }
+        });
+        let executions = 1.0
+            + 2.0 * released
+            + f64::from(u8::from(p.disturbance.is_some()))
+            + f64::from(u8::from(p.slip.is_some()));
+        let mut t = executions * GRASP_EXECUTION_MAX_S;
+        if let Some(st) = &p.stiffness {
+            let pairs = st.translation.len().min(st.rotation.len()) as f64;
+            let per_axis =
+                4.0 * phase(st.average_s) + 4.0 * phase(st.ramp_s) + 3.0 * phase(st.settle_s);
+            t += pairs * axes * per_axis;
+        }
+        let observe = |o: f64| phase(o.max(MAX_OBSERVE_S)) + PROTOCOL_OVERHEAD_S;
+        if let Some(st) = &p.stability {
+            t += released * (1.0 + st.doublings as f64) * observe(st.observe_s);
+        }
+        if let Some(d) = &p.disturbance {
+            t += 4.0 * observe(d.observe_s);
+        }
+        if let Some(sl) = &p.slip {
+            t += phase(sl.max_force / sl.rate_n_per_s) + PROTOCOL_OVERHEAD_S;
+        }
+        t
     }
 }
 
@@ -948,6 +1052,113 @@ mod tests {
             "k_tangent: 1000.0, k_torsion: Some(1e4))",
         );
         assert_names(&err_of(&soft), "grasps[0].springs.k_torsion", &["1000]"]);
+    }
+
+    /// `MINIMAL` with `extra` sections after `contact`.
+    fn with_sections(extra: &str) -> String {
+        let c = "contact: (model: HardFinger, mu: 0.8),";
+        with(c, &format!("{c}\n    {extra}"))
+    }
+
+    /// Each case: (scenario text, field, parts of the message: the bound and the reason).
+    fn assert_cases(cases: &[(String, &str, &[&str])]) {
+        for (src, field, parts) in cases {
+            assert_names(&err_of(src), field, parts);
+        }
+    }
+
+    /// Class "validation accepts values the simulator cannot take": each numeric field is
+    /// bounded by what the physics takes, and the derived quantities (contact frequency vs the
+    /// step rate, the run's step count, the slip ramp's duration) are checked before the first
+    /// step. Before, `contact_hz: 1e308` panicked in Rapier, `dt: 1e-300` hung, and
+    /// `damping_ratio: 1e308` reached the hand as a non-finite damping.
+    #[test]
+    fn values_the_simulator_cannot_take_are_rejected_with_their_bound() {
+        let slow_slip = "protocols: (slip: Some((direction_O: (0.0, 0.0, 1.0), rate_n_per_s: 1e-300, max_force: 3.0))),";
+        let long = "protocols: (stability: Some((translation: 2e-4, rotation: 4e-3, observe_s: 100.0, doublings: 10))),";
+        let cases: Vec<(String, &str, &[&str])> = vec![
+            (with_sections("sim: (contact_hz: 1e308),"), "sim.contact_hz", &["[1, 1e6] Hz", "1e308", "step rate"]),
+            (with_sections("sim: (contact_hz: 1e-300),"), "sim.contact_hz", &["[1, 1e6] Hz"]),
+            (with_sections("sim: (dt: 1e-300),"), "sim.dt", &["[1e-6, 0.001] s"]),
+            (with_sections("control: (damping_ratio: 1e308),"), "control.damping_ratio", &["[0, 100]", "1e308"]),
+            (with_sections(&format!("sim: (dt: 1e-4),\n    {long}")), "sim.dt", &["1e7 steps", "per grasp"]),
+            (with_sections(&format!("sim: (substeps: 64, pgs_iterations: 256),\n    {long}")), "sim.dt", &["4e8", "solver iterations"]),
+            (with_sections(slow_slip), "protocols.slip.rate_n_per_s", &["100 s", "max_force"]),
+            (with_sections("protocols: (stiffness: Some((translation: [2e-5], rotation: [4e-4], ramp_s: 1e-300, settle_s: 0.1, average_s: 0.05))),"), "protocols.stiffness.ramp_s", &["[0.001, 100] s"]),
+            (with("mass: 0.1", "mass: 0.1, pose: (position: (0.0, 0.0, 1e300))"), "object.pose.position", &["[-100, 100] m"]),
+            (with("mass: 0.1", "mass: 0.1, pose: (rpy_deg: (0.0, 1e300, 0.0))"), "object.pose.rpy_deg", &["[-360, 360] degrees"]),
+            (with("internal_force: 1.0,", "internal_force: 1.0, approach_backoff: 1e300,"), "grasps[0].approach_backoff", &["[0, 0.069282] m"]),
+            (with(r#"(face: "+y")"#, r#"(face: "+y", uv: (1e300, 0.0))"#), "grasps[0].points[2].uv", &["[-0.069282, 0.069282] m"]),
+            (with(r#"(face: "+y")"#, r#"(face: "+y", at_O: Some((0.0, 1.0, 0.0)))"#), "grasps[0].points[2].at_O", &["object's size (0.069282 m)"]),
+        ];
+        assert_cases(&cases);
+    }
+
+    /// Class "numeric extremes turn into solver messages": an absurd friction coefficient, a
+    /// denormal spring or force, an overflowing stiffness scale are input errors naming the
+    /// field and its bound (they ended as `synthesis: solver failed: NumericalError`, `linear
+    /// spring 0 is not finite`, `stiffness inf must be finite`).
+    #[test]
+    fn numeric_extremes_are_input_errors_with_the_field_and_its_bound() {
+        let soft = with(
+            "model: HardFinger, mu: 0.8",
+            "model: SoftFinger, mu: 0.8, mu_t: 1e300",
+        )
+        .replace("k_tangent: 1000.0)", "k_tangent: 1000.0, k_torsion: Some(0.01))");
+        let cases: Vec<(String, &str, &[&str])> = vec![
+            (with("mu: 0.8", "mu: 1e308"), "contact.mu", &["[0, 10]", "1e308"]),
+            (soft, "contact.mu_t", &["[0, 0.069282] m"]),
+            (with("k_normal: 1000.0", "k_normal: 1e-310"), "grasps[0].springs.k_normal", &["[1, 1e7] N/m"]),
+            (with("k_tangent: 1000.0", "k_tangent: 1e-310"), "grasps[0].springs.k_tangent", &["[1, 1e7] N/m"]),
+            (with("internal_force: 1.0", "internal_force: 1e-310"), "grasps[0].internal_force", &["[0.001, 1e4] N"]),
+            (with_sections("control: (stiffness_scale: 1e308),"), "control.stiffness_scale", &["[0.001, 1000]"]),
+            (
+                with_sections("control: (stiffness_scale: 1e3),").replace("k_normal: 1000.0", "k_normal: 1e5"),
+                "control.stiffness_scale",
+                &["grasps[0].springs.k_normal", "1e8 N/m", "[1, 1e7] N/m"],
+            ),
+            (with_sections("pass: (eigen_rel_tol: 1e308),"), "pass.eigen_rel_tol", &["(0, 1]"]),
+        ];
+        assert_cases(&cases);
+    }
+
+    /// Class "contradictions found only after simulating": settings that cannot work together
+    /// are rejected at validation, naming both fields.
+    #[test]
+    fn contradictory_settings_are_rejected_naming_both_fields() {
+        let planar = with("mass: 0.1", "mass: 0.1, planar: true");
+        let cases: Vec<(String, &str, &[&str])> = vec![
+            (
+                with_sections("protocols: (stiffness: None),")
+                    .replace("internal_force: 1.0,", "internal_force: 1.0, expect_rz_stiffness: Positive,"),
+                "grasps[0].expect_rz_stiffness",
+                &["protocols.stiffness", "None"],
+            ),
+            (
+                planar.replace(
+                    "contact: (model: HardFinger, mu: 0.8),",
+                    "contact: (model: HardFinger, mu: 0.8),\n    protocols: (stability: Some((translation: 2e-4, rotation: 4e-3, observe_s: 0.3, axes: [0, 2]))),",
+                ),
+                "protocols.stability.axes[1]",
+                &["object.planar", "[0, 1, 5]"],
+            ),
+            (
+                with(GRASP, r#"points: [(face: "+x"), (face: "+x"), (face: "+y")],"#),
+                "grasps[0].points[1]",
+                &["grasps[0].points[0]", "same point"],
+            ),
+            (
+                with_sections("protocols: (stiffness: Some((translation: [2e-5, 4e-5], rotation: [4e-4], ramp_s: 0.05, settle_s: 0.1, average_s: 0.05))),"),
+                "protocols.stiffness.rotation",
+                &["protocols.stiffness.translation", "pairs"],
+            ),
+            (
+                with_sections("protocols: (disturbance: Some((direction_O: (1.0, 0.0, 0.0), impulse_n_s: 0.0, sustained_n: 0.0, observe_s: 0.3))),"),
+                "protocols.disturbance",
+                &["impulse_n_s", "sustained_n"],
+            ),
+        ];
+        assert_cases(&cases);
     }
 
     /// The (u, v) table in [`Grasp`]'s docs, checked against the face frames the geometry

@@ -6,16 +6,22 @@ use super::file::*;
 use super::locate::nearest;
 use super::model::*;
 use super::{
-    FINGERS, MASS_RANGE_KG, MAX_ANGULAR_IMPULSE_N_M_S, MAX_CENTER_DISTANCE_SIZES, MAX_DURATION_S,
-    MAX_FORCE_N, MAX_GRAVITY_M_PER_S2, MAX_IMPULSE_N_S, MAX_LABEL_LEN, MAX_MOMENT_N_M,
-    MAX_PRISM_SIDES, MAX_RAMP_RATE_N_PER_S, MAX_ROTATION_AMPLITUDE_RAD, MAX_STIFFNESS_N_PER_M,
-    MAX_TORSION_N_M_PER_RAD, MAX_TRANSLATION_AMPLITUDE_SIZES, MIN_ROTATION_AMPLITUDE_RAD,
-    MIN_TRANSLATION_AMPLITUDE_M, OBJECT_SIZE_RANGE_M, ScenarioError,
+    DT_RANGE_S, FINGERS, MASS_RANGE_KG, MAX_ANGLE_DEG, MAX_ANGULAR_IMPULSE_N_M_S,
+    MAX_CENTER_DISTANCE_SIZES, MAX_CONTACT_HZ_DT, MAX_DAMPING_RATIO, MAX_DURATION_S, MAX_FORCE_N,
+    MAX_GRAVITY_M_PER_S2, MAX_IMPULSE_N_S, MAX_LABEL_LEN, MAX_MOMENT_N_M, MAX_MU, MAX_POSITION_M,
+    MAX_PRISM_SIDES, MAX_RAMP_RATE_N_PER_S, MAX_REL_TOL, MAX_ROTATION_AMPLITUDE_RAD, MAX_RUN_STEPS,
+    MAX_SOLVER_ITERATIONS, MAX_STIFFNESS_N_PER_M, MAX_TORSION_N_M_PER_RAD,
+    MAX_TRANSLATION_AMPLITUDE_SIZES, MIN_CONTACT_HZ, MIN_FORCE_N, MIN_ROTATION_AMPLITUDE_RAD,
+    MIN_STIFFNESS_N_PER_M, MIN_TORSION_N_M_PER_RAD, MIN_TRANSLATION_AMPLITUDE_M,
+    OBJECT_SIZE_RANGE_M, STIFFNESS_SCALE_RANGE, ScenarioError,
 };
 use crate::contact::ContactModel;
 use crate::geometry::MAX_ERODED_PLANES;
 use nalgebra::{Isometry3, Point3, Translation3, Unit, UnitQuaternion, Vector3};
 use std::path::{Path, PathBuf};
+
+/// The axes a planar object is perturbed and compared along: x, y, rz.
+const PLANAR_AXES: [usize; 3] = [0, 1, 5];
 
 /// The validated shape plus the numbers later checks need.
 struct CheckedShape {
@@ -101,17 +107,6 @@ impl Validator<'_> {
         }
     }
 
-    fn non_negative(&self, field: &str, v: f64) -> Result<f64, ScenarioError> {
-        if v.is_finite() && v >= 0.0 {
-            Ok(v)
-        } else {
-            Err(self.err(
-                field,
-                format!("must be finite and ≥ 0, {}", self.got(field, v)),
-            ))
-        }
-    }
-
     /// `v` finite and in `[lo, hi]` (`lo = 0` excluded when `open_low`), with the unit and a
     /// reason in the message.
     fn within(
@@ -137,10 +132,15 @@ impl Validator<'_> {
         } else {
             format!(" ({why})")
         };
+        let unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
         Err(self.err(
             field,
             format!(
-                "must be finite and in {range} {unit}{why}, {}",
+                "must be finite and in {range}{unit}{why}, {}",
                 self.got(field, v)
             ),
         ))
@@ -154,8 +154,13 @@ impl Validator<'_> {
             Err(self.err(
                 field,
                 format!(
-                    "must be finite and in [0, {}] {unit}, {}",
+                    "must be finite and in [0, {}]{}, {}",
                     num(hi),
+                    if unit.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" {unit}")
+                    },
                     self.got(field, v)
                 ),
             ))
@@ -219,10 +224,45 @@ impl Validator<'_> {
         Ok(p)
     }
 
+    /// Each component of `v` finite and in [−hi, hi].
+    fn bounded3(
+        &self,
+        field: &str,
+        v: (f64, f64, f64),
+        hi: f64,
+        unit: &str,
+        why: &str,
+    ) -> Result<Vector3<f64>, ScenarioError> {
+        let w = self.finite3(field, v)?;
+        if let Some(k) = (0..3).find(|&k| w[k].abs() > hi) {
+            return Err(self.err(
+                field,
+                format!(
+                    "component {k} must be in [{}, {}] {unit} ({why}), got {}",
+                    num(-hi),
+                    num(hi),
+                    num(w[k])
+                ),
+            ));
+        }
+        Ok(w)
+    }
+
     fn pose(&self, field: &str, p: &PoseFile) -> Result<Isometry3<f64>, ScenarioError> {
-        let t = self.finite3(&format!("{field}.position"), p.position)?;
-        let r =
-            self.finite3(&format!("{field}.rpy_deg"), p.rpy_deg)? * (std::f64::consts::PI / 180.0);
+        let t = self.bounded3(
+            &format!("{field}.position"),
+            p.position,
+            MAX_POSITION_M,
+            "m",
+            "the simulator's absolute contact tolerances are lost far from the origin",
+        )?;
+        let r = self.bounded3(
+            &format!("{field}.rpy_deg"),
+            p.rpy_deg,
+            MAX_ANGLE_DEG,
+            "degrees",
+            "larger angles are the same rotations with fewer correct digits",
+        )? * (std::f64::consts::PI / 180.0);
         Ok(Isometry3::from_parts(
             Translation3::from(t),
             UnitQuaternion::from_euler_angles(r.x, r.y, r.z),
@@ -576,15 +616,17 @@ impl Validator<'_> {
         let shape = obj.shape.clone();
         let mass = self.within("object.mass", f.object.mass, MASS_RANGE_KG, "kg", "")?;
         let X_HO = self.pose("object.pose", &f.object.pose)?;
-        let contact = self.contact(&f.contact)?;
+        let contact = self.contact(&f.contact, &obj)?;
         let (urdf, tendons, X_WH) = self.hand(&f.hand)?;
         let grasps = self.grasps(&f.grasps, contact, &obj)?;
         let control = self.control(&f.control)?;
         let sim = self.sim(&f.sim, &control)?;
-        let protocols = self.protocols(&f.protocols, f.object.hold_in_fixture, &obj)?;
+        let protocols = self.protocols(&f.protocols, &f.object, &obj, sim.dt)?;
         let pass = self.pass(&f.pass)?;
         let outputs = self.outputs(&f.outputs)?;
-        Ok(Scenario {
+        self.scaled_springs(&grasps, &control)?;
+        self.expectations(&grasps, &protocols)?;
+        let scn = Scenario {
             name: f.name,
             description: f.description,
             path: self.path.into(),
@@ -603,21 +645,164 @@ impl Validator<'_> {
             protocols,
             pass,
             outputs,
+        };
+        self.run_length(&scn)?;
+        Ok(scn)
+    }
+
+    /// The springs after [`Control::stiffness_scale`] within the spring ranges (the error names
+    /// the scale and the spring).
+    fn scaled_springs(
+        &self,
+        grasps: &[Grasp],
+        control: &Control,
+    ) -> Result<(), ScenarioError> {
+        let scale = control.stiffness_scale;
+        let stiffness = (MIN_STIFFNESS_N_PER_M, MAX_STIFFNESS_N_PER_M, "N/m");
+        let torsion = (MIN_TORSION_N_M_PER_RAD, MAX_TORSION_N_M_PER_RAD, "N·m/rad");
+        for (i, g) in grasps.iter().enumerate() {
+            let springs: Vec<(&str, f64, (f64, f64, &str))> = match &g.springs {
+                SpringSynthesis::PerContact {
+                    k_normal,
+                    k_tangent,
+                    k_torsion,
+                } => {
+                    let mut v = vec![("k_normal", *k_normal, stiffness)];
+                    if *k_tangent > 0.0 {
+                        v.push(("k_tangent", *k_tangent, stiffness));
+                    }
+                    if let Some(k) = k_torsion {
+                        v.push(("k_torsion", *k, torsion));
+                    }
+                    v
+                }
+                SpringSynthesis::ComplianceCenter(c) => vec![
+                    ("k_translation", c.k_translation, stiffness),
+                    ("k_rotation", c.k_rotation, torsion),
+                ],
+            };
+            for (name, k, (lo, hi, unit)) in springs {
+                let scaled = k * scale;
+                if !(lo..=hi).contains(&scaled) {
+                    return Err(self.err(
+                        "control.stiffness_scale",
+                        format!(
+                            "{} scales grasps[{i}].springs.{name} ({} {unit}) to {} {unit}, \
+                             outside the springs' range [{}, {}] {unit}",
+                            num(scale),
+                            num(k),
+                            num(scaled),
+                            num(lo),
+                            num(hi)
+                        ),
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// An expected sign of the measured stiffness needs the stiffness protocol that measures
+    /// it.
+    fn expectations(&self, grasps: &[Grasp], protocols: &Protocols) -> Result<(), ScenarioError> {
+        if protocols.stiffness.is_some() {
+            return Ok(());
+        }
+        match grasps
+            .iter()
+            .position(|g| g.expect_rz_stiffness != SignExpectation::Any)
+        {
+            Some(i) => Err(self.err(
+                &format!("grasps[{i}].expect_rz_stiffness"),
+                format!(
+                    "{:?} needs the measured K[rz][rz], but `protocols.stiffness` is None: the \
+                     stiffness protocol measures it; give protocols.stiffness or drop the \
+                     expectation",
+                    grasps[i].expect_rz_stiffness
+                ),
+            )),
+            None => Ok(()),
+        }
+    }
+
+    /// The run's length: the bound on its simulated time ([`Scenario::simulated_seconds`]) in
+    /// steps of `sim.dt`, at most [`MAX_RUN_STEPS`], and times the solver's substeps and
+    /// iterations, at most [`MAX_SOLVER_ITERATIONS`].
+    fn run_length(&self, scn: &Scenario) -> Result<(), ScenarioError> {
+        let t = scn.simulated_seconds();
+        let steps = t / scn.sim.dt;
+        let iterations = steps * (scn.sim.substeps * scn.sim.pgs_iterations) as f64;
+        let field = "sim.dt";
+        if steps.is_finite() && steps <= MAX_RUN_STEPS && iterations <= MAX_SOLVER_ITERATIONS {
+            return Ok(());
+        }
+        let what = if steps.is_finite() && steps <= MAX_RUN_STEPS {
+            format!(
+                "× sim.substeps {} × sim.pgs_iterations {} = {} solver iterations, more than \
+                 the cap of {MAX_SOLVER_ITERATIONS:e}",
+                scn.sim.substeps,
+                scn.sim.pgs_iterations,
+                num(iterations)
+            )
+        } else {
+            format!("more than the cap of {MAX_RUN_STEPS:e} steps")
+        };
+        Err(self.err(
+            field,
+            format!(
+                "the protocols simulate up to {} s per grasp, which at dt = {} s is {} steps \
+                 {what}: raise dt, or shorten the protocols (durations, amplitudes, axes, \
+                 doublings)",
+                num(t),
+                num(scn.sim.dt),
+                num(steps)
+            ),
+        ))
+    }
+
+    /// The contact model, with its friction coefficients checked: μ in [0, [`MAX_MU`]], the
+    /// torsional coefficient μ_t (a length) in [0, the object's size].
+    fn contact(&self, c: &ContactFile, obj: &CheckedShape) -> Result<ContactModel, ScenarioError> {
+        let mu = || {
+            self.at_most("contact.mu", c.mu, MAX_MU, "")
+                .map_err(|e| self.why(e, "a wider friction cone holds no more and ruins the solvers' conditioning"))
+        };
+        Ok(match c.model {
+            ContactModelName::Frictionless => ContactModel::Frictionless,
+            ContactModelName::HardFinger => ContactModel::HardFinger { mu: mu()? },
+            ContactModelName::SoftFinger => ContactModel::SoftFinger {
+                mu: mu()?,
+                mu_t: self
+                    .at_most("contact.mu_t", c.mu_t, obj.size, "m")
+                    .map_err(|e| {
+                        self.why(
+                            e,
+                            "the object's size: μ_t is the lever arm of the torsional friction, \
+                             at most the contact patch's radius",
+                        )
+                    })?,
+            },
         })
     }
 
-    /// The contact model, with its friction coefficients checked.
-    fn contact(&self, c: &ContactFile) -> Result<ContactModel, ScenarioError> {
-        Ok(match c.model {
-            ContactModelName::Frictionless => ContactModel::Frictionless,
-            ContactModelName::HardFinger => ContactModel::HardFinger {
-                mu: self.non_negative("contact.mu", c.mu)?,
+    /// `e` with ` (why)` appended to its message.
+    fn why(&self, e: ScenarioError, why: &str) -> ScenarioError {
+        match e {
+            ScenarioError::Invalid {
+                path,
+                line,
+                col,
+                field,
+                message,
+            } => ScenarioError::Invalid {
+                path,
+                line,
+                col,
+                field,
+                message: format!("{message} ({why})"),
             },
-            ContactModelName::SoftFinger => ContactModel::SoftFinger {
-                mu: self.non_negative("contact.mu", c.mu)?,
-                mu_t: self.non_negative("contact.mu_t", c.mu_t)?,
-            },
-        })
+            e => e,
+        }
     }
 
     /// The hand's files (resolved, existing) and the palm pose `X_WH`.
@@ -663,25 +848,26 @@ impl Validator<'_> {
                     ),
                 ));
             }
-            for (j, p) in g.points.iter().enumerate() {
-                if !(p.uv.0.is_finite() && p.uv.1.is_finite()) {
-                    return Err(self.err(
-                        &format!("{gp}.points[{j}].uv"),
-                        format!("must be finite, got {:?}", p.uv),
-                    ));
-                }
-                if let Some(a) = p.at_O {
-                    self.finite3(&format!("{gp}.points[{j}].at_O"), a)?;
-                }
-            }
+            self.grasp_points(&gp, &g.points, obj)?;
             self.within(
                 &format!("{gp}.internal_force"),
                 g.internal_force,
-                (0.0, MAX_FORCE_N),
+                (MIN_FORCE_N, MAX_FORCE_N),
                 "N",
                 "",
             )?;
-            self.non_negative(&format!("{gp}.approach_backoff"), g.approach_backoff)?;
+            self.at_most(
+                &format!("{gp}.approach_backoff"),
+                g.approach_backoff,
+                obj.size,
+                "m",
+            )
+            .map_err(|e| {
+                self.why(
+                    e,
+                    "at most the object's size: the fingers start that far from the faces",
+                )
+            })?;
             let springs = self.springs(&gp, &g.springs, contact, obj)?;
             grasps.push(Grasp {
                 label: g.label.clone(),
@@ -704,6 +890,59 @@ impl Validator<'_> {
         Ok(grasps)
     }
 
+    /// A grasp's points (`gp`: the grasp's field path): `uv` within the object's size of the
+    /// face centroid, `at_O` within the object's size of its centre, and no two fingers at the
+    /// same point (the same face with the same `uv`, or the same `at_O`).
+    fn grasp_points(
+        &self,
+        gp: &str,
+        points: &[GraspPointFile],
+        obj: &CheckedShape,
+    ) -> Result<(), ScenarioError> {
+        let why = "the object's size: a grasp point is on the object";
+        for (j, p) in points.iter().enumerate() {
+            let uv = format!("{gp}.points[{j}].uv");
+            self.bounded3(&uv, (p.uv.0, p.uv.1, 0.0), obj.size, "m", why)?;
+            if let Some(a) = p.at_O {
+                let field = format!("{gp}.points[{j}].at_O");
+                let q = self.finite3(&field, a)?;
+                let d = robust_norm(&(q - obj.centre));
+                if d > obj.size {
+                    return Err(self.err(
+                        &field,
+                        format!(
+                            "{a:?} is {} m from the object's centre: must be within the object's \
+                             size ({} m): a grasp point is on the object",
+                            num(d),
+                            num(obj.size)
+                        ),
+                    ));
+                }
+            }
+            let same = |q: &GraspPointFile| {
+                q.face == p.face
+                    && match (q.at_O, p.at_O) {
+                        (Some(a), Some(b)) => a == b,
+                        (None, None) => q.uv == p.uv,
+                        _ => false,
+                    }
+            };
+            if let Some(i) = points[..j].iter().position(same) {
+                let what = if p.at_O.is_some() { "at_O" } else { "uv" };
+                return Err(self.err(
+                    &format!("{gp}.points[{j}]"),
+                    format!(
+                        "fingers {i} and {j} are planned at the same point ({gp}.points[{i}] and \
+                         {gp}.points[{j}]: face {:?}, the same {what}): two fingertips cannot touch \
+                         one point; move one of them",
+                        p.face
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+
     /// A grasp's springs (`gp`: the grasp's field path), checked against the contact model.
     fn springs(
         &self,
@@ -712,8 +951,8 @@ impl Validator<'_> {
         contact: ContactModel,
         obj: &CheckedShape,
     ) -> Result<SpringSynthesis, ScenarioError> {
-        let stiffness = (0.0, MAX_STIFFNESS_N_PER_M);
-        let torsion = (0.0, MAX_TORSION_N_M_PER_RAD);
+        let stiffness = (MIN_STIFFNESS_N_PER_M, MAX_STIFFNESS_N_PER_M);
+        let torsion = (MIN_TORSION_N_M_PER_RAD, MAX_TORSION_N_M_PER_RAD);
         match s {
             SpringsFile::PerContact {
                 k_normal,
@@ -816,8 +1055,26 @@ impl Validator<'_> {
                 format!("must be in [50, 1000] Hz, got {}", c.servo_rate_hz),
             ));
         }
-        self.positive("control.stiffness_scale", c.stiffness_scale)?;
-        self.non_negative("control.damping_ratio", c.damping_ratio)?;
+        self.within(
+            "control.stiffness_scale",
+            c.stiffness_scale,
+            STIFFNESS_SCALE_RANGE,
+            "",
+            "",
+        )?;
+        self.at_most(
+            "control.damping_ratio",
+            c.damping_ratio,
+            MAX_DAMPING_RATIO,
+            "",
+        )
+        .map_err(|e| {
+            self.why(
+                e,
+                "a finger damped beyond it moves slower than any protocol phase, and a huge ratio \
+                 overflows the damping",
+            )
+        })?;
         Ok(Control {
             servo_rate_hz: c.servo_rate_hz,
             stiffness_scale: c.stiffness_scale,
@@ -828,9 +1085,14 @@ impl Validator<'_> {
 
     /// The physics settings; the servo rate `c` may not exceed the physics rate.
     fn sim(&self, s: &SimFile, c: &Control) -> Result<SimSettings, ScenarioError> {
-        if !(s.dt.is_finite() && s.dt > 0.0 && s.dt <= 1e-3) {
-            return Err(self.err("sim.dt", format!("must be in (0, 1e-3] s, got {}", s.dt)));
-        }
+        self.within(
+            "sim.dt",
+            s.dt,
+            DT_RANGE_S,
+            "s",
+            "coarser steps under-resolve the servo and the contacts; finer ones make any \
+             protocol too many steps",
+        )?;
         if c.servo_rate_hz * s.dt > 1.0 + 1e-9 {
             return Err(self.err(
                 "control.servo_rate_hz",
@@ -863,7 +1125,18 @@ impl Validator<'_> {
                 format!("must be in 1..=256, got {}", s.pgs_iterations),
             ));
         }
-        self.positive("sim.contact_hz", s.contact_hz)?;
+        self.within(
+            "sim.contact_hz",
+            s.contact_hz,
+            (MIN_CONTACT_HZ, MAX_CONTACT_HZ_DT / s.dt),
+            "Hz",
+            &format!(
+                "at most {MAX_CONTACT_HZ_DT:e} × the step rate 1/dt = {} Hz: Rapier's contact is \
+                 already rigid there, and its softness coefficients overflow further up; below \
+                 {MIN_CONTACT_HZ} Hz a contact takes seconds to correct a penetration",
+                num(1.0 / s.dt)
+            ),
+        )?;
         Ok(SimSettings {
             dt: s.dt,
             gravity: g,
@@ -874,21 +1147,24 @@ impl Validator<'_> {
         })
     }
 
-    /// The protocols, in file order; `held`: the object stays in its fixture, which the
-    /// releasing protocols (slip, disturbance) contradict.
+    /// The protocols, in file order. `object.hold_in_fixture` (the object stays in its
+    /// fixture) contradicts the releasing protocols (slip, disturbance); `object.planar` limits
+    /// the stability axes to the planar ones; every phase lasts at least one step `dt`.
     fn protocols(
         &self,
         p: &ProtocolsFile,
-        held: bool,
+        object: &ObjectFile,
         obj: &CheckedShape,
+        dt: f64,
     ) -> Result<Protocols, ScenarioError> {
+        let held = object.hold_in_fixture;
         let amplitudes = Amplitudes::new(obj);
         let stiffness = match &p.stiffness {
-            Some(st) => Some(self.stiffness_protocol(st, &amplitudes, obj)?),
+            Some(st) => Some(self.stiffness_protocol(st, &amplitudes, obj, dt)?),
             None => None,
         };
         let stability = match &p.stability {
-            Some(st) => Some(self.stability_protocol(st, &amplitudes)?),
+            Some(st) => Some(self.stability_protocol(st, &amplitudes, object.planar, dt)?),
             None => None,
         };
         let contradicts = |protocol: &str| {
@@ -909,7 +1185,7 @@ impl Validator<'_> {
         };
         let disturbance = match &p.disturbance {
             Some(_) if held => return Err(contradicts("protocols.disturbance")),
-            Some(d) => Some(self.disturbance_protocol(d)?),
+            Some(d) => Some(self.disturbance_protocol(d, dt)?),
             None => None,
         };
         Ok(Protocols {
@@ -925,12 +1201,25 @@ impl Validator<'_> {
         st: &StiffnessProtocolFile,
         amp: &Amplitudes,
         obj: &CheckedShape,
+        dt: f64,
     ) -> Result<StiffnessProtocol, ScenarioError> {
-        let duration = (0.0, MAX_DURATION_S);
+        let duration = (dt, MAX_DURATION_S);
         if st.translation.is_empty() || st.rotation.is_empty() {
             return Err(self.err(
                 "protocols.stiffness",
                 "give at least one translation and one rotation amplitude",
+            ));
+        }
+        if st.translation.len() != st.rotation.len() {
+            return Err(self.err(
+                "protocols.stiffness.rotation",
+                format!(
+                    "{} rotation amplitudes for {} in protocols.stiffness.translation: the \
+                     protocol measures them in (translation, rotation) pairs, so give as many of \
+                     each",
+                    st.rotation.len(),
+                    st.translation.len()
+                ),
             ));
         }
         for (k, v) in st.translation.iter().enumerate() {
@@ -965,9 +1254,11 @@ impl Validator<'_> {
         &self,
         st: &StabilityProtocolFile,
         amp: &Amplitudes,
+        planar: bool,
+        dt: f64,
     ) -> Result<StabilityProtocol, ScenarioError> {
         let p = "protocols.stability";
-        let duration = (0.0, MAX_DURATION_S);
+        let duration = (dt, MAX_DURATION_S);
         self.within(
             &format!("{p}.translation"),
             st.translation,
@@ -989,6 +1280,16 @@ impl Validator<'_> {
                 return Err(self.err(
                     &field,
                     format!("axis {a} is not in 0..6 (x, y, z, rx, ry, rz)"),
+                ));
+            }
+            if planar && !PLANAR_AXES.contains(a) {
+                return Err(self.err(
+                    &field,
+                    format!(
+                        "axis {a} is not one of a planar object's axes {PLANAR_AXES:?} (x, y, rz): \
+                         `object.planar: true` measures only those; drop the axis or \
+                         object.planar"
+                    ),
                 ));
             }
             if let Some(j) = st.axes[..k].iter().position(|b| b == a) {
@@ -1030,6 +1331,19 @@ impl Validator<'_> {
             "N",
             "",
         )?;
+        let ramp = sl.max_force / sl.rate_n_per_s;
+        if ramp > MAX_DURATION_S {
+            return Err(self.err(
+                &format!("{p}.rate_n_per_s"),
+                format!(
+                    "ramping to {p}.max_force {} N at {} N/s takes {} s, more than the longest \
+                     protocol phase, {MAX_DURATION_S} s: raise the rate or lower max_force",
+                    num(sl.max_force),
+                    num(sl.rate_n_per_s),
+                    num(ramp)
+                ),
+            ));
+        }
         Ok(SlipProtocol {
             direction_O,
             rate_n_per_s: sl.rate_n_per_s,
@@ -1040,9 +1354,10 @@ impl Validator<'_> {
     fn disturbance_protocol(
         &self,
         d: &DisturbanceProtocolFile,
+        dt: f64,
     ) -> Result<DisturbanceProtocol, ScenarioError> {
         let p = "protocols.disturbance";
-        let duration = (0.0, MAX_DURATION_S);
+        let duration = (dt, MAX_DURATION_S);
         let direction_O = self.direction(&format!("{p}.direction_O"), d.direction_O)?;
         let bounded = |field: &str, v: f64, hi: f64, unit: &str| {
             self.at_most(&format!("{p}.{field}"), v, hi, unit)
@@ -1068,6 +1383,22 @@ impl Validator<'_> {
             }
             None => None,
         };
+        if [
+            d.impulse_n_s,
+            d.sustained_n,
+            d.angular_impulse_n_m_s,
+            d.sustained_n_m,
+        ]
+        .iter()
+        .all(|m| *m == 0.0)
+        {
+            return Err(self.err(
+                p,
+                "every magnitude (impulse_n_s, sustained_n, angular_impulse_n_m_s, \
+                 sustained_n_m) is 0, so the protocol would disturb nothing: give one or drop \
+                 protocols.disturbance",
+            ));
+        }
         Ok(DisturbanceProtocol {
             direction_O,
             impulse_n_s: d.impulse_n_s,
@@ -1080,8 +1411,13 @@ impl Validator<'_> {
     }
 
     fn pass(&self, p: &PassFile) -> Result<PassCriteria, ScenarioError> {
-        self.positive("pass.eigen_rel_tol", p.eigen_rel_tol)?;
-        self.positive("pass.slip_onset_rel_tol", p.slip_onset_rel_tol)?;
+        let why = "a relative tolerance of 1 already passes a measured 0";
+        for (field, v) in [
+            ("pass.eigen_rel_tol", p.eigen_rel_tol),
+            ("pass.slip_onset_rel_tol", p.slip_onset_rel_tol),
+        ] {
+            self.within(field, v, (0.0, MAX_REL_TOL), "", why)?;
+        }
         Ok(PassCriteria {
             eigen_rel_tol: p.eigen_rel_tol,
             slip_onset_rel_tol: p.slip_onset_rel_tol,
