@@ -593,7 +593,10 @@ impl<'h> Execution<'h> {
         for &(at, ar) in amplitudes {
             let mut K = Matrix6::zeros();
             for &a in axes {
-                self.phase(obs, &format!("stiffness axis {a} ±{}", if a < 3 { at } else { ar }));
+                self.phase(
+                    obs,
+                    &format!("stiffness axis {a} ±{}", if a < 3 { at } else { ar }),
+                );
                 let amp = if a < 3 { at } else { ar };
                 let zero = Vector6::zeros();
                 let mut xp = Vector6::zeros();
@@ -968,11 +971,14 @@ impl Execution<'_> {
     ) -> Result<Response, RunError> {
         let X_hold = self.sim.object_pose();
         let dt = self.sim.config().dt;
-        self.phase(obs, if impulse {
+        self.phase(
+            obs,
+            if impulse {
                 "disturbance impulse"
             } else {
                 "disturbance sustained"
-            });
+            },
+        );
         self.sim.set_object_kinematic(false);
         let t0 = self.sim.time();
         let mut history = Vec::new();

@@ -146,6 +146,8 @@ fn unit_scale() -> f64 {
 }
 
 /// A pose: position (m) and XYZ Euler angles (degrees, applied as Rz·Ry·Rx).
+/// Each position component is within ±[`super::MAX_POSITION_M`], each angle within
+/// ±[`super::MAX_ANGLE_DEG`].
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PoseFile {
@@ -163,10 +165,11 @@ pub struct PoseFile {
 pub struct ContactFile {
     /// `Frictionless`, `HardFinger` or `SoftFinger`.
     pub model: ContactModelName,
-    /// Coulomb friction coefficient (ignored for frictionless).
+    /// Coulomb friction coefficient (ignored for frictionless), in [0, [`super::MAX_MU`]] (10).
     #[serde(default)]
     pub mu: f64,
-    /// Torsional friction coefficient for soft fingers, m.
+    /// Torsional friction coefficient for soft fingers, m, in [0, the object's size] (it is
+    /// the torsional friction's lever arm, at most the contact patch's radius).
     #[serde(default)]
     pub mu_t: f64,
 }
@@ -216,16 +219,17 @@ pub struct GraspFile {
     pub label: String,
     /// Grasp points, one per finger (finger index = position in the list).
     pub points: Vec<GraspPointFile>,
-    /// Total normal force the fingers squeeze with (the internal grasp force), N, at most
-    /// [`super::MAX_FORCE_N`].
+    /// Total normal force the fingers squeeze with (the internal grasp force), N, in
+    /// [[`super::MIN_FORCE_N`], [`super::MAX_FORCE_N`]] (1 mN to 10 kN).
     pub internal_force: f64,
     /// The virtual springs.
     pub springs: SpringsFile,
-    /// Approach back-off along the normal before closing, m.
+    /// Approach back-off along the normal before closing, m, in [0, the object's size].
     #[serde(default = "default_backoff")]
     pub approach_backoff: f64,
     /// Expected sign of the measured rotational stiffness about the reference point's z axis
-    /// (`K[rz][rz]`), e.g. outside-in vs inside-out grasps (Fig. 3.6).
+    /// (`K[rz][rz]`), e.g. outside-in vs inside-out grasps (Fig. 3.6). `Positive`/`Negative`
+    /// need the stiffness protocol (`protocols.stiffness` not `None`).
     #[serde(default)]
     pub expect_rz_stiffness: SignExpectation,
 }
@@ -245,10 +249,13 @@ fn default_backoff() -> f64 {
 pub struct GraspPointFile {
     /// Face name (`+x`, `side0`, `outer1`, …); see the face frames of [`super::Grasp`].
     pub face: String,
-    /// Offset from the face centroid along the face's (u, v) axes ([`super::Grasp`]), m.
+    /// Offset from the face centroid along the face's (u, v) axes ([`super::Grasp`]), m, each
+    /// within ± the object's size. Two fingers may not name the same face and `uv` (or
+    /// `at_O`).
     #[serde(default)]
     pub uv: (f64, f64),
-    /// Alternatively, a point in O (m), projected onto the face plane; overrides `uv`.
+    /// Alternatively, a point in O (m), projected onto the face plane; overrides `uv`. Within
+    /// the object's size of the object's centre.
     #[serde(default)]
     pub at_O: Option<(f64, f64, f64)>,
 }
@@ -259,14 +266,16 @@ pub struct GraspPointFile {
 pub enum SpringsFile {
     /// Each contact gets a normal spring and (with friction) two tangential springs.
     PerContact {
-        /// Normal stiffness, N/m, at most [`super::MAX_STIFFNESS_N_PER_M`].
+        /// Normal stiffness, N/m, in [[`super::MIN_STIFFNESS_N_PER_M`],
+        /// [`super::MAX_STIFFNESS_N_PER_M`]], also after `control.stiffness_scale`.
         k_normal: f64,
-        /// Tangential stiffness, N/m (hard/soft fingers: required), at most
-        /// [`super::MAX_STIFFNESS_N_PER_M`].
+        /// Tangential stiffness, N/m (hard/soft fingers: required), in
+        /// [[`super::MIN_STIFFNESS_N_PER_M`], [`super::MAX_STIFFNESS_N_PER_M`]], also scaled.
         #[serde(default)]
         k_tangent: f64,
         /// Torsional stiffness about the normal, N·m/rad (soft fingers: required,
-        /// `Some(k)`), at most [`super::MAX_TORSION_N_M_PER_RAD`].
+        /// `Some(k)`), in [[`super::MIN_TORSION_N_M_PER_RAD`],
+        /// [`super::MAX_TORSION_N_M_PER_RAD`]], also scaled.
         #[serde(default)]
         k_torsion: Option<f64>,
     },
@@ -276,11 +285,12 @@ pub enum SpringsFile {
         /// The desired compliance center, in O, m, within
         /// [`super::MAX_CENTER_DISTANCE_SIZES`] object sizes of the object.
         center_O: (f64, f64, f64),
-        /// Desired translational stiffness (isotropic), N/m, at most
-        /// [`super::MAX_STIFFNESS_N_PER_M`].
+        /// Desired translational stiffness (isotropic), N/m, in
+        /// [[`super::MIN_STIFFNESS_N_PER_M`], [`super::MAX_STIFFNESS_N_PER_M`]], also scaled.
         k_translation: f64,
-        /// Desired rotational stiffness (isotropic), N·m/rad, at most
-        /// [`super::MAX_TORSION_N_M_PER_RAD`].
+        /// Desired rotational stiffness (isotropic), N·m/rad, in
+        /// [[`super::MIN_TORSION_N_M_PER_RAD`], [`super::MAX_TORSION_N_M_PER_RAD`]], also
+        /// scaled.
         k_rotation: f64,
     },
 }
@@ -290,11 +300,13 @@ pub enum SpringsFile {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControlFile {
-    /// Servo rate, Hz (50–1000).
+    /// Servo rate, Hz (50–1000), at most the physics rate 1/`sim.dt`.
     pub servo_rate_hz: f64,
-    /// Scale applied to all synthesized stiffnesses.
+    /// Scale applied to all synthesized stiffnesses, in [`super::STIFFNESS_SCALE_RANGE`]
+    /// (1e-3 to 1e3); the scaled springs must stay in the springs' ranges.
     pub stiffness_scale: f64,
-    /// Joint damping ratio used to choose D from K_θ and the link inertia.
+    /// Joint damping ratio used to choose D from K_θ and the link inertia, in
+    /// [0, [`super::MAX_DAMPING_RATIO`]] (100).
     pub damping_ratio: f64,
     /// Apply the geometric correction ∂(Jᵀf)/∂θ (Cutkosky & Kao 1989).
     pub geometric_correction: bool,
@@ -315,7 +327,10 @@ impl Default for ControlFile {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimFile {
-    /// Time step, s (≤ 1e-3).
+    /// Time step, s, in [`super::DT_RANGE_S`] (1e-6 to 1e-3). The protocols' bound on a grasp's
+    /// simulated time ([`super::Scenario::simulated_seconds`]) over dt may be at most
+    /// [`super::MAX_RUN_STEPS`] steps, and times `substeps × pgs_iterations` at most
+    /// [`super::MAX_SOLVER_ITERATIONS`].
     pub dt: f64,
     /// Gravity in the world frame, m/s², |g| at most [`super::MAX_GRAVITY_M_PER_S2`].
     pub gravity: (f64, f64, f64),
@@ -326,7 +341,8 @@ pub struct SimFile {
     /// contacts and joint limits are iterated: 2 × 4 measures the scenarios' stiffness to
     /// 0.005–0.06% of the full model (impulse-joint fingers needed 8 × 32 for 0.08–1.6%).
     pub pgs_iterations: usize,
-    /// Contact natural frequency, Hz.
+    /// Contact natural frequency, Hz, in [[`super::MIN_CONTACT_HZ`],
+    /// [`super::MAX_CONTACT_HZ_DT`] / dt] (1 Hz to 1000 × the step rate).
     pub contact_hz: f64,
     /// Whether the finger links other than the fingertips collide with the object.
     pub finger_links_collide: bool,
@@ -376,16 +392,17 @@ impl Default for ProtocolsFile {
 #[serde(deny_unknown_fields)]
 pub struct StiffnessProtocolFile {
     /// Translation amplitudes, m, each from [`super::MIN_TRANSLATION_AMPLITUDE_M`] (1e-6 m:
-    /// below it the simulator's contact creep is measured) to 0.1 × the object's size.
+    /// below it the simulator's contact creep is measured) to 0.1 × the object's size. As many
+    /// as `rotation`: they are measured in (translation, rotation) pairs.
     pub translation: Vec<f64>,
     /// Rotation amplitudes, rad, each from [`super::MIN_ROTATION_AMPLITUDE_RAD`] to
     /// [`super::MAX_ROTATION_AMPLITUDE_RAD`].
     pub rotation: Vec<f64>,
-    /// Ramp duration, s.
+    /// Ramp duration, s, in [dt, [`super::MAX_DURATION_S`]].
     pub ramp_s: f64,
-    /// Settle duration, s.
+    /// Settle duration, s, in [0, [`super::MAX_DURATION_S`]].
     pub settle_s: f64,
-    /// Averaging window, s.
+    /// Averaging window, s, in [dt, [`super::MAX_DURATION_S`]].
     pub average_s: f64,
     /// Reference point for K, in O, m (default: the compliance center if one is asked, else
     /// the object's centroid).
@@ -414,9 +431,10 @@ pub struct StabilityProtocolFile {
     pub translation: f64,
     /// Initial rotation amplitude, rad (bounds as the stiffness protocol's).
     pub rotation: f64,
-    /// Observation time after release, s.
+    /// Observation time after release, s, in [dt, [`super::MAX_DURATION_S`]].
     pub observe_s: f64,
-    /// Only these axes (0..6 = x, y, z, rx, ry, rz), each at most once; empty = all.
+    /// Only these axes (0..6 = x, y, z, rx, ry, rz), each at most once; empty = all. A planar
+    /// object has only the axes 0, 1 and 5.
     #[serde(default)]
     pub axes: Vec<usize>,
     /// Largest-return search: after every other protocol, per axis, the amplitude is doubled up
@@ -432,9 +450,10 @@ pub struct StabilityProtocolFile {
 pub struct SlipProtocolFile {
     /// Direction of the ramped force, in O (any non-zero length; normalized on validation).
     pub direction_O: (f64, f64, f64),
-    /// Ramp rate, N/s.
+    /// Ramp rate, N/s, in (0, [`super::MAX_RAMP_RATE_N_PER_S`]], and `max_force / rate` at
+    /// most [`super::MAX_DURATION_S`].
     pub rate_n_per_s: f64,
-    /// Maximum force, N.
+    /// Maximum force, N, in (0, [`super::MAX_FORCE_N`]].
     pub max_force: f64,
 }
 
@@ -445,21 +464,23 @@ pub struct DisturbanceProtocolFile {
     /// Direction of the disturbing force through the centre of mass, in O (any non-zero
     /// length; normalized on validation).
     pub direction_O: (f64, f64, f64),
-    /// Impulse, N·s (delivered over one physics step).
+    /// Impulse, N·s (delivered over one physics step), in [0, [`super::MAX_IMPULSE_N_S`]]. At
+    /// least one of the four magnitudes must be > 0.
     pub impulse_n_s: f64,
-    /// Sustained force, N.
+    /// Sustained force, N, in [0, [`super::MAX_FORCE_N`]].
     pub sustained_n: f64,
     /// Axis of the disturbing moment, in O (needed when a moment is asked for; normalized on
     /// validation).
     #[serde(default)]
     pub moment_axis_O: Option<(f64, f64, f64)>,
-    /// Angular impulse about `moment_axis_O`, N·m·s (delivered over one physics step).
+    /// Angular impulse about `moment_axis_O`, N·m·s (delivered over one physics step), in
+    /// [0, [`super::MAX_ANGULAR_IMPULSE_N_M_S`]].
     #[serde(default)]
     pub angular_impulse_n_m_s: f64,
-    /// Sustained moment about `moment_axis_O`, N·m.
+    /// Sustained moment about `moment_axis_O`, N·m, in [0, [`super::MAX_MOMENT_N_M`]].
     #[serde(default)]
     pub sustained_n_m: f64,
-    /// Observation time after each disturbance, s.
+    /// Observation time after each disturbance, s, in [dt, [`super::MAX_DURATION_S`]].
     pub observe_s: f64,
 }
 
@@ -467,9 +488,11 @@ pub struct DisturbanceProtocolFile {
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PassFile {
-    /// Relative tolerance measured vs the full model, per eigenvalue of K̃.
+    /// Relative tolerance measured vs the full model, per eigenvalue of K̃, in
+    /// (0, [`super::MAX_REL_TOL`]].
     pub eigen_rel_tol: f64,
-    /// Relative tolerance of the measured slip onset vs the Ch. 4 prediction (default 5%).
+    /// Relative tolerance of the measured slip onset vs the Ch. 4 prediction (default 5%), in
+    /// (0, [`super::MAX_REL_TOL`]].
     pub slip_onset_rel_tol: f64,
 }
 

@@ -174,9 +174,10 @@ pub const MAX_OBSERVE_S: f64 = 3.0;
 /// Simulated time a release, disturbance or slip ramp adds besides its observation (the ramps
 /// out and back and their holds, 0.14 s; the slip hold, 0.2 s), s, rounded up.
 pub const PROTOCOL_OVERHEAD_S: f64 = 0.3;
-/// Most physics steps one grasp may take ([`Scenario::simulated_seconds`] / dt): about ten
-/// minutes at the 16 000 steps/s the shipped scenarios run at.
-pub const MAX_RUN_STEPS: f64 = 1e7;
+/// Most physics steps one grasp may take ([`Scenario::simulated_seconds`] / dt): about twenty
+/// minutes at the 16 000 steps/s the shipped scenarios run at, if a run took all of its bound
+/// (the shipped ones take a fifth of it; the cube is accepted down to dt = 1e-5 s).
+pub const MAX_RUN_STEPS: f64 = 2e7;
 /// Most solver iterations one grasp may take (steps × substeps × PGS iterations), bounding the
 /// run time when each step is expensive (about ten minutes at the shipped scenarios' rate).
 pub const MAX_SOLVER_ITERATIONS: f64 = 4e8;
@@ -1077,19 +1078,84 @@ mod tests {
         let slow_slip = "protocols: (slip: Some((direction_O: (0.0, 0.0, 1.0), rate_n_per_s: 1e-300, max_force: 3.0))),";
         let long = "protocols: (stability: Some((translation: 2e-4, rotation: 4e-3, observe_s: 100.0, doublings: 10))),";
         let cases: Vec<(String, &str, &[&str])> = vec![
-            (with_sections("sim: (contact_hz: 1e308),"), "sim.contact_hz", &["[1, 1e6] Hz", "1e308", "step rate"]),
-            (with_sections("sim: (contact_hz: 1e-300),"), "sim.contact_hz", &["[1, 1e6] Hz"]),
-            (with_sections("sim: (dt: 1e-300),"), "sim.dt", &["[1e-6, 0.001] s"]),
-            (with_sections("control: (damping_ratio: 1e308),"), "control.damping_ratio", &["[0, 100]", "1e308"]),
-            (with_sections(&format!("sim: (dt: 1e-4),\n    {long}")), "sim.dt", &["1e7 steps", "per grasp"]),
-            (with_sections(&format!("sim: (substeps: 64, pgs_iterations: 256),\n    {long}")), "sim.dt", &["4e8", "solver iterations"]),
-            (with_sections(slow_slip), "protocols.slip.rate_n_per_s", &["100 s", "max_force"]),
-            (with_sections("protocols: (stiffness: Some((translation: [2e-5], rotation: [4e-4], ramp_s: 1e-300, settle_s: 0.1, average_s: 0.05))),"), "protocols.stiffness.ramp_s", &["[0.001, 100] s"]),
-            (with("mass: 0.1", "mass: 0.1, pose: (position: (0.0, 0.0, 1e300))"), "object.pose.position", &["[-100, 100] m"]),
-            (with("mass: 0.1", "mass: 0.1, pose: (rpy_deg: (0.0, 1e300, 0.0))"), "object.pose.rpy_deg", &["[-360, 360] degrees"]),
-            (with("internal_force: 1.0,", "internal_force: 1.0, approach_backoff: 1e300,"), "grasps[0].approach_backoff", &["[0, 0.069282] m"]),
-            (with(r#"(face: "+y")"#, r#"(face: "+y", uv: (1e300, 0.0))"#), "grasps[0].points[2].uv", &["[-0.069282, 0.069282] m"]),
-            (with(r#"(face: "+y")"#, r#"(face: "+y", at_O: Some((0.0, 1.0, 0.0)))"#), "grasps[0].points[2].at_O", &["object's size (0.069282 m)"]),
+            (
+                with_sections("sim: (contact_hz: 1e308),"),
+                "sim.contact_hz",
+                &["[1, 1e6] Hz", "1e308", "step rate"],
+            ),
+            (
+                with_sections("sim: (contact_hz: 1e-300),"),
+                "sim.contact_hz",
+                &["[1, 1e6] Hz"],
+            ),
+            (
+                with_sections("sim: (dt: 1e-300),"),
+                "sim.dt",
+                &["[1e-6, 0.001] s"],
+            ),
+            (
+                with_sections("control: (damping_ratio: 1e308),"),
+                "control.damping_ratio",
+                &["[0, 100]", "1e308"],
+            ),
+            (
+                with_sections(&format!("sim: (dt: 1e-4),\n    {long}")),
+                "sim.dt",
+                &["2e7 steps", "per grasp"],
+            ),
+            (
+                with_sections(&format!(
+                    "sim: (substeps: 64, pgs_iterations: 256),\n    {long}"
+                )),
+                "sim.dt",
+                &["4e8", "solver iterations"],
+            ),
+            (
+                with_sections(slow_slip),
+                "protocols.slip.rate_n_per_s",
+                &["100 s", "max_force"],
+            ),
+            (
+                with_sections(
+                    "protocols: (stiffness: Some((translation: [2e-5], rotation: [4e-4], ramp_s: 1e-300, settle_s: 0.1, average_s: 0.05))),",
+                ),
+                "protocols.stiffness.ramp_s",
+                &["[0.001, 100] s"],
+            ),
+            (
+                with(
+                    "mass: 0.1",
+                    "mass: 0.1, pose: (position: (0.0, 0.0, 1e300))",
+                ),
+                "object.pose.position",
+                &["[-100, 100] m"],
+            ),
+            (
+                with("mass: 0.1", "mass: 0.1, pose: (rpy_deg: (0.0, 1e300, 0.0))"),
+                "object.pose.rpy_deg",
+                &["[-360, 360] degrees"],
+            ),
+            (
+                with(
+                    "internal_force: 1.0,",
+                    "internal_force: 1.0, approach_backoff: 1e300,",
+                ),
+                "grasps[0].approach_backoff",
+                &["[0, 0.069282] m"],
+            ),
+            (
+                with(r#"(face: "+y")"#, r#"(face: "+y", uv: (1e300, 0.0))"#),
+                "grasps[0].points[2].uv",
+                &["[-0.069282, 0.069282] m"],
+            ),
+            (
+                with(
+                    r#"(face: "+y")"#,
+                    r#"(face: "+y", at_O: Some((0.0, 1.0, 0.0)))"#,
+                ),
+                "grasps[0].points[2].at_O",
+                &["object's size (0.069282 m)"],
+            ),
         ];
         assert_cases(&cases);
     }
@@ -1104,20 +1170,48 @@ mod tests {
             "model: HardFinger, mu: 0.8",
             "model: SoftFinger, mu: 0.8, mu_t: 1e300",
         )
-        .replace("k_tangent: 1000.0)", "k_tangent: 1000.0, k_torsion: Some(0.01))");
+        .replace(
+            "k_tangent: 1000.0)",
+            "k_tangent: 1000.0, k_torsion: Some(0.01))",
+        );
         let cases: Vec<(String, &str, &[&str])> = vec![
-            (with("mu: 0.8", "mu: 1e308"), "contact.mu", &["[0, 10]", "1e308"]),
-            (soft, "contact.mu_t", &["[0, 0.069282] m"]),
-            (with("k_normal: 1000.0", "k_normal: 1e-310"), "grasps[0].springs.k_normal", &["[1, 1e7] N/m"]),
-            (with("k_tangent: 1000.0", "k_tangent: 1e-310"), "grasps[0].springs.k_tangent", &["[1, 1e7] N/m"]),
-            (with("internal_force: 1.0", "internal_force: 1e-310"), "grasps[0].internal_force", &["[0.001, 1e4] N"]),
-            (with_sections("control: (stiffness_scale: 1e308),"), "control.stiffness_scale", &["[0.001, 1000]"]),
             (
-                with_sections("control: (stiffness_scale: 1e3),").replace("k_normal: 1000.0", "k_normal: 1e5"),
+                with("mu: 0.8", "mu: 1e308"),
+                "contact.mu",
+                &["[0, 10]", "1e308"],
+            ),
+            (soft, "contact.mu_t", &["[0, 0.069282] m"]),
+            (
+                with("k_normal: 1000.0", "k_normal: 1e-310"),
+                "grasps[0].springs.k_normal",
+                &["[1, 1e7] N/m"],
+            ),
+            (
+                with("k_tangent: 1000.0", "k_tangent: 1e-310"),
+                "grasps[0].springs.k_tangent",
+                &["[1, 1e7] N/m"],
+            ),
+            (
+                with("internal_force: 1.0", "internal_force: 1e-310"),
+                "grasps[0].internal_force",
+                &["[0.001, 1e4] N"],
+            ),
+            (
+                with_sections("control: (stiffness_scale: 1e308),"),
+                "control.stiffness_scale",
+                &["[0.001, 1000]"],
+            ),
+            (
+                with_sections("control: (stiffness_scale: 1e3),")
+                    .replace("k_normal: 1000.0", "k_normal: 1e5"),
                 "control.stiffness_scale",
                 &["grasps[0].springs.k_normal", "1e8 N/m", "[1, 1e7] N/m"],
             ),
-            (with_sections("pass: (eigen_rel_tol: 1e308),"), "pass.eigen_rel_tol", &["(0, 1]"]),
+            (
+                with_sections("pass: (eigen_rel_tol: 1e308),"),
+                "pass.eigen_rel_tol",
+                &["(0, 1]"],
+            ),
         ];
         assert_cases(&cases);
     }

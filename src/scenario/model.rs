@@ -20,7 +20,7 @@ pub struct Scenario {
     pub path: PathBuf,
     /// Object shape (validated numbers; geometry is built by the pipeline).
     pub shape: Shape,
-    /// Pose of O in the palm frame H (position m, finite).
+    /// Pose of O in the palm frame H (position components within ±[`super::MAX_POSITION_M`] m).
     pub X_HO: Isometry3<f64>,
     /// Object mass, kg, in [`super::MASS_RANGE_KG`].
     pub mass: f64,
@@ -30,13 +30,14 @@ pub struct Scenario {
     /// Measure in the fixture (no release); then [`Protocols::slip`] and
     /// [`Protocols::disturbance`] are `None`.
     pub hold_in_fixture: bool,
-    /// Contact model (μ, μ_t finite and ≥ 0).
+    /// Contact model (μ in [0, [`super::MAX_MU`]], μ_t in [0, the object's size]).
     pub contact: ContactModel,
     /// URDF path (resolved, an existing file).
     pub urdf: PathBuf,
     /// Tendon routing path (resolved, an existing file).
     pub tendons: PathBuf,
-    /// Pose of the palm frame H in the world W (position m, finite).
+    /// Pose of the palm frame H in the world W (position components within
+    /// ±[`super::MAX_POSITION_M`] m).
     pub X_WH: Isometry3<f64>,
     /// Grasps to run, in order (at least one).
     pub grasps: Vec<Grasp>,
@@ -157,13 +158,14 @@ pub struct Grasp {
     pub points: Vec<(String, [f64; 2])>,
     /// Per point, a finite point in O to project onto the face instead of `uv`, m.
     pub points_O: Vec<Option<Point3<f64>>>,
-    /// Total normal squeeze force (the internal grasp force), N, in (0, [`super::MAX_FORCE_N`]].
+    /// Total normal squeeze force (the internal grasp force), N, in
+    /// [[`super::MIN_FORCE_N`], [`super::MAX_FORCE_N`]].
     pub internal_force: f64,
     /// Spring synthesis choice.
     pub springs: SpringSynthesis,
-    /// Approach back-off along the normal before closing, m, finite and ≥ 0.
+    /// Approach back-off along the normal before closing, m, in [0, the object's size].
     pub approach_backoff: f64,
-    /// Expected sign of the measured `K[rz][rz]`.
+    /// Expected sign of the measured `K[rz][rz]` (not `Any` only with a stiffness protocol).
     pub expect_rz_stiffness: SignExpectation,
 }
 
@@ -172,13 +174,13 @@ pub struct Grasp {
 pub enum SpringSynthesis {
     /// Each contact gets a normal spring and (with friction) two tangential springs.
     PerContact {
-        /// Normal stiffness, N/m, in (0, [`super::MAX_STIFFNESS_N_PER_M`]].
+        /// Normal stiffness, N/m, in [[`super::MIN_STIFFNESS_N_PER_M`], [`super::MAX_STIFFNESS_N_PER_M`]].
         k_normal: f64,
-        /// Tangential stiffness, N/m: in (0, [`super::MAX_STIFFNESS_N_PER_M`]] for contacts with
+        /// Tangential stiffness, N/m: in [[`super::MIN_STIFFNESS_N_PER_M`], [`super::MAX_STIFFNESS_N_PER_M`]] for contacts with
         /// friction, 0 for frictionless ones.
         k_tangent: f64,
         /// Torsional stiffness about the normal, N·m/rad, in
-        /// (0, [`super::MAX_TORSION_N_M_PER_RAD`]]: `Some` exactly for soft fingers.
+        /// [[`super::MIN_TORSION_N_M_PER_RAD`], [`super::MAX_TORSION_N_M_PER_RAD`]]: `Some` exactly for soft fingers.
         k_torsion: Option<f64>,
     },
     /// Springs synthesized so that the grasp has the desired stiffness, decoupled about a
@@ -193,10 +195,10 @@ pub struct ComplianceCenterSpec {
     /// object sizes of the object's centre.
     pub center_O: Point3<f64>,
     /// Desired translational stiffness (isotropic), N/m, in
-    /// (0, [`super::MAX_STIFFNESS_N_PER_M`]].
+    /// [[`super::MIN_STIFFNESS_N_PER_M`], [`super::MAX_STIFFNESS_N_PER_M`]].
     pub k_translation: f64,
     /// Desired rotational stiffness (isotropic), N·m/rad, in
-    /// (0, [`super::MAX_TORSION_N_M_PER_RAD`]].
+    /// [[`super::MIN_TORSION_N_M_PER_RAD`], [`super::MAX_TORSION_N_M_PER_RAD`]].
     pub k_rotation: f64,
 }
 
@@ -217,9 +219,11 @@ pub enum SignExpectation {
 pub struct Control {
     /// Servo rate, Hz, in [50, 1000] and at most the physics rate 1/[`SimSettings::dt`].
     pub servo_rate_hz: f64,
-    /// Scale applied to all synthesized stiffnesses, finite and > 0.
+    /// Scale applied to all synthesized stiffnesses, in [`super::STIFFNESS_SCALE_RANGE`]; every
+    /// scaled spring stays in its range.
     pub stiffness_scale: f64,
-    /// Joint damping ratio used to choose D from K_θ and the link inertia, finite and ≥ 0.
+    /// Joint damping ratio used to choose D from K_θ and the link inertia, in
+    /// [0, [`super::MAX_DAMPING_RATIO`]].
     pub damping_ratio: f64,
     /// Apply the geometric correction ∂(Jᵀf)/∂θ (Cutkosky & Kao 1989).
     pub geometric_correction: bool,
@@ -228,7 +232,8 @@ pub struct Control {
 /// Physics settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimSettings {
-    /// Time step, s, in (0, 1e-3].
+    /// Time step, s, in [`super::DT_RANGE_S`]; the run's step count
+    /// ([`Scenario::simulated_seconds`] / dt) is at most [`super::MAX_RUN_STEPS`].
     pub dt: f64,
     /// Gravity in the world frame W, m/s², finite, |g| at most
     /// [`super::MAX_GRAVITY_M_PER_S2`].
@@ -237,7 +242,8 @@ pub struct SimSettings {
     pub substeps: usize,
     /// Gauss–Seidel iterations per substep, 1..=256.
     pub pgs_iterations: usize,
-    /// Contact natural frequency, Hz, finite and > 0.
+    /// Contact natural frequency, Hz, in [[`super::MIN_CONTACT_HZ`],
+    /// [`super::MAX_CONTACT_HZ_DT`] / dt].
     pub contact_hz: f64,
     /// Whether the finger links other than the fingertips collide with the object.
     pub finger_links_collide: bool,
@@ -336,9 +342,11 @@ pub struct DisturbanceProtocol {
 /// Pass criteria.
 #[derive(Debug, Clone, PartialEq)]
 pub struct PassCriteria {
-    /// Relative tolerance measured vs the full model, per eigenvalue of K̃, finite and > 0.
+    /// Relative tolerance measured vs the full model, per eigenvalue of K̃, in
+    /// (0, [`super::MAX_REL_TOL`]].
     pub eigen_rel_tol: f64,
-    /// Relative tolerance of the measured slip onset vs the Ch. 4 prediction, finite and > 0.
+    /// Relative tolerance of the measured slip onset vs the Ch. 4 prediction, in
+    /// (0, [`super::MAX_REL_TOL`]].
     pub slip_onset_rel_tol: f64,
 }
 

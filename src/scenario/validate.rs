@@ -652,11 +652,7 @@ impl Validator<'_> {
 
     /// The springs after [`Control::stiffness_scale`] within the spring ranges (the error names
     /// the scale and the spring).
-    fn scaled_springs(
-        &self,
-        grasps: &[Grasp],
-        control: &Control,
-    ) -> Result<(), ScenarioError> {
+    fn scaled_springs(&self, grasps: &[Grasp], control: &Control) -> Result<(), ScenarioError> {
         let scale = control.stiffness_scale;
         let stiffness = (MIN_STIFFNESS_N_PER_M, MAX_STIFFNESS_N_PER_M, "N/m");
         let torsion = (MIN_TORSION_N_M_PER_RAD, MAX_TORSION_N_M_PER_RAD, "N·m/rad");
@@ -738,20 +734,20 @@ impl Validator<'_> {
         }
         let what = if steps.is_finite() && steps <= MAX_RUN_STEPS {
             format!(
-                "× sim.substeps {} × sim.pgs_iterations {} = {} solver iterations, more than \
-                 the cap of {MAX_SOLVER_ITERATIONS:e}",
+                ", and × sim.substeps {} × sim.pgs_iterations {} = {} solver iterations, more \
+                 than the cap of {MAX_SOLVER_ITERATIONS:e}",
                 scn.sim.substeps,
                 scn.sim.pgs_iterations,
                 num(iterations)
             )
         } else {
-            format!("more than the cap of {MAX_RUN_STEPS:e} steps")
+            format!(", more than the cap of {MAX_RUN_STEPS:e} steps")
         };
         Err(self.err(
             field,
             format!(
-                "the protocols simulate up to {} s per grasp, which at dt = {} s is {} steps \
-                 {what}: raise dt, or shorten the protocols (durations, amplitudes, axes, \
+                "the protocols simulate up to {} s per grasp, which at dt = {} s is {} \
+                 steps{what}: raise dt, or shorten the protocols (durations, amplitudes, axes, \
                  doublings)",
                 num(t),
                 num(scn.sim.dt),
@@ -764,8 +760,12 @@ impl Validator<'_> {
     /// torsional coefficient μ_t (a length) in [0, the object's size].
     fn contact(&self, c: &ContactFile, obj: &CheckedShape) -> Result<ContactModel, ScenarioError> {
         let mu = || {
-            self.at_most("contact.mu", c.mu, MAX_MU, "")
-                .map_err(|e| self.why(e, "a wider friction cone holds no more and ruins the solvers' conditioning"))
+            self.at_most("contact.mu", c.mu, MAX_MU, "").map_err(|e| {
+                self.why(
+                    e,
+                    "a wider friction cone holds no more and ruins the solvers' conditioning",
+                )
+            })
         };
         Ok(match c.model {
             ContactModelName::Frictionless => ContactModel::Frictionless,
