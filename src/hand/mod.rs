@@ -31,8 +31,11 @@
 //!   τ = Rᵀ·t (see [`tendons`] for why these signs are consistent).
 #![allow(non_snake_case)]
 
+use crate::check::{num, nums, shorten};
+
 pub mod controller;
 pub mod damping;
+mod files;
 pub mod kinematics;
 pub mod model;
 pub mod stiffness_map;
@@ -60,6 +63,18 @@ pub use tension::{TensionDistributor, TensionMethod, TensionOutcome};
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum HandError {
+    /// An error in one of the hand's files, located: the file, and the 1-based line and column
+    /// of the offending element or value when it can be found ([`HandModel::load`]).
+    #[error("{path}{}: {source}", at_line_col(*.at))]
+    InFile {
+        /// The file.
+        path: String,
+        /// 1-based (line, column), when known.
+        at: Option<(usize, usize)>,
+        /// What is wrong there.
+        #[source]
+        source: Box<HandError>,
+    },
     /// A model file could not be read.
     #[error("cannot read {path}: {source}")]
     Io {
@@ -69,6 +84,14 @@ pub enum HandError {
         #[source]
         source: std::io::Error,
     },
+    /// A model file is not UTF-8 text.
+    #[error("not UTF-8 text: invalid byte 0x{byte:02x} at byte offset {offset}")]
+    NotUtf8 {
+        /// Offset of the first invalid byte.
+        offset: usize,
+        /// That byte.
+        byte: u8,
+    },
     /// The URDF text could not be parsed by urdf-rs.
     #[error("URDF parse error: {source}")]
     Urdf {
@@ -76,10 +99,12 @@ pub enum HandError {
         #[source]
         source: urdf_rs::UrdfError,
     },
-    /// The tendon RON text could not be parsed.
+    /// The tendon RON text could not be parsed (unknown fields included).
     #[error("tendon routing parse error: {message}")]
     Ron {
-        /// The RON error, with its position.
+        /// 1-based (line, column) of the error, as RON reports it.
+        at: (usize, usize),
+        /// The RON error, without its position.
         message: String,
     },
     /// The URDF does not describe a hand this module understands (a palm with three
@@ -89,8 +114,18 @@ pub enum HandError {
         /// What is wrong.
         reason: String,
     },
+    /// A joint names a link the URDF does not have.
+    #[error("joint `{}`: <{role} link=\"{}\"/> names no link of the URDF", shorten(.joint), shorten(.link))]
+    UnknownLink {
+        /// Joint name.
+        joint: String,
+        /// `parent` or `child`.
+        role: &'static str,
+        /// The link name as written.
+        link: String,
+    },
     /// A joint of a type other than revolute.
-    #[error("joint `{joint}` has unsupported type {kind}; only revolute joints are allowed")]
+    #[error("joint `{}` has unsupported type {kind}; only revolute joints are allowed", shorten(.joint))]
     UnsupportedJoint {
         /// Joint name.
         joint: String,
@@ -99,7 +134,10 @@ pub enum HandError {
     },
     /// A revolute joint without a usable `<limit>` (urdf-rs accepts a missing one as 0..0).
     #[error(
-        "joint `{joint}` has no valid <limit>: lower {lower}, upper {upper}, effort {effort}, velocity {velocity}"
+        "joint `{}`: <limit> lower {}, upper {}, effort {}, velocity {}: needs finite \
+         −2π ≤ lower < upper ≤ 2π rad, effort in (0, {MAX_EFFORT_NM:e}] N·m and velocity in \
+         (0, {MAX_VELOCITY_RAD_S:e}] rad/s",
+        shorten(.joint), num(*.lower), num(*.upper), num(*.effort), num(*.velocity)
     )]
     InvalidJointLimit {
         /// Joint name.
@@ -114,24 +152,39 @@ pub enum HandError {
         velocity: f64,
     },
     /// A joint axis that is zero or not finite.
-    #[error("joint `{joint}` has an invalid axis {axis:?}")]
+    #[error("joint `{}`: <axis> xyz = {}: must be finite and non-zero", shorten(.joint), nums(.axis))]
     InvalidAxis {
         /// Joint name.
         joint: String,
         /// The axis as written.
         axis: [f64; 3],
     },
+    /// A pose (`<origin>`) that is not finite or out of range.
+    #[error("{element} `{}`: {}: {reason}", shorten(.name), origin_tag(*.within))]
+    InvalidOrigin {
+        /// `joint` or `link`.
+        element: &'static str,
+        /// Its name.
+        name: String,
+        /// The element holding the `<origin>` inside the joint or link, and its index among
+        /// its kind (`("inertial", 0)`, `("collision", 2)`); `None` for a joint's own origin.
+        within: Option<(&'static str, usize)>,
+        /// What is wrong, with the value and the allowed range.
+        reason: String,
+    },
     /// A link with a non-physical mass or inertia.
-    #[error("link `{link}` has an invalid inertial: {reason}")]
+    #[error("link `{}`: <inertial><{tag}>: {reason}", shorten(.link))]
     InvalidInertial {
         /// Link name.
         link: String,
+        /// The element inside `<inertial>`: `mass` or `inertia`.
+        tag: &'static str,
         /// What is wrong.
         reason: String,
     },
     /// A collision element that is not a primitive (box, cylinder, capsule, sphere) or has
     /// non-positive or non-finite dimensions.
-    #[error("link `{link}` collision {index}: {reason}")]
+    #[error("link `{}` collision {index}: {reason}", shorten(.link))]
     InvalidCollision {
         /// Link name.
         link: String,
@@ -140,15 +193,15 @@ pub enum HandError {
         /// What is wrong.
         reason: String,
     },
-    /// A tendon routing field out of range.
-    #[error("tendon routing: invalid {field} (tendon {index:?}): {value}")]
+    /// A tendon routing field out of range (or a list of the wrong length).
+    #[error("tendon routing: {field} = {value}: {allowed}")]
     InvalidTendon {
-        /// The field.
-        field: &'static str,
-        /// The tendon, if the field is per tendon.
-        index: Option<usize>,
-        /// The offending value.
-        value: f64,
+        /// The field, as a RON path (`tendons[2].pulley_radii_m[1]`, `t_min_n`).
+        field: String,
+        /// The offending value (or count), as written.
+        value: String,
+        /// The allowed range.
+        allowed: String,
     },
     /// The routing matrix does not have full column rank (some joint motion is not seen by the
     /// tendons).
@@ -162,7 +215,7 @@ pub enum HandError {
     /// No strictly positive internal tension exists (Rᵀt = 0, t > 0): the tendons cannot all be
     /// kept taut, the n+1 condition fails.
     #[error(
-        "tendon routing violates the n+1 condition: best min tension of Rᵀt = 0, |t|∞ ≤ 1 is {min_tension}"
+        "tendon routing violates the n+1 condition: best min tension of Rᵀt = 0, |t|∞ ≤ 1 is {min_tension:e}"
     )]
     NotNPlusOne {
         /// The largest achievable min_i t_i with Rᵀt = 0, ‖t‖∞ ≤ 1 (≤ 0 here).
@@ -226,6 +279,25 @@ pub enum HandError {
         /// The Clarabel status or setup error.
         status: String,
     },
+}
+
+/// Largest joint effort limit accepted from a URDF, N·m (a hand's joints give a few N·m).
+pub const MAX_EFFORT_NM: f64 = 1e4;
+/// Largest joint velocity limit accepted from a URDF, rad/s.
+pub const MAX_VELOCITY_RAD_S: f64 = 1e4;
+
+/// How an [`HandError::InvalidOrigin`] names its `<origin>`.
+fn origin_tag(within: Option<(&'static str, usize)>) -> String {
+    match within {
+        None => "<origin>".into(),
+        Some(("collision", i)) => format!("<collision> {i} <origin>"),
+        Some((tag, _)) => format!("<{tag}><origin>"),
+    }
+}
+
+/// `:line:col` or nothing.
+fn at_line_col(at: Option<(usize, usize)>) -> String {
+    at.map_or(String::new(), |(l, c)| format!(":{l}:{c}"))
 }
 
 /// Check that every entry of a vector is finite.

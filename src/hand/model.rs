@@ -9,13 +9,19 @@
 //! Accepted URDFs: one root link (the palm, whose frame is H), exactly three fingers, each a
 //! chain of three revolute joints with `<limit>`s, the last link (distal) carrying exactly one
 //! sphere collision (the fingertip). Collision geometry must be primitives; meshes are rejected
-//! (visual elements are ignored). `package://` paths are never resolved.
+//! (visual elements are ignored). `package://` paths are never resolved. Every number is
+//! checked at load: finite, lengths within [`MAX_LENGTH_M`], masses in [`MASS_RANGE_KG`],
+//! principal moments in [`PRINCIPAL_MOMENT_RANGE_KG_M2`], joint limits within ±2π rad with
+//! effort and velocity limits in (0, [`super::MAX_EFFORT_NM`]] and (0,
+//! [`super::MAX_VELOCITY_RAD_S`]].
 
 use std::path::Path;
 
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use super::HandError;
+use super::files;
+use crate::check::{num, nums, shorten};
 use super::kinematics::FingerKinematics;
 use super::tendons::TendonRouting;
 use crate::geometry::Primitive;
@@ -30,6 +36,15 @@ pub const GRASPBENCH_HAND_TENDONS: &str =
 /// can be grasped on three sides (checked by the kinematics tests). It follows the rule of
 /// [`HandModel::nominal_grasp_centre`] (straight-tip height − 2 cm on the palm axis).
 pub const GRASPBENCH_NOMINAL_GRASP_CENTRE_H: [f64; 3] = [0.0, 0.0, 0.09];
+
+/// Largest length accepted from a URDF, m: every component of an `<origin xyz>` and every
+/// collision dimension (a hand is centimetres; the bound keeps the kinematics far from overflow).
+pub const MAX_LENGTH_M: f64 = 10.0;
+/// Range of a link mass accepted from a URDF, kg.
+pub const MASS_RANGE_KG: (f64, f64) = (1e-6, 1e3);
+/// Range of a link's principal moments of inertia accepted from a URDF, kg·m² (the upper bound
+/// applies to every entry of the tensor as written).
+pub const PRINCIPAL_MOMENT_RANGE_KG_M2: (f64, f64) = (1e-12, 1e3);
 
 /// One collision primitive attached to a link.
 #[derive(Debug, Clone, PartialEq)]
@@ -146,13 +161,6 @@ pub struct HandModel {
     pub nominal_grasp_centre: Vector3<f64>,
 }
 
-fn read(path: &Path) -> Result<String, HandError> {
-    std::fs::read_to_string(path).map_err(|source| HandError::Io {
-        path: path.display().to_string(),
-        source,
-    })
-}
-
 fn pose_to_isometry(p: &urdf_rs::Pose) -> Isometry3<f64> {
     let [x, y, z] = p.xyz.0;
     let [r, pi, ya] = p.rpy.0;
@@ -173,23 +181,67 @@ fn isometry_to_pose(x: &Isometry3<f64>) -> urdf_rs::Pose {
     }
 }
 
-fn link_from_urdf(l: &urdf_rs::Link) -> Result<Link, HandError> {
-    let bad = |reason: String| HandError::InvalidInertial {
+/// Check a URDF `<origin>`: finite, translation within [`MAX_LENGTH_M`] per axis.
+fn check_origin(
+    p: &urdf_rs::Pose,
+    element: &'static str,
+    name: &str,
+    within: Option<(&'static str, usize)>,
+) -> Result<(), HandError> {
+    let bad = |reason: String| HandError::InvalidOrigin {
+        element,
+        name: name.to_string(),
+        within,
+        reason,
+    };
+    if !p.xyz.0.iter().all(|v| v.is_finite() && v.abs() <= MAX_LENGTH_M) {
+        return Err(bad(format!(
+            "xyz = {} m: each must be finite with |·| ≤ {MAX_LENGTH_M} m",
+            nums(&p.xyz.0)
+        )));
+    }
+    if !p.rpy.0.iter().all(|v| v.is_finite()) {
+        return Err(bad(format!(
+            "rpy = {} rad: each must be finite",
+            nums(&p.rpy.0)
+        )));
+    }
+    Ok(())
+}
+
+/// The inertial of a link: mass in [`MASS_RANGE_KG`], inertia finite with principal moments in
+/// [`PRINCIPAL_MOMENT_RANGE_KG_M2`] obeying the triangle inequality. Returns (mass, COM in the
+/// link frame, inertia about the COM in the link frame).
+fn inertial_from_urdf(l: &urdf_rs::Link) -> Result<(f64, Vector3<f64>, Matrix3<f64>), HandError> {
+    let bad = |tag: &'static str, reason: String| HandError::InvalidInertial {
         link: l.name.clone(),
+        tag,
         reason,
     };
     let m = l.inertial.mass.value;
-    if !(m.is_finite() && m > 0.0) {
-        return Err(bad(format!("mass {m} kg must be positive and finite")));
+    let (m_lo, m_hi) = MASS_RANGE_KG;
+    if !(m.is_finite() && (m_lo..=m_hi).contains(&m)) {
+        return Err(bad(
+            "mass",
+            format!("value = {} kg: must be in [{m_lo:e}, {m_hi:e}] kg", num(m)),
+        ));
     }
+    check_origin(&l.inertial.origin, "link", &l.name, Some(("inertial", 0)))?;
     let i = &l.inertial.inertia;
     let I_C = Matrix3::new(
         i.ixx, i.ixy, i.ixz, //
         i.ixy, i.iyy, i.iyz, //
         i.ixz, i.iyz, i.izz,
     );
-    if !I_C.iter().all(|v| v.is_finite()) {
-        return Err(bad(format!("inertia not finite: {I_C:?}")));
+    let (i_lo, i_hi) = PRINCIPAL_MOMENT_RANGE_KG_M2;
+    if !I_C.iter().all(|v| v.is_finite() && v.abs() <= i_hi) {
+        return Err(bad(
+            "inertia",
+            format!(
+                "ixx, ixy, ixz, iyy, iyz, izz = {} kg·m²: each must be finite with |·| ≤ {i_hi:e}",
+                nums(&[i.ixx, i.ixy, i.ixz, i.iyy, i.iyz, i.izz])
+            ),
+        ));
     }
     let X_L_C = pose_to_isometry(&l.inertial.origin);
     let R = X_L_C.rotation.to_rotation_matrix();
@@ -199,11 +251,21 @@ fn link_from_urdf(l: &urdf_rs::Link) -> Result<Link, HandError> {
     // Physical inertia: positive principal moments obeying the triangle inequality
     // (each ≤ the sum of the other two); a relative slack of 1e-9 absorbs rounding.
     let tol = 1e-9 * (a + b + c).abs();
-    if a <= 0.0 || b <= 0.0 || c <= 0.0 || a > b + c + tol || b > a + c + tol || c > a + b + tol {
-        return Err(bad(format!(
-            "principal moments {a:.3e}, {b:.3e}, {c:.3e} kg·m² are not those of a body"
-        )));
+    if a < i_lo || b < i_lo || c < i_lo || a > b + c + tol || b > a + c + tol || c > a + b + tol
+    {
+        return Err(bad(
+            "inertia",
+            format!(
+                "principal moments {a:.3e}, {b:.3e}, {c:.3e} kg·m² are not those of a body: \
+                 each must be ≥ {i_lo:e} kg·m² and ≤ the sum of the other two"
+            ),
+        ));
     }
+    Ok((m, X_L_C.translation.vector, inertia))
+}
+
+/// The collision primitives of a link, with positive finite dimensions ≤ [`MAX_LENGTH_M`].
+fn collisions_from_urdf(l: &urdf_rs::Link) -> Result<Vec<CollisionShape>, HandError> {
     let mut collisions = Vec::with_capacity(l.collision.len());
     for (index, c) in l.collision.iter().enumerate() {
         let bad = |reason: String| HandError::InvalidCollision {
@@ -211,11 +273,12 @@ fn link_from_urdf(l: &urdf_rs::Link) -> Result<Link, HandError> {
             index,
             reason,
         };
-        let pos = |v: f64| v.is_finite() && v > 0.0;
+        let pos = |v: f64| v.is_finite() && v > 0.0 && v <= MAX_LENGTH_M;
+        let range = format!("must be finite, in (0, {MAX_LENGTH_M}] m");
         let shape = match &c.geometry {
             urdf_rs::Geometry::Box { size } => {
                 if !size.0.iter().all(|&s| pos(s)) {
-                    return Err(bad(format!("box size {:?}", size.0)));
+                    return Err(bad(format!("<box> size = {} m: {range}", nums(&size.0))));
                 }
                 Primitive::Box {
                     half_extents: Vector3::from(size.0) * 0.5,
@@ -223,7 +286,11 @@ fn link_from_urdf(l: &urdf_rs::Link) -> Result<Link, HandError> {
             }
             urdf_rs::Geometry::Cylinder { radius, length } => {
                 if !pos(*radius) || !pos(*length) {
-                    return Err(bad(format!("cylinder radius {radius}, length {length}")));
+                    return Err(bad(format!(
+                        "<cylinder> radius = {}, length = {} m: {range}",
+                        num(*radius),
+                        num(*length)
+                    )));
                 }
                 Primitive::Cylinder {
                     radius: *radius,
@@ -231,8 +298,12 @@ fn link_from_urdf(l: &urdf_rs::Link) -> Result<Link, HandError> {
                 }
             }
             urdf_rs::Geometry::Capsule { radius, length } => {
-                if !(pos(*radius) && length.is_finite() && *length >= 0.0) {
-                    return Err(bad(format!("capsule radius {radius}, length {length}")));
+                if !(pos(*radius) && (*length == 0.0 || pos(*length))) {
+                    return Err(bad(format!(
+                        "<capsule> radius = {}, length = {} m: {range} (length may be 0)",
+                        num(*radius),
+                        num(*length)
+                    )));
                 }
                 Primitive::Capsule {
                     radius: *radius,
@@ -241,29 +312,36 @@ fn link_from_urdf(l: &urdf_rs::Link) -> Result<Link, HandError> {
             }
             urdf_rs::Geometry::Sphere { radius } => {
                 if !pos(*radius) {
-                    return Err(bad(format!("sphere radius {radius}")));
+                    return Err(bad(format!("<sphere> radius = {} m: {range}", num(*radius))));
                 }
                 Primitive::Sphere { radius: *radius }
             }
             urdf_rs::Geometry::Mesh { filename, .. } => {
                 return Err(bad(format!(
-                    "mesh `{filename}`: collision geometry must be a primitive"
+                    "mesh `{}`: collision geometry must be a primitive",
+                    shorten(filename)
                 )));
             }
         };
+        check_origin(&c.origin, "link", &l.name, Some(("collision", index)))?;
         collisions.push(CollisionShape {
             name: c.name.clone(),
             pose: pose_to_isometry(&c.origin),
             shape,
         });
     }
+    Ok(collisions)
+}
+
+fn link_from_urdf(l: &urdf_rs::Link) -> Result<Link, HandError> {
+    let (mass, com, inertia) = inertial_from_urdf(l)?;
     Ok(Link {
         name: l.name.clone(),
         parent_joint: None,
-        mass: m,
-        com: X_L_C.translation.vector,
+        mass,
+        com,
         inertia,
-        collisions,
+        collisions: collisions_from_urdf(l)?,
     })
 }
 
@@ -271,10 +349,21 @@ impl HandModel {
     /// Load a hand from a URDF file and a tendon-routing RON file.
     ///
     /// # Errors
-    /// I/O and parse errors, and every structural or physical check of
-    /// [`HandModel::from_strings`].
+    /// I/O errors ([`HandError::Io`]); every other error — not UTF-8, parse errors, and every
+    /// structural or physical check of [`HandModel::from_strings`] — comes as
+    /// [`HandError::InFile`], naming the file and, where it can be found, the line and column
+    /// of the offending element (URDF: the joint's or link's tag, or the tag inside it; tendon
+    /// RON: the field).
     pub fn load(urdf: impl AsRef<Path>, tendons: impl AsRef<Path>) -> Result<Self, HandError> {
-        Self::from_strings(&read(urdf.as_ref())?, &read(tendons.as_ref())?)
+        let (urdf, tendons) = (urdf.as_ref(), tendons.as_ref());
+        let urdf_text = files::read_text(urdf)?;
+        let tendon_text = files::read_text(tendons)?;
+        let in_urdf = |e| files::locate_urdf_error(e, urdf, &urdf_text);
+        let robot = urdf_rs::read_from_string(&urdf_text)
+            .map_err(|source| in_urdf(HandError::Urdf { source }))?;
+        let routing = TendonRouting::from_ron(&tendon_text)
+            .map_err(|e| files::locate_tendon_error(e, tendons, &tendon_text))?;
+        Self::from_urdf_robot(&robot, routing).map_err(in_urdf)
     }
 
     /// The graspbench hand (`assets/hand/`), from the copies embedded at compile time.
@@ -481,6 +570,18 @@ fn structure(reason: String) -> HandError {
 
 /// The URDF's links, with the palm (the unique root) first.
 fn links_palm_first(robot: &urdf_rs::Robot) -> Result<Vec<Link>, HandError> {
+    // A misspelt link name would otherwise surface as a second root (or a missing finger).
+    for j in &robot.joints {
+        for (role, name) in [("parent", &j.parent.link), ("child", &j.child.link)] {
+            if !robot.links.iter().any(|l| &l.name == name) {
+                return Err(HandError::UnknownLink {
+                    joint: j.name.clone(),
+                    role,
+                    link: name.clone(),
+                });
+            }
+        }
+    }
     let is_child = |name: &str| robot.joints.iter().any(|j| j.child.link == name);
     let roots: Vec<usize> = (0..robot.links.len())
         .filter(|&i| !is_child(&robot.links[i].name))
@@ -504,11 +605,15 @@ fn links_palm_first(robot: &urdf_rs::Robot) -> Result<Vec<Link>, HandError> {
 /// link's `parent_joint`. The fingers are assigned later (`finger` is `(usize::MAX, usize::MAX)`).
 fn joints_from_urdf(robot: &urdf_rs::Robot, links: &mut [Link]) -> Result<Vec<Joint>, HandError> {
     let names: Vec<String> = links.iter().map(|l| l.name.clone()).collect();
-    let link_index = |name: &str| -> Result<usize, HandError> {
+    let link_index = |j: &urdf_rs::Joint, role: &'static str, name: &str| {
         names
             .iter()
             .position(|l| l == name)
-            .ok_or_else(|| structure(format!("joint refers to unknown link `{name}`")))
+            .ok_or_else(|| HandError::UnknownLink {
+                joint: j.name.clone(),
+                role,
+                link: name.to_string(),
+            })
     };
     let mut joints = Vec::with_capacity(robot.joints.len());
     for j in &robot.joints {
@@ -519,14 +624,19 @@ fn joints_from_urdf(robot: &urdf_rs::Robot, links: &mut [Link]) -> Result<Vec<Jo
             });
         }
         let l = &j.limit;
+        let turn = std::f64::consts::TAU;
         // urdf-rs fills a missing <limit> with lower = upper = effort = velocity = 0.
         if !(l.lower.is_finite()
             && l.upper.is_finite()
+            && -turn <= l.lower
             && l.lower < l.upper
+            && l.upper <= turn
             && l.effort.is_finite()
             && l.effort > 0.0
+            && l.effort <= super::MAX_EFFORT_NM
             && l.velocity.is_finite()
-            && l.velocity > 0.0)
+            && l.velocity > 0.0
+            && l.velocity <= super::MAX_VELOCITY_RAD_S)
         {
             return Err(HandError::InvalidJointLimit {
                 joint: j.name.clone(),
@@ -538,13 +648,14 @@ fn joints_from_urdf(robot: &urdf_rs::Robot, links: &mut [Link]) -> Result<Vec<Jo
         }
         let a = Vector3::from(j.axis.xyz.0);
         let axis = Unit::try_new(a, 1e-9)
-            .filter(|_| a.iter().all(|v| v.is_finite()))
+            .filter(|_| a.iter().all(|v| v.is_finite()) && a.norm().is_finite())
             .ok_or_else(|| HandError::InvalidAxis {
                 joint: j.name.clone(),
                 axis: j.axis.xyz.0,
             })?;
-        let parent_link = link_index(&j.parent.link)?;
-        let child_link = link_index(&j.child.link)?;
+        check_origin(&j.origin, "joint", &j.name, None)?;
+        let parent_link = link_index(j, "parent", &j.parent.link)?;
+        let child_link = link_index(j, "child", &j.child.link)?;
         if links[child_link].parent_joint.is_some() {
             return Err(structure(format!(
                 "link `{}` is the child of two joints",

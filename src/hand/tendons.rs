@@ -26,8 +26,18 @@ use serde::Deserialize;
 
 use super::HandError;
 
+/// Largest pulley radius accepted, m (a finger's pulleys are millimetres to centimetres).
+pub const MAX_PULLEY_RADIUS_M: f64 = 0.1;
+/// Largest tendon stiffness accepted, N/m (a 1 mm steel cable of 0.3 m is ≈ 5e5 N/m).
+pub const MAX_TENDON_STIFFNESS_N_PER_M: f64 = 1e8;
+/// Largest |excursion offset| accepted, m.
+pub const MAX_EXCURSION_OFFSET_M: f64 = 1.0;
+/// Largest tendon tension accepted, N.
+pub const MAX_TENSION_N: f64 = 1e5;
+
 /// The routing file as written (`*.tendons.ron`); validated into [`TendonRouting`].
 #[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct TendonFile {
     stiffness_n_per_m: Vec<f64>,
     t_min_n: f64,
@@ -37,6 +47,7 @@ struct TendonFile {
 }
 
 #[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
 struct TendonSpec {
     name: String,
     pulley_radii_m: Vec<f64>,
@@ -80,36 +91,57 @@ impl TendonRouting {
     /// Parse and validate a routing from RON text (format: `assets/hand/*.tendons.ron`).
     ///
     /// # Errors
-    /// [`HandError::Ron`] for a parse error; [`HandError::InvalidTendon`] for a tendon count
-    /// other than four, non-finite radii, k_t ≤ 0, `t_min < 0`, `t_max ≤ t_min`;
-    /// [`HandError::TendonRank`], [`HandError::NotNPlusOne`] as in [`TendonRouting::new`].
+    /// [`HandError::Ron`] for a parse error, an unknown field included (a misspelt field is
+    /// never silently ignored); [`HandError::InvalidTendon`] (naming the field's RON path, e.g.
+    /// `tendons[2].pulley_radii_m`) for a tendon count other than four, a radius list other
+    /// than one per joint, an empty or repeated tendon name, and the ranges of
+    /// [`TendonRouting::new`]; [`HandError::TendonRank`], [`HandError::NotNPlusOne`] as there.
     pub fn from_ron(text: &str) -> Result<Self, HandError> {
         let file: TendonFile = ron::from_str(text).map_err(|e| HandError::Ron {
-            message: e.to_string(),
+            at: (e.span.start.line, e.span.start.col),
+            message: e.code.to_string(),
         })?;
-        let count = |field: &'static str, n: usize| {
+        let count = |field: String, n: usize, what: &str| {
             if n == 4 {
                 Ok(())
             } else {
                 Err(HandError::InvalidTendon {
                     field,
-                    index: None,
-                    value: n as f64,
+                    value: format!("{n} entries"),
+                    allowed: format!("needs 4 ({what})"),
                 })
             }
         };
         count(
-            "tendons (count; n+1 = 4 for three joints)",
+            "tendons".into(),
             file.tendons.len(),
+            "n+1 tendons for three joints",
         )?;
-        count("stiffness_n_per_m (count)", file.stiffness_n_per_m.len())?;
-        count("excursion_offset_m (count)", file.excursion_offset_m.len())?;
+        count(
+            "stiffness_n_per_m".into(),
+            file.stiffness_n_per_m.len(),
+            "one per tendon",
+        )?;
+        count(
+            "excursion_offset_m".into(),
+            file.excursion_offset_m.len(),
+            "one per tendon",
+        )?;
         for (i, t) in file.tendons.iter().enumerate() {
             if t.pulley_radii_m.len() != 3 {
                 return Err(HandError::InvalidTendon {
-                    field: "pulley_radii_m (count; one per joint)",
-                    index: Some(i),
-                    value: t.pulley_radii_m.len() as f64,
+                    field: format!("tendons[{i}].pulley_radii_m"),
+                    value: format!("{} entries", t.pulley_radii_m.len()),
+                    allowed: "needs 3, one per joint [abd, flex1, flex2]".into(),
+                });
+            }
+            let name = t.name.trim();
+            let repeated = file.tendons[..i].iter().any(|u| u.name.trim() == name);
+            if name.is_empty() || repeated {
+                return Err(HandError::InvalidTendon {
+                    field: format!("tendons[{i}].name"),
+                    value: format!("{:?}", crate::check::shorten(&t.name)),
+                    allowed: "tendon names must be non-empty and distinct".into(),
                 });
             }
         }
@@ -126,6 +158,10 @@ impl TendonRouting {
 
     /// Build and validate a routing.
     ///
+    /// Ranges (finite, SI): pulley radii |R_ij| ≤ [`MAX_PULLEY_RADIUS_M`], tendon stiffness
+    /// `0 < k_t ≤` [`MAX_TENDON_STIFFNESS_N_PER_M`], excursion offsets |ℓ₀| ≤
+    /// [`MAX_EXCURSION_OFFSET_M`], `0 ≤ t_min < t_max ≤` [`MAX_TENSION_N`].
+    ///
     /// # Errors
     /// [`HandError::InvalidTendon`] for non-finite or out-of-range values;
     /// [`HandError::TendonRank`] if rank R < 3; [`HandError::NotNPlusOne`] if no strictly
@@ -138,31 +174,55 @@ impl TendonRouting {
         t_max: f64,
         l0: Vector4<f64>,
     ) -> Result<Self, HandError> {
-        let bad = |field, index, value| {
+        let bad = |field: String, value: f64, allowed: String| {
             Err(HandError::InvalidTendon {
                 field,
-                index,
-                value,
+                value: crate::check::num(value),
+                allowed,
             })
         };
         for i in 0..4 {
             for j in 0..3 {
-                if !R[(i, j)].is_finite() {
-                    return bad("pulley_radii_m", Some(i), R[(i, j)]);
+                let r = R[(i, j)];
+                if !(r.is_finite() && r.abs() <= MAX_PULLEY_RADIUS_M) {
+                    return bad(
+                        format!("tendons[{i}].pulley_radii_m[{j}]"),
+                        r,
+                        format!("must be finite, |r| ≤ {MAX_PULLEY_RADIUS_M} m"),
+                    );
                 }
             }
-            if !(k_t[i].is_finite() && k_t[i] > 0.0) {
-                return bad("stiffness_n_per_m", Some(i), k_t[i]);
+            if !(k_t[i].is_finite() && k_t[i] > 0.0 && k_t[i] <= MAX_TENDON_STIFFNESS_N_PER_M) {
+                return bad(
+                    format!("stiffness_n_per_m[{i}]"),
+                    k_t[i],
+                    format!("must be in (0, {MAX_TENDON_STIFFNESS_N_PER_M:e}] N/m"),
+                );
             }
-            if !l0[i].is_finite() {
-                return bad("excursion_offset_m", Some(i), l0[i]);
+            if !(l0[i].is_finite() && l0[i].abs() <= MAX_EXCURSION_OFFSET_M) {
+                return bad(
+                    format!("excursion_offset_m[{i}]"),
+                    l0[i],
+                    format!("must be finite, |ℓ₀| ≤ {MAX_EXCURSION_OFFSET_M} m"),
+                );
             }
         }
-        if !(t_min.is_finite() && t_min >= 0.0) {
-            return bad("t_min_n", None, t_min);
+        if !(t_min.is_finite() && t_min >= 0.0 && t_min < MAX_TENSION_N) {
+            return bad(
+                "t_min_n".into(),
+                t_min,
+                format!("must be in [0, {MAX_TENSION_N:e}) N"),
+            );
         }
-        if !(t_max.is_finite() && t_max > t_min) {
-            return bad("t_max_n", None, t_max);
+        if !(t_max.is_finite() && t_max > t_min && t_max <= MAX_TENSION_N) {
+            return bad(
+                "t_max_n".into(),
+                t_max,
+                format!(
+                    "must be in (t_min_n = {}, {MAX_TENSION_N:e}] N",
+                    crate::check::num(t_min)
+                ),
+            );
         }
         // Rank by singular values, relative to the largest (1e-9: far below any pulley-radius
         // ratio a real routing would use).
@@ -354,20 +414,13 @@ mod tests {
         // bad bounds and stiffness
         assert!(matches!(
             TendonRouting::new(r.names.clone(), r.R, r.k_t, 5.0, 1.0, r.l0),
-            Err(HandError::InvalidTendon {
-                field: "t_max_n",
-                ..
-            })
+            Err(HandError::InvalidTendon { ref field, .. }) if field == "t_max_n"
         ));
         let mut k = r.k_t;
         k[2] = 0.0;
         assert!(matches!(
             TendonRouting::new(r.names.clone(), r.R, k, 2.0, 100.0, r.l0),
-            Err(HandError::InvalidTendon {
-                field: "stiffness_n_per_m",
-                index: Some(2),
-                ..
-            })
+            Err(HandError::InvalidTendon { ref field, .. }) if field == "stiffness_n_per_m[2]"
         ));
     }
 
@@ -411,7 +464,8 @@ mod tests {
         );
         assert!(matches!(
             TendonRouting::from_ron(&three),
-            Err(HandError::InvalidTendon { value, .. }) if value == 3.0
+            Err(HandError::InvalidTendon { ref field, ref value, .. })
+                if field == "tendons" && value == "3 entries"
         ));
     }
 }
