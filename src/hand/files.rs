@@ -68,6 +68,18 @@ pub(crate) fn locate_tendon_error(e: HandError, path: &Path, text: &str) -> Hand
 /// Wraps an error of the URDF in [`HandError::InFile`] with the position of the element it
 /// names, when that can be found in `text`.
 pub(crate) fn locate_urdf_error(e: HandError, path: &Path, text: &str) -> HandError {
+    if let HandError::Urdf { source } = e {
+        // urdf-rs gives no position: find the first malformed tag or number ourselves.
+        let found = scan_urdf(text);
+        return HandError::InFile {
+            path: path.display().to_string(),
+            at: found.as_ref().map(|(k, _)| line_col(text, *k)),
+            source: Box::new(match found {
+                Some((_, detail)) => HandError::UrdfAt { detail, source },
+                None => HandError::Urdf { source },
+            }),
+        };
+    }
     let at = urdf_anchor(&e).and_then(|(element, name, inner)| {
         let (start, end) = find_element(text, element, name)?;
         let mut pos = start;
@@ -83,6 +95,98 @@ pub(crate) fn locate_urdf_error(e: HandError, path: &Path, text: &str) -> HandEr
         at,
         source: Box::new(e),
     }
+}
+
+/// Number of numbers each numeric URDF attribute holds (attributes not listed are not checked).
+fn numeric_arity(attr: &str) -> Option<usize> {
+    match attr {
+        "xyz" | "rpy" | "size" => Some(3),
+        "value" | "ixx" | "ixy" | "ixz" | "iyy" | "iyz" | "izz" | "lower" | "upper" | "effort"
+        | "velocity" | "radius" | "length" | "damping" | "friction" => Some(1),
+        _ => None,
+    }
+}
+
+/// The first malformed spot of URDF text that urdf-rs rejected: a closing tag that does not
+/// match, an unclosed tag, or a numeric attribute that is not the right count of numbers.
+/// Returns its byte offset and what is wrong there. A light scan, not an XML parser: it is
+/// only asked where the error is once the real parser has said there is one.
+fn scan_urdf(text: &str) -> Option<(usize, String)> {
+    let mut stack: Vec<(usize, &str)> = Vec::new();
+    let mut i = 0;
+    while let Some(k) = text[i..].find('<') {
+        let s = i + k;
+        let rest = &text[s..];
+        let skip_to = |end: &str| rest.find(end).map(|e| s + e + end.len());
+        let next = if rest.starts_with("<!--") {
+            skip_to("-->")
+        } else if rest.starts_with("<![CDATA[") {
+            skip_to("]]>")
+        } else if rest.starts_with("<?") || rest.starts_with("<!") {
+            skip_to(">")
+        } else {
+            let Some(gt) = rest.find('>') else {
+                return Some((s, "tag not closed by `>`".into()));
+            };
+            let tag = &rest[1..gt];
+            if let Some(name) = tag.strip_prefix('/') {
+                let name = name.trim();
+                match stack.pop() {
+                    Some((_, open)) if open == name => {}
+                    Some((o, open)) => {
+                        let (l, c) = line_col(text, o);
+                        return Some((s, format!("`</{name}>` closes `<{open}>` of {l}:{c}")));
+                    }
+                    None => return Some((s, format!("`</{name}>` closes nothing"))),
+                }
+            } else {
+                let name_end = tag
+                    .find(|c: char| c.is_whitespace() || c == '/')
+                    .unwrap_or(tag.len());
+                if let Some(bad) = bad_number_attr(tag) {
+                    return Some((s, bad));
+                }
+                if !tag.ends_with('/') {
+                    stack.push((s, &tag[..name_end]));
+                }
+            }
+            Some(s + gt + 1)
+        };
+        let Some(n) = next else {
+            return Some((s, "comment or declaration not closed".into()));
+        };
+        i = n;
+    }
+    stack
+        .pop()
+        .map(|(o, open)| (o, format!("`<{open}>` is never closed")))
+}
+
+/// The first numeric attribute of a start tag's text that does not hold its count of numbers.
+fn bad_number_attr(tag: &str) -> Option<String> {
+    let mut rest = tag;
+    while let Some(eq) = rest.find('=') {
+        let name = rest[..eq].split_whitespace().next_back().unwrap_or("");
+        let after = rest[eq + 1..].trim_start();
+        let q = after.chars().next()?;
+        if q != '"' && q != '\'' {
+            return None;
+        }
+        let close = after[1..].find(q)?;
+        let value = &after[1..1 + close];
+        if let Some(n) = numeric_arity(name) {
+            let parts: Vec<&str> = value.split_whitespace().collect();
+            if parts.len() != n || parts.iter().any(|p| p.parse::<f64>().is_err()) {
+                return Some(format!(
+                    "{name}=\"{}\" must be {n} number{}",
+                    crate::check::shorten(value),
+                    if n == 1 { "" } else { "s" }
+                ));
+            }
+        }
+        rest = &after[close + 2..];
+    }
+    None
 }
 
 /// The element an error is about: (tag, name attribute, path of (tag, index) inside it).
@@ -298,6 +402,21 @@ mod tests {
             for w in wanted {
                 assert!(msg.contains(w), "`{to}`: expected `{w}` in: {msg}");
             }
+        }
+    }
+
+    #[test]
+    fn urdf_parse_errors_are_located() {
+        for (from, to, wanted) in [
+            (r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="0 1 zz"/>"#, r#"xyz="0 1 zz" must be 3 numbers"#),
+            (r#"<mass value="0.3"/>"#, r#"<mass value="heavy"/>"#, "value=\"heavy\" must be 1 number"),
+            ("</joint>", "</joit>", "`</joit>` closes `<joint>` of "),
+        ] {
+            let (urdf, line) = urdf_with(from, to);
+            let (msg, path, _) = load_err("parse", urdf.as_bytes(), GRASPBENCH_HAND_TENDONS.as_bytes());
+            let at = format!("{path}:{line}:");
+            assert!(msg.starts_with(&at), "`{to}`: expected `{at}` first in: {msg}");
+            assert!(msg.contains(wanted), "`{to}`: expected `{wanted}` in: {msg}");
         }
     }
 

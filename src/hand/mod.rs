@@ -99,6 +99,16 @@ pub enum HandError {
         #[source]
         source: urdf_rs::UrdfError,
     },
+    /// The URDF text could not be parsed, and where: what is wrong at the position
+    /// [`HandError::InFile`] gives, then urdf-rs's message.
+    #[error("URDF parse error: {detail} (urdf-rs: {source})")]
+    UrdfAt {
+        /// What is malformed at the position.
+        detail: String,
+        /// The urdf-rs error.
+        #[source]
+        source: urdf_rs::UrdfError,
+    },
     /// The tendon RON text could not be parsed (unknown fields included).
     #[error("tendon routing parse error: {message}")]
     Ron {
