@@ -12,6 +12,12 @@ use super::sphere::{Sphere, min_enclosing_sphere};
 /// Hull triangles are merged into one face when all their vertices lie within
 /// `MERGE_TOL · size` of the plane of the face's seed (largest) triangle.
 pub const MERGE_TOL: f64 = 1e-9;
+/// Points closer than `WELD_TOL ·` (bounding-box diagonal of the input) are one vertex: before
+/// the hull, [`Polyhedron::from_points`] moves each such point onto the first point of its
+/// cluster. Scanned and exported meshes repeat a corner once per triangle with rounding noise
+/// (1e-13 m on a 4 cm part); welded, they give the hull of the clean corners. 1e-9 is the
+/// dimension tolerance of the same function, and far above double rounding (≈ 1e-16).
+pub const WELD_TOL: f64 = 1e-9;
 /// Validation tolerance, relative to size: a face vertex may be `PLANARITY_TOL · size` off the
 /// face plane, and a vertex of the solid that far outside any face plane.
 pub const PLANARITY_TOL: f64 = 1e-8;
@@ -160,6 +166,10 @@ pub struct Polyhedron {
 impl Polyhedron {
     /// The convex hull of `points` (m), with coplanar hull triangles merged into faces.
     ///
+    /// Points within [`WELD_TOL`]` ·` (bounding-box diagonal) of each other are welded first
+    /// (a noisy mesh that repeats its corners gives the hull of the clean corners); an input
+    /// without such near-duplicates reaches the hull unchanged.
+    ///
     /// Uses parry's quickhull (`parry3d_f64::transformation::try_convex_hull`). Adjacent hull
     /// triangles are merged when their vertices lie within [`MERGE_TOL`]` · size` of the plane of
     /// the face's largest triangle; points on hull edges or inside faces are dropped (a vertex
@@ -197,7 +207,10 @@ impl Polyhedron {
             });
         }
         check_dimension(points, FIELD)?;
-        let input: Vec<PVector> = points.iter().map(|p| PVector::new(p.x, p.y, p.z)).collect();
+        let input: Vec<PVector> = weld(points)
+            .iter()
+            .map(|p| PVector::new(p.x, p.y, p.z))
+            .collect();
         let (hv, tris) = parry3d_f64::transformation::try_convex_hull(&input).map_err(|e| {
             GeometryError::HullFailed {
                 reason: format!("{e:?}"),
@@ -436,6 +449,53 @@ impl Polyhedron {
 }
 
 /// Rejects point sets spanning fewer than three dimensions.
+/// `points` with each one moved onto the first earlier point within [`WELD_TOL`]` ·`
+/// (bounding-box diagonal), if any (greedy clustering in input order, found through a grid of
+/// that cell size, O(n)). Order and count are kept; points farther apart are returned as given.
+fn weld(points: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+    let (lo, hi) = points.iter().fold(
+        (
+            Vector3::repeat(f64::INFINITY),
+            Vector3::repeat(f64::NEG_INFINITY),
+        ),
+        |(lo, hi), p| (lo.inf(p), hi.sup(p)),
+    );
+    let tol = WELD_TOL * (hi - lo).norm();
+    if !(tol > 0.0 && tol.is_finite()) {
+        return points.to_vec();
+    }
+    let cell = |p: &Vector3<f64>| ((p - lo) / tol).map(|c| c.floor() as i64);
+    let mut grid: HashMap<[i64; 3], Vec<usize>> = HashMap::new();
+    let mut out: Vec<Vector3<f64>> = Vec::with_capacity(points.len());
+    for p in points {
+        let c = cell(p);
+        let mut rep = None;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let key = [c.x + dx, c.y + dy, c.z + dz];
+                    if let Some(r) = grid.get(&key).and_then(|v| {
+                        v.iter()
+                            .copied()
+                            .filter(|&r| (out[r] - *p).norm() <= tol)
+                            .min()
+                    }) {
+                        rep = Some(rep.map_or(r, |q: usize| q.min(r)));
+                    }
+                }
+            }
+        }
+        match rep {
+            Some(r) => out.push(out[r]),
+            None => {
+                grid.entry([c.x, c.y, c.z]).or_default().push(out.len());
+                out.push(*p);
+            }
+        }
+    }
+    out
+}
+
 fn check_dimension(points: &[Vector3<f64>], field: &'static str) -> Result<(), GeometryError> {
     let (lo, hi) = points.iter().fold(
         (

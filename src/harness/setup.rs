@@ -313,7 +313,8 @@ fn place_contacts(
         let (f, flipped) = object.face(face).ok_or_else(|| RunError::Input {
             field: field(j, "face"),
             message: format!(
-                "no face `{face}` on the {}; faces: {}",
+                "no face `{}` on the {}; faces: {}",
+                crate::check::shorten(face),
                 object.name,
                 object.face_names().join(", ")
             ),

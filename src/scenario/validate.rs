@@ -255,11 +255,11 @@ impl Validator<'_> {
                 .path
                 .parent()
                 .map(|d| d.join(&p))
-                .filter(|q| q.is_file());
+                .filter(|q| q.exists());
             beside.unwrap_or_else(|| self.resolve_asset(path))
         };
         if !file.is_file() {
-            return Err(self.err(field, format!("no such file {}", file.display())));
+            return Err(self.err(field, not_a_file(&file)));
         }
         let shown = file.display();
         let ext = file
@@ -536,6 +536,7 @@ impl Validator<'_> {
             None
         };
         if let Some(why) = bad {
+            let label = crate::check::shorten(label);
             return Err(self.err(
                 &field,
                 format!(
@@ -569,7 +570,10 @@ impl Validator<'_> {
         {
             return Err(self.err(
                 "name",
-                format!("must be non-empty [A-Za-z0-9_-], got {:?}", f.name),
+                format!(
+                    "must be non-empty [A-Za-z0-9_-], got {:?}",
+                    crate::check::shorten(&f.name)
+                ),
             ));
         }
         let obj = self.shape(&f.object.shape)?;
@@ -624,14 +628,11 @@ impl Validator<'_> {
     fn hand(&self, h: &HandFile) -> Result<(PathBuf, PathBuf, Isometry3<f64>), ScenarioError> {
         let urdf = self.resolve_asset(&h.urdf);
         if !urdf.is_file() {
-            return Err(self.err("hand.urdf", format!("no such file {}", urdf.display())));
+            return Err(self.err("hand.urdf", not_a_file(&urdf)));
         }
         let tendons = self.resolve_asset(&h.tendons);
         if !tendons.is_file() {
-            return Err(self.err(
-                "hand.tendons",
-                format!("no such file {}", tendons.display()),
-            ));
+            return Err(self.err("hand.tendons", not_a_file(&tendons)));
         }
         let X_WH = self.pose("hand.pose", &h.pose)?;
         Ok((urdf, tendons, X_WH))
@@ -1136,6 +1137,18 @@ impl Amplitudes {
 
 /// A number for messages: plain for ordinary magnitudes, 4 significant digits in scientific
 /// notation otherwise (`1e300`, not 301 digits).
+/// Why `path` (not a regular file) cannot be read as one: it is a directory, something else,
+/// or the operating system's reason it cannot be looked at ("no such file", "permission denied").
+fn not_a_file(path: &std::path::Path) -> String {
+    let shown = crate::check::shorten(&path.display().to_string());
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => format!("{shown} is a directory, not a file"),
+        Ok(_) => format!("{shown} is not a regular file"),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => format!("no such file {shown}"),
+        Err(e) => format!("{shown}: {e}"),
+    }
+}
+
 fn num(v: f64) -> String {
     let a = v.abs();
     if v == 0.0 || !v.is_finite() || (1e-4..1e4).contains(&a) {

@@ -2,5 +2,6 @@
 //! protocols), the eigenvalue regression against `tests/golden/`, and the report schema
 //! against `docs/report.schema.json`.
 
+mod input_files;
 mod report_schema;
 mod scenarios;
