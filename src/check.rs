@@ -79,6 +79,9 @@ mod tests {
         assert_eq!(shorten("abc"), "abc");
         let long = "x".repeat(300);
         let s = shorten(&long);
-        assert!(s.chars().count() < 100 && s.contains('…') && s.contains("300"), "{s}");
+        assert!(
+            s.chars().count() < 100 && s.contains('…') && s.contains("300"),
+            "{s}"
+        );
     }
 }

@@ -30,7 +30,7 @@ pub use hull_planes::{MAX_ERODED_PLANES, hull_planes};
 pub use polygon::{Edge2, Polygon, PolygonWithHoles};
 pub use polyhedron::{
     AREA_TOL, Face, FaceFrame, MERGE_TOL, MassProperties, PLANARITY_TOL, Polyhedron,
-    PolyhedronEdge, TriangleMesh,
+    PolyhedronEdge, TriangleMesh, WELD_TOL,
 };
 pub use shape::Primitive;
 pub use sphere::{Sphere, min_enclosing_sphere};

@@ -49,9 +49,7 @@ fn line_col(text: &str, offset: usize) -> (usize, usize) {
 
 /// Wraps an error of the tendon routing file in [`HandError::InFile`] with its position.
 pub(crate) fn locate_tendon_error(e: HandError, path: &Path, text: &str) -> HandError {
-    let near = |field: &str| {
-        crate::scenario::locate_nearest(text, field).map(|l| (l.line, l.col))
-    };
+    let near = |field: &str| crate::scenario::locate_nearest(text, field).map(|l| (l.line, l.col));
     let at = match &e {
         HandError::Ron { at, .. } => Some(*at),
         HandError::InvalidTendon { field, .. } => near(field),
@@ -189,8 +187,11 @@ fn bad_number_attr(tag: &str) -> Option<String> {
     None
 }
 
-/// The element an error is about: (tag, name attribute, path of (tag, index) inside it).
-fn urdf_anchor(e: &HandError) -> Option<(&'static str, &str, Vec<(&'static str, usize)>)> {
+/// Where an error is in a URDF: (element tag, its name attribute, path of (tag, index) inside).
+type Anchor<'a> = (&'static str, &'a str, Vec<(&'static str, usize)>);
+
+/// The element an error is about, if it names one.
+fn urdf_anchor(e: &HandError) -> Option<Anchor<'_>> {
     Some(match e {
         HandError::UnsupportedJoint { joint, .. } => ("joint", joint, vec![]),
         HandError::InvalidJointLimit { joint, .. } => ("joint", joint, vec![("limit", 0)]),
@@ -308,19 +309,26 @@ mod tests {
 
     /// The URDF with `from` replaced by `to`, and the 1-based line of the replacement.
     fn urdf_with(from: &str, to: &str) -> (String, usize) {
-        let k = GRASPBENCH_HAND_URDF.find(from).expect("fixture text in the URDF");
+        let k = GRASPBENCH_HAND_URDF
+            .find(from)
+            .expect("fixture text in the URDF");
         let line = GRASPBENCH_HAND_URDF[..k].matches('\n').count() + 1;
         (GRASPBENCH_HAND_URDF.replacen(from, to, 1), line)
     }
 
     #[test]
     fn bad_urdf_values_name_file_line_element_and_value() {
-        let joint0 = r#"<origin xyz="0.0303108891324554 -0.0175 0.01" rpy="0 0 2.61799387799149"/>"#;
+        let joint0 =
+            r#"<origin xyz="0.0303108891324554 -0.0175 0.01" rpy="0 0 2.61799387799149"/>"#;
         let cases = [
             (
                 joint0,
                 r#"<origin xyz="NaN -0.0175 0.01" rpy="0 0 2.61799387799149"/>"#,
-                ["joint `finger0_abd`", "<origin>", "xyz = [NaN, -0.0175, 0.01]"],
+                [
+                    "joint `finger0_abd`",
+                    "<origin>",
+                    "xyz = [NaN, -0.0175, 0.01]",
+                ],
             ),
             (
                 r#"<mass value="0.3"/>"#,
@@ -340,7 +348,11 @@ mod tests {
             (
                 r#"<limit lower="-0.6" upper="0.6""#,
                 r#"<limit lower="0.6" upper="-0.6""#,
-                ["joint `finger0_abd`", "lower 0.6, upper -0.6", "lower < upper"],
+                [
+                    "joint `finger0_abd`",
+                    "lower 0.6, upper -0.6",
+                    "lower < upper",
+                ],
             ),
             (
                 r#"<limit lower="-0.6" upper="0.6""#,
@@ -365,9 +377,13 @@ mod tests {
         ];
         for (from, to, wanted) in cases {
             let (urdf, line) = urdf_with(from, to);
-            let (msg, path, _) = load_err("urdf", urdf.as_bytes(), GRASPBENCH_HAND_TENDONS.as_bytes());
+            let (msg, path, _) =
+                load_err("urdf", urdf.as_bytes(), GRASPBENCH_HAND_TENDONS.as_bytes());
             let at = format!("{path}:{line}:");
-            assert!(msg.starts_with(&at), "`{to}`: expected `{at}` first in: {msg}");
+            assert!(
+                msg.starts_with(&at),
+                "`{to}`: expected `{at}` first in: {msg}"
+            );
             for w in wanted {
                 assert!(msg.contains(w), "`{to}`: expected `{w}` in: {msg}");
             }
@@ -384,13 +400,21 @@ mod tests {
                 "pulley_radii_m: [0.0, -0.008, -0.004], flex1: 0.01",
                 vec!["flex1", "pulley_radii_m"],
             ),
-            ("t_min_n: 2.0", "t_min_n: NaN", vec!["t_min_n = NaN", "[0, 1e5) N"]),
+            (
+                "t_min_n: 2.0",
+                "t_min_n: NaN",
+                vec!["t_min_n = NaN", "[0, 1e5) N"],
+            ),
             (
                 "(name: \"flexor_neg\", pulley_radii_m: [-0.006, 0.008, 0.006])",
                 "(name: \"flexor_neg\", pulley_radii_m: [-0.006, 1e300, 0.006])",
                 vec!["tendons[1].pulley_radii_m[1] = 1e300", "0.1 m"],
             ),
-            ("t_max_n: 100.0", "t_max_n: 100.0,,", vec!["tendon routing parse error"]),
+            (
+                "t_max_n: 100.0",
+                "t_max_n: 100.0,,",
+                vec!["tendon routing parse error"],
+            ),
         ];
         for (from, to, wanted) in cases {
             let k = GRASPBENCH_HAND_TENDONS.find(from).expect("fixture text");
@@ -398,7 +422,10 @@ mod tests {
             let text = GRASPBENCH_HAND_TENDONS.replacen(from, to, 1);
             let (msg, _, path) = load_err("ron", GRASPBENCH_HAND_URDF.as_bytes(), text.as_bytes());
             let at = format!("{path}:{line}:");
-            assert!(msg.starts_with(&at), "`{to}`: expected `{at}` first in: {msg}");
+            assert!(
+                msg.starts_with(&at),
+                "`{to}`: expected `{at}` first in: {msg}"
+            );
             for w in wanted {
                 assert!(msg.contains(w), "`{to}`: expected `{w}` in: {msg}");
             }
@@ -408,15 +435,30 @@ mod tests {
     #[test]
     fn urdf_parse_errors_are_located() {
         for (from, to, wanted) in [
-            (r#"<axis xyz="0 1 0"/>"#, r#"<axis xyz="0 1 zz"/>"#, r#"xyz="0 1 zz" must be 3 numbers"#),
-            (r#"<mass value="0.3"/>"#, r#"<mass value="heavy"/>"#, "value=\"heavy\" must be 1 number"),
+            (
+                r#"<axis xyz="0 1 0"/>"#,
+                r#"<axis xyz="0 1 zz"/>"#,
+                r#"xyz="0 1 zz" must be 3 numbers"#,
+            ),
+            (
+                r#"<mass value="0.3"/>"#,
+                r#"<mass value="heavy"/>"#,
+                "value=\"heavy\" must be 1 number",
+            ),
             ("</joint>", "</joit>", "`</joit>` closes `<joint>` of "),
         ] {
             let (urdf, line) = urdf_with(from, to);
-            let (msg, path, _) = load_err("parse", urdf.as_bytes(), GRASPBENCH_HAND_TENDONS.as_bytes());
+            let (msg, path, _) =
+                load_err("parse", urdf.as_bytes(), GRASPBENCH_HAND_TENDONS.as_bytes());
             let at = format!("{path}:{line}:");
-            assert!(msg.starts_with(&at), "`{to}`: expected `{at}` first in: {msg}");
-            assert!(msg.contains(wanted), "`{to}`: expected `{wanted}` in: {msg}");
+            assert!(
+                msg.starts_with(&at),
+                "`{to}`: expected `{at}` first in: {msg}"
+            );
+            assert!(
+                msg.contains(wanted),
+                "`{to}`: expected `{wanted}` in: {msg}"
+            );
         }
     }
 

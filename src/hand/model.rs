@@ -21,9 +21,9 @@ use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 
 use super::HandError;
 use super::files;
-use crate::check::{num, nums, shorten};
 use super::kinematics::FingerKinematics;
 use super::tendons::TendonRouting;
+use crate::check::{num, nums, shorten};
 use crate::geometry::Primitive;
 
 /// The graspbench hand's URDF (`assets/hand/graspbench_hand.urdf`), embedded at compile time.
@@ -194,7 +194,12 @@ fn check_origin(
         within,
         reason,
     };
-    if !p.xyz.0.iter().all(|v| v.is_finite() && v.abs() <= MAX_LENGTH_M) {
+    if !p
+        .xyz
+        .0
+        .iter()
+        .all(|v| v.is_finite() && v.abs() <= MAX_LENGTH_M)
+    {
         return Err(bad(format!(
             "xyz = {} m: each must be finite with |·| ≤ {MAX_LENGTH_M} m",
             nums(&p.xyz.0)
@@ -251,8 +256,7 @@ fn inertial_from_urdf(l: &urdf_rs::Link) -> Result<(f64, Vector3<f64>, Matrix3<f
     // Physical inertia: positive principal moments obeying the triangle inequality
     // (each ≤ the sum of the other two); a relative slack of 1e-9 absorbs rounding.
     let tol = 1e-9 * (a + b + c).abs();
-    if a < i_lo || b < i_lo || c < i_lo || a > b + c + tol || b > a + c + tol || c > a + b + tol
-    {
+    if a < i_lo || b < i_lo || c < i_lo || a > b + c + tol || b > a + c + tol || c > a + b + tol {
         return Err(bad(
             "inertia",
             format!(
@@ -312,7 +316,10 @@ fn collisions_from_urdf(l: &urdf_rs::Link) -> Result<Vec<CollisionShape>, HandEr
             }
             urdf_rs::Geometry::Sphere { radius } => {
                 if !pos(*radius) {
-                    return Err(bad(format!("<sphere> radius = {} m: {range}", num(*radius))));
+                    return Err(bad(format!(
+                        "<sphere> radius = {} m: {range}",
+                        num(*radius)
+                    )));
                 }
                 Primitive::Sphere { radius: *radius }
             }

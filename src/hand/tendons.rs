@@ -207,7 +207,7 @@ impl TendonRouting {
                 );
             }
         }
-        if !(t_min.is_finite() && t_min >= 0.0 && t_min < MAX_TENSION_N) {
+        if !(0.0..MAX_TENSION_N).contains(&t_min) {
             return bad(
                 "t_min_n".into(),
                 t_min,

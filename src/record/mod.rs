@@ -159,7 +159,7 @@ pub enum RecordError {
         source: serde_json::Error,
     },
     /// A file could not be created or written.
-    #[error("i/o error on {path}")]
+    #[error("i/o error on {}", crate::check::shorten(&path.display().to_string()))]
     Io {
         /// The file.
         path: PathBuf,
@@ -1276,6 +1276,19 @@ mod tests {
             6
         );
         assert!(!dir.join("dec.rrd").exists());
+    }
+
+    /// A 300-character scenario name ended as `recording: i/o error`: the operating system's
+    /// reason ("File name too long") must reach the message, and the path must not flood it.
+    #[test]
+    fn a_file_name_too_long_says_so_in_a_short_message() {
+        let dir = out_dir("long_name");
+        let Err(e) = Recorder::new(RecordConfig::new(&dir.path, "a".repeat(300)), &scene()) else {
+            panic!("a 300-byte file name is too long for the file systems we run on");
+        };
+        let msg = crate::cli::error_chain(&e);
+        assert!(msg.to_lowercase().contains("too long"), "{msg}");
+        assert!(msg.len() < 300, "{} characters: {msg}", msg.len());
     }
 
     #[test]

@@ -88,7 +88,7 @@ pub enum RegionsError {
         value: f64,
     },
     /// The angular safety margin is negative, not finite, or not below the cone half-angle.
-    #[error("invalid angular margin {margin} rad (must be finite, ≥ 0 and < π/4)")]
+    #[error("invalid angular margin {} rad (must be finite, ≥ 0 and < π/4)", crate::check::num(*.margin))]
     InvalidMargin {
         /// Value given, rad.
         margin: f64,

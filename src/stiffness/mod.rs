@@ -77,7 +77,7 @@ pub enum StiffnessError {
         index: usize,
     },
     /// A spring direction is not a unit vector.
-    #[error("spring {index}: direction has length {norm} (must be unit)")]
+    #[error("spring {index}: direction has length {} (must be unit)", crate::check::num(*.norm))]
     NonUnitDirection {
         /// Index of the spring (linear then angular).
         index: usize,
@@ -85,7 +85,7 @@ pub enum StiffnessError {
         norm: f64,
     },
     /// A stiffness is zero, negative or not finite.
-    #[error("spring {index}: stiffness {stiffness} must be finite and > 0")]
+    #[error("spring {index}: stiffness {} must be finite and > 0", crate::check::num(*.stiffness))]
     InvalidStiffness {
         /// Index of the spring (linear then angular).
         index: usize,
@@ -93,7 +93,7 @@ pub enum StiffnessError {
         stiffness: f64,
     },
     /// An arc radius is not positive.
-    #[error("spring {index}: arc radius {radius} m must be finite and > 0")]
+    #[error("spring {index}: arc radius {} m must be finite and > 0", crate::check::num(*.radius))]
     InvalidRadius {
         /// Index of the spring.
         index: usize,
@@ -101,7 +101,7 @@ pub enum StiffnessError {
         radius: f64,
     },
     /// The object size `L` for normalization is not positive.
-    #[error("object size {size} m must be finite and > 0")]
+    #[error("object size {} m must be finite and > 0", crate::check::num(*.size))]
     InvalidSize {
         /// The value.
         size: f64,

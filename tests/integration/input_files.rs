@@ -31,7 +31,10 @@ fn cube_src() -> String {
 fn with_mesh(path: &Path, scale: f64) -> Scenario {
     let src = cube_src().replace(
         "shape: Cube(side: 0.04),",
-        &format!("shape: Mesh(path: {:?}, scale: {scale:?}),", path.display().to_string()),
+        &format!(
+            "shape: Mesh(path: {:?}, scale: {scale:?}),",
+            path.display().to_string()
+        ),
     );
     Scenario::from_str(&src, &root().join("scenarios/cube_mesh.ron")).expect("mesh scenario")
 }
@@ -98,14 +101,18 @@ fn a_noisy_mesh_gives_the_clean_cubes_named_faces() {
 
 #[test]
 fn a_nan_joint_origin_is_an_input_error_naming_file_line_joint_and_value() {
-    let urdf = std::fs::read_to_string(root().join("assets/hand/graspbench_hand.urdf")).expect("urdf");
+    let urdf =
+        std::fs::read_to_string(root().join("assets/hand/graspbench_hand.urdf")).expect("urdf");
     let from = r#"<origin xyz="0 0 0.015" rpy="0 0 0"/>"#;
     let k = urdf.find(from).expect("finger0_flex1 origin in the URDF");
     let line = urdf[..k].matches('\n').count() + 1;
     let dir = temp_dir("nan_origin");
     let bad = dir.join("nan.urdf");
-    std::fs::write(&bad, urdf.replacen(from, r#"<origin xyz="0 0 NaN" rpy="0 0 0"/>"#, 1))
-        .expect("write urdf");
+    std::fs::write(
+        &bad,
+        urdf.replacen(from, r#"<origin xyz="0 0 NaN" rpy="0 0 0"/>"#, 1),
+    )
+    .expect("write urdf");
     let src = cube_src().replace(
         "    contact:",
         &format!(
@@ -144,7 +151,9 @@ fn a_mesh_path_that_is_a_directory_says_so() {
         .expect_err("a directory is not a mesh")
         .to_string();
     assert!(
-        msg.contains("cube_mesh.ron:") && msg.contains("object.shape.path") && msg.contains("is a directory"),
+        msg.contains("cube_mesh.ron:")
+            && msg.contains("object.shape.path")
+            && msg.contains("is a directory"),
         "{msg}"
     );
     assert!(!msg.contains("no such file"), "{msg}");
