@@ -5,3 +5,4 @@
 mod input_files;
 mod report_schema;
 mod scenarios;
+mod valid_inputs;
