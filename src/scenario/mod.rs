@@ -13,6 +13,7 @@
 
 mod file;
 mod locate;
+mod mesh;
 mod model;
 mod validate;
 
@@ -22,6 +23,7 @@ use nalgebra::{Isometry3, Point3};
 use std::path::{Path, PathBuf};
 
 pub use locate::{FieldLocation, locate, locate_nearest};
+pub use mesh::{MeshError, MeshFormat, MeshVertex, read_mesh_vertices};
 pub use model::{
     ComplianceCenterSpec, Control, DisturbanceProtocol, Grasp, Outputs, PassCriteria, Protocols,
     Scenario, Shape, SignExpectation, SimSettings, SlipProtocol, SpringSynthesis,

@@ -4,6 +4,7 @@
 
 use super::file::*;
 use super::locate::nearest;
+use super::mesh::{MeshFormat, read_mesh_vertices};
 use super::model::*;
 use super::{
     DT_RANGE_S, FINGERS, MASS_RANGE_KG, MAX_ANGLE_DEG, MAX_ANGULAR_IMPULSE_N_M_S,
@@ -278,11 +279,9 @@ impl Validator<'_> {
         if root.exists() { root } else { p }
     }
 
-    /// Loads a mesh file's vertices, scaled by `scale`, as the points of a `Points` shape.
-    ///
-    /// OBJ: every `v x y z [w]` line (w, a curve weight, is ignored; `v x y z r g b` vertex
-    /// colours too), whether or not a face uses it — the object is the hull of the vertices.
-    /// STL: every triangle corner.
+    /// Loads a mesh file's vertices ([`read_mesh_vertices`]), scaled by `scale`, as the points
+    /// of a `Points` shape: the object is the hull of the vertices, whether or not a face uses
+    /// them.
     fn load_mesh(&self, path: &str, scale: f64) -> Result<Vec<(f64, f64, f64)>, ScenarioError> {
         let field = "object.shape.path";
         let scale_field = "object.shape.scale";
@@ -302,64 +301,23 @@ impl Validator<'_> {
             return Err(self.err(field, not_a_file(&file)));
         }
         let shown = file.display();
-        let ext = file
+        let format = file
             .extension()
             .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase);
-        // (vertex as read, where: "OBJ line 7" / "STL vertex 3")
-        let raw: Vec<([f64; 3], String)> = match ext.as_deref() {
-            Some("obj") => {
-                let bytes =
-                    std::fs::read(&file).map_err(|e| self.err(field, format!("{shown}: {e}")))?;
-                let text = String::from_utf8_lossy(&bytes);
-                let mut out = Vec::new();
-                for (k, line) in text.lines().enumerate() {
-                    let line = line.split('#').next().unwrap_or("");
-                    let mut tok = line.split_whitespace();
-                    if tok.next() != Some("v") {
-                        continue;
-                    }
-                    let nums: Result<Vec<f64>, _> = tok.map(str::parse::<f64>).collect();
-                    let where_ = format!("OBJ line {}", k + 1);
-                    match nums {
-                        Ok(n) if matches!(n.len(), 3 | 4 | 6) => {
-                            out.push(([n[0], n[1], n[2]], where_));
-                        }
-                        _ => {
-                            return Err(self.err(
-                                field,
-                                format!(
-                                    "{shown}: {where_}: a vertex is `v x y z [w]` with numbers, \
-                                     got {:?}",
-                                    line.trim()
-                                ),
-                            ));
-                        }
-                    }
-                }
-                out
-            }
-            Some("stl") => {
-                let mut r = std::fs::File::open(&file)
-                    .map_err(|e| self.err(field, format!("{shown}: {e}")))?;
-                let mesh = stl_io::read_stl(&mut r)
-                    .map_err(|e| self.err(field, format!("{shown}: not a readable STL: {e}")))?;
-                mesh.vertices
-                    .iter()
-                    .enumerate()
-                    .map(|(i, v)| (v.0.map(f64::from), format!("STL vertex {i}")))
-                    .collect()
-            }
-            _ => {
-                return Err(self.err(
+            .and_then(MeshFormat::from_extension)
+            .ok_or_else(|| {
+                self.err(
                     field,
                     format!("{shown}: not a mesh format read here (use .obj or .stl)"),
-                ));
-            }
-        };
-        if let Some((v, w)) = raw.iter().find(|(v, _)| !v.iter().all(|c| c.is_finite())) {
-            return Err(self.err(field, format!("{shown}: {w}: vertex {v:?} is not finite")));
-        }
+                )
+            })?;
+        let bytes = std::fs::read(&file).map_err(|e| self.err(field, format!("{shown}: {e}")))?;
+        // (vertex as read, where: "OBJ line 7" / "STL vertex 3")
+        let raw: Vec<([f64; 3], String)> = read_mesh_vertices(&bytes, format)
+            .map_err(|e| self.err(field, format!("{shown}: {e}")))?
+            .into_iter()
+            .map(|v| (v.xyz, v.origin))
+            .collect();
         if let Some((v, w)) = raw
             .iter()
             .find(|(v, _)| !v.iter().all(|c| (c * scale).is_finite()))
