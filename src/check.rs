@@ -33,13 +33,18 @@ pub(crate) fn check_len(
 /// scientific notation, rounded to 4 significant digits either way — never the 309 digits of
 /// `format!("{}", 1e308)`.
 pub(crate) fn num(v: f64) -> String {
+    num_with(v, 4)
+}
+
+/// [`num`] with `plain_digits` significant digits in the plain range (scientific notation
+/// keeps 4).
+pub(crate) fn num_with(v: f64, plain_digits: usize) -> String {
     let a = v.abs();
+    let round = |digits: usize| -> f64 { format!("{v:.*e}", digits - 1).parse().unwrap_or(v) };
     if v == 0.0 || !v.is_finite() || (1e-4..1e4).contains(&a) {
-        let r: f64 = format!("{v:.3e}").parse().unwrap_or(v);
-        format!("{r}")
+        format!("{}", round(plain_digits))
     } else {
-        let r: f64 = format!("{v:.3e}").parse().unwrap_or(v);
-        format!("{r:e}")
+        format!("{:e}", round(4))
     }
 }
 

@@ -1443,15 +1443,10 @@ fn not_a_file(path: &std::path::Path) -> String {
     }
 }
 
+/// A value in a scenario error: five significant digits in the plain range
+/// ([`crate::check::num_with`]).
 fn num(v: f64) -> String {
-    let a = v.abs();
-    if v == 0.0 || !v.is_finite() || (1e-4..1e4).contains(&a) {
-        let r: f64 = format!("{v:.4e}").parse().unwrap_or(v);
-        format!("{r}")
-    } else {
-        let r: f64 = format!("{v:.3e}").parse().unwrap_or(v);
-        format!("{r:e}")
-    }
+    crate::check::num_with(v, 5)
 }
 
 /// |v| without overflow or underflow: scaled by the largest |component| first.

@@ -122,28 +122,7 @@ impl SlipModel {
         if direction.norm() == 0.0 {
             return Err(SlipError::ZeroDirection { field: "direction" });
         }
-        let x = displacement_vector(direction);
-        let exact_is_linear = direction.rotation == Vector3::zeros() && !self.has_arcs();
-        if kinematics == Kinematics::Linear || exact_is_linear {
-            let per: Vec<Option<FingerEvent>> = (0..self.fingers.len())
-                .map(|i| {
-                    let f = &self.fingers[i];
-                    ray_event(f, &self.ray(i, &x), true)
-                })
-                .collect();
-            return Ok(limit(per, f64::INFINITY));
-        }
-        if !(max_scale.is_finite() && max_scale > 0.0) {
-            return Err(SlipError::OutOfRange {
-                field: "max_scale",
-                value: max_scale,
-                expected: "finite and > 0",
-            });
-        }
-        let per = (0..self.fingers.len())
-            .map(|i| self.scan(i, direction, max_scale, true))
-            .collect();
-        Ok(limit(per, max_scale))
+        self.first_event_along(direction, max_scale, kinematics, true)
     }
 
     fn has_arcs(&self) -> bool {
@@ -245,11 +224,25 @@ impl SlipModel {
         if direction.norm() == 0.0 {
             return Err(SlipError::ZeroDirection { field: "direction" });
         }
+        self.first_event_along(direction, max_scale, kinematics, false)
+    }
+
+    /// The first finger event along a checked, non-zero `direction`: slip or loss of contact
+    /// (`slip`), or loss of contact alone; the closed form when the kinematics are linear (or
+    /// the exact model is, for a pure translation without arc fingers), else the bracketed scan
+    /// of `(0, max_scale]`.
+    fn first_event_along(
+        &self,
+        direction: &Twist,
+        max_scale: f64,
+        kinematics: Kinematics,
+        slip: bool,
+    ) -> Result<Limit, SlipError> {
         let x = displacement_vector(direction);
         let exact_is_linear = direction.rotation == Vector3::zeros() && !self.has_arcs();
         if kinematics == Kinematics::Linear || exact_is_linear {
             let per = (0..self.fingers.len())
-                .map(|i| ray_event(&self.fingers[i], &self.ray(i, &x), false))
+                .map(|i| ray_event(&self.fingers[i], &self.ray(i, &x), slip))
                 .collect();
             return Ok(limit(per, f64::INFINITY));
         }
@@ -261,7 +254,7 @@ impl SlipModel {
             });
         }
         let per = (0..self.fingers.len())
-            .map(|i| self.scan(i, direction, max_scale, false))
+            .map(|i| self.scan(i, direction, max_scale, slip))
             .collect();
         Ok(limit(per, max_scale))
     }
