@@ -16,7 +16,7 @@ Joints per finger (URDF convention: the child link frame is the joint frame, rot
   flex2 : flexion about y, L2 above flex1; positive curls inward.
 The fingertip sphere (radius R_TIP) is centred L3 above flex2 in the distal link frame.
 
-Masses follow the reference experiment of /work/shared/notes/FIDELITY.md (20/40/30 g for
+Masses follow the reference experiment of docs/simulation-fidelity.md (20/40/30 g for
 1.5/5/3.5 cm links). Inertias are those of a uniform solid box enveloping each link *with its
 pulley housings* (W x W x L_env, W = 2.4 cm, L_env = joint spacing + 1 cm), about the COM: this is
 deliberately not the inertia of a bare rod (~1e-6 kg m^2), which is both unrealistic for a
