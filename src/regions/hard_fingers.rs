@@ -105,11 +105,18 @@ pub(crate) fn pair_for(
     theta: f64,
 ) -> Result<PairDisks, RegionsError> {
     let (fa, fb) = (&poly.faces()[a], &poly.faces()[b]);
-    let psi = (-fa.normal()).angle(&fb.normal());
-    if psi >= 2.0 * theta || PI - psi < 1e-9 {
+    if !pair_can_counter_overlap(fa, fb, theta) {
         return Ok(None);
     }
     pair_disks(fa, fb, theta, poly.size())
+}
+
+/// Whether the friction cones (half-angle `theta`) of faces `fa`, `fb` can counter-overlap:
+/// the angle ψ between `−n_a` and `n_b` is below `2θ` (Lemma 2.4) and the normals are not
+/// equal. The test [`pair_for`] applies before it solves the pair program.
+pub(crate) fn pair_can_counter_overlap(fa: &Face, fb: &Face, theta: f64) -> bool {
+    let psi = (-fa.normal()).angle(&fb.normal());
+    !(psi >= 2.0 * theta || PI - psi < 1e-9)
 }
 
 /// [`hard_finger_regions`] with the pair computation supplied (so synthesis can cache it).

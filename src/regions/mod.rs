@@ -13,6 +13,7 @@
 //! | 3D, two soft fingers on two faces | Thm. 2.4, Fig. 2.15 | [`soft_finger_regions`] |
 //! | 3D, three hard fingers on three faces | §2.4.3, Fig. 2.17 | [`hard_finger_regions`] |
 //! | redundant contacts, synthesis from shape | §2.3.5, Complexity 2.1, §1.3 | [`synthesize_planar`], [`synthesize_spatial`] |
+//! | the best K spatial grasps, branch and bound (mesh hulls, 100–300 faces) | §2.4.2–2.4.3, Complexity 2.1 | [`synthesize_spatial_top`] |
 //! | figures | Fig. 1.1, 2.10–2.12, 2.15 | [`svg`] |
 //!
 //! ## Method
@@ -47,6 +48,7 @@ mod conic;
 mod four_frictionless;
 mod hard_fingers;
 mod lp;
+mod search;
 mod sector;
 mod soft_fingers;
 pub mod svg;
@@ -67,6 +69,7 @@ pub use four_frictionless::{
 pub use hard_fingers::{
     HardFingerRegions, grasp_class, hard_finger_class_possible, hard_finger_regions,
 };
+pub use search::{SearchCounts, SpatialTopSynthesis, synthesize_spatial_top};
 pub use sector::Sector;
 pub use soft_fingers::{DiskRegion, SoftFingerRegions, counter_overlap_cone, soft_finger_regions};
 pub use synthesis::{

@@ -224,54 +224,20 @@ pub fn synthesize_spatial(
     fingers: usize,
     margin: f64,
 ) -> Result<SpatialSynthesis, RegionsError> {
-    let (mu, c, name) = match model {
-        SpatialModel::SoftFingers { mu } => (mu, 2, "soft finger"),
-        SpatialModel::HardFingers { mu } => (mu, 3, "hard finger"),
-    };
-    let theta = friction_half_angle(mu, margin)?;
-    if fingers < c {
-        return Err(RegionsError::TooFewFingers {
-            fingers,
-            minimum: c,
-            model: name,
-        });
-    }
+    let (mu, c, theta) = spatial_setup(model, fingers, margin)?;
     let nf = poly.faces().len();
     let mut ranked = Vec::new();
     let mut rejected = Vec::new();
-    let inscribed: Vec<(Vector2<f64>, f64)> = poly
-        .faces()
-        .iter()
-        .map(|f| chebyshev_center(f.polygon()))
-        .collect();
-    let mut finish = |faces: Vec<usize>, mut regions: Vec<DiskRegion>, class: Option<u8>| {
-        let mut spare: Vec<usize> = (0..nf).filter(|f| !faces.contains(f)).collect();
-        if spare.is_empty() {
-            spare = (0..nf).collect();
-        }
-        spare.sort_by(|&a, &b| inscribed[b].1.total_cmp(&inscribed[a].1));
-        let mut faces = faces;
-        for k in 0..fingers - c {
-            let f = spare[k % spare.len()];
-            regions.push(DiskRegion::new(
-                f,
-                &poly.faces()[f],
-                inscribed[f].0,
-                inscribed[f].1,
-            ));
-            faces.push(f);
-        }
-        let min_radius = regions
-            .iter()
-            .map(|d| d.radius)
-            .fold(f64::INFINITY, f64::min);
-        ranked.push(SpatialGrasp {
+    let inscribed = inscribed_disks(poly);
+    let mut finish = |faces: Vec<usize>, regions: Vec<DiskRegion>, class: Option<u8>| {
+        ranked.push(complete_grasp(
+            poly,
+            &inscribed,
+            fingers - c,
             faces,
-            grasp_points: regions.iter().map(|d| d.p_OC).collect(),
             regions,
-            min_radius,
             class,
-        });
+        ));
     };
     match model {
         SpatialModel::SoftFingers { .. } => {
@@ -316,6 +282,76 @@ pub fn synthesize_spatial(
     }
     ranked.sort_by(|a, b| b.min_radius.total_cmp(&a.min_radius));
     Ok(SpatialSynthesis { ranked, rejected })
+}
+
+/// Checks the inputs of spatial synthesis; returns μ, the minimal tuple size `c` of the model
+/// and the friction half-angle reduced by the margin.
+pub(super) fn spatial_setup(
+    model: SpatialModel,
+    fingers: usize,
+    margin: f64,
+) -> Result<(f64, usize, f64), RegionsError> {
+    let (mu, c, name) = match model {
+        SpatialModel::SoftFingers { mu } => (mu, 2, "soft finger"),
+        SpatialModel::HardFingers { mu } => (mu, 3, "hard finger"),
+    };
+    let theta = friction_half_angle(mu, margin)?;
+    if fingers < c {
+        return Err(RegionsError::TooFewFingers {
+            fingers,
+            minimum: c,
+            model: name,
+        });
+    }
+    Ok((mu, c, theta))
+}
+
+/// Each face's largest inscribed disk: Chebyshev center (face coordinates, m) and radius, m.
+pub(super) fn inscribed_disks(poly: &Polyhedron) -> Vec<(Vector2<f64>, f64)> {
+    poly.faces()
+        .iter()
+        .map(|f| chebyshev_center(f.polygon()))
+        .collect()
+}
+
+/// A grasp from the regions of a minimal tuple: `redundant` further fingers go on the faces not
+/// in the tuple with the largest inscribed disks (`inscribed`: each face's Chebyshev center and
+/// radius; faces are reused if too few), and the ranking key is the smallest radius of all.
+pub(super) fn complete_grasp(
+    poly: &Polyhedron,
+    inscribed: &[(Vector2<f64>, f64)],
+    redundant: usize,
+    mut faces: Vec<usize>,
+    mut regions: Vec<DiskRegion>,
+    class: Option<u8>,
+) -> SpatialGrasp {
+    let nf = inscribed.len();
+    let mut spare: Vec<usize> = (0..nf).filter(|f| !faces.contains(f)).collect();
+    if spare.is_empty() {
+        spare = (0..nf).collect();
+    }
+    spare.sort_by(|&a, &b| inscribed[b].1.total_cmp(&inscribed[a].1));
+    for k in 0..redundant {
+        let f = spare[k % spare.len()];
+        regions.push(DiskRegion::new(
+            f,
+            &poly.faces()[f],
+            inscribed[f].0,
+            inscribed[f].1,
+        ));
+        faces.push(f);
+    }
+    let min_radius = regions
+        .iter()
+        .map(|d| d.radius)
+        .fold(f64::INFINITY, f64::min);
+    SpatialGrasp {
+        faces,
+        grasp_points: regions.iter().map(|d| d.p_OC).collect(),
+        regions,
+        min_radius,
+        class,
+    }
 }
 
 #[cfg(test)]
