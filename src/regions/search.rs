@@ -496,9 +496,10 @@ fn triangles(n: usize, edge: impl Fn(usize, usize) -> bool) -> u64 {
                 continue;
             }
             // Third vertices c > b adjacent to both.
-            for w in b / 64..words {
-                let mut m = adj[a][w] & adj[b][w];
-                if w == b / 64 {
+            let (ra, rb) = (&adj[a][b / 64..], &adj[b][b / 64..]);
+            for (w, (x, y)) in ra.iter().zip(rb).enumerate() {
+                let mut m = x & y;
+                if w == 0 {
                     m &= (!0u64 << (b % 64)) << 1;
                 }
                 count += u64::from(m.count_ones());
@@ -703,7 +704,7 @@ mod tests {
     fn triangle_count_matches_brute_force() {
         // Across word boundaries (n > 64).
         let n = 70;
-        let edge = |a: usize, b: usize| (a * 7 + b * 13) % 5 != 0;
+        let edge = |a: usize, b: usize| !(a * 7 + b * 13).is_multiple_of(5);
         let mut brute = 0;
         for a in 0..n {
             for b in a + 1..n {
