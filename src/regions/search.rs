@@ -40,6 +40,7 @@ const BOUND_ABS_M: f64 = 1e-6;
 ///
 /// Every tuple is counted exactly once: `tuples = with_regions + rejected() + pruned_by_bound`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[non_exhaustive]
 pub struct SearchCounts {
     /// Tuples of the object: `C(F, 2)` face pairs (soft fingers) or `C(F, 3)` triples (hard).
     pub tuples: u64,
