@@ -134,6 +134,9 @@ pub fn summary_table(r: &Report) -> String {
             let _ = writeln!(s, "  FAILURE: {f}");
         }
     }
+    for search in &r.searches {
+        write_search(&mut s, search, &r.grasps);
+    }
     let _ = writeln!(
         s,
         "\ntiming: synthesis {:.3} s, simulation {:.3} s, {} steps ({:.0} steps/s)  =>  {}",
@@ -144,6 +147,93 @@ pub fn summary_table(r: &Report) -> String {
         if r.pass { "PASS" } else { "FAIL" }
     );
     s
+}
+
+/// The grasp search of an `Auto` grasp: the candidates tried, why each was rejected, and,
+/// for each executed one, predicted against measured.
+fn write_search(
+    s: &mut String,
+    search: &crate::report::SearchReport,
+    grasps: &[crate::report::GraspReport],
+) {
+    let _ = writeln!(
+        s,
+        "\ngrasp search `{}` ({}, ranked by the smallest region radius{}): {}",
+        search.grasp,
+        search.model,
+        if search.choose_pose {
+            ", object pose chosen"
+        } else {
+            ""
+        },
+        search.counts
+    );
+    let _ = writeln!(
+        s,
+        "  {:>2}  {:<24} {:>5} {:>9} {:>7} {:>7} {:>6} {:>6}  status",
+        "#", "faces", "class", "r_min mm", "margin", "ε", "joint", "f_use"
+    );
+    let opt = |v: Option<f64>, w: usize| {
+        v.map_or_else(|| format!("{:>w$}", "-"), |x| format!("{x:>w$.3}"))
+    };
+    for c in &search.candidates {
+        let status = match (&c.executed_as, &c.reason) {
+            (Some(l), _) => format!("executed as `{l}`"),
+            (None, Some(why)) => format!("rejected: {why}"),
+            (None, None) => c.status.clone(),
+        };
+        let _ = writeln!(
+            s,
+            "  {:>2}  {:<24} {:>5} {:>9.2} {} {} {} {}  {}",
+            c.rank,
+            c.faces.join(" "),
+            c.class.map_or("-".to_string(), |k| k.to_string()),
+            c.min_radius * 1e3,
+            opt(c.margin, 7),
+            opt(c.epsilon, 7),
+            opt(c.joint_margin, 6),
+            opt(c.friction_use, 6),
+            status
+        );
+    }
+    if let Some(why) = &search.reason {
+        let _ = writeln!(s, "  no grasp: {why}");
+    }
+    let executed: Vec<&crate::report::GraspReport> = search
+        .candidates
+        .iter()
+        .filter_map(|c| c.executed_as.as_ref())
+        .filter_map(|l| grasps.iter().find(|g| &g.label == l))
+        .collect();
+    if executed.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "  predicted vs measured: {:<16} {:>13} {:>10} {:>8} | {:>5} {:>8} {:>10}",
+        "grasp", "closure", "λmin K̃", "stable", "held", "returned", "λmin meas"
+    );
+    for g in executed {
+        let lmin = |v: &[f64]| v.first().copied();
+        let stable = lmin(&g.predicted.eigenvalues).map(|l| l > 0.0);
+        let returned = g
+            .stability
+            .as_ref()
+            .map(|st| st.axes.iter().all(|a| a.returned));
+        let held = g.measured.is_some() && !g.failures.iter().any(|f| f.contains("execution"));
+        let _ = writeln!(
+            s,
+            "  {:>22} {:<16} {:>13} {} {:>8} | {:>5} {:>8} {}",
+            "",
+            g.label,
+            g.force_closure.verdict,
+            opt(lmin(&g.predicted.eigenvalues), 10),
+            stable.map_or("-", |b| if b { "yes" } else { "no" }),
+            if held { "yes" } else { "no" },
+            returned.map_or("-", |b| if b { "yes" } else { "no" }),
+            opt(g.measured.as_ref().and_then(|m| lmin(&m.eigenvalues)), 10),
+        );
+    }
 }
 
 /// The eigenvalue table of one grasp: the full model (or Nguyen's K without a simulation),
@@ -504,8 +594,9 @@ fn write_region_figures(scn: &Scenario, out: &Path) -> Result<(), CliError> {
     for g in &scn.grasps {
         let faces: Option<Vec<usize>> = g
             .points
+            .placed()
             .iter()
-            .map(|(f, _)| object.poly.face_by_name(f))
+            .map(|p| object.poly.face_by_name(&p.face))
             .collect();
         let Some(faces) = faces.filter(|f| f.len() == 3) else {
             continue;

@@ -42,8 +42,12 @@ pub struct Report {
     pub stability: Option<StabilityReport>,
     /// Timings.
     pub timing: TimingReport,
-    /// Every grasp of the scenario (the first one is also reported at the top level).
+    /// Every grasp of the scenario (the first one is also reported at the top level); an
+    /// `Auto` grasp contributes one per executed candidate.
     pub grasps: Vec<GraspReport>,
+    /// The grasp searches of the scenario's `Auto` grasps, in grasp order.
+    #[serde(default)]
+    pub searches: Vec<SearchReport>,
     /// Overall pass/fail of the scenario's criteria.
     pub pass: bool,
     /// Failures (execution or criteria), human-readable.
@@ -373,4 +377,95 @@ pub struct GraspReport {
     pub disturbance: Vec<DisturbanceReport>,
     /// Failures during execution of this grasp.
     pub failures: Vec<String>,
+}
+
+/// The grasp search of an `Auto` grasp (`harness::search`): the ranked region sets of the
+/// synthesis (thesis §2.4) tried against the hand, best first.
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+pub struct SearchReport {
+    /// The grasp's label in the scenario.
+    pub grasp: String,
+    /// The ranking key: `region_radius`, the smallest independent-region radius (m), the
+    /// largest finger-placement error that keeps force closure (thesis §1.3, §2.4).
+    pub quality: String,
+    /// Contact model.
+    pub model: String,
+    /// Angular margin of the regions inside the friction cones, rad.
+    pub margin_rad: f64,
+    /// Whether the search chose the object's pose in the palm (`object.pose` absent).
+    pub choose_pose: bool,
+    /// Face tuples of the hull (pairs for soft fingers, triples for hard ones).
+    pub tuples: u64,
+    /// Tuples found with independent regions (the best of them are the candidates).
+    pub with_regions: u64,
+    /// Tuples never constructed: their radius bound could not reach the candidates.
+    pub pruned_by_bound: u64,
+    /// What became of every tuple, as a sentence (`regions::SearchCounts`).
+    pub counts: String,
+    /// The region sets tried against the hand, in ranking order (the search stops once it has
+    /// as many feasible candidates as it executes).
+    pub candidates: Vec<CandidateReport>,
+    /// `found` or `no_grasp`.
+    pub verdict: String,
+    /// Why no grasp was found.
+    pub reason: Option<String>,
+    /// Wall-clock time of the search (synthesis and hand checks), s.
+    pub search_s: f64,
+}
+
+/// One candidate of a grasp search.
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+pub struct CandidateReport {
+    /// 1-based position in the ranking.
+    pub rank: usize,
+    /// Faces of the regions.
+    pub faces: Vec<String>,
+    /// Region centres (the grasp points), in O, m.
+    pub points_O: Vec<[f64; 3]>,
+    /// Hard fingers: the grasp class, counter-overlapping pairs (thesis §2.4.3, Fig. 2.17).
+    pub class: Option<u8>,
+    /// Region (disk) radii, m.
+    pub region_radii: Vec<f64>,
+    /// The smallest, m: the ranking key.
+    pub min_radius: f64,
+    /// Exact-cone margin of the grasp at the region centres.
+    pub margin: Option<f64>,
+    /// Ferrari–Canny ε (L1) of the grasp at the region centres.
+    pub epsilon: Option<f64>,
+    /// Feasible: finger `i` takes region `finger_regions[i]`.
+    pub finger_regions: Option<Vec<usize>>,
+    /// Feasible: the object's pose in the palm.
+    pub X_HO: Option<PoseReport>,
+    /// Feasible: the smallest joint-limit margin of the touch postures, relative to the joint
+    /// ranges.
+    pub joint_margin: Option<f64>,
+    /// Feasible: the worst friction use `|f_t|/(μ f_n)` of the planned equilibrium with the
+    /// object's weight (≤ 1).
+    pub friction_use: Option<f64>,
+    /// `executed`, `feasible` (not executed) or `rejected`.
+    pub status: String,
+    /// Why it was rejected.
+    pub reason: Option<String>,
+    /// The label of the grasp report of its execution.
+    pub executed_as: Option<String>,
+}
+
+/// A pose: position (m) and roll–pitch–yaw (degrees, R = Rz·Ry·Rx, as in scenario files).
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+pub struct PoseReport {
+    /// Position, m.
+    pub position: [f64; 3],
+    /// Roll, pitch, yaw, degrees.
+    pub rpy_deg: [f64; 3],
+}
+
+impl From<&nalgebra::Isometry3<f64>> for PoseReport {
+    fn from(x: &nalgebra::Isometry3<f64>) -> Self {
+        let t = x.translation.vector;
+        let (r, p, y) = x.rotation.euler_angles();
+        Self {
+            position: [t.x, t.y, t.z],
+            rpy_deg: [r.to_degrees(), p.to_degrees(), y.to_degrees()],
+        }
+    }
 }

@@ -8,6 +8,7 @@ pub use crate::hand::damping;
 pub mod model;
 mod protocols;
 pub mod run;
+pub mod search;
 pub mod setup;
 pub mod synthesis;
 
@@ -121,6 +122,14 @@ pub enum InfeasibleGrasp {
         /// The dual ray: a motion along which the cones cannot balance the external wrench.
         certificate: crate::equilibrium::InfeasibilityCertificate,
     },
+    /// The grasp search found no grasp the hand can execute.
+    #[error("grasp `{label}`: no grasp found: {reason}")]
+    NoGrasp {
+        /// Grasp label.
+        label: String,
+        /// Why (the search report's reason).
+        reason: String,
+    },
     /// The solver's forces leave a friction cone.
     #[error("grasp `{label}`: equilibrium needs |f_t|/(μ f_n) = {worst_ratio:.3} > 1")]
     OutsideFrictionCone {
@@ -218,11 +227,78 @@ pub fn run_scenario(
         axes: &axes,
     };
     let mut grasps = Vec::new();
+    let mut searches = Vec::new();
     let mut clock = Clock::default();
     for gi in 0..scn.grasps.len() {
-        grasps.push(run_grasp(&bench, gi, obs, &mut clock)?);
+        match &scn.grasps[gi].points {
+            crate::scenario::GraspPoints::Placed(_) => {
+                grasps.push(run_grasp(&bench, gi, obs, &mut clock)?);
+            }
+            crate::scenario::GraspPoints::Auto(auto) => {
+                let t0 = Instant::now();
+                let found = search::search(scn, gi, &object, &hand, *auto)?;
+                clock.synthesis_s += t0.elapsed().as_secs_f64();
+                searches.push(run_candidates(
+                    &bench,
+                    gi,
+                    found,
+                    obs,
+                    &mut clock,
+                    &mut grasps,
+                )?);
+            }
+        }
     }
-    Ok(assemble_report(&scn.name, &object, grasps, &clock))
+    let mut report = assemble_report(&scn.name, &object, grasps, &clock);
+    report.searches = searches;
+    Ok(report)
+}
+
+/// Executes the feasible candidates of an `Auto` grasp's search (at most the grasp's
+/// `candidates`), each like a placed grasp, and returns the search report with their
+/// statuses; no feasible candidate is a failed grasp report saying why.
+fn run_candidates(
+    bench: &Bench<'_>,
+    gi: usize,
+    found: search::Search,
+    obs: &mut dyn run::Observer,
+    clock: &mut Clock,
+    grasps: &mut Vec<GraspReport>,
+) -> Result<crate::report::SearchReport, RunError> {
+    let crate::scenario::GraspPoints::Auto(auto) = bench.scn.grasps[gi].points else {
+        unreachable!("run_candidates is called for Auto grasps");
+    };
+    let label = bench.scn.grasps[gi].label.clone();
+    let mut report = found.report.clone();
+    let chosen = found.to_execute(auto.candidates);
+    if chosen.is_empty() {
+        let why = InfeasibleGrasp::NoGrasp {
+            label: label.clone(),
+            reason: report.reason.clone().unwrap_or_default(),
+        };
+        grasps.push(infeasible_grasp(&label, &why));
+        return Ok(report);
+    }
+    for (k, &c) in chosen.iter().enumerate() {
+        let Some(feasible) = &found.candidates[c].plan else {
+            continue;
+        };
+        let mut placed = feasible.scenario.clone();
+        let name = if auto.candidates == 1 {
+            label.clone()
+        } else {
+            format!("{label}-{}", k + 1)
+        };
+        placed.grasps[gi].label = name.clone();
+        let b = Bench {
+            scn: &placed,
+            ..*bench
+        };
+        grasps.push(run_grasp(&b, gi, obs, clock)?);
+        report.candidates[c].status = "executed".into();
+        report.candidates[c].executed_as = Some(name);
+    }
+    Ok(report)
 }
 
 /// What every grasp of a run shares.
@@ -673,6 +749,7 @@ fn assemble_report(
             },
         },
         grasps,
+        searches: Vec::new(),
         pass,
         failures,
     }

@@ -309,7 +309,14 @@ fn place_contacts(
     // Contacts on named faces.
     let mut contacts = Vec::new();
     let mut faces = Vec::new();
-    for (j, (face, uv)) in grasp.points.iter().enumerate() {
+    let crate::scenario::GraspPoints::Placed(points) = &grasp.points else {
+        return Err(RunError::Input {
+            field: format!("grasps[{gi}].points"),
+            message: "an `Auto` grasp is planned after the grasp search resolves its points".into(),
+        });
+    };
+    for (j, point) in points.iter().enumerate() {
+        let (face, uv) = (&point.face, point.uv);
         let (f, flipped) = object.face(face).ok_or_else(|| RunError::Input {
             field: field(j, "face"),
             message: format!(
@@ -319,13 +326,13 @@ fn place_contacts(
                 object.face_names().join(", ")
             ),
         })?;
-        let q = match grasp.points_O[j] {
+        let q = match point.at_O {
             Some(a) => f.frame().to_2d(&a.coords),
             None => nalgebra::Vector2::new(uv[0], uv[1]),
         };
         let margin = f.polygon().boundary_distance(&q);
         if !f.polygon().contains(&q) {
-            return Err(match grasp.points_O[j] {
+            return Err(match point.at_O {
                 Some(a) => RunError::Input {
                     field: field(j, "at_O"),
                     message: format!(
@@ -585,8 +592,8 @@ fn check_finger_clearance(
         }
     );
     // Suggest an order of the same points that is clear, if one is.
-    let grasp = &scn.grasps[gi];
-    let n = grasp.points.len();
+    let points = scn.grasps[gi].points.placed();
+    let n = points.len();
     if n <= 4 {
         let mut order: Vec<usize> = (0..n).collect();
         let mut found = None;
@@ -595,7 +602,9 @@ fn check_finger_clearance(
                 return;
             }
             let mut alt = scn.clone();
-            alt.grasps[gi].points = perm.iter().map(|&j| grasp.points[j].clone()).collect();
+            alt.grasps[gi].points = crate::scenario::GraspPoints::Placed(
+                perm.iter().map(|&j| points[j].clone()).collect(),
+            );
             let mut alt_scn = alt;
             alt_scn.sim.finger_links_collide = false;
             if let Ok(plan) = plan_grasp(&alt_scn, gi, object, hand)

@@ -50,9 +50,10 @@ pub struct ScenarioFile {
 pub struct ObjectFile {
     /// Its shape.
     pub shape: ShapeFile,
-    /// Pose of the object frame O in the palm frame H.
+    /// Pose of the object frame O in the palm frame H. Absent: the origin of H, or, when a
+    /// grasp's points are `Auto`, chosen by the grasp search.
     #[serde(default)]
-    pub pose: PoseFile,
+    pub pose: Option<PoseFile>,
     /// Mass, kg, in [`super::MASS_RANGE_KG`] (1e-6 to 1e4).
     pub mass: f64,
     /// Constrain the object to planar motion (x, y translation and rotation about z of O):
@@ -217,8 +218,10 @@ pub struct GraspFile {
     /// distinct (ignoring case) from the other grasps' labels. Default `grasp`.
     #[serde(default = "default_label")]
     pub label: String,
-    /// Grasp points, one per finger (finger index = position in the list).
-    pub points: Vec<GraspPointFile>,
+    /// Grasp points, one per finger (finger index = position in the list), or `Auto` /
+    /// `Auto(candidates: K)`: the synthesis chooses faces, points and finger order (and the
+    /// object's pose when `object.pose` is absent), and executes the best K candidates.
+    pub points: PointsFile,
     /// Total normal force the fingers squeeze with (the internal grasp force), N, in
     /// [[`super::MIN_FORCE_N`], [`super::MAX_FORCE_N`]] (1 mN to 10 kN).
     pub internal_force: f64,
@@ -240,6 +243,63 @@ fn default_label() -> String {
 
 fn default_backoff() -> f64 {
     0.01
+}
+
+/// A grasp's points: placed by the user, or searched (`Auto`).
+#[derive(Debug, Clone)]
+pub enum PointsFile {
+    /// One point per finger.
+    Placed(Vec<GraspPointFile>),
+    /// `Auto` or `Auto(candidates: K)`. RON does not pass the variant's name to an untyped
+    /// visitor, so validation checks the spelling in the source (`Auto`).
+    Auto(AutoFile),
+}
+
+/// The settings of an `Auto` grasp.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AutoFile {
+    /// How many of the best feasible candidates to execute, 1 to
+    /// [`super::MAX_AUTO_CANDIDATES`]. Default 1.
+    #[serde(default = "one")]
+    pub candidates: u64,
+}
+
+fn one() -> u64 {
+    1
+}
+
+impl Default for AutoFile {
+    fn default() -> Self {
+        Self { candidates: 1 }
+    }
+}
+
+impl<'de> Deserialize<'de> for PointsFile {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::{self, MapAccess, SeqAccess, Visitor};
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = PointsFile;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                f.write_str(
+                    "a list of grasp points `[(face: \"+x\"), …]`, `Auto` or `Auto(candidates: K)`",
+                )
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, a: A) -> Result<PointsFile, A::Error> {
+                Vec::<GraspPointFile>::deserialize(de::value::SeqAccessDeserializer::new(a))
+                    .map(PointsFile::Placed)
+            }
+            fn visit_map<A: MapAccess<'de>>(self, a: A) -> Result<PointsFile, A::Error> {
+                AutoFile::deserialize(de::value::MapAccessDeserializer::new(a))
+                    .map(PointsFile::Auto)
+            }
+            fn visit_unit<E: de::Error>(self) -> Result<PointsFile, E> {
+                Ok(PointsFile::Auto(AutoFile::default()))
+            }
+        }
+        d.deserialize_any(V)
+    }
 }
 
 /// A grasp point on a named face, in the face's 2D frame (m from the face centroid). The face

@@ -25,9 +25,9 @@ use std::path::{Path, PathBuf};
 pub use locate::{FieldLocation, locate, locate_nearest};
 pub use mesh::{MeshError, MeshFormat, MeshVertex, read_mesh_vertices};
 pub use model::{
-    ComplianceCenterSpec, Control, DisturbanceProtocol, Grasp, Outputs, PassCriteria, Protocols,
-    Scenario, Shape, SignExpectation, SimSettings, SlipProtocol, SpringSynthesis,
-    StabilityProtocol, StiffnessProtocol,
+    AutoGrasp, ComplianceCenterSpec, Control, DisturbanceProtocol, Grasp, GraspPoint, GraspPoints,
+    Outputs, PassCriteria, Protocols, Scenario, Shape, SignExpectation, SimSettings, SlipProtocol,
+    SpringSynthesis, StabilityProtocol, StiffnessProtocol,
 };
 
 /// A scenario error: where (file, line, column, field) and what.
@@ -123,6 +123,10 @@ pub const MAX_TRANSLATION_AMPLITUDE_SIZES: f64 = 0.1;
 pub const MAX_ROTATION_AMPLITUDE_RAD: f64 = 0.5;
 /// Longest grasp label (labels name output files).
 pub const MAX_LABEL_LEN: usize = 64;
+
+/// The most candidates an `Auto` grasp executes (`Auto(candidates: K)`): each is a full
+/// execution with its protocols.
+pub const MAX_AUTO_CANDIDATES: usize = 16;
 /// Range of the physics time step, s. Above 1 ms the fingers' stiffness servo and the contacts
 /// are under-resolved; below 1 µs a run's step count passes [`MAX_RUN_STEPS`] for any protocol.
 pub const DT_RANGE_S: (f64, f64) = (1e-6, 1e-3);

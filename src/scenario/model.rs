@@ -153,11 +153,8 @@ pub struct Grasp {
     /// digits, spaces, `_`, `-`, `.`, without `..`, distinct (ignoring case) from the other
     /// grasps' labels.
     pub label: String,
-    /// One grasp point per finger ([`super::FINGERS`], finger index = position): face name and
-    /// its finite (u, v) offset from the face centroid along the face's axes (table above), m.
-    pub points: Vec<(String, [f64; 2])>,
-    /// Per point, a finite point in O to project onto the face instead of `uv`, m.
-    pub points_O: Vec<Option<Point3<f64>>>,
+    /// The grasp points: placed, one per finger, or searched by the synthesis.
+    pub points: GraspPoints,
     /// Total normal squeeze force (the internal grasp force), N, in
     /// [[`super::MIN_FORCE_N`], [`super::MAX_FORCE_N`]].
     pub internal_force: f64,
@@ -167,6 +164,47 @@ pub struct Grasp {
     pub approach_backoff: f64,
     /// Expected sign of the measured `K[rz][rz]` (not `Any` only with a stiffness protocol).
     pub expect_rz_stiffness: SignExpectation,
+}
+
+/// A grasp's points.
+#[derive(Debug, Clone, PartialEq)]
+pub enum GraspPoints {
+    /// One point per finger ([`super::FINGERS`], finger index = position).
+    Placed(Vec<GraspPoint>),
+    /// The grasp search chooses faces, points and finger order (thesis §2.4 regions ranked,
+    /// then filtered by the hand; `harness::search`).
+    Auto(AutoGrasp),
+}
+
+impl GraspPoints {
+    /// The placed points; empty for an `Auto` grasp (not yet resolved by the search).
+    pub fn placed(&self) -> &[GraspPoint] {
+        match self {
+            Self::Placed(p) => p,
+            Self::Auto(_) => &[],
+        }
+    }
+}
+
+/// A placed grasp point.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GraspPoint {
+    /// Face name (the face frames are tabled above).
+    pub face: String,
+    /// Finite (u, v) offset from the face centroid along the face's axes, m.
+    pub uv: [f64; 2],
+    /// A finite point in O to project onto the face instead of `uv`, m.
+    pub at_O: Option<Point3<f64>>,
+}
+
+/// The settings of an `Auto` grasp.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct AutoGrasp {
+    /// How many of the best feasible candidates are executed, 1 to
+    /// [`super::MAX_AUTO_CANDIDATES`].
+    pub candidates: usize,
+    /// Whether the search also chooses the object's pose in the palm (`object.pose` absent).
+    pub choose_pose: bool,
 }
 
 /// Virtual spring synthesis (stiffnesses before [`Control::stiffness_scale`]).

@@ -8,13 +8,13 @@ use super::mesh::{MeshFormat, read_mesh_vertices};
 use super::model::*;
 use super::{
     DT_RANGE_S, FINGERS, MASS_RANGE_KG, MAX_ANGLE_DEG, MAX_ANGULAR_IMPULSE_N_M_S,
-    MAX_CENTER_DISTANCE_SIZES, MAX_CONTACT_HZ_DT, MAX_DAMPING_RATIO, MAX_DURATION_S, MAX_FORCE_N,
-    MAX_GRAVITY_M_PER_S2, MAX_IMPULSE_N_S, MAX_LABEL_LEN, MAX_MOMENT_N_M, MAX_MU, MAX_POSITION_M,
-    MAX_PRISM_SIDES, MAX_RAMP_RATE_N_PER_S, MAX_REL_TOL, MAX_ROTATION_AMPLITUDE_RAD, MAX_RUN_STEPS,
-    MAX_SOLVER_ITERATIONS, MAX_STIFFNESS_N_PER_M, MAX_TORSION_N_M_PER_RAD,
-    MAX_TRANSLATION_AMPLITUDE_SIZES, MIN_CONTACT_HZ, MIN_FORCE_N, MIN_ROTATION_AMPLITUDE_RAD,
-    MIN_STIFFNESS_N_PER_M, MIN_TORSION_N_M_PER_RAD, MIN_TRANSLATION_AMPLITUDE_M,
-    OBJECT_SIZE_RANGE_M, STIFFNESS_SCALE_RANGE, ScenarioError,
+    MAX_AUTO_CANDIDATES, MAX_CENTER_DISTANCE_SIZES, MAX_CONTACT_HZ_DT, MAX_DAMPING_RATIO,
+    MAX_DURATION_S, MAX_FORCE_N, MAX_GRAVITY_M_PER_S2, MAX_IMPULSE_N_S, MAX_LABEL_LEN,
+    MAX_MOMENT_N_M, MAX_MU, MAX_POSITION_M, MAX_PRISM_SIDES, MAX_RAMP_RATE_N_PER_S, MAX_REL_TOL,
+    MAX_ROTATION_AMPLITUDE_RAD, MAX_RUN_STEPS, MAX_SOLVER_ITERATIONS, MAX_STIFFNESS_N_PER_M,
+    MAX_TORSION_N_M_PER_RAD, MAX_TRANSLATION_AMPLITUDE_SIZES, MIN_CONTACT_HZ, MIN_FORCE_N,
+    MIN_ROTATION_AMPLITUDE_RAD, MIN_STIFFNESS_N_PER_M, MIN_TORSION_N_M_PER_RAD,
+    MIN_TRANSLATION_AMPLITUDE_M, OBJECT_SIZE_RANGE_M, STIFFNESS_SCALE_RANGE, ScenarioError,
 };
 use crate::contact::ContactModel;
 use crate::geometry::MAX_ERODED_PLANES;
@@ -38,6 +38,7 @@ struct CheckedShape {
 pub(super) fn validate(f: ScenarioFile, path: &Path, src: &str) -> Result<Scenario, ScenarioError> {
     Validator {
         path,
+        src,
         outline: super::locate::outline(src, None).fields,
     }
     .validate(f)
@@ -63,6 +64,8 @@ fn stiffness_protocol(st: &StiffnessProtocolFile) -> StiffnessProtocol {
 
 struct Validator<'a> {
     path: &'a Path,
+    /// The file's text.
+    src: &'a str,
     /// Every field path written in the file with its byte offset
     /// ([`super::locate::outline`]).
     outline: Vec<(String, usize, (usize, usize))>,
@@ -72,6 +75,18 @@ impl Validator<'_> {
     /// Whether `field` is written in the file.
     fn written(&self, field: &str) -> bool {
         self.outline.iter().any(|(f, ..)| f == field)
+    }
+
+    /// The identifier written as `field`'s value (`Auto` in `points: Auto(…)`), if the field is
+    /// written and its value starts with one.
+    fn spelled(&self, field: &str) -> Option<&str> {
+        let (_, at, _) = self.outline.iter().find(|(f, ..)| f == field)?;
+        let rest = self.src.get(*at..)?;
+        let rest = rest[rest.find(':')? + 1..].trim_start();
+        let end = rest
+            .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
+            .unwrap_or(rest.len());
+        Some(&rest[..end])
     }
 
     fn err(&self, field: &str, message: impl Into<String>) -> ScenarioError {
@@ -577,10 +592,14 @@ impl Validator<'_> {
         let obj = self.shape(&f.object.shape)?;
         let shape = obj.shape.clone();
         let mass = self.within("object.mass", f.object.mass, MASS_RANGE_KG, "kg", "")?;
-        let X_HO = self.pose("object.pose", &f.object.pose)?;
+        let X_HO = match &f.object.pose {
+            Some(p) => self.pose("object.pose", p)?,
+            None => Isometry3::identity(),
+        };
         let contact = self.contact(&f.contact, &obj)?;
         let (urdf, tendons, X_WH) = self.hand(&f.hand)?;
-        let grasps = self.grasps(&f.grasps, contact, &obj)?;
+        let mut grasps = self.grasps(&f.grasps, contact, &obj)?;
+        self.auto_grasps(&mut grasps, &f.object)?;
         let control = self.control(&f.control)?;
         let sim = self.sim(&f.sim, &control)?;
         let protocols = self.protocols(&f.protocols, &f.object, &obj, sim.dt)?;
@@ -798,16 +817,7 @@ impl Validator<'_> {
             let gp = format!("grasps[{i}]");
             self.label(i, &g.label, &labels)?;
             labels.push(g.label.clone());
-            if g.points.len() != FINGERS {
-                return Err(self.err(
-                    &format!("{gp}.points"),
-                    format!(
-                        "the hand has {FINGERS} fingers: give {FINGERS} grasp points, got {}",
-                        g.points.len()
-                    ),
-                ));
-            }
-            self.grasp_points(&gp, &g.points, obj)?;
+            let points = self.grasp_choice(&gp, &g.points, obj)?;
             self.within(
                 &format!("{gp}.internal_force"),
                 g.internal_force,
@@ -830,16 +840,7 @@ impl Validator<'_> {
             let springs = self.springs(&gp, &g.springs, contact, obj)?;
             grasps.push(Grasp {
                 label: g.label.clone(),
-                points: g
-                    .points
-                    .iter()
-                    .map(|p| (p.face.clone(), [p.uv.0, p.uv.1]))
-                    .collect(),
-                points_O: g
-                    .points
-                    .iter()
-                    .map(|p| p.at_O.map(|a| Point3::new(a.0, a.1, a.2)))
-                    .collect(),
+                points,
                 internal_force: g.internal_force,
                 springs,
                 approach_backoff: g.approach_backoff,
@@ -847,6 +848,107 @@ impl Validator<'_> {
             });
         }
         Ok(grasps)
+    }
+
+    /// A grasp's points (`gp`: the grasp's field path): placed, one per finger
+    /// ([`Self::grasp_points`]), or `Auto` (spelled so, 1 to [`MAX_AUTO_CANDIDATES`]
+    /// candidates; whether it chooses the pose is settled by [`Self::auto_grasps`]).
+    fn grasp_choice(
+        &self,
+        gp: &str,
+        points: &PointsFile,
+        obj: &CheckedShape,
+    ) -> Result<GraspPoints, ScenarioError> {
+        let field = format!("{gp}.points");
+        match points {
+            PointsFile::Placed(points) => {
+                if points.len() != FINGERS {
+                    return Err(self.err(
+                        &field,
+                        format!(
+                            "the hand has {FINGERS} fingers: give {FINGERS} grasp points, got {}",
+                            points.len()
+                        ),
+                    ));
+                }
+                self.grasp_points(gp, points, obj)?;
+                Ok(GraspPoints::Placed(
+                    points
+                        .iter()
+                        .map(|p| GraspPoint {
+                            face: p.face.clone(),
+                            uv: [p.uv.0, p.uv.1],
+                            at_O: p.at_O.map(|a| Point3::new(a.0, a.1, a.2)),
+                        })
+                        .collect(),
+                ))
+            }
+            PointsFile::Auto(a) => {
+                let word = self.spelled(&field).unwrap_or_default();
+                if word != "Auto" {
+                    return Err(self.err(
+                        &field,
+                        format!(
+                            "expected a list of grasp points `[(face: \"+x\"), …]`, `Auto` or \
+                             `Auto(candidates: K)`, got `{}`",
+                            crate::check::shorten(word)
+                        ),
+                    ));
+                }
+                let range = 1..=MAX_AUTO_CANDIDATES as u64;
+                if !range.contains(&a.candidates) {
+                    return Err(self.err(
+                        &format!("{field}.candidates"),
+                        format!(
+                            "must be 1 to {MAX_AUTO_CANDIDATES} (the best feasible candidates \
+                             executed), got {}",
+                            a.candidates
+                        ),
+                    ));
+                }
+                Ok(GraspPoints::Auto(AutoGrasp {
+                    candidates: a.candidates as usize,
+                    choose_pose: false,
+                }))
+            }
+        }
+    }
+
+    /// `Auto` grasps against the object: they choose the object's pose when `object.pose` is
+    /// absent, which then every grasp must let them do (a placed grasp needs a pose); a planar
+    /// object's grasps are placed (the search is spatial, §2.4).
+    fn auto_grasps(&self, grasps: &mut [Grasp], object: &ObjectFile) -> Result<(), ScenarioError> {
+        let auto: Vec<usize> = (0..grasps.len())
+            .filter(|&i| matches!(grasps[i].points, GraspPoints::Auto(_)))
+            .collect();
+        let Some(&first) = auto.first() else {
+            return Ok(());
+        };
+        if object.planar {
+            return Err(self.err(
+                &format!("grasps[{first}].points"),
+                "a planar object's grasp points are placed: the grasp search is spatial \
+                 (thesis §2.4), give the points",
+            ));
+        }
+        if object.pose.is_some() {
+            return Ok(());
+        }
+        if let Some(i) = (0..grasps.len()).find(|i| !auto.contains(i)) {
+            return Err(self.err(
+                "object.pose",
+                format!(
+                    "missing: grasps[{i}] places its points, so the object needs a pose in the \
+                     palm (only `Auto` grasps choose one; grasps[{first}] is `Auto`)"
+                ),
+            ));
+        }
+        for g in grasps.iter_mut() {
+            if let GraspPoints::Auto(a) = &mut g.points {
+                a.choose_pose = true;
+            }
+        }
+        Ok(())
     }
 
     /// A grasp's points (`gp`: the grasp's field path): `uv` within the object's size of the

@@ -2,6 +2,7 @@
 //! protocols), the eigenvalue regression against `tests/golden/`, and the report schema
 //! against `docs/report.schema.json`.
 
+mod auto_grasp;
 mod input_files;
 mod report_schema;
 mod scenarios;
