@@ -151,6 +151,16 @@ pub enum GeometryError {
         /// What is wrong.
         reason: String,
     },
+    /// Eroding a hull by a rounding radius leaves no solid: the radius is not positive and
+    /// finite, or not well below the hull's inradius ([`super::eroded_hull_vertices`]).
+    #[error(
+        "eroding the hull by {radius:e} m leaves no solid (the radius must be positive and well \
+         below the hull's inradius)"
+    )]
+    ErodedAway {
+        /// The erosion (rounding) radius, m.
+        radius: f64,
+    },
     /// The convex-hull computation (parry) failed.
     #[error("convex hull failed: {reason}")]
     HullFailed {

@@ -17,6 +17,7 @@
 //! Vectors are `nalgebra` `Vector2<f64>` / `Vector3<f64>`, in meters, expressed in the object
 //! frame O unless a name says otherwise (`p_OV`: position of vertex V from O's origin).
 
+mod erosion;
 mod error;
 mod hull_planes;
 mod polygon;
@@ -25,6 +26,7 @@ pub mod primitives;
 mod shape;
 mod sphere;
 
+pub use erosion::eroded_hull_vertices;
 pub use error::GeometryError;
 pub use hull_planes::{MAX_ERODED_PLANES, hull_planes};
 pub use polygon::{Edge2, Polygon, PolygonWithHoles};

@@ -8,14 +8,14 @@
 
 use super::SimError;
 use super::convert::p;
-use crate::geometry::MAX_ERODED_PLANES;
-use nalgebra::{Matrix3, Point3, Vector3};
+use crate::geometry::GeometryError;
+use nalgebra::{Point3, Vector3};
 use rapier3d_f64::math::Vector;
-use rapier3d_f64::parry::transformation::try_convex_hull;
 
 /// The distinct face planes `(n, d)` (outward unit normal, `n·x = d` on the face) of the hull
 /// ([`crate::geometry::hull_planes`], the count the scenario checks against
-/// [`MAX_ERODED_PLANES`]).
+/// [`crate::geometry::MAX_ERODED_PLANES`]).
+#[cfg(test)]
 pub(crate) fn hull_planes(points: &[Point3<f64>]) -> Result<Vec<(Vector3<f64>, f64)>, SimError> {
     let pts: Vec<Vector3<f64>> = points.iter().map(|q| q.coords).collect();
     crate::geometry::hull_planes(&pts).map_err(|_| SimError::InvalidObject {
@@ -25,66 +25,27 @@ pub(crate) fn hull_planes(points: &[Point3<f64>]) -> Result<Vec<(Vector3<f64>, f
     })
 }
 
-/// Vertices of the hull of `points` eroded by `r ≥ 0` (module docs).
+/// Vertices of the hull of `points` eroded by `r ≥ 0` (module docs), found by polar duality
+/// ([`crate::geometry::eroded_hull_vertices`]); `points` themselves when `r` is 0.
 pub(crate) fn eroded_vertices(points: &[Point3<f64>], r: f64) -> Result<Vec<Vector>, SimError> {
     if r == 0.0 {
         return Ok(points.iter().map(p).collect());
     }
-    let planes = hull_planes(points)?;
-    if planes.len() > MAX_ERODED_PLANES {
-        return Err(SimError::InvalidObject {
+    let pts: Vec<Vector3<f64>> = points.iter().map(|q| q.coords).collect();
+    let out = crate::geometry::eroded_hull_vertices(&pts, r).map_err(|e| match e {
+        GeometryError::ErodedAway { .. } => SimError::InvalidObject {
+            field: "round_radius".into(),
+            value: r,
+            reason: "the rounding radius erodes the hull to nothing (must be well below the \
+                     object's inradius)",
+        },
+        _ => SimError::InvalidObject {
             field: "vertices_O".into(),
-            value: planes.len() as f64,
-            reason: "the hull has more face planes than can be eroded for rounding \
-                     (MAX_ERODED_PLANES); set round_radius = 0",
-        });
-    }
-    let scale = planes
-        .iter()
-        .map(|(_, d)| d.abs())
-        .fold(0.0, f64::max)
-        .max(r);
-    let tol = 1e-10 * scale;
-    let shifted: Vec<(Vector3<f64>, f64)> = planes.iter().map(|(n, d)| (*n, d - r)).collect();
-    let mut out: Vec<Vector3<f64>> = Vec::new();
-    let f = shifted.len();
-    for i in 0..f {
-        for j in (i + 1)..f {
-            for k in (j + 1)..f {
-                let m = Matrix3::from_rows(&[
-                    shifted[i].0.transpose(),
-                    shifted[j].0.transpose(),
-                    shifted[k].0.transpose(),
-                ]);
-                if m.determinant().abs() < 1e-9 {
-                    continue;
-                }
-                let Some(x) = m
-                    .try_inverse()
-                    .map(|mi| mi * Vector3::new(shifted[i].1, shifted[j].1, shifted[k].1))
-                else {
-                    continue;
-                };
-                let inside = shifted.iter().all(|(n, d)| n.dot(&x) <= d + tol);
-                if inside && !out.iter().any(|y| (y - x).norm() <= tol) {
-                    out.push(x);
-                }
-            }
-        }
-    }
-    let err = SimError::InvalidObject {
-        field: "round_radius".into(),
-        value: r,
-        reason: "the rounding radius erodes the hull to nothing (must be well below the \
-                 object's inradius)",
-    };
-    if out.len() < 4 {
-        return Err(err);
-    }
-    let pts: Vec<Vector> = out.iter().map(|x| Vector::new(x.x, x.y, x.z)).collect();
-    // The eroded polytope must still be a solid.
-    try_convex_hull(&pts).map_err(|_| err)?;
-    Ok(pts)
+            value: points.len() as f64,
+            reason: "the convex hull is degenerate",
+        },
+    })?;
+    Ok(out.iter().map(|x| Vector::new(x.x, x.y, x.z)).collect())
 }
 
 #[cfg(test)]
