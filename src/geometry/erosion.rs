@@ -34,6 +34,21 @@ use std::collections::HashMap;
 /// planes meet in a line or not at all): its intersection is not used.
 const SINGULAR_DET: f64 = 1e-9;
 
+/// A plane whose dual point parry left off the dual hull joins the vertices it passes within
+/// `NEAR_REL · scale` of (candidates only: the triple test decides), far above the rounding of
+/// a vertex computed from an ill-conditioned triple.
+const NEAR_REL: f64 = 1e-6;
+
+/// The most planes around one vertex (its own and its neighbours') whose triples are all
+/// enumerated; above it, the vertex is the first non-singular triple of its own planes. Every
+/// hull the simulator could round before this module (at most 128 planes in all) is below it.
+const MAX_ENUMERATED: usize = 128;
+
+/// A cluster records the triples whose intersection lies within `LOCAL_REL · scale` of its
+/// vertex: the enumeration also kept intersections of ill-conditioned triples that satisfy
+/// every plane within its tolerance, up to ≈ 6e-5 · scale from the vertex on the shipped meshes.
+const LOCAL_REL: f64 = 1e-2;
+
 /// The vertices of the convex hull of `points` eroded by `r > 0`: the solid
 /// `{ x : nᵢ·x ≤ dᵢ − r }` over the hull's distinct face planes ([`hull_planes()`]), in m, in
 /// the frame of `points` (module docs for the order and the formula).
@@ -116,14 +131,94 @@ fn erode_planes(
         .iter()
         .map(|t| t.map(|k| index[&bits(&hull_pts[k as usize])]))
         .collect();
-    let mut clusters = facet_clusters(&shifted, &tris, tol);
-    add_untouched_planes(&shifted, &tris, &mut clusters, tol);
-    let mut found: Vec<([usize; 3], Vector3<f64>)> = clusters
-        .iter()
-        .filter_map(|cl| first_vertex(&shifted, &cl.planes, tol))
-        .collect();
-    found.sort_by_key(|(key, _)| *key);
-    Some(dedup_within(found.into_iter().map(|(_, x)| x), tol))
+    let (mut clusters, neighbours) = facet_clusters(&shifted, &tris, tol);
+    add_untouched_planes(&shifted, &tris, &mut clusters, NEAR_REL * scale);
+    let mut tried: Vec<Candidate> = Vec::new();
+    for (ci, cl) in clusters.iter().enumerate() {
+        let ring = |c: usize| {
+            let mut r = clusters[c].planes.clone();
+            for &nb in &neighbours[c] {
+                r.extend_from_slice(&clusters[nb].planes);
+            }
+            r.sort_unstable();
+            r.dedup();
+            r
+        };
+        let one = ring(ci);
+        if one.len() > MAX_ENUMERATED {
+            if let Some((key, x)) = first_vertex(&shifted, &cl.planes, tol) {
+                tried.push(Candidate { key, x, inside: true });
+            }
+            continue;
+        }
+        let mut two = one.clone();
+        for &nb in &neighbours[ci] {
+            two.extend(ring(nb));
+        }
+        two.sort_unstable();
+        two.dedup();
+        let Some(centre) = cl.estimate else { continue };
+        let near = Near {
+            centre,
+            radius: LOCAL_REL * scale,
+        };
+        enumerate_triples(&shifted, &one, &two, near, tol, &mut tried);
+    }
+    // A triple counts when it passed wherever it was tried (each test covers the planes near its
+    // point), in the enumeration's order.
+    tried.sort_by_key(|c| c.key);
+    let mut kept: Vec<Vector3<f64>> = Vec::new();
+    for group in tried.chunk_by(|a, b| a.key == b.key) {
+        if group.iter().all(|c| c.inside) {
+            kept.push(group[0].x);
+        }
+    }
+    Some(dedup_within(kept.into_iter(), tol))
+}
+
+/// A plane triple's intersection and whether it satisfied the planes it was tested against.
+struct Candidate {
+    key: [usize; 3],
+    x: Vector3<f64>,
+    inside: bool,
+}
+
+/// The ball around a vertex in which its cluster's triples are recorded.
+#[derive(Clone, Copy)]
+struct Near {
+    centre: Vector3<f64>,
+    radius: f64,
+}
+
+/// Every non-singular triple of `planes` (sorted) whose intersection lies in `near`: the
+/// intersection, tested against `test` within `tol` (the enumeration's test, on the planes that
+/// pass near the point). Intersections elsewhere belong to other vertices' clusters.
+fn enumerate_triples(
+    shifted: &[(Vector3<f64>, f64)],
+    planes: &[usize],
+    test: &[usize],
+    near: Near,
+    tol: f64,
+    out: &mut Vec<Candidate>,
+) {
+    let k = planes.len();
+    for a in 0..k {
+        for b in (a + 1)..k {
+            for c in (b + 1)..k {
+                let key = [planes[a], planes[b], planes[c]];
+                let Some(x) = intersect(shifted, key) else {
+                    continue;
+                };
+                if (x - near.centre).norm() > near.radius {
+                    continue;
+                }
+                let inside = test
+                    .iter()
+                    .all(|&i| shifted[i].0.dot(&x) <= shifted[i].1 + tol);
+                out.push(Candidate { key, x, inside });
+            }
+        }
+    }
 }
 
 /// A strictly interior point of `{ x : n·x ≤ e }`: `centroid` when its smallest slack is at
@@ -177,7 +272,14 @@ struct Cluster {
 /// Groups the dual hull's triangles into facets: two triangles sharing an edge are one facet
 /// when the planes of one pass within `tol` of the other's vertex (a vertex of four or more
 /// planes is triangulated by the dual hull; parry's own tolerance may also split a facet).
-fn facet_clusters(shifted: &[(Vector3<f64>, f64)], tris: &[[usize; 3]], tol: f64) -> Vec<Cluster> {
+///
+/// Returns the clusters and, for each, the clusters it shares a dual edge with (the vertices
+/// joined to it by an edge of the eroded solid).
+fn facet_clusters(
+    shifted: &[(Vector3<f64>, f64)],
+    tris: &[[usize; 3]],
+    tol: f64,
+) -> (Vec<Cluster>, Vec<Vec<usize>>) {
     let est: Vec<Option<Vector3<f64>>> = tris.iter().map(|t| intersect(shifted, *t)).collect();
     let near = |x: &Vector3<f64>, t: &[usize; 3]| {
         t.iter()
@@ -224,12 +326,32 @@ fn facet_clusters(shifted: &[(Vector3<f64>, f64)], tris: &[[usize; 3]], tol: f64
         cl.planes.sort_unstable();
         cl.planes.dedup();
     }
-    clusters
+    let of = |t: usize, parent: &mut Vec<usize>| by_root[&root(parent, t)];
+    let mut neighbours: Vec<Vec<usize>> = vec![Vec::new(); clusters.len()];
+    let mut seen: HashMap<(usize, usize), usize> = HashMap::with_capacity(3 * tris.len());
+    for (ti, t) in tris.iter().enumerate() {
+        for e in 0..3 {
+            let (a, b) = (t[e], t[(e + 1) % 3]);
+            let Some(ui) = seen.insert((a.min(b), a.max(b)), ti) else {
+                continue;
+            };
+            let (ca, cb) = (of(ti, &mut parent), of(ui, &mut parent));
+            if ca != cb {
+                neighbours[ca].push(cb);
+                neighbours[cb].push(ca);
+            }
+        }
+    }
+    for nb in &mut neighbours {
+        nb.sort_unstable();
+        nb.dedup();
+    }
+    (clusters, neighbours)
 }
 
 /// Adds every plane whose dual point is not a vertex of the dual hull to the clusters whose
 /// vertex it passes within `tol` of: parry drops dual points within its own tolerance of a
-/// facet, and those planes pass through that facet's vertex.
+/// facet, and those planes pass through (or next to) that facet's vertex.
 fn add_untouched_planes(
     shifted: &[(Vector3<f64>, f64)],
     tris: &[[usize; 3]],
@@ -254,7 +376,8 @@ fn add_untouched_planes(
 }
 
 /// The lexicographically first triple of `planes` (sorted) that is non-singular and whose
-/// intersection satisfies every plane of the cluster within `tol`, and that intersection.
+/// intersection satisfies every plane of the cluster within `tol`, and that intersection: the
+/// vertex of a cluster too large to enumerate ([`MAX_ENUMERATED`]).
 fn first_vertex(
     shifted: &[(Vector3<f64>, f64)],
     planes: &[usize],

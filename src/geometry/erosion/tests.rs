@@ -82,12 +82,20 @@ fn rng(seed: u64) -> impl FnMut() -> f64 {
     }
 }
 
+/// Random hulls compared by default; the environment variable `EROSION_SEEDS` overrides it
+/// (the change was checked with 20 000).
+const SEEDS: u64 = 3000;
+
 #[test]
 fn random_hulls_erode_as_the_enumeration_did() {
+    let seeds: u64 = std::env::var("EROSION_SEEDS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(SEEDS);
     let mut compared = 0;
-    for seed in 0..300u64 {
+    for seed in 0..seeds {
         let mut next = rng(seed);
-        let n = 5 + (next() * 40.0) as usize;
+        let n = 5 + (next() * 60.0) as usize;
         // Anisotropic clouds, 1–6 cm, some squashed.
         let ext = Vector3::new(0.01 + 0.05 * next(), 0.01 + 0.05 * next(), 0.01 + 0.05 * next());
         let pts: Vec<Vector3<f64>> = (0..n)
@@ -98,7 +106,10 @@ fn random_hulls_erode_as_the_enumeration_did() {
             compared += 1;
         }
     }
-    assert!(compared > 200, "only {compared} of 300 random hulls survived erosion");
+    assert!(
+        compared > seeds as usize * 2 / 3,
+        "only {compared} of {seeds} random hulls survived erosion"
+    );
 }
 
 /// Vertices where four or more planes meet (the dual hull triangulates their facet).
@@ -211,6 +222,7 @@ fn shipped_meshes_erode_as_the_enumeration_did() {
     assert!(meshes.len() >= 3, "{} meshes", meshes.len());
     for (what, poly) in &meshes {
         let planes = hull_planes(poly.vertices()).expect("planes").len();
+        eprintln!("{what}: {planes} planes, {} hull vertices", poly.vertices().len());
         assert!(planes > 128, "{what}: only {planes} planes");
         assert!(assert_same(what, poly.vertices(), 5e-4) > 0, "{what} eroded away");
     }
@@ -254,3 +266,4 @@ fn an_off_centre_centroid_falls_back_to_the_inscribed_ball() {
     assert!(lo <= 0.01 * hi, "the centroid is not off centre: slack {lo:e} of {hi:e}");
     assert!(assert_same("slab", &pts, r) > 0);
 }
+
