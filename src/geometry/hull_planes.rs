@@ -3,21 +3,24 @@
 //!
 //! A hull given by points is triangulated by parry's quickhull; coplanar triangles share a face
 //! plane. [`hull_planes()`] lists each plane once. The simulator rounds an object's collider by
-//! eroding these planes (a vertex of the eroded solid is the intersection of three planes, so the
-//! erosion enumerates plane triples), which is why the scenario bounds the plane count
-//! ([`MAX_ERODED_PLANES`]) when it reads an object.
+//! eroding these planes ([`super::eroded_hull_vertices`], by polar duality), and the scenario
+//! bounds the plane count ([`MAX_ERODED_PLANES`]) when it reads an object, because two steps
+//! here and there are still quadratic in it.
 
 use super::error::GeometryError;
 use nalgebra::Vector3;
 use parry3d_f64::math::Vector as PVector;
 
 /// The most distinct face planes a convex hull may have for the simulator to round its
-/// collider: the rounding erodes the hull by the rounding radius, and the erosion finds the
-/// eroded vertices by intersecting every triple of planes and testing each candidate against
-/// every plane, O(F⁴) in the plane count F. 128 planes bound that to about 4·10⁷ plane tests
-/// (C(128, 3) triples × 128 planes), done once per object; the largest prism that fits has 126
-/// sides (n + 2 planes). Scenarios with more planes are rejected when they are read.
-pub const MAX_ERODED_PLANES: usize = 128;
+/// collider. The erosion itself is O(F log F) in the plane count F
+/// ([`super::eroded_hull_vertices`]), but two steps are quadratic: [`hull_planes()`] compares
+/// each hull triangle with the planes found so far (O(T·F), T ≈ 2F triangles), and the
+/// erosion tests each plane that the erosion removes against every eroded vertex (O(F·V),
+/// V ≈ 2F). 5 000 planes bound both to about 5·10⁷ plane tests, well under a second, done
+/// once per object (the shipped meshes in `assets/meshes/` have 188–256). The largest prism
+/// has 4 998 sides (n + 2 planes). Scenarios with more planes are rejected when they are read,
+/// naming the file, the field and the count.
+pub const MAX_ERODED_PLANES: usize = 5_000;
 
 /// The distinct face planes `(n, d)` of the convex hull of `points` (outward unit normal `n`,
 /// `n·x = d` on the face), in parry's triangle order, each plane once.
@@ -90,7 +93,7 @@ mod tests {
     /// construction (independent of the hull), n + 2.
     #[test]
     fn prism_planes_are_its_faces() {
-        for n in [3, 6, 40, 126, 200] {
+        for n in [3, 6, 40, 126, 200, 1000] {
             let p = crate::geometry::primitives::regular_prism(n, 0.02, 0.04).expect("prism");
             let planes = hull_planes(p.vertices()).expect("planes");
             assert_eq!(planes.len(), n + 2, "n = {n}: {} planes", planes.len());

@@ -8,7 +8,9 @@
 //!   parry's quickhull with coplanar triangles merged into planar convex faces, or from an explicit
 //!   face list ([`Polyhedron::from_faces`], used by the [`primitives`]).
 //! - [`hull_planes()`]: the distinct face planes of a point set's hull, bounded by
-//!   [`MAX_ERODED_PLANES`] for the simulator's rounded collider.
+//!   [`MAX_ERODED_PLANES`] for the simulator's rounded collider; [`eroded_hull_vertices()`]:
+//!   the hull eroded by the rounding radius, by polar duality in O(F log F).
+//! - [`readable_face_names()`]: face names for hulls of points and meshes (`+x`, `+x-y.2`).
 //! - [`primitives`]: validated constructors (box, regular prism, tetrahedron, peg, ring) with
 //!   stable, named faces ([`Polyhedron::face_by_name`]).
 //! - [`Primitive`]: the collision primitives (box, cylinder, capsule, sphere) of the hand's
@@ -19,6 +21,7 @@
 
 mod erosion;
 mod error;
+mod face_names;
 mod hull_planes;
 mod polygon;
 mod polyhedron;
@@ -28,6 +31,7 @@ mod sphere;
 
 pub use erosion::eroded_hull_vertices;
 pub use error::GeometryError;
+pub use face_names::readable_face_names;
 pub use hull_planes::{MAX_ERODED_PLANES, hull_planes};
 pub use polygon::{Edge2, Polygon, PolygonWithHoles};
 pub use polyhedron::{

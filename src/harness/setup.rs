@@ -79,27 +79,11 @@ impl Object {
     }
 }
 
-/// Names the faces of a hull built from points: `+x`, `−x` … (written `-x`) for a face whose
-/// outward normal is a coordinate axis (within 1e-9), `face{i}` for the others, in hull order.
+/// Names the faces of a hull built from points by their outward normals' nearest direction and
+/// area ([`crate::geometry::readable_face_names`]: `+x` … `-z` for a face whose normal is a
+/// coordinate axis, `+x-y`, `+x-y.2`, `-x+y+z` … for the others), independent of hull order.
 fn named_faces(poly: Polyhedron) -> Result<Polyhedron, RunError> {
-    let axes = [
-        (Vector3::x(), "+x"),
-        (-Vector3::x(), "-x"),
-        (Vector3::y(), "+y"),
-        (-Vector3::y(), "-y"),
-        (Vector3::z(), "+z"),
-        (-Vector3::z(), "-z"),
-    ];
-    let names = poly
-        .faces()
-        .iter()
-        .enumerate()
-        .map(|(i, f)| {
-            axes.iter()
-                .find(|(a, _)| (f.normal() - a).norm() < 1e-9)
-                .map_or_else(|| format!("face{i}"), |(_, n)| (*n).to_string())
-        })
-        .collect();
+    let names = crate::geometry::readable_face_names(&poly);
     let loops = poly.faces().iter().map(|f| f.vertices().to_vec()).collect();
     Polyhedron::from_faces(poly.vertices().to_vec(), loops, Some(names)).map_err(RunError::Geometry)
 }

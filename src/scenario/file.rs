@@ -90,9 +90,8 @@ pub enum ShapeFile {
     },
     /// Regular n-prism along z.
     Prism {
-        /// Number of sides, 3..=[`super::MAX_PRISM_SIDES`] (126): the simulator's rounded
-        /// collider handles at most [`crate::geometry::MAX_ERODED_PLANES`] face planes, n + 2
-        /// here.
+        /// Number of sides, 3..=[`super::MAX_PRISM_SIDES`] (4 998): the scenario takes hulls
+        /// of at most [`crate::geometry::MAX_ERODED_PLANES`] (5 000) face planes, n + 2 here.
         sides: usize,
         /// Circumradius of the cross-section, m.
         circumradius: f64,
@@ -122,7 +121,8 @@ pub enum ShapeFile {
         height: f64,
     },
     /// A convex polyhedron given by points (its convex hull), in O, m. The hull may have at
-    /// most [`crate::geometry::MAX_ERODED_PLANES`] face planes (the simulator's limit).
+    /// most [`crate::geometry::MAX_ERODED_PLANES`] (5 000) face planes: two steps of building
+    /// the simulator's rounded collider are quadratic in the count (see there).
     Points {
         /// Hull points.
         points: Vec<(f64, f64, f64)>,

@@ -81,9 +81,10 @@ pub enum ScenarioError {
 /// Number of fingers of the hand; every grasp names one point per finger.
 pub const FINGERS: usize = 3;
 
-/// Most sides of a `Prism`: the simulator rounds the object's convex collider by eroding its
-/// face planes, at most [`crate::geometry::MAX_ERODED_PLANES`] of them, and an n-prism has
-/// n + 2 faces. The same plane limit applies to the hull of a `Points`/`Mesh` object.
+/// Most sides of a `Prism`: a hull may have at most [`crate::geometry::MAX_ERODED_PLANES`]
+/// face planes (building the simulator's rounded collider is quadratic in parts, see there),
+/// and an n-prism has n + 2 faces. The same plane limit applies to the hull of a
+/// `Points`/`Mesh` object.
 pub const MAX_PRISM_SIDES: usize = crate::geometry::MAX_ERODED_PLANES - 2;
 /// Range of every length of an object (primitive parameters, extents of a point set or mesh), m.
 pub const OBJECT_SIZE_RANGE_M: (f64, f64) = (1e-3, 10.0);
@@ -505,7 +506,8 @@ mod tests {
                 &format!("Prism(sides: {n}, circumradius: 0.02, height: 0.04)"),
             )
         };
-        for n in ["2", "127", "2000000"] {
+        let over = (MAX_PRISM_SIDES + 1).to_string();
+        for n in ["2", over.as_str(), "2000000"] {
             assert_names(
                 &err_of(&sides(n)),
                 "object.shape.sides",
@@ -530,19 +532,26 @@ mod tests {
 
     #[test]
     fn a_point_hull_with_too_many_face_planes_is_rejected_with_the_count() {
+        // n points on a sphere (Fibonacci lattice): a hull of 2n − 4 triangular faces.
         let points = |n: usize| {
             let mut s = String::new();
             for k in 0..n {
-                let t = std::f64::consts::TAU * k as f64 / n as f64;
-                for z in [-0.02, 0.02] {
-                    s.push_str(&format!("({}, {}, {z}), ", 0.02 * t.cos(), 0.02 * t.sin()));
-                }
+                let z = 1.0 - (2 * k + 1) as f64 / n as f64;
+                let t = k as f64 * std::f64::consts::PI * (3.0 - 5f64.sqrt());
+                let r = (1.0 - z * z).sqrt();
+                s.push_str(&format!("({}, {}, {}), ", 0.02 * r * t.cos(), 0.02 * r * t.sin(), 0.02 * z));
             }
             with("Cube(side: 0.04)", &format!("Points(points: [{s}])"))
         };
-        let msg = err_of(&points(150));
-        assert_names(&msg, "object.shape", &["152 face planes", "128"]);
-        let ok = points(100).replace(GRASP, r#"points: [(face: "face0", at_O: Some((0.02, 0.0, 0.0))), (face: "face1"), (face: "face2")],"#);
+        let limit = crate::geometry::MAX_ERODED_PLANES;
+        let over = limit / 2 + 3;
+        let msg = err_of(&points(over));
+        assert_names(
+            &msg,
+            "object.shape",
+            &[&format!("{} face planes", 2 * over - 4), &limit.to_string()],
+        );
+        let ok = points(400).replace(GRASP, r#"points: [(face: "+z"), (face: "+x"), (face: "-x")],"#);
         Scenario::from_str(&ok, Path::new("t.ron")).unwrap_or_else(|e| panic!("{e}"));
     }
 

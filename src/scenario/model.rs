@@ -108,7 +108,7 @@ pub enum Shape {
     /// The convex hull of points in O (a `Points` object, or a mesh's vertices times its
     /// scale): at least 4 finite points spanning a solid whose bounding-box extents are in
     /// [`super::OBJECT_SIZE_RANGE_M`], with at most [`crate::geometry::MAX_ERODED_PLANES`]
-    /// distinct face planes.
+    /// (5 000) distinct face planes.
     Points {
         /// Hull points, in O, m.
         points: Vec<Point3<f64>>,
@@ -141,7 +141,7 @@ pub enum Shape {
 /// | | `face3` | (0, −1, −1)/√2 | (−2, 1, −1)/√6 |
 /// | `TriangularRing` | `outer{i}` (= `side{i}`) | along outer edge i, counter-clockwise about +z | +z |
 /// | | `inner{i}` | along the hole edge parallel to outer edge i, counter-clockwise about +z | +z |
-/// | `Points`, `Mesh` | `+x` … `-z`, `face{i}` | along the first edge of the hull face (not meaningful) | n × u |
+/// | `Points`, `Mesh` | the nearest of 26 directions to the normal: `+x` … `-z`, `+x-y`, `-x+y+z`, …; `.2`, `.3`, … for smaller faces in the same direction (`geometry::readable_face_names`) | along the first edge of the hull face (not meaningful) | n × u |
 ///
 /// Prism base vertex k is at angle 2πk/n from +x (`TriangularPrism`: vertex 0 on +x); the ring's
 /// triangles have vertex 0 on +y. On the ring's `inner{i}` faces n is the outward normal of the

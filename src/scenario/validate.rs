@@ -389,10 +389,10 @@ impl Validator<'_> {
                     return Err(self.err(
                         &format!("{f}.sides"),
                         format!(
-                            "must be in 3..={MAX_PRISM_SIDES}, got {sides}: the simulator rounds \
-                             the object's convex collider by eroding its face planes, at most \
-                             {MAX_ERODED_PLANES} of them (geometry::MAX_ERODED_PLANES), and an \
-                             n-prism has n + 2 faces"
+                            "must be in 3..={MAX_PRISM_SIDES}, got {sides}: a hull may have at \
+                             most {MAX_ERODED_PLANES} face planes (geometry::MAX_ERODED_PLANES, \
+                             building the simulator's rounded collider is quadratic in parts), \
+                             and an n-prism has n + 2 faces"
                         ),
                     ));
                 }
@@ -504,9 +504,9 @@ impl Validator<'_> {
             return Err(self.err(
                 "object.shape",
                 format!(
-                    "the convex hull has {planes} face planes, more than the {limit} the \
-                     simulator can erode to round its collider (geometry::MAX_ERODED_PLANES): \
-                     simplify the hull"
+                    "the convex hull has {planes} face planes, more than the {limit} a scenario \
+                     may have (geometry::MAX_ERODED_PLANES: building the simulator's rounded \
+                     collider is quadratic in parts): decimate the mesh or the point set"
                 ),
             ));
         }
