@@ -1,8 +1,9 @@
-//! Criterion benchmarks of the geometry module: hull construction and the size (minimum
-//! enclosing sphere).
+//! Criterion benchmarks of the geometry module: hull construction, the size (minimum
+//! enclosing sphere), and the erosion for the simulator's rounded collider on the largest
+//! shipped mesh (`assets/meshes/`, by hull planes).
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use graspbench::geometry::{Polyhedron, min_enclosing_sphere};
+use graspbench::geometry::{Polyhedron, eroded_hull_vertices, hull_planes, min_enclosing_sphere};
 use nalgebra::Vector3;
 use std::hint::black_box;
 
@@ -19,7 +20,40 @@ fn cloud(n: usize) -> Vec<Vector3<f64>> {
         .collect()
 }
 
+/// The shipped mesh whose hull has the most face planes, as hull vertices in m, with its name
+/// and plane count.
+fn largest_mesh() -> (String, usize, Vec<Vector3<f64>>) {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/meshes");
+    let mut best = (String::new(), 0, Vec::new());
+    for entry in std::fs::read_dir(dir).expect("assets/meshes") {
+        let path = entry.expect("entry").path();
+        if path.extension().is_none_or(|e| e != "obj") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).expect("mesh");
+        let pts: Vec<Vector3<f64>> = text
+            .lines()
+            .filter_map(|l| l.strip_prefix("v "))
+            .map(|l| {
+                let c: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+                Vector3::new(c[0], c[1], c[2]) * 1e-3
+            })
+            .collect();
+        let hull = Polyhedron::from_points(&pts).unwrap().vertices().to_vec();
+        let planes = hull_planes(&hull).unwrap().len();
+        if planes > best.1 {
+            best = (path.display().to_string(), planes, hull);
+        }
+    }
+    best
+}
+
 fn bench(c: &mut Criterion) {
+    let (name, planes, hull) = largest_mesh();
+    eprintln!("erosion bench: {name}, {planes} face planes");
+    c.bench_function("geometry/eroded_hull_vertices_largest_mesh", |b| {
+        b.iter(|| eroded_hull_vertices(black_box(&hull), 5e-4).unwrap())
+    });
     let pts = cloud(200);
     c.bench_function("geometry/polyhedron_from_200_points", |b| {
         b.iter(|| Polyhedron::from_points(black_box(&pts)).unwrap())

@@ -3,6 +3,7 @@
 //! against `docs/report.schema.json`.
 
 mod input_files;
+mod meshes;
 mod report_schema;
 mod scenarios;
 mod valid_inputs;

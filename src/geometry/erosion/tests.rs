@@ -193,7 +193,7 @@ fn every_primitive_erodes_as_the_enumeration_did() {
 }
 
 /// The shipped meshes (`assets/meshes/`, millimetres), as a scenario builds their hull.
-pub(crate) fn shipped_mesh_hulls() -> Vec<(String, Polyhedron)> {
+fn shipped_mesh_hulls() -> Vec<(String, Polyhedron)> {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/meshes");
     let mut out = Vec::new();
     let mut files: Vec<_> = std::fs::read_dir(&dir)
@@ -203,12 +203,15 @@ pub(crate) fn shipped_mesh_hulls() -> Vec<(String, Polyhedron)> {
         .collect();
     files.sort();
     for path in files {
-        let bytes = std::fs::read(&path).expect("mesh file");
-        let verts = crate::scenario::read_mesh_vertices(&bytes, crate::scenario::MeshFormat::Obj)
-            .expect("mesh");
-        let pts: Vec<Vector3<f64>> = verts
-            .iter()
-            .map(|v| Vector3::from(v.xyz) * 1e-3)
+        // The generator writes `v x y z` lines only (no `w`, no colours).
+        let text = std::fs::read_to_string(&path).expect("mesh file");
+        let pts: Vec<Vector3<f64>> = text
+            .lines()
+            .filter_map(|l| l.strip_prefix("v "))
+            .map(|l| {
+                let c: Vec<f64> = l.split_whitespace().map(|x| x.parse().expect("number")).collect();
+                Vector3::new(c[0], c[1], c[2]) * 1e-3
+            })
             .collect();
         let poly = Polyhedron::from_points(&pts).expect("hull");
         out.push((path.display().to_string(), poly));
@@ -222,7 +225,6 @@ fn shipped_meshes_erode_as_the_enumeration_did() {
     assert!(meshes.len() >= 3, "{} meshes", meshes.len());
     for (what, poly) in &meshes {
         let planes = hull_planes(poly.vertices()).expect("planes").len();
-        eprintln!("{what}: {planes} planes, {} hull vertices", poly.vertices().len());
         assert!(planes > 128, "{what}: only {planes} planes");
         assert!(assert_same(what, poly.vertices(), 5e-4) > 0, "{what} eroded away");
     }
