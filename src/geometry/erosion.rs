@@ -14,12 +14,22 @@
 //! [Preparata & Shamos 1985, §3.3.2 (duality), §7.2.5 (intersection of half-spaces)].
 //!
 //! # The same numbers as the plane-triple enumeration
-//! Goldens and recordings compare the collider bit for bit, so each vertex is computed exactly
-//! as the enumeration did: from the lexicographically first triple `i < j < k` of its planes
-//! whose normals' determinant is at least `1e-9` in magnitude, as `M⁻¹ (d − r)` with `M` the
-//! normals' rows, and the vertices are listed in the order of those triples, a vertex within
-//! `1e-10 · scale` of an earlier one dropped. A unit test compares the two on random hulls, on
-//! every primitive and on the shipped meshes.
+//! Goldens and recordings compare the collider bit for bit, so the vertices are the ones the
+//! enumeration this replaced found (up to graspbench issue 14), in its order. It took every
+//! triple `i < j < k` whose normals' determinant is at least `1e-9` in magnitude, computed
+//! `x = M⁻¹ (d − r)` (`M`: the normals' rows), kept x when it satisfied every plane within
+//! `tol = 1e-10 · scale` and was not within `tol` of a vertex kept before. Near-degenerate
+//! hulls (four planes almost through a point, almost parallel facets on meshes) make it keep
+//! more than one point per vertex, and ill-conditioned triples land up to ≈ 2e-3 · scale from
+//! the vertex. Here the dual hull's facets (triangles grouped when they share a vertex within
+//! `tol`) give the vertices; every triple of the planes of a vertex and its neighbours is
+//! intersected with the same formula, kept when it lies within `1e-2 · scale` of that vertex
+//! and satisfies the planes of the vertex's two-ring within `tol` (and in every other vertex
+//! where it was tried), and the kept points are sorted by triple and deduplicated as before.
+//! A unit test compares the two on 3 000 random hulls (20 000 when the change was made),
+//! symmetric hulls, every primitive and the shipped meshes: identical bits, identical order.
+//! Vertices with more than [`MAX_ENUMERATED`] planes around them (impossible below the old
+//! 128-plane limit) take only the first non-singular triple of their own planes.
 
 use super::error::GeometryError;
 use super::hull_planes::hull_planes;
@@ -46,7 +56,8 @@ const MAX_ENUMERATED: usize = 128;
 
 /// A cluster records the triples whose intersection lies within `LOCAL_REL · scale` of its
 /// vertex: the enumeration also kept intersections of ill-conditioned triples that satisfy
-/// every plane within its tolerance, up to ≈ 6e-5 · scale from the vertex on the shipped meshes.
+/// every plane within its tolerance, up to ≈ 2.3e-3 · scale from the vertex on the shipped hex
+/// nut (almost parallel chamfer facets); 1e-2 leaves a factor 4.
 const LOCAL_REL: f64 = 1e-2;
 
 /// The vertices of the convex hull of `points` eroded by `r > 0`: the solid
@@ -54,10 +65,22 @@ const LOCAL_REL: f64 = 1e-2;
 /// the frame of `points` (module docs for the order and the formula).
 ///
 /// Cost: the planes, O(T·F) for T hull triangles and F planes ([`hull_planes()`]); the dual
-/// hull, O(F log F) expected (parry's quickhull); per vertex, the search for its first
-/// non-singular plane triple among its k planes, O(k) in general position. Planes that do not
-/// touch the eroded solid (faces the erosion removed) are each tested against every vertex,
-/// O(F·V) at worst; the scenario bounds F ([`super::MAX_ERODED_PLANES`]).
+/// hull, O(F log F) expected (parry's quickhull); per vertex, the triples of the k planes
+/// around it tested on its two-ring, O(k³·k₂), a constant (k ≈ 6) in general position. Planes
+/// that do not touch the eroded solid (faces the erosion removed) are each tested against
+/// every vertex, O(F·V) at worst; the scenario bounds F ([`super::MAX_ERODED_PLANES`]).
+///
+/// # Examples
+/// ```
+/// use graspbench::geometry::eroded_hull_vertices;
+/// use nalgebra::Vector3;
+/// let cube: Vec<Vector3<f64>> = (0..8)
+///     .map(|k| Vector3::new((k & 1) as f64, ((k >> 1) & 1) as f64, (k >> 2) as f64) * 0.04)
+///     .collect();
+/// let eroded = eroded_hull_vertices(&cube, 0.001).unwrap();
+/// assert_eq!(eroded.len(), 8);
+/// assert!(eroded.iter().all(|v| v.iter().all(|c| (c - 0.001).abs() < 1e-12 || (c - 0.039).abs() < 1e-12)));
+/// ```
 ///
 /// # Errors
 /// - [`GeometryError::HullFailed`] when the hull of `points` is not a solid.
@@ -147,7 +170,11 @@ fn erode_planes(
         let one = ring(ci);
         if one.len() > MAX_ENUMERATED {
             if let Some((key, x)) = first_vertex(&shifted, &cl.planes, tol) {
-                tried.push(Candidate { key, x, inside: true });
+                tried.push(Candidate {
+                    key,
+                    x,
+                    inside: true,
+                });
             }
             continue;
         }
@@ -416,11 +443,11 @@ fn dedup_within(points: impl Iterator<Item = Vector3<f64>>, tol: f64) -> Vec<Vec
             for dy in -1..=1 {
                 for dz in -1..=1 {
                     let key = g + Vector3::new(dx, dy, dz);
-                    if let Some(list) = grid.get(&key) {
-                        if list.iter().any(|&j| (out[j] - x).norm() <= tol) {
-                            dup = true;
-                            break 'search;
-                        }
+                    if let Some(list) = grid.get(&key)
+                        && list.iter().any(|&j| (out[j] - x).norm() <= tol)
+                    {
+                        dup = true;
+                        break 'search;
                     }
                 }
             }

@@ -19,13 +19,17 @@ const AXIS_TOL: f64 = 1e-9;
 /// Relative rounding of areas and centroid coordinates before they are compared.
 const KEY_REL: f64 = 1e-9;
 
+/// A face's sort key: direction index, not an exact axis, negated rounded area, rounded
+/// centroid.
+type FaceKey = (usize, bool, i64, [i64; 3]);
+
 /// The 26 directions, in the order that breaks an exact tie between two of them (axes first,
 /// then two-axis, then three-axis combinations), with their names.
 fn directions() -> Vec<(Vector3<f64>, String)> {
     let mut out = Vec::with_capacity(26);
     for count in 1..=3 {
-        for code in 0..27 {
-            let c = [code % 3, (code / 3) % 3, code / 9].map(|k| k as i32 - 1);
+        for code in 0..27i32 {
+            let c = [code % 3, (code / 3) % 3, code / 9].map(|k: i32| k - 1);
             if c.iter().filter(|&&k| k != 0).count() != count {
                 continue;
             }
@@ -68,18 +72,18 @@ pub fn readable_face_names(poly: &Polyhedron) -> Vec<String> {
     let size = poly.size().max(f64::MIN_POSITIVE);
     let q = |x: f64, unit: f64| (x / (KEY_REL * unit)).round() as i64;
     // (direction, exact axis first, larger area first, centroid), face index.
-    let mut keyed: Vec<((usize, bool, i64, [i64; 3]), usize)> = faces
+    let mut keyed: Vec<(FaceKey, usize)> = faces
         .iter()
         .enumerate()
         .map(|(i, f)| {
             let n = f.normal();
-            let (d, _) = dirs
-                .iter()
-                .enumerate()
-                .fold((0, f64::NEG_INFINITY), |(bi, bd), (k, (v, _))| {
-                    let dot = n.dot(v);
-                    if dot > bd { (k, dot) } else { (bi, bd) }
-                });
+            let (d, _) =
+                dirs.iter()
+                    .enumerate()
+                    .fold((0, f64::NEG_INFINITY), |(bi, bd), (k, (v, _))| {
+                        let dot = n.dot(v);
+                        if dot > bd { (k, dot) } else { (bi, bd) }
+                    });
             let exact = d < 6 && (n - dirs[d].0).norm() < AXIS_TOL;
             let c = f.centroid();
             let key = (
@@ -95,7 +99,11 @@ pub fn readable_face_names(poly: &Polyhedron) -> Vec<String> {
     let mut names = vec![String::new(); faces.len()];
     let mut rank = 0;
     for (k, (key, i)) in keyed.iter().enumerate() {
-        rank = if k > 0 && keyed[k - 1].0.0 == key.0 { rank + 1 } else { 1 };
+        rank = if k > 0 && keyed[k - 1].0.0 == key.0 {
+            rank + 1
+        } else {
+            1
+        };
         let base = &dirs[key.0].1;
         names[*i] = if rank == 1 {
             base.clone()
@@ -160,7 +168,10 @@ mod tests {
         let mut names = readable_face_names(&hull);
         names.sort();
         // Side normals at 30° + k·60°: ±y exactly, and four sides nearest ±x±y.
-        assert_eq!(names, ["+x+y", "+x-y", "+y", "+z", "-x+y", "-x-y", "-y", "-z"]);
+        assert_eq!(
+            names,
+            ["+x+y", "+x-y", "+y", "+z", "-x+y", "-x-y", "-y", "-z"]
+        );
         // A box whose +x side is split into a large and a small face by a bevel.
         let bevel = [
             Vector3::new(0.0, 0.0, 0.0),

@@ -539,7 +539,12 @@ mod tests {
                 let z = 1.0 - (2 * k + 1) as f64 / n as f64;
                 let t = k as f64 * std::f64::consts::PI * (3.0 - 5f64.sqrt());
                 let r = (1.0 - z * z).sqrt();
-                s.push_str(&format!("({}, {}, {}), ", 0.02 * r * t.cos(), 0.02 * r * t.sin(), 0.02 * z));
+                s.push_str(&format!(
+                    "({}, {}, {}), ",
+                    0.02 * r * t.cos(),
+                    0.02 * r * t.sin(),
+                    0.02 * z
+                ));
             }
             with("Cube(side: 0.04)", &format!("Points(points: [{s}])"))
         };
@@ -551,7 +556,10 @@ mod tests {
             "object.shape",
             &[&format!("{} face planes", 2 * over - 4), &limit.to_string()],
         );
-        let ok = points(400).replace(GRASP, r#"points: [(face: "+z"), (face: "+x"), (face: "-x")],"#);
+        let ok = points(400).replace(
+            GRASP,
+            r#"points: [(face: "+z"), (face: "+x"), (face: "-x")],"#,
+        );
         Scenario::from_str(&ok, Path::new("t.ron")).unwrap_or_else(|e| panic!("{e}"));
     }
 

@@ -27,7 +27,10 @@ fn shipped_meshes() -> Vec<PathBuf> {
 /// readable face names.
 fn mesh_scenario(mesh: &Path) -> Scenario {
     let src = std::fs::read_to_string(root().join("scenarios/cube.ron")).expect("cube.ron");
-    let rel = format!("../assets/meshes/{}", mesh.file_name().expect("name").display());
+    let rel = format!(
+        "../assets/meshes/{}",
+        mesh.file_name().expect("name").display()
+    );
     let text = src.replace(
         "shape: Cube(side: 0.04),",
         &format!(r#"shape: Mesh(path: "{rel}", scale: 0.001),"#),
@@ -85,13 +88,22 @@ fn every_shipped_mesh_loads_and_gets_a_rounded_collider() {
         );
         let eroded =
             eroded_hull_vertices(poly.vertices(), cfg.round_radius).expect("erodes for rounding");
-        assert!(eroded.len() >= planes / 2, "{what}: {} eroded vertices", eroded.len());
+        assert!(
+            eroded.len() >= planes / 2,
+            "{what}: {} eroded vertices",
+            eroded.len()
+        );
         // Names: one per face, distinct, the six axis names among them where a face has one.
         let names = readable_face_names(&poly);
         let mut distinct = names.clone();
         distinct.sort();
         distinct.dedup();
-        assert_eq!(distinct.len(), names.len(), "{what}: repeated names {names:?}");
+        assert_eq!(
+            distinct.len(),
+            names.len(),
+            "{what}: repeated names {names:?}"
+        );
+        eprintln!("{what}: {planes} planes; first faces: {:?}", &names[..10]);
         // The simulator builds the rounded collider and steps.
         let mp = poly.mass_properties();
         let density = 500.0;

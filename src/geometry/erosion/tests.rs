@@ -56,10 +56,20 @@ fn assert_same(what: &str, points: &[Vector3<f64>], r: f64) -> usize {
     let new = eroded_hull_vertices(points, r).ok();
     match (&old, &new) {
         (Some(a), Some(b)) => {
-            assert_eq!(a.len(), b.len(), "{what}, r = {r:e}: {} vs {} vertices", a.len(), b.len());
+            assert_eq!(
+                a.len(),
+                b.len(),
+                "{what}, r = {r:e}: {} vs {} vertices",
+                a.len(),
+                b.len()
+            );
             for (k, (x, y)) in a.iter().zip(b).enumerate() {
                 let bits = |v: &Vector3<f64>| v.map(f64::to_bits);
-                assert_eq!(bits(x), bits(y), "{what}, r = {r:e}: vertex {k}: {x:?} vs {y:?}");
+                assert_eq!(
+                    bits(x),
+                    bits(y),
+                    "{what}, r = {r:e}: vertex {k}: {x:?} vs {y:?}"
+                );
             }
             a.len()
         }
@@ -97,7 +107,11 @@ fn random_hulls_erode_as_the_enumeration_did() {
         let mut next = rng(seed);
         let n = 5 + (next() * 60.0) as usize;
         // Anisotropic clouds, 1–6 cm, some squashed.
-        let ext = Vector3::new(0.01 + 0.05 * next(), 0.01 + 0.05 * next(), 0.01 + 0.05 * next());
+        let ext = Vector3::new(
+            0.01 + 0.05 * next(),
+            0.01 + 0.05 * next(),
+            0.01 + 0.05 * next(),
+        );
         let pts: Vec<Vector3<f64>> = (0..n)
             .map(|_| Vector3::new(next() - 0.5, next() - 0.5, next() - 0.5).component_mul(&ext))
             .collect();
@@ -155,7 +169,10 @@ fn symmetric_hulls_erode_as_the_enumeration_did() {
     ];
     for (what, pts) in &cases {
         for r in [1e-4, 5e-4, 2e-3] {
-            assert!(assert_same(what, pts, r) > 0, "{what}, r = {r}: eroded away");
+            assert!(
+                assert_same(what, pts, r) > 0,
+                "{what}, r = {r}: eroded away"
+            );
         }
     }
 }
@@ -166,7 +183,10 @@ fn every_primitive_erodes_as_the_enumeration_did() {
         ("cube".to_string(), primitives::cuboid(0.04, 0.04, 0.04)),
         ("box".to_string(), primitives::cuboid(0.05, 0.03, 0.02)),
         ("square peg".to_string(), primitives::square_peg(0.04, 0.12)),
-        ("tetrahedron".to_string(), primitives::regular_tetrahedron(0.06)),
+        (
+            "tetrahedron".to_string(),
+            primitives::regular_tetrahedron(0.06),
+        ),
         (
             "triangular prism".to_string(),
             primitives::triangular_prism(0.05, 0.03),
@@ -187,7 +207,10 @@ fn every_primitive_erodes_as_the_enumeration_did() {
     .collect();
     for (what, poly) in &shapes {
         for r in [5e-4, 1e-3] {
-            assert!(assert_same(what, poly.vertices(), r) > 0, "{what} eroded away");
+            assert!(
+                assert_same(what, poly.vertices(), r) > 0,
+                "{what} eroded away"
+            );
         }
     }
 }
@@ -209,7 +232,10 @@ fn shipped_mesh_hulls() -> Vec<(String, Polyhedron)> {
             .lines()
             .filter_map(|l| l.strip_prefix("v "))
             .map(|l| {
-                let c: Vec<f64> = l.split_whitespace().map(|x| x.parse().expect("number")).collect();
+                let c: Vec<f64> = l
+                    .split_whitespace()
+                    .map(|x| x.parse().expect("number"))
+                    .collect();
                 Vector3::new(c[0], c[1], c[2]) * 1e-3
             })
             .collect();
@@ -226,7 +252,10 @@ fn shipped_meshes_erode_as_the_enumeration_did() {
     for (what, poly) in &meshes {
         let planes = hull_planes(poly.vertices()).expect("planes").len();
         assert!(planes > 128, "{what}: only {planes} planes");
-        assert!(assert_same(what, poly.vertices(), 5e-4) > 0, "{what} eroded away");
+        assert!(
+            assert_same(what, poly.vertices(), 5e-4) > 0,
+            "{what} eroded away"
+        );
     }
 }
 
@@ -265,7 +294,9 @@ fn an_off_centre_centroid_falls_back_to_the_inscribed_ball() {
     let slack: Vec<f64> = planes.iter().map(|(n, d)| d - r - n.dot(&c)).collect();
     let lo = slack.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = slack.iter().copied().fold(0.0, f64::max);
-    assert!(lo <= 0.01 * hi, "the centroid is not off centre: slack {lo:e} of {hi:e}");
+    assert!(
+        lo <= 0.01 * hi,
+        "the centroid is not off centre: slack {lo:e} of {hi:e}"
+    );
     assert!(assert_same("slab", &pts, r) > 0);
 }
-
