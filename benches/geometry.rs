@@ -54,6 +54,22 @@ fn bench(c: &mut Criterion) {
     c.bench_function("geometry/eroded_hull_vertices_largest_mesh", |b| {
         b.iter(|| eroded_hull_vertices(black_box(&hull), 5e-4).unwrap())
     });
+    // The scenario's bound: 2502 points on a 2 cm sphere, a hull of 5000 triangular faces.
+    let n = 2502;
+    let sphere: Vec<Vector3<f64>> = (0..n)
+        .map(|k| {
+            let z = 1.0 - (2 * k + 1) as f64 / n as f64;
+            let t = k as f64 * std::f64::consts::PI * (3.0 - 5f64.sqrt());
+            let r = (1.0 - z * z).sqrt();
+            Vector3::new(r * t.cos(), r * t.sin(), z) * 0.02
+        })
+        .collect();
+    c.bench_function("geometry/eroded_hull_vertices_5000_planes", |b| {
+        b.iter(|| eroded_hull_vertices(black_box(&sphere), 5e-4).unwrap())
+    });
+    c.bench_function("geometry/hull_planes_5000_planes", |b| {
+        b.iter(|| hull_planes(black_box(&sphere)).unwrap())
+    });
     let pts = cloud(200);
     c.bench_function("geometry/polyhedron_from_200_points", |b| {
         b.iter(|| Polyhedron::from_points(black_box(&pts)).unwrap())
