@@ -4,6 +4,7 @@
 
 mod auto_grasp;
 mod input_files;
+mod meshes;
 mod report_schema;
 mod scenarios;
 mod valid_inputs;
