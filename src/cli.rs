@@ -199,6 +199,30 @@ fn write_search(
     if let Some(why) = &search.reason {
         let _ = writeln!(s, "  no grasp: {why}");
     }
+    if !search.region_samples.is_empty() {
+        let held = search.region_samples.iter().filter(|r| r.pass).count();
+        let _ = writeln!(
+            s,
+            "  region samples (placements across the chosen regions): {held}/{} pass",
+            search.region_samples.len()
+        );
+        for r in &search.region_samples {
+            let _ = writeln!(
+                s,
+                "    {:<16} ρ {:<18} {:<14} returned {:<4} λmin meas {}  {}",
+                r.label,
+                r.rho
+                    .iter()
+                    .map(|x| format!("{x:.2}"))
+                    .collect::<Vec<_>>()
+                    .join(" "),
+                r.force_closure,
+                r.returned.map_or("-", |b| if b { "yes" } else { "no" }),
+                opt(r.lambda_min_measured, 10),
+                if r.pass { "PASS" } else { "FAIL" }
+            );
+        }
+    }
     let executed: Vec<&crate::report::GraspReport> = search
         .candidates
         .iter()

@@ -411,6 +411,32 @@ pub struct SearchReport {
     pub reason: Option<String>,
     /// Wall-clock time of the search (synthesis and hand checks), s.
     pub search_s: f64,
+    /// Placements sampled across the chosen candidate's regions and executed
+    /// (`--region-samples N`), in order.
+    #[serde(default)]
+    pub region_samples: Vec<RegionSampleReport>,
+}
+
+/// One placement sampled inside the regions of a search's chosen candidate, executed like a
+/// grasp (its grasp report has the label).
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+pub struct RegionSampleReport {
+    /// The grasp report's label (`<grasp>-s<k>`).
+    pub label: String,
+    /// Finger contact points, in O, m.
+    pub points_O: Vec<[f64; 3]>,
+    /// Each finger's distance from its region's centre, as a fraction of the region radius
+    /// (1: on the rim).
+    pub rho: Vec<f64>,
+    /// Exact-cone verdict at these points.
+    pub force_closure: String,
+    /// Whether the object returned after every release of the stability protocol (`None`
+    /// without it).
+    pub returned: Option<bool>,
+    /// Smallest measured eigenvalue of K̃, N/m (`None` when not measured).
+    pub lambda_min_measured: Option<f64>,
+    /// Whether the grasp passed all its criteria.
+    pub pass: bool,
 }
 
 /// One candidate of a grasp search.
@@ -423,7 +449,7 @@ pub struct CandidateReport {
     /// Region centres (the grasp points), in O, m.
     pub points_O: Vec<[f64; 3]>,
     /// Hard fingers: the grasp class, counter-overlapping pairs (thesis §2.4.3, Fig. 2.17).
-    pub class: Option<u8>,
+    pub class: Option<usize>,
     /// Region (disk) radii, m.
     pub region_radii: Vec<f64>,
     /// The smallest, m: the ranking key.

@@ -31,6 +31,11 @@ struct Args {
     /// Seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    /// For each `Auto` grasp, also execute N placements sampled across the independent regions
+    /// of the chosen candidate (rims and interiors; thesis §1.3: every placement inside the
+    /// regions is force closure) and report each one.
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u16).range(0..=1000))]
+    region_samples: u16,
 }
 
 fn main() -> ExitCode {
@@ -50,6 +55,7 @@ fn main() -> ExitCode {
         quick: args.quick,
         no_sim: args.no_sim,
         seed: args.seed,
+        region_samples: usize::from(args.region_samples),
     };
     let record = !args.no_record && scn.outputs.record && !args.no_sim;
     let result = graspbench::cli::run_and_record(&scn, &opts, &out, record);

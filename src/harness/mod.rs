@@ -149,6 +149,9 @@ pub struct RunOptions {
     pub no_sim: bool,
     /// Seed for anything random (none of the protocols is random today; kept for the CLI).
     pub seed: u64,
+    /// Placements sampled across the regions of each `Auto` grasp's chosen candidate and
+    /// executed ([`search::region_samples`]); 0: none.
+    pub region_samples: usize,
 }
 
 /// Eigenvalues of the length-normalized symmetric part `K̃ = T·sym(K)·T` on `axes`, ascending,
@@ -297,6 +300,38 @@ fn run_candidates(
         grasps.push(run_grasp(&b, gi, obs, clock)?);
         report.candidates[c].status = "executed".into();
         report.candidates[c].executed_as = Some(name);
+    }
+    if bench.opts.region_samples > 0
+        && let Some(best) = found.candidates[chosen[0]].plan.as_ref()
+    {
+        let grasp = &found.candidates[chosen[0]].grasp;
+        for (j, sample) in search::region_samples(grasp, best, gi, bench.opts.region_samples)
+            .into_iter()
+            .enumerate()
+        {
+            let mut placed = best.scenario.clone();
+            let name = format!("{label}-s{}", j + 1);
+            placed.grasps[gi].label = name.clone();
+            placed.grasps[gi].points = sample.points;
+            let b = Bench {
+                scn: &placed,
+                ..*bench
+            };
+            let g = match run_grasp(&b, gi, obs, clock) {
+                Ok(g) => g,
+                Err(e) => {
+                    let why = InfeasibleGrasp::NoGrasp {
+                        label: name.clone(),
+                        reason: format!("region sample {} cannot be planned: {e}", j + 1),
+                    };
+                    infeasible_grasp(&name, &why)
+                }
+            };
+            report
+                .region_samples
+                .push(search::sample_report(&name, &sample.rho, &placed, gi, &g));
+            grasps.push(g);
+        }
     }
     Ok(report)
 }

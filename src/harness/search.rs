@@ -43,6 +43,13 @@ pub const MAX_TRIED: usize = 40;
 /// friction just to stand is force closure (thesis §2.4) but slides at the first push.
 pub const MAX_FRICTION_USE: f64 = 0.75;
 
+/// Rim points per region whose reach the pose search checks, evenly spaced.
+pub const RIM_CHECKS: u32 = 8;
+
+/// Where the rim checks are, as a fraction of the region radius: a little beyond the rim, so
+/// that the points between two checks (and the rim itself) are inside the checked reach.
+pub const RIM_CHECK_RHO: f64 = 1.1;
+
 /// Clearance between the object and the palm's top, m.
 pub const PALM_CLEARANCE_M: f64 = 5e-3;
 
@@ -121,6 +128,7 @@ pub fn search(
         verdict: "no_grasp".into(),
         reason: None,
         search_s: 0.0,
+        region_samples: Vec::new(),
     };
     let model = match scn.contact {
         ContactModel::HardFinger { mu } if mu > 0.0 => SpatialModel::HardFingers { mu },
@@ -227,10 +235,14 @@ fn try_candidate(
         candidate.rejected = Some(why);
         return Ok(candidate);
     }
+    if let Some(why) = squeeze_friction(scn, gi, &contacts) {
+        candidate.rejected = Some(why);
+        return Ok(candidate);
+    }
     let mut reasons: Vec<String> = Vec::new();
     for order in assignments(hand, &normals) {
         let poses = if auto.choose_pose {
-            choose_poses(hand, object, &points, &normals, order)
+            choose_poses(hand, object, grasp, order, scn.grasps[gi].approach_backoff)
         } else {
             vec![scn.X_HO]
         };
@@ -256,6 +268,33 @@ fn try_candidate(
             .unwrap_or_else(|| "no finger assignment".into()),
     );
     Ok(candidate)
+}
+
+/// The squeeze alone (no weight, every finger pressing at least half its share as in
+/// planning) must use at most [`MAX_FRICTION_USE`] of the cones, before any pose is searched:
+/// a grasp that fails this needs its friction against itself. With the weight it is checked
+/// again once the pose is known ([`place`]).
+fn squeeze_friction(scn: &Scenario, gi: usize, contacts: &[PointContact]) -> Option<String> {
+    use crate::equilibrium::{EquilibriumOptions, EquilibriumVerdict, InternalForce, solve};
+    let f = scn.grasps[gi].internal_force;
+    let opts = EquilibriumOptions {
+        internal: InternalForce::TotalNormal(f),
+        min_normal: f / (2.0 * contacts.len() as f64),
+        ..Default::default()
+    };
+    match solve(contacts, &opts) {
+        Ok(EquilibriumVerdict::Feasible(forces)) if forces.worst_ratio <= MAX_FRICTION_USE => None,
+        Ok(EquilibriumVerdict::Feasible(forces)) => Some(format!(
+            "its squeeze alone uses {:.0}% of a friction cone (at most {:.0}%: the reserve \
+             keeps the fingers from sliding when the object is perturbed)",
+            forces.worst_ratio * 100.0,
+            MAX_FRICTION_USE * 100.0
+        )),
+        Ok(EquilibriumVerdict::Infeasible(_)) => {
+            Some("the squeeze has no equilibrium inside the friction cones".into())
+        }
+        Err(e) => Some(format!("the squeeze's equilibrium failed: {e}")),
+    }
 }
 
 /// Plans the candidate with finger `i` on region `order[i]` and the object at `X_HO`: the
@@ -486,22 +525,31 @@ fn facing_rotation(
     };
     let s = (u * v_t).determinant().signum();
     let R = u * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, s)) * v_t;
-    UnitQuaternion::from_matrix(&R)
+    if !R.iter().all(|x| x.is_finite()) {
+        return UnitQuaternion::identity();
+    }
+    // Orthogonal by construction (U, V orthogonal, det +1): no iterative re-orthogonalization
+    // (nalgebra's `from_matrix` iterates without bound on an unlucky input).
+    UnitQuaternion::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(R))
 }
 
-/// Object poses for the assignment `order`, best first (at most 3): the facing rotation turned
-/// about the palm axis and the contacts' centroid moved along it over a grid around the hand's
-/// nominal grasp centre, each scored by the fingertips' reach ([`reach_score`]); the best is
-/// refined by a compass search. Poses whose fingertips are not all reachable are dropped.
+/// Object poses for the assignment `order` (finger `i` on region `order[i]` of `grasp`), best
+/// first (at most 3): the facing rotation turned about the palm axis and the contacts' centroid
+/// moved along it over a grid around the hand's nominal grasp centre, scored by the
+/// fingertips' reach of the region centres ([`reach_score`]); the three best are refined by a
+/// compass search on the reach of the centres and of [`RIM_CHECKS`] points of every region at
+/// [`RIM_CHECK_RHO`] of its radius, so that
+/// the hand reaches every placement the regions allow (§1.3), not only their centres. Poses
+/// from which some rim point is out of reach are dropped.
 fn choose_poses(
     hand: &HandModel,
     object: &Object,
-    points: &[Vector3<f64>],
-    normals: &[Vector3<f64>],
+    grasp: &SpatialGrasp,
     order: [usize; 3],
+    backoff: f64,
 ) -> Vec<Isometry3<f64>> {
-    let p: [Vector3<f64>; 3] = order.map(|r| points[r]);
-    let n: [Vector3<f64>; 3] = order.map(|r| normals[r]);
+    let p: [Vector3<f64>; 3] = order.map(|r| grasp.grasp_points[r]);
+    let n: [Vector3<f64>; 3] = order.map(|r| object.poly.faces()[grasp.faces[r]].normal());
     let centroid = (p[0] + p[1] + p[2]) / 3.0;
     let offsets = p.map(|q| q - centroid);
     let dirs = finger_directions(hand);
@@ -512,7 +560,20 @@ fn choose_poses(
         let at = Vector3::new(centre.x + x[1], centre.y + x[2], centre.z + x[3]);
         Isometry3::from_parts(Translation3::from(at - R * centroid), R)
     };
-    let score = |x: &[f64; 4]| reach_score(hand, object, &pose(x), &p, &n);
+    let centres: [Vec<Vector3<f64>>; 3] = std::array::from_fn(|i| vec![p[i]]);
+    let rims: [Vec<Vector3<f64>>; 3] = std::array::from_fn(|i| {
+        let d = &grasp.regions[order[i]];
+        std::iter::once(p[i])
+            .chain((0..RIM_CHECKS).map(|k| {
+                d.point_at(
+                    RIM_CHECK_RHO,
+                    f64::from(k) * std::f64::consts::TAU / f64::from(RIM_CHECKS),
+                )
+            }))
+            .collect()
+    });
+    let coarse = |x: &[f64; 4]| reach_score(hand, object, &pose(x), &centres, &n, backoff);
+    let fine = |x: &[f64; 4]| reach_score(hand, object, &pose(x), &rims, &n, backoff);
     let mut grid: Vec<(f64, [f64; 4])> = Vec::new();
     for yaw_step in -6..=6 {
         for dz_step in -4..=4 {
@@ -522,7 +583,7 @@ fn choose_poses(
                 0.0,
                 f64::from(dz_step) * 7.5e-3,
             ];
-            grid.push((score(&x), x));
+            grid.push((coarse(&x), x));
         }
     }
     grid.sort_by(|a, b| b.0.total_cmp(&a.0));
@@ -531,7 +592,10 @@ fn choose_poses(
         if s < 0.0 {
             break;
         }
-        out.push(refine(&score, x, s));
+        let refined = refine(&fine, x, fine(&x));
+        if refined.0 >= 0.0 {
+            out.push(refined);
+        }
     }
     out.sort_by(|a, b| b.0.total_cmp(&a.0));
     out.into_iter().map(|(_, x)| pose(&x)).collect()
@@ -562,16 +626,19 @@ fn refine(score: &dyn Fn(&[f64; 4]) -> f64, mut x: [f64; 4], mut s: f64) -> (f64
     (s, x)
 }
 
-/// How comfortably the fingers reach the contacts with the object at `X_HO`: the smallest
-/// relative joint-limit margin of the tangent postures (≥ 0 when all are reachable), or a
+/// How comfortably the fingers reach their contact points `p[i]` (all on the face of normal
+/// `n[i]`) with the object at `X_HO`: the smallest relative joint-limit margin of the tangent
+/// postures, touching and backed off by `backoff` along the normal (≥ 0 when all are
+/// reachable), or a
 /// negative number (minus one minus the fingertip residuals in metres, minus the palm
 /// penetration) when a fingertip cannot be placed or the object meets the palm.
 fn reach_score(
     hand: &HandModel,
     object: &Object,
     X_HO: &Isometry3<f64>,
-    p: &[Vector3<f64>; 3],
+    p: &[Vec<Vector3<f64>>; 3],
     n: &[Vector3<f64>; 3],
+    backoff: f64,
 ) -> f64 {
     if palm_overlap(hand, object, X_HO).is_some() {
         return -2.0;
@@ -579,12 +646,14 @@ fn reach_score(
     let mut worst = f64::INFINITY;
     let mut miss = 0.0;
     for i in 0..3 {
-        let p_H = (X_HO * Point3::from(p[i])).coords;
         let n_H = X_HO.rotation * n[i];
-        match hand.fingers[i].reachability(&p_H, &n_H, 0.0) {
-            Ok(r) if r.reachable => worst = worst.min(relative_margin(hand, i, &r.theta)),
-            Ok(r) => miss += r.residual_m.max(1e-6),
-            Err(_) => miss += 1.0,
+        for (q, b) in p[i].iter().flat_map(|q| [(q, 0.0), (q, backoff)]) {
+            let p_H = (X_HO * Point3::from(*q)).coords;
+            match hand.fingers[i].reachability(&p_H, &n_H, b) {
+                Ok(r) if r.reachable => worst = worst.min(relative_margin(hand, i, &r.theta)),
+                Ok(r) => miss += r.residual_m.max(1e-6),
+                Err(_) => miss += 1.0,
+            }
         }
     }
     if miss > 0.0 { -1.0 - miss } else { worst }
@@ -602,7 +671,7 @@ fn candidate_report(object: &Object, c: &Candidate, rank: usize) -> CandidateRep
         rank: rank + 1,
         faces: g.faces.iter().map(|&f| name(f)).collect(),
         points_O: g.grasp_points.iter().map(|p| [p.x, p.y, p.z]).collect(),
-        class: g.class,
+        class: g.class.map(usize::from),
         region_radii: g.regions.iter().map(|d| d.radius).collect(),
         min_radius: g.min_radius,
         margin: c.closure.margin,
@@ -621,5 +690,86 @@ fn candidate_report(object: &Object, c: &Candidate, rank: usize) -> CandidateRep
         },
         reason: c.rejected.clone(),
         executed_as: None,
+    }
+}
+
+/// A placement sampled inside a candidate's regions.
+#[derive(Debug, Clone)]
+pub struct RegionSample {
+    /// The placed points, in finger order.
+    pub points: GraspPoints,
+    /// Each finger's distance from its region's centre over the region radius.
+    pub rho: Vec<f64>,
+}
+
+/// `n` placements across the regions of `grasp` with the fingers of `plan` (grasp `gi`): samples alternate
+/// between the rims (ρ = 1, where the regions' guarantee is tightest) and the interiors
+/// (ρ = √((k + ½)/n), area-uniform), at angles `2π·frac(k·φ + i/3)` for finger `i` (φ the golden
+/// ratio's fraction: the fingers' angles are decorrelated and cover the circle).
+pub fn region_samples(
+    grasp: &SpatialGrasp,
+    plan: &Feasible,
+    gi: usize,
+    n: usize,
+) -> Vec<RegionSample> {
+    const PHI: f64 = 0.618_033_988_749_894_8;
+    let faces = plan.scenario.grasps[gi].points.placed();
+    (0..n)
+        .map(|k| {
+            let rho = if k % 2 == 0 {
+                1.0
+            } else {
+                ((k as f64 + 0.5) / n as f64).sqrt()
+            };
+            let mut rhos = Vec::new();
+            let points = plan
+                .order
+                .iter()
+                .enumerate()
+                .map(|(i, &r)| {
+                    let theta = std::f64::consts::TAU * (k as f64 * PHI + i as f64 / 3.0).fract();
+                    rhos.push(rho);
+                    GraspPoint {
+                        face: faces[i].face.clone(),
+                        uv: [0.0, 0.0],
+                        at_O: Some(Point3::from(grasp.regions[r].point_at(rho, theta))),
+                    }
+                })
+                .collect();
+            RegionSample {
+                points: GraspPoints::Placed(points),
+                rho: rhos,
+            }
+        })
+        .collect()
+}
+
+/// The report line of an executed region sample.
+pub fn sample_report(
+    label: &str,
+    rho: &[f64],
+    placed: &Scenario,
+    gi: usize,
+    g: &crate::report::GraspReport,
+) -> crate::report::RegionSampleReport {
+    crate::report::RegionSampleReport {
+        label: label.to_string(),
+        points_O: placed.grasps[gi]
+            .points
+            .placed()
+            .iter()
+            .filter_map(|p| p.at_O.map(|a| [a.x, a.y, a.z]))
+            .collect(),
+        rho: rho.to_vec(),
+        force_closure: g.force_closure.verdict.clone(),
+        returned: g
+            .stability
+            .as_ref()
+            .map(|st| st.axes.iter().all(|a| a.returned)),
+        lambda_min_measured: g
+            .measured
+            .as_ref()
+            .and_then(|m| m.eigenvalues.first().copied()),
+        pass: g.failures.is_empty(),
     }
 }

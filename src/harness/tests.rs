@@ -21,6 +21,7 @@ fn no_sim() -> RunOptions {
         quick: true,
         no_sim: true,
         seed: 0,
+        region_samples: 0,
     }
 }
 
@@ -302,6 +303,7 @@ fn the_watchdog_stops_a_run_at_its_step_budget_with_the_recording_complete() {
         quick: false,
         no_sim: false,
         seed: 0,
+        region_samples: 0,
     };
     let r = protocols::simulate_within(&scn, &opts, &object, &hand, plan, &axes, &mut tape, 300);
     match r {

@@ -52,7 +52,7 @@ pub struct ObjectFile {
     pub shape: ShapeFile,
     /// Pose of the object frame O in the palm frame H. Absent: the origin of H, or, when a
     /// grasp's points are `Auto`, chosen by the grasp search.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "present")]
     pub pose: Option<PoseFile>,
     /// Mass, kg, in [`super::MASS_RANGE_KG`] (1e-6 to 1e4).
     pub mass: f64,
@@ -140,6 +140,13 @@ pub enum ShapeFile {
         #[serde(default = "unit_scale")]
         scale: f64,
     },
+}
+
+/// An optional field written as its value (`pose: (…)`, not `Some((…))`): present is `Some`.
+fn present<'de, D: serde::Deserializer<'de>, T: Deserialize<'de>>(
+    d: D,
+) -> Result<Option<T>, D::Error> {
+    T::deserialize(d).map(Some)
 }
 
 fn unit_scale() -> f64 {

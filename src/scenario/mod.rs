@@ -357,7 +357,7 @@ mod tests {
     #[test]
     fn minimal_scenario_validates() {
         let s = Scenario::from_str(MINIMAL, Path::new("t.ron")).expect("valid");
-        assert_eq!(s.grasps[0].points.len(), 3);
+        assert_eq!(s.grasps[0].points.placed().len(), 3);
         assert_eq!(s.contact, ContactModel::HardFinger { mu: 0.8 });
     }
 

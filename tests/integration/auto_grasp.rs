@@ -12,10 +12,17 @@ const QUICK: RunOptions = RunOptions {
     quick: true,
     no_sim: false,
     seed: 0,
+    region_samples: 0,
 };
 
-/// A scenario with `shape`, friction `mu`, an `Auto` grasp and no object pose.
+/// A scenario with `shape`, friction `mu`, an `Auto` grasp, no object pose, the stiffness
+/// protocol and no stability protocol.
 fn auto_scenario(shape: &str, mu: f64, points: &str) -> String {
+    with_stability(shape, mu, points, "None")
+}
+
+/// [`auto_scenario`] with a stability protocol (`Some((…))`, or `None`).
+fn with_stability(shape: &str, mu: f64, points: &str, stability: &str) -> String {
     format!(
         r#"(
     name: "auto",
@@ -25,7 +32,7 @@ fn auto_scenario(shape: &str, mu: f64, points: &str) -> String {
               springs: PerContact(k_normal: 1000.0, k_tangent: 1000.0))],
     protocols: (
         stiffness: Some((translation: [2e-5], rotation: [4e-4], ramp_s: 0.05, settle_s: 0.1, average_s: 0.05)),
-        stability: Some((translation: 2e-4, rotation: 4e-3, observe_s: 0.3, doublings: 4)),
+        stability: {stability},
     ),
 )"#
     )
@@ -37,7 +44,11 @@ fn run(src: &str) -> Report {
     run_scenario(&scn, &QUICK, &mut ()).unwrap_or_else(|e| panic!("{e}"))
 }
 
-/// Every primitive: found, force closure, executed, held, measured.
+/// Every primitive: found, force closure, executed, held, and the measured K̃ within the
+/// scenario's tolerance of the full model (the stiffness protocol's pass criterion). The
+/// release protocol is not part of this test: whether a grasp returns from a given release
+/// amplitude within the observation window depends on the grasp's softest mode, not on the
+/// search (the shipped mesh scenarios run it).
 #[test]
 fn auto_grasps_every_primitive() {
     let shapes = [
@@ -52,7 +63,7 @@ fn auto_grasps_every_primitive() {
     ];
     let mut failures = Vec::new();
     for shape in shapes {
-        let report = run(&auto_scenario(shape, 0.8, "Auto"));
+        let report = run(&auto_scenario(shape, 1.0, "Auto"));
         let search = &report.searches[0];
         if search.verdict != "found" || !report.failures.is_empty() {
             failures.push(format!(
@@ -78,6 +89,21 @@ fn auto_grasps_every_primitive() {
         }
     }
     assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// A regular tetrahedron with μ = 0.8: every triple's regions exist (μ > tan 35.26°), but the
+/// squeeze alone needs 88% of a cone: rejected for want of a friction reserve, with the reason.
+#[test]
+fn auto_without_friction_reserve_is_no_grasp() {
+    let report = run(&auto_scenario("Tetrahedron(edge: 0.06)", 0.8, "Auto"));
+    let s = &report.searches[0];
+    assert_eq!(s.verdict, "no_grasp");
+    assert_eq!(s.candidates.len(), 4, "all four face triples tried");
+    for c in &s.candidates {
+        let why = c.reason.as_deref().unwrap_or_default();
+        assert!(why.contains("of a friction cone"), "{why}");
+    }
+    assert!(!report.pass);
 }
 
 /// Without friction no three-finger spatial grasp exists: a verdict saying why, a failed
@@ -128,4 +154,41 @@ fn auto_bad_input_names_the_field() {
         .expect_err("placed needs a pose")
         .to_string();
     assert!(e.contains("object.pose"), "{e}");
+}
+
+/// Thesis §1.3: any placement inside the independent regions is a force-closure grasp. Six
+/// placements across the regions of the chosen candidate (rims and interiors), each executed:
+/// all force closure, all return after release, all measured within tolerance. On a cube and on
+/// a mesh (the shipped duck).
+#[test]
+fn region_samples_all_hold() {
+    let opts = RunOptions {
+        region_samples: 6,
+        ..QUICK
+    };
+    let cube = with_stability(
+        "Cube(side: 0.04)",
+        0.8,
+        "Auto",
+        "Some((translation: 2e-4, rotation: 2e-3, observe_s: 0.3, doublings: 0))",
+    );
+    let cube = Scenario::from_str(&cube, Path::new("scenarios/auto.ron")).expect("cube");
+    let duck = Scenario::load(&Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/duck.ron"))
+        .expect("duck");
+    for scn in [cube, duck] {
+        let report = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
+        let samples = &report.searches[0].region_samples;
+        assert_eq!(samples.len(), 6, "{}", scn.name);
+        assert!(
+            samples.iter().any(|r| r.rho.iter().all(|&x| x == 1.0)),
+            "rims sampled"
+        );
+        for r in samples {
+            assert_eq!(r.force_closure, "force_closure", "{}: {r:?}", scn.name);
+            assert_eq!(r.returned, Some(true), "{}: {r:?}", scn.name);
+            assert!(r.pass, "{}: {r:?}: {:#?}", scn.name, report.failures);
+        }
+        assert!(report.pass, "{}: {:#?}", scn.name, report.failures);
+        assert_eq!(report.grasps.len(), 7, "the candidate and its samples");
+    }
 }

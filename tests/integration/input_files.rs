@@ -125,6 +125,7 @@ fn a_nan_joint_origin_is_an_input_error_naming_file_line_joint_and_value() {
         quick: true,
         no_sim: true,
         seed: 0,
+        region_samples: 0,
     };
     let e = run_scenario(&scn, &opts, &mut ()).expect_err("a NaN origin must be rejected");
     std::fs::remove_dir_all(&dir).ok();

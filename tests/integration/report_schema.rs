@@ -255,6 +255,7 @@ fn report_schema_accepts_the_reports_of_every_scenario() {
             quick: true,
             no_sim: true,
             seed: 0,
+            region_samples: 0,
         };
         let report = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
         let text = serde_json::to_string_pretty(&report).expect("report serializes");

@@ -41,6 +41,7 @@ const QUICK: RunOptions = RunOptions {
     quick: true,
     no_sim: false,
     seed: 0,
+    region_samples: 0,
 };
 
 /// Runs a variant of `cube.ron` (named so in errors) with quick protocols.
@@ -56,6 +57,7 @@ fn check(name: &str) -> graspbench::report::Report {
         quick: true,
         no_sim: false,
         seed: 0,
+        region_samples: 0,
     };
     let report = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{name}: {e}"));
     assert!(report.failures.is_empty(), "{name}: {:#?}", report.failures);
@@ -159,7 +161,47 @@ fn every_shipped_scenario_has_a_golden_and_a_test() {
     }
 }
 
-const TESTED: &[&str] = &["cube", "hexprism", "pegs", "tetrahedron", "triangle_ring"];
+const TESTED: &[&str] = &[
+    "cube",
+    "duck",
+    "hex_nut",
+    "hexprism",
+    "pebble",
+    "pegs",
+    "tetrahedron",
+    "triangle_ring",
+];
+
+/// A mesh scenario with `points: Auto` and no object pose: the search finds a grasp, chooses
+/// the pose, and the executed grasp holds and measures within tolerance (`check`).
+fn auto_mesh(name: &str) {
+    let report = check(name);
+    let search = &report.searches[0];
+    assert_eq!(search.verdict, "found", "{name}: {:?}", search.reason);
+    assert!(search.choose_pose, "{name}: the pose is chosen");
+    let executed = search
+        .candidates
+        .iter()
+        .find(|c| c.status == "executed")
+        .expect("an executed candidate");
+    assert_eq!(executed.executed_as.as_deref(), Some("auto"));
+    assert_eq!(report.grasps[0].force_closure.verdict, "force_closure");
+}
+
+#[test]
+fn duck() {
+    auto_mesh("duck");
+}
+
+#[test]
+fn pebble() {
+    auto_mesh("pebble");
+}
+
+#[test]
+fn hex_nut() {
+    auto_mesh("hex_nut");
+}
 
 #[test]
 fn cube() {
@@ -237,6 +279,7 @@ fn a_fresh_grasp_retraces_the_first_and_continues_the_timeline() {
         quick: true,
         no_sim: false,
         seed: 0,
+        region_samples: 0,
     };
     let mut obs = Grasps {
         monotonic: true,
@@ -273,6 +316,7 @@ fn triangle_ring() {
         quick: true,
         no_sim: false,
         seed: 0,
+        region_samples: 0,
     };
     let report = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
     let lowest = |label: &str| -> f64 {
@@ -366,6 +410,7 @@ fn bad_scenarios_are_errors_with_file_line_and_field() {
         quick: true,
         no_sim: true,
         seed: 0,
+        region_samples: 0,
     };
     let report = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
     assert_eq!(report.grasps[0].force_closure.verdict, "force_closure");
@@ -388,6 +433,7 @@ fn a_run_that_fails_midway_reports_the_step_and_the_reason() {
         quick: true,
         no_sim: false,
         seed: 0,
+        region_samples: 0,
     };
     let report =
         run_scenario(&scn, &opts, &mut ()).expect("an execution failure is a report, not an error");
@@ -449,6 +495,7 @@ fn a_finger_link_inside_the_object_is_a_planning_error_with_a_better_order() {
         quick: true,
         no_sim: false,
         seed: 0,
+        region_samples: 0,
     };
     let e = run_scenario(&scn, &opts, &mut ()).expect_err("a link inside the object");
     let msg = e.to_string();
@@ -492,6 +539,7 @@ fn an_infeasible_grasp_is_a_failed_report_with_a_certificate() {
         quick: true,
         no_sim: false,
         seed: 0,
+        region_samples: 0,
     };
     let report = run_scenario(&scn, &opts, &mut ()).expect("infeasible is a report");
     assert!(!report.pass);
@@ -516,6 +564,7 @@ fn mesh_objects_match_the_primitive_and_bad_meshes_are_errors() {
         quick: true,
         no_sim: false,
         seed: 0,
+        region_samples: 0,
     };
     let here = root().join("scenarios/cube_mesh.ron");
     let primitive = run_scenario(
@@ -629,6 +678,7 @@ fn an_unreachable_point_is_an_input_error_naming_the_point() {
         quick: true,
         no_sim: true,
         seed: 0,
+        region_samples: 0,
     };
     match run_scenario(&scn, &opts, &mut ()) {
         Err(graspbench::harness::RunError::Input { field, message }) => {

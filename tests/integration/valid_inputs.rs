@@ -191,6 +191,7 @@ fn check(text: &str, no_sim: bool) -> Outcome {
         quick: true,
         no_sim,
         seed: 0,
+        region_samples: 0,
     };
     match run_scenario(&scn, &opts, &mut ()) {
         Ok(report) => {
@@ -275,6 +276,7 @@ fn the_generator_produces_accepted_scenarios() {
         quick: true,
         no_sim: true,
         seed: 0,
+        region_samples: 0,
     };
     let report = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
     assert!(report.pass, "{:?}", report.failures);
