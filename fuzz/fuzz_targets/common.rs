@@ -53,6 +53,7 @@ pub fn check_scenario(src: &str, path: &Path) -> bool {
                 quick: true,
                 no_sim: true,
                 seed: 0,
+                region_samples: 0,
             };
             if let Err(e) = run_scenario(&scn, &opts, &mut ()) {
                 check_message("run_scenario", &e);

@@ -11,11 +11,11 @@
 //!    the one grasp at the centres, not the set.
 //! 3. **The hand.** Each candidate is tried with every assignment of regions to fingers (in
 //!    order of how well the contact normals face the fingers) and, when the scenario gives no
-//!    `object.pose`, with object poses chosen for that assignment ([`choose_poses`]). A
+//!    `object.pose`, with object poses chosen for that assignment (`choose_poses`). A
 //!    candidate is feasible when [`super::setup::plan_grasp`] plans it — inverse kinematics
 //!    within the joint limits at the touch and approach postures, finger links clear of the
 //!    object on the approach, an equilibrium inside the friction cones with the object's
-//!    weight, using at most [`MAX_FRICTION_USE`] of any cone — the tendons can deliver every finger's holding torque ([`tendon_check`]), the
+//!    weight, using at most [`MAX_FRICTION_USE`] of any cone — the tendons can deliver every finger's holding torque (`tendon_check`), the
 //!    object clears the palm, and, for a non-convex object, its regions lie on material.
 //! 4. The best `candidates` feasible ones are executed like placed grasps; the rest of the
 //!    search is reported (`report::SearchReport`).
