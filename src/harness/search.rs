@@ -136,7 +136,7 @@ pub fn search(
         _ => {
             report.reason = Some(format!(
                 "{} contacts cannot hold a solid with {} fingers: without friction spatial force \
-                 closure needs 7 point contacts (thesis §2.2, Thm. 2.3); give the contacts \
+                 closure needs 7 point contacts (thesis §2.4.4, Fig. 2.19); give the contacts \
                  friction (HardFinger with μ > 0)",
                 scn.contact.name(),
                 hand.fingers.len()
