@@ -297,7 +297,9 @@ fn run_candidates(
             scn: &placed,
             ..*bench
         };
-        grasps.push(run_grasp(&b, gi, obs, clock)?);
+        let mut plan = feasible.planned.clone();
+        plan.label = name.clone();
+        grasps.push(run_planned(&b, gi, plan, obs, clock)?);
         report.candidates[c].status = "executed".into();
         report.candidates[c].executed_as = Some(name);
     }
@@ -383,17 +385,31 @@ fn run_grasp(
     obs: &mut dyn run::Observer,
     clock: &mut Clock,
 ) -> Result<GraspReport, RunError> {
-    let (scn, opts, object) = (bench.scn, bench.opts, bench.object);
     let t0 = Instant::now();
-    let plan = match setup::plan_grasp(scn, gi, object, bench.hand) {
+    let plan = match setup::plan_grasp(bench.scn, gi, bench.object, bench.hand) {
         Ok(p) => p,
         // Infeasible is an answer: the grasp fails, with the certificate, and the other
         // grasps still run.
         Err(RunError::Infeasible(why)) => {
-            return Ok(infeasible_grasp(&scn.grasps[gi].label, &why));
+            return Ok(infeasible_grasp(&bench.scn.grasps[gi].label, &why));
         }
         Err(e) => return Err(e),
     };
+    clock.synthesis_s += t0.elapsed().as_secs_f64();
+    run_planned(bench, gi, plan, obs, clock)
+}
+
+/// Simulates and judges grasp `gi` as planned (`plan` is `setup::plan_grasp` of `bench.scn`,
+/// e.g. the grasp search's plan of a candidate).
+fn run_planned(
+    bench: &Bench<'_>,
+    gi: usize,
+    plan: setup::PlannedGrasp,
+    obs: &mut dyn run::Observer,
+    clock: &mut Clock,
+) -> Result<GraspReport, RunError> {
+    let (scn, opts, object) = (bench.scn, bench.opts, bench.object);
+    let t0 = Instant::now();
     let syn = synthesize(&plan, object.size, bench.axes)?;
     clock.synthesis_s += t0.elapsed().as_secs_f64();
     let Q = plan.reference_O;

@@ -23,6 +23,7 @@
 use super::RunError;
 use super::setup::{Object, PlannedGrasp, plan_grasp};
 use crate::contact::{ContactModel, PointContact};
+use crate::geometry::Polyhedron;
 use crate::hand::{HandModel, TensionDistributor};
 use crate::regions::{SpatialGrasp, SpatialModel, synthesize_spatial_top};
 use crate::report::{CandidateReport, SearchReport};
@@ -163,10 +164,11 @@ pub fn search(
     report.with_regions = synthesis.counts.with_regions;
     report.pruned_by_bound = synthesis.counts.pruned_by_bound;
     report.counts = synthesis.counts.to_string();
+    let pieces = material_pieces(object);
     let mut candidates = Vec::new();
     let mut feasible = 0;
     for grasp in synthesis.ranked.iter().take(MAX_TRIED) {
-        let c = try_candidate(scn, gi, object, hand, auto, grasp)?;
+        let c = try_candidate(scn, gi, object, &pieces, hand, auto, grasp)?;
         feasible += usize::from(c.plan.is_some());
         report
             .candidates
@@ -204,18 +206,18 @@ fn try_candidate(
     scn: &Scenario,
     gi: usize,
     object: &Object,
+    pieces: &[Polyhedron],
     hand: &HandModel,
     auto: AutoGrasp,
     grasp: &SpatialGrasp,
 ) -> Result<Candidate, RunError> {
-    let poly = &object.poly;
-    let points: Vec<Vector3<f64>> = grasp.grasp_points.clone();
     let normals: Vec<Vector3<f64>> = grasp
         .faces
         .iter()
-        .map(|&f| poly.faces()[f].normal())
+        .map(|&f| object.poly.faces()[f].normal())
         .collect();
-    let contacts: Vec<PointContact> = points
+    let contacts: Vec<PointContact> = grasp
+        .grasp_points
         .iter()
         .zip(&normals)
         .map(|(p, n)| PointContact::new(Point3::from(*p), *n, scn.contact))
@@ -231,7 +233,7 @@ fn try_candidate(
         plan: None,
         rejected: None,
     };
-    if let Some(why) = off_material(object, grasp) {
+    if let Some(why) = off_material(object, pieces, grasp) {
         candidate.rejected = Some(why);
         return Ok(candidate);
     }
@@ -319,9 +321,7 @@ fn place(
             .map(|&r| {
                 let f = grasp.faces[r];
                 GraspPoint {
-                    face: object.poly.faces()[f]
-                        .name()
-                        .map_or_else(|| format!("face{f}"), str::to_string),
+                    face: face_name(object, f),
                     uv: [0.0, 0.0],
                     at_O: Some(Point3::from(grasp.grasp_points[r])),
                 }
@@ -433,20 +433,31 @@ fn palm_overlap(hand: &HandModel, object: &Object, X_HO: &Isometry3<f64>) -> Opt
     })
 }
 
-/// For a non-convex object (convex pieces), a region whose disk leaves the material (a hull
-/// face over a cavity): its centre and rim must lie on a piece.
-fn off_material(object: &Object, grasp: &SpatialGrasp) -> Option<String> {
-    if object.pieces.is_empty() {
-        return None;
-    }
-    let pieces: Vec<crate::geometry::Polyhedron> = object
+/// The convex pieces of a non-convex object as polyhedra (empty for a convex one).
+fn material_pieces(object: &Object) -> Vec<Polyhedron> {
+    object
         .pieces
         .iter()
         .filter_map(|p| {
             let pts: Vec<Vector3<f64>> = p.iter().map(|q| q.coords).collect();
-            crate::geometry::Polyhedron::from_points(&pts).ok()
+            Polyhedron::from_points(&pts).ok()
         })
-        .collect();
+        .collect()
+}
+
+/// The name of hull face `f` (`face{f}` for an unnamed one).
+fn face_name(object: &Object, f: usize) -> String {
+    object.poly.faces()[f]
+        .name()
+        .map_or_else(|| format!("face{f}"), str::to_string)
+}
+
+/// For a non-convex object (convex pieces, `pieces`), a region whose disk leaves the material (a hull
+/// face over a cavity): its centre and rim must lie on a piece.
+fn off_material(object: &Object, pieces: &[Polyhedron], grasp: &SpatialGrasp) -> Option<String> {
+    if object.pieces.is_empty() {
+        return None;
+    }
     let inset = 1e-6 * object.size;
     for d in &grasp.regions {
         for k in 0..=8 {
@@ -662,14 +673,9 @@ fn reach_score(
 /// The report line of candidate `c` (its index `rank` in the tried list).
 fn candidate_report(object: &Object, c: &Candidate, rank: usize) -> CandidateReport {
     let g = &c.grasp;
-    let name = |f: usize| {
-        object.poly.faces()[f]
-            .name()
-            .map_or_else(|| format!("face{f}"), str::to_string)
-    };
     CandidateReport {
         rank: rank + 1,
-        faces: g.faces.iter().map(|&f| name(f)).collect(),
+        faces: g.faces.iter().map(|&f| face_name(object, f)).collect(),
         points_O: g.grasp_points.iter().map(|p| [p.x, p.y, p.z]).collect(),
         class: g.class.map(usize::from),
         region_radii: g.regions.iter().map(|d| d.radius).collect(),
