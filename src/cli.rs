@@ -266,23 +266,23 @@ fn write_eigenvalues(s: &mut String, g: &crate::report::GraspReport) {
     if !g.predicted.eigenvalues.is_empty() {
         let _ = writeln!(
             s,
-            "  eigenvalues of K̃ (N/m)   full model     measured    error   Nguyen Ks±Kp   error"
+            "  eigenvalues of K̃ (N/m)   full model     measured    error       target    error   Nguyen Ks±Kp   error"
         );
     }
     let n = g.predicted.eigenvalues.len();
+    let at = |v: Option<&Vec<f64>>, i: usize| v.and_then(|v| v.get(i)).copied();
     for i in 0..n {
         let p = g.predicted.eigenvalues[i];
-        let t = g
-            .predicted
-            .thesis_eigenvalues
-            .get(i)
-            .copied()
-            .unwrap_or(f64::NAN);
+        let t = at(Some(&g.predicted.thesis_eigenvalues), i).unwrap_or(f64::NAN);
+        let target = at(g.predicted.target.as_ref().map(|t| &t.eigenvalues), i);
+        let tgt = target.map_or("-".into(), |v| format!("{v:.3}"));
         match (&g.measured, &g.comparison) {
             (Some(m), Some(c)) => {
+                let te = at(Some(&c.target_rel_err), i)
+                    .map_or("-".into(), |e| format!("{:.2}%", e * 100.0));
                 let _ = writeln!(
                     s,
-                    "  λ{i}                    {p:>12.3} {:>12.3} {:>7.2}%  {t:>12.3} {:>7.2}%",
+                    "  λ{i}                    {p:>12.3} {:>12.3} {:>7.2}% {tgt:>12} {te:>8}  {t:>12.3} {:>7.2}%",
                     m.eigenvalues[i],
                     c.eigen_rel_err[i] * 100.0,
                     c.thesis_rel_err[i] * 100.0
@@ -291,11 +291,12 @@ fn write_eigenvalues(s: &mut String, g: &crate::report::GraspReport) {
             _ => {
                 let _ = writeln!(
                     s,
-                    "  λ{i}                    {p:>12.3}            -        -  {t:>12.3}"
+                    "  λ{i}                    {p:>12.3}            -        - {tgt:>12}        -  {t:>12.3}"
                 );
             }
         }
     }
+    write_target(s, g);
     if let Some(c) = &g.comparison {
         let _ = writeln!(
             s,
@@ -303,6 +304,55 @@ fn write_eigenvalues(s: &mut String, g: &crate::report::GraspReport) {
             c.max_rel_err * 100.0,
             c.tolerance * 100.0,
             if c.pass { "PASS" } else { "FAIL" }
+        );
+    }
+}
+
+/// What the user asked for against what they got: the realization, its error at the plan
+/// and as measured, and where the measured K is decoupled.
+fn write_target(s: &mut String, g: &crate::report::GraspReport) {
+    let Some(t) = &g.predicted.target else {
+        return;
+    };
+    let worst = |v: &[f64]| v.iter().fold(0.0f64, |a, b| a.max(*b)) * 100.0;
+    let _ = write!(
+        s,
+        "  target: {} K, realization {} ({}); at the plan {:.3}% (thesis mapping {:.3}%)",
+        t.kind,
+        t.realization,
+        t.status,
+        worst(&t.predicted_rel_err),
+        worst(&t.thesis_mapping_rel_err)
+    );
+    match &g.comparison {
+        Some(c) => {
+            let _ = writeln!(s, ", measured {:.3}%", c.max_target_rel_err * 100.0);
+        }
+        None => {
+            let _ = writeln!(s);
+        }
+    }
+    if let Some(m) = &g.measured
+        && let Some(c) = m.compliance_center_O
+    {
+        let cp = m.coupling.as_ref();
+        let _ = writeln!(
+            s,
+            "  measured compliance centre ({:.4}, {:.4}, {:.4}) m{}, coupling {}{}",
+            c[0],
+            c[1],
+            c[2],
+            m.compliance_center_error_m
+                .map_or(String::new(), |e| format!(
+                    ", {:.2} mm from the requested",
+                    e * 1e3
+                )),
+            cp.and_then(|c| c.at_center)
+                .map_or("-".into(), |v| format!("{v:.2e}")),
+            cp.and_then(|c| c.at_requested)
+                .map_or(String::new(), |v| format!(
+                    " ({v:.2e} at the requested centre)"
+                ))
         );
     }
 }

@@ -134,6 +134,48 @@ pub struct PredictedReport {
     /// The desired-stiffness fit behind the springs (`springs: ComplianceCenter`), if any.
     #[serde(default)]
     pub desired_fit: Option<DesiredFitReport>,
+    /// The stiffness the user asked for and how the hand was set to deliver it.
+    #[serde(default)]
+    pub target: Option<TargetReport>,
+}
+
+/// The target stiffness of a grasp and its realization by the hand (`harness::realization`).
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+pub struct TargetReport {
+    /// `springs` (the synthesized springs' K in Nguyen's model, `PerContact`) or `desired`
+    /// (the desired K, `ComplianceCenter`).
+    pub kind: String,
+    /// The target K (6×6, about Q, O axes).
+    pub K: Vec<Vec<f64>>,
+    /// Eigenvalues of its K̃, ascending, N/m.
+    pub eigenvalues: Vec<f64>,
+    /// `control.realization`: `Nguyen` (thesis Eq. 3.14) or `Compensated`.
+    pub realization: String,
+    /// `compensated`, `thesis mapping` (realization `Nguyen`), or why the compensation was not
+    /// applied.
+    pub status: String,
+    /// At the planned equilibrium (rigid contacts), per eigenvalue, the relative error of the
+    /// full model's K̃ against the target with the joint stiffness used …
+    pub predicted_rel_err: Vec<f64>,
+    /// … and with the thesis mapping (Eq. 3.14 with the Cutkosky–Kao term).
+    pub thesis_mapping_rel_err: Vec<f64>,
+    /// `‖W(K̃ − K̃_t)W‖_F`, `W = |K̃_t|^-½`, of the full model with the joint stiffness used
+    /// (what no joint stiffness removes, when compensated) …
+    pub weighted_residual: f64,
+    /// … and with the thesis mapping.
+    pub thesis_mapping_weighted_residual: f64,
+    /// Gauss–Newton iterations of the compensation (0 with the thesis mapping).
+    pub iterations: usize,
+}
+
+/// How decoupled a measured K is (`stiffness::decoupling_center`, `normalized_coupling`).
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+pub struct CouplingReport {
+    /// `‖K_t^-½ K_c K_r^-½‖₂` at the measured compliance centre (0: decoupled; < 1 for a
+    /// positive definite K) …
+    pub at_center: Option<f64>,
+    /// … and at the requested centre (`springs: ComplianceCenter`).
+    pub at_requested: Option<f64>,
 }
 
 /// How well the springs reach the desired stiffness (thesis Eq. 3.37, see
@@ -170,6 +212,16 @@ pub struct MeasuredReport {
     /// Loading vs unloading hysteresis: max relative difference of the restoring wrench
     /// between the two visits of each displaced pose.
     pub hysteresis: f64,
+    /// The point about which the measured K is best decoupled: least `‖K_t^-½ K_c‖_F` (thesis
+    /// Eq. 3.38 in the translational stiffness' metric), in O, m.
+    #[serde(default)]
+    pub compliance_center_O: Option<[f64; 3]>,
+    /// Its distance to the requested compliance centre (`springs: ComplianceCenter`), m.
+    #[serde(default)]
+    pub compliance_center_error_m: Option<f64>,
+    /// The normalized coupling there and at the requested centre.
+    #[serde(default)]
+    pub coupling: Option<CouplingReport>,
 }
 
 /// Predicted vs measured.
@@ -182,6 +234,13 @@ pub struct ComparisonReport {
     pub max_rel_err: f64,
     /// Per eigenvalue: error of Nguyen's model vs measured (same convention).
     pub thesis_rel_err: Vec<f64>,
+    /// Per eigenvalue: error of the measured K̃ against the target (`predicted.target`), same
+    /// convention: what the user gets against what they asked for.
+    #[serde(default)]
+    pub target_rel_err: Vec<f64>,
+    /// Max of `target_rel_err`.
+    #[serde(default)]
+    pub max_target_rel_err: f64,
     /// Tolerance used.
     pub tolerance: f64,
     /// Whether `max_rel_err ≤ tolerance`.

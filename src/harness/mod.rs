@@ -7,6 +7,7 @@
 pub use crate::hand::damping;
 pub mod model;
 mod protocols;
+pub mod realization;
 pub mod run;
 pub mod search;
 pub mod setup;
@@ -154,6 +155,11 @@ pub struct RunOptions {
     pub region_samples: usize,
 }
 
+/// The coordinates compared for a spatial grasp: all six.
+pub const SPATIAL_AXES: [usize; 6] = [0, 1, 2, 3, 4, 5];
+/// The coordinates compared for a planar grasp: `(d_x, d_y, δ_z)`.
+pub const PLANAR_AXES: [usize; 3] = [0, 1, 5];
+
 /// Eigenvalues of the length-normalized symmetric part `K̃ = T·sym(K)·T` on `axes`, ascending,
 /// with values below `ZERO_EIGENVALUE_REL`·λ_max reported as zero: the comparison rule
 /// [`stiffness::normalized_eigenvalues`](crate::stiffness::normalized_eigenvalues) for an
@@ -218,9 +224,9 @@ pub fn run_scenario(
     let object = setup::build_object(&scn.shape)?;
     let hand = crate::hand::HandModel::load(&scn.urdf, &scn.tendons)?;
     let axes: Vec<usize> = if scn.planar {
-        vec![0, 1, 5]
+        PLANAR_AXES.to_vec()
     } else {
-        (0..6).collect()
+        SPATIAL_AXES.to_vec()
     };
     let bench = Bench {
         scn,
@@ -424,6 +430,7 @@ fn run_planned(
         thesis_eigenvalues: syn.thesis_eigs.clone(),
         compliance_center_O: synthesis::compliance_center(&syn.thesis.k, &Q).map(|c| p3(&c)),
         desired_fit: plan.desired_fit.clone(),
+        target: Some(target_report(scn, gi, &plan, object.size, bench.axes)),
     };
     let mut m = Measurement::default();
     // Whose K̃ `predicted.eigenvalues` holds.
@@ -561,7 +568,9 @@ fn judge_simulation(
     if let Some(Km) = sim.K_measured.first() {
         let m_eigs = normalized_eigenvalues(Km, object.size, axes);
         let tol = scn.pass.eigen_rel_tol;
-        let comparison = compare_eigenvalues(&m_eigs, full_eigs, &syn.thesis_eigs, tol);
+        let target_eigs = normalized_eigenvalues(&plan.target_K, object.size, axes);
+        let comparison =
+            compare_eigenvalues(&m_eigs, full_eigs, &syn.thesis_eigs, &target_eigs, tol);
         failures.extend(comparison_failure(&plan.label, &comparison));
         m.comparison = Some(comparison);
         m.measured = Some(MeasuredReport {
@@ -575,6 +584,7 @@ fn judge_simulation(
                 .map(|k| normalized_eigenvalues(k, object.size, axes))
                 .collect(),
             hysteresis: sim.hysteresis,
+            ..decoupling_report(Km, &plan.reference_O, requested_center(scn, gi))
         });
         let rot = rz_sign(Km, scn.grasps[gi].expect_rz_stiffness);
         if let Some(msg) = rot {
@@ -718,16 +728,83 @@ fn compare_eigenvalues(
     measured: &[f64],
     full: &[f64],
     thesis: &[f64],
+    target: &[f64],
     tol: f64,
 ) -> ComparisonReport {
     let errs = eigen_errors(measured, full);
     let max = errs.iter().fold(0.0f64, |a, b| a.max(*b));
+    let target_rel_err = eigen_errors(measured, target);
     ComparisonReport {
         thesis_rel_err: eigen_errors(measured, thesis),
+        max_target_rel_err: target_rel_err.iter().fold(0.0f64, |a, b| a.max(*b)),
+        target_rel_err,
         eigen_rel_err: errs,
         max_rel_err: max,
         tolerance: tol,
         pass: max <= tol,
+    }
+}
+
+/// The requested compliance centre of grasp `gi` (`springs: ComplianceCenter`), in O.
+fn requested_center(scn: &Scenario, gi: usize) -> Option<Point3<f64>> {
+    match &scn.grasps[gi].springs {
+        crate::scenario::SpringSynthesis::ComplianceCenter(cc) => Some(cc.center_O),
+        crate::scenario::SpringSynthesis::PerContact { .. } => None,
+    }
+}
+
+/// Where the measured `K` (about `reference_O`) is best decoupled, how far that is from the
+/// requested centre, and the normalized coupling at both (`stiffness::decoupling_center`).
+fn decoupling_report(
+    K: &Matrix6<f64>,
+    reference_O: &Point3<f64>,
+    requested: Option<Point3<f64>>,
+) -> MeasuredReport {
+    let d = crate::stiffness::decoupling_center(K, reference_O);
+    MeasuredReport {
+        K: Vec::new(),
+        eigenvalues: Vec::new(),
+        asymmetry: 0.0,
+        amplitudes: Vec::new(),
+        eigenvalues_per_amplitude: Vec::new(),
+        hysteresis: 0.0,
+        compliance_center_O: d.map(|d| p3(&d.center)),
+        compliance_center_error_m: d.zip(requested).map(|(d, r)| (d.center - r).norm()),
+        coupling: d.map(|d| CouplingReport {
+            at_center: d.coupling,
+            at_requested: requested
+                .and_then(|r| crate::stiffness::normalized_coupling(K, reference_O, &r)),
+        }),
+    }
+}
+
+/// The target of grasp `gi` and its realization at the planned equilibrium.
+fn target_report(
+    scn: &Scenario,
+    gi: usize,
+    plan: &setup::PlannedGrasp,
+    size: f64,
+    axes: &[usize],
+) -> TargetReport {
+    let r = &plan.realization;
+    let target_eigs = normalized_eigenvalues(&plan.target_K, size, axes);
+    let errs =
+        |K: &Matrix6<f64>| eigen_errors(&normalized_eigenvalues(K, size, axes), &target_eigs);
+    TargetReport {
+        kind: match requested_center(scn, gi) {
+            Some(_) => "desired",
+            None => "springs",
+        }
+        .into(),
+        K: rows6(&plan.target_K),
+        eigenvalues: target_eigs.clone(),
+        realization: scn.control.realization.name().into(),
+        status: r.status.describe(),
+        predicted_rel_err: errs(&r.K),
+        thesis_mapping_rel_err: errs(&r.K_start),
+        weighted_residual: r.weighted_residual,
+        thesis_mapping_weighted_residual: r.start_weighted_residual,
+        iterations: r.iterations,
     }
 }
 
@@ -828,6 +905,7 @@ fn infeasible_grasp(label: &str, why: &InfeasibleGrasp) -> GraspReport {
             thesis_eigenvalues: Vec::new(),
             compliance_center_O: None,
             desired_fit: None,
+            target: None,
         },
         measured: None,
         comparison: None,

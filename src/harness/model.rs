@@ -110,6 +110,71 @@ pub struct FingerEquilibrium {
     pub F_H: Vector3<f64>,
 }
 
+/// One finger's equations linearized about the grasp's equilibrium ([`FullModel::linearize`]):
+/// `R_y·δy + R_x·x = 0` for the unknowns `y = (θ, s, F)` and the object displacement `x`, and the
+/// finger's wrench `δw = W_y·δy + W_x·x` (about the displaced reference, displaced O axes). The
+/// joint stiffness enters only the statics rows, as `−fs·K_θ·δθ` (the set point is re-chosen to
+/// keep the equilibrium force, `θ_d = θ₀ + K_θ⁻¹·Jᵀ·F₀`), so the finger's share of `K` is
+/// `K_i(K_θ) = −W_x + W_y·(R_y⁰ − fs·E·K_θ·P)⁻¹·R_x` with `E`, `P` the statics rows and the joint
+/// columns: exact to first order for any `K_θ`, and cheap (one 8×8 solve).
+#[derive(Debug, Clone, Copy)]
+pub struct FingerLinearization {
+    /// `∂R/∂y` without the controller's `−fs·K_θ` block.
+    Ry0: SMatrix<f64, 8, 8>,
+    /// `∂R/∂x`.
+    Rx: SMatrix<f64, 8, 6>,
+    /// `∂w/∂y`.
+    Wy: SMatrix<f64, 6, 8>,
+    /// `∂w/∂x` at fixed `y`.
+    Wx: nalgebra::Matrix6<f64>,
+    /// Row scale of the statics equations.
+    fs: f64,
+}
+
+impl FingerLinearization {
+    fn Ry(&self, K_theta: &Matrix3<f64>) -> SMatrix<f64, 8, 8> {
+        let mut Ry = self.Ry0;
+        for r in 0..3 {
+            for c in 0..3 {
+                Ry[(5 + r, c)] -= self.fs * K_theta[(r, c)];
+            }
+        }
+        Ry
+    }
+
+    /// The finger's share of the object stiffness `K` (about the model's reference, O axes)
+    /// under joint stiffness `K_theta`; `None` if the finger's equations are singular there.
+    pub fn stiffness(&self, K_theta: &Matrix3<f64>) -> Option<nalgebra::Matrix6<f64>> {
+        let lu = self.Ry(K_theta).lu();
+        let dy = lu.solve(&self.Rx)?;
+        Some(self.Wy * dy - self.Wx)
+    }
+
+    /// `K_i(K_θ)` and its derivatives along the joint-stiffness directions `dK`:
+    /// `∂K_i = W_y·A⁻¹·(fs·E·dK·P)·A⁻¹·R_x`, `A = R_y(K_θ)`.
+    pub fn stiffness_and_derivatives(
+        &self,
+        K_theta: &Matrix3<f64>,
+        dK: &[Matrix3<f64>],
+    ) -> Option<(nalgebra::Matrix6<f64>, Vec<nalgebra::Matrix6<f64>>)> {
+        let A = self.Ry(K_theta);
+        let dy = A.lu().solve(&self.Rx)?;
+        let K = self.Wy * dy - self.Wx;
+        let left = A.transpose().lu().solve(&self.Wy.transpose())?.transpose(); // W_y·A⁻¹
+        let derivs = dK
+            .iter()
+            .map(|d| {
+                // (fs·E·dK·P)·dy has rows 5..8 = fs·dK·dy[0..3, :].
+                let mut m = SMatrix::<f64, 8, 6>::zeros();
+                let block = d * dy.fixed_rows::<3>(0) * self.fs;
+                m.fixed_rows_mut::<3>(5).copy_from(&block);
+                left * m
+            })
+            .collect();
+        Some((K, derivs))
+    }
+}
+
 /// The full quasi-static model of a grasp.
 #[derive(Debug, Clone)]
 pub struct FullModel {
@@ -274,15 +339,88 @@ impl FullModel {
         let mut w = Wrench::zero();
         for i in 0..self.fingers.len() {
             let y = self.solve_finger(i, &X, x)?;
-            let theta = Vector3::new(y[0], y[1], y[2]);
-            let F = Vector3::new(y[5], y[6], y[7]);
-            let n = X.rotation * self.fingers[i].n_O;
-            let q = self.fingers[i].finger.forward(&theta).tip_centre
-                - n * self.fingers[i].finger.tip_radius;
-            w = w + Wrench::from_force_at(F, &Point3::from(q)).about(&Q);
+            w = w + self.finger_wrench_H(i, &y, &X, &Q);
         }
         let Rt = X.rotation.inverse();
         Ok(Wrench::new(Rt * w.force, Rt * w.moment))
+    }
+
+    /// Finger `i`'s wrench on the object for the unknowns `y = (θ, s, F)` with the object at
+    /// `X`, about `Q` (in H), in H axes.
+    fn finger_wrench_H(&self, i: usize, y: &Y, X: &Isometry3<f64>, Q: &Point3<f64>) -> Wrench {
+        let theta = Vector3::new(y[0], y[1], y[2]);
+        let F = Vector3::new(y[5], y[6], y[7]);
+        let n = X.rotation * self.fingers[i].n_O;
+        let q = self.fingers[i].finger.forward(&theta).tip_centre
+            - n * self.fingers[i].finger.tip_radius;
+        Wrench::from_force_at(F, &Point3::from(q)).about(Q)
+    }
+
+    /// Finger `i`'s equations linearized about the equilibrium (the implicit-function theorem on
+    /// the 8 equations of the module doc), with its joint stiffness kept apart so that the
+    /// finger's share of `K` can be evaluated for any `K_θ` ([`FingerLinearization`]).
+    /// Jacobians by central differences of the residual and of the wrench.
+    pub fn linearize(&self, i: usize) -> FingerLinearization {
+        let f = &self.fingers[i];
+        let e = &self.eq[i];
+        let mut y0 = Y::zeros();
+        y0.fixed_rows_mut::<3>(0).copy_from(&f.theta0);
+        y0.fixed_rows_mut::<3>(5).copy_from(&e.F_H);
+        let X0 = self.X_HO0;
+        let Q0 = X0 * self.reference_O;
+        let Rt0 = X0.rotation.inverse();
+        let in_O = |w: Wrench| Wrench::new(Rt0 * w.force, Rt0 * w.moment).to_vector();
+        let scale = Y::from_column_slice(&[1e-6, 1e-6, 1e-6, 1e-7, 1e-7, 1e-6, 1e-6, 1e-6]);
+        let mut Ry = SMatrix::<f64, 8, 8>::zeros();
+        let mut Wy = SMatrix::<f64, 6, 8>::zeros();
+        for j in 0..8 {
+            let h = scale[j] * (1.0 + y0[j].abs());
+            let (mut yp, mut ym) = (y0, y0);
+            yp[j] += h;
+            ym[j] -= h;
+            Ry.set_column(
+                j,
+                &((self.residual(i, &yp, &X0) - self.residual(i, &ym, &X0)) / (2.0 * h)),
+            );
+            let dw = in_O(self.finger_wrench_H(i, &yp, &X0, &Q0))
+                - in_O(self.finger_wrench_H(i, &ym, &X0, &Q0));
+            Wy.set_column(j, &(dw / (2.0 * h)));
+        }
+        let mut Rx = SMatrix::<f64, 8, 6>::zeros();
+        let mut Wx = nalgebra::Matrix6::zeros();
+        for a in 0..6 {
+            let h = if a < 3 { 1e-7 } else { 1e-6 };
+            let mut xp = Vector6::zeros();
+            xp[a] = h;
+            let (Xp, Xm) = (self.displaced_pose(&xp), self.displaced_pose(&(-xp)));
+            Rx.set_column(
+                a,
+                &((self.residual(i, &y0, &Xp) - self.residual(i, &y0, &Xm)) / (2.0 * h)),
+            );
+            // The wrench in the displaced axes, about the displaced reference point.
+            let w = |X: &Isometry3<f64>| {
+                let w = self.finger_wrench_H(i, &y0, X, &(X * self.reference_O));
+                let Rt = X.rotation.inverse();
+                Wrench::new(Rt * w.force, Rt * w.moment).to_vector()
+            };
+            Wx.set_column(a, &((w(&Xp) - w(&Xm)) / (2.0 * h)));
+        }
+        // The statics rows are `fs·(K_θ(θ_d − θ) − JᵀF)` with θ_d holding the equilibrium
+        // force, so `∂/∂θ` carries `−fs·K_θ`: take it out.
+        let fs = 1.0 / (1.0 + e.F_H.norm());
+        let mut Ry0 = Ry;
+        for r in 0..3 {
+            for c in 0..3 {
+                Ry0[(5 + r, c)] += fs * f.K_theta[(r, c)];
+            }
+        }
+        FingerLinearization {
+            Ry0,
+            Rx,
+            Wy,
+            Wx,
+            fs,
+        }
     }
 
     /// Per finger, after the displacement `x`: the contact force on the object and the object's

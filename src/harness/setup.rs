@@ -7,10 +7,10 @@ use crate::contact::{ContactModel, PointContact};
 use crate::equilibrium::{self, EquilibriumForces, EquilibriumOptions, InternalForce};
 use crate::geometry::{Polyhedron, primitives};
 use crate::hand::{Finger, HandModel};
-use crate::scenario::{Grasp, Scenario, Shape, SpringSynthesis};
+use crate::scenario::{Grasp, Realization, Scenario, Shape, SpringSynthesis};
 use crate::screw::Wrench;
 use crate::stiffness::{ContactStiffness, SpringSet};
-use nalgebra::{Matrix3, Point3, Vector3};
+use nalgebra::{Matrix3, Matrix6, Point3, Vector3};
 
 /// The object as built from the scenario.
 #[derive(Debug, Clone)]
@@ -240,6 +240,12 @@ pub struct PlannedGrasp {
     pub reference_O: Point3<f64>,
     /// The desired-stiffness fit behind the springs, when they were synthesized.
     pub desired_fit: Option<crate::report::DesiredFitReport>,
+    /// The stiffness the user asked for, about `reference_O` in O axes: the springs' `K`
+    /// (Nguyen's model) for `PerContact`, the desired `K` for `ComplianceCenter`.
+    pub target_K: Matrix6<f64>,
+    /// What the hand-aware realization did, or (`control.realization: Nguyen`) how far the
+    /// thesis mapping is from the target.
+    pub realization: super::realization::Realized,
 }
 
 /// Relative tangential stiffness given to a frictionless finger so that its controller holds
@@ -257,6 +263,14 @@ pub fn plan_grasp(
     let (contacts, faces) = place_contacts(scn, gi, object)?;
     let forces = equilibrium_forces(scn, grasp, object, &contacts)?;
     let (springs, reference_O, desired_fit) = plan_springs(scn, gi, object, &contacts, &forces)?;
+    let target_K = match &grasp.springs {
+        SpringSynthesis::ComplianceCenter(cc) => crate::stiffness::change_reference(
+            &super::synthesis::desired_matrix(cc, scn.control.stiffness_scale),
+            &cc.center_O,
+            &reference_O,
+        ),
+        SpringSynthesis::PerContact { .. } => springs.stiffness(&reference_O)?.k,
+    };
     // Hand postures and joint stiffness.
     let mut fingers = Vec::new();
     for (i, c) in contacts.iter().enumerate() {
@@ -267,6 +281,21 @@ pub fn plan_grasp(
     if scn.sim.finger_links_collide {
         check_finger_clearance(scn, gi, object, hand, &fingers)?;
     }
+    let target = super::realization::Target {
+        K: &target_K,
+        reference_O,
+        size: object.size,
+        axes: if scn.planar {
+            &crate::harness::PLANAR_AXES
+        } else {
+            &crate::harness::SPATIAL_AXES
+        },
+        center_O: match &grasp.springs {
+            SpringSynthesis::ComplianceCenter(cc) => Some(cc.center_O),
+            SpringSynthesis::PerContact { .. } => None,
+        },
+    };
+    let realization = realize(scn, hand, &mut fingers, &target)?;
     Ok(PlannedGrasp {
         label: grasp.label.clone(),
         contacts,
@@ -275,7 +304,64 @@ pub fn plan_grasp(
         fingers,
         reference_O,
         desired_fit,
+        target_K,
+        realization,
     })
+}
+
+/// The hand-aware realization of `target_K` (`super::realization`): the full model of the hand
+/// at the planned equilibrium (rigid contacts: the simulator's contact compliance is not known
+/// before it runs, and is ≥ 1000× the springs), compensated when `control.realization` says
+/// so. When the compensation is applied, each finger's joint stiffness, set point (the same
+/// planned force) and damping are replaced.
+fn realize(
+    scn: &Scenario,
+    hand: &HandModel,
+    fingers: &mut [PlannedFinger],
+    target: &super::realization::Target<'_>,
+) -> Result<super::realization::Realized, RunError> {
+    use super::model::{FullModel, ModelFinger};
+    use super::realization::{RealizationStatus, compensate};
+    let sticking = !matches!(scn.contact, ContactModel::Frictionless);
+    let model_fingers = fingers
+        .iter()
+        .map(|pf| ModelFinger {
+            finger: hand.fingers[pf.index].clone(),
+            theta0: pf.theta_touch,
+            K_theta: pf.K_theta,
+            theta_d: pf.theta_d,
+            n_O: pf.contact.n.into_inner(),
+            k_contact: f64::INFINITY,
+            sticking,
+        })
+        .collect();
+    let model = FullModel::new(model_fingers, scn.X_HO, target.reference_O)?;
+    let J: Vec<Matrix3<f64>> = fingers
+        .iter()
+        .map(|pf| hand.fingers[pf.index].jacobian_point(&pf.theta_touch, &pf.p_D))
+        .collect();
+    let start: Vec<Matrix3<f64>> = fingers.iter().map(|pf| pf.K_theta).collect();
+    let apply = scn.control.realization == Realization::Compensated;
+    let realized = compensate(&model, &start, &J, target, apply)
+        .ok_or(RunError::SingularJointStiffness { finger: 0 })?;
+    if realized.status == RealizationStatus::ThesisMapping {
+        return Ok(realized);
+    }
+    let n = fingers.len() as f64;
+    for (i, pf) in fingers.iter_mut().enumerate() {
+        let K_theta = realized.K_theta[i];
+        let F_H = scn.X_HO.rotation * pf.F_O;
+        pf.K_theta = K_theta;
+        pf.theta_d = pf.theta_touch
+            + K_theta
+                .try_inverse()
+                .ok_or(RunError::SingularJointStiffness { finger: pf.index })?
+                * (J[i].transpose() * F_H);
+        let loaded = pf.mass + J[i].transpose() * J[i] * (scn.mass / n);
+        pf.damping = super::damping::modal_damping(&loaded, &K_theta, scn.control.damping_ratio)
+            .ok_or(RunError::MassMatrixNotPositiveDefinite { finger: pf.index })?;
+    }
+    Ok(realized)
 }
 
 /// Each contact's `(face name, point index)`.

@@ -42,6 +42,17 @@ pub fn compliance_center(k: &Matrix6<f64>, q: &Point3<f64>) -> Option<Point3<f64
     crate::stiffness::compliance_center_3d(k, q).map(|c| c.center)
 }
 
+/// The desired `K` of a compliance-centre grasp about its centre: `diag(k_t·I, k_r·I)` times
+/// `stiffness_scale` (N/m, N·m/rad).
+pub fn desired_matrix(spec: &ComplianceCenterSpec, stiffness_scale: f64) -> Matrix6<f64> {
+    let mut k = Matrix6::zeros();
+    k.fixed_view_mut::<3, 3>(0, 0)
+        .copy_from(&(Matrix3::identity() * (spec.k_translation * stiffness_scale)));
+    k.fixed_view_mut::<3, 3>(3, 3)
+        .copy_from(&(Matrix3::identity() * (spec.k_rotation * stiffness_scale)));
+    k
+}
+
 /// Springs giving the grasp a stiffness decoupled about `center`: translational `k_t·I` and
 /// rotational `k_r·I` there, fitted by the desired-stiffness QP with freely oriented springs
 /// (active stiffness, Fig. 3.7) and the compliance center imposed exactly; `Kp` of the contact
@@ -57,17 +68,9 @@ pub fn compliance_center_springs(
     center: &Point3<f64>,
     size: f64,
 ) -> Result<(Vec<ContactStiffness>, crate::report::DesiredFitReport), RunError> {
-    let ComplianceCenterSpec {
-        k_translation,
-        k_rotation,
-        ..
-    } = *spec;
+    let ComplianceCenterSpec { k_translation, .. } = *spec;
     let s = stiffness_scale;
-    let mut k = Matrix6::zeros();
-    k.fixed_view_mut::<3, 3>(0, 0)
-        .copy_from(&(Matrix3::identity() * (k_translation * s)));
-    k.fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&(Matrix3::identity() * (k_rotation * s)));
+    let k = desired_matrix(spec, s);
     let desired = DesiredStiffness {
         k,
         reference: *center,

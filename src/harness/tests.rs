@@ -123,9 +123,14 @@ fn the_comparison_treats_predicted_zeros_against_the_largest_eigenvalue() {
         &[0.001, 10.0, 20.2],
         &[0.0, 10.0, 20.0],
         &[0.0, 9.0, 20.0],
+        &[0.0, 10.0, 25.0],
         0.02,
     );
     assert_eq!(c.eigen_rel_err.len(), 3);
+    // Against the target: λ0 against λ_max (25), λ2 relative.
+    assert!((c.target_rel_err[0] - 0.001 / 25.0).abs() < 1e-15);
+    assert!((c.target_rel_err[2] - 4.8 / 25.0).abs() < 1e-12);
+    assert!((c.max_target_rel_err - 4.8 / 25.0).abs() < 1e-12);
     assert!((c.eigen_rel_err[0] - 0.001 / 20.0).abs() < 1e-15);
     assert_eq!(c.eigen_rel_err[1], 0.0);
     assert!((c.eigen_rel_err[2] - 0.01).abs() < 1e-12);
@@ -133,13 +138,13 @@ fn the_comparison_treats_predicted_zeros_against_the_largest_eigenvalue() {
     assert!((c.max_rel_err - 0.01).abs() < 1e-12);
     assert!(c.pass);
     assert_eq!(comparison_failure("g", &c), None);
-    let strict = compare_eigenvalues(&[0.001, 10.0, 20.2], &[0.0, 10.0, 20.0], &[], 0.005);
+    let strict = compare_eigenvalues(&[0.001, 10.0, 20.2], &[0.0, 10.0, 20.0], &[], &[], 0.005);
     assert!(!strict.pass);
     let msg = comparison_failure("g", &strict).unwrap();
     assert!(msg.contains("1.00% > 0.50%"), "{msg}");
     // A predicted value under the zero threshold is a zero too.
     let tiny = 0.5 * ZERO_EIGENVALUE_REL * 20.0;
-    let z = compare_eigenvalues(&[0.01, 20.0], &[tiny, 20.0], &[], 1.0);
+    let z = compare_eigenvalues(&[0.01, 20.0], &[tiny, 20.0], &[], &[], 1.0);
     assert!((z.eigen_rel_err[0] - (0.01 - tiny).abs() / 20.0).abs() < 1e-15);
 }
 
@@ -323,4 +328,161 @@ fn the_watchdog_stops_a_run_at_its_step_budget_with_the_recording_complete() {
     // The real budget: twice the bound, which the cube's full run (25 513 steps) stays under.
     let budget = protocols::step_budget(&scn);
     assert!(budget > 4 * 25_513, "budget {budget} steps");
+}
+
+/// The full model of a plan at its planned equilibrium, with the plan's joint stiffness.
+fn planned_model(
+    scn: &Scenario,
+    hand: &HandModel,
+    plan: &setup::PlannedGrasp,
+    k_contact: f64,
+) -> model::FullModel {
+    let fingers = plan
+        .fingers
+        .iter()
+        .map(|pf| model::ModelFinger {
+            finger: hand.fingers[pf.index].clone(),
+            theta0: pf.theta_touch,
+            K_theta: pf.K_theta,
+            theta_d: pf.theta_d,
+            n_O: pf.contact.n.into_inner(),
+            k_contact,
+            sticking: !matches!(scn.contact, ContactModel::Frictionless),
+        })
+        .collect();
+    model::FullModel::new(fingers, scn.X_HO, plan.reference_O).unwrap()
+}
+
+/// The implicit-function linearization of every finger sums to the full model's central-
+/// difference stiffness (converged Newton solves at ±h), with rigid and compliant contacts,
+/// on a sticking and a frictionless grasp; and its derivative along a joint-stiffness
+/// direction matches a finite difference of it.
+#[test]
+fn finger_linearization_matches_the_full_models_central_differences() {
+    for (name, k_contact) in [
+        ("cube", f64::INFINITY),
+        ("cube", 2e6),
+        ("triangle_ring", f64::INFINITY),
+        ("tetrahedron", 5e5),
+    ] {
+        let scn = scenario(name);
+        let object = setup::build_object(&scn.shape).unwrap();
+        let hand = HandModel::load(&scn.urdf, &scn.tendons).unwrap();
+        let plan = setup::plan_grasp(&scn, 0, &object, &hand).unwrap();
+        let full = planned_model(&scn, &hand, &plan, k_contact);
+        let K_fd = full.stiffness(1e-6 * object.size, 1e-5).unwrap();
+        let mut K_lin = Matrix6::zeros();
+        for (i, pf) in plan.fingers.iter().enumerate() {
+            K_lin += full.linearize(i).stiffness(&pf.K_theta).unwrap();
+        }
+        let err = (K_lin - K_fd).norm() / K_fd.norm();
+        assert!(
+            err < 1e-6,
+            "{name} k_c {k_contact}: rel err {err:e}\n{K_lin}\n{K_fd}"
+        );
+        // Derivative along a joint-stiffness direction of finger 0.
+        let lin = full.linearize(0);
+        let K0 = plan.fingers[0].K_theta;
+        let dK = nalgebra::Matrix3::new(1.0, 0.3, 0.0, 0.3, 0.5, -0.2, 0.0, -0.2, 0.8) * 1e-2;
+        let (_, d) = lin.stiffness_and_derivatives(&K0, &[dK]).unwrap();
+        let h = 1e-3;
+        let fd = (lin.stiffness(&(K0 + dK * h)).unwrap() - lin.stiffness(&(K0 - dK * h)).unwrap())
+            / (2.0 * h);
+        let err = (d[0] - fd).norm() / fd.norm().max(1e-300);
+        assert!(err < 1e-6, "{name}: derivative rel err {err:e}");
+    }
+}
+
+/// The compensated realization brings the full model (rigid contacts, at the plan) closer to
+/// the springs' K on the shipped per-contact grasps than the thesis mapping, never worse, and
+/// leaves the equilibrium unchanged: every finger still exerts its planned force.
+#[test]
+fn compensation_reaches_the_springs_k_in_the_full_model() {
+    for name in ["cube", "tetrahedron", "hexprism", "triangle_ring"] {
+        let scn = scenario(name);
+        let object = setup::build_object(&scn.shape).unwrap();
+        let hand = HandModel::load(&scn.urdf, &scn.tendons).unwrap();
+        for gi in 0..scn.grasps.len() {
+            let plan = setup::plan_grasp(&scn, gi, &object, &hand).unwrap();
+            let r = &plan.realization;
+            assert_ne!(
+                r.status,
+                realization::RealizationStatus::ThesisMapping,
+                "{name}"
+            );
+            let axes: &[usize] = if scn.planar {
+                &PLANAR_AXES
+            } else {
+                &SPATIAL_AXES
+            };
+            let t = normalized_eigenvalues(&plan.target_K, object.size, axes);
+            let after = eigen_errors(&normalized_eigenvalues(&r.K, object.size, axes), &t);
+            let before = eigen_errors(&normalized_eigenvalues(&r.K_start, object.size, axes), &t);
+            let worst = |v: &[f64]| v.iter().fold(0.0f64, |a, b| a.max(*b));
+            eprintln!(
+                "{name}[{gi}]: thesis mapping {:.3}% → compensated {:.4}% (residual {:.2e} → {:.2e}, {} it)",
+                worst(&before) * 100.0,
+                worst(&after) * 100.0,
+                r.start_weighted_residual,
+                r.weighted_residual,
+                r.iterations
+            );
+            // Never worse than the thesis mapping, in the eigenvalues or the matrix; the planar
+            // frictionless ring (3 compared eigenvalues) is met exactly.
+            assert!(worst(&after) <= worst(&before) + 1e-12, "{name}[{gi}]");
+            assert!(
+                r.weighted_residual <= r.start_weighted_residual * (1.0 + 1e-9),
+                "{name}[{gi}]"
+            );
+            if scn.planar {
+                assert!(
+                    worst(&after) < 1e-5,
+                    "{name}[{gi}]: {:.4}%",
+                    worst(&after) * 100.0
+                );
+            }
+            // Same forces: the model built from the compensated plan has the planned forces.
+            let full = planned_model(&scn, &hand, &plan, f64::INFINITY);
+            for (e, pf) in full.equilibrium().iter().zip(&plan.fingers) {
+                let F_O = scn.X_HO.rotation.inverse() * e.F_H;
+                assert!(
+                    (F_O - pf.F_O).norm() < 1e-9 * (1.0 + pf.F_O.norm()),
+                    "{name}"
+                );
+            }
+        }
+    }
+}
+
+/// What no joint stiffness compensates is the tips' rolling: on the cube, the compensated
+/// error at the plan falls with the fingertip radius (8 → 4 → 2 → 0.5 mm: 1.45, 0.93, 0.64,
+/// 0.16% when written) and is under 0.2% at 0.5 mm.
+#[test]
+fn the_uncompensated_part_scales_with_the_tip_radius() {
+    let mut scn = scenario("cube");
+    // Small tips leave the distal link's cylinder nearer the face than the tip.
+    scn.sim.finger_links_collide = false;
+    let object = setup::build_object(&scn.shape).unwrap();
+    let mut errs = Vec::new();
+    for r in [0.008, 0.004, 0.002, 0.0005] {
+        let mut hand = HandModel::load(&scn.urdf, &scn.tendons).unwrap();
+        for f in &mut hand.fingers {
+            f.tip_radius = r;
+        }
+        let plan = setup::plan_grasp(&scn, 0, &object, &hand).unwrap();
+        let t = normalized_eigenvalues(&plan.target_K, object.size, &SPATIAL_AXES);
+        let e = eigen_errors(
+            &normalized_eigenvalues(&plan.realization.K, object.size, &SPATIAL_AXES),
+            &t,
+        );
+        errs.push(e.iter().fold(0.0f64, |a, b| a.max(*b)));
+    }
+    eprintln!("compensated error by tip radius 8/4/2/0.5 mm: {errs:?}");
+    for k in 0..3 {
+        assert!(
+            errs[k + 1] < 0.75 * errs[k],
+            "smaller tips, smaller error: {errs:?}"
+        );
+    }
+    assert!(errs[3] < 2e-3, "{errs:?}");
 }

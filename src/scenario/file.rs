@@ -375,8 +375,11 @@ pub struct ControlFile {
     /// Joint damping ratio used to choose D from K_θ and the link inertia, in
     /// [0, [`super::MAX_DAMPING_RATIO`]] (100).
     pub damping_ratio: f64,
-    /// Apply the geometric correction ∂(Jᵀf)/∂θ (Cutkosky & Kao 1989).
+    /// Apply the geometric correction ∂(Jᵀf)/∂θ (Cutkosky & Kao 1989) in the thesis mapping.
     pub geometric_correction: bool,
+    /// `Compensated` (default: the hand delivers the target stiffness) or `Nguyen` (the
+    /// thesis mapping, Eq. 3.14).
+    pub realization: super::model::Realization,
 }
 
 impl Default for ControlFile {
@@ -386,6 +389,7 @@ impl Default for ControlFile {
             stiffness_scale: 1.0,
             damping_ratio: 1.0,
             geometric_correction: true,
+            realization: super::model::Realization::Compensated,
         }
     }
 }

@@ -26,8 +26,8 @@ pub use locate::{FieldLocation, locate, locate_nearest};
 pub use mesh::{MeshError, MeshFormat, MeshVertex, read_mesh_vertices};
 pub use model::{
     AutoGrasp, ComplianceCenterSpec, Control, DisturbanceProtocol, Grasp, GraspPoint, GraspPoints,
-    Outputs, PassCriteria, Protocols, Scenario, Shape, SignExpectation, SimSettings, SlipProtocol,
-    SpringSynthesis, StabilityProtocol, StiffnessProtocol,
+    Outputs, PassCriteria, Protocols, Realization, Scenario, Shape, SignExpectation, SimSettings,
+    SlipProtocol, SpringSynthesis, StabilityProtocol, StiffnessProtocol,
 };
 
 /// A scenario error: where (file, line, column, field) and what.

@@ -252,6 +252,29 @@ pub enum SignExpectation {
     Negative,
 }
 
+/// How the synthesized stiffness becomes the hand's joint stiffness.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
+pub enum Realization {
+    /// The thesis mapping: Eq. 3.14, `K_θ = Jᵀ·K_F·J`, with the Cutkosky–Kao term when
+    /// `geometric_correction` is set. The hand then adds the rolling of its tips and the
+    /// kinematics under load to the springs' `K`.
+    Nguyen,
+    /// The hand-aware realization (`harness::realization`): the joint stiffness for which the
+    /// full model of the hand has the target `K` (the springs' `K`, or the desired one).
+    #[default]
+    Compensated,
+}
+
+impl Realization {
+    /// The name used in files and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Nguyen => "Nguyen",
+            Self::Compensated => "Compensated",
+        }
+    }
+}
+
 /// Controller settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Control {
@@ -263,8 +286,11 @@ pub struct Control {
     /// Joint damping ratio used to choose D from K_θ and the link inertia, in
     /// [0, [`super::MAX_DAMPING_RATIO`]].
     pub damping_ratio: f64,
-    /// Apply the geometric correction ∂(Jᵀf)/∂θ (Cutkosky & Kao 1989).
+    /// Apply the geometric correction ∂(Jᵀf)/∂θ (Cutkosky & Kao 1989) in the thesis mapping
+    /// (the compensated realization starts from it and removes the rest).
     pub geometric_correction: bool,
+    /// How the springs become joint stiffness.
+    pub realization: Realization,
 }
 
 /// Physics settings.

@@ -1141,6 +1141,7 @@ impl Validator<'_> {
             stiffness_scale: c.stiffness_scale,
             damping_ratio: c.damping_ratio,
             geometric_correction: c.geometric_correction,
+            realization: c.realization,
         })
     }
 

@@ -85,6 +85,77 @@ pub fn compliance_center_3d(
     })
 }
 
+/// Where a (measured) spatial `K` is best decoupled, and how decoupled it is.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Decoupling {
+    /// The point `C` minimizing `‖K_t^{-½}·K_c(C)‖_F` (Eq. 3.38 in the metric of the
+    /// translational stiffness: unit-free, and `K_c(C) = 0` when `K` has an exact compliance
+    /// centre), in O, m.
+    pub center: Point3<f64>,
+    /// [`normalized_coupling`] there (`None` if `K_r(C)` is not positive definite).
+    pub coupling: Option<f64>,
+}
+
+/// The normalized coupling of `K` (about `reference`) at `at`:
+/// `‖K_t^{-½}·K_c·K_r^{-½}‖₂` of `sym K` moved to `at` ([`change_reference`]).
+/// Dimensionless and frame-free: 0 when the translations and rotations about `at` are decoupled
+/// (a compliance centre, thesis §3.3.3), below 1 exactly when `K` is positive definite (the
+/// Schur complement `K_r − K_cᵀK_t⁻¹K_c ≻ 0`). `None` unless both diagonal blocks there are
+/// positive definite.
+pub fn normalized_coupling(
+    k: &Matrix6<f64>,
+    reference: &Point3<f64>,
+    at: &Point3<f64>,
+) -> Option<f64> {
+    let ko = change_reference(&((k + k.transpose()) * 0.5), reference, at);
+    let inv_sqrt = |m: nalgebra::Matrix3<f64>| -> Option<nalgebra::Matrix3<f64>> {
+        let e = nalgebra::SymmetricEigen::new(m);
+        if e.eigenvalues.min().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+            return None;
+        }
+        let d = e.eigenvalues.map(|l| 1.0 / l.sqrt());
+        Some(e.eigenvectors * nalgebra::Matrix3::from_diagonal(&d) * e.eigenvectors.transpose())
+    };
+    let wt = inv_sqrt(ko.fixed_view::<3, 3>(0, 0).into_owned())?;
+    let wr = inv_sqrt(ko.fixed_view::<3, 3>(3, 3).into_owned())?;
+    let c = wt * ko.fixed_view::<3, 3>(0, 3) * wr;
+    c.try_svd(false, false, f64::EPSILON, super::synthesis::SVD_MAX_ITER)
+        .map(|s| s.singular_values.max())
+}
+
+/// The best-decoupled point of `K` (about `reference`): [`Decoupling`]. Linear least squares,
+/// since `K_c` moved to `reference + r` is `K_c + K_t·[r]×`. `None` if `K_t` is not positive
+/// definite.
+pub fn decoupling_center(k: &Matrix6<f64>, reference: &Point3<f64>) -> Option<Decoupling> {
+    let ks = (k + k.transpose()) * 0.5;
+    let kt = ks.fixed_view::<3, 3>(0, 0).into_owned();
+    let kc = ks.fixed_view::<3, 3>(0, 3).into_owned();
+    let e = nalgebra::SymmetricEigen::new(kt);
+    if e.eigenvalues.min().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return None;
+    }
+    let w = e.eigenvectors
+        * nalgebra::Matrix3::from_diagonal(&e.eigenvalues.map(|l| 1.0 / l.sqrt()))
+        * e.eigenvectors.transpose();
+    // min_r ‖W·K_c + W·K_t·[r]×‖_F: 9 equations in r.
+    let mut a = DMatrix::zeros(9, 3);
+    for i in 0..3 {
+        let m = w * kt * skew(&Vector3::ith(i, 1.0));
+        for (row, v) in m.iter().enumerate() {
+            a[(row, i)] = *v;
+        }
+    }
+    let b = DVector::from_iterator(9, (w * kc).iter().map(|v| -v));
+    let svd = a.try_svd(true, true, f64::EPSILON, super::synthesis::SVD_MAX_ITER)?;
+    let smax = svd.singular_values.max();
+    let r = svd.solve(&b, 1e-14 * smax).ok()?;
+    let center = reference + Vector3::new(r[0], r[1], r[2]);
+    Some(Decoupling {
+        center,
+        coupling: normalized_coupling(k, reference, &center),
+    })
+}
+
 /// Whether a point is in the compliance polygon/polyhedron (Eq. 3.13, 3.39).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum PolyhedronMembership {
@@ -555,6 +626,54 @@ mod tests {
                 })
                 .collect(),
             angular: vec![],
+        }
+    }
+
+    /// A random SPD 3×3 from a seed vector.
+    fn spd(v: &[f64], scale: f64) -> Matrix3<f64> {
+        let a = Matrix3::from_column_slice(&v[..9]);
+        a * a.transpose() * scale + Matrix3::identity() * (0.1 * scale)
+    }
+
+    proptest! {
+        /// A `K` with an exact compliance centre `C` (block diagonal there), seen from another
+        /// point: the centre is found and the coupling there is zero; anywhere else it is not.
+        #[test]
+        fn decoupling_center_finds_an_exact_centre(
+            v in proptest::collection::vec(-1.0..1.0f64, 18),
+            c in proptest::collection::vec(-0.1..0.1f64, 3),
+            q in proptest::collection::vec(-0.1..0.1f64, 3),
+        ) {
+            let mut k = Matrix6::zeros();
+            k.fixed_view_mut::<3, 3>(0, 0).copy_from(&spd(&v[..9], 500.0));
+            k.fixed_view_mut::<3, 3>(3, 3).copy_from(&spd(&v[9..], 0.5));
+            let center = Point3::new(c[0], c[1], c[2]);
+            let reference = Point3::new(q[0], q[1], q[2]);
+            let kq = change_reference(&k, &center, &reference);
+            let d = decoupling_center(&kq, &reference).expect("K_t PD");
+            prop_assert!((d.center - center).norm() < 1e-9, "{:?} vs {center:?}", d.center);
+            prop_assert!(d.coupling.expect("PD blocks") < 1e-7, "coupling {:?}", d.coupling);
+            let away = center + Vector3::new(0.01, -0.02, 0.015);
+            prop_assert!(normalized_coupling(&kq, &reference, &away).expect("PD") > 1e-4);
+        }
+
+        /// The normalized coupling is below 1 exactly when `K` is positive definite.
+        #[test]
+        fn normalized_coupling_below_one_iff_positive_definite(
+            v in proptest::collection::vec(-1.0..1.0f64, 36),
+        ) {
+            let a = Matrix6::from_column_slice(&v);
+            let k = a * a.transpose() - Matrix6::identity() * 0.3;
+            let o = Point3::origin();
+            let blocks_pd = nalgebra::SymmetricEigen::new(k.fixed_view::<3, 3>(0, 0).into_owned())
+                .eigenvalues.min() > 0.0
+                && nalgebra::SymmetricEigen::new(k.fixed_view::<3, 3>(3, 3).into_owned())
+                    .eigenvalues.min() > 0.0;
+            prop_assume!(blocks_pd);
+            let c = normalized_coupling(&k, &o, &o).expect("PD blocks");
+            let pd = nalgebra::SymmetricEigen::new(k).eigenvalues.min() > 0.0;
+            prop_assume!((c - 1.0).abs() > 1e-9);
+            prop_assert_eq!(c < 1.0, pd, "coupling {} pd {}", c, pd);
         }
     }
 

@@ -43,9 +43,10 @@ pub mod spring;
 pub mod synthesis;
 
 pub use compliance::{
-    ComplianceCenter2d, ComplianceCenter3d, CompliancePolygon, GraspClass, PolyhedronMembership,
-    classify_planar, classify_spatial, compliance_center_2d, compliance_center_3d,
-    compliance_polygon, compliance_polygon_contains, compliance_polyhedron_contains,
+    ComplianceCenter2d, ComplianceCenter3d, CompliancePolygon, Decoupling, GraspClass,
+    PolyhedronMembership, classify_planar, classify_spatial, compliance_center_2d,
+    compliance_center_3d, compliance_polygon, compliance_polygon_contains,
+    compliance_polyhedron_contains, decoupling_center, normalized_coupling,
 };
 pub use matrix::{
     EigenScrew, GraspStiffness, PlanarEigen, PlanarStiffness, Stability, StiffnessEigen,

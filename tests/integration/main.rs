@@ -5,6 +5,7 @@
 mod auto_grasp;
 mod input_files;
 mod meshes;
+mod realization;
 mod report_schema;
 mod scenarios;
 mod valid_inputs;
