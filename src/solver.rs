@@ -11,6 +11,7 @@
 //! | `regions::conic` | spatial region constructions (§2.3.4) | [`Settings::QUIET`], 100 iterations |
 //! | `hand::tendons` | n+1 internal-tension LP (§3.4.2) | [`Settings::QUIET`] |
 //! | `hand::tension` | tension-distribution QPs (§3.4.2), kept between ticks | [`Settings::TENSION`] |
+//! | `stiffness::psd_fit` | per-finger PSD stiffness fit, one SOCP per change of basis (§3.3.3) | [`Settings::PSD_FIT`] |
 //!
 //! What a site does with the solution (its error type, which of `x`, `z` it reads) stays with the
 //! site; this module only builds the settings, sets solvers up and classifies the status.
@@ -72,6 +73,14 @@ impl Settings {
     pub(crate) const TENSION: Self = Self {
         presolve: false,
         tol: Some(1e-10),
+        ..Self::QUIET
+    };
+
+    /// The SOCPs of the per-finger PSD stiffness fit (`stiffness::psd_fit`): data scaled to
+    /// O(1), gap and feasibility 1e-9, so that the fit's constraints, checked afterwards to
+    /// 1e-9 relative, hold thanks to the fit's own 1e-8 margin.
+    pub(crate) const PSD_FIT: Self = Self {
+        tol: Some(1e-9),
         ..Self::QUIET
     };
 

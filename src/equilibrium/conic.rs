@@ -133,6 +133,11 @@ impl Conic {
     /// Solves with Clarabel's default tolerances (suited to forces of order 1e-3–1e3 N) and at
     /// most 200 iterations ([`Settings::QUIET`]).
     pub fn solve(self) -> Result<Outcome, SolverFailure> {
+        self.solve_with(&Settings::QUIET.with_max_iter(200))
+    }
+
+    /// Solves with the given settings.
+    pub fn solve_with(self, settings: &Settings) -> Result<Outcome, SolverFailure> {
         let m = self.rows.len();
         let p = Self::csc(self.n, self.n, self.p);
         let mut at = Vec::new();
@@ -153,11 +158,9 @@ impl Conic {
             b: &b,
             cones: &self.cones,
         };
-        let solver = problem
-            .solve(&Settings::QUIET.with_max_iter(200))
-            .map_err(|e| SolverFailure {
-                status: format!("setup: {e}"),
-            })?;
+        let solver = problem.solve(settings).map_err(|e| SolverFailure {
+            status: format!("setup: {e}"),
+        })?;
         let s = &solver.solution;
         match Status::from(s.status) {
             Status::Solved => Ok(Outcome::Solved {

@@ -81,7 +81,7 @@ pub struct StiffnessEigen {
 }
 
 /// Rotational-block term `(r·k̂) I − sym(r k̂ᵀ)`.
-fn position_term(r: &Vector3<f64>, k: &Vector3<f64>) -> Matrix3<f64> {
+pub(super) fn position_term(r: &Vector3<f64>, k: &Vector3<f64>) -> Matrix3<f64> {
     let o = r * k.transpose();
     Matrix3::identity() * r.dot(k) - (o + o.transpose()) * 0.5
 }

@@ -8,6 +8,8 @@
 //!   polygon (Cor. 3.3) and polyhedron membership (Eq. 3.39), grasp classes (§3.2.2, Fig. 3.6).
 //! - [`synthesis`]: Algorithm 3.1 (2D) and its 3D counterpart (§3.3.2), desired stiffness by
 //!   constrained least squares (§3.3.3, Eq. 3.37).
+//! - [`psd_fit`](mod@psd_fit): the same fit with each finger's fingertip stiffness a free PSD 3×3 matrix
+//!   (iterative change of basis with scaled-diagonally-dominant cones), Nguyen's map.
 //!
 //! Conventions (`docs/architecture.md`): `W = −K x`, `x = (d, δ)`, blocks `[[K_t, K_c], [K_cᵀ, K_r]]`; a
 //! linear spring pushes on the object with `−k σ₀ k̂` at its tip; `Kp` carries − for sticking
@@ -39,6 +41,7 @@
 
 pub mod compliance;
 pub mod matrix;
+pub mod psd_fit;
 pub mod spring;
 pub mod synthesis;
 
@@ -51,6 +54,9 @@ pub use matrix::{
     EigenScrew, GraspStiffness, PlanarEigen, PlanarStiffness, Stability, StiffnessEigen,
     ZERO_EIGENVALUE_REL, change_frame, change_reference, eigen, normalize, normalized_eigenvalues,
     planar_block,
+};
+pub use psd_fit::{
+    FingerBasis, JointLimits, PsdFinger, PsdFit, PsdFitProblem, PsdFitVerdict, nguyen_map, psd_fit,
 };
 pub use spring::{
     AngularSpring, ArcShape, ContactStiffness, LinearSpring, SpringRole, SpringSet, TipMotion,

@@ -362,7 +362,7 @@ const CENTER_TOL: f64 = 1e-6;
 const CENTER_ROUNDOFF: f64 = 1e-12;
 
 /// Fixed-magnitude dyad basis index → (row, col) of the upper triangle with Frobenius weights.
-fn upper() -> impl Iterator<Item = (usize, usize, f64)> {
+pub(super) fn upper() -> impl Iterator<Item = (usize, usize, f64)> {
     (0..6).flat_map(|i| {
         (i..6).map(move |j| {
             (
@@ -487,7 +487,7 @@ const TIE_BREAK: f64 = 1e-8;
 
 /// `J = [I, −[r]×]`: the displacement of a point at `r` from the reference under `x = (d, δ)`;
 /// a Cartesian stiffness `E` at the contact is `Jᵀ E J` about the reference (Eq. 3.30).
-fn contact_jacobian(r: &Vector3<f64>) -> nalgebra::Matrix3x6<f64> {
+pub(super) fn contact_jacobian(r: &Vector3<f64>) -> nalgebra::Matrix3x6<f64> {
     let mut j = nalgebra::Matrix3x6::zeros();
     j.fixed_view_mut::<3, 3>(0, 0)
         .copy_from(&Matrix3::identity());
