@@ -166,6 +166,11 @@ impl FullModel {
         &self.eq
     }
 
+    /// The fingers as the model sees them.
+    pub fn fingers(&self) -> &[ModelFinger] {
+        &self.fingers
+    }
+
     /// Object pose in H after the displacement `x = (d, δ)` about Q (in O axes):
     /// `p ↦ Q + R(δ)(p − Q) + d` in O coordinates.
     pub fn displaced_pose(&self, x: &Vector6<f64>) -> Isometry3<f64> {

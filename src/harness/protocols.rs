@@ -180,6 +180,79 @@ struct Settled {
     full: FullModel,
     K_full: Matrix6<f64>,
     X_HO_eq: Isometry3<f64>,
+    /// The time constant of the slowest mode of the fingers on the held object, s
+    /// ([`hold_time_constant`]).
+    hold_tau: Option<f64>,
+}
+
+/// A stiffness ramp settles for at least this many time constants of the slowest mode of the
+/// fingers on the held object ([`hold_time_constant`]), so that the mode's share of the
+/// ramp's response has decayed to e⁻¹⁰ ≈ 5e-5 before the wrench is averaged.
+const SETTLE_TIME_CONSTANTS: f64 = 10.0;
+
+/// The time constant of the slowest mode of the fingers on the held (kinematic) object, s;
+/// `None` when no finger can move (or a mode does not decay).
+///
+/// A sticking fingertip locks its finger (three joints, three constraints), which then moves
+/// only as fast as its contact compliance lets it. A frictionless fingertip leaves its finger
+/// free to slide and roll along the face: after each displacement of the object the finger
+/// relaxes to its new equilibrium along the face at the rate of its controller (joint
+/// stiffness and modal damping), which is slow against the contact. Per frictionless finger,
+/// the linearized `M θ̈ + D θ̇ + K θ = 0` about the settled posture, with
+/// `K = K_θ + k_c·J_cᵀn nᵀJ_c − f_n·∂(J_cᵀn)/∂θ` (the controller, the series contact
+/// compliance, and the contact force `f_n·n` on the finger through the tip-sphere centre,
+/// Jacobian `J_c`); the slowest decay rate of its eigenvalues gives the time constant.
+pub(super) fn hold_time_constant(
+    full: &FullModel,
+    plan: &setup::PlannedGrasp,
+    X_HO: &Isometry3<f64>,
+) -> Option<f64> {
+    use nalgebra::{Matrix3, Matrix6};
+    let mut tau: Option<f64> = None;
+    for ((f, e), pf) in full
+        .fingers()
+        .iter()
+        .zip(full.equilibrium())
+        .zip(&plan.fingers)
+    {
+        if f.sticking || !f.k_contact.is_finite() {
+            continue;
+        }
+        let n = X_HO.rotation * f.n_O;
+        let fn0 = -e.F_H.dot(&n);
+        let jc_n = |th: &Vector3<f64>| {
+            let k = f.finger.forward(th);
+            k.jacobian_point_h(&k.tip_centre).transpose() * n
+        };
+        let k0 = f.finger.forward(&f.theta0);
+        let Jn = (k0.jacobian_point_h(&k0.tip_centre).transpose() * n).transpose();
+        let h = 1e-6;
+        let G = Matrix3::from_fn(|r, c| {
+            let mut tp = f.theta0;
+            let mut tm = f.theta0;
+            tp[c] += h;
+            tm[c] -= h;
+            (jc_n(&tp)[r] - jc_n(&tm)[r]) / (2.0 * h)
+        });
+        let K = f.K_theta + Jn.transpose() * Jn * f.k_contact - G * fn0;
+        let M_inv = f.finger.mass_matrix(&f.theta0).try_inverse()?;
+        let mut A = Matrix6::zeros();
+        A.fixed_view_mut::<3, 3>(0, 3)
+            .copy_from(&Matrix3::identity());
+        A.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-M_inv * K));
+        A.fixed_view_mut::<3, 3>(3, 3)
+            .copy_from(&(-M_inv * pf.damping));
+        let rate = A
+            .complex_eigenvalues()
+            .iter()
+            .map(|s| -s.re)
+            .fold(f64::INFINITY, f64::min);
+        if !(rate.is_finite() && rate > 0.0) {
+            return None;
+        }
+        tau = Some(tau.map_or(1.0 / rate, |t| t.max(1.0 / rate)));
+    }
+    tau
 }
 
 fn simulate_on(
@@ -203,7 +276,7 @@ fn simulate_on(
         K_measured,
         hysteresis,
         amplitudes,
-    } = stiffness_protocol(&mut s, axes, obs)?;
+    } = stiffness_protocol(&mut s, axes, settled.hold_tau, obs)?;
     let mut stability = match &scn.protocols.stability {
         Some(st) => Some(stability_protocol(&mut s, st, axes, &K_full, slowest, obs)?),
         None => None,
@@ -267,12 +340,14 @@ fn full_model(g: &Grasping<'_>, ex: &run::Execution<'_>) -> Result<Settled, RunE
         });
     }
     let full = FullModel::new(fingers, X_HO_eq, g.plan.reference_O)?;
+    let hold_tau = hold_time_constant(&full, g.plan, &X_HO_eq);
     // Central-difference steps: 1e-6 of the size in translation, 1e-5 rad in rotation.
     let K_full = full.stiffness(1e-6 * g.object.size, 1e-5)?;
     Ok(Settled {
         full,
         K_full,
         X_HO_eq,
+        hold_tau,
     })
 }
 
@@ -292,6 +367,7 @@ struct StiffnessMeasurement {
 fn stiffness_protocol(
     s: &mut Session<'_>,
     axes: &[usize],
+    hold_tau: Option<f64>,
     obs: &mut run::Continued<'_>,
 ) -> Result<StiffnessMeasurement, RunError> {
     let (scn, quick) = (s.g.scn, s.g.opts.quick);
@@ -305,6 +381,11 @@ fn stiffness_protocol(
     } else {
         (st.ramp_s, st.settle_s, st.average_s)
     };
+    // The fingers must have relaxed along the faces before the wrench is averaged: at least
+    // SETTLE_TIME_CONSTANTS of their slowest mode on the held object, capped.
+    let settle = hold_tau.map_or(settle, |t| {
+        settle.max((SETTLE_TIME_CONSTANTS * t).min(crate::scenario::MAX_STIFFNESS_SETTLE_S))
+    });
     let mut amps: Vec<(f64, f64)> = st
         .translation
         .iter()

@@ -324,3 +324,41 @@ fn the_watchdog_stops_a_run_at_its_step_budget_with_the_recording_complete() {
     let budget = protocols::step_budget(&scn);
     assert!(budget > 4 * 25_513, "budget {budget} steps");
 }
+
+/// The slowest mode of the fingers on the held object, which sets the stiffness ramps' settle:
+/// frictionless fingers slide along the faces after each displacement (the simulated
+/// `triangle_ring` relaxes with a time constant of 19–23 ms, and its quick 60 ms settle read
+/// λ0 0.2–0.3% off the full model); sticking fingers are locked by their contacts.
+#[test]
+fn the_hold_time_constant_is_the_sliding_fingers_relaxation() {
+    let tau = |name: &str, gi: usize| {
+        let scn = scenario(name);
+        let object = setup::build_object(&scn.shape).unwrap();
+        let hand = HandModel::load(&scn.urdf, &scn.tendons).unwrap();
+        let plan = setup::plan_grasp(&scn, gi, &object, &hand).unwrap();
+        let fingers = hand
+            .fingers
+            .iter()
+            .zip(&plan.fingers)
+            .map(|(f, pf)| model::ModelFinger {
+                finger: f.clone(),
+                theta0: pf.theta_touch,
+                K_theta: pf.K_theta,
+                theta_d: pf.theta_d,
+                n_O: pf.contact.n.into_inner(),
+                k_contact: 2e6,
+                sticking: !matches!(scn.contact, ContactModel::Frictionless),
+            })
+            .collect();
+        let full = model::FullModel::new(fingers, scn.X_HO, plan.reference_O).unwrap();
+        protocols::hold_time_constant(&full, &plan, &scn.X_HO)
+    };
+    for gi in 0..2 {
+        let t = tau("triangle_ring", gi).expect("frictionless fingers relax");
+        assert!(
+            (0.015..0.04).contains(&t),
+            "triangle_ring grasp {gi}: τ = {t} s"
+        );
+    }
+    assert_eq!(tau("cube", 0), None);
+}

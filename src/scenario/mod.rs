@@ -178,6 +178,9 @@ pub const GRASP_EXECUTION_MAX_S: f64 = 1.5;
 /// Longest observation window of a release or disturbance, s: the harness lengthens a short
 /// `observe_s` to 8 periods of the grasp's slowest mode, at most this.
 pub const MAX_OBSERVE_S: f64 = 3.0;
+/// Longest settle of a stiffness ramp, s: the harness lengthens a short `settle_s` to ten time
+/// constants of the slowest mode of the fingers on the held object, at most this.
+pub const MAX_STIFFNESS_SETTLE_S: f64 = 0.5;
 /// Simulated time a release, disturbance or slip ramp adds besides its observation (the ramps
 /// out and back and their holds, 0.14 s; the slip hold, 0.2 s), s, rounded up.
 pub const PROTOCOL_OVERHEAD_S: f64 = 0.3;
@@ -262,8 +265,9 @@ impl Scenario {
         let mut t = executions * GRASP_EXECUTION_MAX_S;
         if let Some(st) = &p.stiffness {
             let pairs = st.translation.len().min(st.rotation.len()) as f64;
-            let per_axis =
-                4.0 * phase(st.average_s) + 4.0 * phase(st.ramp_s) + 3.0 * phase(st.settle_s);
+            let per_axis = 4.0 * phase(st.average_s)
+                + 4.0 * phase(st.ramp_s)
+                + 3.0 * phase(st.settle_s.max(MAX_STIFFNESS_SETTLE_S));
             t += pairs * axes * per_axis;
         }
         let observe = |o: f64| phase(o.max(MAX_OBSERVE_S)) + PROTOCOL_OVERHEAD_S;
