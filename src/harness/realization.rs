@@ -46,8 +46,8 @@ use super::model::{FingerLinearization, FullModel};
 /// large: an error of 0.1% of λ_max in a direction the target does not resist counts as a
 /// 100% error there.
 pub const WEIGHT_FLOOR: f64 = 1e-3;
-/// Gauss–Newton iterations at most.
-const MAX_ITERATIONS: usize = 40;
+/// Gauss–Newton iterations per phase at most.
+const MAX_ITERATIONS: usize = 25;
 /// Two target eigenvalues closer than this (relative to the larger) form a cluster: the
 /// relative error matrix's entry between them moves both at first order, so it is a condition
 /// too. Farther apart, an off-diagonal error `e` moves them by about `e²/gap`.
@@ -55,6 +55,8 @@ pub const CLUSTER_GAP: f64 = 0.5;
 /// The compensated joint stiffness keeps at least this fraction of the thesis mapping's
 /// smallest eigenvalue.
 pub const JOINT_FLOOR: f64 = 0.25;
+/// A thesis mapping that is already indefinite may go this fraction of its norm further.
+pub const INDEFINITE_SLACK: f64 = 0.01;
 /// … and differs from it by at most this fraction of its norm.
 pub const MAX_CHANGE: f64 = 1.0;
 /// Levenberg–Marquardt damping of the conditions' step, relative to their largest singular
@@ -116,13 +118,21 @@ impl RealizationStatus {
 }
 
 /// Whether a finger's compensated joint stiffness `k` is acceptable against its start `k0`:
-/// positive definite with at least [`JOINT_FLOOR`] of the start's smallest eigenvalue (a finger
-/// that loses its contact must still hold its posture), and changed by at most [`MAX_CHANGE`]
-/// of the start (Frobenius).
+/// at least [`JOINT_FLOOR`] of the start's smallest eigenvalue (a finger that loses its contact
+/// must still hold its posture; a start that is not positive definite may lose at most [`JOINT_FLOOR`] more, and
+/// [`INDEFINITE_SLACK`] of its norm), and
+/// changed by at most [`MAX_CHANGE`] of the start (Frobenius).
 fn admissible(k: &Matrix3<f64>, k0: &Matrix3<f64>) -> bool {
     let lmin = SymmetricEigen::new(*k).eigenvalues.min();
     let lmin0 = SymmetricEigen::new(*k0).eigenvalues.min();
-    lmin >= JOINT_FLOOR * lmin0.max(0.0) && lmin > 0.0 && (k - k0).norm() <= MAX_CHANGE * k0.norm()
+    // A start that is not positive definite (the thesis mapping of very soft springs under
+    // load) may not get worse.
+    let floor = if lmin0 > 0.0 {
+        JOINT_FLOOR * lmin0
+    } else {
+        lmin0 * (1.0 + JOINT_FLOOR) - INDEFINITE_SLACK * k0.norm()
+    };
+    lmin >= floor && (k - k0).norm() <= MAX_CHANGE * k0.norm()
 }
 
 /// The measures of a realized `K` against the target: the *objective* `W·T·sym(K − K_t)·T·W`
@@ -141,6 +151,8 @@ struct Metric<'a> {
     /// The entries `(i, j)`, `i ≤ j`, of `E` that are conditions: the diagonal (each eigenvalue's
     /// first-order relative error) and the pairs of close eigenvalues ([`CLUSTER_GAP`]).
     pairs: Vec<(usize, usize)>,
+    /// Whether the target is positive definite.
+    target_definite: bool,
     /// The target's eigenvalues on the axes, ascending, and their denominators' floor.
     eigs: Vec<f64>,
     eig_floor: f64,
@@ -194,6 +206,7 @@ impl<'a> Metric<'a> {
         let e = SymmetricEigen::new(T * sym * T);
         let lmax = e.eigenvalues.iter().fold(0.0f64, |a, b| a.max(b.abs()));
         let floor = (WEIGHT_FLOOR * lmax).max(f64::MIN_POSITIVE);
+        let target_definite = e.eigenvalues.min() > 0.0;
         let w = e.eigenvalues.map(|l| 1.0 / l.abs().max(floor).sqrt());
         let W = e.eigenvectors * Matrix6::from_diagonal(&w) * e.eigenvectors.transpose();
         let (U, pairs) = relative_basis(&sym, spec.size, spec.axes);
@@ -213,10 +226,17 @@ impl<'a> Metric<'a> {
             spec,
             U,
             pairs,
+            target_definite,
             eigs,
             eig_floor,
             center_weights,
         }
+    }
+
+    /// `λ_min(W·K̃·W)`: the least stiffness of `K` relative to the target's, over all motions.
+    fn stability(&self, K: &Matrix6<f64>) -> f64 {
+        let m = self.WT * ((K + K.transpose()) * 0.5) * self.WT.transpose();
+        SymmetricEigen::new(m).eigenvalues.min()
     }
 
     /// The objective's linear part applied to `dK`.
@@ -255,8 +275,10 @@ impl<'a> Metric<'a> {
         }
     }
 
-    /// The conditions, linear in `dK = K − K_t`: the entries `pairs` of the relative error
-    /// matrix, then the coupling at the requested centre.
+    /// The conditions, linear in `dK = K − K_t`: for a requested compliance centre, the
+    /// normalized coupling there (a compliance-centre target is first a centre, §3.3.3: its
+    /// magnitudes are fitted in the least-squares sense, as the springs were); otherwise the
+    /// entries `pairs` of the relative error matrix.
     fn conditions_of(&self, dK: &Matrix6<f64>) -> DVector<f64> {
         let axes = self.spec.axes;
         let sc = |i: usize| if i < 3 { 1.0 } else { 1.0 / self.spec.size };
@@ -264,10 +286,11 @@ impl<'a> Metric<'a> {
             let (i, j) = (axes[r], axes[c]);
             0.5 * (dK[(i, j)] + dK[(j, i)]) * sc(i) * sc(j)
         });
+        if self.spec.center_O.is_some() {
+            return DVector::from_vec(self.coupling_of(dK));
+        }
         let E = self.U.transpose() * d * &self.U;
-        let mut v: Vec<f64> = self.pairs.iter().map(|&(i, j)| E[(i, j)]).collect();
-        v.extend(self.coupling_of(dK));
-        DVector::from_vec(v)
+        DVector::from_vec(self.pairs.iter().map(|&(i, j)| E[(i, j)]).collect())
     }
 
     /// Each eigenvalue's relative error on the axes (ascending order, denominators floored at
@@ -357,10 +380,14 @@ fn full_k(lin: &[FingerLinearization], K_theta: &[Matrix3<f64>]) -> Option<Matri
 /// parameters are the fingertip's Cartesian stiffness changes `ΔS_i`,
 /// `K_θ,i = K_θ,i⁰ + J_iᵀ·ΔS_i·J_i`. `None` when the model's equations are singular.
 ///
-/// Each Gauss–Newton step solves the linearized conditions (eigenvalues, and the coupling at a
-/// requested centre) in the least-squares sense, and within the directions that leave them
-/// unchanged minimizes the objective; steps are backtracked on the merit
-/// `ρ²‖conditions‖² + ‖objective‖²` ([`CONDITION_WEIGHT`]).
+/// Two phases. First the matrix alone: Gauss–Newton on the objective (plus a small
+/// regularization toward the start, so that directions it does not see keep their values).
+/// Then the conditions first (the eigenvalues' first-order errors, or the coupling at a
+/// requested centre): each step solves them in the damped least-squares sense and, within the
+/// directions that leave them unchanged, minimizes the objective; steps are backtracked on the
+/// merit `ρ²‖conditions‖² + ‖objective‖²` (`ρ` = [`CONDITION_WEIGHT`] × (1 + the start's
+/// objective), so the conditions come first however far the target is; with the true eigenvalue
+/// errors), within the bounds ([`RealizationStatus::Bounded`]).
 ///
 /// With `apply: false` nothing is changed: the result assesses the starting (thesis) mapping
 /// against the target ([`RealizationStatus::ThesisMapping`]).
@@ -406,21 +433,39 @@ pub fn compensate(
     };
     // The merit judges the eigenvalues themselves (the steps aim at their first-order errors).
     let merit = |K: &Matrix6<f64>, p: &DVector<f64>, w: f64| {
-        let c: f64 = metric.eigen_errors(K).iter().map(|e| e * e).sum::<f64>()
-            + metric.coupling_of(K).iter().map(|e| e * e).sum::<f64>();
+        let c: f64 = if target.center_O.is_some() {
+            metric.coupling_of(K).iter().map(|e| e * e).sum::<f64>()
+        } else {
+            metric.eigen_errors(K).iter().map(|e| e * e).sum::<f64>()
+        };
         let reg: f64 = p.iter().zip(&reg_w).map(|(v, w)| (v * w).powi(2)).sum();
         w * w * c + metric.objective(K).norm_squared() + reg
     };
     let mut p = DVector::zeros(6 * n);
     let mut K_theta: Vec<Matrix3<f64>> = start.to_vec();
     let K_start = full_k(&lin, &K_theta)?;
-    // Phase 1 fits the matrix (least squares, no priority), phase 2 the eigenvalues first.
-    let mut weight = 0.0;
-    let mut phi = merit(&K_start, &p, weight);
+    // Phase 1 fits the matrix (least squares, no priority), phase 2 the conditions first; a
+    // compliance-centre target starts with its centre.
     let start_objective = metric.objective(&K_start).norm();
+    let priority = CONDITION_WEIGHT * (1.0 + start_objective);
+    let stability_floor = if metric.target_definite {
+        metric
+            .stability(&K_start)
+            .min(crate::stiffness::DESIRED_STABILITY_MARGIN)
+    } else {
+        f64::NEG_INFINITY
+    };
+    let mut weight = if target.center_O.is_some() {
+        priority
+    } else {
+        0.0
+    };
+    let mut phase_iterations = 0;
+    let mut phi = merit(&K_start, &p, weight);
     let mut iterations = 0;
     let mut bounded = false;
-    for _ in 0..if apply { MAX_ITERATIONS } else { 0 } {
+    while apply && phase_iterations < MAX_ITERATIONS {
+        phase_iterations += 1;
         let (K, dK) = evaluate(&lin, &K_theta, &dirs)?;
         let Some(dp) = step(&metric, &K, &dK, &p, &reg_w, weight > 0.0) else {
             break;
@@ -437,7 +482,12 @@ pub fn compensate(
                 let m = merit(&Kt, &pt, weight);
                 // Never a worse matrix than the thesis mapping's: the eigenvalues are not bought
                 // with the eigenvectors.
-                let no_worse = metric.objective(&Kt).norm() <= start_objective;
+                // … nor a less stable one than asked (a positive definite target: at least
+                // DESIRED_STABILITY_MARGIN of it in every direction, or the start's margin).
+                // (A compliance-centre target puts its centre first: its matrix may change.)
+                let no_worse = (target.center_O.is_some()
+                    || metric.objective(&Kt).norm() <= start_objective)
+                    && metric.stability(&Kt) >= stability_floor;
                 bounded |= !no_worse;
                 if m < phi && no_worse {
                     taken = phi - m > 1e-15 * (1.0 + phi);
@@ -450,9 +500,10 @@ pub fn compensate(
             t *= 0.5;
         }
         iterations += 1;
-        if !taken {
+        if !taken || phase_iterations == MAX_ITERATIONS && weight == 0.0 {
             if weight == 0.0 {
-                weight = CONDITION_WEIGHT;
+                weight = priority;
+                phase_iterations = 0;
                 phi = merit(&full_k(&lin, &K_theta)?, &p, weight);
                 continue;
             }

@@ -494,7 +494,9 @@ fn the_uncompensated_part_scales_with_the_tip_radius() {
 #[test]
 fn the_hold_time_constant_is_the_sliding_fingers_relaxation() {
     let tau = |name: &str, gi: usize| {
-        let scn = scenario(name);
+        let mut scn = scenario(name);
+        // The traced relaxation was of the thesis mapping's gains.
+        scn.control.realization = crate::scenario::Realization::Nguyen;
         let object = setup::build_object(&scn.shape).unwrap();
         let hand = HandModel::load(&scn.urdf, &scn.tendons).unwrap();
         let plan = setup::plan_grasp(&scn, gi, &object, &hand).unwrap();

@@ -16,6 +16,12 @@ use std::path::{Path, PathBuf};
 
 /// Relative tolerance against the golden values.
 const GOLDEN_TOL: f64 = 0.005;
+/// Every shipped grasp's measured eigenvalues against the full model's (max relative error).
+const FIDELITY_TOL: f64 = 0.001;
+/// The measured error against the target within this (relative to 1 + the predicted error)
+/// of what the plan predicted: the settled grasp and the contact compliance move it that
+/// little.
+const TARGET_CONSISTENCY_TOL: f64 = 0.005;
 
 #[derive(Debug, Serialize, Deserialize)]
 struct Golden {
@@ -78,6 +84,36 @@ fn check(name: &str) -> graspbench::report::Report {
                 g.predicted.eigenvalues[i],
                 e * 100.0,
                 c.tolerance * 100.0
+            );
+        }
+        // The fidelity every shipped grasp reaches (issue 15 item 5; the scenarios' own
+        // tolerance is the looser default for user files).
+        assert!(
+            c.max_rel_err <= FIDELITY_TOL,
+            "{name}/{}: measured vs full model {:.4}% > {:.2}%",
+            g.label,
+            c.max_rel_err * 100.0,
+            FIDELITY_TOL * 100.0
+        );
+        // What the user asked for (issue 15): the compensated realization is never worse than
+        // the thesis mapping, and the simulator measures what the plan predicted for it.
+        let t = g.predicted.target.as_ref().expect("a target");
+        assert_eq!(t.realization, "Compensated", "{name}: the default realization");
+        let worst = |v: &[f64]| v.iter().fold(0.0f64, |a, b| a.max(*b));
+        assert!(
+            worst(&t.predicted_rel_err) <= worst(&t.thesis_mapping_rel_err) + 1e-12,
+            "{name}/{}: compensated {:?} worse than the thesis mapping {:?}",
+            g.label,
+            t.predicted_rel_err,
+            t.thesis_mapping_rel_err
+        );
+        for (i, (m, p)) in c.target_rel_err.iter().zip(&t.predicted_rel_err).enumerate() {
+            assert!(
+                (m - p).abs() <= TARGET_CONSISTENCY_TOL * (1.0 + p),
+                "{name}/{}: λ{i} measured {:.4}% from the target, the plan predicted {:.4}%",
+                g.label,
+                m * 100.0,
+                p * 100.0
             );
         }
         grasps.push(GoldenGrasp {
