@@ -67,6 +67,8 @@ pub const CONDITION_WEIGHT: f64 = 1e3;
 /// Weight of the regularization toward the thesis mapping, per unit relative change of a
 /// fingertip stiffness.
 const REGULARIZATION: f64 = 1e-4;
+/// A step that lowers the merit by less than this fraction ends the phase.
+const STATIONARY: f64 = 1e-7;
 /// Relative singular-value cut of the least-squares step.
 const SVD_CUT: f64 = 1e-9;
 
@@ -490,7 +492,7 @@ pub fn compensate(
                     && metric.stability(&Kt) >= stability_floor;
                 bounded |= !no_worse;
                 if m < phi && no_worse {
-                    taken = phi - m > 1e-15 * (1.0 + phi);
+                    taken = phi - m > STATIONARY * phi;
                     K_theta = trial;
                     p = pt;
                     phi = m;
