@@ -182,8 +182,20 @@ pub struct CouplingReport {
 /// `stiffness::DesiredStiffnessResult`).
 #[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
 pub struct DesiredFitReport {
-    /// `‖W(K̃ − K̃_des)W‖_F` with `W = K̃_des^-½` (dimensionless, relative per entry).
+    /// `‖W(K̃ − K̃_des)W‖_F` with `W = K̃_des^-½` (dimensionless, relative per entry), of the
+    /// fit used.
     pub weighted_residual: f64,
+    /// Which fit the springs come from: `scalar` (springs on oriented directions, §3.3.3) or
+    /// `psd` (any positive semidefinite fingertip stiffness, `stiffness::psd_fit`), whichever
+    /// is closer.
+    #[serde(default)]
+    pub fit: String,
+    /// The scalar springs' residual …
+    #[serde(default)]
+    pub scalar_weighted_residual: f64,
+    /// … and the positive semidefinite fit's (None when it found the constraints infeasible).
+    #[serde(default)]
+    pub psd_weighted_residual: Option<f64>,
     /// The part of it that no springs can remove (the target outside their span).
     pub unreachable_residual: f64,
     /// Rank of the spring map onto the 21 entries of K̃ (≤ 20).

@@ -85,13 +85,36 @@ pub fn compliance_center_springs(
             field: format!("grasps[{gi}].springs"),
             message: format!("no springs put the compliance center at {center:?}: {e}"),
         })?;
-    // Regroup the fitted springs by contact: K_F,i = Σ k k̂ k̂ᵀ, then its eigen-frame.
-    let mut out = Vec::with_capacity(contacts.len());
-    for (i, contact) in contacts.iter().enumerate() {
-        let mut kf = Matrix3::zeros();
-        for sp in r.springs.linear.iter().filter(|sp| sp.contact == Some(i)) {
-            kf += sp.k_hat.into_inner() * sp.k_hat.transpose() * sp.stiffness;
+    // Regroup the fitted springs by contact: K_F,i = Σ k k̂ k̂ᵀ.
+    let scalar: Vec<Matrix3<f64>> = (0..contacts.len())
+        .map(|i| {
+            r.springs
+                .linear
+                .iter()
+                .filter(|sp| sp.contact == Some(i))
+                .map(|sp| sp.k_hat.into_inner() * sp.k_hat.transpose() * sp.stiffness)
+                .sum()
+        })
+        .collect();
+    // The same fit over every positive semidefinite fingertip stiffness; the better one is used.
+    let psd = psd_fingertips(contacts, forces, &desired, &scalar).map_err(|e| RunError::Input {
+        field: format!("grasps[{gi}].springs"),
+        message: format!("the fingertip-stiffness fit for the compliance center failed: {e}"),
+    })?;
+    let psd_residual = psd.as_ref().map(|p| p.weighted_residual);
+    let (kfs, weighted_residual, fit_kind) = match psd {
+        Some(p)
+            if r.stability_scale == 1.0
+                && p.weighted_residual < r.weighted_residual * (1.0 - 1e-6) =>
+        {
+            (p.S, p.weighted_residual, "psd")
         }
+        Some(p) if r.stability_scale != 1.0 => (p.S, p.weighted_residual, "psd"),
+        _ => (scalar, r.weighted_residual, "scalar"),
+    };
+    // Each contact's stiffness in its eigen-frame.
+    let mut out = Vec::with_capacity(contacts.len());
+    for (contact, kf) in contacts.iter().zip(kfs) {
         if matches!(contact.model, crate::contact::ContactModel::Frictionless) {
             // One spring along the normal (`SpringSet::from_contacts` ignores any frame): its
             // stiffness is nᵀ K_F n, not whichever eigenvalue of the rank-one K_F comes first.
@@ -120,19 +143,71 @@ pub fn compliance_center_springs(
         });
     }
     let fit = crate::report::DesiredFitReport {
-        weighted_residual: r.weighted_residual,
+        weighted_residual,
+        fit: fit_kind.into(),
+        scalar_weighted_residual: r.weighted_residual,
+        psd_weighted_residual: psd_residual,
         unreachable_residual: r.unreachable_residual,
         rank: r.rank,
         stability_constrained: r.stability_constrained,
         stability_scale: r.stability_scale,
-        max_spring_n_per_m: r
-            .springs
-            .linear
+        max_spring_n_per_m: out
             .iter()
-            .map(|s| s.stiffness)
+            .flat_map(|c| [c.normal, c.tangential[0], c.tangential[1]])
             .fold(0.0, f64::max),
     };
     Ok((out, fit))
+}
+
+/// The desired-stiffness fit of `desired` (exact compliance centre, `K̃ ⪰ μ·K̃_des`, every
+/// fingertip `S_i ⪰ k_min·I`) over positive semidefinite fingertip stiffnesses in Nguyen's
+/// model (`stiffness::psd_fit`, thesis Eq. 3.30–3.37), started from the scalar springs' `K_F`.
+/// `Ok(None)` when it finds the constraints infeasible.
+fn psd_fingertips(
+    contacts: &[PointContact],
+    forces: &EquilibriumForces,
+    desired: &DesiredStiffness,
+    start: &[Matrix3<f64>],
+) -> Result<Option<crate::stiffness::PsdFit>, crate::stiffness::StiffnessError> {
+    use crate::stiffness::{PsdFinger, PsdFitProblem, PsdFitVerdict, nguyen_map, psd_fit};
+    let (k0, bases) = nguyen_map(contacts, &forces.contacts, &desired.reference)?;
+    let e = nalgebra::SymmetricEigen::new(desired.k);
+    let w = e.eigenvectors
+        * Matrix6::from_diagonal(&e.eigenvalues.map(|x| 1.0 / x.sqrt()))
+        * e.eigenvectors.transpose();
+    // K_c = 0 about the centre: eight rows (the trace of K_c vanishes for any springs, §3.3.3).
+    let mut equalities = Vec::new();
+    for i in 0..3 {
+        for j in 3..6 {
+            if (i, j) != (2, 5) {
+                let mut m = Matrix6::zeros();
+                m[(i, j)] = 0.5;
+                m[(j, i)] = 0.5;
+                equalities.push((m, 0.0));
+            }
+        }
+    }
+    let p = PsdFitProblem {
+        k0,
+        target: desired.k,
+        weight: w,
+        fingers: bases
+            .into_iter()
+            .zip(start)
+            .map(|(basis, s0)| PsdFinger {
+                basis,
+                s_min: desired.k_min,
+                joint: None,
+                start: *s0,
+            })
+            .collect(),
+        stability: Some(crate::stiffness::DESIRED_STABILITY_MARGIN),
+        equalities,
+    };
+    Ok(match psd_fit(&p)? {
+        PsdFitVerdict::Fitted(f) => Some(f),
+        PsdFitVerdict::Infeasible { .. } => None,
+    })
 }
 
 #[cfg(test)]

@@ -98,7 +98,10 @@ fn check(name: &str) -> graspbench::report::Report {
         // What the user asked for (issue 15): the compensated realization is never worse than
         // the thesis mapping, and the simulator measures what the plan predicted for it.
         let t = g.predicted.target.as_ref().expect("a target");
-        assert_eq!(t.realization, "Compensated", "{name}: the default realization");
+        assert_eq!(
+            t.realization, "Compensated",
+            "{name}: the default realization"
+        );
         let worst = |v: &[f64]| v.iter().fold(0.0f64, |a, b| a.max(*b));
         assert!(
             worst(&t.predicted_rel_err) <= worst(&t.thesis_mapping_rel_err) + 1e-12,
@@ -107,7 +110,12 @@ fn check(name: &str) -> graspbench::report::Report {
             t.predicted_rel_err,
             t.thesis_mapping_rel_err
         );
-        for (i, (m, p)) in c.target_rel_err.iter().zip(&t.predicted_rel_err).enumerate() {
+        for (i, (m, p)) in c
+            .target_rel_err
+            .iter()
+            .zip(&t.predicted_rel_err)
+            .enumerate()
+        {
             assert!(
                 (m - p).abs() <= TARGET_CONSISTENCY_TOL * (1.0 + p),
                 "{name}/{}: λ{i} measured {:.4}% from the target, the plan predicted {:.4}%",
