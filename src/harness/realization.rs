@@ -102,8 +102,9 @@ pub enum RealizationStatus {
     /// The compensated joint stiffness is used.
     Compensated,
     /// The same, but a bound stopped a step: the joint stiffness ([`JOINT_FLOOR`],
-    /// [`MAX_CHANGE`]: the target would need a finger nearly without stiffness, or a change
-    /// larger than the springs themselves), or the matrix error, which may not exceed the thesis
+    /// [`MAX_CHANGE`], the tendons' passive stiffness: the target would need a finger nearly
+    /// without stiffness, a change larger than the springs themselves, or more than the tendons
+    /// hold), or the matrix error, which may not exceed the thesis
     /// mapping's (the eigenvalues are not bought with the eigenvectors).
     Bounded,
 }
@@ -123,8 +124,9 @@ impl RealizationStatus {
 /// at least [`JOINT_FLOOR`] of the start's smallest eigenvalue (a finger that loses its contact
 /// must still hold its posture; a start that is not positive definite may lose at most [`JOINT_FLOOR`] more, and
 /// [`INDEFINITE_SLACK`] of its norm), and
-/// changed by at most [`MAX_CHANGE`] of the start (Frobenius).
-fn admissible(k: &Matrix3<f64>, k0: &Matrix3<f64>) -> bool {
+/// changed by at most [`MAX_CHANGE`] of the start (Frobenius), and within the tendons' passive
+/// stiffness (`hand::tendon_bound` ratio ≤ 1, or ≤ the start's when that is already above).
+fn admissible(k: &Matrix3<f64>, k0: &Matrix3<f64>, passive: &Matrix3<f64>) -> bool {
     let lmin = SymmetricEigen::new(*k).eigenvalues.min();
     let lmin0 = SymmetricEigen::new(*k0).eigenvalues.min();
     // A start that is not positive definite (the thesis mapping of very soft springs under
@@ -134,7 +136,11 @@ fn admissible(k: &Matrix3<f64>, k0: &Matrix3<f64>) -> bool {
     } else {
         lmin0 * (1.0 + JOINT_FLOOR) - INDEFINITE_SLACK * k0.norm()
     };
-    lmin >= floor && (k - k0).norm() <= MAX_CHANGE * k0.norm()
+    // The tendons bound what the joints can hold (thesis §3.4.2): `K_θ ⪯ Rᵀ·diag(k_t)·R`, or no
+    // further beyond it than the thesis mapping already is.
+    let ratio =
+        |m: &Matrix3<f64>| crate::hand::tendon_bound(m, passive).map_or(f64::INFINITY, |b| b.ratio);
+    lmin >= floor && (k - k0).norm() <= MAX_CHANGE * k0.norm() && ratio(k) <= ratio(k0).max(1.0)
 }
 
 /// The measures of a realized `K` against the target: the *objective* `W·T·sym(K − K_t)·T·W`
@@ -398,6 +404,7 @@ pub fn compensate(
     start: &[Matrix3<f64>],
     J: &[Matrix3<f64>],
     target: &Target<'_>,
+    passive: &Matrix3<f64>,
     apply: bool,
 ) -> Option<Realized> {
     let n = start.len();
@@ -478,7 +485,7 @@ pub fn compensate(
         for _ in 0..30 {
             let pt = &p + &dp * t;
             let trial = theta_of(&pt);
-            let within = (0..n).all(|i| admissible(&trial[i], &start[i]));
+            let within = (0..n).all(|i| admissible(&trial[i], &start[i], passive));
             bounded |= !within;
             if within && let Some(Kt) = full_k(&lin, &trial) {
                 let m = merit(&Kt, &pt, weight);
@@ -613,5 +620,37 @@ fn null_space(A: &DMatrix<f64>, cut: f64) -> DMatrix<f64> {
         DMatrix::zeros(p, 0)
     } else {
         DMatrix::from_columns(&cols)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The bounds on a compensated joint stiffness: the floor on its smallest eigenvalue, the
+    /// largest change, and the tendons' passive stiffness (no further beyond it than the start).
+    #[test]
+    fn admissible_joint_stiffness_keeps_floor_change_and_tendon_bounds() {
+        let k0 = Matrix3::from_diagonal(&nalgebra::Vector3::new(0.4, 0.3, 0.2));
+        let passive = Matrix3::identity() * 1.0;
+        assert!(admissible(&k0, &k0, &passive));
+        // Softer than a quarter of the start's smallest eigenvalue.
+        let soft = Matrix3::from_diagonal(&nalgebra::Vector3::new(0.4, 0.3, 0.04));
+        assert!(!admissible(&soft, &k0, &passive));
+        // More than doubled.
+        assert!(!admissible(&(k0 * 2.5), &k0, &passive));
+        // Beyond the tendons (λ_max 1.2 > 1) while the start is within.
+        let stiff = Matrix3::from_diagonal(&nalgebra::Vector3::new(1.2, 0.3, 0.2));
+        assert!(!admissible(&stiff, &k0, &passive));
+        // A start already beyond the tendons may stay there, not go further.
+        let weak = Matrix3::identity() * 0.3;
+        assert!(admissible(&(k0 * 0.95), &k0, &weak));
+        assert!(!admissible(&(k0 * 1.5), &k0, &weak));
+        // An indefinite start may lose a little more, not much.
+        let k0i = Matrix3::from_diagonal(&nalgebra::Vector3::new(0.4, 0.3, -0.01));
+        let worse = Matrix3::from_diagonal(&nalgebra::Vector3::new(0.4, 0.3, -0.012));
+        let much = Matrix3::from_diagonal(&nalgebra::Vector3::new(0.4, 0.3, -0.05));
+        assert!(admissible(&worse, &k0i, &passive));
+        assert!(!admissible(&much, &k0i, &passive));
     }
 }

@@ -342,7 +342,8 @@ fn realize(
         .collect();
     let start: Vec<Matrix3<f64>> = fingers.iter().map(|pf| pf.K_theta).collect();
     let apply = scn.control.realization == Realization::Compensated;
-    let realized = compensate(&model, &start, &J, target, apply)
+    let passive = hand.tendons.passive_stiffness_all();
+    let realized = compensate(&model, &start, &J, target, &passive, apply)
         .ok_or(RunError::SingularJointStiffness { finger: 0 })?;
     if realized.status == RealizationStatus::ThesisMapping {
         return Ok(realized);
