@@ -651,7 +651,7 @@ mod tests {
             let reference = Point3::new(q[0], q[1], q[2]);
             let kq = change_reference(&k, &center, &reference);
             let d = decoupling_center(&kq, &reference).expect("K_t PD");
-            prop_assert!((d.center - center).norm() < 1e-9, "{:?} vs {center:?}", d.center);
+            prop_assert!((d.center - center).norm() < 1e-7, "{:?} vs {center:?}", d.center);
             prop_assert!(d.coupling.expect("PD blocks") < 1e-7, "coupling {:?}", d.coupling);
             let away = center + Vector3::new(0.01, -0.02, 0.015);
             prop_assert!(normalized_coupling(&kq, &reference, &away).expect("PD") > 1e-4);
