@@ -22,19 +22,24 @@
 //! The measure is the relative one of the eigenvalue comparisons: with `W = |K̃_t|^{-½}` (the
 //! target's absolute value, eigenvalues floored at [`WEIGHT_FLOOR`]·λ_max) the residual
 //! `‖W·(K̃ − K̃_t)·W‖_F` bounds every eigenvalue's relative error (Ostrowski: for a positive
-//! definite target `λ_k(K) = λ_k(K_t)·(1 + ε_k)` with `|ε_k| ≤ ‖W ΔK̃ W‖₂`). Gauss–Newton on
-//! the 6 parameters per finger, each step the least-norm least-squares step (truncated SVD of the
-//! column-scaled Jacobian), so directions the object does not feel — the tangential stiffness of
-//! a frictionless finger — keep their planned values.
+//! definite target `λ_k(K) = λ_k(K_t)·(1 + ε_k)` with `|ε_k| ≤ ‖W ΔK̃ W‖₂`). [`compensate`]
+//! first fits that matrix, then puts the eigenvalues first (their first-order errors are the
+//! diagonal of `W ΔK̃ W` in the target's eigenbasis, with the entries between close eigenvalues,
+//! [`CLUSTER_GAP`]), or for a compliance-centre target the decoupling at the centre. Least-norm
+//! steps and a small regularization leave directions the object does not feel — the
+//! tangential stiffness of a frictionless finger — at their planned values.
 //!
 //! # What cannot be compensated
 //! Three fingers give 18 parameters for the 20 free entries of a spring-like `K̃` (21 less the
 //! `tr K_c` identity of §3.3.3); each finger's share is a congruence `G_iᵀ·S·G_i` of its contact
 //! map plus a load term, so a target outside `A + span{G_iᵀ·S·G_i}` (`A` the load terms of the
 //! hand, which differ from Nguyen's `Kp` by the rolling and kinematic terms) keeps a residual.
-//! It is minimized and reported ([`Realized::weighted_residual`]). A compensation that would
-//! make a joint stiffness indefinite (a finger that would run away when it lost its contact) is
-//! refused: [`Realized::status`] says so and the thesis mapping is kept.
+//! On the shipped hand that residual is the rolling of the 8 mm tips: it falls with the tip
+//! radius (`harness::tests::the_uncompensated_part_scales_with_the_tip_radius`), and internal
+//! forces do not reach it. It is minimized and reported ([`Realized::weighted_residual`], the
+//! eigenvalue errors in the report). The compensation stays within bounds
+//! ([`RealizationStatus::Bounded`]): joint stiffness, the tendons, the matrix error of the thesis
+//! mapping, and the target's stability.
 
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Point3, SymmetricEigen};
 
