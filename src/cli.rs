@@ -319,14 +319,19 @@ fn write_target(s: &mut String, g: &crate::report::GraspReport) {
         return;
     };
     let worst = |v: &[f64]| v.iter().fold(0.0f64, |a, b| a.max(*b)) * 100.0;
+    let plan = if t.predicted_rel_err.is_empty() {
+        String::new()
+    } else {
+        format!(
+            "; at the plan {:.3}% (thesis mapping {:.3}%)",
+            worst(&t.predicted_rel_err),
+            worst(&t.thesis_mapping_rel_err)
+        )
+    };
     let _ = write!(
         s,
-        "  target: {} K, realization {} ({}); at the plan {:.3}% (thesis mapping {:.3}%)",
-        t.kind,
-        t.realization,
-        t.status,
-        worst(&t.predicted_rel_err),
-        worst(&t.thesis_mapping_rel_err)
+        "  target: {} K, realization {} ({}){plan}",
+        t.kind, t.realization, t.status,
     );
     match &g.comparison {
         Some(c) => {

@@ -160,10 +160,10 @@ pub struct TargetReport {
     /// … and with the thesis mapping (Eq. 3.14 with the Cutkosky–Kao term).
     pub thesis_mapping_rel_err: Vec<f64>,
     /// `‖W(K̃ − K̃_t)W‖_F`, `W = |K̃_t|^-½`, of the full model with the joint stiffness used
-    /// (what no joint stiffness removes, when compensated) …
-    pub weighted_residual: f64,
+    /// (what no joint stiffness removes, when compensated) … (None: not assessed, see `status`)
+    pub weighted_residual: Option<f64>,
     /// … and with the thesis mapping.
-    pub thesis_mapping_weighted_residual: f64,
+    pub thesis_mapping_weighted_residual: Option<f64>,
     /// Gauss–Newton iterations of the compensation (0 with the thesis mapping).
     pub iterations: usize,
 }

@@ -786,10 +786,28 @@ fn target_report(
     size: f64,
     axes: &[usize],
 ) -> TargetReport {
-    let r = &plan.realization;
     let target_eigs = normalized_eigenvalues(&plan.target_K, size, axes);
     let errs =
         |K: &Matrix6<f64>| eigen_errors(&normalized_eigenvalues(K, size, axes), &target_eigs);
+    let (status, predicted_rel_err, thesis_mapping_rel_err, weighted, thesis_weighted, iterations) =
+        match &plan.realization {
+            Ok(r) => (
+                r.status.describe(),
+                errs(&r.K),
+                errs(&r.K_start),
+                Some(r.weighted_residual),
+                Some(r.start_weighted_residual),
+                r.iterations,
+            ),
+            Err(why) => (
+                format!("not assessed: {why}; the thesis mapping is used"),
+                Vec::new(),
+                Vec::new(),
+                None,
+                None,
+                0,
+            ),
+        };
     TargetReport {
         kind: match requested_center(scn, gi) {
             Some(_) => "desired",
@@ -799,12 +817,12 @@ fn target_report(
         K: rows6(&plan.target_K),
         eigenvalues: target_eigs.clone(),
         realization: scn.control.realization.name().into(),
-        status: r.status.describe(),
-        predicted_rel_err: errs(&r.K),
-        thesis_mapping_rel_err: errs(&r.K_start),
-        weighted_residual: r.weighted_residual,
-        thesis_mapping_weighted_residual: r.start_weighted_residual,
-        iterations: r.iterations,
+        status,
+        predicted_rel_err,
+        thesis_mapping_rel_err,
+        weighted_residual: weighted,
+        thesis_mapping_weighted_residual: thesis_weighted,
+        iterations,
     }
 }
 

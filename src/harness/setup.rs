@@ -244,8 +244,9 @@ pub struct PlannedGrasp {
     /// (Nguyen's model) for `PerContact`, the desired `K` for `ComplianceCenter`.
     pub target_K: Matrix6<f64>,
     /// What the hand-aware realization did, or (`control.realization: Nguyen`) how far the
-    /// thesis mapping is from the target.
-    pub realization: super::realization::Realized,
+    /// thesis mapping is from the target; `Err(why)` when the full model at the plan could not
+    /// be built or linearized (a singular finger): the thesis mapping is then used as planned.
+    pub realization: Result<super::realization::Realized, String>,
 }
 
 /// Relative tangential stiffness given to a frictionless finger so that its controller holds
@@ -295,7 +296,7 @@ pub fn plan_grasp(
             SpringSynthesis::PerContact { .. } => None,
         },
     };
-    let realization = realize(scn, hand, &mut fingers, &target)?;
+    let realization = realize(scn, hand, &mut fingers, &target).map_err(|e| e.to_string());
     Ok(PlannedGrasp {
         label: grasp.label.clone(),
         contacts,

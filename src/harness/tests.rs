@@ -404,7 +404,7 @@ fn compensation_reaches_the_springs_k_in_the_full_model() {
         let hand = HandModel::load(&scn.urdf, &scn.tendons).unwrap();
         for gi in 0..scn.grasps.len() {
             let plan = setup::plan_grasp(&scn, gi, &object, &hand).unwrap();
-            let r = &plan.realization;
+            let r = plan.realization.as_ref().expect("realized");
             assert_ne!(
                 r.status,
                 realization::RealizationStatus::ThesisMapping,
@@ -472,7 +472,11 @@ fn the_uncompensated_part_scales_with_the_tip_radius() {
         let plan = setup::plan_grasp(&scn, 0, &object, &hand).unwrap();
         let t = normalized_eigenvalues(&plan.target_K, object.size, &SPATIAL_AXES);
         let e = eigen_errors(
-            &normalized_eigenvalues(&plan.realization.K, object.size, &SPATIAL_AXES),
+            &normalized_eigenvalues(
+                &plan.realization.as_ref().expect("realized").K,
+                object.size,
+                &SPATIAL_AXES,
+            ),
             &t,
         );
         errs.push(e.iter().fold(0.0f64, |a, b| a.max(*b)));
@@ -525,4 +529,26 @@ fn the_hold_time_constant_is_the_sliding_fingers_relaxation() {
         );
     }
     assert_eq!(tau("cube", 0), None);
+}
+
+/// A plan whose full model could not be assessed keeps the thesis mapping and says so: no
+/// error arrays, no residuals (null in the report, not NaN).
+#[test]
+fn an_unassessed_realization_is_reported_as_such() {
+    let scn = scenario("cube");
+    let object = setup::build_object(&scn.shape).unwrap();
+    let hand = HandModel::load(&scn.urdf, &scn.tendons).unwrap();
+    let mut plan = setup::plan_grasp(&scn, 0, &object, &hand).unwrap();
+    plan.realization = Err("finger 1 is at a singular posture".into());
+    let t = target_report(&scn, 0, &plan, object.size, &SPATIAL_AXES);
+    assert!(
+        t.status.starts_with("not assessed: finger 1"),
+        "{}",
+        t.status
+    );
+    assert!(t.predicted_rel_err.is_empty() && t.thesis_mapping_rel_err.is_empty());
+    assert_eq!((t.weighted_residual, t.iterations), (None, 0));
+    let json = serde_json::to_value(&t).unwrap();
+    assert!(json["weighted_residual"].is_null());
+    assert_eq!(t.eigenvalues.len(), 6);
 }
