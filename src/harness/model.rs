@@ -108,6 +108,9 @@ pub struct FingerEquilibrium {
     pub p_O: Point3<f64>,
     /// Contact force on the object, N, in H.
     pub F_H: Vector3<f64>,
+    /// The contact's material point on the finger, in the distal frame D (the sticking rows
+    /// follow it).
+    pub q_D: Point3<f64>,
 }
 
 /// One finger's equations linearized about the grasp's equilibrium ([`FullModel::linearize`]):
@@ -216,6 +219,7 @@ impl FullModel {
                 q_H,
                 p_O: X_HO0.inverse() * Point3::from(q_H),
                 F_H,
+                q_D: k.X_H_D().inverse() * Point3::from(q_H),
             });
         }
         Ok(Self {
@@ -263,9 +267,7 @@ impl FullModel {
         let p = X * (e.p_O + t1o * y[3] + t2o * y[4]);
         let geo = c - p.coords - n * (r - comp);
         // Sticking: material points that were in contact keep their tangential coincidence.
-        let k0 = f.finger.forward(&f.theta0);
-        let q0_D = k0.X_H_D().inverse() * Point3::from(e.q_H);
-        let u_f = (k.X_H_D() * q0_D).coords - e.q_H;
+        let u_f = (k.X_H_D() * e.q_D).coords - e.q_H;
         let u_o = (X * e.p_O).coords - e.q_H;
         let rel = if f.sticking {
             u_f - u_o
