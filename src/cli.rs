@@ -108,7 +108,7 @@ pub fn summary_table(r: &Report) -> String {
         if let Some(f) = &g.predicted.desired_fit {
             let _ = writeln!(
                 s,
-                "  springs fitted to the desired K (Eq. 3.37): relative residual {:.3} (unreachable {:.3}), rank {}/21, stiffest {:.0} N/m{}; {} fit used (scalar springs {:.3}, PSD fingertips {})",
+                "  springs fitted to the desired K (Eq. 3.37): relative residual {:.3} (unreachable {:.3}), rank {}/21, stiffest {:.0} N/m{}; {} fit used (scalar springs {:.3}, PSD fingertips {}{}), tendon ratio {}",
                 f.weighted_residual,
                 f.unreachable_residual,
                 f.rank,
@@ -121,7 +121,13 @@ pub fn summary_table(r: &Report) -> String {
                 f.fit,
                 f.scalar_weighted_residual,
                 f.psd_weighted_residual
-                    .map_or("infeasible".into(), |v| format!("{v:.3}"))
+                    .map_or("infeasible".into(), |v| format!("{v:.3}")),
+                if f.psd_weighted_residual.is_some() && !f.psd_within_tendons {
+                    ", none within the tendons"
+                } else {
+                    ""
+                },
+                f.tendon_ratio.map_or("-".into(), |v| format!("{v:.2}"))
             );
         }
         write_eigenvalues(&mut s, g);

@@ -193,9 +193,19 @@ pub struct DesiredFitReport {
     /// The scalar springs' residual …
     #[serde(default)]
     pub scalar_weighted_residual: f64,
-    /// … and the positive semidefinite fit's (None when it found the constraints infeasible).
+    /// … and the positive semidefinite fit's (None when it found the constraints infeasible),
+    /// …
     #[serde(default)]
     pub psd_weighted_residual: Option<f64>,
+    /// … within the tendons' passive stiffness (`true`), or without that bound because no fit
+    /// within it exists (`false`).
+    #[serde(default)]
+    pub psd_within_tendons: bool,
+    /// The largest tendon-bound ratio of the springs used over the fingers at their touch
+    /// postures (`hand::tendon_bound`; > 1: more joint stiffness than the tendons hold
+    /// passively, thesis §3.4.2; None when a finger does not reach its contact).
+    #[serde(default)]
+    pub tendon_ratio: Option<f64>,
     /// The part of it that no springs can remove (the target outside their span).
     pub unreachable_residual: f64,
     /// Rank of the spring map onto the 21 entries of K̃ (≤ 20).

@@ -263,7 +263,8 @@ pub fn plan_grasp(
     let grasp: &Grasp = &scn.grasps[gi];
     let (contacts, faces) = place_contacts(scn, gi, object)?;
     let forces = equilibrium_forces(scn, grasp, object, &contacts)?;
-    let (springs, reference_O, desired_fit) = plan_springs(scn, gi, object, &contacts, &forces)?;
+    let (springs, reference_O, desired_fit) =
+        plan_springs(scn, gi, object, hand, &contacts, &forces)?;
     let target_K = match &grasp.springs {
         SpringSynthesis::ComplianceCenter(cc) => crate::stiffness::change_reference(
             &super::synthesis::desired_matrix(cc, scn.control.stiffness_scale),
@@ -484,6 +485,7 @@ fn plan_springs(
     scn: &Scenario,
     gi: usize,
     object: &Object,
+    hand: &HandModel,
     contacts: &[PointContact],
     forces: &EquilibriumForces,
 ) -> Result<
@@ -528,6 +530,7 @@ fn plan_springs(
                 forces,
                 &reference_O,
                 object.size,
+                tendon_limits(scn, hand, contacts, forces).as_deref(),
             )?;
             desired_fit = Some(fit);
             stiff
@@ -535,6 +538,43 @@ fn plan_springs(
     };
     let springs = SpringSet::from_contacts(contacts, &forces.contacts, &stiff)?;
     Ok((springs, reference_O, desired_fit))
+}
+
+/// Each finger's joint stiffness as a function of its fingertip stiffness `S` (in O axes) at
+/// its touch posture, `K_θ = (R_HOᵀJ)ᵀ·S·(R_HOᵀJ) − ∂(Jᵀf)/∂θ` (Eq. 3.14 with the Cutkosky–Kao
+/// term when `control.geometric_correction`), bounded above by the tendons' passive stiffness
+/// (thesis §3.4.2). `None` when a finger does not reach its contact (planning then says so).
+fn tendon_limits(
+    scn: &Scenario,
+    hand: &HandModel,
+    contacts: &[PointContact],
+    forces: &EquilibriumForces,
+) -> Option<Vec<crate::stiffness::JointLimits>> {
+    let R_HO = scn.X_HO.rotation.to_rotation_matrix();
+    let passive = hand.tendons.passive_stiffness_all();
+    contacts
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let finger = hand.fingers.get(i)?;
+            let p_H = (scn.X_HO * c.p).coords;
+            let n_H = R_HO * c.n.into_inner();
+            let touch = finger.ik_tangent(&p_H, &n_H, 0.0).ok()?;
+            let J = finger.jacobian_point(&touch.theta, &touch.p_D_contact);
+            let F_H = R_HO * forces.contacts[i].force_O;
+            let H = if scn.control.geometric_correction {
+                finger.jt_f_derivative(&touch.theta, &touch.p_D_contact, &F_H)
+            } else {
+                Matrix3::zeros()
+            };
+            Some(crate::stiffness::JointLimits {
+                J: R_HO.matrix().transpose() * J,
+                offset: -(H + H.transpose()) * 0.5,
+                lower: None,
+                upper: Some(passive),
+            })
+        })
+        .collect()
 }
 
 /// Finger `i`'s plan for contact `c`: the Cartesian stiffness of its springs, the touch and

@@ -59,6 +59,7 @@ pub fn desired_matrix(spec: &ComplianceCenterSpec, stiffness_scale: f64) -> Matr
 /// forces is part of the fit. Each contact's three perpendicular springs become one
 /// [`ContactStiffness`] with its own frame. `spec`: grasp `gi`'s desired stiffness, scaled by
 /// `stiffness_scale` (the controller's).
+#[allow(clippy::too_many_arguments)]
 pub fn compliance_center_springs(
     spec: &ComplianceCenterSpec,
     stiffness_scale: f64,
@@ -67,6 +68,7 @@ pub fn compliance_center_springs(
     forces: &EquilibriumForces,
     center: &Point3<f64>,
     size: f64,
+    joints: Option<&[crate::stiffness::JointLimits]>,
 ) -> Result<(Vec<ContactStiffness>, crate::report::DesiredFitReport), RunError> {
     let ComplianceCenterSpec { k_translation, .. } = *spec;
     let s = stiffness_scale;
@@ -97,21 +99,45 @@ pub fn compliance_center_springs(
         })
         .collect();
     // The same fit over every positive semidefinite fingertip stiffness; the better one is used.
-    let psd = psd_fingertips(contacts, forces, &desired, &scalar).map_err(|e| RunError::Input {
-        field: format!("grasps[{gi}].springs"),
-        message: format!("the fingertip-stiffness fit for the compliance center failed: {e}"),
+    let psd = psd_fingertips(contacts, forces, &desired, &scalar, joints).map_err(|e| {
+        RunError::Input {
+            field: format!("grasps[{gi}].springs"),
+            message: format!("the fingertip-stiffness fit for the compliance center failed: {e}"),
+        }
     })?;
-    let psd_residual = psd.as_ref().map(|p| p.weighted_residual);
-    let (kfs, weighted_residual, fit_kind) = match psd {
+    // The scalar springs may ask more of a finger than its tendons hold (they do not know the
+    // hand): the PSD fit within the tendons is then used whenever it is feasible; otherwise the
+    // closer of the scalar fit and the PSD fit without the tendon bound.
+    let scalar_ratio = tendon_ratio(joints, &scalar);
+    let psd_free = match (&psd, joints) {
+        (None, Some(_)) => {
+            psd_fingertips(contacts, forces, &desired, &scalar, None).map_err(|e| {
+                RunError::Input {
+                    field: format!("grasps[{gi}].springs"),
+                    message: format!(
+                        "the fingertip-stiffness fit for the compliance center failed: {e}"
+                    ),
+                }
+            })?
+        }
+        _ => None,
+    };
+    let within_tendons = psd.is_some() && joints.is_some();
+    let psd_residual = psd
+        .as_ref()
+        .or(psd_free.as_ref())
+        .map(|p| p.weighted_residual);
+    let (kfs, weighted_residual, fit_kind) = match psd.or(psd_free) {
         Some(p)
-            if r.stability_scale == 1.0
-                && p.weighted_residual < r.weighted_residual * (1.0 - 1e-6) =>
+            if (within_tendons && scalar_ratio.is_some_and(|r| r > 1.0))
+                || r.stability_scale != 1.0
+                || p.weighted_residual < r.weighted_residual * (1.0 - 1e-6) =>
         {
             (p.S, p.weighted_residual, "psd")
         }
-        Some(p) if r.stability_scale != 1.0 => (p.S, p.weighted_residual, "psd"),
         _ => (scalar, r.weighted_residual, "scalar"),
     };
+    let used_ratio = tendon_ratio(joints, &kfs);
     // Each contact's stiffness in its eigen-frame.
     let mut out = Vec::with_capacity(contacts.len());
     for (contact, kf) in contacts.iter().zip(kfs) {
@@ -145,6 +171,8 @@ pub fn compliance_center_springs(
     let fit = crate::report::DesiredFitReport {
         weighted_residual,
         fit: fit_kind.into(),
+        tendon_ratio: used_ratio,
+        psd_within_tendons: within_tendons,
         scalar_weighted_residual: r.weighted_residual,
         psd_weighted_residual: psd_residual,
         unreachable_residual: r.unreachable_residual,
@@ -159,8 +187,24 @@ pub fn compliance_center_springs(
     Ok((out, fit))
 }
 
+/// The largest tendon-bound ratio over the fingers (`hand::tendon_bound`: > 1 asks a finger for
+/// more joint stiffness than its tendons hold passively, thesis §3.4.2) of the fingertip
+/// stiffnesses `kfs` (O axes); `None` without the fingers' postures.
+fn tendon_ratio(
+    joints: Option<&[crate::stiffness::JointLimits]>,
+    kfs: &[Matrix3<f64>],
+) -> Option<f64> {
+    let js = joints?;
+    js.iter().zip(kfs).try_fold(0.0f64, |acc, (j, s)| {
+        let up = j.upper?;
+        let k = j.J.transpose() * s * j.J + j.offset;
+        Some(acc.max(crate::hand::tendon_bound(&k, &up).ok()?.ratio))
+    })
+}
+
 /// The desired-stiffness fit of `desired` (exact compliance centre, `K̃ ⪰ μ·K̃_des`, every
-/// fingertip `S_i ⪰ k_min·I`) over positive semidefinite fingertip stiffnesses in Nguyen's
+/// fingertip `S_i ⪰ k_min·I`, and, given `joints`, each finger's joint stiffness within its
+/// tendons' passive stiffness) over positive semidefinite fingertip stiffnesses in Nguyen's
 /// model (`stiffness::psd_fit`, thesis Eq. 3.30–3.37), started from the scalar springs' `K_F`.
 /// `Ok(None)` when it finds the constraints infeasible.
 fn psd_fingertips(
@@ -168,6 +212,7 @@ fn psd_fingertips(
     forces: &EquilibriumForces,
     desired: &DesiredStiffness,
     start: &[Matrix3<f64>],
+    joints: Option<&[crate::stiffness::JointLimits]>,
 ) -> Result<Option<crate::stiffness::PsdFit>, crate::stiffness::StiffnessError> {
     use crate::stiffness::{PsdFinger, PsdFitProblem, PsdFitVerdict, nguyen_map, psd_fit};
     let (k0, bases) = nguyen_map(contacts, &forces.contacts, &desired.reference)?;
@@ -194,10 +239,11 @@ fn psd_fingertips(
         fingers: bases
             .into_iter()
             .zip(start)
-            .map(|(basis, s0)| PsdFinger {
+            .enumerate()
+            .map(|(i, (basis, s0))| PsdFinger {
                 basis,
                 s_min: desired.k_min,
-                joint: None,
+                joint: joints.and_then(|js| js.get(i).cloned()),
                 start: *s0,
             })
             .collect(),
@@ -326,5 +372,40 @@ mod tests {
                 f.index
             );
         }
+    }
+}
+
+#[cfg(test)]
+mod tendon_tests {
+    use crate::hand::HandModel;
+    use crate::harness::setup;
+    use crate::scenario::Scenario;
+
+    /// `pegs` asks its fingers for more joint stiffness than the tendons hold passively (the
+    /// compliance centre 6 cm below the fingers needs stiff axial springs), and no fit within
+    /// the tendons exists, so the report says so and gives the unbounded fit; softer springs
+    /// ask less of the tendons.
+    #[test]
+    fn the_tendons_bound_the_fingertip_fit() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/pegs.ron");
+        let mut scn = Scenario::load(&path).unwrap();
+        let object = setup::build_object(&scn.shape).unwrap();
+        let hand = HandModel::load(&scn.urdf, &scn.tendons).unwrap();
+        let fit = setup::plan_grasp(&scn, 0, &object, &hand)
+            .unwrap()
+            .desired_fit
+            .unwrap();
+        let ratio = fit.tendon_ratio.expect("postures reached");
+        assert!(ratio > 1.0, "pegs: tendon ratio {ratio}");
+        assert!(
+            !fit.psd_within_tendons && fit.psd_weighted_residual.is_some(),
+            "{fit:?}"
+        );
+        scn.control.stiffness_scale = 0.25;
+        let soft = setup::plan_grasp(&scn, 0, &object, &hand)
+            .unwrap()
+            .desired_fit
+            .unwrap();
+        assert!(soft.tendon_ratio.unwrap() < ratio, "{soft:?}");
     }
 }
