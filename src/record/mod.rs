@@ -967,7 +967,7 @@ mod tests {
 
     /// Drives a synthetic run: a box moving along x and turning about z, two contacts with
     /// forces, joints and tendons varying; `fail_at` panics at that step.
-    fn run(rec: &mut Recorder, fail_at: Option<u64>) -> Result<(), RecordError> {
+    pub(super) fn run(rec: &mut Recorder, fail_at: Option<u64>) -> Result<(), RecordError> {
         for step in 0..STEPS {
             let t = step as f64 * DT;
             let at = Stamp::new(step, t);
@@ -1045,7 +1045,7 @@ mod tests {
         Ok(())
     }
 
-    fn config(dir: &Path) -> RecordConfig {
+    pub(super) fn config(dir: &Path) -> RecordConfig {
         RecordConfig {
             seed: 7,
             ..RecordConfig::new(dir, "cube")

@@ -236,32 +236,108 @@ pub(crate) fn recording_id(name: &str, seed: u64) -> String {
     format!("graspbench-{name}-seed{seed}")
 }
 
+/// The kind of a view in the saved layout.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum ViewKind {
+    /// The 3D scene.
+    Spatial3D,
+    /// A time-series plot.
+    TimeSeries,
+    /// One text document (Rerun shows only one per view).
+    TextDocument,
+    /// A text log.
+    TextLog,
+}
+
+/// Where a view goes in the layout: the 3D scene on the left, plot tabs top right, text tabs
+/// bottom right.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Slot {
+    /// Left column.
+    Scene,
+    /// Top right tabs.
+    Plots,
+    /// Bottom right tabs.
+    Text,
+}
+
+/// One view of the saved layout: the single list [`blueprint`] builds from and the tests
+/// check against what is logged.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) struct ViewSpec {
+    pub(crate) kind: ViewKind,
+    pub(crate) slot: Slot,
+    pub(crate) name: &'static str,
+    pub(crate) origin: &'static str,
+    /// Entity path query expressions (`$origin` is the origin).
+    pub(crate) contents: Vec<&'static str>,
+}
+
+/// The views of the saved layout, in layout order.
+pub(crate) fn blueprint_views() -> Vec<ViewSpec> {
+    use Slot::{Plots, Scene, Text};
+    use ViewKind::{Spatial3D, TextDocument, TextLog, TimeSeries};
+    let view = |kind, slot, name, origin| ViewSpec {
+        kind,
+        slot,
+        name,
+        origin,
+        contents: vec!["$origin/**"],
+    };
+    vec![
+        view(Spatial3D, Scene, "scene", "/world"),
+        view(TimeSeries, Plots, "restoring wrench", "/plots/wrench"),
+        view(TimeSeries, Plots, "joints", "/plots/joints"),
+        view(TimeSeries, Plots, "tendons", "/plots/tendons"),
+        view(TimeSeries, Plots, "contacts", "/plots/contacts"),
+        view(TimeSeries, Plots, "eigenvalues", "/plots/eigen"),
+        view(TimeSeries, Plots, "scalars", "/plots/scalars"),
+        view(TimeSeries, Plots, "phase", "/plots/phase"),
+        view(TextDocument, Text, "report", "/report/summary"),
+        view(TextDocument, Text, "report JSON", "/report/json"),
+        view(TextLog, Text, "phases", "/log"),
+    ]
+}
+
 fn blueprint() -> Blueprint {
-    let plot = |name: &str, origin: &str| TimeSeriesView::new(name).with_origin(origin).into();
+    let (mut scene, mut plots, mut text) = (Vec::new(), Vec::new(), Vec::new());
+    for v in blueprint_views() {
+        let c = v.contents.iter().copied();
+        let view: rerun::blueprint::ContainerLike = match v.kind {
+            ViewKind::Spatial3D => Spatial3DView::new(v.name)
+                .with_origin(v.origin)
+                .with_contents(c)
+                .into(),
+            ViewKind::TimeSeries => TimeSeriesView::new(v.name)
+                .with_origin(v.origin)
+                .with_contents(c)
+                .into(),
+            ViewKind::TextDocument => TextDocumentView::new(v.name)
+                .with_origin(v.origin)
+                .with_contents(c)
+                .into(),
+            ViewKind::TextLog => TextLogView::new(v.name)
+                .with_origin(v.origin)
+                .with_contents(c)
+                .into(),
+        };
+        match v.slot {
+            Slot::Scene => scene.push(view),
+            Slot::Plots => plots.push(view),
+            Slot::Text => text.push(view),
+        }
+    }
+    let left = if scene.len() == 1 {
+        scene.remove(0)
+    } else {
+        Vertical::new(scene).into()
+    };
     Blueprint::new(
         Horizontal::new([
-            Spatial3DView::new("scene").with_origin("/world").into(),
-            Vertical::new([
-                Tabs::new([
-                    plot("restoring wrench", "/plots/wrench"),
-                    plot("joints", "/plots/joints"),
-                    plot("tendons", "/plots/tendons"),
-                    plot("contacts", "/plots/contacts"),
-                    plot("eigenvalues", "/plots/eigen"),
-                    plot("scalars", "/plots/scalars"),
-                    plot("phase", "/plots/phase"),
-                ])
+            left,
+            Vertical::new([Tabs::new(plots).into(), Tabs::new(text).into()])
+                .with_row_shares([0.6, 0.4])
                 .into(),
-                Tabs::new([
-                    TextDocumentView::new("report")
-                        .with_origin("/report")
-                        .into(),
-                    TextLogView::new("phases").with_origin("/log").into(),
-                ])
-                .into(),
-            ])
-            .with_row_shares([0.6, 0.4])
-            .into(),
         ])
         .with_column_shares([0.6, 0.4]),
     )
@@ -717,4 +793,103 @@ impl RerunSink {
 
 fn color([r, g, b, a]: [u8; 4]) -> rerun::Color {
     rerun::Color::from_unmultiplied_rgba(r, g, b, a)
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeSet;
+
+    use super::super::Recorder;
+    use super::super::tests::{config, out_dir, run, scene};
+    use super::*;
+    use rerun::EntityPathFilter;
+    use rerun::external::re_log_encoding::DecoderApp;
+    use rerun::external::re_log_types::{EntityPathSubs, StoreKind};
+    use rerun::log::{Chunk, LogMsg};
+
+    /// Every entity of the recording store of an `.rrd` file (not the layout's), with the
+    /// short names of the archetypes logged on it, read back with Rerun's own decoder.
+    fn logged_entities(path: &Path) -> BTreeMap<EntityPath, BTreeSet<&'static str>> {
+        let file = std::io::BufReader::new(std::fs::File::open(path).expect("rrd exists"));
+        let mut out: BTreeMap<EntityPath, BTreeSet<&'static str>> = BTreeMap::new();
+        for msg in DecoderApp::decode_lazy(file) {
+            let LogMsg::ArrowMsg(store, arrow) = msg.expect("decodes") else {
+                continue;
+            };
+            if store.kind() != StoreKind::Recording {
+                continue;
+            }
+            let chunk = Chunk::from_arrow_msg(&arrow).expect("chunk");
+            let archetypes = out.entry(chunk.entity_path().clone()).or_default();
+            archetypes.extend(
+                chunk
+                    .component_descriptors()
+                    .filter_map(|d| d.archetype.map(|a| a.short_name())),
+            );
+        }
+        out
+    }
+
+    /// The archetype a view of this kind needs to show anything.
+    fn shows(kind: ViewKind) -> Option<&'static str> {
+        match kind {
+            ViewKind::Spatial3D => None,
+            ViewKind::TimeSeries => Some("Scalars"),
+            ViewKind::TextDocument => Some("TextDocument"),
+            ViewKind::TextLog => Some("TextLog"),
+        }
+    }
+
+    /// The layout's views, resolved as the viewer does (`$origin` substituted), against the
+    /// entities of a synthetic run: every view shows at least one entity of the archetype it
+    /// draws, a text-document view exactly one document, and every logged time series is in
+    /// some plot.
+    #[test]
+    fn every_view_of_the_layout_shows_logged_data() {
+        let dir = out_dir("blueprint");
+        let mut rec = Recorder::new(config(&dir), &scene()).expect("recorder");
+        run(&mut rec, None).expect("run");
+        let files = rec.finish().expect("finish");
+        let logged = logged_entities(&files.rrd.expect("rrd on"));
+        assert!(logged.len() > 10, "{logged:?}");
+        let views = blueprint_views();
+        let filters: Vec<_> = views
+            .iter()
+            .map(|v| {
+                EntityPathFilter::from_query_expressions(v.contents.iter().copied())
+                    .resolve_forgiving(&EntityPathSubs::new_with_origin(&EntityPath::from(
+                        v.origin,
+                    )))
+            })
+            .collect();
+        for (v, filter) in views.iter().zip(&filters) {
+            let shown: Vec<&EntityPath> = logged
+                .iter()
+                .filter(|(e, a)| filter.matches(e) && shows(v.kind).is_none_or(|k| a.contains(k)))
+                .map(|(e, _)| e)
+                .collect();
+            assert!(
+                !shown.is_empty(),
+                "view `{}` ({:?}, origin {}) shows nothing of {:?}",
+                v.name,
+                v.kind,
+                v.origin,
+                logged.keys().collect::<Vec<_>>()
+            );
+            if v.kind == ViewKind::TextDocument {
+                assert_eq!(shown.len(), 1, "view `{}` gets {shown:?}", v.name);
+            }
+        }
+        for (e, a) in &logged {
+            if a.contains("Scalars") {
+                assert!(
+                    views
+                        .iter()
+                        .zip(&filters)
+                        .any(|(v, f)| v.kind == ViewKind::TimeSeries && f.matches(e)),
+                    "series {e} is in no plot"
+                );
+            }
+        }
+    }
 }
