@@ -511,6 +511,8 @@ struct RecordingObserver {
     zero_tensions: Vec<f64>,
     last_time: f64,
     last_step: u64,
+    /// Object pose at the first logged step of the current phase (for the scalar plots).
+    phase_pose: Option<nalgebra::Isometry3<f64>>,
     error: Option<crate::record::RecordError>,
 }
 
@@ -562,6 +564,7 @@ impl RecordingObserver {
             slip: vec![0.0; n],
             last_time: 0.0,
             last_step: 0,
+            phase_pose: None,
             error: None,
         })
     }
@@ -614,6 +617,7 @@ impl harness::run::Observer for RecordingObserver {
         };
         let r = self.rec.phase(Stamp::new(step, time), name, kind);
         self.keep(r);
+        self.phase_pose = None;
     }
 
     fn step(&mut self, s: &harness::run::StepSample<'_>) {
@@ -656,6 +660,20 @@ impl harness::run::Observer for RecordingObserver {
             ..StepFrame::new(Stamp::new(s.step, s.time), s.X_WO)
         };
         let r = self.rec.step(&frame);
+        self.keep(r);
+        // How far the object has moved within the phase: the response to a protocol's
+        // perturbation (the `scalars` plot).
+        let start = *self.phase_pose.get_or_insert(s.X_WO);
+        let at = Stamp::new(s.step, s.time);
+        let moved = (s.X_WO.translation.vector - start.translation.vector).norm();
+        let turned = s.X_WO.rotation.angle_to(&start.rotation);
+        let r = self
+            .rec
+            .scalar(at, "object displacement in phase (m)", moved);
+        self.keep(r);
+        let r = self
+            .rec
+            .scalar(at, "object rotation in phase (rad)", turned);
         self.keep(r);
     }
 }
