@@ -1011,7 +1011,7 @@ impl McapSink {
     }
 }
 
-fn rel_err(p: f64, m: f64) -> Option<f64> {
+pub(crate) fn rel_err(p: f64, m: f64) -> Option<f64> {
     if p != 0.0 {
         Some((m - p).abs() / p.abs())
     } else if m == 0.0 {

@@ -684,7 +684,7 @@ impl Recorder {
             s.eigenvalues(at, label, predicted, measured)?;
         }
         if let Some(s) = &mut inner.rerun {
-            s.eigenvalues(at, label, predicted, measured);
+            s.eigenvalues(label, predicted, measured)?;
         }
         Ok(())
     }

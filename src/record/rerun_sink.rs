@@ -27,7 +27,7 @@ use rerun::blueprint::{
 use rerun::{EntityPath, EntityPathPart, RecordingStream, RecordingStreamBuilder, TimeColumn};
 
 use super::draw::{self, Ellipsoid, f32x3, p32, q32};
-use super::mcap_sink::{contact_marker_diameter, ellipsoid_color, palette};
+use super::mcap_sink::{contact_marker_diameter, ellipsoid_color, palette, rel_err};
 use super::{Layout, PhaseKind, Primitive, RecordConfig, RecordError, Scene, Stamp, StepFrame};
 
 const STEP: &str = "step";
@@ -218,8 +218,11 @@ pub(crate) struct RerunSink {
     /// Per finger: slip and friction-use series index.
     finger0: usize,
     phase_series: usize,
-    /// Series created on first use (scalars, eigenvalues), by entity path string.
+    /// Series created on first use (scalars), by entity path string.
     named: BTreeMap<String, Series>,
+    /// Eigenvalue comparisons so far: label → (predicted, measured).
+    eigen: BTreeMap<String, (Vec<f64>, Vec<f64>)>,
+    eigen_doc: EntityPath,
     contacts: EntityPath,
     forces: EntityPath,
     springs: EntityPath,
@@ -290,10 +293,10 @@ pub(crate) fn blueprint_views() -> Vec<ViewSpec> {
         view(TimeSeries, Plots, "joints", "/plots/joints"),
         view(TimeSeries, Plots, "tendons", "/plots/tendons"),
         view(TimeSeries, Plots, "contacts", "/plots/contacts"),
-        view(TimeSeries, Plots, "eigenvalues", "/plots/eigen"),
         view(TimeSeries, Plots, "scalars", "/plots/scalars"),
         view(TimeSeries, Plots, "phase", "/plots/phase"),
         view(TextDocument, Text, "report", "/report/summary"),
+        view(TextDocument, Text, "eigenvalues", "/report/eigenvalues"),
         view(TextDocument, Text, "report JSON", "/report/json"),
         view(TextLog, Text, "phases", "/log"),
     ]
@@ -405,6 +408,8 @@ impl RerunSink {
             finger0,
             phase_series,
             named: BTreeMap::new(),
+            eigen: BTreeMap::new(),
+            eigen_doc: entity(&["report", "eigenvalues"]),
             contacts: child(&world, "contacts"),
             forces: entity(&["world", "contacts", "forces"]),
             springs: child(&world, "springs"),
@@ -418,6 +423,12 @@ impl RerunSink {
         };
         sink.log_static_scene(scene)?;
         let err = rr_err::<rerun::RecordingStreamError>;
+        sink.rec
+            .log_static(
+                sink.eigen_doc.clone(),
+                &rerun::TextDocument::from_markdown(eigen_table(&sink.eigen)),
+            )
+            .map_err(err("log eigenvalues"))?;
         sink.rec
             .log_static(
                 sink.contacts.clone(),
@@ -728,20 +739,22 @@ impl RerunSink {
             .push(at, value);
     }
 
+    /// Keeps the comparison under `label` and re-logs the eigenvalue table with every label
+    /// so far: twelve numbers at one instant are a table, not a time series.
     pub(crate) fn eigenvalues(
         &mut self,
-        at: Stamp,
         label: &str,
         predicted: &[f64],
         measured: &[f64],
-    ) {
-        for (i, (p, m)) in predicted.iter().zip(measured).enumerate() {
-            let idx = format!("{i}");
-            self.named_series(&["plots", "eigen", label, "predicted", &idx])
-                .push(at, *p);
-            self.named_series(&["plots", "eigen", label, "measured", &idx])
-                .push(at, *m);
-        }
+    ) -> Result<(), RecordError> {
+        self.eigen
+            .insert(label.to_owned(), (predicted.to_vec(), measured.to_vec()));
+        self.rec
+            .log_static(
+                self.eigen_doc.clone(),
+                &rerun::TextDocument::from_markdown(eigen_table(&self.eigen)),
+            )
+            .map_err(rr_err("log eigenvalues"))
     }
 
     pub(crate) fn ellipsoid(
@@ -791,6 +804,26 @@ impl RerunSink {
     }
 }
 
+/// The eigenvalue comparisons as markdown tables, one per label.
+fn eigen_table(eigen: &BTreeMap<String, (Vec<f64>, Vec<f64>)>) -> String {
+    use std::fmt::Write as _;
+    if eigen.is_empty() {
+        return "No eigenvalues measured (yet).".into();
+    }
+    let mut s = String::from("# Eigenvalues: predicted vs measured\n");
+    for (label, (p, m)) in eigen {
+        let _ = write!(
+            s,
+            "\n## {label}\n\n| i | predicted | measured | rel. error |\n|---:|---:|---:|---:|\n"
+        );
+        for (i, (p, m)) in p.iter().zip(m).enumerate() {
+            let err = rel_err(*p, *m).map_or("—".into(), |e| format!("{:.2} %", 100.0 * e));
+            let _ = writeln!(s, "| {i} | {p:.4e} | {m:.4e} | {err} |");
+        }
+    }
+    s
+}
+
 fn color([r, g, b, a]: [u8; 4]) -> rerun::Color {
     rerun::Color::from_unmultiplied_rgba(r, g, b, a)
 }
@@ -828,6 +861,17 @@ mod tests {
             );
         }
         out
+    }
+
+    #[test]
+    fn eigenvalues_are_a_table_with_relative_errors() {
+        let mut eigen = BTreeMap::new();
+        assert!(eigen_table(&eigen).starts_with("No eigenvalues"));
+        eigen.insert("K~".to_owned(), (vec![0.0, 2000.0], vec![1e-3, 1990.0]));
+        let t = eigen_table(&eigen);
+        assert!(t.contains("## K~"), "{t}");
+        assert!(t.contains("| 0 | 0.0000e0 | 1.0000e-3 | — |"), "{t}");
+        assert!(t.contains("| 1 | 2.0000e3 | 1.9900e3 | 0.50 % |"), "{t}");
     }
 
     /// The archetype a view of this kind needs to show anything.
