@@ -229,6 +229,8 @@ pub(crate) struct RerunSink {
     phase_log: EntityPath,
     fingers: Vec<String>,
     phase_count: usize,
+    /// The latest stamp logged (phase start or step).
+    last: Option<Stamp>,
     force_scale: f64,
     contact_radius: f32,
     contact_columns: ContactColumns,
@@ -416,6 +418,7 @@ impl RerunSink {
             phase_log: entity(&["log", "phases"]),
             fingers: scene.fingers.iter().map(|f| f.name.clone()).collect(),
             phase_count: 0,
+            last: None,
             force_scale: config.force_scale,
             contact_radius: (0.5 * contact_marker_diameter(scene)) as f32,
             contact_columns: ContactColumns::default(),
@@ -664,7 +667,13 @@ impl RerunSink {
         self.rec.flush_async().map_err(rr_err("flush"))?;
         let index = self.phase_count;
         self.phase_count += 1;
+        // The plot joins its points with lines: hold the previous phase's index until the step
+        // before this one, so that a transition is a step and not a ramp.
+        if let (Some(before), Some(prev)) = (self.step_before(at), index.checked_sub(1)) {
+            self.series[self.phase_series].push(before, prev as f64);
+        }
         self.series[self.phase_series].push(at, index as f64);
+        self.last = Some(at);
         self.set_time(at);
         let level = match kind {
             PhaseKind::Setup => "INFO",
@@ -683,8 +692,20 @@ impl RerunSink {
             .map_err(rr_err("log phase"))
     }
 
+    /// The stamp of the step before `at`, its time interpolated from the last stamp seen;
+    /// `None` at step 0 or if the last stamp is not earlier.
+    fn step_before(&self, at: Stamp) -> Option<Stamp> {
+        let last = self.last.filter(|l| l.step < at.step)?;
+        let dt = (at.sim_time - last.sim_time) / (at.step - last.step) as f64;
+        Some(Stamp::new(
+            at.step - 1,
+            (at.sim_time - dt).max(last.sim_time),
+        ))
+    }
+
     pub(crate) fn step(&mut self, layout: &Layout, f: &StepFrame<'_>) -> Result<(), RecordError> {
         let at = f.stamp;
+        self.last = Some(at);
         self.object.push(at, &f.X_WO);
         for (c, x) in self.links.iter_mut().zip(f.X_WL) {
             c.push(at, x);
@@ -798,6 +819,10 @@ impl RerunSink {
     }
 
     pub(crate) fn finish(mut self) -> Result<(), RecordError> {
+        // The last phase lasts until the last step.
+        if let (Some(last), Some(index)) = (self.last, self.phase_count.checked_sub(1)) {
+            self.series[self.phase_series].push(last, index as f64);
+        }
         self.send_buffered()?;
         self.rec.flush_blocking().map_err(rr_err("flush"))?;
         Ok(())
@@ -840,19 +865,26 @@ mod tests {
     use rerun::external::re_log_types::{EntityPathSubs, StoreKind};
     use rerun::log::{Chunk, LogMsg};
 
-    /// Every entity of the recording store of an `.rrd` file (not the layout's), with the
-    /// short names of the archetypes logged on it, read back with Rerun's own decoder.
-    fn logged_entities(path: &Path) -> BTreeMap<EntityPath, BTreeSet<&'static str>> {
+    /// The chunks of the recording store of an `.rrd` file (not the layout's), read back with
+    /// Rerun's own decoder.
+    fn chunks(path: &Path) -> Vec<Chunk> {
         let file = std::io::BufReader::new(std::fs::File::open(path).expect("rrd exists"));
-        let mut out: BTreeMap<EntityPath, BTreeSet<&'static str>> = BTreeMap::new();
+        let mut out = Vec::new();
         for msg in DecoderApp::decode_lazy(file) {
             let LogMsg::ArrowMsg(store, arrow) = msg.expect("decodes") else {
                 continue;
             };
-            if store.kind() != StoreKind::Recording {
-                continue;
+            if store.kind() == StoreKind::Recording {
+                out.push(Chunk::from_arrow_msg(&arrow).expect("chunk"));
             }
-            let chunk = Chunk::from_arrow_msg(&arrow).expect("chunk");
+        }
+        out
+    }
+
+    /// Every entity of the recording, with the short names of the archetypes logged on it.
+    fn logged_entities(path: &Path) -> BTreeMap<EntityPath, BTreeSet<&'static str>> {
+        let mut out: BTreeMap<EntityPath, BTreeSet<&'static str>> = BTreeMap::new();
+        for chunk in chunks(path) {
             let archetypes = out.entry(chunk.entity_path().clone()).or_default();
             archetypes.extend(
                 chunk
@@ -861,6 +893,36 @@ mod tests {
             );
         }
         out
+    }
+
+    /// The `step` times of every row logged on `entity`, sorted.
+    fn steps_of(path: &Path, entity: &EntityPath) -> Vec<i64> {
+        let mut steps: Vec<i64> = chunks(path)
+            .iter()
+            .filter(|c| c.entity_path() == entity)
+            .flat_map(|c| {
+                c.timelines()
+                    .get(&STEP.into())
+                    .map(|t| t.times_raw().to_vec())
+                    .unwrap_or_default()
+            })
+            .collect();
+        steps.sort_unstable();
+        steps
+    }
+
+    /// The phase index holds its value until the step before the next phase and until the last
+    /// step (phases at 0, 103, 207; last logged step 290), so the plot draws steps.
+    #[test]
+    fn the_phase_plot_holds_each_index_until_the_next_phase() {
+        let dir = out_dir("phase_steps");
+        let mut rec = Recorder::new(config(&dir), &scene()).expect("recorder");
+        run(&mut rec, None).expect("run");
+        let rrd = rec.finish().expect("finish").rrd.expect("rrd on");
+        assert_eq!(
+            steps_of(&rrd, &entity(&["plots", "phase"])),
+            [0, 102, 103, 206, 207, 290]
+        );
     }
 
     #[test]
