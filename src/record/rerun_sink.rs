@@ -231,6 +231,8 @@ pub(crate) struct RerunSink {
     phase_count: usize,
     /// The latest stamp logged (phase start or step).
     last: Option<Stamp>,
+    /// Whether a step's poses have been logged.
+    posed: bool,
     force_scale: f64,
     contact_radius: f32,
     contact_columns: ContactColumns,
@@ -419,6 +421,7 @@ impl RerunSink {
             fingers: scene.fingers.iter().map(|f| f.name.clone()).collect(),
             phase_count: 0,
             last: None,
+            posed: false,
             force_scale: config.force_scale,
             contact_radius: (0.5 * contact_marker_diameter(scene)) as f32,
             contact_columns: ContactColumns::default(),
@@ -706,6 +709,16 @@ impl RerunSink {
     pub(crate) fn step(&mut self, layout: &Layout, f: &StepFrame<'_>) -> Result<(), RecordError> {
         let at = f.stamp;
         self.last = Some(at);
+        // A harness samples a step after simulating it (step 1 first), so the first logged
+        // step is the decimation's: pose the bodies from step 0 on, not at the origin.
+        if !self.posed && at.step > 0 {
+            let start = Stamp::new(0, 0.0);
+            self.object.push(start, &f.X_WO);
+            for (c, x) in self.links.iter_mut().zip(f.X_WL) {
+                c.push(start, x);
+            }
+        }
+        self.posed = true;
         self.object.push(at, &f.X_WO);
         for (c, x) in self.links.iter_mut().zip(f.X_WL) {
             c.push(at, x);
@@ -923,6 +936,33 @@ mod tests {
             steps_of(&rrd, &entity(&["plots", "phase"])),
             [0, 102, 103, 206, 207, 290]
         );
+    }
+
+    /// A harness's first sample is step 1: the first logged poses are also logged at step 0.
+    #[test]
+    fn bodies_are_posed_from_step_0() {
+        let dir = out_dir("step0");
+        let mut rec = Recorder::new(config(&dir), &scene()).expect("recorder");
+        rec.phase(Stamp::new(0, 0.0), "approach", PhaseKind::Setup)
+            .expect("phase");
+        let links = [Isometry3::translation(0.0, 0.0, 0.1); 3];
+        for step in 1..=25 {
+            let at = Stamp::new(step, step as f64 * 1e-3);
+            rec.step(&StepFrame {
+                X_WL: &links,
+                joint_angles: &[0.0; 3],
+                tendon_tensions: &[0.0; 2],
+                ..StepFrame::new(at, Isometry3::translation(0.0, 0.0, 0.05))
+            })
+            .expect("step");
+        }
+        let rrd = rec.finish().expect("finish").rrd.expect("rrd on");
+        for e in [
+            entity(&["world", "object"]),
+            entity(&["world", "hand", "palm"]),
+        ] {
+            assert_eq!(steps_of(&rrd, &e), [0, 10, 20], "{e}");
+        }
     }
 
     #[test]
