@@ -179,10 +179,13 @@ impl ContactColumns {
         };
         let counts = std::mem::take(&mut self.counts);
         let colors = std::mem::take(&mut self.colors);
-        let cols = rerun::Points3D::update_fields()
+        let mut points = rerun::Points3D::update_fields()
             .with_positions(std::mem::take(&mut self.points))
-            .with_colors(colors.iter().copied())
-            .with_labels(std::mem::take(&mut self.labels))
+            .with_colors(colors.iter().copied());
+        if !self.labels.is_empty() {
+            points = points.with_labels(std::mem::take(&mut self.labels));
+        }
+        let cols = points
             .columns(counts.iter().copied())
             .map_err(rr_err("serialize contacts"))?;
         rec.send_columns(contacts.clone(), times(&self.times), cols)
@@ -228,6 +231,9 @@ pub(crate) struct RerunSink {
     springs: EntityPath,
     phase_log: EntityPath,
     fingers: Vec<String>,
+    /// Whether contacts carry the finger's name: only when there is no fingertip sphere to
+    /// carry it (two labels at one place overlap into one garbled word).
+    label_contacts: bool,
     phase_count: usize,
     /// The latest stamp logged (phase start or step).
     last: Option<Stamp>,
@@ -419,6 +425,7 @@ impl RerunSink {
             springs: child(&world, "springs"),
             phase_log: entity(&["log", "phases"]),
             fingers: scene.fingers.iter().map(|f| f.name.clone()).collect(),
+            label_contacts: scene.fingertip_radius <= 0.0,
             phase_count: 0,
             last: None,
             posed: false,
@@ -745,7 +752,9 @@ impl RerunSink {
             cc.vectors.push(f32x3(&v));
             cc.origins.push(p32(&(c.p_WC - v)));
             cc.colors.push(color(palette(c.finger)));
-            cc.labels.push(self.fingers[c.finger].clone());
+            if self.label_contacts {
+                cc.labels.push(self.fingers[c.finger].clone());
+            }
             self.series[self.finger0 + 2 * c.finger].push(at, c.slip);
             if let Some(u) = c.friction_use() {
                 self.series[self.finger0 + 2 * c.finger + 1].push(at, u);
@@ -962,6 +971,37 @@ mod tests {
             entity(&["world", "hand", "palm"]),
         ] {
             assert_eq!(steps_of(&rrd, &e), [0, 10, 20], "{e}");
+        }
+    }
+
+    /// Each finger's name is drawn once: on its fingertip sphere if it has one, on its
+    /// contacts otherwise.
+    #[test]
+    fn each_finger_is_labelled_once() {
+        for (name, tip_radius, tip_labels, contact_labels) in [
+            ("labels_tips", 0.008, true, false),
+            ("labels_contacts", 0.0, false, true),
+        ] {
+            let dir = out_dir(name);
+            let scene = Scene {
+                fingertip_radius: tip_radius,
+                ..scene()
+            };
+            let mut rec = Recorder::new(config(&dir), &scene).expect("recorder");
+            run(&mut rec, None).expect("run");
+            let rrd = rec.finish().expect("finish").rrd.expect("rrd on");
+            let labelled: BTreeSet<String> = chunks(&rrd)
+                .iter()
+                .filter(|c| {
+                    c.component_descriptors()
+                        .any(|d| d.component.ends_with(":labels"))
+                })
+                .map(|c| c.entity_path().to_string())
+                .collect();
+            let tips = labelled.iter().any(|e| e.contains("/tip"));
+            assert_eq!(tips, tip_labels, "{name}: {labelled:?}");
+            let contacts = labelled.contains("/world/contacts");
+            assert_eq!(contacts, contact_labels, "{name}: {labelled:?}");
         }
     }
 
