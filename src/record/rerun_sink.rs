@@ -364,6 +364,9 @@ impl RerunSink {
     ) -> Result<Self, RecordError> {
         let rec = RecordingStreamBuilder::new("graspbench")
             .recording_id(recording_id(&config.name, config.seed))
+            // An explicit recording id turns the recording properties off; without them the
+            // viewer names the recording `<unknown>` and the start time is not fixed.
+            .send_properties(true)
             .recording_name(config.name.clone())
             .recording_started(rerun::components::Timestamp::from(0_i64))
             .with_blueprint(blueprint())
@@ -1003,6 +1006,22 @@ mod tests {
             let contacts = labelled.contains("/world/contacts");
             assert_eq!(contacts, contact_labels, "{name}: {labelled:?}");
         }
+    }
+
+    /// The recording properties (name, start time) are in the file.
+    #[test]
+    fn the_recording_carries_its_name() {
+        let dir = out_dir("named");
+        let mut rec = Recorder::new(config(&dir), &scene()).expect("recorder");
+        run(&mut rec, None).expect("run");
+        let rrd = rec.finish().expect("finish").rrd.expect("rrd on");
+        let logged = logged_entities(&rrd);
+        let props = logged.get(&EntityPath::properties());
+        assert!(
+            props.is_some_and(|a| a.contains("RecordingInfo")),
+            "{:?}",
+            logged.keys().collect::<Vec<_>>()
+        );
     }
 
     #[test]
