@@ -688,10 +688,6 @@ impl RerunSink {
         self.series[self.phase_series].push(at, index as f64);
         self.last = Some(at);
         self.set_time(at);
-        let level = match kind {
-            PhaseKind::Setup => "INFO",
-            PhaseKind::Protocol => "WARN",
-        };
         self.rec
             .log(
                 self.phase_log.clone(),
@@ -700,7 +696,8 @@ impl RerunSink {
                     kind.as_str(),
                     at.step
                 ))
-                .with_level(level),
+                // A protocol phase is no warning: the kind is in the message.
+                .with_level("INFO"),
             )
             .map_err(rr_err("log phase"))
     }
