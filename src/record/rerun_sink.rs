@@ -21,8 +21,8 @@ mod rerun {
 
 use nalgebra::Isometry3;
 use rerun::blueprint::{
-    Blueprint, Horizontal, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimeSeriesView,
-    Vertical,
+    Blueprint, Horizontal, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimePanel,
+    TimeSeriesView, Vertical,
 };
 use rerun::{EntityPath, EntityPathPart, RecordingStream, RecordingStreamBuilder, TimeColumn};
 
@@ -354,6 +354,9 @@ fn blueprint() -> Blueprint {
         ])
         .with_column_shares([0.6, 0.4]),
     )
+    // Seconds of simulated time read better than step indices (the `step` timeline is one
+    // click away).
+    .with_time_panel(TimePanel::new().with_timeline(SIM_TIME))
 }
 
 impl RerunSink {
