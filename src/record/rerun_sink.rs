@@ -299,10 +299,17 @@ pub(crate) fn blueprint_views() -> Vec<ViewSpec> {
     };
     vec![
         view(Spatial3D, Scene, "scene", "/world"),
-        view(TimeSeries, Plots, "restoring wrench", "/plots/wrench"),
+        view(TimeSeries, Plots, "restoring force", "/plots/wrench/force"),
+        view(
+            TimeSeries,
+            Plots,
+            "restoring moment",
+            "/plots/wrench/moment",
+        ),
         view(TimeSeries, Plots, "joints", "/plots/joints"),
         view(TimeSeries, Plots, "tendons", "/plots/tendons"),
-        view(TimeSeries, Plots, "contacts", "/plots/contacts"),
+        view(TimeSeries, Plots, "slip", "/plots/slip"),
+        view(TimeSeries, Plots, "friction use", "/plots/friction_use"),
         view(TimeSeries, Plots, "scalars", "/plots/scalars"),
         view(TimeSeries, Plots, "phase", "/plots/phase"),
         view(TextDocument, Text, "report", "/report/summary"),
@@ -403,13 +410,8 @@ impl RerunSink {
         }
         let finger0 = series.len();
         for f in &scene.fingers {
-            series.push(Series::new(entity(&["plots", "contacts", &f.name, "slip"])));
-            series.push(Series::new(entity(&[
-                "plots",
-                "contacts",
-                &f.name,
-                "friction_use",
-            ])));
+            series.push(Series::new(entity(&["plots", "slip", &f.name])));
+            series.push(Series::new(entity(&["plots", "friction_use", &f.name])));
         }
         let phase_series = series.len();
         series.push(Series::new(entity(&["plots", "phase"])));
@@ -441,6 +443,7 @@ impl RerunSink {
             rec,
         };
         sink.log_static_scene(scene)?;
+        sink.log_series_styles(scene)?;
         let err = rr_err::<rerun::RecordingStreamError>;
         sink.rec
             .log_static(
@@ -467,6 +470,35 @@ impl RerunSink {
             )
             .map_err(err("log spring radius"))?;
         Ok(sink)
+    }
+
+    /// Names and colours of the fixed series: x, y, z red, green, blue; a finger's series in
+    /// the finger's colour in the 3D scene.
+    fn log_series_styles(&self, scene: &Scene) -> Result<(), RecordError> {
+        let style = |e: &EntityPath, name: String, c: [u8; 4]| {
+            self.rec
+                .log_static(
+                    e.clone(),
+                    &rerun::SeriesLines::new()
+                        .with_names([name])
+                        .with_colors([color(c)]),
+                )
+                .map_err(rr_err("log series style"))
+        };
+        let xyz = [[220, 50, 50, 255], [50, 170, 50, 255], [50, 90, 220, 255]];
+        for (k, (what, unit)) in [("f", "N"), ("m", "N·m")].into_iter().enumerate() {
+            for (a, axis) in ["x", "y", "z"].into_iter().enumerate() {
+                let e = &self.series[self.wrench0 + 3 * k + a].entity;
+                style(e, format!("{what}_{axis} ({unit})"), xyz[a])?;
+            }
+        }
+        for (i, f) in scene.fingers.iter().enumerate() {
+            let slip = &self.series[self.finger0 + 2 * i].entity;
+            style(slip, format!("{} slip (m)", f.name), palette(i))?;
+            let used = &self.series[self.finger0 + 2 * i + 1].entity;
+            style(used, format!("{} |f_t| / (μ f_n)", f.name), palette(i))?;
+        }
+        Ok(())
     }
 
     fn log_static_scene(&self, scene: &Scene) -> Result<(), RecordError> {
