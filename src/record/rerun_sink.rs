@@ -445,6 +445,17 @@ impl RerunSink {
         sink.log_static_scene(scene)?;
         sink.log_series_styles(scene)?;
         let err = rr_err::<rerun::RecordingStreamError>;
+        // Until the report replaces them, the report tabs say why they are empty.
+        for (doc, what) in [("summary", "report"), ("json", "report JSON")] {
+            sink.rec
+                .log_static(
+                    entity(&["report", doc]),
+                    &rerun::TextDocument::from_markdown(format!(
+                        "No {what}: the run has not finished (or failed; see the phase log)."
+                    )),
+                )
+                .map_err(err("log report placeholder"))?;
+        }
         sink.rec
             .log_static(
                 sink.eigen_doc.clone(),
