@@ -21,13 +21,13 @@ mod rerun {
 
 use nalgebra::Isometry3;
 use rerun::blueprint::{
-    Blueprint, Horizontal, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimeSeriesView,
-    Vertical,
+    Blueprint, Horizontal, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimePanel,
+    TimeSeriesView, Vertical,
 };
 use rerun::{EntityPath, EntityPathPart, RecordingStream, RecordingStreamBuilder, TimeColumn};
 
 use super::draw::{self, Ellipsoid, f32x3, p32, q32};
-use super::mcap_sink::{contact_marker_diameter, ellipsoid_color, palette};
+use super::mcap_sink::{contact_marker_diameter, ellipsoid_color, palette, rel_err};
 use super::{Layout, PhaseKind, Primitive, RecordConfig, RecordError, Scene, Stamp, StepFrame};
 
 const STEP: &str = "step";
@@ -179,10 +179,13 @@ impl ContactColumns {
         };
         let counts = std::mem::take(&mut self.counts);
         let colors = std::mem::take(&mut self.colors);
-        let cols = rerun::Points3D::update_fields()
+        let mut points = rerun::Points3D::update_fields()
             .with_positions(std::mem::take(&mut self.points))
-            .with_colors(colors.iter().copied())
-            .with_labels(std::mem::take(&mut self.labels))
+            .with_colors(colors.iter().copied());
+        if !self.labels.is_empty() {
+            points = points.with_labels(std::mem::take(&mut self.labels));
+        }
+        let cols = points
             .columns(counts.iter().copied())
             .map_err(rr_err("serialize contacts"))?;
         rec.send_columns(contacts.clone(), times(&self.times), cols)
@@ -218,14 +221,24 @@ pub(crate) struct RerunSink {
     /// Per finger: slip and friction-use series index.
     finger0: usize,
     phase_series: usize,
-    /// Series created on first use (scalars, eigenvalues), by entity path string.
+    /// Series created on first use (scalars), by entity path string.
     named: BTreeMap<String, Series>,
+    /// Eigenvalue comparisons so far: label → (predicted, measured).
+    eigen: BTreeMap<String, (Vec<f64>, Vec<f64>)>,
+    eigen_doc: EntityPath,
     contacts: EntityPath,
     forces: EntityPath,
     springs: EntityPath,
     phase_log: EntityPath,
     fingers: Vec<String>,
+    /// Whether contacts carry the finger's name: only when there is no fingertip sphere to
+    /// carry it (two labels at one place overlap into one garbled word).
+    label_contacts: bool,
     phase_count: usize,
+    /// The latest stamp logged (phase start or step).
+    last: Option<Stamp>,
+    /// Whether a step's poses have been logged.
+    posed: bool,
     force_scale: f64,
     contact_radius: f32,
     contact_columns: ContactColumns,
@@ -236,35 +249,121 @@ pub(crate) fn recording_id(name: &str, seed: u64) -> String {
     format!("graspbench-{name}-seed{seed}")
 }
 
+/// The kind of a view in the saved layout.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum ViewKind {
+    /// The 3D scene.
+    Spatial3D,
+    /// A time-series plot.
+    TimeSeries,
+    /// One text document (Rerun shows only one per view).
+    TextDocument,
+    /// A text log.
+    TextLog,
+}
+
+/// Where a view goes in the layout: the 3D scene on the left, plot tabs top right, text tabs
+/// bottom right.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Slot {
+    /// Left column.
+    Scene,
+    /// Top right tabs.
+    Plots,
+    /// Bottom right tabs.
+    Text,
+}
+
+/// One view of the saved layout: the single list [`blueprint`] builds from and the tests
+/// check against what is logged.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) struct ViewSpec {
+    pub(crate) kind: ViewKind,
+    pub(crate) slot: Slot,
+    pub(crate) name: &'static str,
+    pub(crate) origin: &'static str,
+    /// Entity path query expressions (`$origin` is the origin).
+    pub(crate) contents: Vec<&'static str>,
+}
+
+/// The views of the saved layout, in layout order.
+pub(crate) fn blueprint_views() -> Vec<ViewSpec> {
+    use Slot::{Plots, Scene, Text};
+    use ViewKind::{Spatial3D, TextDocument, TextLog, TimeSeries};
+    let view = |kind, slot, name, origin| ViewSpec {
+        kind,
+        slot,
+        name,
+        origin,
+        contents: vec!["$origin/**"],
+    };
+    vec![
+        view(Spatial3D, Scene, "scene", "/world"),
+        view(TimeSeries, Plots, "restoring force", "/plots/wrench/force"),
+        view(
+            TimeSeries,
+            Plots,
+            "restoring moment",
+            "/plots/wrench/moment",
+        ),
+        view(TimeSeries, Plots, "joints", "/plots/joints"),
+        view(TimeSeries, Plots, "tendons", "/plots/tendons"),
+        view(TimeSeries, Plots, "slip", "/plots/slip"),
+        view(TimeSeries, Plots, "friction use", "/plots/friction_use"),
+        view(TimeSeries, Plots, "scalars", "/plots/scalars"),
+        view(TimeSeries, Plots, "phase", "/plots/phase"),
+        view(TextDocument, Text, "report", "/report/summary"),
+        view(TextDocument, Text, "eigenvalues", "/report/eigenvalues"),
+        view(TextDocument, Text, "report JSON", "/report/json"),
+        view(TextLog, Text, "phases", "/log"),
+    ]
+}
+
 fn blueprint() -> Blueprint {
-    let plot = |name: &str, origin: &str| TimeSeriesView::new(name).with_origin(origin).into();
+    let (mut scene, mut plots, mut text) = (Vec::new(), Vec::new(), Vec::new());
+    for v in blueprint_views() {
+        let c = v.contents.iter().copied();
+        let view: rerun::blueprint::ContainerLike = match v.kind {
+            ViewKind::Spatial3D => Spatial3DView::new(v.name)
+                .with_origin(v.origin)
+                .with_contents(c)
+                .into(),
+            ViewKind::TimeSeries => TimeSeriesView::new(v.name)
+                .with_origin(v.origin)
+                .with_contents(c)
+                .into(),
+            ViewKind::TextDocument => TextDocumentView::new(v.name)
+                .with_origin(v.origin)
+                .with_contents(c)
+                .into(),
+            ViewKind::TextLog => TextLogView::new(v.name)
+                .with_origin(v.origin)
+                .with_contents(c)
+                .into(),
+        };
+        match v.slot {
+            Slot::Scene => scene.push(view),
+            Slot::Plots => plots.push(view),
+            Slot::Text => text.push(view),
+        }
+    }
+    let left = if scene.len() == 1 {
+        scene.remove(0)
+    } else {
+        Vertical::new(scene).into()
+    };
     Blueprint::new(
         Horizontal::new([
-            Spatial3DView::new("scene").with_origin("/world").into(),
-            Vertical::new([
-                Tabs::new([
-                    plot("restoring wrench", "/plots/wrench"),
-                    plot("joints", "/plots/joints"),
-                    plot("tendons", "/plots/tendons"),
-                    plot("contacts", "/plots/contacts"),
-                    plot("eigenvalues", "/plots/eigen"),
-                    plot("scalars", "/plots/scalars"),
-                    plot("phase", "/plots/phase"),
-                ])
+            left,
+            Vertical::new([Tabs::new(plots).into(), Tabs::new(text).into()])
+                .with_row_shares([0.6, 0.4])
                 .into(),
-                Tabs::new([
-                    TextDocumentView::new("report")
-                        .with_origin("/report")
-                        .into(),
-                    TextLogView::new("phases").with_origin("/log").into(),
-                ])
-                .into(),
-            ])
-            .with_row_shares([0.6, 0.4])
-            .into(),
         ])
         .with_column_shares([0.6, 0.4]),
     )
+    // Seconds of simulated time read better than step indices (the `step` timeline is one
+    // click away).
+    .with_time_panel(TimePanel::new().with_timeline(SIM_TIME))
 }
 
 impl RerunSink {
@@ -275,6 +374,9 @@ impl RerunSink {
     ) -> Result<Self, RecordError> {
         let rec = RecordingStreamBuilder::new("graspbench")
             .recording_id(recording_id(&config.name, config.seed))
+            // An explicit recording id turns the recording properties off; without them the
+            // viewer names the recording `<unknown>` and the start time is not fixed.
+            .send_properties(true)
             .recording_name(config.name.clone())
             .recording_started(rerun::components::Timestamp::from(0_i64))
             .with_blueprint(blueprint())
@@ -308,13 +410,8 @@ impl RerunSink {
         }
         let finger0 = series.len();
         for f in &scene.fingers {
-            series.push(Series::new(entity(&["plots", "contacts", &f.name, "slip"])));
-            series.push(Series::new(entity(&[
-                "plots",
-                "contacts",
-                &f.name,
-                "friction_use",
-            ])));
+            series.push(Series::new(entity(&["plots", "slip", &f.name])));
+            series.push(Series::new(entity(&["plots", "friction_use", &f.name])));
         }
         let phase_series = series.len();
         series.push(Series::new(entity(&["plots", "phase"])));
@@ -329,19 +426,42 @@ impl RerunSink {
             finger0,
             phase_series,
             named: BTreeMap::new(),
+            eigen: BTreeMap::new(),
+            eigen_doc: entity(&["report", "eigenvalues"]),
             contacts: child(&world, "contacts"),
             forces: entity(&["world", "contacts", "forces"]),
             springs: child(&world, "springs"),
             phase_log: entity(&["log", "phases"]),
             fingers: scene.fingers.iter().map(|f| f.name.clone()).collect(),
+            label_contacts: scene.fingertip_radius <= 0.0,
             phase_count: 0,
+            last: None,
+            posed: false,
             force_scale: config.force_scale,
             contact_radius: (0.5 * contact_marker_diameter(scene)) as f32,
             contact_columns: ContactColumns::default(),
             rec,
         };
         sink.log_static_scene(scene)?;
+        sink.log_series_styles(scene)?;
         let err = rr_err::<rerun::RecordingStreamError>;
+        // Until the report replaces them, the report tabs say why they are empty.
+        for (doc, what) in [("summary", "report"), ("json", "report JSON")] {
+            sink.rec
+                .log_static(
+                    entity(&["report", doc]),
+                    &rerun::TextDocument::from_markdown(format!(
+                        "No {what}: the run has not finished (or failed; see the phase log)."
+                    )),
+                )
+                .map_err(err("log report placeholder"))?;
+        }
+        sink.rec
+            .log_static(
+                sink.eigen_doc.clone(),
+                &rerun::TextDocument::from_markdown(eigen_table(&sink.eigen)),
+            )
+            .map_err(err("log eigenvalues"))?;
         sink.rec
             .log_static(
                 sink.contacts.clone(),
@@ -361,6 +481,35 @@ impl RerunSink {
             )
             .map_err(err("log spring radius"))?;
         Ok(sink)
+    }
+
+    /// Names and colours of the fixed series: x, y, z red, green, blue; a finger's series in
+    /// the finger's colour in the 3D scene.
+    fn log_series_styles(&self, scene: &Scene) -> Result<(), RecordError> {
+        let style = |e: &EntityPath, name: String, c: [u8; 4]| {
+            self.rec
+                .log_static(
+                    e.clone(),
+                    &rerun::SeriesLines::new()
+                        .with_names([name])
+                        .with_colors([color(c)]),
+                )
+                .map_err(rr_err("log series style"))
+        };
+        let xyz = [[220, 50, 50, 255], [50, 170, 50, 255], [50, 90, 220, 255]];
+        for (k, (what, unit)) in [("f", "N"), ("m", "N·m")].into_iter().enumerate() {
+            for (a, axis) in ["x", "y", "z"].into_iter().enumerate() {
+                let e = &self.series[self.wrench0 + 3 * k + a].entity;
+                style(e, format!("{what}_{axis} ({unit})"), xyz[a])?;
+            }
+        }
+        for (i, f) in scene.fingers.iter().enumerate() {
+            let slip = &self.series[self.finger0 + 2 * i].entity;
+            style(slip, format!("{} slip (m)", f.name), palette(i))?;
+            let used = &self.series[self.finger0 + 2 * i + 1].entity;
+            style(used, format!("{} |f_t| / (μ f_n)", f.name), palette(i))?;
+        }
+        Ok(())
     }
 
     fn log_static_scene(&self, scene: &Scene) -> Result<(), RecordError> {
@@ -577,12 +726,14 @@ impl RerunSink {
         self.rec.flush_async().map_err(rr_err("flush"))?;
         let index = self.phase_count;
         self.phase_count += 1;
+        // The plot joins its points with lines: hold the previous phase's index until the step
+        // before this one, so that a transition is a step and not a ramp.
+        if let (Some(before), Some(prev)) = (self.step_before(at), index.checked_sub(1)) {
+            self.series[self.phase_series].push(before, prev as f64);
+        }
         self.series[self.phase_series].push(at, index as f64);
+        self.last = Some(at);
         self.set_time(at);
-        let level = match kind {
-            PhaseKind::Setup => "INFO",
-            PhaseKind::Protocol => "WARN",
-        };
         self.rec
             .log(
                 self.phase_log.clone(),
@@ -591,13 +742,36 @@ impl RerunSink {
                     kind.as_str(),
                     at.step
                 ))
-                .with_level(level),
+                // A protocol phase is no warning: the kind is in the message.
+                .with_level("INFO"),
             )
             .map_err(rr_err("log phase"))
     }
 
+    /// The stamp of the step before `at`, its time interpolated from the last stamp seen;
+    /// `None` at step 0 or if the last stamp is not earlier.
+    fn step_before(&self, at: Stamp) -> Option<Stamp> {
+        let last = self.last.filter(|l| l.step < at.step)?;
+        let dt = (at.sim_time - last.sim_time) / (at.step - last.step) as f64;
+        Some(Stamp::new(
+            at.step - 1,
+            (at.sim_time - dt).max(last.sim_time),
+        ))
+    }
+
     pub(crate) fn step(&mut self, layout: &Layout, f: &StepFrame<'_>) -> Result<(), RecordError> {
         let at = f.stamp;
+        self.last = Some(at);
+        // A harness samples a step after simulating it (step 1 first), so the first logged
+        // step is the decimation's: pose the bodies from step 0 on, not at the origin.
+        if !self.posed && at.step > 0 {
+            let start = Stamp::new(0, 0.0);
+            self.object.push(start, &f.X_WO);
+            for (c, x) in self.links.iter_mut().zip(f.X_WL) {
+                c.push(start, x);
+            }
+        }
+        self.posed = true;
         self.object.push(at, &f.X_WO);
         for (c, x) in self.links.iter_mut().zip(f.X_WL) {
             c.push(at, x);
@@ -624,7 +798,9 @@ impl RerunSink {
             cc.vectors.push(f32x3(&v));
             cc.origins.push(p32(&(c.p_WC - v)));
             cc.colors.push(color(palette(c.finger)));
-            cc.labels.push(self.fingers[c.finger].clone());
+            if self.label_contacts {
+                cc.labels.push(self.fingers[c.finger].clone());
+            }
             self.series[self.finger0 + 2 * c.finger].push(at, c.slip);
             if let Some(u) = c.friction_use() {
                 self.series[self.finger0 + 2 * c.finger + 1].push(at, u);
@@ -652,20 +828,22 @@ impl RerunSink {
             .push(at, value);
     }
 
+    /// Keeps the comparison under `label` and re-logs the eigenvalue table with every label
+    /// so far: twelve numbers at one instant are a table, not a time series.
     pub(crate) fn eigenvalues(
         &mut self,
-        at: Stamp,
         label: &str,
         predicted: &[f64],
         measured: &[f64],
-    ) {
-        for (i, (p, m)) in predicted.iter().zip(measured).enumerate() {
-            let idx = format!("{i}");
-            self.named_series(&["plots", "eigen", label, "predicted", &idx])
-                .push(at, *p);
-            self.named_series(&["plots", "eigen", label, "measured", &idx])
-                .push(at, *m);
-        }
+    ) -> Result<(), RecordError> {
+        self.eigen
+            .insert(label.to_owned(), (predicted.to_vec(), measured.to_vec()));
+        self.rec
+            .log_static(
+                self.eigen_doc.clone(),
+                &rerun::TextDocument::from_markdown(eigen_table(&self.eigen)),
+            )
+            .map_err(rr_err("log eigenvalues"))
     }
 
     pub(crate) fn ellipsoid(
@@ -709,12 +887,257 @@ impl RerunSink {
     }
 
     pub(crate) fn finish(mut self) -> Result<(), RecordError> {
+        // The last phase lasts until the last step.
+        if let (Some(last), Some(index)) = (self.last, self.phase_count.checked_sub(1)) {
+            self.series[self.phase_series].push(last, index as f64);
+        }
         self.send_buffered()?;
         self.rec.flush_blocking().map_err(rr_err("flush"))?;
         Ok(())
     }
 }
 
+/// The eigenvalue comparisons as markdown tables, one per label.
+fn eigen_table(eigen: &BTreeMap<String, (Vec<f64>, Vec<f64>)>) -> String {
+    use std::fmt::Write as _;
+    if eigen.is_empty() {
+        return "No eigenvalues measured (yet).".into();
+    }
+    let mut s = String::from("# Eigenvalues: predicted vs measured\n");
+    for (label, (p, m)) in eigen {
+        let _ = write!(
+            s,
+            "\n## {label}\n\n| i | predicted | measured | rel. error |\n|---:|---:|---:|---:|\n"
+        );
+        for (i, (p, m)) in p.iter().zip(m).enumerate() {
+            let err = rel_err(*p, *m).map_or("—".into(), |e| format!("{:.2} %", 100.0 * e));
+            let _ = writeln!(s, "| {i} | {p:.4e} | {m:.4e} | {err} |");
+        }
+    }
+    s
+}
+
 fn color([r, g, b, a]: [u8; 4]) -> rerun::Color {
     rerun::Color::from_unmultiplied_rgba(r, g, b, a)
+}
+
+#[cfg(test)]
+mod tests {
+    use std::collections::BTreeSet;
+
+    use super::super::Recorder;
+    use super::super::tests::{config, out_dir, run, scene};
+    use super::*;
+    use rerun::EntityPathFilter;
+    use rerun::external::re_log_encoding::DecoderApp;
+    use rerun::external::re_log_types::{EntityPathSubs, StoreKind};
+    use rerun::log::{Chunk, LogMsg};
+
+    /// The chunks of the recording store of an `.rrd` file (not the layout's), read back with
+    /// Rerun's own decoder.
+    fn chunks(path: &Path) -> Vec<Chunk> {
+        let file = std::io::BufReader::new(std::fs::File::open(path).expect("rrd exists"));
+        let mut out = Vec::new();
+        for msg in DecoderApp::decode_lazy(file) {
+            let LogMsg::ArrowMsg(store, arrow) = msg.expect("decodes") else {
+                continue;
+            };
+            if store.kind() == StoreKind::Recording {
+                out.push(Chunk::from_arrow_msg(&arrow).expect("chunk"));
+            }
+        }
+        out
+    }
+
+    /// Every entity of the recording, with the short names of the archetypes logged on it.
+    fn logged_entities(path: &Path) -> BTreeMap<EntityPath, BTreeSet<&'static str>> {
+        let mut out: BTreeMap<EntityPath, BTreeSet<&'static str>> = BTreeMap::new();
+        for chunk in chunks(path) {
+            let archetypes = out.entry(chunk.entity_path().clone()).or_default();
+            archetypes.extend(
+                chunk
+                    .component_descriptors()
+                    .filter_map(|d| d.archetype.map(|a| a.short_name())),
+            );
+        }
+        out
+    }
+
+    /// The `step` times of every row logged on `entity`, sorted.
+    fn steps_of(path: &Path, entity: &EntityPath) -> Vec<i64> {
+        let mut steps: Vec<i64> = chunks(path)
+            .iter()
+            .filter(|c| c.entity_path() == entity)
+            .flat_map(|c| {
+                c.timelines()
+                    .get(&STEP.into())
+                    .map(|t| t.times_raw().to_vec())
+                    .unwrap_or_default()
+            })
+            .collect();
+        steps.sort_unstable();
+        steps
+    }
+
+    /// The phase index holds its value until the step before the next phase and until the last
+    /// step (phases at 0, 103, 207; last logged step 290), so the plot draws steps.
+    #[test]
+    fn the_phase_plot_holds_each_index_until_the_next_phase() {
+        let dir = out_dir("phase_steps");
+        let mut rec = Recorder::new(config(&dir), &scene()).expect("recorder");
+        run(&mut rec, None).expect("run");
+        let rrd = rec.finish().expect("finish").rrd.expect("rrd on");
+        assert_eq!(
+            steps_of(&rrd, &entity(&["plots", "phase"])),
+            [0, 102, 103, 206, 207, 290]
+        );
+    }
+
+    /// A harness's first sample is step 1: the first logged poses are also logged at step 0.
+    #[test]
+    fn bodies_are_posed_from_step_0() {
+        let dir = out_dir("step0");
+        let mut rec = Recorder::new(config(&dir), &scene()).expect("recorder");
+        rec.phase(Stamp::new(0, 0.0), "approach", PhaseKind::Setup)
+            .expect("phase");
+        let links = [Isometry3::translation(0.0, 0.0, 0.1); 3];
+        for step in 1..=25 {
+            let at = Stamp::new(step, step as f64 * 1e-3);
+            rec.step(&StepFrame {
+                X_WL: &links,
+                joint_angles: &[0.0; 3],
+                tendon_tensions: &[0.0; 2],
+                ..StepFrame::new(at, Isometry3::translation(0.0, 0.0, 0.05))
+            })
+            .expect("step");
+        }
+        let rrd = rec.finish().expect("finish").rrd.expect("rrd on");
+        for e in [
+            entity(&["world", "object"]),
+            entity(&["world", "hand", "palm"]),
+        ] {
+            assert_eq!(steps_of(&rrd, &e), [0, 10, 20], "{e}");
+        }
+    }
+
+    /// Each finger's name is drawn once: on its fingertip sphere if it has one, on its
+    /// contacts otherwise.
+    #[test]
+    fn each_finger_is_labelled_once() {
+        for (name, tip_radius, tip_labels, contact_labels) in [
+            ("labels_tips", 0.008, true, false),
+            ("labels_contacts", 0.0, false, true),
+        ] {
+            let dir = out_dir(name);
+            let scene = Scene {
+                fingertip_radius: tip_radius,
+                ..scene()
+            };
+            let mut rec = Recorder::new(config(&dir), &scene).expect("recorder");
+            run(&mut rec, None).expect("run");
+            let rrd = rec.finish().expect("finish").rrd.expect("rrd on");
+            let labelled: BTreeSet<String> = chunks(&rrd)
+                .iter()
+                .filter(|c| {
+                    c.component_descriptors()
+                        .any(|d| d.component.ends_with(":labels"))
+                })
+                .map(|c| c.entity_path().to_string())
+                .collect();
+            let tips = labelled.iter().any(|e| e.contains("/tip"));
+            assert_eq!(tips, tip_labels, "{name}: {labelled:?}");
+            let contacts = labelled.contains("/world/contacts");
+            assert_eq!(contacts, contact_labels, "{name}: {labelled:?}");
+        }
+    }
+
+    /// The recording properties (name, start time) are in the file.
+    #[test]
+    fn the_recording_carries_its_name() {
+        let dir = out_dir("named");
+        let mut rec = Recorder::new(config(&dir), &scene()).expect("recorder");
+        run(&mut rec, None).expect("run");
+        let rrd = rec.finish().expect("finish").rrd.expect("rrd on");
+        let logged = logged_entities(&rrd);
+        let props = logged.get(&EntityPath::properties());
+        assert!(
+            props.is_some_and(|a| a.contains("RecordingInfo")),
+            "{:?}",
+            logged.keys().collect::<Vec<_>>()
+        );
+    }
+
+    #[test]
+    fn eigenvalues_are_a_table_with_relative_errors() {
+        let mut eigen = BTreeMap::new();
+        assert!(eigen_table(&eigen).starts_with("No eigenvalues"));
+        eigen.insert("K~".to_owned(), (vec![0.0, 2000.0], vec![1e-3, 1990.0]));
+        let t = eigen_table(&eigen);
+        assert!(t.contains("## K~"), "{t}");
+        assert!(t.contains("| 0 | 0.0000e0 | 1.0000e-3 | — |"), "{t}");
+        assert!(t.contains("| 1 | 2.0000e3 | 1.9900e3 | 0.50 % |"), "{t}");
+    }
+
+    /// The archetype a view of this kind needs to show anything.
+    fn shows(kind: ViewKind) -> Option<&'static str> {
+        match kind {
+            ViewKind::Spatial3D => None,
+            ViewKind::TimeSeries => Some("Scalars"),
+            ViewKind::TextDocument => Some("TextDocument"),
+            ViewKind::TextLog => Some("TextLog"),
+        }
+    }
+
+    /// The layout's views, resolved as the viewer does (`$origin` substituted), against the
+    /// entities of a synthetic run: every view shows at least one entity of the archetype it
+    /// draws, a text-document view exactly one document, and every logged time series is in
+    /// some plot.
+    #[test]
+    fn every_view_of_the_layout_shows_logged_data() {
+        let dir = out_dir("blueprint");
+        let mut rec = Recorder::new(config(&dir), &scene()).expect("recorder");
+        run(&mut rec, None).expect("run");
+        let files = rec.finish().expect("finish");
+        let logged = logged_entities(&files.rrd.expect("rrd on"));
+        assert!(logged.len() > 10, "{logged:?}");
+        let views = blueprint_views();
+        let filters: Vec<_> = views
+            .iter()
+            .map(|v| {
+                EntityPathFilter::from_query_expressions(v.contents.iter().copied())
+                    .resolve_forgiving(&EntityPathSubs::new_with_origin(&EntityPath::from(
+                        v.origin,
+                    )))
+            })
+            .collect();
+        for (v, filter) in views.iter().zip(&filters) {
+            let shown: Vec<&EntityPath> = logged
+                .iter()
+                .filter(|(e, a)| filter.matches(e) && shows(v.kind).is_none_or(|k| a.contains(k)))
+                .map(|(e, _)| e)
+                .collect();
+            assert!(
+                !shown.is_empty(),
+                "view `{}` ({:?}, origin {}) shows nothing of {:?}",
+                v.name,
+                v.kind,
+                v.origin,
+                logged.keys().collect::<Vec<_>>()
+            );
+            if v.kind == ViewKind::TextDocument {
+                assert_eq!(shown.len(), 1, "view `{}` gets {shown:?}", v.name);
+            }
+        }
+        for (e, a) in &logged {
+            if a.contains("Scalars") {
+                assert!(
+                    views
+                        .iter()
+                        .zip(&filters)
+                        .any(|(v, f)| v.kind == ViewKind::TimeSeries && f.matches(e)),
+                    "series {e} is in no plot"
+                );
+            }
+        }
+    }
 }
