@@ -5,10 +5,11 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use graspbench::harness::setup;
 use graspbench::scenario::{Scenario, SpringSynthesis};
+use graspbench::stiffness::psd_fit::{compliance_center_rows, relative_weight};
 use graspbench::stiffness::{
     DESIRED_STABILITY_MARGIN, PsdFinger, PsdFitProblem, nguyen_map, psd_fit,
 };
-use nalgebra::{Matrix3, Matrix6, SymmetricEigen};
+use nalgebra::Matrix3;
 use std::hint::black_box;
 
 fn pegs(exact_center: bool) -> PsdFitProblem {
@@ -21,33 +22,17 @@ fn pegs(exact_center: bool) -> PsdFitProblem {
         panic!("pegs synthesizes a compliance centre");
     };
     let s = scn.control.stiffness_scale;
-    let mut kd = Matrix6::zeros();
-    kd.fixed_view_mut::<3, 3>(0, 0)
-        .copy_from(&(Matrix3::identity() * (cc.k_translation * s)));
-    kd.fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&(Matrix3::identity() * (cc.k_rotation * s)));
+    let kd = graspbench::harness::synthesis::desired_matrix(cc, s);
     let (k0, bases) = nguyen_map(&plan.contacts, &plan.forces.contacts, &plan.reference_O).unwrap();
-    let e = SymmetricEigen::new(kd);
-    let w = e.eigenvectors
-        * Matrix6::from_diagonal(&e.eigenvalues.map(|x| 1.0 / x.sqrt()))
-        * e.eigenvectors.transpose();
-    let mut equalities = Vec::new();
-    if exact_center {
-        for i in 0..3 {
-            for j in 3..6 {
-                if (i, j) != (2, 5) {
-                    let mut m = Matrix6::zeros();
-                    m[(i, j)] = 0.5;
-                    m[(j, i)] = 0.5;
-                    equalities.push((m, 0.0));
-                }
-            }
-        }
-    }
+    let equalities = if exact_center {
+        compliance_center_rows()
+    } else {
+        Vec::new()
+    };
     PsdFitProblem {
         k0,
         target: kd,
-        weight: w,
+        weight: relative_weight(&kd),
         fingers: bases
             .into_iter()
             .map(|basis| PsdFinger {

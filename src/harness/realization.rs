@@ -44,6 +44,8 @@
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix6, Point3, SymmetricEigen};
 
 use crate::stiffness::change_reference;
+use crate::stiffness::compliance::inv_sqrt_spd3;
+use crate::stiffness::psd_fit::sym3_basis;
 
 use super::model::{FingerLinearization, FullModel};
 
@@ -188,15 +190,6 @@ pub struct Target<'a> {
     pub center_O: Option<Point3<f64>>,
 }
 
-fn inv_sqrt3(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
-    let e = SymmetricEigen::new((m + m.transpose()) * 0.5);
-    if e.eigenvalues.min().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-        return None;
-    }
-    let d = e.eigenvalues.map(|l| 1.0 / l.sqrt());
-    Some(e.eigenvectors * Matrix3::from_diagonal(&d) * e.eigenvectors.transpose())
-}
-
 /// Ascending eigenvalues of `T·sym(K)·T` on `axes` (no zeroing: continuous in `K`).
 fn axis_eigenvalues(K: &Matrix6<f64>, size: f64, axes: &[usize]) -> Vec<f64> {
     let sc = |i: usize| if i < 3 { 1.0 } else { 1.0 / size };
@@ -229,8 +222,8 @@ impl<'a> Metric<'a> {
         let center_weights = spec.center_O.and_then(|c| {
             let kc = change_reference(&sym, &spec.reference_O, &c);
             Some((
-                inv_sqrt3(&kc.fixed_view::<3, 3>(0, 0).into_owned())?,
-                inv_sqrt3(&kc.fixed_view::<3, 3>(3, 3).into_owned())?,
+                inv_sqrt_spd3(&kc.fixed_view::<3, 3>(0, 0).into_owned())?,
+                inv_sqrt_spd3(&kc.fixed_view::<3, 3>(3, 3).into_owned())?,
             ))
         });
         Self {
@@ -353,19 +346,6 @@ fn relative_basis(
     (U, pairs)
 }
 
-/// The six symmetric unit directions `E00, E11, E22, E01+E10, E02+E20, E12+E21`.
-fn sym_basis() -> [Matrix3<f64>; 6] {
-    let mut b = [Matrix3::zeros(); 6];
-    for (k, (i, j)) in [(0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)]
-        .into_iter()
-        .enumerate()
-    {
-        b[k][(i, j)] = 1.0;
-        b[k][(j, i)] = 1.0;
-    }
-    b
-}
-
 /// The full model's `K` and its derivatives along every finger's six parameters.
 fn evaluate(
     lin: &[FingerLinearization],
@@ -414,7 +394,7 @@ pub fn compensate(
 ) -> Option<Realized> {
     let n = start.len();
     let lin: Vec<FingerLinearization> = (0..n).map(|i| model.linearize(i)).collect();
-    let basis = sym_basis();
+    let basis = sym3_basis();
     let dirs: Vec<[Matrix3<f64>; 6]> = J
         .iter()
         .map(|Ji| basis.map(|b| Ji.transpose() * b * Ji))

@@ -214,28 +214,13 @@ fn psd_fingertips(
     start: &[Matrix3<f64>],
     joints: Option<&[crate::stiffness::JointLimits]>,
 ) -> Result<Option<crate::stiffness::PsdFit>, crate::stiffness::StiffnessError> {
+    use crate::stiffness::psd_fit::{compliance_center_rows, relative_weight};
     use crate::stiffness::{PsdFinger, PsdFitProblem, PsdFitVerdict, nguyen_map, psd_fit};
     let (k0, bases) = nguyen_map(contacts, &forces.contacts, &desired.reference)?;
-    let e = nalgebra::SymmetricEigen::new(desired.k);
-    let w = e.eigenvectors
-        * Matrix6::from_diagonal(&e.eigenvalues.map(|x| 1.0 / x.sqrt()))
-        * e.eigenvectors.transpose();
-    // K_c = 0 about the centre: eight rows (the trace of K_c vanishes for any springs, §3.3.3).
-    let mut equalities = Vec::new();
-    for i in 0..3 {
-        for j in 3..6 {
-            if (i, j) != (2, 5) {
-                let mut m = Matrix6::zeros();
-                m[(i, j)] = 0.5;
-                m[(j, i)] = 0.5;
-                equalities.push((m, 0.0));
-            }
-        }
-    }
     let p = PsdFitProblem {
         k0,
         target: desired.k,
-        weight: w,
+        weight: relative_weight(&desired.k),
         fingers: bases
             .into_iter()
             .zip(start)
@@ -248,7 +233,7 @@ fn psd_fingertips(
             })
             .collect(),
         stability: Some(crate::stiffness::DESIRED_STABILITY_MARGIN),
-        equalities,
+        equalities: compliance_center_rows(),
     };
     Ok(match psd_fit(&p)? {
         PsdFitVerdict::Fitted(f) => Some(f),

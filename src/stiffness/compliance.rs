@@ -96,6 +96,16 @@ pub struct Decoupling {
     pub coupling: Option<f64>,
 }
 
+/// `M^{-½}` of the symmetric part of a 3×3 `M`; `None` unless it is positive definite.
+pub(crate) fn inv_sqrt_spd3(m: &Matrix3<f64>) -> Option<Matrix3<f64>> {
+    let e = nalgebra::SymmetricEigen::new((m + m.transpose()) * 0.5);
+    if e.eigenvalues.min().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        return None;
+    }
+    let d = e.eigenvalues.map(|l| 1.0 / l.sqrt());
+    Some(e.eigenvectors * Matrix3::from_diagonal(&d) * e.eigenvectors.transpose())
+}
+
 /// The normalized coupling of `K` (about `reference`) at `at`:
 /// `‖K_t^{-½}·K_c·K_r^{-½}‖₂` of `sym K` moved to `at` ([`change_reference`]).
 /// Dimensionless and frame-free: 0 when the translations and rotations about `at` are decoupled
@@ -108,16 +118,8 @@ pub fn normalized_coupling(
     at: &Point3<f64>,
 ) -> Option<f64> {
     let ko = change_reference(&((k + k.transpose()) * 0.5), reference, at);
-    let inv_sqrt = |m: nalgebra::Matrix3<f64>| -> Option<nalgebra::Matrix3<f64>> {
-        let e = nalgebra::SymmetricEigen::new(m);
-        if e.eigenvalues.min().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-            return None;
-        }
-        let d = e.eigenvalues.map(|l| 1.0 / l.sqrt());
-        Some(e.eigenvectors * nalgebra::Matrix3::from_diagonal(&d) * e.eigenvectors.transpose())
-    };
-    let wt = inv_sqrt(ko.fixed_view::<3, 3>(0, 0).into_owned())?;
-    let wr = inv_sqrt(ko.fixed_view::<3, 3>(3, 3).into_owned())?;
+    let wt = inv_sqrt_spd3(&ko.fixed_view::<3, 3>(0, 0).into_owned())?;
+    let wr = inv_sqrt_spd3(&ko.fixed_view::<3, 3>(3, 3).into_owned())?;
     let c = wt * ko.fixed_view::<3, 3>(0, 3) * wr;
     c.try_svd(false, false, f64::EPSILON, super::synthesis::SVD_MAX_ITER)
         .map(|s| s.singular_values.max())
@@ -130,13 +132,7 @@ pub fn decoupling_center(k: &Matrix6<f64>, reference: &Point3<f64>) -> Option<De
     let ks = (k + k.transpose()) * 0.5;
     let kt = ks.fixed_view::<3, 3>(0, 0).into_owned();
     let kc = ks.fixed_view::<3, 3>(0, 3).into_owned();
-    let e = nalgebra::SymmetricEigen::new(kt);
-    if e.eigenvalues.min().partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
-        return None;
-    }
-    let w = e.eigenvectors
-        * nalgebra::Matrix3::from_diagonal(&e.eigenvalues.map(|l| 1.0 / l.sqrt()))
-        * e.eigenvectors.transpose();
+    let w = inv_sqrt_spd3(&kt)?;
     // min_r ‖W·K_c + W·K_t·[r]×‖_F: 9 equations in r.
     let mut a = DMatrix::zeros(9, 3);
     for i in 0..3 {

@@ -139,6 +139,33 @@ type Descent = Option<(Vec<f64>, Vec<f64>)>;
 /// A sparse row `(column, coefficient)` and its right-hand side.
 type Row = (Vec<(usize, f64)>, f64);
 
+/// The equalities `K_c = 0` about the reference point (an exact compliance centre there,
+/// thesis Eq. 3.38): eight rows `⟨E, sym K⟩ = 0`, the trace row left out because `tr K_c`
+/// vanishes for any springs (§3.3.3).
+pub fn compliance_center_rows() -> Vec<(Matrix6<f64>, f64)> {
+    let mut rows = Vec::with_capacity(8);
+    for i in 0..3 {
+        for j in 3..6 {
+            if (i, j) != (2, 5) {
+                let mut m = Matrix6::zeros();
+                m[(i, j)] = 0.5;
+                m[(j, i)] = 0.5;
+                rows.push((m, 0.0));
+            }
+        }
+    }
+    rows
+}
+
+/// `W = K^{-½}` of a symmetric positive definite desired `K`: the weight of the relative
+/// residual `‖W (K − K_des) W‖_F`.
+pub fn relative_weight(k_des: &Matrix6<f64>) -> Matrix6<f64> {
+    let e = SymmetricEigen::new(*k_des);
+    e.eigenvectors
+        * Matrix6::from_diagonal(&e.eigenvalues.map(|x| 1.0 / x.sqrt()))
+        * e.eigenvectors.transpose()
+}
+
 /// The six symmetric basis matrices `E00, E11, E22, E01+E10, E02+E20, E12+E21` of Sym3.
 pub(crate) fn sym3_basis() -> [Matrix3<f64>; 6] {
     let mut out = [Matrix3::zeros(); 6];
@@ -1207,11 +1234,7 @@ mod tests {
             panic!("pegs synthesizes a compliance centre");
         };
         let s = scn.control.stiffness_scale;
-        let mut kd = Matrix6::zeros();
-        kd.fixed_view_mut::<3, 3>(0, 0)
-            .copy_from(&(Matrix3::identity() * (cc.k_translation * s)));
-        kd.fixed_view_mut::<3, 3>(3, 3)
-            .copy_from(&(Matrix3::identity() * (cc.k_rotation * s)));
+        let kd = crate::harness::synthesis::desired_matrix(cc, s);
         let k_min = 1e-3 * cc.k_translation * s;
         let d = DesiredStiffness {
             k: kd,
@@ -1229,23 +1252,12 @@ mod tests {
         }
         let (k0, bases) =
             nguyen_map(&plan.contacts, &plan.forces.contacts, &plan.reference_O).unwrap();
-        let e = SymmetricEigen::new(kd);
-        let w = e.eigenvectors
-            * Matrix6::from_diagonal(&e.eigenvalues.map(|x| 1.0 / x.sqrt()))
-            * e.eigenvectors.transpose();
-        let mut equalities = Vec::new();
-        if exact_center {
-            for i in 0..3 {
-                for j in 3..6 {
-                    if (i, j) != (2, 5) {
-                        let mut m = Matrix6::zeros();
-                        m[(i, j)] = 0.5;
-                        m[(j, i)] = 0.5;
-                        equalities.push((m, 0.0));
-                    }
-                }
-            }
-        }
+        let w = relative_weight(&kd);
+        let equalities = if exact_center {
+            compliance_center_rows()
+        } else {
+            Vec::new()
+        };
         let p = PsdFitProblem {
             k0,
             target: kd,

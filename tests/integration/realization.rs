@@ -1,20 +1,10 @@
 //! The stiffness you ask for (issue 15): Nguyen's model in its own regime, and the hand-aware
 //! realization end to end.
 
-use graspbench::harness::{RunOptions, run_scenario};
+use super::scenarios::{QUICK, root};
+use graspbench::harness::run_scenario;
 use graspbench::scenario::Scenario;
 use std::path::{Path, PathBuf};
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-const QUICK: RunOptions = RunOptions {
-    quick: true,
-    no_sim: false,
-    seed: 0,
-    region_samples: 0,
-};
 
 /// The shipped hand with 0.5 mm fingertip spheres (collision only), written to a temporary
 /// directory; returns its path.

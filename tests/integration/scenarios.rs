@@ -38,12 +38,12 @@ struct GoldenGrasp {
     measured: Vec<f64>,
 }
 
-fn root() -> PathBuf {
+pub(crate) fn root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
 /// `--quick` protocols, with the simulation.
-const QUICK: RunOptions = RunOptions {
+pub(crate) const QUICK: RunOptions = RunOptions {
     quick: true,
     no_sim: false,
     seed: 0,
