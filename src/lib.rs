@@ -24,6 +24,7 @@ pub mod equilibrium;
 pub mod geometry;
 pub mod hand;
 pub mod harness;
+mod numeric;
 pub mod record;
 pub mod regions;
 pub mod report;

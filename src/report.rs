@@ -417,7 +417,65 @@ pub struct StabilityAxis {
     /// Largest net tangential slip of a fingertip while the object moved freely, m.
     #[serde(default)]
     pub max_slip_m: f64,
+    /// Largest |displacement along the axis| over the free motion, over the amplitude.
+    #[serde(default)]
+    pub peak_ratio: f64,
+    /// The free motion stayed within [`BOUNDED_PEAK_RATIO`] times the amplitude: stable in
+    /// Lyapunov's sense, which is all an undamped (frictionless) grasp can show, since its
+    /// springs conserve energy (thesis §4.3.1).
+    #[serde(default)]
+    pub bounded: bool,
+    /// The unstable mode this release excites, when the full model predicts one: its growth
+    /// rate, predicted and measured.
+    #[serde(default)]
+    pub growth: Option<GrowthReport>,
 }
+
+/// A free motion within this many times the release amplitude is bounded.
+pub const BOUNDED_PEAK_RATIO: f64 = 2.0;
+
+/// A release that excites an unstable mode must carry the object this many times the release
+/// amplitude away (along the axis) to count as having turned away.
+pub const TURNED_AWAY_PEAK_RATIO: f64 = 3.0;
+
+/// The growth of an unstable mode after a release (`stiffness::modes`, `harness::growth`).
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+pub struct GrowthReport {
+    /// The full model's growth rate, 1/s: the root `s > 0` of `det(M s² + K(s)) = 0` for the
+    /// mode, `M` the object's spatial inertia about Q and `K(s)` the fingers' dynamic
+    /// stiffness (their quasi-static share under `K_θ + M_f s² + C_f s`: the fingers' inertia
+    /// and dampers), on the measured axes. The pass criterion.
+    pub predicted_rate_per_s: f64,
+    /// `√(−μ)` of the mode `K v = μ M v` (the full model's quasi-static K on the rigid object,
+    /// as if the hand were massless): the thesis' rate, 1/s.
+    pub quasi_static_rate_per_s: f64,
+    /// The mode's shape on the measured axes at the predicted rate, scaled to a largest
+    /// component of 1 (m and rad).
+    pub mode: Vec<f64>,
+    /// The rate fitted to the mode's coordinate `vᵀ M x(t)` over the free motion while it
+    /// stayed within [`GROWTH_FIT_RATIO`] times its initial value, 1/s; `None` when no fit.
+    pub measured_rate_per_s: Option<f64>,
+    /// `measured / predicted − 1`.
+    pub rel_err: Option<f64>,
+    /// `measured / quasi_static − 1`.
+    pub quasi_static_rel_err: Option<f64>,
+    /// The fit's RMS residual over the largest excursion of the mode's coordinate.
+    pub fit_rel_rms: Option<f64>,
+    /// The fitted window, s.
+    pub fit_window_s: Option<f64>,
+    /// The predicted growth over the observation reaches [`TURNED_AWAY_PEAK_RATIO`]
+    /// (`cosh(s·T) ≥ 3`); when not, the mode is too slow to be seen turning away within the
+    /// protocol's window and the release is not judged.
+    pub observable: bool,
+    /// Sticking fingers slid during the free motion (by more than a thousandth of the object's
+    /// size): the grasp the model linearizes is gone, so the rate is reported but not judged
+    /// (turning away still is). Always false for frictionless fingers, which slide by design.
+    pub fingers_slid: bool,
+}
+
+/// The growth rate is fitted while the mode's coordinate is within this many times its value
+/// at the release (the linear regime of `K`).
+pub const GROWTH_FIT_RATIO: f64 = 8.0;
 
 /// Timings.
 #[derive(Debug, Clone, Default, Serialize, Deserialize, JsonSchema)]

@@ -5,6 +5,7 @@
 #![allow(non_snake_case)]
 
 pub use crate::hand::damping;
+pub mod growth;
 pub mod model;
 mod protocols;
 pub mod realization;
@@ -539,7 +540,13 @@ fn judge_simulation(
 ) -> Measurement {
     let (scn, object, axes) = (bench.scn, bench.object, bench.axes);
     if let Some(st) = &sim.stability {
-        failures.extend(stability_failures(&plan.label, st));
+        let sliding = matches!(scn.contact, ContactModel::Frictionless);
+        failures.extend(stability_failures(
+            &plan.label,
+            st,
+            sliding,
+            scn.pass.growth_rate_rel_tol,
+        ));
     }
     let eigen_tol = scn.pass.eigen_rel_tol;
     failures.extend(disturbance_failures(
@@ -599,13 +606,35 @@ fn judge_simulation(
     m
 }
 
-/// Stability protocol judgement: a stable axis (K positive along it) whose released object did
-/// not come back is a failure (thesis §3.2).
-fn stability_failures(label: &str, st: &StabilityReport) -> Vec<String> {
+/// Stability protocol judgement (thesis Thm 3.2, §3.2.2, §4.3.1):
+/// - a release that excites an unstable mode of the full model must turn the object away
+///   (at least [`TURNED_AWAY_PEAK_RATIO`] times the amplitude along the axis) at the predicted
+///   rate ([`GrowthReport::predicted_rate_per_s`]) within `growth_tol` (relative); not judged
+///   when the predicted growth cannot reach that within the window
+///   ([`GrowthReport::observable`]), the rate not judged when the fingers slid
+///   ([`GrowthReport::fingers_slid`]);
+/// - otherwise a stable axis (K positive along it) must bring the object back within 10%, or,
+///   when the fingers slide without friction (`sliding`: no damper acts on the object and its
+///   energy is conserved), keep it within [`BOUNDED_PEAK_RATIO`] of the amplitude.
+fn stability_failures(
+    label: &str,
+    st: &StabilityReport,
+    sliding: bool,
+    growth_tol: f64,
+) -> Vec<String> {
     let mut failures = Vec::new();
+    // The largest-return search's trials are judged only where they excite an unstable mode
+    // (a stable axis' search is meant to find where it stops returning).
+    let trials = st.limits.iter().flat_map(|l| l.trials.iter());
+    for g in trials.filter_map(|a| a.growth.as_ref().map(|g| (a, g))) {
+        failures.extend(growth_failure(label, g.0, g.1, growth_tol));
+    }
     for a in &st.axes {
-        // A stable grasp (K positive along the axis) must bring the object back.
-        if a.predicted_stiffness > 0.0 && !a.returned {
+        if let Some(g) = &a.growth {
+            failures.extend(growth_failure(label, a, g, growth_tol));
+            continue;
+        }
+        if a.predicted_stiffness > 0.0 && !a.returned && !(sliding && a.bounded) {
             let slid = if a.max_slip_m > run::SLIP_ONSET_M {
                 format!(
                     "; the fingers slid up to {:.1} µm: {:e} is beyond the stick region, try a smaller amplitude",
@@ -622,6 +651,41 @@ fn stability_failures(label: &str, st: &StabilityReport) -> Vec<String> {
         }
     }
     failures
+}
+
+/// The judgement of a release that excites an unstable mode ([`stability_failures`]).
+fn growth_failure(label: &str, a: &StabilityAxis, g: &GrowthReport, tol: f64) -> Option<String> {
+    let head = format!(
+        "grasp `{label}`: stability: release along axis {} from {:e} excites an unstable mode (predicted growth {:.2} /s)",
+        a.axis, a.amplitude, g.predicted_rate_per_s
+    );
+    if !g.observable {
+        // Too slow to turn away within the window: nothing to judge.
+        return None;
+    }
+    if a.peak_ratio < TURNED_AWAY_PEAK_RATIO {
+        return Some(format!(
+            "{head}, but the object did not turn away: it moved at most {:.2}× the amplitude",
+            a.peak_ratio
+        ));
+    }
+    if g.fingers_slid {
+        // It turned away, on a grasp the fingers' sliding changed: the rate is not the model's.
+        return None;
+    }
+    let Some(m) = g.measured_rate_per_s else {
+        return Some(format!(
+            "{head}: no growth rate could be fitted to its motion"
+        ));
+    };
+    let err = m / g.predicted_rate_per_s - 1.0;
+    (err.abs() > tol).then(|| {
+        format!(
+            "{head}: measured {m:.2} /s, {:+.1}% off (tolerance {:.1}%)",
+            100.0 * err,
+            100.0 * tol
+        )
+    })
 }
 
 /// Disturbance protocol judgement: a static deflection under a sustained wrench that differs
@@ -950,29 +1014,16 @@ fn slowest_period(
     q: &nalgebra::Point3<f64>,
     axes: &[usize],
 ) -> Option<f64> {
-    use nalgebra::{DMatrix, Matrix3};
-    let c = object.com - q;
-    let cx = c.cross_matrix();
-    let i_com = object.unit_inertia * (m / object.volume);
-    let mut mm = Matrix6::zeros();
-    mm.fixed_view_mut::<3, 3>(0, 0)
-        .copy_from(&(Matrix3::identity() * m));
-    mm.fixed_view_mut::<3, 3>(0, 3).copy_from(&(-cx * m));
-    mm.fixed_view_mut::<3, 3>(3, 0).copy_from(&(cx * m));
-    mm.fixed_view_mut::<3, 3>(3, 3)
-        .copy_from(&(i_com - cx * cx * m));
-    let n = axes.len();
-    let ks = DMatrix::from_fn(n, n, |r, k| {
-        0.5 * (K[(axes[r], axes[k])] + K[(axes[k], axes[r])])
-    });
-    let ms = DMatrix::from_fn(n, n, |r, k| mm[(axes[r], axes[k])]);
-    let l = ms.cholesky()?.l();
-    let li = l.try_inverse()?;
-    let a = &li * ks * li.transpose();
-    let w2 = nalgebra::SymmetricEigen::new((&a + a.transpose()) * 0.5)
-        .eigenvalues
-        .min();
+    let modes = crate::stiffness::modes::modes(K, &object_inertia(object, m, q), axes).ok()?;
+    let w2 = modes.first()?.mu;
     (w2.is_finite() && w2 > 0.0).then(|| 2.0 * std::f64::consts::PI / w2.sqrt())
+}
+
+/// The spatial inertia of the object (mass `m`, `object`'s shape) about `q`, in O axes
+/// ([`crate::stiffness::modes::spatial_inertia`]).
+fn object_inertia(object: &setup::Object, m: f64, q: &nalgebra::Point3<f64>) -> Matrix6<f64> {
+    let i_com = object.unit_inertia * (m / object.volume);
+    crate::stiffness::modes::spatial_inertia(m, &object.com, &i_com, q)
 }
 
 /// Why a slip onset may be off: a ramp reaching the predicted onset `p` (N) at `rate` (N/s)

@@ -565,6 +565,29 @@ impl FullModel {
     pub fn stiffness(&self, h_t: f64, h_r: f64) -> Result<nalgebra::Matrix6<f64>, ModelError> {
         central_stiffness(|x| self.wrench(x), h_t, h_r)
     }
+
+    /// Every finger's [`FullModel::linearize`], in finger order.
+    pub fn linearizations(&self) -> Vec<FingerLinearization> {
+        (0..self.fingers.len()).map(|i| self.linearize(i)).collect()
+    }
+}
+
+/// The dynamic stiffness `K(s)` of the fingers on the object for motions `x(t) = x̂ e^{st}`
+/// (s real, 1/s): each finger's equations of motion `M_f θ̈ + C_f θ̇ = K_θ(θ_d − θ) − JᵀF` add
+/// `−(M_f s² + C_f s) δθ` to its statics rows exactly where the joint stiffness enters, so
+/// `K_i(s)` is the finger's quasi-static share ([`FingerLinearization::stiffness`]) under the
+/// joint "stiffness" `K_θ + M_f s² + C_f s`; `K(0)` is the quasi-static `K`. `fingers`: per
+/// finger, its linearization and `(K_θ, M_f, C_f)` (N·m/rad, kg·m², N·m·s/rad). `None` when a
+/// finger's equations are singular at this `s`.
+pub fn dynamic_stiffness(
+    fingers: &[(FingerLinearization, [Matrix3<f64>; 3])],
+    s: f64,
+) -> Option<nalgebra::Matrix6<f64>> {
+    fingers
+        .iter()
+        .try_fold(nalgebra::Matrix6::zeros(), |K, (lin, [K_theta, M, C])| {
+            Some(K + lin.stiffness(&(K_theta + M * (s * s) + C * s))?)
+        })
 }
 
 /// `p ↦ Q + R(δ)(p − Q) + d` composed after `X_HO0` (displacement in O axes about Q).

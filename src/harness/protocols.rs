@@ -9,16 +9,19 @@
 
 #![allow(non_snake_case)]
 
-use super::model::{FullModel, ModelFinger};
+use super::growth::fit_growth;
+use super::model::{FingerLinearization, FullModel, ModelFinger, dynamic_stiffness};
 use super::{MAX_OBSERVE_S, RunError, RunOptions, SETTLE_PERIODS, SimResult, run, setup};
 use crate::contact::ContactModel;
 use crate::hand::HandModel;
 use crate::report::{
-    DisturbanceReport, SlipReport, StabilityAxis, StabilityLimit, StabilityReport,
+    BOUNDED_PEAK_RATIO, DisturbanceReport, GROWTH_FIT_RATIO, GrowthReport, SlipReport,
+    StabilityAxis, StabilityLimit, StabilityReport, TURNED_AWAY_PEAK_RATIO,
 };
 use crate::scenario::{DisturbanceProtocol, Scenario, SlipProtocol, StabilityProtocol};
 use crate::sim::{ObjectSpec, Sim, SimConfig};
-use nalgebra::{Isometry3, Matrix6, Vector3, Vector6};
+use crate::stiffness::modes::{Mode, excited_unstable, modes};
+use nalgebra::{DVector, Isometry3, Matrix3, Matrix6, Vector3, Vector6};
 
 /// The watchdog's budget is this many times the scenario's bound on a grasp's simulated time
 /// ([`Scenario::simulated_seconds`], itself about five times what the shipped scenarios take).
@@ -267,6 +270,7 @@ fn simulate_on(
     // A released object needs time to settle: at least SETTLE_PERIODS periods of its slowest
     // mode on the grasp (rigid object on K_full; the fingers' own inertia is left out), capped.
     let slowest = super::slowest_period(&K_full, object, scn.mass, &g.plan.reference_O, axes);
+    let free = FreeMotion::new(g, &settled, axes);
     let mut s = Session {
         g,
         ex,
@@ -278,7 +282,7 @@ fn simulate_on(
         amplitudes,
     } = stiffness_protocol(&mut s, axes, settled.hold_tau, obs)?;
     let mut stability = match &scn.protocols.stability {
-        Some(st) => Some(stability_protocol(&mut s, st, axes, &K_full, slowest, obs)?),
+        Some(st) => Some(stability_protocol(&mut s, st, &free, slowest, obs)?),
         None => None,
     };
     let disturbance = match &scn.protocols.disturbance {
@@ -292,7 +296,7 @@ fn simulate_on(
     // The largest-return search runs last; each axis whose predecessor (or the slip protocol)
     // may have left the fingers slipped starts from a fresh grasp.
     if let (Some(st), Some(rep)) = (&scn.protocols.stability, stability.as_mut()) {
-        stability_limits(&mut s, st, rep, slowest, obs)?;
+        stability_limits(&mut s, st, &free, rep, slowest, obs)?;
     }
     if let Some(rep) = stability.as_mut() {
         rep.regrasps = obs.restarts();
@@ -412,17 +416,18 @@ fn stiffness_protocol(
 }
 
 /// One release per axis (the protocol's axes, or all measured ones) at the protocol's
-/// amplitude; the sign of the full model's diagonal term says whether it should return.
+/// amplitude; the sign of the full model's diagonal term says whether it should return, and
+/// the modes of the full model on the object's inertia ([`FreeMotion`]) whether, and how fast,
+/// it should turn away.
 fn stability_protocol(
     s: &mut Session<'_>,
     st: &StabilityProtocol,
-    axes: &[usize],
-    K_full: &Matrix6<f64>,
+    free: &FreeMotion,
     slowest: Option<f64>,
     obs: &mut run::Continued<'_>,
 ) -> Result<StabilityReport, RunError> {
     let list: Vec<usize> = if st.axes.is_empty() {
-        axes.to_vec()
+        free.axes.clone()
     } else {
         st.axes.clone()
     };
@@ -431,23 +436,179 @@ fn stability_protocol(
     for a in list {
         s.fresh_if_dirty(obs)?;
         let amp = if a < 3 { st.translation } else { st.rotation };
-        let r = s.ex.release_from(a, amp, observe, obs)?;
-        s.dirty = !r.returned;
-        out.push(StabilityAxis {
-            axis: a,
-            amplitude: amp,
-            returned: r.returned,
-            residual: r.residual,
-            settle_time_s: r.settle_time,
-            max_slip_m: r.slip,
-            predicted_stiffness: K_full[(a, a)],
-        });
+        let r =
+            s.ex.release_from(a, amp, free.observe_window(a, amp, observe), obs)?;
+        // A release the object did not return from, or one that slid the fingers, leaves a
+        // grasp other than the planned one.
+        s.dirty = !r.returned || free.slid(&r);
+        out.push(free.judge(a, amp, &r));
     }
     Ok(StabilityReport {
         axes: out,
         limits: Vec::new(),
         regrasps: 0,
     })
+}
+
+/// Fingers that slid by more than this many object sizes during a release have left the
+/// grasp that was planned (a sticking release creeps by micrometres).
+const SLID_SIZES: f64 = 1e-3;
+
+/// What the full model predicts of a released object's free motion: `K_full`, the modes of
+/// `K v = μ M v` on the measured axes (`stiffness::modes`, the object rigid on a massless hand)
+/// and, for the growth of an unstable mode, the fingers' own dynamics (their inertia and
+/// dampers through [`model::dynamic_stiffness`]).
+struct FreeMotion {
+    K_full: Matrix6<f64>,
+    /// The object's spatial inertia about Q, O axes.
+    M: Matrix6<f64>,
+    axes: Vec<usize>,
+    modes: Vec<Mode>,
+    /// Per finger, its linearization at the settled grasp and `(K_θ, M_f, C_f)`.
+    fingers: Vec<(FingerLinearization, [Matrix3<f64>; 3])>,
+    /// The object's size L, m.
+    size: f64,
+    /// Whether the fingertips stick (friction); frictionless ones slide by design.
+    sticking: bool,
+}
+
+impl FreeMotion {
+    fn new(g: &Grasping<'_>, settled: &Settled, axes: &[usize]) -> Self {
+        let M = super::object_inertia(g.object, g.scn.mass, &g.plan.reference_O);
+        let full = &settled.full;
+        let fingers = full
+            .linearizations()
+            .into_iter()
+            .zip(full.fingers())
+            .zip(&g.plan.fingers)
+            .map(|((lin, f), pf)| {
+                (
+                    lin,
+                    [f.K_theta, f.finger.mass_matrix(&f.theta0), pf.damping],
+                )
+            })
+            .collect();
+        Self {
+            K_full: settled.K_full,
+            M,
+            axes: axes.to_vec(),
+            // Non-finite or singular inputs leave no prediction (the growth is then not judged).
+            modes: modes(&settled.K_full, &M, axes).unwrap_or_default(),
+            fingers,
+            size: g.object.size,
+            sticking: !matches!(g.scn.contact, ContactModel::Frictionless),
+        }
+    }
+
+    /// The report of one release along `axis` from `amp`.
+    fn judge(&self, axis: usize, amp: f64, r: &run::Release) -> StabilityAxis {
+        StabilityAxis {
+            axis,
+            amplitude: amp,
+            returned: r.returned,
+            residual: r.residual,
+            settle_time_s: r.settle_time,
+            max_slip_m: r.slip,
+            predicted_stiffness: self.K_full[(axis, axis)],
+            peak_ratio: r.peak_ratio,
+            bounded: r.peak_ratio <= BOUNDED_PEAK_RATIO,
+            growth: self.growth(axis, amp, r),
+        }
+    }
+
+    /// Sticking fingers slid during the release by more than [`SLID_SIZES`] (frictionless
+    /// ones slide by design, and the model follows them).
+    fn slid(&self, r: &run::Release) -> bool {
+        self.sticking && r.slip > SLID_SIZES * self.size
+    }
+
+    fn on_axes(&self, x: &Vector6<f64>) -> DVector<f64> {
+        DVector::from_iterator(self.axes.len(), self.axes.iter().map(|&k| x[k]))
+    }
+
+    /// The index of the unstable mode a release along `axis` from `amp` excites (holding at
+    /// least a tenth of the release's modal amplitude).
+    fn excited(&self, axis: usize, amp: f64) -> Option<usize> {
+        let mut x0 = Vector6::zeros();
+        x0[axis] = amp;
+        excited_unstable(&self.modes, &self.on_axes(&x0), 0.1)
+    }
+
+    /// The growth rate `s > 0` of unstable mode `k` with the fingers' dynamics: the root of
+    /// `μ_k(s) = 0`, `μ_k(s)` the k-th eigenvalue of `K(s) + M s²` relative to `M`, where
+    /// `K(s) = K_full + K_dyn(s) − K_dyn(0)` ([`model::dynamic_stiffness`]; at `s = 0` the
+    /// quasi-static K). Bisection from `[0, 2√(−μ_k(0))]`, the upper end doubled until it brackets.
+    /// Also the mode at the root.
+    fn dynamic_rate(&self, k: usize) -> Option<(f64, Mode)> {
+        let K0 = dynamic_stiffness(&self.fingers, 0.0)?;
+        let at = |s: f64| -> Option<Vec<Mode>> {
+            let K = self.K_full + dynamic_stiffness(&self.fingers, s)? - K0 + self.M * (s * s);
+            modes(&K, &self.M, &self.axes).ok()
+        };
+        let mu0 = self.modes.get(k)?.mu;
+        let (mut lo, mut hi) = (0.0, 2.0 * (-mu0).sqrt());
+        let mut doublings = 0;
+        while at(hi)?.get(k)?.mu < 0.0 {
+            (lo, hi) = (hi, 2.0 * hi);
+            doublings += 1;
+            if doublings > 20 {
+                return None;
+            }
+        }
+        for _ in 0..80 {
+            let mid = 0.5 * (lo + hi);
+            if at(mid)?.get(k)?.mu < 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let s = 0.5 * (lo + hi);
+        Some((s, at(s)?.swap_remove(k)))
+    }
+
+    /// How long to watch a release along `axis` from `amp` that excites an unstable mode: long
+    /// enough for its predicted growth to carry the mode past [`GROWTH_FIT_RATIO`] (with a
+    /// margin of 1.5), capped at [`MAX_OBSERVE_S`]; `observe` otherwise or if longer.
+    fn observe_window(&self, axis: usize, amp: f64, observe: f64) -> f64 {
+        let Some((s, _)) = self.excited(axis, amp).and_then(|k| self.dynamic_rate(k)) else {
+            return observe;
+        };
+        observe.max(((1.5 * GROWTH_FIT_RATIO).acosh() / s).min(MAX_OBSERVE_S))
+    }
+
+    /// The growth of the unstable mode a release along `axis` excites, fitted on the mode's
+    /// coordinate `vᵀ M x(t)` while it is within [`GROWTH_FIT_RATIO`] of its initial value.
+    fn growth(&self, axis: usize, amp: f64, r: &run::Release) -> Option<GrowthReport> {
+        let path = &r.path;
+        let k = self.excited(axis, amp)?;
+        let quasi_static = self.modes[k].growth_rate()?;
+        let (predicted, mode) = self.dynamic_rate(k)?;
+        let mut x0 = Vector6::zeros();
+        x0[axis] = amp;
+        let y0 = mode.coordinate(&self.on_axes(&x0));
+        let (t, y): (Vec<f64>, Vec<f64>) = path
+            .iter()
+            .map(|(t, x)| (*t, mode.coordinate(&self.on_axes(x))))
+            .take_while(|(_, y)| y.abs() <= GROWTH_FIT_RATIO * y0.abs())
+            .unzip();
+        let fit = fit_growth(&t, &y);
+        let scale = mode.shape.amax();
+        let measured = fit.as_ref().map(|f| f.rate_per_s);
+        Some(GrowthReport {
+            predicted_rate_per_s: predicted,
+            quasi_static_rate_per_s: quasi_static,
+            mode: mode.shape.iter().map(|v| v / scale).collect(),
+            measured_rate_per_s: measured,
+            rel_err: measured.map(|m| m / predicted - 1.0),
+            quasi_static_rel_err: measured.map(|m| m / quasi_static - 1.0),
+            fit_rel_rms: fit.as_ref().map(|f| f.rel_rms),
+            fit_window_s: fit.as_ref().map(|f| f.window_s),
+            observable: (predicted * path.last().map_or(0.0, |p| p.0)).cosh()
+                >= TURNED_AWAY_PEAK_RATIO,
+            fingers_slid: self.slid(r),
+        })
+    }
 }
 
 /// One disturbance case: a force and a moment at the centre of mass, as an impulse or
@@ -643,6 +804,7 @@ fn slip_protocol(
 fn stability_limits(
     s: &mut Session<'_>,
     st: &StabilityProtocol,
+    free: &FreeMotion,
     rep: &mut StabilityReport,
     slowest: Option<f64>,
     obs: &mut run::Continued<'_>,
@@ -688,15 +850,7 @@ fn stability_limits(
                     break;
                 }
             };
-            limit.trials.push(StabilityAxis {
-                axis: base.axis,
-                amplitude: amp,
-                returned: r.returned,
-                residual: r.residual,
-                settle_time_s: r.settle_time,
-                max_slip_m: r.slip,
-                predicted_stiffness: base.predicted_stiffness,
-            });
+            limit.trials.push(free.judge(base.axis, amp, &r));
             if r.returned {
                 limit.largest_returned = Some(amp);
             } else {

@@ -633,7 +633,21 @@ pub struct Release {
     /// Largest net tangential slip of a fingertip over the free motion, m (a release beyond
     /// the stick region slides the fingers, and the object settles elsewhere).
     pub slip: f64,
+    /// Largest |displacement along the axis| over the free motion, over the amplitude.
+    pub peak_ratio: f64,
+    /// The free motion: time since the release, s, and the displacement `x = (d, δ)` about Q
+    /// from the hold pose, in hold-pose O axes, at every physics step.
+    pub path: Vec<(f64, Vector6<f64>)>,
 }
+
+/// A released object that has moved this many times its release amplitude along the axis
+/// has turned away: the observation ends there (the linear regime is long left) and the object
+/// is held where it is instead of being brought back through a grasp it has left.
+pub const TURNED_AWAY_RATIO: f64 = 20.0;
+
+/// A free rotation beyond this (rad) ends the observation, as a translation of a tenth of the
+/// object's size does: the fingers are far from their faces' planned points.
+pub const MAX_FREE_ROTATION_RAD: f64 = 0.5;
 
 impl Execution<'_> {
     /// The displacement `x = (d, δ)` of the object about Q from the hold pose, in hold-pose O axes.
@@ -646,8 +660,9 @@ impl Execution<'_> {
     }
 
     /// The stability protocol along one axis: displace the held object by `amp` along `axis`
-    /// about Q, release it (dynamic), watch for `observe` s, then hold it again and bring it back
-    /// to the hold pose.
+    /// about Q, release it (dynamic), watch for `observe` s (less if it turns away,
+    /// [`TURNED_AWAY_RATIO`]), then hold it again and bring it back to the hold pose (or, if it
+    /// turned away, hold it where it is).
     pub fn release_from(
         &mut self,
         axis: usize,
@@ -668,32 +683,47 @@ impl Execution<'_> {
         let tips: Vec<usize> = self.hand.fingers.iter().map(|f| f.distal_link()).collect();
         let mut slip_O = vec![Vector3::zeros(); tips.len()];
         let mut slip = 0.0f64;
+        let mut peak = amp.abs();
+        let mut path = vec![(0.0, self.displacement_from(&X_hold))];
         while self.sim.time() - t0 < observe {
             self.step(obs)?;
             self.accumulate_slip(&tips, &mut slip_O, 0.0);
             slip = slip_O.iter().fold(slip, |m, v| m.max(v.norm()));
-            residual = self.displacement_from(&X_hold)[axis];
+            let moved = self.displacement_from(&X_hold);
+            path.push((self.sim.time() - t0, moved));
+            residual = moved[axis];
+            peak = peak.max(residual.abs());
             let inside = residual.abs() <= 0.1 * amp.abs();
             match (inside, settle_time) {
                 (true, None) => settle_time = Some(self.sim.time() - t0),
                 (false, Some(_)) => settle_time = None,
                 _ => {}
             }
-            let moved = self.displacement_from(&X_hold);
-            if moved.fixed_rows::<3>(0).norm() > 0.1 * self.size {
+            if moved.fixed_rows::<3>(0).norm() > 0.1 * self.size
+                || moved.fixed_rows::<3>(3).norm() > MAX_FREE_ROTATION_RAD
+                || residual.abs() > TURNED_AWAY_RATIO * amp.abs()
+            {
                 break;
             }
         }
-        // Hold again where it is and bring it back to the hold pose.
+        let peak_ratio = peak / amp.abs();
+        // Hold again where it is and, unless it turned away, bring it back to the hold pose.
         self.sim.set_object_kinematic(true);
-        let x_now = self.displacement_from(&X_hold);
-        self.ramp_to(&X_hold, &x_now, &Vector6::zeros(), 0.05, obs)?;
+        if peak_ratio < TURNED_AWAY_RATIO {
+            let x_now = self.displacement_from(&X_hold);
+            self.ramp_to(&X_hold, &x_now, &Vector6::zeros(), 0.05, obs)?;
+        } else {
+            let X = self.sim.object_pose();
+            self.sim.set_object_target_pose(&X).map_err(RunError::Sim)?;
+        }
         self.run_for(0.02, obs)?;
         Ok(Release {
             residual,
             settle_time,
             returned: settle_time.is_some(),
             slip,
+            peak_ratio,
+            path,
         })
     }
 }

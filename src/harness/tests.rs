@@ -168,24 +168,96 @@ fn axis(predicted_stiffness: f64, returned: bool, max_slip_m: f64) -> StabilityA
         settle_time_s: None,
         predicted_stiffness,
         max_slip_m,
+        peak_ratio: 1.0,
+        bounded: true,
+        growth: None,
+    }
+}
+
+fn stability(axes: Vec<StabilityAxis>) -> StabilityReport {
+    StabilityReport {
+        axes,
+        limits: Vec::new(),
+        regrasps: 0,
     }
 }
 
 #[test]
 fn only_a_stable_axis_must_return() {
-    let st = |axes| StabilityReport {
-        axes,
-        limits: Vec::new(),
-        regrasps: 0,
-    };
-    assert!(stability_failures("g", &st(vec![axis(100.0, true, 0.0)])).is_empty());
+    let st = stability;
+    let judge = |r: &StabilityReport| stability_failures("g", r, false, 0.1);
+    assert!(judge(&st(vec![axis(100.0, true, 0.0)])).is_empty());
     // Predicted unstable: not returning is what the thesis says.
-    assert!(stability_failures("g", &st(vec![axis(-5.0, false, 0.0)])).is_empty());
-    let f = stability_failures("g", &st(vec![axis(100.0, false, 0.0)]));
+    assert!(judge(&st(vec![axis(-5.0, false, 0.0)])).is_empty());
+    let f = judge(&st(vec![axis(100.0, false, 0.0)]));
     assert_eq!(f.len(), 1);
     assert!(!f[0].contains("slid"), "{}", f[0]);
-    let f = stability_failures("g", &st(vec![axis(100.0, false, 5.0 * run::SLIP_ONSET_M)]));
+    let f = judge(&st(vec![axis(100.0, false, 5.0 * run::SLIP_ONSET_M)]));
     assert!(f[0].contains("beyond the stick region"), "{}", f[0]);
+    // Sliding fingers: a bounded oscillation is stable (energy is conserved), an unbounded
+    // motion is not.
+    let sliding = |r: &StabilityReport| stability_failures("g", r, true, 0.1);
+    assert!(sliding(&st(vec![axis(100.0, false, 0.0)])).is_empty());
+    let mut far = axis(100.0, false, 0.0);
+    (far.peak_ratio, far.bounded) = (2.5, false);
+    assert_eq!(sliding(&st(vec![far])).len(), 1);
+}
+
+fn unstable_release(peak_ratio: f64, measured: Option<f64>) -> StabilityAxis {
+    StabilityAxis {
+        peak_ratio,
+        bounded: peak_ratio <= BOUNDED_PEAK_RATIO,
+        growth: Some(GrowthReport {
+            predicted_rate_per_s: 20.0,
+            quasi_static_rate_per_s: 22.0,
+            mode: vec![0.0, 0.0, 1.0],
+            measured_rate_per_s: measured,
+            rel_err: measured.map(|m| m / 20.0 - 1.0),
+            quasi_static_rel_err: measured.map(|m| m / 22.0 - 1.0),
+            fit_rel_rms: measured.map(|_| 1e-3),
+            fit_window_s: measured.map(|_| 0.1),
+            observable: true,
+            fingers_slid: false,
+        }),
+        ..axis(-0.05, false, 0.0)
+    }
+}
+
+/// An unstable release must turn away at the predicted rate; the largest-return search's
+/// unstable trials are judged alike.
+#[test]
+fn an_unstable_release_must_turn_away_at_the_predicted_rate() {
+    let judge = |a: StabilityAxis| stability_failures("g", &stability(vec![a]), true, 0.1);
+    assert!(judge(unstable_release(9.0, Some(21.0))).is_empty());
+    assert!(judge(unstable_release(9.0, Some(18.5))).is_empty());
+    let f = judge(unstable_release(9.0, Some(23.0)));
+    assert!(f.len() == 1 && f[0].contains("+15.0% off"), "{f:?}");
+    let f = judge(unstable_release(9.0, Some(17.0)));
+    assert!(f.len() == 1 && f[0].contains("-15.0% off"), "{f:?}");
+    let f = judge(unstable_release(1.2, Some(20.0)));
+    assert!(f.len() == 1 && f[0].contains("did not turn away"), "{f:?}");
+    let f = judge(unstable_release(9.0, None));
+    assert!(f.len() == 1 && f[0].contains("no growth rate"), "{f:?}");
+    // Too slow to be seen within the window: not judged; the fingers slid: only turning away
+    // is judged.
+    let mut slow = unstable_release(1.2, Some(20.0));
+    slow.growth.as_mut().unwrap().observable = false;
+    assert!(judge(slow).is_empty());
+    let mut slid = unstable_release(9.0, Some(60.0));
+    slid.growth.as_mut().unwrap().fingers_slid = true;
+    assert!(judge(slid.clone()).is_empty());
+    slid.peak_ratio = 1.5;
+    assert_eq!(judge(slid).len(), 1);
+    let mut rep = stability(Vec::new());
+    rep.limits.push(StabilityLimit {
+        axis: 5,
+        largest_returned: None,
+        first_failed: Some(0.008),
+        trials: vec![unstable_release(1.0, Some(20.0))],
+        stopped_by: None,
+        fresh_grasp: false,
+    });
+    assert_eq!(stability_failures("g", &rep, true, 0.1).len(), 1);
 }
 
 fn slip(full: Option<(f64, EventKind)>, onset: Option<f64>, loss: Option<f64>) -> SlipReport {

@@ -565,6 +565,9 @@ pub struct PassFile {
     /// Relative tolerance of the measured slip onset vs the Ch. 4 prediction (default 5%), in
     /// (0, [`super::MAX_REL_TOL`]].
     pub slip_onset_rel_tol: f64,
+    /// Relative tolerance of an unstable release's measured growth rate vs the full model's
+    /// `√(−μ)` (default 10%), in (0, [`super::MAX_REL_TOL`]].
+    pub growth_rate_rel_tol: f64,
 }
 
 impl Default for PassFile {
@@ -572,6 +575,7 @@ impl Default for PassFile {
         Self {
             eigen_rel_tol: 0.02,
             slip_onset_rel_tol: 0.05,
+            growth_rate_rel_tol: 0.1,
         }
     }
 }

@@ -808,8 +808,12 @@ mod tests {
         assert_eq!(StiffnessProtocol::default().translation, vec![2e-5]);
         let (p, o) = (file::PassFile::default(), file::OutputsFile::default());
         assert_eq!(
-            (s.pass.eigen_rel_tol, s.pass.slip_onset_rel_tol),
-            (p.eigen_rel_tol, p.slip_onset_rel_tol)
+            (
+                s.pass.eigen_rel_tol,
+                s.pass.slip_onset_rel_tol,
+                s.pass.growth_rate_rel_tol
+            ),
+            (p.eigen_rel_tol, p.slip_onset_rel_tol, p.growth_rate_rel_tol)
         );
         assert_eq!(
             (s.outputs.record, s.outputs.svg, s.outputs.decimation),

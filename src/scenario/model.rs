@@ -412,6 +412,9 @@ pub struct PassCriteria {
     /// Relative tolerance of the measured slip onset vs the Ch. 4 prediction, in
     /// (0, [`super::MAX_REL_TOL`]].
     pub slip_onset_rel_tol: f64,
+    /// Relative tolerance of an unstable release's measured growth rate vs the full model's
+    /// prediction, in (0, [`super::MAX_REL_TOL`]] (`report::GrowthReport`).
+    pub growth_rate_rel_tol: f64,
 }
 
 /// Outputs.

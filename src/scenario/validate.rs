@@ -1477,12 +1477,14 @@ impl Validator<'_> {
         for (field, v) in [
             ("pass.eigen_rel_tol", p.eigen_rel_tol),
             ("pass.slip_onset_rel_tol", p.slip_onset_rel_tol),
+            ("pass.growth_rate_rel_tol", p.growth_rate_rel_tol),
         ] {
             self.within(field, v, (0.0, MAX_REL_TOL), "", why)?;
         }
         Ok(PassCriteria {
             eigen_rel_tol: p.eigen_rel_tol,
             slip_onset_rel_tol: p.slip_onset_rel_tol,
+            growth_rate_rel_tol: p.growth_rate_rel_tol,
         })
     }
 

@@ -229,27 +229,9 @@ fn maximize_on_circle(g: impl Fn(f64) -> f64) -> (f64, f64) {
     if !best.is_finite() {
         return (best_phi, best);
     }
-    let (mut a, mut b) = (best_phi - step, best_phi + step);
-    let inv_phi = 0.5 * (5f64.sqrt() - 1.0);
-    let mut x1 = b - inv_phi * (b - a);
-    let mut x2 = a + inv_phi * (b - a);
-    let (mut g1, mut g2) = (g(x1), g(x2));
-    for _ in 0..60 {
-        if g1 > g2 {
-            b = x2;
-            x2 = x1;
-            g2 = g1;
-            x1 = b - inv_phi * (b - a);
-            g1 = g(x1);
-        } else {
-            a = x1;
-            x1 = x2;
-            g1 = g2;
-            x2 = a + inv_phi * (b - a);
-            g2 = g(x2);
-        }
-    }
-    let (p, v) = if g1 > g2 { (x1, g1) } else { (x2, g2) };
+    let (p, v) =
+        crate::numeric::golden_section_min(|x| -g(x), best_phi - step, best_phi + step, 60);
+    let v = -v;
     if v > best { (p, v) } else { (best_phi, best) }
 }
 

@@ -8,6 +8,8 @@
 //!   polygon (Cor. 3.3) and polyhedron membership (Eq. 3.39), grasp classes (§3.2.2, Fig. 3.6).
 //! - [`synthesis`]: Algorithm 3.1 (2D) and its 3D counterpart (§3.3.2), desired stiffness by
 //!   constrained least squares (§3.3.3, Eq. 3.37).
+//! - [`modes`]: the free motion about the equilibrium, `K v = μ M v` with the object's spatial
+//!   inertia; the growth rate √(−μ) of an unstable grasp (Thm 3.2, Fig. 3.6).
 //! - [`psd_fit`](mod@psd_fit): the same fit with each finger's fingertip stiffness a free PSD 3×3 matrix
 //!   (iterative change of basis with scaled-diagonally-dominant cones), Nguyen's map.
 //!
@@ -41,6 +43,7 @@
 
 pub mod compliance;
 pub mod matrix;
+pub mod modes;
 pub mod psd_fit;
 pub mod spring;
 pub mod synthesis;

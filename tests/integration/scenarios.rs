@@ -207,6 +207,7 @@ fn every_shipped_scenario_has_a_golden_and_a_test() {
 
 const TESTED: &[&str] = &[
     "cube",
+    "cube_kp_unstable",
     "duck",
     "hex_nut",
     "hexprism",
@@ -214,6 +215,7 @@ const TESTED: &[&str] = &[
     "pegs",
     "tetrahedron",
     "triangle_ring",
+    "triangle_ring_friction",
 ];
 
 /// A mesh scenario with `points: Auto` and no object pose: the search finds a grasp, chooses
@@ -349,30 +351,68 @@ fn a_fresh_grasp_retraces_the_first_and_continues_the_timeline() {
     }
 }
 
-/// Thesis Fig. 3.6, measured: the same frictionless points are rotationally stable outside-in
-/// (every eigenvalue of the planar K̃ positive) and unstable inside-out (one negative).
+/// The release along `axis` of grasp `label`.
+fn release<'r>(
+    report: &'r graspbench::report::Report,
+    label: &str,
+    axis: usize,
+) -> &'r graspbench::report::StabilityAxis {
+    let g = report
+        .grasps
+        .iter()
+        .find(|g| g.label == label)
+        .unwrap_or_else(|| panic!("no grasp `{label}`"));
+    let st = g.stability.as_ref().expect("the stability protocol ran");
+    st.axes
+        .iter()
+        .find(|a| a.axis == axis)
+        .unwrap_or_else(|| panic!("{label}: no release along axis {axis}"))
+}
+
+/// The lowest measured eigenvalue of grasp `label`'s K̃, N/m.
+fn lowest(report: &graspbench::report::Report, label: &str) -> f64 {
+    let g = report
+        .grasps
+        .iter()
+        .find(|g| g.label == label)
+        .unwrap_or_else(|| panic!("no grasp `{label}`"));
+    let m = g.measured.as_ref().expect("measured");
+    m.eigenvalues.iter().copied().fold(f64::INFINITY, f64::min)
+}
+
+/// Issue 16 item 1: a release that must turn the object away did, at the full model's rate
+/// (with the fingers' dynamics) within `tol`.
+fn turned_away(a: &graspbench::report::StabilityAxis, tol: f64) {
+    let g = a
+        .growth
+        .as_ref()
+        .unwrap_or_else(|| panic!("axis {}: no unstable mode predicted: {a:#?}", a.axis));
+    assert!(g.observable && !g.fingers_slid, "axis {}: {g:#?}", a.axis);
+    assert!(
+        a.peak_ratio >= 3.0,
+        "axis {}: moved only {:.2}× the amplitude",
+        a.axis,
+        a.peak_ratio
+    );
+    let m = g.measured_rate_per_s.expect("a fitted rate");
+    let err = m / g.predicted_rate_per_s - 1.0;
+    assert!(
+        err.abs() <= tol,
+        "axis {}: measured {m:.3} /s, predicted {:.3} /s ({:+.2}%)",
+        a.axis,
+        g.predicted_rate_per_s,
+        100.0 * err
+    );
+}
+
+/// Thesis Fig. 3.6, measured and seen (issue 16 item 1): the same frictionless points are
+/// rotationally stable outside-in (every eigenvalue of the planar K̃ positive; released from a
+/// rotation, the ring stays near its equilibrium) and unstable inside-out (one negative;
+/// released, the ring turns away at √(−μ) of the full model within 10%).
 #[test]
 fn triangle_ring() {
-    check("triangle_ring");
-    let scn = Scenario::load(&root().join("scenarios/triangle_ring.ron"))
-        .unwrap_or_else(|e| panic!("{e}"));
-    let opts = RunOptions {
-        quick: true,
-        no_sim: false,
-        seed: 0,
-        region_samples: 0,
-    };
-    let report = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
-    let lowest = |label: &str| -> f64 {
-        let g = report
-            .grasps
-            .iter()
-            .find(|g| g.label == label)
-            .unwrap_or_else(|| panic!("no grasp `{label}`"));
-        let m = g.measured.as_ref().expect("measured");
-        m.eigenvalues.iter().copied().fold(f64::INFINITY, f64::min)
-    };
-    let (outside, inside) = (lowest("outside-in"), lowest("inside-out"));
+    let report = check("triangle_ring");
+    let (outside, inside) = (lowest(&report, "outside-in"), lowest(&report, "inside-out"));
     assert!(
         outside > 0.0,
         "outside-in: lowest measured eigenvalue {outside} N/m"
@@ -381,6 +421,41 @@ fn triangle_ring() {
         inside < 0.0,
         "inside-out: lowest measured eigenvalue {inside} N/m"
     );
+    let kept = release(&report, "outside-in", 5);
+    assert!(kept.bounded && kept.growth.is_none(), "{kept:#?}");
+    turned_away(release(&report, "inside-out", 5), 0.1);
+}
+
+/// Thesis §3.2.2/§3.3.2, "the reverse holds with friction" (issue 16 item 2): sticking
+/// fingers with weak tangential springs reverse the signs of `triangle_ring`: the outside-in
+/// grasp is unstable in rotation, the inside-out grasp stable.
+#[test]
+fn triangle_ring_friction() {
+    let report = check("triangle_ring_friction");
+    let (outside, inside) = (lowest(&report, "outside-in"), lowest(&report, "inside-out"));
+    assert!(
+        outside < 0.0,
+        "outside-in: lowest measured eigenvalue {outside} N/m"
+    );
+    assert!(
+        inside > 0.0,
+        "inside-out: lowest measured eigenvalue {inside} N/m"
+    );
+}
+
+/// Issue 16 item 1: a sticking, force-closure grasp that Kp destabilizes (`cube` with weak
+/// tangential springs) has a negative measured eigenvalue, and released it turns away.
+#[test]
+fn cube_kp_unstable() {
+    let report = check("cube_kp_unstable");
+    let l = lowest(&report, "weak-tangent");
+    assert!(l < 0.0, "lowest measured eigenvalue {l} N/m");
+    let g = &report.grasps[0];
+    assert_eq!(g.force_closure.verdict, "force_closure");
+    // About z the mode is strong (λ0) and the fingers stick: the rate is judged. About x it is
+    // too slow to be seen in the window (observable: false), and about y the fingers slide as
+    // the cube turns away (fingers_slid: true): reported, not judged.
+    turned_away(release(&report, "weak-tangent", 5), 0.1);
 }
 
 #[test]
