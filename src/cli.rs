@@ -481,6 +481,47 @@ fn write_slip(s: &mut String, sl: &crate::report::SlipReport) {
             per.join(", ")
         );
     }
+    if let Some(a) = &sl.after_slip {
+        write_after_slip(s, a);
+    }
+}
+
+/// Slip that stabilizes: the grasp at rest after the slip, without regrasping.
+fn write_after_slip(s: &mut String, a: &crate::report::AfterSlipReport) {
+    let count = |v: &[Option<bool>]| v.iter().filter(|x| **x == Some(true)).count();
+    let release = a.release.as_ref().map_or("no release".into(), |r| {
+        format!(
+            "released about axis {}: {}",
+            r.axis,
+            if r.returned {
+                "returned"
+            } else {
+                "did not return"
+            }
+        )
+    });
+    let _ = writeln!(
+        s,
+        "    after the slip, unloaded, at rest{}: {}/{} fingers stuck, K̃ {} (λ0 {}), {release}, springs' energy {:.4} → {:.4} mJ, {}/{} contacts in their Cor. 4.2 stick regions",
+        a.rest_s.map_or(" (not within 0.5 s)".into(), |t| format!(
+            " after {:.0} ms",
+            t * 1e3
+        )),
+        a.stuck.iter().filter(|x| **x).count(),
+        a.stuck.len(),
+        if a.positive_definite {
+            "positive definite"
+        } else {
+            "not positive definite"
+        },
+        a.eigenvalues
+            .first()
+            .map_or("—".into(), |l| format!("{l:.3} N/m")),
+        a.energy_before_j * 1e3,
+        a.energy_after_j * 1e3,
+        count(&a.in_stick_region),
+        a.in_stick_region.len(),
+    );
 }
 
 /// One disturbance response.

@@ -319,6 +319,11 @@ pub struct SlipReport {
     /// … and whether the finger stuck again (stopped sliding).
     #[serde(default)]
     pub stuck_after_hold: Vec<bool>,
+    /// Slip that stabilizes (thesis §4.3.2, Cor. 4.4): after the hold the load is removed and
+    /// the grasp is examined where it came to rest, without regrasping. `None` when no finger
+    /// slipped.
+    #[serde(default)]
+    pub after_slip: Option<AfterSlipReport>,
     /// Per finger, the net tangential motion during the ramp while its friction was inside the
     /// cone: the contact solver's creep of a sticking contact, m (not counted as slip; above
     /// `harness::run::CREEP_MAX_M` it is a failure).
@@ -425,6 +430,10 @@ pub struct StabilityAxis {
     /// springs conserve energy (thesis §4.3.1).
     #[serde(default)]
     pub bounded: bool,
+    /// How many times the displacement along the axis crossed the hold pose during the free
+    /// motion (an undamped oscillation about it crosses twice a period).
+    #[serde(default)]
+    pub crossings: u32,
     /// The unstable mode this release excites, when the full model predicts one: its growth
     /// rate, predicted and measured.
     #[serde(default)]
@@ -476,6 +485,38 @@ pub struct GrowthReport {
 /// The growth rate is fitted while the mode's coordinate is within this many times its value
 /// at the release (the linear regime of `K`).
 pub const GROWTH_FIT_RATIO: f64 = 8.0;
+
+/// The grasp after a slip, at rest without the load (`harness::run::Execution::unload`).
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+pub struct AfterSlipReport {
+    /// Time from the end of the unloading until the object came to rest, s; `None` if it did not
+    /// within 0.5 s.
+    pub rest_s: Option<f64>,
+    /// Per finger: it touches its face and does not slide there (sliding speed below 1e-5 m/s).
+    pub stuck: Vec<bool>,
+    /// The hand's virtual-spring energy `Σ ½ ΔθᵀK_θΔθ` before the slip ramp, J.
+    pub energy_before_j: f64,
+    /// The same at rest after the slip, J. Friction dissipates what the slip releases, so the
+    /// thesis expects it lower (§4.3.2).
+    pub energy_after_j: f64,
+    /// Eigenvalues of the measured K̃ at rest after the slip (the stiffness protocol's
+    /// amplitudes), N/m, ascending; empty without the stiffness protocol.
+    pub eigenvalues: Vec<f64>,
+    /// Every eigenvalue positive (the zero rule of the comparison: above −1e-6 λ_max is not
+    /// negative; a positive definite K̃ needs λ0 > 1e-6 λ_max).
+    pub positive_definite: bool,
+    /// A small release from there along the axis of the lowest measured stiffness (the
+    /// stability protocol's amplitude, or the stiffness protocol's), if it ran.
+    pub release: Option<StabilityAxis>,
+    /// Per finger, its contact point at rest, in O, m.
+    pub contact_O: Vec<Option<[f64; 3]>>,
+    /// Per finger, how far its contact moved from the planned point, m.
+    pub shift_m: Vec<Option<f64>>,
+    /// Per finger, whether the contact at rest lies in its stick region of Cor. 4.2 (Nguyen's
+    /// springs about the planned point: the ellipse where the face cuts the stick cone); `None`
+    /// for a frictionless finger or an unbounded region.
+    pub in_stick_region: Vec<Option<bool>>,
+}
 
 /// Timings.
 #[derive(Debug, Clone, Default, Serialize, Deserialize, JsonSchema)]

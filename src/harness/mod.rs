@@ -566,6 +566,15 @@ fn judge_simulation(
         &sim.K_full,
         scn.mass,
     ));
+    let sliding = matches!(scn.contact, ContactModel::Frictionless);
+    for a in sim.slip.iter().filter_map(|s| s.after_slip.as_ref()) {
+        failures.extend(after_slip_failures(
+            &plan.label,
+            a,
+            sliding,
+            scn.pass.growth_rate_rel_tol,
+        ));
+    }
     let mut m = Measurement {
         stability: sim.stability.clone(),
         slip: sim.slip.clone(),
@@ -613,9 +622,11 @@ fn judge_simulation(
 ///   when the predicted growth cannot reach that within the window
 ///   ([`GrowthReport::observable`]), the rate not judged when the fingers slid
 ///   ([`GrowthReport::fingers_slid`]);
-/// - otherwise a stable axis (K positive along it) must bring the object back within 10%, or,
-///   when the fingers slide without friction (`sliding`: no damper acts on the object and its
-///   energy is conserved), keep it within [`BOUNDED_PEAK_RATIO`] of the amplitude.
+/// - otherwise a stable axis (K positive along it) must bring the object back within 10%, or
+///   keep it within [`BOUNDED_PEAK_RATIO`] of the amplitude: when the fingers slide without
+///   friction (`sliding`: no damper acts on the object and its energy is conserved), or when it
+///   oscillates about the hold pose (crossing it at least twice) with no damper acting on the
+///   mode. An object that stays away from the hold pose without oscillating fails.
 fn stability_failures(
     label: &str,
     st: &StabilityReport,
@@ -634,7 +645,9 @@ fn stability_failures(
             failures.extend(growth_failure(label, a, g, growth_tol));
             continue;
         }
-        if a.predicted_stiffness > 0.0 && !a.returned && !(sliding && a.bounded) {
+        // Stays near the hold pose though it does not come to rest.
+        let kept = a.bounded && (sliding || a.crossings >= 2);
+        if a.predicted_stiffness > 0.0 && !a.returned && !kept {
             let slid = if a.max_slip_m > run::SLIP_ONSET_M {
                 format!(
                     "; the fingers slid up to {:.1} µm: {:e} is beyond the stick region, try a smaller amplitude",
@@ -649,6 +662,45 @@ fn stability_failures(
                 a.axis, a.residual
             ));
         }
+    }
+    failures
+}
+
+/// Slip that stabilizes (thesis §4.3.2, Cor. 4.4): at rest after the slip, without regrasping,
+/// the measured K̃ must be positive definite, a small release must pass [`stability_failures`],
+/// and the springs' energy must not have grown (friction only dissipates). Where the fingers
+/// came to rest against their Cor. 4.2 stick regions is reported, not judged (the regions are
+/// Nguyen's springs', not the hand's).
+fn after_slip_failures(
+    label: &str,
+    a: &AfterSlipReport,
+    sliding: bool,
+    growth_tol: f64,
+) -> Vec<String> {
+    let mut failures = Vec::new();
+    if !a.eigenvalues.is_empty() && !a.positive_definite {
+        failures.push(format!(
+            "grasp `{label}`: after the slip K̃ is not positive definite (λ0 = {:.3} N/m)",
+            a.eigenvalues[0]
+        ));
+    }
+    if let Some(r) = &a.release {
+        let st = StabilityReport {
+            axes: vec![r.clone()],
+            limits: Vec::new(),
+            regrasps: 0,
+        };
+        failures.extend(
+            stability_failures(label, &st, sliding, growth_tol)
+                .into_iter()
+                .map(|f| format!("{f} (after the slip)")),
+        );
+    }
+    if a.energy_after_j > a.energy_before_j {
+        failures.push(format!(
+            "grasp `{label}`: the springs' energy grew through the slip: {:.4e} J before, {:.4e} J after",
+            a.energy_before_j, a.energy_after_j
+        ));
     }
     failures
 }

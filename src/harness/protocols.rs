@@ -15,8 +15,8 @@ use super::{MAX_OBSERVE_S, RunError, RunOptions, SETTLE_PERIODS, SimResult, run,
 use crate::contact::ContactModel;
 use crate::hand::HandModel;
 use crate::report::{
-    BOUNDED_PEAK_RATIO, DisturbanceReport, GROWTH_FIT_RATIO, GrowthReport, SlipReport,
-    StabilityAxis, StabilityLimit, StabilityReport, TURNED_AWAY_PEAK_RATIO,
+    AfterSlipReport, BOUNDED_PEAK_RATIO, DisturbanceReport, GROWTH_FIT_RATIO, GrowthReport,
+    SlipReport, StabilityAxis, StabilityLimit, StabilityReport, TURNED_AWAY_PEAK_RATIO,
 };
 use crate::scenario::{DisturbanceProtocol, Scenario, SlipProtocol, StabilityProtocol};
 use crate::sim::{ObjectSpec, Sim, SimConfig};
@@ -291,7 +291,7 @@ fn simulate_on(
     };
     let mut slip = Vec::new();
     if let Some(sl) = &scn.protocols.slip {
-        slip.push(slip_protocol(&mut s, sl, &settled, obs)?);
+        slip.push(slip_protocol(&mut s, sl, &free, &settled, obs)?);
     }
     // The largest-return search runs last; each axis whose predecessor (or the slip protocol)
     // may have left the fingers slipped starts from a fresh grasp.
@@ -438,9 +438,12 @@ fn stability_protocol(
         let amp = if a < 3 { st.translation } else { st.rotation };
         let r =
             s.ex.release_from(a, amp, free.observe_window(a, amp, observe), obs)?;
-        // A release the object did not return from, or one that slid the fingers, leaves a
-        // grasp other than the planned one.
-        s.dirty = !r.returned || free.slid(&r);
+        // A release the object did not return from, or one that slid sticking fingers past the
+        // slip onset, leaves a grasp other than the planned one: the next release starts from a
+        // fresh grasp. (Without this, `cube` at μ = 0.3 released along x slides its fingers by
+        // 4.5 µm and stays 13 µm off; released about x from there it sticks at 78% of the
+        // rotation, while from a fresh grasp it returns: `tests/integration/scenarios.rs`.)
+        s.dirty = !r.returned || free.slipped(&r);
         out.push(free.judge(a, amp, &r));
     }
     Ok(StabilityReport {
@@ -512,14 +515,21 @@ impl FreeMotion {
             predicted_stiffness: self.K_full[(axis, axis)],
             peak_ratio: r.peak_ratio,
             bounded: r.peak_ratio <= BOUNDED_PEAK_RATIO,
+            crossings: r.crossings,
             growth: self.growth(axis, amp, r),
         }
     }
 
-    /// Sticking fingers slid during the release by more than [`SLID_SIZES`] (frictionless
-    /// ones slide by design, and the model follows them).
+    /// Sticking fingers slid during the release by more than [`SLID_SIZES`]: the grasp the
+    /// model linearizes is gone (frictionless ones slide by design, and the model follows them).
     fn slid(&self, r: &run::Release) -> bool {
         self.sticking && r.slip > SLID_SIZES * self.size
+    }
+
+    /// Sticking fingers slipped during the release past the slip onset
+    /// ([`run::SLIP_ONSET_M`]): the grasp is no longer the planned one.
+    fn slipped(&self, r: &run::Release) -> bool {
+        self.sticking && r.slip > run::SLIP_ONSET_M
     }
 
     fn on_axes(&self, x: &Vector6<f64>) -> DVector<f64> {
@@ -734,6 +744,7 @@ fn disturbance_protocol(
 fn slip_protocol(
     s: &mut Session<'_>,
     sl: &SlipProtocol,
+    free: &FreeMotion,
     settled: &Settled,
     obs: &mut run::Continued<'_>,
 ) -> Result<SlipReport, RunError> {
@@ -761,6 +772,7 @@ fn slip_protocol(
         100,
         0.1 * object.size,
     );
+    let energy_before = s.ex.spring_energy();
     let r = s.ex.slip_ramp(
         &dir,
         &com,
@@ -768,8 +780,13 @@ fn slip_protocol(
         sl.max_force,
         scn.contact.mu(),
         if s.g.opts.quick { 0.05 } else { 0.2 },
+        true,
         obs,
     )?;
+    let after_slip = match &r.unloaded {
+        Some(u) => Some(after_slip(s, free, settled, u, energy_before, obs)?),
+        None => None,
+    };
     // The ramp loads the grasp up to (and past) the friction limit.
     s.dirty = true;
     Ok(SlipReport {
@@ -796,7 +813,111 @@ fn slip_protocol(
             .after
             .as_ref()
             .map_or_else(Vec::new, |a| a.iter().map(|x| x.stuck).collect()),
+        after_slip,
     })
+}
+
+/// Slip that stabilizes (thesis §4.3.2, Cor. 4.4): the grasp where it came to rest after the
+/// slip and the unloading, without regrasping. Which fingers stick; the springs' energy before
+/// and after; K̃ measured there; a small release along its softest axis; where each finger came
+/// to rest against its stick region of Cor. 4.2.
+fn after_slip(
+    s: &mut Session<'_>,
+    free: &FreeMotion,
+    settled: &Settled,
+    rest: &run::Unloaded,
+    energy_before: f64,
+    obs: &mut run::Continued<'_>,
+) -> Result<AfterSlipReport, RunError> {
+    let (scn, plan, size) = (s.g.scn, s.g.plan, s.g.object.size);
+    let contacts = s.ex.sim.contacts();
+    let stuck =
+        s.g.hand
+            .fingers
+            .iter()
+            .map(|f| {
+                let mine: Vec<_> = contacts
+                    .iter()
+                    .filter(|c| c.link == f.distal_link())
+                    .collect();
+                !mine.is_empty() && mine.iter().all(|c| c.sliding_velocity_W.norm() < 1e-5)
+            })
+            .collect();
+    let energy_after = s.ex.spring_energy();
+    let points = s.ex.contact_points_O();
+    let m = stiffness_protocol(s, &free.axes, settled.hold_tau, obs)?;
+    let (eigenvalues, release) = match m.K_measured.first() {
+        Some(K) => {
+            let eigs = super::normalized_eigenvalues(K, size, &free.axes);
+            let Kn = crate::stiffness::normalize(&((K + K.transpose()) * 0.5), size).ok();
+            // The softest axis (normalized diagonal) is the one a marginal grasp loses first.
+            let axis = *free
+                .axes
+                .iter()
+                .min_by(|&&a, &&b| {
+                    let d = |k: usize| Kn.as_ref().map_or(0.0, |m| m[(k, k)]);
+                    d(a).total_cmp(&d(b))
+                })
+                .expect("measured axes");
+            let amp = match &scn.protocols.stability {
+                Some(st) if axis < 3 => st.translation,
+                Some(st) => st.rotation,
+                None => {
+                    10.0 * if axis < 3 {
+                        m.amplitudes[0].0
+                    } else {
+                        m.amplitudes[0].1
+                    }
+                }
+            };
+            let observe = s.g.observe_window(0.3, None);
+            let r = s.ex.release_from(axis, amp, observe, obs)?;
+            (eigs, Some(free.judge(axis, amp, &r)))
+        }
+        None => (Vec::new(), None),
+    };
+    let lmax = eigenvalues.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    let regions = crate::slip::SlipModel::new(&plan.contacts, &plan.springs, plan.reference_O).ok();
+    let in_stick_region = points
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let region = regions.as_ref()?.stick_region(i).ok()?;
+            inside_stick_region(&region, &(*p)?)
+        })
+        .collect();
+    Ok(AfterSlipReport {
+        rest_s: rest.settle_s,
+        stuck,
+        energy_before_j: energy_before,
+        energy_after_j: energy_after,
+        positive_definite: eigenvalues.first().is_some_and(|l| *l > 1e-6 * lmax),
+        eigenvalues,
+        release,
+        contact_O: points.iter().map(|p| p.map(|p| [p.x, p.y, p.z])).collect(),
+        shift_m: points
+            .iter()
+            .zip(&plan.contacts)
+            .map(|(p, c)| p.map(|p| (p - c.p).norm()))
+            .collect(),
+        in_stick_region,
+    })
+}
+
+/// Whether `p` (on the face) lies in a stick region: `p − c = a ω₁ + b ω₂` with `ω₁² + ω₂² ≤ 1`
+/// (least squares in the face plane). `None` for an unbounded region.
+fn inside_stick_region(
+    region: &crate::slip::StickRegion,
+    p: &nalgebra::Point3<f64>,
+) -> Option<bool> {
+    match region {
+        crate::slip::StickRegion::Ellipse { center_O, axes_O } => {
+            let A = nalgebra::Matrix3x2::from_columns(axes_O);
+            let w = A.svd(true, true).solve(&(p - center_O), 1e-15).ok()?;
+            Some(w.norm_squared() <= 1.0)
+        }
+        crate::slip::StickRegion::Unbounded => None,
+    }
 }
 
 /// The largest-return search: along each released axis, the amplitude doubles (at most
@@ -836,6 +957,8 @@ fn stability_limits(
                 break;
             }
             amp *= 2.0;
+            // A trial that slipped the fingers leaves another grasp: the next starts afresh.
+            s.fresh_if_dirty(obs)?;
             let r = match s.ex.release_from(base.axis, amp, observe, obs) {
                 Ok(r) => r,
                 // The watchdog ends the run, not just this axis' search.
@@ -853,6 +976,7 @@ fn stability_limits(
             limit.trials.push(free.judge(base.axis, amp, &r));
             if r.returned {
                 limit.largest_returned = Some(amp);
+                s.dirty = free.slipped(&r);
             } else {
                 limit.first_failed = Some(amp);
                 s.dirty = true;

@@ -635,6 +635,8 @@ pub struct Release {
     pub slip: f64,
     /// Largest |displacement along the axis| over the free motion, over the amplitude.
     pub peak_ratio: f64,
+    /// How many times the displacement along the axis changed sign (crossed the hold pose).
+    pub crossings: u32,
     /// The free motion: time since the release, s, and the displacement `x = (d, δ)` about Q
     /// from the hold pose, in hold-pose O axes, at every physics step.
     pub path: Vec<(f64, Vector6<f64>)>,
@@ -684,6 +686,7 @@ impl Execution<'_> {
         let mut slip_O = vec![Vector3::zeros(); tips.len()];
         let mut slip = 0.0f64;
         let mut peak = amp.abs();
+        let mut crossings = 0;
         let mut path = vec![(0.0, self.displacement_from(&X_hold))];
         while self.sim.time() - t0 < observe {
             self.step(obs)?;
@@ -691,6 +694,9 @@ impl Execution<'_> {
             slip = slip_O.iter().fold(slip, |m, v| m.max(v.norm()));
             let moved = self.displacement_from(&X_hold);
             path.push((self.sim.time() - t0, moved));
+            if moved[axis] * residual < 0.0 {
+                crossings += 1;
+            }
             residual = moved[axis];
             peak = peak.max(residual.abs());
             let inside = residual.abs() <= 0.1 * amp.abs();
@@ -723,8 +729,117 @@ impl Execution<'_> {
             returned: settle_time.is_some(),
             slip,
             peak_ratio,
+            crossings,
             path,
         })
+    }
+}
+
+/// How long the unloading after a slip takes, s: the external force falls to zero smoothly.
+pub const UNLOAD_S: f64 = 0.05;
+
+/// Longest wait for the object to come to rest after the unloading, s.
+pub const UNLOAD_SETTLE_MAX_S: f64 = 0.5;
+
+/// Where the slipped grasp came to rest once the load was removed ([`Execution::unload`]).
+#[derive(Debug, Clone)]
+pub struct Unloaded {
+    /// The object's pose at rest, in W.
+    pub X_WO: Isometry3<f64>,
+    /// Time from the end of the unloading to rest, s; `None` if it did not come to rest within
+    /// [`UNLOAD_SETTLE_MAX_S`].
+    pub settle_s: Option<f64>,
+}
+
+impl Execution<'_> {
+    /// After a slip: the external force `F_O` (through `com_O`) falls smoothly to zero over
+    /// [`UNLOAD_S`] with the object free, which then comes to rest (every joint slower than
+    /// 1e-4 rad/s, the object slower than 1e-5 m/s and 1e-3 rad/s, for 20 steps, as after the
+    /// grasp's release) or not within [`UNLOAD_SETTLE_MAX_S`]; it is then held where it is.
+    pub fn unload(
+        &mut self,
+        F_O: &Vector3<f64>,
+        com_O: &Point3<f64>,
+        X_hold: &Isometry3<f64>,
+        obs: &mut dyn Observer,
+    ) -> Result<Unloaded, RunError> {
+        self.phase(obs, "slip unload");
+        let dt = self.sim.config().dt;
+        let steps = (UNLOAD_S / dt).round().max(1.0) as u64;
+        for i in 1..=steps {
+            let s = 1.0 - smoothstep(i as f64 / steps as f64);
+            self.push_step(&(F_O * s), &Vector3::zeros(), com_O, obs)?;
+        }
+        self.phase(obs, "slip rest");
+        let t0 = self.sim.time();
+        let (mut calm, mut settle_s) = (0, None);
+        let mut q_prev = self.sim.joint_positions();
+        while self.sim.time() - t0 < UNLOAD_SETTLE_MAX_S {
+            self.step(obs)?;
+            let q = self.sim.joint_positions();
+            let qmax = q
+                .iter()
+                .zip(&q_prev)
+                .fold(0.0f64, |a, (x, y)| a.max(((x - y) / dt).abs()));
+            q_prev = q;
+            let v = self.sim.object_velocity();
+            let moved =
+                (self.sim.object_pose().translation.vector - X_hold.translation.vector).norm();
+            if moved > 0.1 * self.size {
+                break;
+            }
+            if qmax < 1e-4 && v.translation.norm() < 1e-5 && v.rotation.norm() < 1e-3 {
+                calm += 1;
+                if calm >= 20 {
+                    settle_s = Some(self.sim.time() - t0);
+                    break;
+                }
+            } else {
+                calm = 0;
+            }
+        }
+        self.sim.set_object_kinematic(true);
+        let X_WO = self.sim.object_pose();
+        self.sim
+            .set_object_target_pose(&X_WO)
+            .map_err(RunError::Sim)?;
+        Ok(Unloaded { X_WO, settle_s })
+    }
+
+    /// The potential energy of the hand's virtual springs, J: the stiffness law's
+    /// `Σ ½ (θ_d − θ)ᵀ K_θ (θ_d − θ)` over the fingers (the springs of §3.2.3 realized in joint
+    /// space; the tendons' and contacts' own compliance left out).
+    pub fn spring_energy(&self) -> f64 {
+        let q = self.sim.joint_positions();
+        self.hand
+            .fingers
+            .iter()
+            .zip(&self.plan.fingers)
+            .map(|(f, pf)| {
+                let d = pf.theta_d - Vector3::from_fn(|k, _| q[f.joints[k]]);
+                0.5 * (d.transpose() * pf.K_theta * d)[0]
+            })
+            .sum()
+    }
+
+    /// Per finger, the mean point of its fingertip's contacts with the object, in O (`None`
+    /// when it touches nothing).
+    pub fn contact_points_O(&self) -> Vec<Option<Point3<f64>>> {
+        let X_OW = self.sim.object_pose().inverse();
+        let contacts = self.sim.contacts();
+        self.hand
+            .fingers
+            .iter()
+            .map(|f| {
+                let pts: Vec<Vector3<f64>> = contacts
+                    .iter()
+                    .filter(|c| c.link == f.distal_link() && c.normal_force > 0.0)
+                    .map(|c| (X_OW * c.p_W).coords)
+                    .collect();
+                (!pts.is_empty())
+                    .then(|| Point3::from(pts.iter().sum::<Vector3<f64>>() / pts.len() as f64))
+            })
+            .collect()
     }
 }
 
@@ -741,6 +856,8 @@ pub struct SlipRun {
     pub max_ratio: Vec<f64>,
     /// After the onset, with the onset force held: per finger, where it sticks again.
     pub after: Option<Vec<SlipAfter>>,
+    /// After the hold, with `unload`: where the grasp came to rest without the load.
+    pub unloaded: Option<Unloaded>,
     /// External force and finger of the first loss of contact during the ramp (a finger with
     /// contact at the start has none for `LOSS_STEPS` steps), if any before the onset.
     pub contact_loss: Option<(f64, usize)>,
@@ -847,6 +964,7 @@ impl Execution<'_> {
         max_force: f64,
         mu: f64,
         hold: f64,
+        unload: bool,
         obs: &mut dyn Observer,
     ) -> Result<SlipRun, RunError> {
         let X_hold = self.sim.object_pose();
@@ -956,9 +1074,14 @@ impl Execution<'_> {
                     .collect(),
             );
         }
-        self.sim.set_object_kinematic(true);
-        let x_now = self.displacement_from(&X_hold);
-        self.ramp_to(&X_hold, &x_now, &Vector6::zeros(), 0.05, obs)?;
+        let mut unloaded = None;
+        if let (true, Some(f_on)) = (unload, onset) {
+            unloaded = Some(self.unload(&(dir_O * f_on), com_O, &X_hold, obs)?);
+        } else {
+            self.sim.set_object_kinematic(true);
+            let x_now = self.displacement_from(&X_hold);
+            self.ramp_to(&X_hold, &x_now, &Vector6::zeros(), 0.05, obs)?;
+        }
         Ok(SlipRun {
             onset,
             finger,
@@ -967,6 +1090,7 @@ impl Execution<'_> {
             after,
             creep,
             contact_loss,
+            unloaded,
         })
     }
 }

@@ -170,6 +170,7 @@ fn axis(predicted_stiffness: f64, returned: bool, max_slip_m: f64) -> StabilityA
         max_slip_m,
         peak_ratio: 1.0,
         bounded: true,
+        crossings: 0,
         growth: None,
     }
 }
@@ -201,6 +202,13 @@ fn only_a_stable_axis_must_return() {
     let mut far = axis(100.0, false, 0.0);
     (far.peak_ratio, far.bounded) = (2.5, false);
     assert_eq!(sliding(&st(vec![far])).len(), 1);
+    // Sticking fingers: an undamped oscillation about the hold pose is stable; staying away
+    // from it is not.
+    let mut swinging = axis(100.0, false, 0.0);
+    swinging.crossings = 12;
+    assert!(judge(&st(vec![swinging.clone()])).is_empty());
+    swinging.bounded = false;
+    assert_eq!(judge(&st(vec![swinging])).len(), 1);
 }
 
 fn unstable_release(peak_ratio: f64, measured: Option<f64>) -> StabilityAxis {
@@ -279,6 +287,7 @@ fn slip(full: Option<(f64, EventKind)>, onset: Option<f64>, loss: Option<f64>) -
         slip_after_hold_m: Vec::new(),
         creep_m: vec![0.0; 3],
         stuck_after_hold: Vec::new(),
+        after_slip: None,
     }
 }
 
@@ -623,4 +632,33 @@ fn an_unassessed_realization_is_reported_as_such() {
     let json = serde_json::to_value(&t).unwrap();
     assert!(json["weighted_residual"].is_null());
     assert_eq!(t.eigenvalues.len(), 6);
+}
+
+fn after_slip(positive: bool, returned: bool, before: f64, after: f64) -> AfterSlipReport {
+    AfterSlipReport {
+        rest_s: Some(0.2),
+        stuck: vec![true; 3],
+        energy_before_j: before,
+        energy_after_j: after,
+        eigenvalues: vec![if positive { 50.0 } else { -1.0 }, 100.0, 200.0],
+        positive_definite: positive,
+        release: Some(axis(100.0, returned, 0.0)),
+        contact_O: vec![None; 3],
+        shift_m: vec![None; 3],
+        in_stick_region: vec![None; 3],
+    }
+}
+
+/// Slip that stabilizes: K̃ ≻ 0 at rest, the small release returns, the energy did not grow;
+/// each breach is its own failure.
+#[test]
+fn after_a_slip_the_grasp_must_be_stable_and_lower_in_energy() {
+    assert!(after_slip_failures("g", &after_slip(true, true, 2.0, 1.9), false, 0.1).is_empty());
+    let f = after_slip_failures("g", &after_slip(false, false, 2.0, 2.1), false, 0.1);
+    assert_eq!(f.len(), 3, "{f:#?}");
+    assert!(
+        f[0].contains("not positive definite")
+            && f[1].contains("after the slip")
+            && f[2].contains("energy grew")
+    );
 }

@@ -252,6 +252,29 @@ fn hex_nut() {
 #[test]
 fn cube() {
     let report = check("cube");
+    // Slip that stabilizes (thesis §4.3.2, Cor. 4.4; issue 16 item 5): after the slip ramp,
+    // unloaded and without regrasping, the fingers stick again, K̃ is positive definite, a
+    // small release returns, the springs hold less energy than before, and every finger came
+    // to rest inside its Cor. 4.2 stick region.
+    let a = report.grasps[0].slip[0]
+        .after_slip
+        .as_ref()
+        .expect("the cube slips");
+    assert!(a.rest_s.is_some() && a.stuck.iter().all(|s| *s), "{a:#?}");
+    assert!(a.positive_definite, "{:?}", a.eigenvalues);
+    assert!(a.release.as_ref().is_some_and(|r| r.returned), "{a:#?}");
+    assert!(
+        a.energy_after_j < a.energy_before_j,
+        "energy {} J before, {} J after",
+        a.energy_before_j,
+        a.energy_after_j
+    );
+    assert!(a.in_stick_region.iter().all(|r| *r == Some(true)), "{a:#?}");
+    assert!(
+        a.shift_m.iter().flatten().any(|d| *d > 1e-5),
+        "the fingers did slip: {:?}",
+        a.shift_m
+    );
     // The largest-return search (`stability.doublings`): every axis was tried beyond the
     // protocol's amplitude, and its bracket is consistent with the trials.
     let st = report.grasps[0]
@@ -428,7 +451,8 @@ fn triangle_ring() {
 
 /// Thesis §3.2.2/§3.3.2, "the reverse holds with friction" (issue 16 item 2): sticking
 /// fingers with weak tangential springs reverse the signs of `triangle_ring`: the outside-in
-/// grasp is unstable in rotation, the inside-out grasp stable.
+/// grasp is unstable in rotation (released, it turns away at the predicted rate), the
+/// inside-out grasp stable (released, it swings about its equilibrium and stays near it).
 #[test]
 fn triangle_ring_friction() {
     let report = check("triangle_ring_friction");
@@ -440,6 +464,12 @@ fn triangle_ring_friction() {
     assert!(
         inside > 0.0,
         "inside-out: lowest measured eigenvalue {inside} N/m"
+    );
+    turned_away(release(&report, "outside-in", 5), 0.1);
+    let kept = release(&report, "inside-out", 5);
+    assert!(
+        kept.growth.is_none() && kept.bounded && kept.crossings >= 2,
+        "{kept:#?}"
     );
 }
 
@@ -456,6 +486,28 @@ fn cube_kp_unstable() {
     // too slow to be seen in the window (observable: false), and about y the fingers slide as
     // the cube turns away (fingers_slid: true): reported, not judged.
     turned_away(release(&report, "weak-tangent", 5), 0.1);
+}
+
+/// Issue 16: `cube` at μ = 0.3 did not return on axis 3 (residual 80%) while its fingers did
+/// not slide. The release along x before it had slid the fingers by 4.5 µm (past the slip
+/// onset) and left the cube 13 µm off; the rotation was released from that changed grasp and
+/// stuck at 78%. A release that slips sticking fingers past the onset now hands the next
+/// protocol a fresh grasp, and every axis returns, as the model (K ≻ 0) says.
+#[test]
+fn cube_at_low_friction_returns_on_every_axis() {
+    let src = std::fs::read_to_string(root().join("scenarios/cube.ron")).expect("cube.ron");
+    let report = run_cube_variant(&src.replace("mu: 0.8", "mu: 0.3"));
+    assert!(report.failures.is_empty(), "{:#?}", report.failures);
+    let st = report.grasps[0].stability.as_ref().expect("stability");
+    assert_eq!(st.axes.len(), 6);
+    for a in &st.axes {
+        assert!(
+            a.returned,
+            "axis {}: residual {:.2}% of the amplitude",
+            a.axis,
+            100.0 * a.residual / a.amplitude
+        );
+    }
 }
 
 #[test]
