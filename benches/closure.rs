@@ -58,6 +58,14 @@ fn bench(c: &mut Criterion) {
     c.bench_function("spatial/exact_three_hard_fingers", |b| {
         b.iter(|| spatial::exact(black_box(&g)))
     });
+    assert_eq!(
+        spatial::exact_is_closure(&g).ok(),
+        spatial::exact(&g).ok().map(|v| v.is_closure()),
+        "the verdict bench must agree with the SOCP"
+    );
+    c.bench_function("spatial/exact_three_hard_fingers_verdict", |b| {
+        b.iter(|| spatial::exact_is_closure(black_box(&g)))
+    });
     let g2 = &g[..2];
     c.bench_function("spatial/exact_two_hard_fingers_rank_shortcut", |b| {
         b.iter(|| spatial::exact(black_box(g2)))

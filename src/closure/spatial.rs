@@ -257,6 +257,107 @@ pub fn linearized_is_closure(
     linearized_with(contacts, m, kind, &scaling(contacts)).map(|(v, _)| v.is_closure())
 }
 
+/// The force-closure verdict of the exact-cone test, without the margin: the same answer as
+/// [`exact`]`(…).is_closure()`, in closed form for three hard fingers.
+///
+/// As for [`linearized_is_closure`], three non-collinear point contacts are force closure iff
+/// some side tensions `t = (t₁₂, t₁₃, t₂₃)` put every contact force `fᵢ(t)` strictly inside its
+/// cone (Thm 2.5; the internal forces span exactly the triangle's tensions). Contact `i`'s
+/// force depends on two tensions, `fᵢ = x a + y b`, so its cone cut by their plane is
+/// `{(x, y) : Q(x, y) = μ²(fᵢ·n)² − ‖fᵢ − (fᵢ·n)n‖² ≥ 0, fᵢ·n ≥ 0}`. `Q` restricted to a plane
+/// has at most one positive eigenvalue (the cone's form has one), so the cut is empty but for
+/// the apex (no positive eigenvalue), or a wedge bounded by the two rays of `Q = 0` on the side
+/// `fᵢ·n > 0` (in `Q`'s eigenbasis, `u √λ₁ = ±v √(−λ₂)`). Each wedge is two half-planes in its
+/// two tensions; the six give the open cone of [`tension_cone_open`]. No solver, O(1).
+///
+/// Within [`WEDGE_TOL`] (relative) of a boundary — an eigenvalue of `Q` near 0 or a wedge normal
+/// of `fᵢ·n` near 0, or the cone's test — and for any other contact set, the SOCP of [`exact`]
+/// decides.
+///
+/// ```
+/// use graspbench::closure::spatial;
+/// use graspbench::contact::{ContactModel, PointContact};
+/// use nalgebra::{Point3, Vector3};
+/// let contacts: Vec<_> = (0..3).map(|k| {
+///     let a = 2.0 * std::f64::consts::PI * k as f64 / 3.0;
+///     let n = Vector3::new(a.cos(), a.sin(), 0.0);
+///     PointContact::new(Point3::from(n), n, ContactModel::HardFinger { mu: 0.2 }).unwrap()
+/// }).collect();
+/// assert!(spatial::exact_is_closure(&contacts).unwrap());
+/// ```
+pub fn exact_is_closure(contacts: &[PointContact]) -> Result<bool, ClosureError> {
+    validate(contacts)?;
+    if let Some(answer) = three_hard_fingers_exact(contacts) {
+        return Ok(answer);
+    }
+    exact_with(contacts, &scaling(contacts)).map(|(v, _)| v.is_closure())
+}
+
+/// The closed-form decision of [`exact_is_closure`] (`None`: not three hard fingers, or too
+/// close to a boundary to tell).
+fn three_hard_fingers_exact(contacts: &[PointContact]) -> Option<bool> {
+    if contacts.len() != 3 {
+        return None;
+    }
+    let f_of_t = side_tensions(contacts)?;
+    let mut rows: Vec<Vector3<f64>> = Vec::with_capacity(6);
+    for (i, c) in contacts.iter().enumerate() {
+        let ContactModel::HardFinger { mu } = c.model else {
+            return None;
+        };
+        if mu <= 0.0 {
+            return None;
+        }
+        let (ja, jb) = TENSION_PAIRS[i];
+        let n = c.n.into_inner();
+        let (a, b) = (f_of_t[i][ja], f_of_t[i][jb]);
+        // Q(w) = wᵀ·form·w for w = (x, y): form = μ² g gᵀ − HᵀH, g = (a·n, b·n), H = [a_t b_t].
+        let g = nalgebra::Vector2::new(a.dot(&n), b.dot(&n));
+        let (at, bt) = (a - n * g.x, b - n * g.y);
+        let gram_t = nalgebra::Matrix2::new(at.dot(&at), at.dot(&bt), at.dot(&bt), bt.dot(&bt));
+        let form = g * g.transpose() * (mu * mu) - gram_t;
+        let eig = form.symmetric_eigen();
+        let (k1, k2) = if eig.eigenvalues[0] >= eig.eigenvalues[1] {
+            (0, 1)
+        } else {
+            (1, 0)
+        };
+        let (l1, l2) = (eig.eigenvalues[k1], eig.eigenvalues[k2]);
+        // The form's scale: ‖a‖ = ‖b‖ = 1, so it is O(1 + μ²).
+        let tol = WEDGE_TOL * (1.0 + mu * mu);
+        if l1.abs() <= tol || l2.abs() <= tol {
+            return None; // the plane touches the cone (a ray), or nearly
+        }
+        if l1 < 0.0 {
+            return Some(false); // only the apex: no force of this contact is inside its cone
+        }
+        let (e1, e2) = (
+            eig.eigenvectors.column(k1).into_owned(),
+            eig.eigenvectors.column(k2).into_owned(),
+        );
+        // The wedge's side: Q > 0 along ±e1, and f·n > 0 on one of them.
+        let side = g.dot(&e1);
+        if side.abs() <= WEDGE_TOL {
+            return None;
+        }
+        let e1 = e1 * side.signum();
+        let r1 = e1 * (-l2).sqrt() + e2 * l1.sqrt();
+        let r2 = e1 * (-l2).sqrt() - e2 * l1.sqrt();
+        // Half-plane normals: perpendicular to one boundary ray, towards the other.
+        for (r, other) in [(r1, r2), (r2, r1)] {
+            let mut nrm = nalgebra::Vector2::new(-r.y, r.x);
+            if nrm.dot(&other) < 0.0 {
+                nrm = -nrm;
+            }
+            let mut row = Vector3::zeros();
+            row[ja] = nrm.x;
+            row[jb] = nrm.y;
+            rows.push(row.normalize());
+        }
+    }
+    tension_cone_open(&rows)
+}
+
 /// Relative tolerance of [`linearized_is_closure`]'s geometric decision.
 const WEDGE_TOL: f64 = 1e-9;
 
@@ -274,21 +375,9 @@ fn three_hard_fingers_closure(
     {
         return Ok(None);
     }
-    let p = [contacts[0].p, contacts[1].p, contacts[2].p];
-    let d12 = p[1] - p[0];
-    let d13 = p[2] - p[0];
-    let d23 = p[2] - p[1];
-    let scale = d12.norm().max(d13.norm()).max(d23.norm());
-    if scale.is_nan() || scale <= 0.0 || d12.cross(&d13).norm() <= 1e-6 * scale * scale {
+    let Some(f_of_t) = side_tensions(contacts) else {
         return Ok(None); // (nearly) collinear: rank conditioning, leave it to the LP
-    }
-    let (u12, u13, u23) = (d12.normalize(), d13.normalize(), d23.normalize());
-    // Force of contact i as a linear map of t = (t12, t13, t23): f_i = Σ_j t_j·f_of_t[i][j].
-    let f_of_t: [[Vector3<f64>; 3]; 3] = [
-        [u12, u13, Vector3::zeros()],
-        [-u12, Vector3::zeros(), u23],
-        [Vector3::zeros(), -u13, -u23],
-    ];
+    };
     let mut rows: Vec<Vector3<f64>> = Vec::with_capacity(6);
     for (i, c) in contacts.iter().enumerate() {
         let edges = c
@@ -322,11 +411,7 @@ fn three_hard_fingers_closure(
         }
         // The two binding facets of the planar wedge {t: b_k·t > 0 ∀k} (it lives in the two
         // coordinates contact i uses): the ends of the smallest arc holding every b_k.
-        let (ja, jb) = match i {
-            0 => (0, 1),
-            1 => (0, 2),
-            _ => (1, 2),
-        };
+        let (ja, jb) = TENSION_PAIRS[i];
         let mut ang: Vec<(f64, usize)> = Vec::with_capacity(b.len());
         for (k, r) in b.iter().enumerate() {
             let (x, y) = (r[ja], r[jb]);
@@ -359,7 +444,14 @@ fn three_hard_fingers_closure(
         rows.push(b[first].normalize());
         rows.push(b[last].normalize());
     }
-    // Extreme rays of {t: rows·t ≥ 0} among the pairwise intersections of the six planes.
+    Ok(tension_cone_open(&rows))
+}
+
+/// Whether the open cone `{t ∈ R³ : rows·t > 0}` of side tensions is non-empty (`None`: within
+/// [`WEDGE_TOL`] of the boundary, too close to tell): it is iff the sum of its extreme rays
+/// (among the pairwise intersections of the planes) is strictly inside every plane.
+fn tension_cone_open(rows: &[Vector3<f64>]) -> Option<bool> {
+    // Extreme rays of {t: rows·t ≥ 0} among the pairwise intersections of the planes.
     let mut sum = Vector3::zeros();
     let mut count = 0;
     for k in 0..rows.len() {
@@ -379,7 +471,7 @@ fn three_hard_fingers_closure(
         }
     }
     if count == 0 {
-        return Ok(Some(false));
+        return Some(false);
     }
     let sum = sum / sum.norm().max(f64::MIN_POSITIVE);
     let worst = rows
@@ -387,10 +479,34 @@ fn three_hard_fingers_closure(
         .map(|a| a.dot(&sum))
         .fold(f64::INFINITY, f64::min);
     if worst.abs() <= 1e3 * WEDGE_TOL {
-        return Ok(None);
+        return None;
     }
-    Ok(Some(worst > 0.0))
+    Some(worst > 0.0)
 }
+
+/// The internal forces of three point contacts as side tensions of their triangle: contact
+/// `i`'s force is `Σ_j t_j·F[i][j]` for `t = (t₁₂, t₁₃, t₂₃)` (`F[0] = [û₁₂, û₁₃, 0]`,
+/// `F[1] = [−û₁₂, 0, û₂₃]`, `F[2] = [0, −û₁₃, −û₂₃]`, `ûᵢⱼ` from `pᵢ` to `pⱼ`). `None` when the
+/// points are (nearly) collinear.
+fn side_tensions(contacts: &[PointContact]) -> Option<[[Vector3<f64>; 3]; 3]> {
+    let p = [contacts[0].p, contacts[1].p, contacts[2].p];
+    let d12 = p[1] - p[0];
+    let d13 = p[2] - p[0];
+    let d23 = p[2] - p[1];
+    let scale = d12.norm().max(d13.norm()).max(d23.norm());
+    if scale.is_nan() || scale <= 0.0 || d12.cross(&d13).norm() <= 1e-6 * scale * scale {
+        return None;
+    }
+    let (u12, u13, u23) = (d12.normalize(), d13.normalize(), d23.normalize());
+    Some([
+        [u12, u13, Vector3::zeros()],
+        [-u12, Vector3::zeros(), u23],
+        [Vector3::zeros(), -u13, -u23],
+    ])
+}
+
+/// The two tension coordinates contact `i`'s force depends on ([`side_tensions`]).
+const TENSION_PAIRS: [(usize, usize); 3] = [(0, 1), (0, 2), (1, 2)];
 
 /// Vector closure of an arbitrary set of wrenches (Thm 2.5, after Goldman & Tucker): the
 /// wrenches positively span R⁶ iff six of them are independent and a strictly positive
@@ -625,27 +741,38 @@ mod tests {
         ContactModel::HardFinger { mu }
     }
 
-    /// On 3,000 random three-finger grasps around a centre (outward normals jittered from the
-    /// radial direction, so both verdicts occur), the geometric path decides nearly all of them
-    /// and agrees with the LP wherever the LP's margin is outside its tolerance band.
-    #[test]
-    fn linearized_verdict_decides_and_agrees_on_random_grasps() {
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
+    /// `count` random three-finger grasps around a centre (xorshift from `seed`): points in a
+    /// flat box, outward normals jittered from the radial direction (so both verdicts occur),
+    /// μ uniform in `[mu_min, mu_min + 1.6]`.
+    fn random_three_fingers(seed: u64, count: usize, mu_min: f64) -> Vec<Vec<PointContact>> {
+        let mut seed = seed;
         let mut rnd = || {
             seed ^= seed << 13;
             seed ^= seed >> 7;
             seed ^= seed << 17;
             (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
         };
+        (0..count)
+            .map(|_| {
+                (0..3)
+                    .map(|_| {
+                        let p = Vector3::new(rnd(), rnd(), rnd() * 0.3);
+                        let n = p.normalize() + Vector3::new(rnd(), rnd(), rnd()) * 0.8;
+                        let mu = mu_min + 0.8 * (rnd() + 1.0);
+                        pc([p.x, p.y, p.z], [n.x, n.y, n.z], hard(mu))
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// On 3,000 random three-finger grasps around a centre (outward normals jittered from the
+    /// radial direction, so both verdicts occur), the geometric path decides nearly all of them
+    /// and agrees with the LP wherever the LP's margin is outside its tolerance band.
+    #[test]
+    fn linearized_verdict_decides_and_agrees_on_random_grasps() {
         let (mut decided, mut closure, mut not, mut total) = (0, 0, 0, 0);
-        for _ in 0..3000 {
-            let mut g = Vec::new();
-            for _ in 0..3 {
-                let p = Vector3::new(rnd(), rnd(), rnd() * 0.3);
-                let n = p.normalize() + Vector3::new(rnd(), rnd(), rnd()) * 0.8;
-                let mu = 0.2 + 0.8 * (rnd() + 1.0);
-                g.push(pc([p.x, p.y, p.z], [n.x, n.y, n.z], hard(mu)));
-            }
+        for g in random_three_fingers(0x2545_f491_4f6c_dd1d, 3000, 0.2) {
             let (v, margin) =
                 linearized_with(&g, 8, Linearization::Inscribed, &scaling(&g)).unwrap();
             let fast = three_hard_fingers_closure(&g, 8, Linearization::Inscribed).unwrap();
@@ -674,6 +801,89 @@ mod tests {
             decided as f64 >= 0.99 * total as f64,
             "decided only {decided} of {total}"
         );
+    }
+
+    /// The exact closed form (issue 20 item 1): on 3,000 random three-finger grasps it decides
+    /// nearly all of them, and agrees with the SOCP wherever the SOCP's margin is outside its
+    /// tolerance band; both verdicts occur.
+    #[test]
+    fn exact_verdict_decides_and_agrees_with_the_socp_on_random_grasps() {
+        let (mut decided, mut closure, mut not, mut total) = (0, 0, 0, 0);
+        for g in random_three_fingers(0x9e37_79b9_7f4a_7c15, 3000, 0.05) {
+            let (v, margin) = exact_with(&g, &scaling(&g)).unwrap();
+            let fast = three_hard_fingers_exact(&g);
+            total += 1;
+            if let Some(f) = fast {
+                decided += 1;
+                if !margin.is_finite() || (margin - MARGIN_TOL).abs() > 1e-6 {
+                    assert_eq!(
+                        f,
+                        v.is_closure(),
+                        "closed form {f} vs SOCP {v:?} (margin {margin}) for {g:?}"
+                    );
+                }
+            }
+            assert!(
+                exact_is_closure(&g).unwrap() == v.is_closure()
+                    || (margin - MARGIN_TOL).abs() <= 1e-6,
+                "exact_is_closure vs SOCP {v:?} (margin {margin})"
+            );
+            if v.is_closure() {
+                closure += 1;
+            } else {
+                not += 1;
+            }
+        }
+        assert!(
+            closure > 100 && not > 100,
+            "closure {closure}, not {not}: the sample must hold both"
+        );
+        assert!(
+            decided as f64 >= 0.99 * total as f64,
+            "decided only {decided} of {total}"
+        );
+    }
+
+    proptest! {
+        /// The closed form agrees with the SOCP outside its tolerance band on arbitrary three
+        /// hard fingers (any positions, normals and μ), and never errs where the SOCP is sure.
+        #[test]
+        fn exact_verdict_agrees_with_the_socp(
+            pts in proptest::array::uniform3(proptest::array::uniform3(-1.0..1.0f64)),
+            ns in proptest::array::uniform3(proptest::array::uniform3(-1.0..1.0f64)),
+            mus in proptest::array::uniform3(0.01..2.0f64),
+        ) {
+            let mut g = Vec::new();
+            for k in 0..3 {
+                let n = Vector3::from(ns[k]);
+                prop_assume!(n.norm() > 0.1);
+                let u = n.normalize();
+                g.push(pc(pts[k], [u.x, u.y, u.z], hard(mus[k])));
+            }
+            let (v, margin) = exact_with(&g, &scaling(&g)).unwrap();
+            if let (Some(f), true) = (three_hard_fingers_exact(&g), !margin.is_finite() || (margin - MARGIN_TOL).abs() > 1e-6) {
+                prop_assert_eq!(f, v.is_closure(), "closed form {} vs SOCP {:?} (margin {})", f, v, margin);
+            }
+        }
+
+        /// The thesis' three-point grasp on a ball (Fig. 2.17), normals tilted out of the
+        /// equator's plane: the closed form decides it (outside the SOCP's band) and agrees.
+        #[test]
+        fn exact_verdict_decides_ball_grasps(mu in 0.1..1.2f64, tilt in -0.6..0.6f64) {
+            let g: Vec<PointContact> = ball_equator(3, 0.03, hard(mu))
+                .into_iter()
+                .map(|c| {
+                    let n = (c.n.into_inner() + Vector3::z() * tilt).normalize();
+                    PointContact::new(c.p, n, c.model).unwrap()
+                })
+                .collect();
+            let (v, margin) = exact_with(&g, &scaling(&g)).unwrap();
+            let fast = three_hard_fingers_exact(&g);
+            prop_assert!(fast.is_some() || (margin - MARGIN_TOL).abs() <= 1e-6, "undecided: margin {}", margin);
+            if let Some(f) = fast {
+                prop_assert_eq!(f, v.is_closure());
+            }
+        }
     }
 
     /// Every contact's exact cone does non-negative work against the certificate.

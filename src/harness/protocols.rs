@@ -436,8 +436,13 @@ fn stability_protocol(
     for a in list {
         s.fresh_if_dirty(obs)?;
         let amp = if a < 3 { st.translation } else { st.rotation };
-        let r =
-            s.ex.release_from(a, amp, free.observe_window(a, amp, observe), obs)?;
+        let r = s.ex.release_from(
+            a,
+            amp,
+            free.observe_window(a, amp, observe),
+            &free.note(a, amp),
+            obs,
+        )?;
         // A release the object did not return from, or one that slid sticking fingers past the
         // slip onset, leaves a grasp other than the planned one: the next release starts from a
         // fresh grasp. (Without this, `cube` at μ = 0.3 released along x slides its fingers by
@@ -575,6 +580,16 @@ impl FreeMotion {
         }
         let s = 0.5 * (lo + hi);
         Some((s, at(s)?.swap_remove(k)))
+    }
+
+    /// What the model predicts of a release along `axis` from `amp`, for the phase's name:
+    /// the unstable mode's growth rate if it excites one, else nothing.
+    fn note(&self, axis: usize, amp: f64) -> String {
+        self.excited(axis, amp)
+            .and_then(|k| self.dynamic_rate(k))
+            .map_or(String::new(), |(s, _)| {
+                format!("unstable: predicted growth {s:.2} /s")
+            })
     }
 
     /// How long to watch a release along `axis` from `amp` that excites an unstable mode: long
@@ -871,7 +886,8 @@ fn after_slip(
                 }
             };
             let observe = s.g.observe_window(0.3, None);
-            let r = s.ex.release_from(axis, amp, observe, obs)?;
+            let r =
+                s.ex.release_from(axis, amp, observe, "after the slip", obs)?;
             (eigs, Some(free.judge(axis, amp, &r)))
         }
         None => (Vec::new(), None),
@@ -959,20 +975,24 @@ fn stability_limits(
             amp *= 2.0;
             // A trial that slipped the fingers leaves another grasp: the next starts afresh.
             s.fresh_if_dirty(obs)?;
-            let r = match s.ex.release_from(base.axis, amp, observe, obs) {
-                Ok(r) => r,
-                // The watchdog ends the run, not just this axis' search.
-                Err(e) if s.ex.watchdog_tripped() => return Err(e),
-                Err(e) => {
-                    // The execution cannot go on (e.g. a tendon goes slack as the object is
-                    // pushed back): this amplitude is past the limit; the search on this
-                    // axis ends, and the next starts from a fresh grasp.
-                    limit.first_failed = Some(amp);
-                    limit.stopped_by = Some(e.to_string());
-                    s.dirty = true;
-                    break;
-                }
-            };
+            let r =
+                match s
+                    .ex
+                    .release_from(base.axis, amp, observe, &free.note(base.axis, amp), obs)
+                {
+                    Ok(r) => r,
+                    // The watchdog ends the run, not just this axis' search.
+                    Err(e) if s.ex.watchdog_tripped() => return Err(e),
+                    Err(e) => {
+                        // The execution cannot go on (e.g. a tendon goes slack as the object is
+                        // pushed back): this amplitude is past the limit; the search on this
+                        // axis ends, and the next starts from a fresh grasp.
+                        limit.first_failed = Some(amp);
+                        limit.stopped_by = Some(e.to_string());
+                        s.dirty = true;
+                        break;
+                    }
+                };
             limit.trials.push(free.judge(base.axis, amp, &r));
             if r.returned {
                 limit.largest_returned = Some(amp);

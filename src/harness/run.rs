@@ -466,18 +466,10 @@ impl<'h> Execution<'h> {
         self.sim.set_object_kinematic(false);
         let t0 = self.sim.time();
         let max_t = if quick { 0.4 } else { 1.0 };
-        let mut calm = 0;
-        let mut q_prev = self.sim.joint_positions();
+        let mut rest = Rest::new(&self.sim);
         while self.sim.time() - t0 < max_t {
             self.step(obs)?;
-            // Joint rates from the pose history (the solver's reported link velocities carry
-            // its stabilization bias and are not the rate of the joint angles).
-            let q = self.sim.joint_positions();
-            let qmax = q
-                .iter()
-                .zip(&q_prev)
-                .fold(0.0f64, |a, (x, y)| a.max(((x - y) / dt).abs()));
-            q_prev = q;
+            let calm = rest.observe(&self.sim, dt);
             let X = self.sim.object_pose();
             let moved = (X.translation.vector - X0.translation.vector).norm();
             if moved > 0.1 * self.size {
@@ -489,14 +481,8 @@ impl<'h> Execution<'h> {
                     ),
                 });
             }
-            let v = self.sim.object_velocity();
-            if qmax < 1e-4 && v.translation.norm() < 1e-5 && v.rotation.norm() < 1e-3 {
-                calm += 1;
-                if calm >= 20 && self.sim.time() - t0 > 0.05 {
-                    break;
-                }
-            } else {
-                calm = 0;
+            if calm >= REST_STEPS && self.sim.time() - t0 > 0.05 {
+                break;
             }
         }
         let settle = self.sim.time() - t0;
@@ -664,16 +650,23 @@ impl Execution<'_> {
     /// The stability protocol along one axis: displace the held object by `amp` along `axis`
     /// about Q, release it (dynamic), watch for `observe` s (less if it turns away,
     /// [`TURNED_AWAY_RATIO`]), then hold it again and bring it back to the hold pose (or, if it
-    /// turned away, hold it where it is).
+    /// turned away, hold it where it is). `note`, if not empty, is added to the phase's name
+    /// (what the model predicts of this release).
     pub fn release_from(
         &mut self,
         axis: usize,
         amp: f64,
         observe: f64,
+        note: &str,
         obs: &mut dyn Observer,
     ) -> Result<Release, RunError> {
         let X_hold = self.sim.object_pose();
-        self.phase(obs, &format!("stability axis {axis} {amp:+e}"));
+        let note = if note.is_empty() {
+            String::new()
+        } else {
+            format!(" ({note})")
+        };
+        self.phase(obs, &format!("stability axis {axis} {amp:+e}{note}"));
         let mut x = Vector6::zeros();
         x[axis] = amp;
         self.ramp_to(&X_hold, &Vector6::zeros(), &x, 0.05, obs)?;
@@ -735,6 +728,44 @@ impl Execution<'_> {
     }
 }
 
+/// A free object is at rest after this many consecutive calm steps ([`Rest`]).
+const REST_STEPS: u32 = 20;
+
+/// The rest criterion of a free object on the grasp: every joint slower than 1e-4 rad/s and
+/// the object slower than 1e-5 m/s and 1e-3 rad/s. Joint rates come from the pose history
+/// (the solver's reported link velocities carry its stabilization bias and are not the rate of
+/// the joint angles).
+struct Rest {
+    q_prev: Vec<f64>,
+    calm: u32,
+}
+
+impl Rest {
+    fn new(sim: &Sim) -> Self {
+        Self {
+            q_prev: sim.joint_positions(),
+            calm: 0,
+        }
+    }
+
+    /// After a physics step of `dt` s: the number of consecutive calm steps so far.
+    fn observe(&mut self, sim: &Sim, dt: f64) -> u32 {
+        let q = sim.joint_positions();
+        let qmax = q
+            .iter()
+            .zip(&self.q_prev)
+            .fold(0.0f64, |a, (x, y)| a.max(((x - y) / dt).abs()));
+        self.q_prev = q;
+        let v = sim.object_velocity();
+        if qmax < 1e-4 && v.translation.norm() < 1e-5 && v.rotation.norm() < 1e-3 {
+            self.calm += 1;
+        } else {
+            self.calm = 0;
+        }
+        self.calm
+    }
+}
+
 /// How long the unloading after a slip takes, s: the external force falls to zero smoothly.
 pub const UNLOAD_S: f64 = 0.05;
 
@@ -772,30 +803,19 @@ impl Execution<'_> {
         }
         self.phase(obs, "slip rest");
         let t0 = self.sim.time();
-        let (mut calm, mut settle_s) = (0, None);
-        let mut q_prev = self.sim.joint_positions();
+        let mut settle_s = None;
+        let mut rest = Rest::new(&self.sim);
         while self.sim.time() - t0 < UNLOAD_SETTLE_MAX_S {
             self.step(obs)?;
-            let q = self.sim.joint_positions();
-            let qmax = q
-                .iter()
-                .zip(&q_prev)
-                .fold(0.0f64, |a, (x, y)| a.max(((x - y) / dt).abs()));
-            q_prev = q;
-            let v = self.sim.object_velocity();
+            let calm = rest.observe(&self.sim, dt);
             let moved =
                 (self.sim.object_pose().translation.vector - X_hold.translation.vector).norm();
             if moved > 0.1 * self.size {
                 break;
             }
-            if qmax < 1e-4 && v.translation.norm() < 1e-5 && v.rotation.norm() < 1e-3 {
-                calm += 1;
-                if calm >= 20 {
-                    settle_s = Some(self.sim.time() - t0);
-                    break;
-                }
-            } else {
-                calm = 0;
+            if calm >= REST_STEPS {
+                settle_s = Some(self.sim.time() - t0);
+                break;
             }
         }
         self.sim.set_object_kinematic(true);
