@@ -268,9 +268,10 @@ pub fn linearized_is_closure(
 /// has at most one positive eigenvalue (the cone's form has one), so the cut is empty but for
 /// the apex (no positive eigenvalue), or a wedge bounded by the two rays of `Q = 0` on the side
 /// `fᵢ·n > 0` (in `Q`'s eigenbasis, `u √λ₁ = ±v √(−λ₂)`). Each wedge is two half-planes in its
-/// two tensions; the six give the open cone of [`tension_cone_open`]. No solver, O(1).
+/// two tensions; the six bound an open cone of tensions, non-empty iff the sum of its extreme
+/// rays is strictly inside all six (as for [`linearized_is_closure`]). No solver, O(1).
 ///
-/// Within [`WEDGE_TOL`] (relative) of a boundary — an eigenvalue of `Q` near 0 or a wedge normal
+/// Within 1e-9 (relative) of a boundary — an eigenvalue of `Q` near 0 or a wedge normal
 /// of `fᵢ·n` near 0, or the cone's test — and for any other contact set, the SOCP of [`exact`]
 /// decides.
 ///
