@@ -524,6 +524,22 @@ fn write_after_slip(s: &mut String, a: &crate::report::AfterSlipReport) {
     );
 }
 
+/// The verdict of a report as the first lines of the Rerun report view: PASS or FAIL with the
+/// failures, one per line.
+fn verdict_markdown(rep: &Report) -> String {
+    if rep.failures.is_empty() {
+        format!("**PASS**: `{}`, every criterion met.", rep.scenario)
+    } else {
+        let list: Vec<String> = rep.failures.iter().map(|f| format!("- {f}")).collect();
+        format!(
+            "**FAIL**: `{}`, {} failure(s):\n\n{}",
+            rep.scenario,
+            rep.failures.len(),
+            list.join("\n")
+        )
+    }
+}
+
 /// One disturbance response.
 fn write_disturbance(s: &mut String, d: &crate::report::DisturbanceReport) {
     let _ = writeln!(
@@ -641,7 +657,12 @@ impl RecordingObserver {
             let mut rep = rep.clone();
             rep.timing = Default::default();
             let json = serde_json::to_string(&rep).unwrap_or_else(|_| "{}".into());
-            let md = format!("```\n{}\n```", summary_table(&rep));
+            // The verdict first: the report view opens at its top.
+            let md = format!(
+                "{}\n\n```\n{}\n```",
+                verdict_markdown(&rep),
+                summary_table(&rep)
+            );
             let r = self.rec.report(&md, &json);
             self.keep(r);
         }

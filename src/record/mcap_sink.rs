@@ -520,6 +520,8 @@ pub(crate) struct McapSink {
     /// Latest log time written, ns.
     max_time: u64,
     force_scale: f64,
+    /// Radius of the fingertip spheres, m (0: none drawn).
+    fingertip_radius: f64,
     contact_diameter: f64,
 }
 
@@ -678,6 +680,7 @@ impl McapSink {
             buf: Vec::with_capacity(4096),
             max_time: 0,
             force_scale: config.force_scale,
+            fingertip_radius: scene.fingertip_radius,
             contact_diameter: contact_marker_diameter(scene),
         };
         let update = static_scene(scene);
@@ -774,11 +777,9 @@ impl McapSink {
                 },
                 color,
             });
-            let v = c.f_W * self.force_scale;
+            let (origin, v) = force_arrow(&c.p_WC, &c.f_W, self.force_scale, self.fingertip_radius);
             let len = v.norm();
             if len > 0.0 {
-                // The arrow ends at the contact point: the finger pushing on the object.
-                let origin = c.p_WC - v;
                 contacts.arrows.push(Arrow {
                     pose: Pose {
                         position: (&origin).into(),
@@ -1030,6 +1031,24 @@ pub(crate) fn ellipsoid_color(e: &Ellipsoid) -> [u8; 4] {
 }
 
 /// Diameter of a contact marker: 60% of the fingertip, or 2% of the object if there is none.
+/// Where a contact force is drawn: `(origin, vector)` in W of the arrow for the force `f_W` (N)
+/// the finger exerts at `p_WC`, `scale` m/N long. The arrow lies on the force's line of action
+/// and ends a fingertip diameter behind the contact, at the back of the tip sphere, which would
+/// otherwise hide most of it: the finger pushing on the object through its tip.
+#[allow(non_snake_case)]
+pub(crate) fn force_arrow(
+    p_WC: &Point3<f64>,
+    f_W: &Vector3<f64>,
+    scale: f64,
+    fingertip_radius: f64,
+) -> (Point3<f64>, Vector3<f64>) {
+    let v = f_W * scale;
+    let back = f_W
+        .try_normalize(0.0)
+        .map_or(Vector3::zeros(), |u| u * (2.0 * fingertip_radius));
+    (p_WC - back - v, v)
+}
+
 pub(crate) fn contact_marker_diameter(scene: &Scene) -> f64 {
     if scene.fingertip_radius > 0.0 {
         1.2 * scene.fingertip_radius

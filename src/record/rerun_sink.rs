@@ -27,7 +27,7 @@ use rerun::blueprint::{
 use rerun::{EntityPath, EntityPathPart, RecordingStream, RecordingStreamBuilder, TimeColumn};
 
 use super::draw::{self, Ellipsoid, f32x3, p32, q32};
-use super::mcap_sink::{contact_marker_diameter, ellipsoid_color, palette, rel_err};
+use super::mcap_sink::{contact_marker_diameter, ellipsoid_color, force_arrow, palette, rel_err};
 use super::{Layout, PhaseKind, Primitive, RecordConfig, RecordError, Scene, Stamp, StepFrame};
 
 const STEP: &str = "step";
@@ -190,7 +190,7 @@ impl ContactColumns {
             .map_err(rr_err("serialize contacts"))?;
         rec.send_columns(contacts.clone(), times(&self.times), cols)
             .map_err(rr_err("send contacts"))?;
-        // The arrow ends at the contact point: the finger pushing on the object.
+        // The arrows end behind the fingertips, on the forces' lines ([`force_arrow`]).
         let cols = rerun::Arrows3D::update_fields()
             .with_vectors(std::mem::take(&mut self.vectors))
             .with_origins(std::mem::take(&mut self.origins))
@@ -240,6 +240,8 @@ pub(crate) struct RerunSink {
     /// Whether a step's poses have been logged.
     posed: bool,
     force_scale: f64,
+    /// Radius of the fingertip spheres, m (0: none drawn).
+    fingertip_radius: f64,
     contact_radius: f32,
     contact_columns: ContactColumns,
 }
@@ -262,15 +264,17 @@ pub(crate) enum ViewKind {
     TextLog,
 }
 
-/// Where a view goes in the layout: the 3D scene on the left, plot tabs top right, text tabs
-/// bottom right.
+/// Where a view goes in the layout: the 3D scene on the left, two plot tab strips and the text
+/// tabs on the right.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(crate) enum Slot {
     /// Left column.
     Scene,
-    /// Top right tabs.
-    Plots,
-    /// Bottom right tabs.
+    /// Top right tabs: the object's motion (restoring wrench, displacement, phase).
+    Motion,
+    /// Middle right tabs: the hand (joints, tendons, slip, friction use).
+    Hand,
+    /// Bottom right tabs: the report.
     Text,
 }
 
@@ -288,7 +292,7 @@ pub(crate) struct ViewSpec {
 
 /// The views of the saved layout, in layout order.
 pub(crate) fn blueprint_views() -> Vec<ViewSpec> {
-    use Slot::{Plots, Scene, Text};
+    use Slot::{Hand, Motion, Scene, Text};
     use ViewKind::{Spatial3D, TextDocument, TextLog, TimeSeries};
     let view = |kind, slot, name, origin| ViewSpec {
         kind,
@@ -299,19 +303,14 @@ pub(crate) fn blueprint_views() -> Vec<ViewSpec> {
     };
     vec![
         view(Spatial3D, Scene, "scene", "/world"),
-        view(TimeSeries, Plots, "restoring force", "/plots/wrench/force"),
-        view(
-            TimeSeries,
-            Plots,
-            "restoring moment",
-            "/plots/wrench/moment",
-        ),
-        view(TimeSeries, Plots, "joints", "/plots/joints"),
-        view(TimeSeries, Plots, "tendons", "/plots/tendons"),
-        view(TimeSeries, Plots, "slip", "/plots/slip"),
-        view(TimeSeries, Plots, "friction use", "/plots/friction_use"),
-        view(TimeSeries, Plots, "scalars", "/plots/scalars"),
-        view(TimeSeries, Plots, "phase", "/plots/phase"),
+        view(TimeSeries, Motion, "force", "/plots/wrench/force"),
+        view(TimeSeries, Motion, "moment", "/plots/wrench/moment"),
+        view(TimeSeries, Motion, "displacement", "/plots/scalars"),
+        view(TimeSeries, Motion, "phase", "/plots/phase"),
+        view(TimeSeries, Hand, "joints", "/plots/joints"),
+        view(TimeSeries, Hand, "tendons", "/plots/tendons"),
+        view(TimeSeries, Hand, "slip", "/plots/slip"),
+        view(TimeSeries, Hand, "friction", "/plots/friction_use"),
         view(TextDocument, Text, "report", "/report/summary"),
         view(TextDocument, Text, "eigenvalues", "/report/eigenvalues"),
         view(TextDocument, Text, "report JSON", "/report/json"),
@@ -319,8 +318,12 @@ pub(crate) fn blueprint_views() -> Vec<ViewSpec> {
     ]
 }
 
+/// The saved layout: the scene on the left; on the right, three tab strips of at most four
+/// short names each, so that every tab is in sight: the object's motion (restoring force first),
+/// the hand, and the report (the verdict first).
 fn blueprint() -> Blueprint {
-    let (mut scene, mut plots, mut text) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut scene, mut motion, mut hand, mut text) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for v in blueprint_views() {
         let c = v.contents.iter().copied();
         let view: rerun::blueprint::ContainerLike = match v.kind {
@@ -343,7 +346,8 @@ fn blueprint() -> Blueprint {
         };
         match v.slot {
             Slot::Scene => scene.push(view),
-            Slot::Plots => plots.push(view),
+            Slot::Motion => motion.push(view),
+            Slot::Hand => hand.push(view),
             Slot::Text => text.push(view),
         }
     }
@@ -355,11 +359,15 @@ fn blueprint() -> Blueprint {
     Blueprint::new(
         Horizontal::new([
             left,
-            Vertical::new([Tabs::new(plots).into(), Tabs::new(text).into()])
-                .with_row_shares([0.6, 0.4])
-                .into(),
+            Vertical::new([
+                Tabs::new(motion).into(),
+                Tabs::new(hand).into(),
+                Tabs::new(text).into(),
+            ])
+            .with_row_shares([0.35, 0.25, 0.4])
+            .into(),
         ])
-        .with_column_shares([0.6, 0.4]),
+        .with_column_shares([0.55, 0.45]),
     )
     // Seconds of simulated time read better than step indices (the `step` timeline is one
     // click away).
@@ -438,6 +446,7 @@ impl RerunSink {
             last: None,
             posed: false,
             force_scale: config.force_scale,
+            fingertip_radius: scene.fingertip_radius,
             contact_radius: (0.5 * contact_marker_diameter(scene)) as f32,
             contact_columns: ContactColumns::default(),
             rec,
@@ -793,10 +802,10 @@ impl RerunSink {
         cc.times.push(at);
         cc.counts.push(f.contacts.len());
         for c in f.contacts {
-            let v = c.f_W * self.force_scale;
+            let (origin, v) = force_arrow(&c.p_WC, &c.f_W, self.force_scale, self.fingertip_radius);
             cc.points.push(p32(&c.p_WC));
             cc.vectors.push(f32x3(&v));
-            cc.origins.push(p32(&(c.p_WC - v)));
+            cc.origins.push(p32(&origin));
             cc.colors.push(color(palette(c.finger)));
             if self.label_contacts {
                 cc.labels.push(self.fingers[c.finger].clone());
