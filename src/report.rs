@@ -472,9 +472,9 @@ pub struct GrowthReport {
     pub fit_rel_rms: Option<f64>,
     /// The fitted window, s.
     pub fit_window_s: Option<f64>,
-    /// The predicted growth over the observation reaches [`TURNED_AWAY_PEAK_RATIO`]
-    /// (`cosh(s·T) ≥ 3`); when not, the mode is too slow to be seen turning away within the
-    /// protocol's window and the release is not judged.
+    /// The object turned away ([`TURNED_AWAY_PEAK_RATIO`]), or the predicted growth over the
+    /// observation reaches it (`cosh(s·T) ≥ 3`); when neither, the mode is too slow to be seen
+    /// turning away within the protocol's window and the release is not judged.
     pub observable: bool,
     /// Sticking fingers slid during the free motion (by more than a thousandth of the object's
     /// size): the grasp the model linearizes is gone, so the rate is reported but not judged

@@ -629,8 +629,9 @@ impl FreeMotion {
             quasi_static_rel_err: measured.map(|m| m / quasi_static - 1.0),
             fit_rel_rms: fit.as_ref().map(|f| f.rel_rms),
             fit_window_s: fit.as_ref().map(|f| f.window_s),
-            observable: (predicted * path.last().map_or(0.0, |p| p.0)).cosh()
-                >= TURNED_AWAY_PEAK_RATIO,
+            // Seen turning away, or watched long enough for the predicted growth to show.
+            observable: r.peak_ratio >= TURNED_AWAY_PEAK_RATIO
+                || (predicted * path.last().map_or(0.0, |p| p.0)).cosh() >= TURNED_AWAY_PEAK_RATIO,
             fingers_slid: self.slid(r),
         })
     }
