@@ -772,35 +772,11 @@ mod tests {
     /// and agrees with the LP wherever the LP's margin is outside its tolerance band.
     #[test]
     fn linearized_verdict_decides_and_agrees_on_random_grasps() {
-        let (mut decided, mut closure, mut not, mut total) = (0, 0, 0, 0);
-        for g in random_three_fingers(0x2545_f491_4f6c_dd1d, 3000, 0.2) {
-            let (v, margin) =
-                linearized_with(&g, 8, Linearization::Inscribed, &scaling(&g)).unwrap();
-            let fast = three_hard_fingers_closure(&g, 8, Linearization::Inscribed).unwrap();
-            total += 1;
-            if let Some(f) = fast {
-                decided += 1;
-                if (margin - MARGIN_TOL).abs() > 1e-6 {
-                    assert_eq!(
-                        f,
-                        v.is_closure(),
-                        "geometric {f} vs LP {v:?} (margin {margin}) for {g:?}"
-                    );
-                }
-            }
-            if v.is_closure() {
-                closure += 1;
-            } else {
-                not += 1;
-            }
-        }
-        assert!(
-            closure > 100 && not > 100,
-            "closure {closure}, not {not}: the sample must hold both"
-        );
-        assert!(
-            decided as f64 >= 0.99 * total as f64,
-            "decided only {decided} of {total}"
+        fast_path_decides_and_agrees(
+            &random_three_fingers(0x2545_f491_4f6c_dd1d, 3000, 0.2),
+            |g| three_hard_fingers_closure(g, 8, Linearization::Inscribed).unwrap(),
+            |g| linearized_with(g, 8, Linearization::Inscribed, &scaling(g)).unwrap(),
+            |margin| (margin - MARGIN_TOL).abs() > 1e-6,
         );
     }
 
@@ -809,26 +785,44 @@ mod tests {
     /// tolerance band; both verdicts occur.
     #[test]
     fn exact_verdict_decides_and_agrees_with_the_socp_on_random_grasps() {
-        let (mut decided, mut closure, mut not, mut total) = (0, 0, 0, 0);
-        for g in random_three_fingers(0x9e37_79b9_7f4a_7c15, 3000, 0.05) {
-            let (v, margin) = exact_with(&g, &scaling(&g)).unwrap();
-            let fast = three_hard_fingers_exact(&g);
-            total += 1;
-            if let Some(f) = fast {
+        fast_path_decides_and_agrees(
+            &random_three_fingers(0x9e37_79b9_7f4a_7c15, 3000, 0.05),
+            three_hard_fingers_exact,
+            |g| {
+                let (v, margin) = exact_with(g, &scaling(g)).unwrap();
+                assert!(
+                    exact_is_closure(g).unwrap() == v.is_closure()
+                        || (margin - MARGIN_TOL).abs() <= 1e-6,
+                    "exact_is_closure vs SOCP {v:?} (margin {margin})"
+                );
+                (v, margin)
+            },
+            |margin| !margin.is_finite() || (margin - MARGIN_TOL).abs() > 1e-6,
+        );
+    }
+
+    /// On `grasps`, the solver-free verdict `fast` decides at least 99% and agrees with the
+    /// solver's `(verdict, raw margin)` wherever `outside_band(margin)`; both verdicts occur
+    /// more than 100 times.
+    fn fast_path_decides_and_agrees(
+        grasps: &[Vec<PointContact>],
+        fast: impl Fn(&[PointContact]) -> Option<bool>,
+        solver: impl Fn(&[PointContact]) -> (ClosureVerdict, f64),
+        outside_band: impl Fn(f64) -> bool,
+    ) {
+        let (mut decided, mut closure, mut not) = (0, 0, 0);
+        for g in grasps {
+            let (v, margin) = solver(g);
+            if let Some(f) = fast(g) {
                 decided += 1;
-                if !margin.is_finite() || (margin - MARGIN_TOL).abs() > 1e-6 {
+                if outside_band(margin) {
                     assert_eq!(
                         f,
                         v.is_closure(),
-                        "closed form {f} vs SOCP {v:?} (margin {margin}) for {g:?}"
+                        "fast {f} vs solver {v:?} (margin {margin}) for {g:?}"
                     );
                 }
             }
-            assert!(
-                exact_is_closure(&g).unwrap() == v.is_closure()
-                    || (margin - MARGIN_TOL).abs() <= 1e-6,
-                "exact_is_closure vs SOCP {v:?} (margin {margin})"
-            );
             if v.is_closure() {
                 closure += 1;
             } else {
@@ -840,8 +834,9 @@ mod tests {
             "closure {closure}, not {not}: the sample must hold both"
         );
         assert!(
-            decided as f64 >= 0.99 * total as f64,
-            "decided only {decided} of {total}"
+            decided as f64 >= 0.99 * grasps.len() as f64,
+            "decided only {decided} of {}",
+            grasps.len()
         );
     }
 

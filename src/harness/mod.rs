@@ -539,8 +539,9 @@ fn judge_simulation(
     failures: &mut Vec<String>,
 ) -> Measurement {
     let (scn, object, axes) = (bench.scn, bench.object, bench.axes);
+    // Frictionless fingers slide: nothing damps the released object (stability_failures).
+    let sliding = matches!(scn.contact, ContactModel::Frictionless);
     if let Some(st) = &sim.stability {
-        let sliding = matches!(scn.contact, ContactModel::Frictionless);
         failures.extend(stability_failures(
             &plan.label,
             st,
@@ -566,7 +567,6 @@ fn judge_simulation(
         &sim.K_full,
         scn.mass,
     ));
-    let sliding = matches!(scn.contact, ContactModel::Frictionless);
     for a in sim.slip.iter().filter_map(|s| s.after_slip.as_ref()) {
         failures.extend(after_slip_failures(
             &plan.label,

@@ -468,12 +468,11 @@ const SLID_SIZES: f64 = 1e-3;
 /// dampers through [`model::dynamic_stiffness`]).
 struct FreeMotion {
     K_full: Matrix6<f64>,
-    /// The object's spatial inertia about Q, O axes.
-    M: Matrix6<f64>,
     axes: Vec<usize>,
     modes: Vec<Mode>,
-    /// Per finger, its linearization at the settled grasp and `(K_θ, M_f, C_f)`.
-    fingers: Vec<(FingerLinearization, [Matrix3<f64>; 3])>,
+    /// Per mode of `modes`: for an unstable one, its growth rate with the fingers' dynamics and
+    /// its shape there ([`dynamic_rate`]), computed once.
+    rates: Vec<Option<(f64, Mode)>>,
     /// The object's size L, m.
     size: f64,
     /// Whether the fingertips stick (friction); frictionless ones slide by design.
@@ -495,14 +494,22 @@ impl FreeMotion {
                     [f.K_theta, f.finger.mass_matrix(&f.theta0), pf.damping],
                 )
             })
+            .collect::<Vec<_>>();
+        // Non-finite or singular inputs leave no prediction (the growth is then not judged).
+        let modes = modes(&settled.K_full, &M, axes).unwrap_or_default();
+        let rates = (0..modes.len())
+            .map(|k| {
+                let mu0 = modes[k].mu;
+                (mu0 < 0.0)
+                    .then(|| dynamic_rate(&settled.K_full, &M, axes, &fingers, k, mu0))
+                    .flatten()
+            })
             .collect();
         Self {
             K_full: settled.K_full,
-            M,
             axes: axes.to_vec(),
-            // Non-finite or singular inputs leave no prediction (the growth is then not judged).
-            modes: modes(&settled.K_full, &M, axes).unwrap_or_default(),
-            fingers,
+            modes,
+            rates,
             size: g.object.size,
             sticking: !matches!(g.scn.contact, ContactModel::Frictionless),
         }
@@ -549,44 +556,16 @@ impl FreeMotion {
         excited_unstable(&self.modes, &self.on_axes(&x0), 0.1)
     }
 
-    /// The growth rate `s > 0` of unstable mode `k` with the fingers' dynamics: the root of
-    /// `μ_k(s) = 0`, `μ_k(s)` the k-th eigenvalue of `K(s) + M s²` relative to `M`, where
-    /// `K(s) = K_full + K_dyn(s) − K_dyn(0)` ([`model::dynamic_stiffness`]; at `s = 0` the
-    /// quasi-static K). Bisection from `[0, 2√(−μ_k(0))]`, the upper end doubled until it brackets.
-    /// Also the mode at the root.
-    fn dynamic_rate(&self, k: usize) -> Option<(f64, Mode)> {
-        let K0 = dynamic_stiffness(&self.fingers, 0.0)?;
-        let at = |s: f64| -> Option<Vec<Mode>> {
-            let K = self.K_full + dynamic_stiffness(&self.fingers, s)? - K0 + self.M * (s * s);
-            modes(&K, &self.M, &self.axes).ok()
-        };
-        let mu0 = self.modes.get(k)?.mu;
-        let (mut lo, mut hi) = (0.0, 2.0 * (-mu0).sqrt());
-        let mut doublings = 0;
-        while at(hi)?.get(k)?.mu < 0.0 {
-            (lo, hi) = (hi, 2.0 * hi);
-            doublings += 1;
-            if doublings > 20 {
-                return None;
-            }
-        }
-        for _ in 0..80 {
-            let mid = 0.5 * (lo + hi);
-            if at(mid)?.get(k)?.mu < 0.0 {
-                lo = mid;
-            } else {
-                hi = mid;
-            }
-        }
-        let s = 0.5 * (lo + hi);
-        Some((s, at(s)?.swap_remove(k)))
+    /// Unstable mode `k`'s growth rate with the fingers' dynamics and its shape there.
+    fn rate(&self, k: usize) -> Option<(f64, &Mode)> {
+        self.rates.get(k)?.as_ref().map(|(s, m)| (*s, m))
     }
 
     /// What the model predicts of a release along `axis` from `amp`, for the phase's name:
     /// the unstable mode's growth rate if it excites one, else nothing.
     fn note(&self, axis: usize, amp: f64) -> String {
         self.excited(axis, amp)
-            .and_then(|k| self.dynamic_rate(k))
+            .and_then(|k| self.rate(k))
             .map_or(String::new(), |(s, _)| {
                 format!("unstable: predicted growth {s:.2} /s")
             })
@@ -596,7 +575,7 @@ impl FreeMotion {
     /// enough for its predicted growth to carry the mode past [`GROWTH_FIT_RATIO`] (with a
     /// margin of 1.5), capped at [`MAX_OBSERVE_S`]; `observe` otherwise or if longer.
     fn observe_window(&self, axis: usize, amp: f64, observe: f64) -> f64 {
-        let Some((s, _)) = self.excited(axis, amp).and_then(|k| self.dynamic_rate(k)) else {
+        let Some((s, _)) = self.excited(axis, amp).and_then(|k| self.rate(k)) else {
             return observe;
         };
         observe.max(((1.5 * GROWTH_FIT_RATIO).acosh() / s).min(MAX_OBSERVE_S))
@@ -608,7 +587,7 @@ impl FreeMotion {
         let path = &r.path;
         let k = self.excited(axis, amp)?;
         let quasi_static = self.modes[k].growth_rate()?;
-        let (predicted, mode) = self.dynamic_rate(k)?;
+        let (predicted, mode) = self.rate(k)?;
         let mut x0 = Vector6::zeros();
         x0[axis] = amp;
         let y0 = mode.coordinate(&self.on_axes(&x0));
@@ -635,6 +614,45 @@ impl FreeMotion {
             fingers_slid: self.slid(r),
         })
     }
+}
+
+/// The growth rate `s > 0` of unstable mode `k` (quasi-static `μ_k(0) = mu0 < 0`) with the
+/// fingers' dynamics: the root of `μ_k(s) = 0`, `μ_k(s)` the k-th eigenvalue of `K(s) + M s²`
+/// relative to `M` on `axes`, where `K(s) = K_full + K_dyn(s) − K_dyn(0)`
+/// ([`model::dynamic_stiffness`]; at `s = 0` the quasi-static K). Bisection from
+/// `[0, 2√(−mu0)]`, the upper end doubled until it brackets. Also the mode at the root.
+fn dynamic_rate(
+    K_full: &Matrix6<f64>,
+    M: &Matrix6<f64>,
+    axes: &[usize],
+    fingers: &[(FingerLinearization, [Matrix3<f64>; 3])],
+    k: usize,
+    mu0: f64,
+) -> Option<(f64, Mode)> {
+    let K0 = dynamic_stiffness(fingers, 0.0)?;
+    let at = |s: f64| -> Option<Vec<Mode>> {
+        let K = K_full + dynamic_stiffness(fingers, s)? - K0 + M * (s * s);
+        modes(&K, M, axes).ok()
+    };
+    let (mut lo, mut hi) = (0.0, 2.0 * (-mu0).sqrt());
+    let mut doublings = 0;
+    while at(hi)?.get(k)?.mu < 0.0 {
+        (lo, hi) = (hi, 2.0 * hi);
+        doublings += 1;
+        if doublings > 20 {
+            return None;
+        }
+    }
+    for _ in 0..80 {
+        let mid = 0.5 * (lo + hi);
+        if at(mid)?.get(k)?.mu < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let s = 0.5 * (lo + hi);
+    Some((s, at(s)?.swap_remove(k)))
 }
 
 /// One disturbance case: a force and a moment at the centre of mass, as an impulse or

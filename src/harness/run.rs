@@ -772,11 +772,10 @@ pub const UNLOAD_S: f64 = 0.05;
 /// Longest wait for the object to come to rest after the unloading, s.
 pub const UNLOAD_SETTLE_MAX_S: f64 = 0.5;
 
-/// Where the slipped grasp came to rest once the load was removed ([`Execution::unload`]).
+/// How the slipped grasp came to rest once the load was removed ([`Execution::unload`]; the
+/// object is then held where it rests, `sim.object_pose()`).
 #[derive(Debug, Clone)]
 pub struct Unloaded {
-    /// The object's pose at rest, in W.
-    pub X_WO: Isometry3<f64>,
     /// Time from the end of the unloading to rest, s; `None` if it did not come to rest within
     /// [`UNLOAD_SETTLE_MAX_S`].
     pub settle_s: Option<f64>,
@@ -823,7 +822,7 @@ impl Execution<'_> {
         self.sim
             .set_object_target_pose(&X_WO)
             .map_err(RunError::Sim)?;
-        Ok(Unloaded { X_WO, settle_s })
+        Ok(Unloaded { settle_s })
     }
 
     /// The potential energy of the hand's virtual springs, J: the stiffness law's
