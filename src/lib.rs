@@ -34,3 +34,4 @@ pub mod sim;
 pub mod slip;
 mod solver;
 pub mod stiffness;
+pub mod sweep;

@@ -557,6 +557,10 @@ pub struct GraspReport {
     pub disturbance: Vec<DisturbanceReport>,
     /// Failures during execution of this grasp.
     pub failures: Vec<String>,
+    /// Why the simulated execution stopped early (the object was lost, a contact diverged, the
+    /// tendons saturated, …); `None` when it ran to the end or was not simulated.
+    #[serde(default)]
+    pub execution_failure: Option<String>,
 }
 
 /// The grasp search of an `Auto` grasp (`harness::search`): the ranked region sets of the

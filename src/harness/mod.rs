@@ -434,6 +434,7 @@ fn run_planned(
         target: Some(target_report(scn, gi, &plan, object.size, bench.axes)),
     };
     let mut m = Measurement::default();
+    let mut execution_failure = None;
     // Whose K̃ `predicted.eigenvalues` holds.
     let mut which = "Nguyen's";
     if !opts.no_sim {
@@ -456,7 +457,8 @@ fn run_planned(
                 }
                 Err(e @ RunError::Execution { step, .. }) => {
                     clock.steps += step;
-                    failures.push(format!("grasp `{}`: {e}", plan.label))
+                    failures.push(format!("grasp `{}`: {e}", plan.label));
+                    execution_failure = Some(e.to_string());
                 }
                 Err(e) => return Err(e),
             }
@@ -485,6 +487,7 @@ fn run_planned(
         slip: m.slip,
         disturbance: m.disturbance,
         failures,
+        execution_failure,
     })
 }
 
@@ -1047,6 +1050,7 @@ fn infeasible_grasp(label: &str, why: &InfeasibleGrasp) -> GraspReport {
         slip: Vec::new(),
         disturbance: Vec::new(),
         failures: vec![format!("infeasible: {why}")],
+        execution_failure: None,
     }
 }
 

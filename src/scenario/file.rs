@@ -6,10 +6,10 @@
 //! (`*_deg`, `*_hz`). Validation into the typed [`super::Scenario`] happens in `super::validate`.
 
 use super::model::SignExpectation;
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
 /// Top level of a scenario file.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioFile {
     /// Scenario name; used for output file names (`out/<name>/<name>.rrd`).
@@ -45,14 +45,19 @@ pub struct ScenarioFile {
 }
 
 /// The grasped object.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectFile {
     /// Its shape.
     pub shape: ShapeFile,
     /// Pose of the object frame O in the palm frame H. Absent: the origin of H, or, when a
     /// grasp's points are `Auto`, chosen by the grasp search.
-    #[serde(default, deserialize_with = "present")]
+    #[serde(
+        default,
+        deserialize_with = "present",
+        serialize_with = "written_as_value",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub pose: Option<PoseFile>,
     /// Mass, kg, in [`super::MASS_RANGE_KG`] (1e-6 to 1e4).
     pub mass: f64,
@@ -69,7 +74,7 @@ pub struct ObjectFile {
 }
 
 /// Object shapes (SI metres).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum ShapeFile {
     /// Box with full side lengths (x, y, z).
@@ -149,6 +154,17 @@ fn present<'de, D: serde::Deserializer<'de>, T: Deserialize<'de>>(
     T::deserialize(d).map(Some)
 }
 
+/// The writing side of [`present`]: `Some(v)` is written as `v` (`None` is skipped).
+fn written_as_value<S: serde::Serializer, T: Serialize>(
+    v: &Option<T>,
+    s: S,
+) -> Result<S::Ok, S::Error> {
+    match v {
+        Some(v) => v.serialize(s),
+        None => s.serialize_none(),
+    }
+}
+
 fn unit_scale() -> f64 {
     1.0
 }
@@ -156,7 +172,7 @@ fn unit_scale() -> f64 {
 /// A pose: position (m) and XYZ Euler angles (degrees, applied as Rz·Ry·Rx).
 /// Each position component is within ±[`super::MAX_POSITION_M`], each angle within
 /// ±[`super::MAX_ANGLE_DEG`].
-#[derive(Debug, Clone, Default, Deserialize)]
+#[derive(Debug, Clone, Default, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct PoseFile {
     /// Position, m.
@@ -168,7 +184,7 @@ pub struct PoseFile {
 }
 
 /// Contact model.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ContactFile {
     /// `Frictionless`, `HardFinger` or `SoftFinger`.
@@ -183,7 +199,7 @@ pub struct ContactFile {
 }
 
 /// Contact model names.
-#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Deserialize, Serialize, PartialEq, Eq)]
 pub enum ContactModelName {
     /// Frictionless point contacts.
     Frictionless,
@@ -194,7 +210,7 @@ pub enum ContactModelName {
 }
 
 /// The hand.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct HandFile {
     /// URDF path.
@@ -217,7 +233,7 @@ impl Default for HandFile {
 }
 
 /// Grasp choice.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct GraspFile {
     /// A label for reports and output file names (`outside-in`, …): 1 to
@@ -263,7 +279,7 @@ pub enum PointsFile {
 }
 
 /// The settings of an `Auto` grasp.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct AutoFile {
     /// How many of the best feasible candidates to execute, 1 to
@@ -279,6 +295,21 @@ fn one() -> u64 {
 impl Default for AutoFile {
     fn default() -> Self {
         Self { candidates: 1 }
+    }
+}
+
+/// Written as read: a list of points, or `Auto(candidates: K)`.
+impl Serialize for PointsFile {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            PointsFile::Placed(points) => points.serialize(s),
+            PointsFile::Auto(auto) => {
+                use serde::ser::SerializeStruct;
+                let mut st = s.serialize_struct("Auto", 1)?;
+                st.serialize_field("candidates", &auto.candidates)?;
+                st.end()
+            }
+        }
     }
 }
 
@@ -311,7 +342,7 @@ impl<'de> Deserialize<'de> for PointsFile {
 
 /// A grasp point on a named face, in the face's 2D frame (m from the face centroid). The face
 /// frames, the (u, v) axes of every named face, are tabled in the docs of [`super::Grasp`].
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct GraspPointFile {
     /// Face name (`+x`, `side0`, `outer1`, …); see the face frames of [`super::Grasp`].
@@ -328,7 +359,7 @@ pub struct GraspPointFile {
 }
 
 /// Virtual spring synthesis.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub enum SpringsFile {
     /// Each contact gets a normal spring and (with friction) two tangential springs.
@@ -364,7 +395,7 @@ pub enum SpringsFile {
 
 /// Controller settings. Every field is optional; an absent one takes its value from
 /// [`ControlFile::default`] (the settings used when `control` is absent).
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControlFile {
     /// Servo rate, Hz (50–1000), at most the physics rate 1/`sim.dt`.
@@ -395,7 +426,7 @@ impl Default for ControlFile {
 }
 
 /// Physics settings.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SimFile {
     /// Time step, s, in [`super::DT_RANGE_S`] (1e-6 to 1e-3). The protocols' bound on a grasp's
@@ -433,7 +464,7 @@ impl Default for SimFile {
 }
 
 /// Protocols.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProtocolsFile {
     /// The stiffness protocol (None to skip).
@@ -459,7 +490,7 @@ impl Default for ProtocolsFile {
 }
 
 /// Stiffness protocol: ± ramps along each of the six axes.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct StiffnessProtocolFile {
     /// Translation amplitudes, m, each from [`super::MIN_TRANSLATION_AMPLITUDE_M`] (1e-6 m:
@@ -495,7 +526,7 @@ impl Default for StiffnessProtocolFile {
 }
 
 /// Stability protocol: displace, release, watch.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct StabilityProtocolFile {
     /// Initial translation amplitude, m (bounds as the stiffness protocol's).
@@ -516,7 +547,7 @@ pub struct StabilityProtocolFile {
 }
 
 /// Slip protocol: a ramped external force on the object until a finger slips.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SlipProtocolFile {
     /// Direction of the ramped force, in O (any non-zero length; normalized on validation).
@@ -529,7 +560,7 @@ pub struct SlipProtocolFile {
 }
 
 /// Disturbance protocol: a short impulse, then a sustained force, on the released object.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct DisturbanceProtocolFile {
     /// Direction of the disturbing force through the centre of mass, in O (any non-zero
@@ -556,7 +587,7 @@ pub struct DisturbanceProtocolFile {
 }
 
 /// Pass criteria.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct PassFile {
     /// Relative tolerance measured vs the full model, per eigenvalue of K̃, in
@@ -581,7 +612,7 @@ impl Default for PassFile {
 }
 
 /// Outputs.
-#[derive(Debug, Clone, Deserialize)]
+#[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct OutputsFile {
     /// Write MCAP and Rerun recordings.

@@ -237,6 +237,53 @@ impl Scenario {
         validate::validate(raw, path, src)
     }
 
+    /// Parses scenario source text into its file's value tree: serde's data model as JSON,
+    /// every default written out (an absent `object.pose` stays absent). Sweeps edit this tree
+    /// field by field (`crate::sweep`) and validate it with [`Scenario::from_tree`].
+    pub fn file_tree(src: &str, path: &Path) -> Result<serde_json::Value, ScenarioError> {
+        let raw: ScenarioFile = ron::from_str(src).map_err(|e| parse_error(src, path, &e))?;
+        Ok(serde_json::to_value(&raw).expect("a scenario file serializes"))
+    }
+
+    /// Validates a file's value tree (as [`Scenario::file_tree`] gives, edited): it is read as
+    /// the file layer (a wrong type or an unknown field is an error naming the field), written
+    /// back as RON and validated like a file at `path` (relative asset paths resolve from
+    /// there). Errors name the field; their line and column are 0 (the tree has no source).
+    pub fn from_tree(tree: &serde_json::Value, path: &Path) -> Result<Scenario, ScenarioError> {
+        let raw: ScenarioFile =
+            serde_path_to_error::deserialize(tree).map_err(|e| ScenarioError::Invalid {
+                path: path.into(),
+                line: 0,
+                col: 0,
+                field: e.path().to_string(),
+                message: e.inner().to_string(),
+            })?;
+        let src = ron::Options::default()
+            .to_string_pretty(&raw, ron::ser::PrettyConfig::new().struct_names(true))
+            .expect("a scenario file writes as RON");
+        Self::from_str(&src, path).map_err(|e| match e {
+            ScenarioError::Invalid {
+                path,
+                field,
+                message,
+                ..
+            } => ScenarioError::Invalid {
+                path,
+                line: 0,
+                col: 0,
+                field,
+                message,
+            },
+            ScenarioError::Parse { path, message, .. } => ScenarioError::Parse {
+                path,
+                line: 0,
+                col: 0,
+                message,
+            },
+            other => other,
+        })
+    }
+
     /// An upper bound on the simulated time of one grasp, s (the harness' watchdog budget is
     /// derived from it; validation caps it at [`MAX_RUN_STEPS`] steps). It counts every
     /// execution the protocols may start (the first; one fresh grasp per released axis and per

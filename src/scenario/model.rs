@@ -241,7 +241,7 @@ pub struct ComplianceCenterSpec {
 }
 
 /// Expected sign of a quantity.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Deserialize, serde::Serialize)]
 pub enum SignExpectation {
     /// No expectation.
     #[default]

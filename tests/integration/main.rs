@@ -8,4 +8,5 @@ mod meshes;
 mod realization;
 mod report_schema;
 mod scenarios;
+mod sweeps;
 mod valid_inputs;
