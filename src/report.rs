@@ -137,6 +137,31 @@ pub struct PredictedReport {
     /// The stiffness the user asked for and how the hand was set to deliver it.
     #[serde(default)]
     pub target: Option<TargetReport>,
+    /// The sampled stiffness loop at the scenario's servo rate (`harness::sampled`).
+    #[serde(default)]
+    pub servo: Option<ServoReport>,
+}
+
+/// The sampled stiffness loop (thesis §3.4.2; `harness::sampled`): the grasp linearized at its
+/// planned equilibrium (rigid contacts) with the tendons' series elasticity, the dampers and
+/// the controller's zero-order hold.
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+pub struct ServoReport {
+    /// Servo rate, Hz.
+    pub servo_rate_hz: f64,
+    /// Spectral radius of the closed loop over one servo period: below 1, stable.
+    pub spectral_radius: f64,
+    /// Whether the sampled loop is stable (`spectral_radius < 1`).
+    pub stable: bool,
+    /// Whether the loop with an infinitely fast servo is asymptotically stable (every mode
+    /// decays). False for a grasp with a negative stiffness or a free direction (frictionless
+    /// fingers let the object slide): the servo rate is then not what limits it, and no
+    /// stiffness limit is given.
+    pub continuous_stable: bool,
+    /// The factor on every finger's joint stiffness (damping scaled by its square root) at
+    /// which the loop at this rate stops being stable: above 1 the margin of a stable loop,
+    /// below 1 how far an unstable one must soften. `None`: no crossing within 10⁻³ to 10³.
+    pub stiffness_limit: Option<f64>,
 }
 
 /// The target stiffness of a grasp and its realization by the hand (`harness::realization`).

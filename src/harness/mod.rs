@@ -10,6 +10,7 @@ pub mod model;
 mod protocols;
 pub mod realization;
 pub mod run;
+pub mod sampled;
 pub mod search;
 pub mod setup;
 pub mod synthesis;
@@ -432,6 +433,7 @@ fn run_planned(
         compliance_center_O: synthesis::compliance_center(&syn.thesis.k, &Q).map(|c| p3(&c)),
         desired_fit: plan.desired_fit.clone(),
         target: Some(target_report(scn, gi, &plan, object.size, bench.axes)),
+        servo: servo_report(scn, bench.hand, object, &plan),
     };
     let mut m = Measurement::default();
     let mut execution_failure = None;
@@ -1020,6 +1022,41 @@ fn assemble_report(
     }
 }
 
+/// The sampled loop of a planned grasp at the scenario's servo rate ([`sampled`]); `None` when
+/// its plant cannot be built (a singular reduced mass matrix, a model that does not converge).
+fn servo_report(
+    scn: &Scenario,
+    hand: &crate::hand::HandModel,
+    object: &setup::Object,
+    plan: &setup::PlannedGrasp,
+) -> Option<crate::report::ServoReport> {
+    let M_Q = object_inertia(object, scn.mass, &plan.reference_O);
+    let sticking = !matches!(scn.contact, ContactModel::Frictionless);
+    let sampled::PlannedLoop {
+        plant,
+        K_theta: K,
+        damping: D,
+    } = sampled::planned(hand, plan, &scn.X_HO, sticking, &M_Q)?;
+    let hz = scn.control.servo_rate_hz;
+    let continuous_stable = plant
+        .continuous_loop(&K)
+        .complex_eigenvalues()
+        .iter()
+        .all(|z| z.re < 0.0);
+    let (rho, limit) = if continuous_stable {
+        sampled::limit(&plant, &K, &D, 1.0 / hz)
+    } else {
+        (plant.spectral_radius(&K, 1.0 / hz), None)
+    };
+    rho.is_finite().then_some(crate::report::ServoReport {
+        servo_rate_hz: hz,
+        spectral_radius: rho,
+        stable: rho < 1.0,
+        continuous_stable,
+        stiffness_limit: limit,
+    })
+}
+
 /// The report of a grasp whose synthesis found no equilibrium: only its label and the failure
 /// (with the certificate).
 fn infeasible_grasp(label: &str, why: &InfeasibleGrasp) -> GraspReport {
@@ -1043,6 +1080,7 @@ fn infeasible_grasp(label: &str, why: &InfeasibleGrasp) -> GraspReport {
             compliance_center_O: None,
             desired_fit: None,
             target: None,
+            servo: None,
         },
         measured: None,
         comparison: None,

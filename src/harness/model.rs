@@ -134,7 +134,37 @@ pub struct FingerLinearization {
     fs: f64,
 }
 
+/// The blocks of a [`FingerLinearization`] ([`FingerLinearization::blocks`]).
+#[derive(Debug, Clone, Copy)]
+pub struct LinearizationBlocks<'a> {
+    /// `∂R/∂y` without the controller's `−fs·K_θ`: rows 0..3 the contact geometry, 3..5
+    /// sticking (or, frictionless, no tangential force), 5..8 the statics `fs·(τ − JᵀF)`;
+    /// columns θ (0..3), the contact's face coordinates s (3..5), the contact force F (5..8).
+    pub Ry0: &'a SMatrix<f64, 8, 8>,
+    /// `∂R/∂x`.
+    pub Rx: &'a SMatrix<f64, 8, 6>,
+    /// `∂w/∂y`: the finger's wrench on the object (about the displaced reference, displaced O
+    /// axes).
+    pub Wy: &'a SMatrix<f64, 6, 8>,
+    /// `∂w/∂x` at fixed `y`.
+    pub Wx: &'a nalgebra::Matrix6<f64>,
+    /// Row scale of the statics equations.
+    pub fs: f64,
+}
+
 impl FingerLinearization {
+    /// The blocks of the linearized equations, for dynamic analyses that add the finger's
+    /// inertia and its control law to the statics rows (`super::sampled`).
+    pub fn blocks(&self) -> LinearizationBlocks<'_> {
+        LinearizationBlocks {
+            Ry0: &self.Ry0,
+            Rx: &self.Rx,
+            Wy: &self.Wy,
+            Wx: &self.Wx,
+            fs: self.fs,
+        }
+    }
+
     fn Ry(&self, K_theta: &Matrix3<f64>) -> SMatrix<f64, 8, 8> {
         let mut Ry = self.Ry0;
         for r in 0..3 {

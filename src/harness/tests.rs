@@ -662,3 +662,65 @@ fn after_a_slip_the_grasp_must_be_stable_and_lower_in_energy() {
             && f[2].contains("energy grew")
     );
 }
+
+/// The sampled loop's plant (`sampled::SampledPlant`, the DAE reduced by its contact
+/// constraints) under an infinitely fast servo has the full model's static stiffness:
+/// `−C_x·A_cl⁻¹·B_w = K⁻¹`, on sticking grasps of three shapes.
+#[test]
+fn the_continuous_sampled_loop_has_the_full_models_stiffness() {
+    for name in ["cube", "tetrahedron", "hexprism"] {
+        let scn = scenario(name);
+        let object = setup::build_object(&scn.shape).unwrap();
+        let hand = HandModel::load(&scn.urdf, &scn.tendons).unwrap();
+        let plan = setup::plan_grasp(&scn, 0, &object, &hand).unwrap();
+        let M_Q = object_inertia(&object, scn.mass, &plan.reference_O);
+        let sampled::PlannedLoop {
+            plant, K_theta: K, ..
+        } = sampled::planned(&hand, &plan, &scn.X_HO, true, &M_Q).unwrap();
+        assert_eq!(
+            plant.A.nrows(),
+            12,
+            "{name}: rigid sticking contacts leave the 6 DOF"
+        );
+        let A_cl = plant.continuous_loop(&K);
+        let compliance = -(&plant.C_x * A_cl.clone().try_inverse().unwrap() * &plant.B_w);
+        let K_model = planned_model(&scn, &hand, &plan, f64::INFINITY)
+            .stiffness(1e-6 * object.size, 1e-5)
+            .unwrap();
+        let K_dyn = nalgebra::Matrix6::from_fn(|r, c| compliance[(r, c)])
+            .try_inverse()
+            .unwrap();
+        let err = (K_dyn - K_model).norm() / K_model.norm();
+        assert!(
+            err < 1e-4,
+            "{name}: relative error {err:e}\n{K_dyn}\n{K_model}"
+        );
+        // And every mode of the continuous loop decays (the grasp is stable and damped).
+        let re = A_cl
+            .complex_eigenvalues()
+            .iter()
+            .map(|z| z.re)
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(re < 0.0, "{name}: max Re λ = {re}");
+    }
+}
+
+/// The cube's sampled loop at the servo rates and stiffness scales where the simulator held and
+/// where it lost the grasp (`sweeps/cube_servo_stiffness.ron`): printed for the record.
+#[test]
+fn sampled_loop_limits_of_the_cube() {
+    let scn = scenario("cube");
+    let object = setup::build_object(&scn.shape).unwrap();
+    let hand = HandModel::load(&scn.urdf, &scn.tendons).unwrap();
+    let plan = setup::plan_grasp(&scn, 0, &object, &hand).unwrap();
+    let M_Q = object_inertia(&object, scn.mass, &plan.reference_O);
+    let sampled::PlannedLoop {
+        plant,
+        K_theta: K,
+        damping: D,
+    } = sampled::planned(&hand, &plan, &scn.X_HO, true, &M_Q).unwrap();
+    for hz in [50.0, 100.0, 200.0, 500.0, 1000.0] {
+        let (rho, lim) = sampled::limit(&plant, &K, &D, 1.0 / hz);
+        eprintln!("{hz} Hz: rho {rho:.4}, limit {lim:?}");
+    }
+}

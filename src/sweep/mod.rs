@@ -500,9 +500,7 @@ fn axis_values(v: &ValuesFile, sampling: Sampling, dir: &Path) -> Result<AxisVal
                     "`from` and `to` must be non-zero and of one sign, got {from} and {to}"
                 ));
             }
-            let geo = |a: f64, b: f64, t: f64| {
-                a.signum() * (a.abs().ln() * (1.0 - t) + b.abs().ln() * t).exp()
-            };
+            let geo = |a: f64, b: f64, t: f64| a * (b / a).powf(t);
             AxisValues::Discrete(
                 (0..n)
                     .map(|k| AxisValue::number(spaced(from, to, k, n, geo)))

@@ -89,7 +89,8 @@ pub struct Row {
     pub model_stable: Option<bool>,
     /// The simulated execution ran to its end (the object was not lost).
     pub held: Option<bool>,
-    /// Every stability release returned (or stayed bounded); `None` without the protocol.
+    /// Every stability release returned, or stayed near the hold pose without coming to rest
+    /// (the harness' rule); `None` without the protocol.
     pub returned: Option<bool>,
     /// Measured stability: held, and every release returned, or (without releases) the
     /// measured K̃ positive definite.
@@ -98,6 +99,14 @@ pub struct Row {
     pub slip_onset_predicted_n: Option<f64>,
     /// Measured slip onset, N.
     pub slip_onset_measured_n: Option<f64>,
+    /// Spectral radius of the sampled stiffness loop at the point's servo rate (below 1:
+    /// stable; `harness::sampled`).
+    #[serde(default)]
+    pub servo_spectral_radius: Option<f64>,
+    /// The factor on the joint stiffness at which the sampled loop at this rate stops being
+    /// stable.
+    #[serde(default)]
+    pub servo_stiffness_limit: Option<f64>,
     /// Physics steps of the point.
     pub steps: u64,
     /// Wall-clock time of the point, s (the one column that is not deterministic).
@@ -146,6 +155,8 @@ impl Row {
             measured_stable: None,
             slip_onset_predicted_n: None,
             slip_onset_measured_n: None,
+            servo_spectral_radius: None,
+            servo_stiffness_limit: None,
             steps: 0,
             wall_s: p.wall_s,
         }
@@ -184,11 +195,18 @@ impl Row {
             || !g.slip.is_empty()
             || g.execution_failure.is_some();
         let held = (simulated && executed).then_some(g.execution_failure.is_none());
+        // The harness' rule (`harness::stability_failures`): back within 10%, or kept near
+        // the hold pose without coming to rest (bounded, and sliding fingers or crossings).
+        let sliding = g.contacts.iter().all(|c| c.model == "frictionless");
         let returned = g
             .stability
             .as_ref()
             .filter(|s| !s.axes.is_empty())
-            .map(|s| s.axes.iter().all(|a| a.returned || a.bounded));
+            .map(|s| {
+                s.axes
+                    .iter()
+                    .all(|a| a.returned || (a.bounded && (sliding || a.crossings >= 2)))
+            });
         let measured_stable = match (held, returned, lambda_min_measured) {
             (Some(false), ..) => Some(false),
             (Some(true), Some(r), _) => Some(r),
@@ -196,6 +214,7 @@ impl Row {
             _ => None,
         };
         let slip = g.slip.first();
+        let servo = g.predicted.servo.as_ref();
         let comparison = g.comparison.as_ref();
         let closure = g.force_closure.verdict.as_str();
         Row {
@@ -233,6 +252,8 @@ impl Row {
             measured_stable,
             slip_onset_predicted_n: slip.and_then(|s| s.predicted_onset_n),
             slip_onset_measured_n: slip.and_then(|s| s.measured_onset_n),
+            servo_spectral_radius: servo.map(|s| s.spectral_radius),
+            servo_stiffness_limit: servo.and_then(|s| s.stiffness_limit),
             steps,
             wall_s: p.wall_s,
         }
@@ -283,6 +304,8 @@ pub fn schema(axes: &[Column]) -> Schema {
         f("measured_stable", DataType::Boolean, true),
         f("slip_onset_predicted_n", DataType::Float64, true),
         f("slip_onset_measured_n", DataType::Float64, true),
+        f("servo_spectral_radius", DataType::Float64, true),
+        f("servo_stiffness_limit", DataType::Float64, true),
         f("steps", DataType::UInt64, false),
         f("wall_s", DataType::Float64, false),
     ]);
@@ -339,6 +362,8 @@ pub fn batch(schema: &Arc<Schema>, axes: &[Column], rows: &[Row]) -> RecordBatch
         bools(&|r| r.measured_stable),
         f64s(&|r| r.slip_onset_predicted_n),
         f64s(&|r| r.slip_onset_measured_n),
+        f64s(&|r| r.servo_spectral_radius),
+        f64s(&|r| r.servo_stiffness_limit),
         u64s(&|r| r.steps),
         f64s(&|r| Some(r.wall_s)),
     ]);

@@ -36,6 +36,17 @@ fn a_grid_runs_the_first_axis_slowest() {
         labels,
         ["0.5/1", "0.5/2", "0.5/3", "0.8/1", "0.8/2", "0.8/3"]
     );
+    let geo = load(
+        "geo",
+        r#"(name: "geo", base: "cube", axes: [
+            (path: "control.stiffness_scale", values: Geomspace(from: 0.25, to: 4.0, n: 5)),
+        ])"#,
+    )
+    .unwrap();
+    let labels: Vec<String> = (0..5)
+        .map(|i| geo.point(i).values[0].label.clone())
+        .collect();
+    assert_eq!(labels, ["0.25", "0.5", "1", "2", "4"]);
     // The values reach the scenario.
     let scn = s.scenario(&s.point(5)).unwrap();
     assert_eq!(scn.grasps[0].internal_force, 3.0);
