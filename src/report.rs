@@ -142,6 +142,40 @@ pub struct PredictedReport {
     pub servo: Option<ServoReport>,
 }
 
+/// The servo-limit protocol (thesis §3.4.2): the factor on every finger's joint stiffness
+/// (damping and force unchanged) at which the sampled loop at the scenario's servo rate stops
+/// being stable, predicted (`harness::sampled`, about the settled grasp with the simulator's
+/// contact stiffness) and measured (trials from fresh grasps, released, switched and kicked).
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+pub struct ServoLimitReport {
+    /// Servo rate, Hz.
+    pub servo_rate_hz: f64,
+    /// The predicted factor; `None` when the sampled loop cannot be built or does not cross.
+    pub predicted_limit: Option<f64>,
+    /// The measured factor: the geometric mean of the bracket.
+    pub measured_limit: Option<f64>,
+    /// The last stable and the first unstable factor tried.
+    pub bracket: Option<[f64; 2]>,
+    /// `measured / predicted − 1`.
+    pub rel_err: Option<f64>,
+    /// The trials, in order.
+    pub trials: Vec<ServoTrialReport>,
+}
+
+/// One servo-limit trial.
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+pub struct ServoTrialReport {
+    /// The factor on the joint stiffness.
+    pub factor: f64,
+    /// Whether the kicked grasp stayed stable.
+    pub stable: bool,
+    /// The joints' peak speed over the window's last third against its middle third (above 1:
+    /// growing).
+    pub growth: f64,
+    /// Why the execution stopped, if it did.
+    pub stopped: Option<String>,
+}
+
 /// The sampled stiffness loop (thesis §3.4.2; `harness::sampled`): the grasp linearized at its
 /// planned equilibrium (rigid contacts) with the tendons' series elasticity, the dampers and
 /// the controller's zero-order hold.
@@ -582,6 +616,9 @@ pub struct GraspReport {
     pub disturbance: Vec<DisturbanceReport>,
     /// Failures during execution of this grasp.
     pub failures: Vec<String>,
+    /// The servo-limit protocol (`protocols.servo`).
+    #[serde(default)]
+    pub servo_limit: Option<ServoLimitReport>,
     /// Why the simulated execution stopped early (the object was lost, a contact diverged, the
     /// tendons saturated, …); `None` when it ran to the end or was not simulated.
     #[serde(default)]

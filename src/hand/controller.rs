@@ -426,6 +426,50 @@ impl HandController {
         self.next_tick = step;
     }
 
+    /// Scales every finger's joint stiffness by `factor` (> 0) from physics step `step` on
+    /// (a servo tick then, no ramp), each set point re-chosen so that the law's torque at the
+    /// finger's joint angles `theta` is unchanged: `θ_d' = θ + K_θ'⁻¹·K_θ(θ_s − θ)`. The
+    /// damping is unchanged. The servo-limit protocol's switch (`harness::run`).
+    ///
+    /// # Errors
+    /// [`HandError::InvalidInput`] for a factor that is not finite and positive, passive
+    /// control, or a joint stiffness that is singular.
+    pub fn rescale_stiffness(
+        &mut self,
+        step: u64,
+        factor: f64,
+        theta: &[Vector3<f64>; 3],
+    ) -> Result<(), HandError> {
+        if !(factor.is_finite() && factor > 0.0 && self.is_active()) {
+            return Err(HandError::InvalidInput {
+                field: "factor",
+                reason: format!("{factor}: must be finite and > 0, in stiffness mode"),
+            });
+        }
+        let b = self.blend(step);
+        for (i, th) in theta.iter().enumerate() {
+            check_finite3("theta", th)?;
+            let l = &self.laws[i];
+            let held = l.K_theta * (l.theta_touch + (l.theta_d - l.theta_touch) * b - th);
+            let K = l.K_theta * factor;
+            let set = th
+                + K.try_inverse().ok_or(HandError::InvalidInput {
+                    field: "K_theta",
+                    reason: format!("finger {i}: singular"),
+                })? * held;
+            let l = &mut self.laws[i];
+            l.K_theta = K;
+            l.theta_d = set;
+            l.theta_touch = set;
+        }
+        self.mode = ControlMode::Stiffness {
+            start: step,
+            ramp_steps: 0,
+        };
+        self.next_tick = step;
+        Ok(())
+    }
+
     /// The set-point blend b ∈ [0, 1] at physics step `step`: `smoothstep((step − start) /
     /// ramp_steps)` (0 when passive, 1 for an immediate switch).
     pub fn blend(&self, step: u64) -> f64 {

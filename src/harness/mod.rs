@@ -383,6 +383,7 @@ struct Measurement {
     stability: Option<StabilityReport>,
     slip: Vec<SlipReport>,
     disturbance: Vec<DisturbanceReport>,
+    servo_limit: Option<crate::report::ServoLimitReport>,
 }
 
 /// Plans, simulates and judges grasp `gi`. An infeasible grasp is an answer: its report
@@ -488,6 +489,7 @@ fn run_planned(
         stability: m.stability,
         slip: m.slip,
         disturbance: m.disturbance,
+        servo_limit: m.servo_limit,
         failures,
         execution_failure,
     })
@@ -554,6 +556,9 @@ fn judge_simulation(
             scn.pass.growth_rate_rel_tol,
         ));
     }
+    if let Some(sv) = &sim.servo_limit {
+        failures.extend(servo_failure(&plan.label, sv, scn.pass.servo_limit_rel_tol));
+    }
     let eigen_tol = scn.pass.eigen_rel_tol;
     failures.extend(disturbance_failures(
         &plan.label,
@@ -584,6 +589,7 @@ fn judge_simulation(
         stability: sim.stability.clone(),
         slip: sim.slip.clone(),
         disturbance: sim.disturbance.clone(),
+        servo_limit: sim.servo_limit.clone(),
         ..Default::default()
     };
     if let Some(Km) = sim.K_measured.first() {
@@ -1022,6 +1028,37 @@ fn assemble_report(
     }
 }
 
+/// Servo-limit judgement (thesis §3.4.2): the measured limit within `tol` of the prediction;
+/// a limit that could not be bracketed near the prediction is a failure too.
+fn servo_failure(label: &str, s: &crate::report::ServoLimitReport, tol: f64) -> Option<String> {
+    match (s.predicted_limit, s.measured_limit, s.rel_err) {
+        (Some(p), Some(m), Some(e)) if e.abs() > tol => Some(format!(
+            "grasp `{label}`: servo limit at {} Hz: measured ×{m:.3}, predicted ×{p:.3} ({:+.1}%, beyond {:.0}%)",
+            s.servo_rate_hz,
+            100.0 * e,
+            100.0 * tol
+        )),
+        (Some(p), None, _) => Some(format!(
+            "grasp `{label}`: servo limit at {} Hz: predicted ×{p:.3}, not bracketed by the trials ({})",
+            s.servo_rate_hz,
+            s.trials
+                .iter()
+                .map(|t| format!(
+                    "×{:.3} {}",
+                    t.factor,
+                    if t.stable { "stable" } else { "unstable" }
+                ))
+                .collect::<Vec<_>>()
+                .join(", ")
+        )),
+        (None, _, _) => Some(format!(
+            "grasp `{label}`: servo limit at {} Hz: the sampled loop gives no prediction",
+            s.servo_rate_hz
+        )),
+        _ => None,
+    }
+}
+
 /// The sampled loop of a planned grasp at the scenario's servo rate ([`sampled`]); `None` when
 /// its plant cannot be built (a singular reduced mass matrix, a model that does not converge).
 fn servo_report(
@@ -1044,7 +1081,7 @@ fn servo_report(
         .iter()
         .all(|z| z.re < 0.0);
     let (rho, limit) = if continuous_stable {
-        sampled::limit(&plant, &K, &D, 1.0 / hz)
+        sampled::limit(&plant, &K, &D, 1.0 / hz, sampled::Damping::Modal)
     } else {
         (plant.spectral_radius(&K, 1.0 / hz), None)
     };
@@ -1088,6 +1125,7 @@ fn infeasible_grasp(label: &str, why: &InfeasibleGrasp) -> GraspReport {
         slip: Vec::new(),
         disturbance: Vec::new(),
         failures: vec![format!("infeasible: {why}")],
+        servo_limit: None,
         execution_failure: None,
     }
 }
@@ -1175,6 +1213,8 @@ pub struct SimResult {
     pub slip: Vec<SlipReport>,
     /// Disturbance responses.
     pub disturbance: Vec<DisturbanceReport>,
+    /// The servo-limit protocol.
+    pub servo_limit: Option<crate::report::ServoLimitReport>,
 }
 
 #[cfg(test)]

@@ -11,14 +11,18 @@
 
 use super::growth::fit_growth;
 use super::model::{FingerLinearization, FullModel, ModelFinger, dynamic_stiffness};
+use super::sampled;
 use super::{MAX_OBSERVE_S, RunError, RunOptions, SETTLE_PERIODS, SimResult, run, setup};
 use crate::contact::ContactModel;
 use crate::hand::HandModel;
 use crate::report::{
     AfterSlipReport, BOUNDED_PEAK_RATIO, DisturbanceReport, GROWTH_FIT_RATIO, GrowthReport,
-    SlipReport, StabilityAxis, StabilityLimit, StabilityReport, TURNED_AWAY_PEAK_RATIO,
+    ServoLimitReport, ServoTrialReport, SlipReport, StabilityAxis, StabilityLimit, StabilityReport,
+    TURNED_AWAY_PEAK_RATIO,
 };
-use crate::scenario::{DisturbanceProtocol, Scenario, SlipProtocol, StabilityProtocol};
+use crate::scenario::{
+    DisturbanceProtocol, Scenario, ServoProtocol, SlipProtocol, StabilityProtocol,
+};
 use crate::sim::{ObjectSpec, Sim, SimConfig};
 use crate::stiffness::modes::{Mode, excited_unstable, modes};
 use nalgebra::{DVector, Isometry3, Matrix3, Matrix6, Vector3, Vector6};
@@ -301,6 +305,11 @@ fn simulate_on(
     if let Some(rep) = stability.as_mut() {
         rep.regrasps = obs.restarts();
     }
+    // Last: every trial spends its grasp.
+    let servo_limit = match &scn.protocols.servo {
+        Some(p) => Some(servo_protocol(&mut s, p, &settled, obs)?),
+        None => None,
+    };
     Ok(SimResult {
         K_measured,
         amplitudes,
@@ -310,7 +319,112 @@ fn simulate_on(
         stability,
         slip,
         disturbance,
+        servo_limit,
     })
+}
+
+/// Factor between the servo-limit protocol's first trials and the prediction, and of each
+/// widening step.
+const SERVO_BRACKET: f64 = 1.25;
+/// The servo trial's kick: the object's velocity after it, m/s (along the palm's z axis).
+const SERVO_KICK_M_PER_S: f64 = 2e-3;
+
+/// The servo-limit protocol (thesis §3.4.2): the factor on every finger's joint stiffness at
+/// which the sampled loop at the scenario's servo rate loses stability. Predicted by
+/// [`sampled::limit`] about the settled grasp (the simulator's contact stiffness, damping
+/// fixed); measured by trials from fresh grasps ([`run::Execution::servo_trial`]): the
+/// prediction ÷ and × [`SERVO_BRACKET`], widened until they straddle the limit (at most
+/// [`crate::scenario::SERVO_WIDENINGS`] times each way), then bisected.
+fn servo_protocol(
+    s: &mut Session<'_>,
+    p: &ServoProtocol,
+    settled: &Settled,
+    obs: &mut run::Continued<'_>,
+) -> Result<ServoLimitReport, RunError> {
+    let g = s.g;
+    let hz = g.scn.control.servo_rate_hz;
+    let M_Q = super::object_inertia(g.object, g.scn.mass, &g.plan.reference_O);
+    let predicted = sampled::of_model(&settled.full, g.hand, g.plan, &M_Q).and_then(|l| {
+        sampled::limit(
+            &l.plant,
+            &l.K_theta,
+            &l.damping,
+            1.0 / hz,
+            sampled::Damping::Fixed,
+        )
+        .1
+    });
+    let mut report = ServoLimitReport {
+        servo_rate_hz: hz,
+        predicted_limit: predicted,
+        measured_limit: None,
+        bracket: None,
+        rel_err: None,
+        trials: Vec::new(),
+    };
+    let Some(f0) = predicted else {
+        return Ok(report);
+    };
+    let impulse_W = g.scn.X_WH.rotation * Vector3::z() * (g.scn.mass * SERVO_KICK_M_PER_S);
+    let observe = if g.opts.quick {
+        p.observe_s.min(0.2)
+    } else {
+        p.observe_s
+    };
+    s.dirty = true;
+    let mut trial = |f: f64| -> Result<bool, RunError> {
+        s.ex = g.execute(obs, Some(&s.ex.sim))?;
+        let t =
+            s.ex.servo_trial(f, &impulse_W, &g.object.com, observe, obs)?;
+        report.trials.push(ServoTrialReport {
+            factor: t.factor,
+            stable: t.stable,
+            growth: t.growth,
+            stopped: t.stopped,
+        });
+        Ok(t.stable)
+    };
+    let (mut lo, mut hi) = (f0 / SERVO_BRACKET, f0 * SERVO_BRACKET);
+    let mut found = true;
+    let mut widen = 0;
+    while !trial(lo)? {
+        (hi, lo) = (lo, lo / SERVO_BRACKET);
+        widen += 1;
+        if widen > crate::scenario::SERVO_WIDENINGS {
+            found = false;
+            break;
+        }
+    }
+    // Widening down moved `hi` onto an unstable factor already.
+    let mut hi_known = widen > 0;
+    widen = 0;
+    while found && !hi_known {
+        if !trial(hi)? {
+            hi_known = true;
+        } else {
+            (lo, hi) = (hi, hi * SERVO_BRACKET);
+            widen += 1;
+            if widen > crate::scenario::SERVO_WIDENINGS {
+                found = false;
+            }
+        }
+    }
+    if !found {
+        return Ok(report);
+    }
+    for _ in 0..p.bisections {
+        let mid = (lo * hi).sqrt();
+        if trial(mid)? {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let m = (lo * hi).sqrt();
+    report.measured_limit = Some(m);
+    report.bracket = Some([lo, hi]);
+    report.rel_err = Some(m / f0 - 1.0);
+    Ok(report)
 }
 
 /// The full model of the hand as built about the settled equilibrium of `ex` (the fingers'

@@ -1206,6 +1206,103 @@ impl Execution<'_> {
     }
 }
 
+/// One trial of the servo-limit protocol ([`Execution::servo_trial`]).
+#[derive(Debug, Clone)]
+pub struct ServoTrial {
+    /// The factor on the joint stiffness.
+    pub factor: f64,
+    /// Whether the loop stayed stable: the kicked motion did not grow and nothing failed.
+    pub stable: bool,
+    /// The largest joint speed over the last third of the window against the middle third
+    /// (above 1: growing).
+    pub growth: f64,
+    /// Why the execution stopped, if it did (saturated or slack tendons, the object lost).
+    pub stopped: Option<String>,
+}
+
+/// The fewest servo periods a servo-limit trial watches.
+pub const SERVO_TRIAL_TICKS: u64 = 30;
+
+impl Execution<'_> {
+    /// The servo-limit trial (thesis §3.4.2): the object released, every finger's joint
+    /// stiffness scaled by `factor` (damping and force unchanged,
+    /// [`HandController::rescale_stiffness`]), the object kicked by the impulse `impulse_W`
+    /// (N·s, world axes) at its centre of mass `com_O`, and the joints watched for `observe` s
+    /// (at least [`SERVO_TRIAL_TICKS`] servo periods). The loop is unstable
+    /// when the motion grows (the joints' peak speed over the last third above the middle
+    /// third's) or the
+    /// execution stops (the tendons saturate or go slack, the object is lost). The middle third of
+    /// the window is compared with the last, after the kick's fast transients. This execution is
+    /// spent afterwards: the next trial needs a fresh grasp.
+    pub fn servo_trial(
+        &mut self,
+        factor: f64,
+        impulse_W: &Vector3<f64>,
+        com_O: &Point3<f64>,
+        observe: f64,
+        obs: &mut dyn Observer,
+    ) -> Result<ServoTrial, RunError> {
+        self.phase(obs, &format!("servo limit ×{factor:.3}"));
+        self.sim.set_object_kinematic(false);
+        let q0 = self.sim.joint_positions();
+        let theta: [Vector3<f64>; 3] = std::array::from_fn(|i| {
+            let j = &self.hand.fingers[i].joints;
+            Vector3::from_fn(|k, _| q0[j[k]])
+        });
+        let step = self.sim.steps();
+        self.controller.rescale_stiffness(step, factor, &theta)?;
+        let dt = self.sim.config().dt;
+        // At least SERVO_TRIAL_TICKS servo periods: a slow loop near its limit changes little
+        // per period.
+        let ticks = (SERVO_TRIAL_TICKS * self.controller.steps_per_tick()) as usize;
+        let n = ((observe / dt).round() as usize).max(ticks).max(3);
+        let mut dev = Vec::with_capacity(n);
+        let mut prev = q0.clone();
+        let mut stopped = None;
+        for k in 0..n {
+            let f_O = if k == 0 {
+                self.sim.object_pose().rotation.inverse() * impulse_W / dt
+            } else {
+                Vector3::zeros()
+            };
+            let r = self.push_step(&f_O, &Vector3::zeros(), com_O, obs);
+            if let Err(e) = r {
+                if self.tripped {
+                    return Err(e);
+                }
+                stopped = Some(e.to_string());
+                break;
+            }
+            // The joints' speed: it decays to zero in a stable loop even when the kick moved
+            // the equilibrium (a slip, the object's weight), and grows in an unstable one.
+            let q = self.sim.joint_positions();
+            let d = q
+                .iter()
+                .zip(&prev)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+                / dt;
+            prev = q;
+            dev.push(d);
+        }
+        // The middle third against the last: the kick's fast transients have died out by then,
+        // and what remains is the slowest (or the growing) mode of the sampled loop.
+        let third = (dev.len() / 3).max(1);
+        let peak = |s: &[f64]| s.iter().copied().fold(0.0, f64::max);
+        let growth = if dev.len() >= 3 {
+            peak(&dev[dev.len() - third..]) / peak(&dev[third..2 * third]).max(1e-300)
+        } else {
+            f64::INFINITY
+        };
+        Ok(ServoTrial {
+            factor,
+            stable: stopped.is_none() && growth <= 1.0,
+            growth,
+            stopped,
+        })
+    }
+}
+
 pub use crate::hand::smoothstep;
 
 /// The object's simulator description.

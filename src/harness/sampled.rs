@@ -281,6 +281,17 @@ pub fn planned(
         })
         .collect();
     let model = FullModel::new(model_fingers, *X_HO, plan.reference_O).ok()?;
+    of_model(&model, hand, plan, M_Q)
+}
+
+/// The sampled loop about the equilibrium of `model` (e.g. the settled grasp's, with the
+/// simulator's contact stiffness), with the plan's joint stiffness and damping.
+pub fn of_model(
+    model: &super::model::FullModel,
+    hand: &crate::hand::HandModel,
+    plan: &super::setup::PlannedGrasp,
+    M_Q: &Matrix6<f64>,
+) -> Option<PlannedLoop> {
     let lins = model.linearizations();
     let K_passive = hand.tendons.passive_stiffness_all();
     let fingers: Vec<SampledFinger<'_>> = lins
@@ -335,9 +346,19 @@ impl SampledPlant {
     }
 }
 
+/// How the damping follows a factor `s` on the joint stiffness in [`limit`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Damping {
+    /// Modal damping of the scaled stiffness: `√s·D` (what a scenario with a scaled
+    /// stiffness gets).
+    Modal,
+    /// Unchanged (the servo-limit protocol's switch).
+    Fixed,
+}
+
 /// The servo analysis of a grasp at a servo period `T`: the spectral radius with the planned
-/// joint stiffness `K`, and the factor `s` on every finger's joint stiffness (its modal damping
-/// scaling as √s) at which the radius crosses 1: the first crossing above 1 for a stable loop,
+/// joint stiffness `K`, and the factor `s` on every finger's joint stiffness (the damping as
+/// `damping` says) at which the radius crosses 1: the first crossing above 1 for a stable loop,
 /// the largest stable factor below 1 for an unstable one (`None`: no crossing within
 /// [1/`MAX_FACTOR`, `MAX_FACTOR`]).
 pub fn limit(
@@ -345,11 +366,17 @@ pub fn limit(
     K: &[Matrix3<f64>],
     D: &[Matrix3<f64>],
     T: f64,
+    damping: Damping,
 ) -> (f64, Option<f64>) {
     let rho = |s: f64| {
         let Ks: Vec<Matrix3<f64>> = K.iter().map(|k| k * s).collect();
-        let Ds: Vec<Matrix3<f64>> = D.iter().map(|d| d * s.sqrt()).collect();
-        plant.with_damping(D, &Ds).spectral_radius(&Ks, T)
+        match damping {
+            Damping::Modal => {
+                let Ds: Vec<Matrix3<f64>> = D.iter().map(|d| d * s.sqrt()).collect();
+                plant.with_damping(D, &Ds).spectral_radius(&Ks, T)
+            }
+            Damping::Fixed => plant.spectral_radius(&Ks, T),
+        }
     };
     let rho1 = rho(1.0);
     let stable = |s: f64| rho(s) < 1.0;

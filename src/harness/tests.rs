@@ -720,7 +720,7 @@ fn sampled_loop_limits_of_the_cube() {
         damping: D,
     } = sampled::planned(&hand, &plan, &scn.X_HO, true, &M_Q).unwrap();
     for hz in [50.0, 100.0, 200.0, 500.0, 1000.0] {
-        let (rho, lim) = sampled::limit(&plant, &K, &D, 1.0 / hz);
+        let (rho, lim) = sampled::limit(&plant, &K, &D, 1.0 / hz, sampled::Damping::Modal);
         eprintln!("{hz} Hz: rho {rho:.4}, limit {lim:?}");
     }
 }

@@ -476,6 +476,10 @@ pub struct ProtocolsFile {
     /// The disturbance protocol (None to skip).
     #[serde(default)]
     pub disturbance: Option<DisturbanceProtocolFile>,
+    /// The servo-limit protocol (thesis §3.4.2): the joint stiffness factor at which the
+    /// sampled loop loses stability, measured by bisection and predicted.
+    #[serde(default)]
+    pub servo: Option<ServoProtocolFile>,
 }
 
 impl Default for ProtocolsFile {
@@ -485,6 +489,7 @@ impl Default for ProtocolsFile {
             stability: None,
             slip: None,
             disturbance: None,
+            servo: None,
         }
     }
 }
@@ -586,6 +591,23 @@ pub struct DisturbanceProtocolFile {
     pub observe_s: f64,
 }
 
+/// The servo-limit protocol: trials at factors on every finger's joint stiffness, each from a
+/// fresh grasp released, switched and kicked.
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServoProtocolFile {
+    /// How long each trial watches the kicked grasp, s, in [dt, [`super::MAX_OBSERVE_S`]].
+    pub observe_s: f64,
+    /// Bisections of the bracket [f/1.25, 1.25 f] around the measured limit, at most
+    /// [`super::MAX_SERVO_BISECTIONS`] (default 3: the bracket's width is then 5.7%).
+    #[serde(default = "three")]
+    pub bisections: usize,
+}
+
+fn three() -> usize {
+    3
+}
+
 /// Pass criteria.
 #[derive(Debug, Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields, default)]
@@ -599,6 +621,9 @@ pub struct PassFile {
     /// Relative tolerance of an unstable release's measured growth rate vs the full model's
     /// `√(−μ)` (default 10%), in (0, [`super::MAX_REL_TOL`]].
     pub growth_rate_rel_tol: f64,
+    /// Relative tolerance of the measured servo limit vs the sampled loop's prediction
+    /// (default 10%), in (0, [`super::MAX_REL_TOL`]].
+    pub servo_limit_rel_tol: f64,
 }
 
 impl Default for PassFile {
@@ -607,6 +632,7 @@ impl Default for PassFile {
             eigen_rel_tol: 0.02,
             slip_onset_rel_tol: 0.05,
             growth_rate_rel_tol: 0.1,
+            servo_limit_rel_tol: 0.1,
         }
     }
 }

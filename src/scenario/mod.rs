@@ -26,8 +26,8 @@ pub use locate::{FieldLocation, locate, locate_nearest};
 pub use mesh::{MeshError, MeshFormat, MeshVertex, read_mesh_vertices};
 pub use model::{
     AutoGrasp, ComplianceCenterSpec, Control, DisturbanceProtocol, Grasp, GraspPoint, GraspPoints,
-    Outputs, PassCriteria, Protocols, Realization, Scenario, Shape, SignExpectation, SimSettings,
-    SlipProtocol, SpringSynthesis, StabilityProtocol, StiffnessProtocol,
+    Outputs, PassCriteria, Protocols, Realization, Scenario, ServoProtocol, Shape, SignExpectation,
+    SimSettings, SlipProtocol, SpringSynthesis, StabilityProtocol, StiffnessProtocol,
 };
 
 /// A scenario error: where (file, line, column, field) and what.
@@ -175,6 +175,12 @@ pub const MAX_REL_TOL: f64 = 1.0;
 /// 0.15 s, hold 0.05 s, close 0.1 s, settle 0.1 s, release up to 1 s), s, rounded up: the
 /// basis of [`Scenario::simulated_seconds`].
 pub const GRASP_EXECUTION_MAX_S: f64 = 1.5;
+/// Most bisections of the servo-limit protocol's bracket.
+pub const MAX_SERVO_BISECTIONS: usize = 10;
+/// Most times the servo-limit protocol widens its bracket on each side (by 1.25×) before it
+/// gives up on finding the limit near the prediction.
+pub const SERVO_WIDENINGS: usize = 6;
+
 /// Longest observation window of a release or disturbance, s: the harness lengthens a short
 /// `observe_s` to 8 periods of the grasp's slowest mode, at most this.
 pub const MAX_OBSERVE_S: f64 = 3.0;
@@ -305,10 +311,15 @@ impl Scenario {
                 s.axes.len() as f64
             }
         });
+        let servo_trials = p
+            .servo
+            .as_ref()
+            .map_or(0.0, |s| (2 * SERVO_WIDENINGS + 2 + s.bisections) as f64);
         let executions = 1.0
             + 2.0 * released
             + f64::from(u8::from(p.disturbance.is_some()))
-            + f64::from(u8::from(p.slip.is_some()));
+            + f64::from(u8::from(p.slip.is_some()))
+            + servo_trials;
         let mut t = executions * GRASP_EXECUTION_MAX_S;
         if let Some(st) = &p.stiffness {
             let pairs = st.translation.len().min(st.rotation.len()) as f64;
@@ -326,6 +337,11 @@ impl Scenario {
         }
         if let Some(sl) = &p.slip {
             t += phase(sl.max_force / sl.rate_n_per_s) + PROTOCOL_OVERHEAD_S;
+        }
+        if let Some(s) = &p.servo {
+            // A trial watches at least 30 servo periods (`harness::run::SERVO_TRIAL_TICKS`).
+            let ticks = 30.0 / self.control.servo_rate_hz;
+            t += servo_trials * observe(s.observe_s.max(ticks));
         }
         t
     }

@@ -324,6 +324,19 @@ pub struct Protocols {
     pub slip: Option<SlipProtocol>,
     /// The disturbance protocol (`None` when the object is held in its fixture).
     pub disturbance: Option<DisturbanceProtocol>,
+    /// The servo-limit protocol (`None` when the object is held in its fixture).
+    pub servo: Option<ServoProtocol>,
+}
+
+/// The servo-limit protocol (thesis §3.4.2): each trial closes a fresh grasp, releases it,
+/// scales every finger's joint stiffness by a factor (damping and force unchanged), kicks the
+/// object and watches whether the motion grows; the factors bracket the limit and bisect it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ServoProtocol {
+    /// Observation of each trial, s, in [dt, [`super::MAX_OBSERVE_S`]].
+    pub observe_s: f64,
+    /// Bisections of the bracket, at most [`super::MAX_SERVO_BISECTIONS`].
+    pub bisections: usize,
 }
 
 /// Stiffness protocol: ± ramps along each of the six axes. Translation amplitudes are in
@@ -415,6 +428,9 @@ pub struct PassCriteria {
     /// Relative tolerance of an unstable release's measured growth rate vs the full model's
     /// prediction, in (0, [`super::MAX_REL_TOL`]] (`report::GrowthReport`).
     pub growth_rate_rel_tol: f64,
+    /// Relative tolerance of the measured servo limit vs the sampled loop's prediction, in
+    /// (0, [`super::MAX_REL_TOL`]] (`report::ServoLimitReport`).
+    pub servo_limit_rel_tol: f64,
 }
 
 /// Outputs.

@@ -10,11 +10,12 @@ use super::{
     DT_RANGE_S, FINGERS, MASS_RANGE_KG, MAX_ANGLE_DEG, MAX_ANGULAR_IMPULSE_N_M_S,
     MAX_AUTO_CANDIDATES, MAX_CENTER_DISTANCE_SIZES, MAX_CONTACT_HZ_DT, MAX_DAMPING_RATIO,
     MAX_DURATION_S, MAX_FORCE_N, MAX_GRAVITY_M_PER_S2, MAX_IMPULSE_N_S, MAX_LABEL_LEN,
-    MAX_MOMENT_N_M, MAX_MU, MAX_POSITION_M, MAX_PRISM_SIDES, MAX_RAMP_RATE_N_PER_S, MAX_REL_TOL,
-    MAX_ROTATION_AMPLITUDE_RAD, MAX_RUN_STEPS, MAX_SOLVER_ITERATIONS, MAX_STIFFNESS_N_PER_M,
-    MAX_TORSION_N_M_PER_RAD, MAX_TRANSLATION_AMPLITUDE_SIZES, MIN_CONTACT_HZ, MIN_FORCE_N,
-    MIN_ROTATION_AMPLITUDE_RAD, MIN_STIFFNESS_N_PER_M, MIN_TORSION_N_M_PER_RAD,
-    MIN_TRANSLATION_AMPLITUDE_M, OBJECT_SIZE_RANGE_M, STIFFNESS_SCALE_RANGE, ScenarioError,
+    MAX_MOMENT_N_M, MAX_MU, MAX_OBSERVE_S, MAX_POSITION_M, MAX_PRISM_SIDES, MAX_RAMP_RATE_N_PER_S,
+    MAX_REL_TOL, MAX_ROTATION_AMPLITUDE_RAD, MAX_RUN_STEPS, MAX_SERVO_BISECTIONS,
+    MAX_SOLVER_ITERATIONS, MAX_STIFFNESS_N_PER_M, MAX_TORSION_N_M_PER_RAD,
+    MAX_TRANSLATION_AMPLITUDE_SIZES, MIN_CONTACT_HZ, MIN_FORCE_N, MIN_ROTATION_AMPLITUDE_RAD,
+    MIN_STIFFNESS_N_PER_M, MIN_TORSION_N_M_PER_RAD, MIN_TRANSLATION_AMPLITUDE_M,
+    OBJECT_SIZE_RANGE_M, STIFFNESS_SCALE_RANGE, ScenarioError,
 };
 use crate::contact::ContactModel;
 use crate::geometry::MAX_ERODED_PLANES;
@@ -1250,11 +1251,39 @@ impl Validator<'_> {
             Some(d) => Some(self.disturbance_protocol(d, dt)?),
             None => None,
         };
+        let servo = match &p.servo {
+            Some(_) if held => return Err(contradicts("protocols.servo")),
+            Some(sv) => {
+                let f = "protocols.servo";
+                self.within(
+                    &format!("{f}.observe_s"),
+                    sv.observe_s,
+                    (dt, MAX_OBSERVE_S),
+                    "s",
+                    "",
+                )?;
+                if sv.bisections > MAX_SERVO_BISECTIONS {
+                    return Err(self.err(
+                        &format!("{f}.bisections"),
+                        format!(
+                            "must be at most {MAX_SERVO_BISECTIONS}, got {}",
+                            sv.bisections
+                        ),
+                    ));
+                }
+                Some(ServoProtocol {
+                    observe_s: sv.observe_s,
+                    bisections: sv.bisections,
+                })
+            }
+            None => None,
+        };
         Ok(Protocols {
             stiffness,
             stability,
             slip,
             disturbance,
+            servo,
         })
     }
 
@@ -1478,6 +1507,7 @@ impl Validator<'_> {
             ("pass.eigen_rel_tol", p.eigen_rel_tol),
             ("pass.slip_onset_rel_tol", p.slip_onset_rel_tol),
             ("pass.growth_rate_rel_tol", p.growth_rate_rel_tol),
+            ("pass.servo_limit_rel_tol", p.servo_limit_rel_tol),
         ] {
             self.within(field, v, (0.0, MAX_REL_TOL), "", why)?;
         }
@@ -1485,6 +1515,7 @@ impl Validator<'_> {
             eigen_rel_tol: p.eigen_rel_tol,
             slip_onset_rel_tol: p.slip_onset_rel_tol,
             growth_rate_rel_tol: p.growth_rate_rel_tol,
+            servo_limit_rel_tol: p.servo_limit_rel_tol,
         })
     }
 

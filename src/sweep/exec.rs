@@ -385,8 +385,8 @@ fn open_journal(path: &Path, header: &Header, restart: bool) -> Result<BTreeSet<
                 return Err(SweepError::Journal {
                     path: path.into(),
                     message: format!(
-                        "holds the journal of another sweep or shard (`{}`, shard {}, {} points); \
-                         use another --out, or --restart to discard it",
+                        "holds the journal of another sweep, shard or build (`{}`, shard {}, {} \
+                         points); use another --out, or --restart to discard it",
                         h.name, h.shard, h.points
                     ),
                 });

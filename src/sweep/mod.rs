@@ -216,8 +216,8 @@ pub struct Sweep {
     pub sampling: Sampling,
     /// The axes.
     pub axes: Vec<Axis>,
-    /// SHA-256 of the sweep file's and the base scenario's texts and of the crate version: a
-    /// journal written for another fingerprint is not resumed.
+    /// SHA-256 of the sweep file's and the base scenario's texts, the crate version and the
+    /// running executable: a journal written for another fingerprint is not resumed.
     pub fingerprint: String,
 }
 
@@ -304,7 +304,7 @@ impl Sweep {
             .count_checked()
             .map_err(|m| invalid("axes".into(), m))?;
         debug_assert!(count >= 1);
-        sweep.fingerprint = fingerprint(&[&src, &base_src, env!("CARGO_PKG_VERSION")]);
+        sweep.fingerprint = fingerprint(&[&src, &base_src, env!("CARGO_PKG_VERSION"), build_id()]);
         check_name(&sweep.name).map_err(|m| invalid("name".into(), m))?;
         Ok(sweep)
     }
@@ -434,6 +434,24 @@ fn resolve_base(base: &str, dir: &Path) -> Result<PathBuf, String> {
         return Ok(beside);
     }
     Scenario::resolve(base).map_err(|e| e.to_string())
+}
+
+/// The SHA-256 of the running executable (once per process): a journal written by another
+/// build is not resumed, since its rows may differ.
+fn build_id() -> &'static str {
+    static ID: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    ID.get_or_init(|| {
+        std::env::current_exe()
+            .and_then(std::fs::read)
+            .map(|bytes| {
+                use sha2::{Digest, Sha256};
+                Sha256::digest(&bytes)
+                    .iter()
+                    .map(|b| format!("{b:02x}"))
+                    .collect()
+            })
+            .unwrap_or_else(|_| "unknown build".into())
+    })
 }
 
 fn fingerprint(parts: &[&str]) -> String {

@@ -29,6 +29,8 @@ struct Kept {
     predicted: Option<bool>,
     model: Option<bool>,
     lambda: [Option<f64>; 3],
+    /// The servo-limit protocol's factors: predicted, measured.
+    servo: [Option<f64>; 2],
 }
 
 /// Accumulates the rows of a table.
@@ -86,6 +88,7 @@ impl Summary {
                 r.lambda_min_model,
                 r.lambda_min_measured,
             ],
+            servo: [r.servo_limit_predicted, r.servo_limit_measured],
         });
     }
 
@@ -177,6 +180,21 @@ impl Summary {
         if numeric.len() >= 2 {
             self.map_plot(&figs.join("map.svg"), numeric[0], numeric[1])
                 .map_err(|e| plot_err(&figs, e))?;
+        }
+        let col = |name: &str| {
+            self.columns
+                .iter()
+                .position(|c| c.numeric && c.path == name)
+        };
+        if let Some(rate) = col("control.servo_rate_hz")
+            && self.rows.iter().any(|r| r.servo[0].is_some())
+        {
+            self.servo_plot(
+                &figs.join("servo_limit.svg"),
+                rate,
+                col("control.stiffness_scale"),
+            )
+            .map_err(|e| plot_err(&figs, e))?;
         }
         let path = dir.join("summary.md");
         std::fs::write(&path, md).map_err(|source| SweepError::Io { path, source })
@@ -342,6 +360,99 @@ impl Summary {
                 .map_err(|e| e.to_string())?
                 .label(name)
                 .legend(move |(x, y)| Circle::new((x + 8, y), 3, color.filled()));
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| e.to_string())?;
+        root.present().map_err(|e| e.to_string())
+    }
+
+    /// The servo-limit protocol's boundary (thesis §3.4.2) against the servo rate: per
+    /// stiffness scale, the predicted limit (line) and the measured one (dots), both as
+    /// stiffness scale × factor.
+    fn servo_plot(&self, path: &Path, rate: usize, scale: Option<usize>) -> Result<(), String> {
+        let root = SVGBackend::new(path, (680, 480)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let pts: Vec<(f64, f64, Option<f64>, Option<f64>)> = self
+            .rows
+            .iter()
+            .filter_map(|r| {
+                let s = scale.and_then(|k| r.numbers[k]).unwrap_or(1.0);
+                Some((
+                    r.numbers[rate]?,
+                    s,
+                    r.servo[0].map(|p| p * s),
+                    r.servo[1].map(|m| m * s),
+                ))
+            })
+            .collect();
+        let ys = pts.iter().flat_map(|p| [p.2, p.3]).flatten();
+        let (y0, y1) = ys.fold((f64::INFINITY, 0.0f64), |(a, b), y| (a.min(y), b.max(y)));
+        let (x0, x1) = pts.iter().fold((f64::INFINITY, 0.0f64), |(a, b), p| {
+            (a.min(p.0), b.max(p.0))
+        });
+        if !(y0.is_finite() && x0.is_finite() && y0 > 0.0 && x0 > 0.0) {
+            return Ok(());
+        }
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!(
+                    "{}: where the sampled stiffness loop loses stability",
+                    self.name
+                ),
+                ("sans-serif", 17),
+            )
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(
+                (x0 / 1.2..x1 * 1.2).log_scale(),
+                (y0 / 1.3..y1 * 1.3).log_scale(),
+            )
+            .map_err(|e| e.to_string())?;
+        chart
+            .configure_mesh()
+            .x_desc("servo rate, Hz")
+            .y_desc("stiffness scale at the limit")
+            .draw()
+            .map_err(|e| e.to_string())?;
+        let mut scales: Vec<f64> = pts.iter().map(|p| p.1).collect();
+        scales.sort_by(f64::total_cmp);
+        scales.dedup();
+        let palette = [
+            RGBColor(40, 110, 220),
+            RGBColor(220, 120, 30),
+            RGBColor(30, 160, 70),
+            RGBColor(160, 60, 170),
+            RGBColor(120, 120, 120),
+        ];
+        for (k, s) in scales.iter().enumerate() {
+            let color = palette[k % palette.len()];
+            let mut line: Vec<(f64, f64)> = pts
+                .iter()
+                .filter(|p| p.1 == *s)
+                .filter_map(|p| Some((p.0, p.2?)))
+                .collect();
+            line.sort_by(|a, b| a.0.total_cmp(&b.0));
+            chart
+                .draw_series(LineSeries::new(line, color.stroke_width(2)))
+                .map_err(|e| e.to_string())?
+                .label(format!("scale {s}: predicted"))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color));
+            chart
+                .draw_series(
+                    pts.iter()
+                        .filter(|p| p.1 == *s)
+                        .filter_map(|p| Some((p.0, p.3?)))
+                        .map(|p| Circle::new(p, 5, color.filled())),
+                )
+                .map_err(|e| e.to_string())?
+                .label(format!("scale {s}: measured"))
+                .legend(move |(x, y)| Circle::new((x + 8, y), 5, color.filled()));
         }
         chart
             .configure_series_labels()

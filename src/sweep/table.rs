@@ -107,6 +107,12 @@ pub struct Row {
     /// stable.
     #[serde(default)]
     pub servo_stiffness_limit: Option<f64>,
+    /// The servo-limit protocol's predicted factor on the joint stiffness.
+    #[serde(default)]
+    pub servo_limit_predicted: Option<f64>,
+    /// Its measured factor.
+    #[serde(default)]
+    pub servo_limit_measured: Option<f64>,
     /// Physics steps of the point.
     pub steps: u64,
     /// Wall-clock time of the point, s (the one column that is not deterministic).
@@ -157,6 +163,8 @@ impl Row {
             slip_onset_measured_n: None,
             servo_spectral_radius: None,
             servo_stiffness_limit: None,
+            servo_limit_predicted: None,
+            servo_limit_measured: None,
             steps: 0,
             wall_s: p.wall_s,
         }
@@ -254,6 +262,8 @@ impl Row {
             slip_onset_measured_n: slip.and_then(|s| s.measured_onset_n),
             servo_spectral_radius: servo.map(|s| s.spectral_radius),
             servo_stiffness_limit: servo.and_then(|s| s.stiffness_limit),
+            servo_limit_predicted: g.servo_limit.as_ref().and_then(|s| s.predicted_limit),
+            servo_limit_measured: g.servo_limit.as_ref().and_then(|s| s.measured_limit),
             steps,
             wall_s: p.wall_s,
         }
@@ -306,6 +316,8 @@ pub fn schema(axes: &[Column]) -> Schema {
         f("slip_onset_measured_n", DataType::Float64, true),
         f("servo_spectral_radius", DataType::Float64, true),
         f("servo_stiffness_limit", DataType::Float64, true),
+        f("servo_limit_predicted", DataType::Float64, true),
+        f("servo_limit_measured", DataType::Float64, true),
         f("steps", DataType::UInt64, false),
         f("wall_s", DataType::Float64, false),
     ]);
@@ -364,6 +376,8 @@ pub fn batch(schema: &Arc<Schema>, axes: &[Column], rows: &[Row]) -> RecordBatch
         f64s(&|r| r.slip_onset_measured_n),
         f64s(&|r| r.servo_spectral_radius),
         f64s(&|r| r.servo_stiffness_limit),
+        f64s(&|r| r.servo_limit_predicted),
+        f64s(&|r| r.servo_limit_measured),
         u64s(&|r| r.steps),
         f64s(&|r| Some(r.wall_s)),
     ]);

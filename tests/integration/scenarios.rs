@@ -208,6 +208,7 @@ fn every_shipped_scenario_has_a_golden_and_a_test() {
 const TESTED: &[&str] = &[
     "cube",
     "cube_kp_unstable",
+    "cube_servo",
     "duck",
     "hex_nut",
     "hexprism",
@@ -486,6 +487,30 @@ fn cube_kp_unstable() {
     // too slow to be seen in the window (observable: false), and about y the fingers slide as
     // the cube turns away (fingers_slid: true): reported, not judged.
     turned_away(release(&report, "weak-tangent", 5), 0.1);
+}
+
+/// Issue 16 item 7 (thesis §3.4.2: high stiffness needs a fast servo): at 50 Hz the grasp's
+/// sampled loop loses stability at a factor on the joint stiffness that `harness::sampled`
+/// predicts (the settled grasp, tendons' elasticity, zero-order hold): measured by trials from
+/// fresh grasps, within `pass.servo_limit_rel_tol` (10%, judged by `check`).
+#[test]
+fn cube_servo() {
+    let report = check("cube_servo");
+    let g = &report.grasps[0];
+    let sv = g.servo_limit.as_ref().expect("servo-limit report");
+    let (p, m) = (sv.predicted_limit.unwrap(), sv.measured_limit.unwrap());
+    assert!((1.5..10.0).contains(&p), "predicted ×{p}");
+    let [lo, hi] = sv.bracket.unwrap();
+    assert!(lo < m && m < hi && hi / lo < 1.1, "{sv:#?}");
+    // The trials bracket it: stable below, unstable above.
+    assert!(
+        sv.trials.iter().all(|t| t.stable == (t.factor <= lo)),
+        "{sv:#?}"
+    );
+    // The nominal grasp is stable at 50 Hz, with the margin the plan predicts.
+    let servo = g.predicted.servo.as_ref().unwrap();
+    assert!(servo.stable && servo.continuous_stable && servo.spectral_radius < 1.0);
+    assert!(servo.stiffness_limit.unwrap() > 1.0);
 }
 
 /// Issue 16: `cube` at μ = 0.3 did not return on axis 3 (residual 80%) while its fingers did
