@@ -441,15 +441,12 @@ fn resolve_base(base: &str, dir: &Path) -> Result<PathBuf, String> {
 fn build_id() -> &'static str {
     static ID: std::sync::OnceLock<String> = std::sync::OnceLock::new();
     ID.get_or_init(|| {
+        use sha2::{Digest, Sha256};
+        let mut h = Sha256::new();
         std::env::current_exe()
-            .and_then(std::fs::read)
-            .map(|bytes| {
-                use sha2::{Digest, Sha256};
-                Sha256::digest(&bytes)
-                    .iter()
-                    .map(|b| format!("{b:02x}"))
-                    .collect()
-            })
+            .and_then(std::fs::File::open)
+            .and_then(|mut f| std::io::copy(&mut f, &mut h))
+            .map(|_| h.finalize().iter().map(|b| format!("{b:02x}")).collect())
             .unwrap_or_else(|_| "unknown build".into())
     })
 }
