@@ -152,8 +152,15 @@ fn columns(sweep: &Sweep) -> Vec<Column> {
 /// same sweep).
 pub fn run(sweep: &Sweep, opts: &ExecOptions) -> Result<ExecSummary, SweepError> {
     let t0 = Instant::now();
-    sweep.validate_points()?;
+    let bar = progress(sweep.count(), opts.quiet);
+    bar.set_message(format!("{}: validating", sweep.name));
+    for i in 0..sweep.count() {
+        sweep.scenario(&sweep.point(i))?;
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
     std::fs::create_dir_all(&opts.out).map_err(io_err(&opts.out))?;
+    let _lock = lock(&opts.out)?;
     let header = Header {
         graspbench_sweep: JOURNAL_VERSION,
         name: sweep.name.clone(),
@@ -226,6 +233,7 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<ExecSummary, SweepError> {
     let mut header = read_header(&first.join(JOURNAL))?;
     header.shard = Shard::ALL;
     std::fs::create_dir_all(out).map_err(io_err(out))?;
+    let _lock = lock(out)?;
     let path = out.join(JOURNAL);
     for d in dirs {
         if std::path::absolute(d).ok() == std::path::absolute(out).ok() {
@@ -355,6 +363,29 @@ fn finish(
         statuses: summary.statuses(),
         wall_s: t0.elapsed().as_secs_f64(),
     })
+}
+
+/// The lock file of an output folder: one sweep (or merge) writes a folder at a time.
+pub const LOCK: &str = ".sweep.lock";
+
+/// Takes the output folder's lock (held until the returned file is dropped); another process
+/// holding it is an error, not a wait.
+fn lock(dir: &Path) -> Result<std::fs::File, SweepError> {
+    let path = dir.join(LOCK);
+    let f = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(io_err(&path))?;
+    match f.try_lock() {
+        Ok(()) => Ok(f),
+        Err(std::fs::TryLockError::WouldBlock) => Err(SweepError::Journal {
+            path: dir.into(),
+            message: "another sweep or merge is writing this folder (it holds .sweep.lock)".into(),
+        }),
+        Err(std::fs::TryLockError::Error(e)) => Err(io_err(&path)(e)),
+    }
 }
 
 /// Checks (or creates) the journal at `path` for `header`; returns the points it holds. A
@@ -599,6 +630,17 @@ mod tests {
         assert!(e.contains("(no message)"), "{e}");
         // The next point starts clean.
         assert_eq!(guarded(|| "ok"), Ok("ok"));
+    }
+
+    #[test]
+    fn one_writer_per_output_folder() {
+        let dir = std::env::temp_dir().join(format!("graspbench-lock-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let held = lock(&dir).unwrap();
+        let e = lock(&dir).unwrap_err().to_string();
+        assert!(e.contains("another sweep"), "{e}");
+        drop(held);
+        lock(&dir).unwrap();
     }
 
     #[test]
