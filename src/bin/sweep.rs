@@ -14,7 +14,12 @@ use std::process::ExitCode;
 
 /// Run a graspbench sweep.
 #[derive(Parser, Debug)]
-#[command(version, about, args_conflicts_with_subcommands = true)]
+#[command(
+    version,
+    about,
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true
+)]
 struct Args {
     #[command(subcommand)]
     command: Option<Command>,
@@ -25,6 +30,7 @@ struct Args {
 #[derive(clap::Args, Debug)]
 struct RunArgs {
     /// Sweep file (`sweeps/<name>.ron`), or a name resolved in `sweeps/`.
+    #[arg(required = true)]
     sweep: Option<String>,
     /// Output folder (default `out/sweeps/<name>/`, or `…/<name>/shard-<i>-of-<n>/` with
     /// `--shard`).
@@ -103,14 +109,22 @@ fn main() -> ExitCode {
 }
 
 fn run(a: RunArgs) -> Result<(ExecSummary, PathBuf), SweepError> {
-    let Some(name) = a.sweep else {
-        return Err(SweepError::Invalid {
-            path: PathBuf::new(),
-            field: "sweep".into(),
-            message: "give a sweep file (`sweep sweeps/cube_servo.ron`) or `sweep merge …`".into(),
-        });
-    };
+    let name = a.sweep.expect("clap requires the sweep file");
     let path = resolve(&name);
+    if !path.is_file() {
+        return Err(SweepError::Invalid {
+            path: path.clone(),
+            field: "sweep".into(),
+            message: format!(
+                "no sweep file `{name}` (looked for it as given and in sweeps/ as `{}`)",
+                if name.ends_with(".ron") {
+                    name.clone()
+                } else {
+                    format!("{name}.ron")
+                }
+            ),
+        });
+    }
     let sweep = Sweep::load(&path)?;
     if a.check {
         sweep.validate_points()?;

@@ -185,6 +185,17 @@ fn a_bad_point_exits_2_naming_its_axis_and_value_before_anything_runs() {
 }
 
 #[test]
+fn a_missing_sweep_file_exits_2() {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_sweep"))
+        .args(["no_such_sweep", "--quiet"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("no sweep file `no_such_sweep`"), "{err}");
+}
+
+#[test]
 fn failures_errors_and_unsimulated_points_are_rows() {
     // A grasp the synthesis cannot hold is a row with its reason, not an error;
     // synthesis-only points have no simulated columns.
