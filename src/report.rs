@@ -452,8 +452,9 @@ pub struct StabilityLimit {
     pub first_failed: Option<f64>,
     /// Every release tried, in order.
     pub trials: Vec<StabilityAxis>,
-    /// Why the search stopped early, when a release broke the execution (the search on this
-    /// axis ends there; the next axis starts from a fresh grasp).
+    /// Why the search stopped early: a release broke the execution (the search on this axis
+    /// ends there; the next axis starts from a fresh grasp), or the next amplitude is beyond
+    /// what a release observes (a tenth of the object's size, `MAX_FREE_ROTATION_RAD`).
     #[serde(default)]
     pub stopped_by: Option<String>,
     /// The search on this axis started from a fresh grasp of the same plan (the previous axis

@@ -1101,11 +1101,31 @@ fn stability_limits(
             limit.fresh_grasp = s.fresh_if_dirty(obs)?;
         }
         let mut amp = base.amplitude;
+        // A release past these bounds ends at once (the object counts as dropped, or as turned
+        // away): the search stops there instead of reporting it as the limit.
+        let bound = if base.axis < 3 {
+            crate::scenario::MAX_TRANSLATION_AMPLITUDE_SIZES * s.g.object.size
+        } else {
+            run::MAX_FREE_ROTATION_RAD
+        };
         for _ in 0..doublings {
             if limit.first_failed.is_some() {
                 break;
             }
             amp *= 2.0;
+            if amp.abs() > bound {
+                limit.stopped_by = Some(format!(
+                    "the next amplitude, {:.4e}, is beyond what a release can observe ({bound:.4e}: \
+                     the object would count as {})",
+                    amp.abs(),
+                    if base.axis < 3 {
+                        "dropped"
+                    } else {
+                        "turned away"
+                    }
+                ));
+                break;
+            }
             // A trial that slipped the fingers leaves another grasp: the next starts afresh.
             s.fresh_if_dirty(obs)?;
             let r =

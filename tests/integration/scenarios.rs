@@ -513,6 +513,42 @@ fn cube_servo() {
     assert!(servo.stiffness_limit.unwrap() > 1.0);
 }
 
+/// The largest-return search stops at what a release can observe (a tenth of the object's size
+/// in translation: the object would count as dropped) and says so, instead of reporting the
+/// doubled amplitude as the limit.
+#[test]
+fn the_largest_return_search_stops_at_the_release_bound() {
+    // The ring's outside-in grasp comes back from 8 mm along x (frictionless fingers slide,
+    // the fingers' dampers settle it); 16 mm is beyond 0.1 sizes (14.4 mm).
+    let src = r#"(
+        name: "ring_bound",
+        object: (shape: TriangularRing(outer_edge: 0.12, inner_edge: 0.075, height: 0.04),
+                 pose: (position: (0.0, 0.0, 0.09), rpy_deg: (0.0, 0.0, -60.0)), mass: 0.1, planar: true),
+        contact: (model: Frictionless),
+        hand: (urdf: "assets/hand/graspbench_hand.urdf", tendons: "assets/hand/graspbench_hand_strong.tendons.ron"),
+        sim: (finger_links_collide: false),
+        grasps: [(label: "outside-in", points: [(face: "outer2"), (face: "outer0"), (face: "outer1")],
+                  internal_force: 3.0, springs: PerContact(k_normal: 1000.0))],
+        protocols: (
+            stiffness: None,
+            stability: Some((translation: 8e-3, rotation: 0.02, observe_s: 0.3, axes: [0], doublings: 2)),
+        ),
+    )"#;
+    let scn =
+        Scenario::from_str(src, &root().join("ring_bound.ron")).unwrap_or_else(|e| panic!("{e}"));
+    let report = run_scenario(&scn, &QUICK, &mut ()).unwrap_or_else(|e| panic!("{e}"));
+    let st = report.grasps[0].stability.as_ref().unwrap();
+    assert!(st.axes[0].returned, "{:#?}", st.axes[0]);
+    let l = &st.limits[0];
+    assert!(l.trials.is_empty() && l.first_failed.is_none(), "{l:#?}");
+    assert_eq!(l.largest_returned, Some(8e-3));
+    let why = l.stopped_by.as_deref().unwrap_or_default();
+    assert!(
+        why.contains("beyond what a release can observe") && why.contains("dropped"),
+        "{why}"
+    );
+}
+
 /// Issue 16: `cube` at μ = 0.3 did not return on axis 3 (residual 80%) while its fingers did
 /// not slide. The release along x before it had slid the fingers by 4.5 µm (past the slip
 /// onset) and left the cube 13 µm off; the rotation was released from that changed grasp and
