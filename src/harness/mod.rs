@@ -656,9 +656,7 @@ fn stability_failures(
             failures.extend(growth_failure(label, a, g, growth_tol));
             continue;
         }
-        // Stays near the hold pose though it does not come to rest.
-        let kept = a.bounded && (sliding || a.crossings >= 2);
-        if a.predicted_stiffness > 0.0 && !a.returned && !kept {
+        if a.predicted_stiffness > 0.0 && !release_held(a, sliding) {
             let slid = if a.max_slip_m > run::SLIP_ONSET_M {
                 format!(
                     "; the fingers slid up to {:.1} µm: {:e} is beyond the stick region, try a smaller amplitude",
@@ -675,6 +673,13 @@ fn stability_failures(
         }
     }
     failures
+}
+
+/// Whether a release counts as held: back within 10%, or near the hold pose without coming to
+/// rest (bounded, and sliding fingers, which nothing damps, or at least two crossings of the
+/// hold pose). The stability protocol's judgement, and the sweeps' `returned` column.
+pub fn release_held(a: &StabilityAxis, sliding: bool) -> bool {
+    a.returned || (a.bounded && (sliding || a.crossings >= 2))
 }
 
 /// Slip that stabilizes (thesis §4.3.2, Cor. 4.4): at rest after the slip, without regrasping,

@@ -70,25 +70,17 @@ pub struct SampledPlant {
     pub K_passive: DMatrix<f64>,
 }
 
-/// A null-space basis (columns) of `m` by SVD: singular values below `rel` × the largest.
+/// A null-space basis (columns) of `m`: singular values below `rel` × the largest.
 fn null_space(m: &DMatrix<f64>, rel: f64) -> DMatrix<f64> {
-    let (r, c) = m.shape();
-    if r == 0 {
-        return DMatrix::identity(c, c);
+    if m.nrows() == 0 {
+        return DMatrix::identity(m.ncols(), m.ncols());
     }
-    // Pad to square so that the SVD's V spans all of ℝᶜ.
-    let mut sq = DMatrix::zeros(r.max(c), c);
-    sq.view_mut((0, 0), (r, c)).copy_from(m);
-    let svd = sq.svd(false, true);
-    let vt = svd.v_t.expect("v_t was asked for");
-    let smax = svd.singular_values.max();
-    let cols: Vec<usize> = (0..c)
-        .filter(|&k| svd.singular_values[k] <= rel * smax.max(f64::MIN_POSITIVE))
-        .collect();
-    DMatrix::from_fn(c, cols.len(), |i, j| vt[(cols[j], i)])
+    range_of_rows(m, rel).1
 }
 
-/// The column space of `m` complementary to its null space (orthonormal).
+/// Orthonormal bases of the row space of `m` and of its complement, the null space, by SVD
+/// (singular values above and below `rel` × the largest). `m` is padded to square so that the
+/// SVD's V spans all of ℝᶜ.
 fn range_of_rows(m: &DMatrix<f64>, rel: f64) -> (DMatrix<f64>, DMatrix<f64>) {
     let c = m.ncols();
     let mut sq = DMatrix::zeros(m.nrows().max(c), c);

@@ -154,10 +154,7 @@ pub fn run(sweep: &Sweep, opts: &ExecOptions) -> Result<ExecSummary, SweepError>
     let t0 = Instant::now();
     let bar = progress(sweep.count(), opts.quiet);
     bar.set_message(format!("{}: validating", sweep.name));
-    for i in 0..sweep.count() {
-        sweep.scenario(&sweep.point(i))?;
-        bar.inc(1);
-    }
+    sweep.validate_points_with(|| bar.inc(1))?;
     bar.finish_and_clear();
     std::fs::create_dir_all(&opts.out).map_err(io_err(&opts.out))?;
     let _lock = lock(&opts.out)?;

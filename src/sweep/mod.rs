@@ -405,7 +405,16 @@ impl Sweep {
 
     /// Validates every point's scenario, in order; the first invalid point is the error.
     pub fn validate_points(&self) -> Result<(), SweepError> {
-        (0..self.count()).try_for_each(|i| self.scenario(&self.point(i)).map(|_| ()))
+        self.validate_points_with(|| {})
+    }
+
+    /// [`Sweep::validate_points`], calling `each` after every valid point (progress).
+    pub fn validate_points_with(&self, mut each: impl FnMut()) -> Result<(), SweepError> {
+        (0..self.count()).try_for_each(|i| {
+            self.scenario(&self.point(i))?;
+            each();
+            Ok(())
+        })
     }
 }
 

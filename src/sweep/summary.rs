@@ -312,13 +312,7 @@ impl Summary {
                 .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
                 .map_err(|e| e.to_string())?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| e.to_string())?;
-        root.present().map_err(|e| e.to_string())
+        finish(&mut chart, &root, SeriesLabelPosition::MiddleRight)
     }
 
     fn scatter_plot(&self, path: &Path) -> Result<(), String> {
@@ -361,14 +355,7 @@ impl Summary {
                 .label(name)
                 .legend(move |(x, y)| Circle::new((x + 8, y), 3, color.filled()));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| e.to_string())?;
-        root.present().map_err(|e| e.to_string())
+        finish(&mut chart, &root, SeriesLabelPosition::UpperLeft)
     }
 
     /// The servo-limit protocol's boundary (thesis §3.4.2) against the servo rate: per
@@ -454,14 +441,7 @@ impl Summary {
                 .label(format!("scale {s}: measured"))
                 .legend(move |(x, y)| Circle::new((x + 8, y), 5, color.filled()));
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| e.to_string())?;
-        root.present().map_err(|e| e.to_string())
+        finish(&mut chart, &root, SeriesLabelPosition::UpperLeft)
     }
 
     fn map_plot(&self, path: &Path, a: usize, b: usize) -> Result<(), String> {
@@ -509,13 +489,7 @@ impl Summary {
                 .label(name)
                 .legend(move |(x, y)| Circle::new((x + 8, y), 5, color.filled()));
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| e.to_string())?;
-        root.present().map_err(|e| e.to_string())
+        finish(&mut chart, &root, SeriesLabelPosition::MiddleRight)
     }
 }
 
@@ -529,6 +503,22 @@ struct Group {
     held: u64,
     measured: u64,
     predicted: u64,
+}
+
+/// Draws a chart's legend at `position` and writes the file.
+fn finish<'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, SVGBackend<'a>, CT>,
+    root: &DrawingArea<SVGBackend<'a>, plotters::coord::Shift>,
+    position: SeriesLabelPosition,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    root.present().map_err(|e| e.to_string())
 }
 
 /// A plotting range covering `xs` with a margin (a unit range around a single value).

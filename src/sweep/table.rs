@@ -203,8 +203,6 @@ impl Row {
             || !g.slip.is_empty()
             || g.execution_failure.is_some();
         let held = (simulated && executed).then_some(g.execution_failure.is_none());
-        // The harness' rule (`harness::stability_failures`): back within 10%, or kept near
-        // the hold pose without coming to rest (bounded, and sliding fingers or crossings).
         let sliding = g.contacts.iter().all(|c| c.model == "frictionless");
         let returned = g
             .stability
@@ -213,7 +211,7 @@ impl Row {
             .map(|s| {
                 s.axes
                     .iter()
-                    .all(|a| a.returned || (a.bounded && (sliding || a.crossings >= 2)))
+                    .all(|a| crate::harness::release_held(a, sliding))
             });
         let measured_stable = match (held, returned, lambda_min_measured) {
             (Some(false), ..) => Some(false),
