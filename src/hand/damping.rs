@@ -160,8 +160,11 @@ mod tests {
             let Dp = discrete_damper(&D, &M, dt).expect("invertible");
             prop_assert!((Dp - Dp.transpose()).norm() <= 1e-9 * Dp.norm());
             let rate = (M.try_inverse().expect("M") * Dp).complex_eigenvalues();
+            // Δt·λ = Δt·μ/(1 + Δt·μ) for each eigenvalue μ of M⁻¹D: below 1 in exact arithmetic,
+            // within rounding of 1 once the mode saturates (Δt·μ ≈ 10⁷ at the largest `big`,
+            // where forming (I + Δt·M⁻¹D)⁻¹ and the non-symmetric eigensolve cost ~10⁻¹⁰).
             for z in rate.iter() {
-                prop_assert!(z.re * dt < 1.0 && z.re > -1e-9, "Δt·λ = {}", z.re * dt);
+                prop_assert!(z.re * dt < 1.0 + 1e-8 && z.re > -1e-9, "Δt·λ = {}", z.re * dt);
             }
             let tiny = 1e-9 / (M.try_inverse().expect("M").norm() * D.norm());
             let small = discrete_damper(&D, &M, tiny).expect("invertible");
