@@ -375,9 +375,31 @@ fn write_target(s: &mut String, g: &crate::report::GraspReport) {
 /// The releases and the largest-return search.
 fn write_stability(s: &mut String, st: &crate::report::StabilityReport) {
     let back = st.axes.iter().filter(|a| a.returned).count();
+    let neutral = st
+        .axes
+        .iter()
+        .filter(|a| a.neutral_residual.is_some())
+        .count();
+    let away = st
+        .axes
+        .iter()
+        .filter(|a| a.growth.as_ref().is_some_and(|g| g.observable))
+        .count();
+    let mut also = Vec::new();
+    if neutral > 0 {
+        also.push(format!("{neutral} on a neutral mode (no stiffness: stays)"));
+    }
+    if away > 0 {
+        also.push(format!("{away} on an unstable mode (turns away)"));
+    }
+    let also = if also.is_empty() {
+        String::new()
+    } else {
+        format!("; {}", also.join(", "))
+    };
     let _ = writeln!(
         *s,
-        "  stability: returned after release on {back}/{} axes",
+        "  stability: returned after release on {back}/{} axes{also}",
         st.axes.len()
     );
     for l in &st.limits {

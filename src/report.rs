@@ -498,7 +498,18 @@ pub struct StabilityAxis {
     /// rate, predicted and measured.
     #[serde(default)]
     pub growth: Option<GrowthReport>,
+    /// The displacement along the axis the full model cannot restore, same unit as
+    /// `amplitude`: the release's part on the model's neutral modes (zero eigenvalue, e.g.
+    /// two hard fingers about the segment joining them, thesis Eq. 3.33), when it holds at
+    /// least a tenth of the release and no unstable mode is excited. The object should stay
+    /// there (`residual` within [`NEUTRAL_RESIDUAL_TOL`] of the amplitude from it).
+    #[serde(default)]
+    pub neutral_residual: Option<f64>,
 }
+
+/// A release onto a neutral mode must end within this fraction of the amplitude of the
+/// displacement the model cannot restore ([`StabilityAxis::neutral_residual`]).
+pub const NEUTRAL_RESIDUAL_TOL: f64 = 0.25;
 
 /// A free motion within this many times the release amplitude is bounded.
 pub const BOUNDED_PEAK_RATIO: f64 = 2.0;

@@ -78,6 +78,13 @@ pub enum RunError {
         /// Finger index.
         finger: usize,
     },
+    /// A finger of the hand is neither grasping nor parked in the plan (the planner plans
+    /// every finger).
+    #[error("synthesis: finger {finger} is neither grasping nor parked in the plan")]
+    FingerNotPlanned {
+        /// Finger index.
+        finger: usize,
+    },
     /// A planned spring models no contact (every spring the planner builds has one).
     #[error("synthesis: spring {spring} models no contact")]
     SpringWithoutContact {
@@ -599,6 +606,7 @@ fn judge_simulation(
         let comparison =
             compare_eigenvalues(&m_eigs, full_eigs, &syn.thesis_eigs, &target_eigs, tol);
         failures.extend(comparison_failure(&plan.label, &comparison));
+        failures.extend(neutral_failures(&plan.label, &m_eigs, full_eigs));
         m.comparison = Some(comparison);
         m.measured = Some(MeasuredReport {
             K: rows6(Km),
@@ -633,6 +641,9 @@ fn judge_simulation(
 ///   when the predicted growth cannot reach that within the window
 ///   ([`GrowthReport::observable`]), the rate not judged when the fingers slid
 ///   ([`GrowthReport::fingers_slid`]);
+/// - a release onto a neutral mode of the full model (no stiffness, thesis Eq. 3.33;
+///   [`StabilityAxis::neutral_residual`]) must stay bounded and end within
+///   [`NEUTRAL_RESIDUAL_TOL`] of the amplitude from the part the model cannot restore;
 /// - otherwise a stable axis (K positive along it) must bring the object back within 10%, or
 ///   keep it within [`BOUNDED_PEAK_RATIO`] of the amplitude: when the fingers slide without
 ///   friction (`sliding`: no damper acts on the object and its energy is conserved), or when it
@@ -656,6 +667,16 @@ fn stability_failures(
             failures.extend(growth_failure(label, a, g, growth_tol));
             continue;
         }
+        if let Some(r) = a.neutral_residual {
+            let off = (a.residual - r).abs();
+            if !a.bounded || off > NEUTRAL_RESIDUAL_TOL * a.amplitude.abs() {
+                failures.push(format!(
+                    "grasp `{label}`: stability: release along axis {} from {:e} is on a neutral mode (no stiffness: it should stay at {r:.3e}), but it ended at {:.3e} (peak {:.2}× the amplitude)",
+                    a.axis, a.amplitude, a.residual, a.peak_ratio
+                ));
+            }
+            continue;
+        }
         if a.predicted_stiffness > 0.0 && !release_held(a, sliding) {
             let slid = if a.max_slip_m > run::SLIP_ONSET_M {
                 format!(
@@ -673,6 +694,28 @@ fn stability_failures(
         }
     }
     failures
+}
+
+/// Neutral modes, measured (thesis Eq. 3.33: two hard fingers do not resist a rotation about
+/// the segment joining them): where the full model's normalized eigenvalue is zero
+/// (`|λ| < ZERO_EIGENVALUE_REL·λ_max`), the measured one must be zero by the same rule, i.e.
+/// within the noise floor `ZERO_EIGENVALUE_REL·λ_max` of the measured `K̃`. Eigenvalues are
+/// matched in ascending order (both sorted).
+fn neutral_failures(label: &str, measured: &[f64], full: &[f64]) -> Vec<String> {
+    let lmax = measured.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    measured
+        .iter()
+        .zip(full)
+        .enumerate()
+        .filter(|(_, (m, p))| **p == 0.0 && **m != 0.0)
+        .map(|(k, (m, _))| {
+            format!(
+                "grasp `{label}`: the full model has no stiffness along mode λ{k} (a neutral mode), but the measured λ{k} = {m:.4e} N/m is above the noise floor {:.1e}·λ_max = {:.2e} N/m",
+                ZERO_EIGENVALUE_REL,
+                ZERO_EIGENVALUE_REL * lmax
+            )
+        })
+        .collect()
 }
 
 /// Whether a release counts as held: back within 10%, or near the hold pose without coming to

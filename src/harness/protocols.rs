@@ -24,7 +24,7 @@ use crate::scenario::{
     DisturbanceProtocol, Scenario, ServoProtocol, SlipProtocol, StabilityProtocol,
 };
 use crate::sim::{ObjectSpec, Sim, SimConfig};
-use crate::stiffness::modes::{Mode, excited_unstable, modes};
+use crate::stiffness::modes::{Mode, excited_unstable, is_neutral, modes, neutral_part};
 use nalgebra::{DVector, Isometry3, Matrix3, Matrix6, Vector3, Vector6};
 
 /// The watchdog's budget is this many times the scenario's bound on a grasp's simulated time
@@ -434,7 +434,8 @@ fn full_model(g: &Grasping<'_>, ex: &run::Execution<'_>) -> Result<Settled, RunE
     let q = ex.sim.joint_positions();
     let contacts = ex.sim.contacts();
     let mut fingers = Vec::new();
-    for (f, pf) in g.hand.fingers.iter().zip(&g.plan.fingers) {
+    for pf in &g.plan.fingers {
+        let f = &g.hand.fingers[pf.index];
         let theta0 = Vector3::from_fn(|k, _| q[f.joints[k]]);
         let kc: Vec<f64> = contacts
             .iter()
@@ -614,7 +615,7 @@ impl FreeMotion {
         let rates = (0..modes.len())
             .map(|k| {
                 let mu0 = modes[k].mu;
-                (mu0 < 0.0)
+                (mu0 < 0.0 && !is_neutral(&modes, k))
                     .then(|| dynamic_rate(&settled.K_full, &M, axes, &fingers, k, mu0))
                     .flatten()
             })
@@ -643,7 +644,22 @@ impl FreeMotion {
             bounded: r.peak_ratio <= BOUNDED_PEAK_RATIO,
             crossings: r.crossings,
             growth: self.growth(axis, amp, r),
+            neutral_residual: self.neutral_residual(axis, amp),
         }
+    }
+
+    /// What of a release along `axis` from `amp` the grasp cannot restore, along the axis:
+    /// the release's part on the neutral modes ([`neutral_part`]), when it holds at least a
+    /// tenth of the modal amplitude and no unstable mode is excited.
+    fn neutral_residual(&self, axis: usize, amp: f64) -> Option<f64> {
+        if self.excited(axis, amp).is_some() {
+            return None;
+        }
+        let mut x0 = Vector6::zeros();
+        x0[axis] = amp;
+        let x = neutral_part(&self.modes, &self.on_axes(&x0), 0.1)?;
+        let i = self.axes.iter().position(|&a| a == axis)?;
+        Some(x[i])
     }
 
     /// Sticking fingers slid during the release by more than [`SLID_SIZES`]: the grasp the
@@ -980,10 +996,11 @@ fn after_slip(
     let (scn, plan, size) = (s.g.scn, s.g.plan, s.g.object.size);
     let contacts = s.ex.sim.contacts();
     let stuck =
-        s.g.hand
+        s.g.plan
             .fingers
             .iter()
-            .map(|f| {
+            .map(|pf| {
+                let f = &s.g.hand.fingers[pf.index];
                 let mine: Vec<_> = contacts
                     .iter()
                     .filter(|c| c.link == f.distal_link())

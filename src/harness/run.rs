@@ -176,26 +176,21 @@ fn stiffness_controller(
     dt: f64,
     servo_rate_hz: f64,
 ) -> Result<HandController, RunError> {
-    let laws: Vec<FingerLaw> = plan
+    let laws: Vec<FingerLaw> = hand
         .fingers
         .iter()
-        .map(|pf| FingerLaw {
-            K_theta: pf.K_theta,
-            theta_touch: pf.theta_touch,
-            theta_d: pf.theta_d,
-            damping: pf.damping,
-            mass: pf.mass,
+        .map(|f| {
+            plan.law(f.index)
+                .ok_or(RunError::FingerNotPlanned { finger: f.index })
         })
-        .collect();
+        .collect::<Result<_, _>>()?;
     let config = ControllerConfig {
         servo_rate_hz,
         dt,
         gravity: g_H,
     };
     HandController::new(hand, config, &laws).map_err(|e| match e {
-        HandError::SingularMass { finger } => RunError::MassMatrixNotInvertible {
-            finger: plan.fingers[finger].index,
-        },
+        HandError::SingularMass { finger } => RunError::MassMatrixNotInvertible { finger },
         e => e.into(),
     })
 }
@@ -252,14 +247,12 @@ impl<'h> Execution<'h> {
         let controller = stiffness_controller(hand, &plan, g_H, cfg.dt, servo_rate_hz)?;
         let mut damping = vec![0.0; hand.joints.len()];
         let mut q0 = vec![0.0; hand.joints.len()];
-        for ((f, pf), implicit) in hand
-            .fingers
-            .iter()
-            .zip(&plan.fingers)
-            .zip(controller.implicit_damping())
-        {
+        for (f, implicit) in hand.fingers.iter().zip(controller.implicit_damping()) {
+            let (approach, _) = plan
+                .postures(f.index)
+                .ok_or(RunError::FingerNotPlanned { finger: f.index })?;
             for k in 0..3 {
-                q0[f.joints[k]] = pf.theta_approach[k];
+                q0[f.joints[k]] = approach[k];
                 damping[f.joints[k]] = implicit[k];
             }
         }
@@ -431,10 +424,14 @@ impl<'h> Execution<'h> {
         let n = self.hand.joints.len();
         let mut from = vec![0.0; n];
         let mut to = vec![0.0; n];
-        for (f, pf) in self.hand.fingers.iter().zip(&self.plan.fingers) {
+        for f in &self.hand.fingers {
+            let (approach, touch) = self
+                .plan
+                .postures(f.index)
+                .ok_or(RunError::FingerNotPlanned { finger: f.index })?;
             for k in 0..3 {
-                from[f.joints[k]] = pf.theta_approach[k];
-                to[f.joints[k]] = pf.theta_touch[k];
+                from[f.joints[k]] = approach[k];
+                to[f.joints[k]] = touch[k];
             }
         }
         let (kp, kd) = (50.0, 0.5);
@@ -498,8 +495,8 @@ impl<'h> Execution<'h> {
     pub fn check_contacts(&self, phase: &str) -> Result<(), RunError> {
         let contacts = self.sim.contacts();
         let X = self.sim.object_pose();
-        for (f, pf) in self.hand.fingers.iter().zip(&self.plan.fingers) {
-            let tip = f.distal_link();
+        for pf in &self.plan.fingers {
+            let tip = self.hand.fingers[pf.index].distal_link();
             let mine: Vec<_> = contacts
                 .iter()
                 .filter(|c| c.link == tip && c.normal_force > 0.0)
@@ -826,30 +823,32 @@ impl Execution<'_> {
     }
 
     /// The potential energy of the hand's virtual springs, J: the stiffness law's
-    /// `Σ ½ (θ_d − θ)ᵀ K_θ (θ_d − θ)` over the fingers (the springs of §3.2.3 realized in joint
-    /// space; the tendons' and contacts' own compliance left out).
+    /// `Σ ½ (θ_d − θ)ᵀ K_θ (θ_d − θ)` over the grasping fingers (the springs of §3.2.3 realized
+    /// in joint space; the tendons' and contacts' own compliance and the parked fingers left
+    /// out).
     pub fn spring_energy(&self) -> f64 {
         let q = self.sim.joint_positions();
-        self.hand
+        self.plan
             .fingers
             .iter()
-            .zip(&self.plan.fingers)
-            .map(|(f, pf)| {
-                let d = pf.theta_d - Vector3::from_fn(|k, _| q[f.joints[k]]);
+            .map(|pf| {
+                let j = &self.hand.fingers[pf.index].joints;
+                let d = pf.theta_d - Vector3::from_fn(|k, _| q[j[k]]);
                 0.5 * (d.transpose() * pf.K_theta * d)[0]
             })
             .sum()
     }
 
-    /// Per finger, the mean point of its fingertip's contacts with the object, in O (`None`
-    /// when it touches nothing).
+    /// Per grasping finger (contact order), the mean point of its fingertip's contacts with the
+    /// object, in O (`None` when it touches nothing).
     pub fn contact_points_O(&self) -> Vec<Option<Point3<f64>>> {
         let X_OW = self.sim.object_pose().inverse();
         let contacts = self.sim.contacts();
-        self.hand
+        self.plan
             .fingers
             .iter()
-            .map(|f| {
+            .map(|pf| {
+                let f = &self.hand.fingers[pf.index];
                 let pts: Vec<Vector3<f64>> = contacts
                     .iter()
                     .filter(|c| c.link == f.distal_link() && c.normal_force > 0.0)

@@ -223,6 +223,36 @@ pub struct PlannedFinger {
     pub mass: Matrix3<f64>,
 }
 
+/// A finger the grasp does not use (thesis §3.3.2: two fingers), held by its stiffness law at
+/// a posture clear of the object ([`park_finger`]).
+#[derive(Debug, Clone)]
+pub struct ParkedFinger {
+    /// Finger index.
+    pub index: usize,
+    /// The parked posture, rad.
+    pub theta: Vector3<f64>,
+    /// Joint stiffness holding it there, N·m/rad: `(2π·PARK_FREQUENCY_HZ)²·M(θ)`.
+    pub K_theta: Matrix3<f64>,
+    /// Modal joint damping for `K_theta` and `mass`, N·m·s/rad.
+    pub damping: Matrix3<f64>,
+    /// The finger's joint-space mass matrix at `theta`, kg·m².
+    pub mass: Matrix3<f64>,
+    /// The parked finger's least distance to the object at the planned pose, m.
+    pub clearance_m: f64,
+}
+
+/// The natural frequency of a parked finger's stiffness law, Hz: well below any servo rate
+/// (ω·T ≤ 0.63 at 50 Hz), well above anything that disturbs a finger in free space.
+pub const PARK_FREQUENCY_HZ: f64 = 5.0;
+
+/// The least clearance between a parked finger and the object, as a fraction of the object's
+/// size (with [`PARK_CLEARANCE_MIN_M`] as a floor): the stability releases move the object by
+/// at most a tenth of its size.
+pub const PARK_CLEARANCE_SIZES: f64 = 0.25;
+
+/// The floor of a parked finger's clearance, m.
+pub const PARK_CLEARANCE_MIN_M: f64 = 5e-3;
+
 /// A planned grasp.
 #[derive(Debug, Clone)]
 pub struct PlannedGrasp {
@@ -234,8 +264,10 @@ pub struct PlannedGrasp {
     pub forces: EquilibriumForces,
     /// The virtual springs (thesis model).
     pub springs: SpringSet,
-    /// Per finger.
+    /// Per grasping finger, in contact order (`index` is the hand's finger).
     pub fingers: Vec<PlannedFinger>,
+    /// The hand's other fingers, parked clear of the object.
+    pub parked: Vec<ParkedFinger>,
     /// Reference point for K, in O.
     pub reference_O: Point3<f64>,
     /// The desired-stiffness fit behind the springs, when they were synthesized.
@@ -247,6 +279,45 @@ pub struct PlannedGrasp {
     /// thesis mapping is from the target; `Err(why)` when the full model at the plan could not
     /// be built or linearized (a singular finger): the thesis mapping is then used as planned.
     pub realization: Result<super::realization::Realized, String>,
+}
+
+impl PlannedGrasp {
+    /// The grasping finger that is the hand's finger `index`, if it grasps.
+    pub fn grasping(&self, index: usize) -> Option<&PlannedFinger> {
+        self.fingers.iter().find(|pf| pf.index == index)
+    }
+
+    /// The hand's finger `index`'s `(approach, touch)` postures: a parked finger's posture
+    /// for both. `None` for a finger that is in neither list.
+    pub fn postures(&self, index: usize) -> Option<(Vector3<f64>, Vector3<f64>)> {
+        if let Some(pf) = self.grasping(index) {
+            return Some((pf.theta_approach, pf.theta_touch));
+        }
+        let p = self.parked.iter().find(|p| p.index == index)?;
+        Some((p.theta, p.theta))
+    }
+
+    /// The stiffness law of the hand's finger `index`: a grasping finger's planned law, or a
+    /// parked finger's hold at its posture. `None` for a finger that is in neither list.
+    pub fn law(&self, index: usize) -> Option<crate::hand::FingerLaw> {
+        if let Some(pf) = self.grasping(index) {
+            return Some(crate::hand::FingerLaw {
+                K_theta: pf.K_theta,
+                theta_touch: pf.theta_touch,
+                theta_d: pf.theta_d,
+                damping: pf.damping,
+                mass: pf.mass,
+            });
+        }
+        let p = self.parked.iter().find(|p| p.index == index)?;
+        Some(crate::hand::FingerLaw {
+            K_theta: p.K_theta,
+            theta_touch: p.theta,
+            theta_d: p.theta,
+            damping: p.damping,
+            mass: p.mass,
+        })
+    }
 }
 
 /// Relative tangential stiffness given to a frictionless finger so that its controller holds
@@ -283,6 +354,10 @@ pub fn plan_grasp(
     if scn.sim.finger_links_collide {
         check_finger_clearance(scn, gi, object, hand, &fingers)?;
     }
+    let parked = (0..hand.fingers.len())
+        .filter(|i| !grasp.fingers.contains(i))
+        .map(|i| park_finger(scn, gi, object, hand, &fingers, i))
+        .collect::<Result<Vec<_>, _>>()?;
     let target = super::realization::Target {
         K: &target_K,
         reference_O,
@@ -304,6 +379,7 @@ pub fn plan_grasp(
         forces,
         springs,
         fingers,
+        parked,
         reference_O,
         desired_fit,
         target_K,
@@ -530,7 +606,7 @@ fn plan_springs(
                 forces,
                 &reference_O,
                 object.size,
-                tendon_limits(scn, hand, contacts, forces).as_deref(),
+                tendon_limits(scn, gi, hand, contacts, forces).as_deref(),
             )?;
             desired_fit = Some(fit);
             stiff
@@ -546,6 +622,7 @@ fn plan_springs(
 /// (thesis §3.4.2). `None` when a finger does not reach its contact (planning then says so).
 fn tendon_limits(
     scn: &Scenario,
+    gi: usize,
     hand: &HandModel,
     contacts: &[PointContact],
     forces: &EquilibriumForces,
@@ -556,7 +633,7 @@ fn tendon_limits(
         .iter()
         .enumerate()
         .map(|(i, c)| {
-            let finger = hand.fingers.get(i)?;
+            let finger = hand.fingers.get(*scn.grasps[gi].fingers.get(i)?)?;
             let p_H = (scn.X_HO * c.p).coords;
             let n_H = R_HO * c.n.into_inner();
             let touch = finger.ik_tangent(&p_H, &n_H, 0.0).ok()?;
@@ -595,8 +672,9 @@ fn plan_finger(
 ) -> Result<PlannedFinger, RunError> {
     let grasp: &Grasp = &scn.grasps[gi];
     let R_HO = scn.X_HO.rotation;
-    let finger: &Finger = hand.finger(i).map_err(|e| RunError::Input {
-        field: format!("grasps[{gi}].points"),
+    let fi = grasp.fingers[i];
+    let finger: &Finger = hand.finger(fi).map_err(|e| RunError::Input {
+        field: format!("grasps[{gi}].fingers"),
         message: format!(
             "{} points for a hand with {} fingers (one point per finger, in finger order): {e}",
             contacts.len(),
@@ -620,7 +698,7 @@ fn plan_finger(
         .map_err(|e| RunError::Input {
             field: format!("grasps[{gi}].points[{i}]"),
             message: format!(
-                "finger {i} cannot touch the object at {:?} on face `{}` (in H: {:?}): {e}; move the object (object.pose) or the point, or change the finger order",
+                "finger {fi} cannot touch the object at {:?} on face `{}` (in H: {:?}): {e}; move the object (object.pose) or the point, or change the finger order",
                 [c.p.x, c.p.y, c.p.z],
                 faces[i].0,
                 [p_H.x, p_H.y, p_H.z]
@@ -631,7 +709,7 @@ fn plan_finger(
         .map_err(|e| RunError::Input {
             field: format!("grasps[{gi}].approach_backoff"),
             message: format!(
-                "finger {i} reaches its contact on face `{}` but not the approach posture {} m back along the normal: {e}",
+                "finger {fi} reaches its contact on face `{}` but not the approach posture {} m back along the normal: {e}",
                 faces[i].0, grasp.approach_backoff
             ),
         })?;
@@ -648,16 +726,16 @@ fn plan_finger(
     let theta_d = touch.theta
         + K_theta
             .try_inverse()
-            .ok_or(RunError::SingularJointStiffness { finger: i })?
+            .ok_or(RunError::SingularJointStiffness { finger: fi })?
             * (J.transpose() * F_H);
     // Damping: modal for the finger carrying its share of the object's mass at the contact,
     // so the grasped object's modes are damped too.
     let mass = finger.mass_matrix(&touch.theta);
     let loaded = mass + J.transpose() * J * (scn.mass / contacts.len() as f64);
     let damping = super::damping::modal_damping(&loaded, &K_theta, scn.control.damping_ratio)
-        .ok_or(RunError::MassMatrixNotPositiveDefinite { finger: i })?;
+        .ok_or(RunError::MassMatrixNotPositiveDefinite { finger: fi })?;
     Ok(PlannedFinger {
-        index: i,
+        index: fi,
         face: faces[i].clone(),
         contact: *c,
         K_F_O,
@@ -758,8 +836,8 @@ fn worst_penetration(
     for i in 0..=SAMPLES {
         let s = i as f64 / SAMPLES as f64;
         let mut theta = [Vector3::zeros(); 3];
-        for (k, pf) in fingers.iter().enumerate().take(3) {
-            theta[k] = pf.theta_approach + (pf.theta_touch - pf.theta_approach) * s;
+        for pf in fingers {
+            theta[pf.index] = pf.theta_approach + (pf.theta_touch - pf.theta_approach) * s;
         }
         let X_WL: Vec<_> = hand
             .link_poses(&theta)
@@ -792,6 +870,103 @@ fn worst_penetration(
         }
     }
     Ok(worst)
+}
+
+/// Parks the hand's finger `index`, which grasp `gi` does not use: of the postures on a
+/// 5×5×5 grid of its joint box (0.1 rad inside the limits), the one farthest from the object
+/// with the grasping fingers at their touch postures (every shape of the finger, fingertip
+/// included), held by a stiffness law of [`PARK_FREQUENCY_HZ`] with modal damping. An error
+/// names the finger and the best clearance when no posture is [`PARK_CLEARANCE_SIZES`] of the
+/// object's size clear.
+fn park_finger(
+    scn: &Scenario,
+    gi: usize,
+    object: &Object,
+    hand: &HandModel,
+    grasping: &[PlannedFinger],
+    index: usize,
+) -> Result<ParkedFinger, RunError> {
+    const GRID: usize = 5;
+    const INSET_RAD: f64 = 0.1;
+    let finger = &hand.fingers[index];
+    let spec = super::run::articulation(hand, &vec![0.0; hand.joints.len()]);
+    let X_WO = scn.X_WH * scn.X_HO;
+    let ospec = super::run::object_spec(object, scn.mass, X_WO);
+    let need = (PARK_CLEARANCE_SIZES * object.size).max(PARK_CLEARANCE_MIN_M);
+    let horizon = 4.0 * need;
+    let mut theta = [Vector3::zeros(); 3];
+    for pf in grasping {
+        theta[pf.index] = pf.theta_touch;
+    }
+    let (lo, hi) = (
+        finger.lower.add_scalar(INSET_RAD),
+        finger.upper.add_scalar(-INSET_RAD),
+    );
+    let at = |k: usize, s: usize| {
+        if hi[k] <= lo[k] {
+            0.5 * (finger.lower[k] + finger.upper[k])
+        } else {
+            lo[k] + (hi[k] - lo[k]) * s as f64 / (GRID - 1) as f64
+        }
+    };
+    let mut best: Option<(f64, Vector3<f64>)> = None;
+    for s in 0..GRID * GRID * GRID {
+        let th = Vector3::new(
+            at(0, s / (GRID * GRID)),
+            at(1, (s / GRID) % GRID),
+            at(2, s % GRID),
+        );
+        theta[index] = th;
+        let X_WL: Vec<_> = hand
+            .link_poses(&theta)
+            .into_iter()
+            .map(|x| scn.X_WH * x)
+            .collect();
+        let mut clearance = horizon;
+        for which in [
+            crate::sim::ClearanceShapes::FingerLinks,
+            crate::sim::ClearanceShapes::Fingertips,
+        ] {
+            let cl = crate::sim::link_clearances(&spec, &X_WL, &ospec, &X_WO, which, horizon)
+                .map_err(RunError::Sim)?;
+            for c in cl.iter().filter(|c| finger.links.contains(&c.link)) {
+                clearance = clearance.min(c.distance);
+            }
+        }
+        // The most clearance; ties (everything beyond the horizon) go to the posture nearest
+        // the middle of the joint box.
+        let mid = (finger.lower + finger.upper) * 0.5;
+        let better = best.is_none_or(|(c, b)| {
+            clearance > c + 1e-12 || (clearance > c - 1e-12 && (th - mid).norm() < (b - mid).norm())
+        });
+        if better {
+            best = Some((clearance, th));
+        }
+    }
+    let (clearance_m, theta) = best.expect("the grid is not empty");
+    if clearance_m < need {
+        return Err(RunError::Input {
+            field: format!("grasps[{gi}].fingers"),
+            message: format!(
+                "finger {index} is not used by the grasp and cannot be parked clear of the object: its best posture is {:.1} mm from it (needs {:.1} mm); use it, or move the object (object.pose)",
+                clearance_m * 1e3,
+                need * 1e3
+            ),
+        });
+    }
+    let mass = finger.mass_matrix(&theta);
+    let w = 2.0 * std::f64::consts::PI * PARK_FREQUENCY_HZ;
+    let K_theta = mass * (w * w);
+    let damping = super::damping::modal_damping(&mass, &K_theta, scn.control.damping_ratio)
+        .ok_or(RunError::MassMatrixNotPositiveDefinite { finger: index })?;
+    Ok(ParkedFinger {
+        index,
+        theta,
+        K_theta,
+        damping,
+        mass,
+        clearance_m,
+    })
 }
 
 /// Calls `f` on every permutation of `v[k..]` (Heap-style by swapping), `v[..k]` fixed.

@@ -82,6 +82,93 @@ fn planning_the_cube_without_a_simulator() {
     }
 }
 
+/// Fewer fingers than the hand has (thesis §3.3.2): the two grasping fingers are the ones the
+/// file names, each on its own point; the third is parked where every one of its shapes is at
+/// least the required clearance from the cube, held there by a stiffness law whose set point is
+/// the parked posture (no force); every hand finger has a law and postures, in hand order.
+#[test]
+fn a_two_finger_grasp_parks_the_third_finger_clear_of_the_object() {
+    let scn = scenario("cube_two_fingers");
+    let object = setup::build_object(&scn.shape).unwrap();
+    let hand = HandModel::load(&scn.urdf, &scn.tendons).unwrap();
+    let plan = setup::plan_grasp(&scn, 0, &object, &hand).unwrap();
+    assert_eq!(
+        plan.fingers.iter().map(|f| f.index).collect::<Vec<_>>(),
+        [0, 2]
+    );
+    assert_eq!(plan.contacts.len(), 2);
+    assert!(
+        (plan.contacts[0].p.x - 0.02).abs() < 1e-12 && (plan.contacts[1].p.x + 0.02).abs() < 1e-12
+    );
+    assert_eq!(plan.parked.len(), 1);
+    let p = &plan.parked[0];
+    assert_eq!(p.index, 1);
+    let need = (setup::PARK_CLEARANCE_SIZES * object.size).max(setup::PARK_CLEARANCE_MIN_M);
+    assert!(
+        p.clearance_m >= need,
+        "parked {} m from the cube, needs {need}",
+        p.clearance_m
+    );
+    // Its clearance, measured again with the simulator's shapes at the planned postures.
+    let mut theta = [p.theta; 3];
+    for f in &plan.fingers {
+        theta[f.index] = f.theta_touch;
+    }
+    let X_WL: Vec<_> = hand
+        .link_poses(&theta)
+        .into_iter()
+        .map(|x| scn.X_WH * x)
+        .collect();
+    let spec = run::articulation(&hand, &vec![0.0; hand.joints.len()]);
+    let X_WO = scn.X_WH * scn.X_HO;
+    let ospec = run::object_spec(&object, scn.mass, X_WO);
+    for which in [
+        crate::sim::ClearanceShapes::FingerLinks,
+        crate::sim::ClearanceShapes::Fingertips,
+    ] {
+        for c in crate::sim::link_clearances(&spec, &X_WL, &ospec, &X_WO, which, 1.0).unwrap() {
+            if hand.fingers[1].links.contains(&c.link) {
+                assert!(c.distance >= p.clearance_m - 1e-12, "{c:?}");
+            }
+        }
+    }
+    let law = plan.law(1).unwrap();
+    assert_eq!(law.theta_d, p.theta);
+    assert_eq!(law.theta_touch, p.theta);
+    assert!(law.K_theta.cholesky().is_some() && law.damping.cholesky().is_some());
+    assert_eq!(plan.postures(1), Some((p.theta, p.theta)));
+    let f2 = plan.grasping(2).unwrap();
+    assert_eq!(plan.postures(2), Some((f2.theta_approach, f2.theta_touch)));
+    assert_eq!(plan.law(2).unwrap().theta_d, f2.theta_d);
+    assert!(plan.grasping(1).is_none() && plan.postures(3).is_none());
+    // Two hard fingers: six springs, five independent (thesis Eq. 3.33): Nguyen's K has one
+    // zero eigenvalue, about P1P2 (x).
+    assert_eq!(plan.springs.linear.len(), 6);
+    let K = plan.springs.stiffness(&plan.reference_O).unwrap().k;
+    let e = normalized_eigenvalues(&K, object.size, &SPATIAL_AXES);
+    assert_eq!(e.iter().filter(|l| **l == 0.0).count(), 1, "{e:?}");
+    assert!(K[(3, 3)].abs() < 1e-9 * K.norm(), "K_rx,rx = {}", K[(3, 3)]);
+    // Eq. 3.33/3.34 in closed form, about the cube's centre: (k₂ + k₅)·d² − 2·f·d about y and
+    // z (tangential springs at ±d, Kp = 2·f·d), for both grasps.
+    for gi in 0..2 {
+        let plan = setup::plan_grasp(&scn, gi, &object, &hand).unwrap();
+        let crate::scenario::SpringSynthesis::PerContact { k_tangent, .. } = scn.grasps[gi].springs
+        else {
+            panic!("per-contact springs")
+        };
+        let (d, f) = (0.02, scn.grasps[gi].internal_force / 2.0);
+        let K = plan.springs.stiffness(&plan.reference_O).unwrap().k;
+        let want = 2.0 * k_tangent * d * d - 2.0 * f * d;
+        for a in [4, 5] {
+            assert!(
+                (K[(a, a)] - want).abs() < 1e-9,
+                "grasp {gi} K[{a}][{a}] = {} vs {want}",
+                K[(a, a)]
+            );
+        }
+    }
+}
+
 /// Synthesis only: the report carries the plan and Nguyen's K, with the full model's and the
 /// measured sides empty, and passes.
 #[test]
@@ -172,6 +259,7 @@ fn axis(predicted_stiffness: f64, returned: bool, max_slip_m: f64) -> StabilityA
         bounded: true,
         crossings: 0,
         growth: None,
+        neutral_residual: None,
     }
 }
 
@@ -209,6 +297,48 @@ fn only_a_stable_axis_must_return() {
     assert!(judge(&st(vec![swinging.clone()])).is_empty());
     swinging.bounded = false;
     assert_eq!(judge(&st(vec![swinging])).len(), 1);
+}
+
+/// A release onto a neutral mode must stay where the model leaves it: bounded, its residual
+/// within `NEUTRAL_RESIDUAL_TOL` of the amplitude from the predicted one; one that comes back
+/// (a stiffness the model does not have) or runs away fails.
+#[test]
+fn a_neutral_release_must_stay_where_it_was_left() {
+    let judge = |a: StabilityAxis| stability_failures("g", &stability(vec![a]), false, 0.1);
+    let stays = StabilityAxis {
+        amplitude: 4e-3,
+        residual: 3.9e-3,
+        neutral_residual: Some(4e-3),
+        ..axis(0.0, false, 0.0)
+    };
+    assert!(judge(stays.clone()).is_empty());
+    let came_back = StabilityAxis {
+        residual: 1e-4,
+        returned: true,
+        ..stays.clone()
+    };
+    let f = judge(came_back);
+    assert!(f.len() == 1 && f[0].contains("neutral mode"), "{f:?}");
+    let ran = StabilityAxis {
+        residual: 9e-3,
+        peak_ratio: 2.3,
+        bounded: false,
+        ..stays
+    };
+    assert_eq!(judge(ran).len(), 1);
+}
+
+/// A predicted zero eigenvalue must be measured as zero (below the noise floor); a nonzero
+/// prediction is left to the comparison.
+#[test]
+fn a_neutral_mode_must_measure_zero() {
+    assert!(neutral_failures("g", &[0.0, 150.0, 2000.0], &[0.0, 151.0, 2001.0]).is_empty());
+    let f = neutral_failures("g", &[0.3, 150.0, 2000.0], &[0.0, 151.0, 2001.0]);
+    assert!(
+        f.len() == 1 && f[0].contains("λ0") && f[0].contains("noise floor"),
+        "{f:?}"
+    );
+    assert!(neutral_failures("g", &[0.3, 150.0], &[0.31, 151.0]).is_empty());
 }
 
 fn unstable_release(peak_ratio: f64, measured: Option<f64>) -> StabilityAxis {

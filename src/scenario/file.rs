@@ -241,10 +241,17 @@ pub struct GraspFile {
     /// distinct (ignoring case) from the other grasps' labels. Default `grasp`.
     #[serde(default = "default_label")]
     pub label: String,
-    /// Grasp points, one per finger (finger index = position in the list), or `Auto` /
-    /// `Auto(candidates: K)`: the synthesis chooses faces, points and finger order (and the
-    /// object's pose when `object.pose` is absent), and executes the best K candidates.
+    /// Grasp points, one per finger (finger index = position in the list, or as `fingers`
+    /// says), or `Auto` / `Auto(candidates: K)`: the synthesis chooses faces, points and finger
+    /// order (and the object's pose when `object.pose` is absent), and executes the best K
+    /// candidates.
     pub points: PointsFile,
+    /// Which of the hand's fingers take the placed points, in point order (`[0, 2]`: two
+    /// points, the first on finger 0, the second on finger 2; the other fingers are parked
+    /// clear of the object). Default (absent or `[]`) `[0, 1, 2]`; required when fewer points
+    /// than fingers are given (thesis §3.3.2, two fingers); not with `Auto`.
+    #[serde(default)]
+    pub fingers: Vec<usize>,
     /// Total normal force the fingers squeeze with (the internal grasp force), N, in
     /// [[`super::MIN_FORCE_N`], [`super::MAX_FORCE_N`]] (1 mN to 10 kN).
     pub internal_force: f64,

@@ -81,6 +81,9 @@ pub enum ScenarioError {
 /// Number of fingers of the hand; every grasp names one point per finger.
 pub const FINGERS: usize = 3;
 
+/// The fewest fingers a placed grasp may use (thesis §3.3.2: two fingers on parallel faces).
+pub const MIN_FINGERS: usize = 2;
+
 /// Most sides of a `Prism`: a hull may have at most [`crate::geometry::MAX_ERODED_PLANES`]
 /// face planes (building the simulator's rounded collider is quadratic in parts, see there),
 /// and an n-prism has n + 2 faces. The same plane limit applies to the hull of a
@@ -456,14 +459,35 @@ mod tests {
 
     #[test]
     fn wrong_finger_count_is_rejected() {
-        let src = MINIMAL.replace(r#", (face: "+y")"#, "");
-        let msg = Scenario::from_str(&src, Path::new("t.ron"))
-            .unwrap_err()
-            .to_string();
+        let one = MINIMAL.replace(r#", (face: "-x"), (face: "+y")"#, "");
+        let msg = err_of(&one);
         assert!(
-            msg.contains("grasps[0].points") && msg.contains("3 fingers"),
+            msg.contains("grasps[0].points") && msg.contains("2 to 3 grasp points, got 1"),
             "{msg}"
         );
+        // Two points: which fingers take them must be said, one distinct finger per point.
+        let two = MINIMAL.replace(r#", (face: "+y")"#, "");
+        let msg = err_of(&two);
+        assert!(
+            msg.contains("grasps[0].fingers") && msg.contains("say which fingers"),
+            "{msg}"
+        );
+        let with_fingers =
+            |f: &str| two.replace("internal_force", &format!("fingers: {f}, internal_force"));
+        let s = Scenario::from_str(&with_fingers("[0, 2]"), Path::new("t.ron")).expect("valid");
+        assert_eq!(s.grasps[0].fingers, vec![0, 2]);
+        for (f, field, part) in [
+            ("[0]", "grasps[0].fingers", "1 fingers for 2 points"),
+            ("[0, 3]", "grasps[0].fingers[1]", "fingers are 0 to 2"),
+            ("[2, 2]", "grasps[0].fingers[1]", "listed twice"),
+        ] {
+            assert_names(&err_of(&with_fingers(f)), field, &[part]);
+        }
+        // Three points default to fingers 0, 1, 2; `Auto` chooses its own order.
+        let s = Scenario::from_str(MINIMAL, Path::new("t.ron")).expect("valid");
+        assert_eq!(s.grasps[0].fingers, vec![0, 1, 2]);
+        let auto = MINIMAL.replace(GRASP, "points: Auto, fingers: [0, 1, 2],");
+        assert_names(&err_of(&auto), "grasps[0].fingers", &["remove `fingers`"]);
     }
 
     /// Validates `src` (as `t.ron`) and returns the error message.

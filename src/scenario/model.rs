@@ -155,6 +155,10 @@ pub struct Grasp {
     pub label: String,
     /// The grasp points: placed, one per finger, or searched by the synthesis.
     pub points: GraspPoints,
+    /// The hand's finger for each placed point, in point order: distinct, each below
+    /// [`super::FINGERS`], as many as the points (2 or 3); `[0, 1, 2]` for `Auto`. The
+    /// fingers not listed are parked clear of the object.
+    pub fingers: Vec<usize>,
     /// Total normal squeeze force (the internal grasp force), N, in
     /// [[`super::MIN_FORCE_N`], [`super::MAX_FORCE_N`]].
     pub internal_force: f64,
@@ -169,7 +173,8 @@ pub struct Grasp {
 /// A grasp's points.
 #[derive(Debug, Clone, PartialEq)]
 pub enum GraspPoints {
-    /// One point per finger ([`super::FINGERS`], finger index = position).
+    /// One point per grasping finger (2 or [`super::FINGERS`]; the finger of each is
+    /// [`Grasp::fingers`]).
     Placed(Vec<GraspPoint>),
     /// The grasp search chooses faces, points and finger order (thesis §2.4 regions ranked,
     /// then filtered by the hand; `harness::search`).

@@ -13,9 +13,9 @@ use super::{
     MAX_MOMENT_N_M, MAX_MU, MAX_OBSERVE_S, MAX_POSITION_M, MAX_PRISM_SIDES, MAX_RAMP_RATE_N_PER_S,
     MAX_REL_TOL, MAX_ROTATION_AMPLITUDE_RAD, MAX_RUN_STEPS, MAX_SERVO_BISECTIONS,
     MAX_SOLVER_ITERATIONS, MAX_STIFFNESS_N_PER_M, MAX_TORSION_N_M_PER_RAD,
-    MAX_TRANSLATION_AMPLITUDE_SIZES, MIN_CONTACT_HZ, MIN_FORCE_N, MIN_ROTATION_AMPLITUDE_RAD,
-    MIN_STIFFNESS_N_PER_M, MIN_TORSION_N_M_PER_RAD, MIN_TRANSLATION_AMPLITUDE_M,
-    OBJECT_SIZE_RANGE_M, STIFFNESS_SCALE_RANGE, ScenarioError,
+    MAX_TRANSLATION_AMPLITUDE_SIZES, MIN_CONTACT_HZ, MIN_FINGERS, MIN_FORCE_N,
+    MIN_ROTATION_AMPLITUDE_RAD, MIN_STIFFNESS_N_PER_M, MIN_TORSION_N_M_PER_RAD,
+    MIN_TRANSLATION_AMPLITUDE_M, OBJECT_SIZE_RANGE_M, STIFFNESS_SCALE_RANGE, ScenarioError,
 };
 use crate::contact::ContactModel;
 use crate::geometry::MAX_ERODED_PLANES;
@@ -819,6 +819,11 @@ impl Validator<'_> {
             self.label(i, &g.label, &labels)?;
             labels.push(g.label.clone());
             let points = self.grasp_choice(&gp, &g.points, obj)?;
+            let fingers = self.grasp_fingers(
+                &gp,
+                &points,
+                (!g.fingers.is_empty()).then_some(&g.fingers[..]),
+            )?;
             self.within(
                 &format!("{gp}.internal_force"),
                 g.internal_force,
@@ -842,6 +847,7 @@ impl Validator<'_> {
             grasps.push(Grasp {
                 label: g.label.clone(),
                 points,
+                fingers,
                 internal_force: g.internal_force,
                 springs,
                 approach_backoff: g.approach_backoff,
@@ -849,6 +855,65 @@ impl Validator<'_> {
             });
         }
         Ok(grasps)
+    }
+
+    /// The hand's finger for each of a grasp's points (`gp`: the grasp's field path): as
+    /// `fingers` lists them (distinct, on the hand, one per point), or `0, 1, …` for three
+    /// points and for `Auto`.
+    fn grasp_fingers(
+        &self,
+        gp: &str,
+        points: &GraspPoints,
+        fingers: Option<&[usize]>,
+    ) -> Result<Vec<usize>, ScenarioError> {
+        let field = format!("{gp}.fingers");
+        let n = match points {
+            GraspPoints::Placed(p) => p.len(),
+            GraspPoints::Auto(_) => {
+                if fingers.is_some() {
+                    return Err(self.err(
+                        &field,
+                        "an `Auto` grasp uses all the fingers and chooses their order: remove `fingers`",
+                    ));
+                }
+                return Ok((0..FINGERS).collect());
+            }
+        };
+        let Some(fingers) = fingers else {
+            if n == FINGERS {
+                return Ok((0..FINGERS).collect());
+            }
+            return Err(self.err(
+                &field,
+                format!(
+                    "{n} points for a hand with {FINGERS} fingers: say which fingers take them, in point order (e.g. `fingers: [0, 2]`)"
+                ),
+            ));
+        };
+        if fingers.len() != n {
+            return Err(self.err(
+                &field,
+                format!(
+                    "{} fingers for {n} points: give one finger per point",
+                    fingers.len()
+                ),
+            ));
+        }
+        for (k, &f) in fingers.iter().enumerate() {
+            if f >= FINGERS {
+                return Err(self.err(
+                    &format!("{field}[{k}]"),
+                    format!("finger {f}: the hand's fingers are 0 to {}", FINGERS - 1),
+                ));
+            }
+            if fingers[..k].contains(&f) {
+                return Err(self.err(
+                    &format!("{field}[{k}]"),
+                    format!("finger {f} is listed twice: one point per finger"),
+                ));
+            }
+        }
+        Ok(fingers.to_vec())
     }
 
     /// A grasp's points (`gp`: the grasp's field path): placed, one per finger
@@ -863,11 +928,11 @@ impl Validator<'_> {
         let field = format!("{gp}.points");
         match points {
             PointsFile::Placed(points) => {
-                if points.len() != FINGERS {
+                if !(MIN_FINGERS..=FINGERS).contains(&points.len()) {
                     return Err(self.err(
                         &field,
                         format!(
-                            "the hand has {FINGERS} fingers: give {FINGERS} grasp points, got {}",
+                            "the hand has {FINGERS} fingers: give {MIN_FINGERS} to {FINGERS} grasp points, got {}",
                             points.len()
                         ),
                     ));

@@ -138,17 +138,44 @@ pub fn modes(K: &Matrix6<f64>, M: &Matrix6<f64>, axes: &[usize]) -> Result<Vec<M
     Ok(out)
 }
 
+/// Whether mode `k` of `modes` is neutral: `|μ_k| < ZERO_EIGENVALUE_REL · max|μ|`, the
+/// project's rule for a zero eigenvalue (`docs/architecture.md`, Normalization). A grasp that
+/// cannot resist a motion (two hard fingers about the segment joining them, thesis Eq. 3.33)
+/// has such a mode; rounding gives its `μ` either sign.
+pub fn is_neutral(modes: &[Mode], k: usize) -> bool {
+    let max = modes.iter().fold(0.0f64, |a, m| a.max(m.mu.abs()));
+    modes[k].mu.abs() < super::ZERO_EIGENVALUE_REL * max
+}
+
 /// The unstable mode a release from `x0` (on the coordinates of `modes`, sorted as [`modes`]
 /// returns them) sets growing: the index of the one with the most negative `μ` among those
 /// holding at least `min_share` of the release's modal amplitude (`|y_k| ≥ min_share · ‖y‖`).
-/// `None`: the release excites no unstable mode.
+/// Neutral modes ([`is_neutral`]) are not unstable. `None`: the release excites no unstable
+/// mode.
 pub fn excited_unstable(modes: &[Mode], x0: &DVector<f64>, min_share: f64) -> Option<usize> {
     let ys: Vec<f64> = modes.iter().map(|m| m.coordinate(x0)).collect();
     let norm = ys.iter().map(|y| y * y).sum::<f64>().sqrt();
     if norm == 0.0 {
         return None;
     }
-    (0..modes.len()).find(|&k| modes[k].mu < 0.0 && ys[k].abs() >= min_share * norm)
+    (0..modes.len())
+        .find(|&k| modes[k].mu < 0.0 && !is_neutral(modes, k) && ys[k].abs() >= min_share * norm)
+}
+
+/// The part of a release from `x0` that no spring restores: `Σ v_k·y_k` over the neutral
+/// modes ([`is_neutral`]), on the coordinates of `modes`. A grasp whose other modes are stable
+/// and damped leaves the object there. `None` when no neutral mode holds at least `min_share`
+/// of the release's modal amplitude.
+pub fn neutral_part(modes: &[Mode], x0: &DVector<f64>, min_share: f64) -> Option<DVector<f64>> {
+    let ys: Vec<f64> = modes.iter().map(|m| m.coordinate(x0)).collect();
+    let norm = ys.iter().map(|y| y * y).sum::<f64>().sqrt();
+    let neutral: Vec<usize> = (0..modes.len()).filter(|&k| is_neutral(modes, k)).collect();
+    if norm == 0.0 || !neutral.iter().any(|&k| ys[k].abs() >= min_share * norm) {
+        return None;
+    }
+    Some(neutral.iter().fold(DVector::zeros(x0.len()), |x, &k| {
+        x + &modes[k].shape * ys[k]
+    }))
 }
 
 #[cfg(test)]
@@ -265,6 +292,59 @@ mod tests {
         let mix = &ms[0].shape * 0.5 + &ms[1].shape;
         assert_eq!(excited_unstable(&ms, &mix, 0.1), Some(0));
         assert_eq!(excited_unstable(&ms, &mix, 0.6), Some(1));
+    }
+
+    /// Two hard fingers on parallel faces (thesis Eq. 3.33): `K` has no stiffness about the
+    /// segment joining them (rx here), rounding gives it a tiny negative eigenvalue. The mode is
+    /// neutral, not unstable; a release along rx is all neutral, one along a mix keeps exactly
+    /// its rx part (checked against the hand computation `x − Σ_stable v_k y_k`).
+    #[test]
+    fn a_zero_mode_is_neutral_and_keeps_its_part_of_a_release() {
+        let mut K = Matrix6::from_diagonal(&Vector6::new(2000.0, 1000.0, 1000.0, -1e-9, 0.8, 0.8));
+        K[(1, 5)] = 5.0;
+        K[(5, 1)] = 5.0;
+        let (m, c, I) = bodies(&[
+            (0.05, Point3::new(0.02, 0.0, 0.0)),
+            (0.05, Point3::new(-0.02, 0.0, 0.0)),
+            (0.05, Point3::new(0.0, 0.01, 0.0)),
+            (0.05, Point3::new(0.0, -0.01, 0.0)),
+        ]);
+        let M = spatial_inertia(m, &c, &I, &Point3::origin())
+            + Matrix6::from_diagonal(&Vector6::new(0.0, 0.0, 0.0, 1e-5, 1e-5, 1e-5));
+        let axes = [0, 1, 2, 3, 4, 5];
+        let ms = modes(&K, &M, &axes).unwrap();
+        let k0 = (0..6)
+            .find(|&k| is_neutral(&ms, k))
+            .expect("a neutral mode");
+        assert_eq!((0..6).filter(|&k| is_neutral(&ms, k)).count(), 1);
+        assert!(ms[k0].mu < 0.0, "rounding's sign is kept in μ");
+        let rx = DVector::from_column_slice(&[0.0, 0.0, 0.0, 4e-3, 0.0, 0.0]);
+        assert_eq!(
+            excited_unstable(&ms, &rx, 0.1),
+            None,
+            "neutral is not unstable"
+        );
+        let mix = DVector::from_column_slice(&[1e-4, 2e-4, 0.0, 4e-3, 3e-3, 1e-3]);
+        let part = neutral_part(&ms, &mix, 0.1).expect("rx holds most of it");
+        let stable = (0..6).filter(|&k| k != k0).fold(DVector::zeros(6), |x, k| {
+            x + &ms[k].shape * ms[k].coordinate(&mix)
+        });
+        assert!(
+            (&part - (&mix - stable)).norm() < 1e-12,
+            "{part} vs the hand computation"
+        );
+        // No stiffness about rx and, with the centre of mass at the origin and no product of
+        // inertia with rx, nothing couples to it: the part is the rx share.
+        assert!(
+            (part[3] - 4e-3).abs() < 1e-9
+                && part
+                    .iter()
+                    .enumerate()
+                    .all(|(i, v)| i == 3 || v.abs() < 1e-9),
+            "{part}"
+        );
+        let ty = DVector::from_column_slice(&[0.0, 1e-4, 0.0, 0.0, 0.0, 0.0]);
+        assert!(neutral_part(&ms, &ty, 0.1).is_none());
     }
 
     #[test]

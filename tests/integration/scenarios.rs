@@ -209,6 +209,7 @@ const TESTED: &[&str] = &[
     "cube",
     "cube_kp_unstable",
     "cube_servo",
+    "cube_two_fingers",
     "duck",
     "hex_nut",
     "hexprism",
@@ -487,6 +488,47 @@ fn cube_kp_unstable() {
     // too slow to be seen in the window (observable: false), and about y the fingers slide as
     // the cube turns away (fingers_slid: true): reported, not judged.
     turned_away(release(&report, "weak-tangent", 5), 0.1);
+}
+
+/// Issue 16 item 3 (thesis §3.3.2, Eq. 3.33/3.34, Fig. 3.10): two hard fingers on the cube's
+/// ±x faces, finger 1 parked. The grasp does not resist a rotation about P1P2 (x): the full
+/// model and the measurement both have one zero eigenvalue (below 1e-6·λ_max, judged by
+/// `check`), and a release about x stays where it was left. With 30 N/m tangential springs,
+/// Kp = 2·f·d outweighs Ks about y and z: two negative eigenvalues, and released about z the
+/// cube turns away at the full model's rate.
+#[test]
+fn cube_two_fingers() {
+    let report = check("cube_two_fingers");
+    for label in ["parallel", "flip"] {
+        let g = report.grasps.iter().find(|g| g.label == label).unwrap();
+        assert_eq!(g.force_closure.verdict, "not_closure", "{label}");
+        assert_eq!(
+            g.contacts.iter().map(|c| c.finger).collect::<Vec<_>>(),
+            [0, 2]
+        );
+        let m = &g.measured.as_ref().unwrap().eigenvalues;
+        assert_eq!(m.iter().filter(|l| **l == 0.0).count(), 1, "{label}: {m:?}");
+        let rx = release(&report, label, 3);
+        let left = rx
+            .neutral_residual
+            .expect("a release about P1P2 is neutral");
+        assert!(
+            (left - rx.amplitude).abs() < 0.05 * rx.amplitude && !rx.returned,
+            "{label}: {rx:#?}"
+        );
+        assert!(
+            (rx.residual - left).abs() < 0.25 * rx.amplitude,
+            "{label}: {rx:#?}"
+        );
+    }
+    assert!(lowest(&report, "parallel") == 0.0);
+    for axis in [4, 5] {
+        assert!(release(&report, "parallel", axis).returned);
+    }
+    let g = report.grasps.iter().find(|g| g.label == "flip").unwrap();
+    let m = &g.measured.as_ref().unwrap().eigenvalues;
+    assert!(m[0] < 0.0 && m[1] < 0.0 && m[2] == 0.0, "{m:?}");
+    turned_away(release(&report, "flip", 5), 0.1);
 }
 
 /// Issue 16 item 7 (thesis §3.4.2: high stiffness needs a fast servo): at 50 Hz the grasp's
