@@ -448,30 +448,25 @@ fn run_planned(
     // Whose K̃ `predicted.eigenvalues` holds.
     let mut which = "Nguyen's";
     if !opts.no_sim {
-        if matches!(scn.contact, ContactModel::SoftFinger { .. }) {
-            failures.push("soft fingers cannot be simulated: Rapier has no torsional friction; synthesis only".into());
-        } else {
-            let t1 = Instant::now();
-            let r =
-                protocols::simulate(scn, opts, object, bench.hand, plan.clone(), bench.axes, obs);
-            clock.sim_s += t1.elapsed().as_secs_f64();
-            match r {
-                Ok(sim) => {
-                    clock.steps += sim.steps;
-                    let full_eigs = normalized_eigenvalues(&sim.K_full, object.size, bench.axes);
-                    m = judge_simulation(bench, gi, &plan, &syn, &sim, &full_eigs, &mut failures);
-                    predicted.K = rows6(&sim.K_full);
-                    predicted.K_finger = rows6(&(sim.K_full - syn.thesis.k));
-                    predicted.eigenvalues = full_eigs;
-                    which = "the full model's";
-                }
-                Err(e @ RunError::Execution { step, .. }) => {
-                    clock.steps += step;
-                    failures.push(format!("grasp `{}`: {e}", plan.label));
-                    execution_failure = Some(e.to_string());
-                }
-                Err(e) => return Err(e),
+        let t1 = Instant::now();
+        let r = protocols::simulate(scn, opts, object, bench.hand, plan.clone(), bench.axes, obs);
+        clock.sim_s += t1.elapsed().as_secs_f64();
+        match r {
+            Ok(sim) => {
+                clock.steps += sim.steps;
+                let full_eigs = normalized_eigenvalues(&sim.K_full, object.size, bench.axes);
+                m = judge_simulation(bench, gi, &plan, &syn, &sim, &full_eigs, &mut failures);
+                predicted.K = rows6(&sim.K_full);
+                predicted.K_finger = rows6(&(sim.K_full - syn.thesis.k));
+                predicted.eigenvalues = full_eigs;
+                which = "the full model's";
             }
+            Err(e @ RunError::Execution { step, .. }) => {
+                clock.steps += step;
+                failures.push(format!("grasp `{}`: {e}", plan.label));
+                execution_failure = Some(e.to_string());
+            }
+            Err(e) => return Err(e),
         }
     }
     // A released grasp must be stable (thesis §3.2: K positive definite); one with a

@@ -95,6 +95,10 @@ pub struct ModelFinger {
     /// Whether the tip sticks (friction). A frictionless tip instead carries no tangential
     /// force and slides: equations 2 become `F·tⱼ = 0`.
     pub sticking: bool,
+    /// Torsional stiffness of a soft finger's contact patch about the normal, N·m/rad (0 for
+    /// a hard finger): the angular spring of thesis §2.4.4 / Eq. 3.30 between the object and
+    /// the distal link, passive (a three-joint finger cannot control its tip's spin).
+    pub k_torsion: f64,
 }
 
 /// Per-finger equilibrium quantities derived by the model.
@@ -111,6 +115,9 @@ pub struct FingerEquilibrium {
     /// The contact's material point on the finger, in the distal frame D (the sticking rows
     /// follow it).
     pub q_D: Point3<f64>,
+    /// The distal link's orientation in H at the equilibrium (a soft contact's torsion is the
+    /// spin of the object relative to it).
+    pub R_HD0: UnitQuaternion<f64>,
 }
 
 /// One finger's equations linearized about the grasp's equilibrium ([`FullModel::linearize`]):
@@ -250,6 +257,7 @@ impl FullModel {
                 p_O: X_HO0.inverse() * Point3::from(q_H),
                 F_H,
                 q_D: k.X_H_D().inverse() * Point3::from(q_H),
+                R_HD0: k.X_H_D().rotation,
             });
         }
         Ok(Self {
@@ -308,7 +316,11 @@ impl FullModel {
         // Statics at the current contact material point.
         let q = c - n * r;
         let J = k.jacobian_point_h(&q);
-        let stat = f.K_theta * (f.theta_d - theta) - J.transpose() * F;
+        // The soft contact's torsion moment on the object loads the distal link oppositely;
+        // the angular Jacobian's columns are the joint axes.
+        let M = self.torsion_moment_H(i, &k, X);
+        let J_w = Matrix3::from_columns(&k.axes);
+        let stat = f.K_theta * (f.theta_d - theta) - J.transpose() * F - J_w.transpose() * M;
         // Scale rows to comparable magnitudes: metres vs newton-metres.
         let fs = 1.0 / (1.0 + e.F_H.norm());
         Y::from_column_slice(&[
@@ -388,9 +400,29 @@ impl FullModel {
         let theta = Vector3::new(y[0], y[1], y[2]);
         let F = Vector3::new(y[5], y[6], y[7]);
         let n = X.rotation * self.fingers[i].n_O;
-        let q = self.fingers[i].finger.forward(&theta).tip_centre
-            - n * self.fingers[i].finger.tip_radius;
-        Wrench::from_force_at(F, &Point3::from(q)).about(Q)
+        let k = self.fingers[i].finger.forward(&theta);
+        let q = k.tip_centre - n * self.fingers[i].finger.tip_radius;
+        let M = self.torsion_moment_H(i, &k, X);
+        Wrench::from_force_at(F, &Point3::from(q)).about(Q) + Wrench::new(Vector3::zeros(), M)
+    }
+
+    /// A soft contact's torsion moment on the object, in H: `−k_t·φ·n` with `φ` the spin of
+    /// the object relative to the distal link about the normal `n` since the equilibrium,
+    /// `φ = n·(rotvec(R·R₀ᵀ) − rotvec(R_D·R_D0ᵀ))`. Zero for a hard finger.
+    fn torsion_moment_H(
+        &self,
+        i: usize,
+        k: &crate::hand::FingerKinematics,
+        X: &Isometry3<f64>,
+    ) -> Vector3<f64> {
+        let f = &self.fingers[i];
+        if f.k_torsion == 0.0 {
+            return Vector3::zeros();
+        }
+        let n = X.rotation * f.n_O;
+        let spin_O = (X.rotation * self.X_HO0.rotation.inverse()).scaled_axis();
+        let spin_D = (k.X_H_D().rotation * self.eq[i].R_HD0.inverse()).scaled_axis();
+        -n * (f.k_torsion * n.dot(&(spin_O - spin_D)))
     }
 
     /// Finger `i`'s equations linearized about the equilibrium (the implicit-function theorem on
@@ -766,6 +798,7 @@ mod tests {
                 n_O: n,
                 k_contact: f64::INFINITY,
                 sticking: true,
+                k_torsion: 0.0,
             },
             GluedSpring {
                 p_O: Point3::from(q),

@@ -456,6 +456,7 @@ fn full_model(g: &Grasping<'_>, ex: &run::Execution<'_>) -> Result<Settled, RunE
             n_O: pf.contact.n.into_inner(),
             k_contact,
             sticking: !matches!(g.scn.contact, ContactModel::Frictionless),
+            k_torsion: pf.k_torsion,
         });
     }
     let full = FullModel::new(fingers, X_HO_eq, g.plan.reference_O)?;

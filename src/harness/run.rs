@@ -195,6 +195,49 @@ fn stiffness_controller(
     })
 }
 
+/// Gives every soft contact of `plan` its pad in `sim` (`sim::TorsionSpring`): the planned
+/// torsional stiffness (its angular springs, thesis §2.4.4), critically damped for the
+/// object's inertia about the normal, with the contact's μ_t. A stiffness the explicit
+/// pad cannot integrate at the physics step (`TorsionSpring::max_stiffness`) is an error
+/// naming the spring.
+fn soft_pads(
+    sim: &mut Sim,
+    hand: &HandModel,
+    plan: &PlannedGrasp,
+    object: &ObjectSpec,
+) -> Result<(), RunError> {
+    let dt = sim.config().dt;
+    for (i, pf) in plan.fingers.iter().enumerate() {
+        let crate::contact::ContactModel::SoftFinger { mu_t, .. } = pf.contact.model else {
+            continue;
+        };
+        if pf.k_torsion <= 0.0 {
+            continue;
+        }
+        let n = object.X_WO.rotation * pf.contact.n.into_inner();
+        let (_, _, inertia) = sim.object_world_inertia();
+        let I_n = n.dot(&(inertia * n));
+        let max = crate::sim::TorsionSpring::max_stiffness(I_n, dt);
+        if pf.k_torsion > max {
+            return Err(RunError::Input {
+                field: "grasps.springs.k_torsion".into(),
+                message: format!(
+                    "contact {i}: torsional stiffness {:.3e} N·m/rad is more than the soft pad can integrate at dt = {dt:e} s for the object's inertia {I_n:.3e} kg·m² about the normal (at most {max:.3e}): lower it or sim.dt",
+                    pf.k_torsion
+                ),
+            });
+        }
+        let spring = crate::sim::TorsionSpring {
+            stiffness: pf.k_torsion,
+            damping: 2.0 * (pf.k_torsion * I_n).sqrt(),
+            mu_t,
+        };
+        sim.set_torsion(hand.fingers[pf.index].distal_link(), Some(spring))
+            .map_err(RunError::Sim)?;
+    }
+    Ok(())
+}
+
 /// A grasp being executed.
 pub struct Execution<'h> {
     /// The simulator.
@@ -258,6 +301,7 @@ impl<'h> Execution<'h> {
         }
         let spec = articulation(hand, &damping);
         let mut sim = Sim::new(cfg, &spec, X_WH, &object).map_err(RunError::Sim)?;
+        soft_pads(&mut sim, hand, &plan, &object)?;
         sim.set_object_kinematic(true);
         sim.set_joint_positions(&q0).map_err(RunError::Sim)?;
         let n = hand.joints.len();

@@ -270,6 +270,7 @@ pub fn planned(
             n_O: pf.contact.n.into_inner(),
             k_contact: f64::INFINITY,
             sticking,
+            k_torsion: pf.k_torsion,
         })
         .collect();
     let model = FullModel::new(model_fingers, *X_HO, plan.reference_O).ok()?;

@@ -221,10 +221,14 @@ pub struct PlannedFinger {
     /// The finger's joint-space mass matrix at `theta_touch`, kg·m² (for the damper's
     /// discrete-time filter, see `run::Execution`).
     pub mass: Matrix3<f64>,
+    /// A soft contact's torsional stiffness about the normal, N·m/rad: its angular springs'
+    /// (thesis §2.4.4), realized by the contact patch (`sim::TorsionSpring`); 0 for a hard
+    /// finger.
+    pub k_torsion: f64,
 }
 
 /// A finger the grasp does not use (thesis §3.3.2: two fingers), held by its stiffness law at
-/// a posture clear of the object ([`park_finger`]).
+/// a posture clear of the object (`park_finger`).
 #[derive(Debug, Clone)]
 pub struct ParkedFinger {
     /// Finger index.
@@ -411,6 +415,7 @@ fn realize(
             n_O: pf.contact.n.into_inner(),
             k_contact: f64::INFINITY,
             sticking,
+            k_torsion: pf.k_torsion,
         })
         .collect();
     let model = FullModel::new(model_fingers, scn.X_HO, target.reference_O)?;
@@ -747,6 +752,12 @@ fn plan_finger(
         theta_d,
         damping,
         mass,
+        k_torsion: springs
+            .angular
+            .iter()
+            .filter(|s| s.contact == Some(i))
+            .map(|s| s.stiffness)
+            .sum(),
     })
 }
 

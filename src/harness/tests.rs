@@ -559,6 +559,7 @@ fn planned_model(
             n_O: pf.contact.n.into_inner(),
             k_contact,
             sticking: !matches!(scn.contact, ContactModel::Frictionless),
+            k_torsion: pf.k_torsion,
         })
         .collect();
     model::FullModel::new(fingers, scn.X_HO, plan.reference_O).unwrap()
@@ -727,6 +728,7 @@ fn the_hold_time_constant_is_the_sliding_fingers_relaxation() {
                 n_O: pf.contact.n.into_inner(),
                 k_contact: 2e6,
                 sticking: !matches!(scn.contact, ContactModel::Frictionless),
+                k_torsion: pf.k_torsion,
             })
             .collect();
         let full = model::FullModel::new(fingers, scn.X_HO, plan.reference_O).unwrap();

@@ -119,10 +119,17 @@ impl Sim {
     /// The total contact wrench the hand exerts on the object over the last step, moment about
     /// the world point `about_W`, in W: `Σ (f, (p − a) × f)` (thesis Eq. 2.3).
     pub fn object_contact_wrench(&self, about_W: &Point3<f64>) -> Wrench {
+        let pads: Wrench = self
+            .torsion
+            .iter()
+            .flatten()
+            .map(|st| Wrench::new(Vector3::zeros(), st.normal_W * st.moment))
+            .sum();
         self.contacts()
             .iter()
             .map(|c| Wrench::from_force_at(c.force_on_object_W, &Point3::from(c.p_W - about_W)))
-            .sum()
+            .sum::<Wrench>()
+            + pads
     }
 
     /// The predicted normal stiffness of a contact, N/m: `k = m_eff·(2πf)²` with the solver's

@@ -37,7 +37,9 @@
 //!   anywhere in the cone (`contacts::tests::kinematic_hold_balances_joint_torque`). The
 //!   measured grasp stiffness is unaffected (scenarios: 0.005–0.06% of the full model).
 //! - Contact compliance is only normal (`k = m_eff·ω²`); friction is a rigid sticking
-//!   constraint with no tangential compliance, torsional or rolling friction (hard finger).
+//!   constraint with no tangential compliance or rolling friction (hard finger). A soft
+//!   finger's torsional friction is added per link as a pad about the normal
+//!   ([`Sim::set_torsion`], `torsion`: an angular spring with the limit `μ_t·f_n`).
 //!
 //! # Determinism
 //! Stepping is deterministic on one machine (identical runs give bit-identical states; tested).
@@ -52,6 +54,7 @@ mod convert;
 mod error;
 mod hull;
 pub mod spec;
+mod torsion;
 mod world;
 
 pub use clearance::{ClearanceShapes, LinkClearance, link_clearances};
@@ -59,6 +62,7 @@ pub use config::{CollisionFilter, ContactSoftness, JointModel, SimConfig};
 pub use contacts::SimContact;
 pub use error::SimError;
 pub use spec::{ArticulationSpec, JointSpec, LinkSpec, ObjectSpec, Primitive, ShapeSpec};
+pub use torsion::{TorsionReading, TorsionSpring};
 pub use world::Sim;
 
 #[cfg(test)]

@@ -100,6 +100,8 @@ pub struct Sim {
     pub(crate) object: ObjectSpec,
     object_target: Pose,
     torques: Vec<f64>,
+    /// Per link: its soft contact's pad (`super::torsion`), if it has one.
+    pub(crate) torsion: Vec<Option<super::torsion::TorsionState>>,
     steps: u64,
 }
 
@@ -471,6 +473,7 @@ impl Sim {
             object_collider,
             object: object.clone(),
             torques: vec![0.0; n_joints],
+            torsion: vec![None; spec.links.len()],
             steps: 0,
         })
     }
@@ -767,6 +770,7 @@ impl Sim {
             self.world.bodies[cb].add_torque(t, true);
             self.world.bodies[pb].add_torque(-t, true);
         }
+        self.apply_torsion();
         self.world.step();
         for (_, rb) in self.world.bodies.iter_mut() {
             rb.reset_forces(false);
@@ -775,6 +779,75 @@ impl Sim {
         self.torques.fill(0.0);
         self.steps += 1;
         self.check_divergence()
+    }
+
+    /// Gives link `link`'s contacts with the object a soft finger's pad (`None`: a hard
+    /// finger again), relaxed (module `sim::torsion`, private: [`TorsionSpring`](super::TorsionSpring)).
+    pub fn set_torsion(
+        &mut self,
+        link: usize,
+        spring: Option<super::torsion::TorsionSpring>,
+    ) -> Result<(), SimError> {
+        if link >= self.links.len() {
+            return Err(SimError::InvalidInput {
+                what: "torsion link".into(),
+                value: link as f64,
+                reason: "no such link",
+            });
+        }
+        if let Some(s) = &spring {
+            s.validate()?;
+        }
+        self.torsion[link] = spring.map(super::torsion::TorsionState::new);
+        Ok(())
+    }
+
+    /// What link `link`'s pad did at the last step (`None` without a pad).
+    pub fn torsion(&self, link: usize) -> Option<super::torsion::TorsionReading> {
+        let st = self.torsion.get(link)?.as_ref()?;
+        Some(super::torsion::TorsionReading {
+            moment: st.moment,
+            normal_W: st.normal_W,
+            limit: st.limit,
+            twist: st.phi,
+            sliding: st.sliding,
+        })
+    }
+
+    /// The pads' moments for the coming step, from the last step's contacts and velocities
+    /// ([`super::torsion`]): `m·n` on the object, `−m·n` on the link.
+    fn apply_torsion(&mut self) {
+        if self.torsion.iter().all(Option::is_none) {
+            return;
+        }
+        let contacts = self.contacts();
+        let dt = self.cfg.dt;
+        let w_obj = to_na(self.world.bodies[self.object_body].angvel());
+        for l in 0..self.torsion.len() {
+            let body = self.links[l].body;
+            let Some(st) = self.torsion[l].as_mut() else {
+                continue;
+            };
+            let (mut f_n, mut n) = (0.0, Vector3::zeros());
+            for c in contacts
+                .iter()
+                .filter(|c| c.link == l && c.normal_force > 0.0)
+            {
+                f_n += c.normal_force;
+                n += c.n_W.into_inner() * c.normal_force;
+            }
+            if f_n <= 0.0 || n.norm() == 0.0 {
+                st.release();
+                continue;
+            }
+            let n = n.normalize();
+            let w_rel = (w_obj - to_na(self.world.bodies[body].angvel())).dot(&n);
+            let m = st.advance(n, f_n, w_rel, dt);
+            if m != 0.0 {
+                self.world.bodies[self.object_body].add_torque(v(&(n * m)), true);
+                self.world.bodies[body].add_torque(v(&(-n * m)), true);
+            }
+        }
     }
 
     fn check_divergence(&self) -> Result<(), SimError> {

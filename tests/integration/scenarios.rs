@@ -209,11 +209,13 @@ const TESTED: &[&str] = &[
     "cube",
     "cube_kp_unstable",
     "cube_servo",
+    "cube_soft_fingers",
     "cube_two_fingers",
     "duck",
     "hex_nut",
     "hexprism",
     "pebble",
+    "pebble_soft",
     "pegs",
     "tetrahedron",
     "triangle_ring",
@@ -529,6 +531,47 @@ fn cube_two_fingers() {
     let m = &g.measured.as_ref().unwrap().eigenvalues;
     assert!(m[0] < 0.0 && m[1] < 0.0 && m[2] == 0.0, "{m:?}");
     turned_away(release(&report, "flip", 5), 0.1);
+}
+
+/// Issue 16 item 4: a soft-finger grasp chosen by the search (Thm 2.4 pairs) on a mesh runs end to
+/// end in the simulator: found, executed, measured within tolerance (`check`), every contact
+/// a soft one.
+#[test]
+fn pebble_soft() {
+    let report = check("pebble_soft");
+    assert_eq!(report.searches[0].verdict, "found");
+    let g = &report.grasps[0];
+    assert!(
+        g.contacts.iter().all(|c| c.model == "soft"),
+        "{:?}",
+        g.contacts
+    );
+    assert!(lowest(&report, &g.label) > 0.0);
+}
+
+/// Issue 16 items 3 and 4 (thesis Fig. 3.10, grasp G2): two soft fingers on the cube's ±x faces,
+/// simulated with the soft pad (`sim::torsion`). The angular springs along P1P2 give the grasp
+/// the stiffness about x that two hard fingers lack (`cube_two_fingers`): every eigenvalue is
+/// positive, the lowest, about x, is Nguyen's 2·k_t/L² to within the hand's 1.5% and the full
+/// model's to `check`'s tolerance, and released about x the cube comes back.
+#[test]
+fn cube_soft_fingers() {
+    let report = check("cube_soft_fingers");
+    let g = &report.grasps[0];
+    assert_eq!(g.force_closure.verdict, "force_closure");
+    let m = &g.measured.as_ref().unwrap().eigenvalues;
+    assert!(m[0] > 0.0, "{m:?}");
+    let k = &g.measured.as_ref().unwrap().K;
+    // About x: the two pads, 2 × 0.05 N·m/rad (within the hand's rolling: 1.5%).
+    assert!(
+        (k[3][3] / 0.1 - 1.0).abs() < 0.03,
+        "K_rx,rx = {} N·m/rad",
+        k[3][3]
+    );
+    for axis in [3, 4, 5] {
+        let a = release(&report, "soft-parallel", axis);
+        assert!(a.returned && a.neutral_residual.is_none(), "{a:#?}");
+    }
 }
 
 /// Issue 16 item 7 (thesis §3.4.2: high stiffness needs a fast servo): at 50 Hz the grasp's
