@@ -197,17 +197,15 @@ fn stiffness_controller(
 
 /// Gives every soft contact of `plan` its pad in `sim` (`sim::TorsionSpring`): the planned
 /// torsional stiffness (its angular springs, thesis §2.4.4), critically damped for the
-/// object's inertia about the normal, with the contact's μ_t. A stiffness the explicit
-/// pad cannot integrate at the physics step (`TorsionSpring::max_stiffness`) is an error
-/// naming the spring.
+/// object's inertia about the normal, with the contact's μ_t (planning has checked that the
+/// explicit pad integrates it at the physics step, `setup::check_torsion`).
 fn soft_pads(
     sim: &mut Sim,
     hand: &HandModel,
     plan: &PlannedGrasp,
     object: &ObjectSpec,
 ) -> Result<(), RunError> {
-    let dt = sim.config().dt;
-    for (i, pf) in plan.fingers.iter().enumerate() {
+    for pf in &plan.fingers {
         let crate::contact::ContactModel::SoftFinger { mu_t, .. } = pf.contact.model else {
             continue;
         };
@@ -217,16 +215,6 @@ fn soft_pads(
         let n = object.X_WO.rotation * pf.contact.n.into_inner();
         let (_, _, inertia) = sim.object_world_inertia();
         let I_n = n.dot(&(inertia * n));
-        let max = crate::sim::TorsionSpring::max_stiffness(I_n, dt);
-        if pf.k_torsion > max {
-            return Err(RunError::Input {
-                field: "grasps.springs.k_torsion".into(),
-                message: format!(
-                    "contact {i}: torsional stiffness {:.3e} N·m/rad is more than the soft pad can integrate at dt = {dt:e} s for the object's inertia {I_n:.3e} kg·m² about the normal (at most {max:.3e}): lower it or sim.dt",
-                    pf.k_torsion
-                ),
-            });
-        }
         let spring = crate::sim::TorsionSpring {
             stiffness: pf.k_torsion,
             damping: 2.0 * (pf.k_torsion * I_n).sqrt(),

@@ -358,6 +358,7 @@ pub fn plan_grasp(
     if scn.sim.finger_links_collide {
         check_finger_clearance(scn, gi, object, hand, &fingers)?;
     }
+    check_torsion(scn, gi, object, &fingers)?;
     let parked = (0..hand.fingers.len())
         .filter(|i| !grasp.fingers.contains(i))
         .map(|i| park_finger(scn, gi, object, hand, &fingers, i))
@@ -826,7 +827,7 @@ fn check_finger_clearance(
         }
     }
     Err(RunError::Input {
-        field: format!("grasps[{gi}].points[{}]", pf.index),
+        field: format!("grasps[{gi}].points[{finger}]"),
         message,
     })
 }
@@ -881,6 +882,37 @@ fn worst_penetration(
         }
     }
     Ok(worst)
+}
+
+/// Checks that every soft contact's pad (`sim::TorsionSpring`, explicit) integrates its
+/// torsional stiffness at the physics step for the object's inertia about the contact normal
+/// (`TorsionSpring::max_stiffness`); the error names the springs' field and the bound.
+fn check_torsion(
+    scn: &Scenario,
+    gi: usize,
+    object: &Object,
+    fingers: &[PlannedFinger],
+) -> Result<(), RunError> {
+    let I_com = object.unit_inertia * (scn.mass / object.volume);
+    for (i, pf) in fingers
+        .iter()
+        .enumerate()
+        .filter(|(_, pf)| pf.k_torsion > 0.0)
+    {
+        let n = pf.contact.n.into_inner();
+        let I_n = n.dot(&(I_com * n));
+        let max = crate::sim::TorsionSpring::max_stiffness(I_n, scn.sim.dt);
+        if pf.k_torsion > max {
+            return Err(RunError::Input {
+                field: format!("grasps[{gi}].springs"),
+                message: format!(
+                    "contact {i}: a torsional stiffness of {:.3e} N·m/rad is more than the soft finger's pad can integrate at sim.dt = {:e} s for the object's inertia about the normal ({I_n:.3e} kg·m²): at most {max:.3e}; lower k_torsion or sim.dt",
+                    pf.k_torsion, scn.sim.dt
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Parks the hand's finger `index`, which grasp `gi` does not use: of the postures on a

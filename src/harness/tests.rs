@@ -141,6 +141,17 @@ fn a_two_finger_grasp_parks_the_third_finger_clear_of_the_object() {
     assert_eq!(plan.postures(2), Some((f2.theta_approach, f2.theta_touch)));
     assert_eq!(plan.law(2).unwrap().theta_d, f2.theta_d);
     assert!(plan.grasping(1).is_none() && plan.postures(3).is_none());
+    // Finger 1 on the +x face (point 0) puts its distal link in the cube: the error names the
+    // point, not the finger.
+    let mut wrong = scn.clone();
+    wrong.grasps[0].fingers = vec![1, 2];
+    let e = setup::plan_grasp(&wrong, 0, &object, &hand)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("grasps[0].points[0]") && e.contains("finger 1 at face `+x`"),
+        "{e}"
+    );
     // Two hard fingers: six springs, five independent (thesis Eq. 3.33): Nguyen's K has one
     // zero eigenvalue, about P1P2 (x).
     assert_eq!(plan.springs.linear.len(), 6);
@@ -167,6 +178,35 @@ fn a_two_finger_grasp_parks_the_third_finger_clear_of_the_object() {
             );
         }
     }
+}
+
+/// A soft finger's pad stiffer than its explicit moment can integrate at the physics step
+/// (k·dt²/I > 1/4 for the cube's inertia about the normal, 2.7e-5 kg·m²: 6.7 N·m/rad) is refused
+/// at planning, naming the springs and the bound; the shipped 0.05 N·m/rad plans.
+#[test]
+fn a_soft_pad_too_stiff_for_the_step_is_refused() {
+    let scn = scenario("cube_soft_fingers");
+    let object = setup::build_object(&scn.shape).unwrap();
+    let hand = HandModel::load(&scn.urdf, &scn.tendons).unwrap();
+    let plan = setup::plan_grasp(&scn, 0, &object, &hand).unwrap();
+    assert!(
+        plan.fingers
+            .iter()
+            .all(|f| (f.k_torsion - 0.05).abs() < 1e-12)
+    );
+    let mut stiff = scn.clone();
+    if let crate::scenario::SpringSynthesis::PerContact { k_torsion, .. } =
+        &mut stiff.grasps[0].springs
+    {
+        *k_torsion = Some(10.0);
+    }
+    let e = setup::plan_grasp(&stiff, 0, &object, &hand)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("grasps[0].springs") && e.contains("6.667e0"),
+        "{e}"
+    );
 }
 
 /// Synthesis only: the report carries the plan and Nguyen's K, with the full model's and the
