@@ -1,7 +1,8 @@
 """The shipped Foxglove layout (docs/foxglove/graspbench_layout.json) resolves against real
 recordings: every 3D panel follows a frame that /tf publishes and shows topics that exist as
 foxglove.SceneUpdate; every Plot path resolves in every recording (its fields exist; a frictionless run's
-friction use is null) and to numbers in at least one recording (topic names may be quoted,
+friction use is null; a per-finger series of a finger that never touches, parked by a
+two-finger grasp, is empty) and to numbers in at least one recording (topic names may be quoted,
 `[:]` slices and `{field=="value"}` filters are supported, as in Foxglove's message paths); every Log panel renders a foxglove.Log topic; and every panel in the
 configuration appears in the layout tree and vice versa.
 
@@ -53,6 +54,27 @@ def resolve(values, field_path):
     return values
 
 
+def filtered_absent(values, field_path):
+    """For a path whose `{key==value}` filter selects nothing: `key==value` when the unfiltered
+    elements exist and none has that value (e.g. `finger=="finger1"` in a two-finger grasp,
+    whose finger 1 is parked and never touches), else None."""
+    parts = field_path.split(".")
+    for i, part in enumerate(parts):
+        m = TOKEN.fullmatch(part)
+        if not m:
+            return None
+        f = re.search(r'\{(\w+)==("?)(.*)\2\}', m.group(2))
+        if not f:
+            continue
+        key, want = f.group(1, 3)
+        head = ".".join(parts[:i] + [m.group(1) + m.group(2)[: f.start()]])
+        found = resolve(values, head)
+        if found and not any(isinstance(v, dict) and str(v.get(key)) == want for v in found):
+            return f"{key}=={want}"
+        return None
+    return None
+
+
 def check(layout, mcap_path, numeric):
     with open(mcap_path, "rb") as f:
         reader = make_reader(f)
@@ -81,7 +103,10 @@ def check(layout, mcap_path, numeric):
                     raise SystemExit(f"{pid}: topic {topic!r} is not recorded")
                 got = resolve(messages.get(topic, []), field)
                 if not got:
-                    raise SystemExit(f"{pid}: {p['value']!r} resolves to nothing in {mcap_path}")
+                    who = filtered_absent(messages.get(topic, []), field)
+                    if who is None:
+                        raise SystemExit(f"{pid}: {p['value']!r} resolves to nothing in {mcap_path}")
+                    print(f"note  {pid}: {who} never appears in {mcap_path} (a parked finger): {p['value']!r} is empty there")
                 if any(isinstance(v, (int, float)) and not isinstance(v, bool) for v in got):
                     numeric.add(p["value"])
         elif kind == "Log":

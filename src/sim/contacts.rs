@@ -60,8 +60,10 @@ impl Sim {
             else {
                 continue;
             };
-            if co_other.user_data == OBJECT_USER_DATA {
-                continue;
+            if co_other.user_data == OBJECT_USER_DATA
+                || co_other.user_data >= super::world::LINK_USER_DATA_END
+            {
+                continue; // the object itself, or a fixture (`Sim::fixture_contacts`)
             }
             let link = co_other.user_data as usize;
             let X_W_obj = co_obj.position();

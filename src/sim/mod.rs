@@ -52,6 +52,7 @@ pub mod config;
 mod contacts;
 mod convert;
 mod error;
+mod fixture;
 mod hull;
 pub mod spec;
 mod torsion;
@@ -62,6 +63,7 @@ pub use config::{CollisionFilter, ContactSoftness, JointModel, SimConfig};
 pub use contacts::SimContact;
 pub use error::SimError;
 pub use spec::{ArticulationSpec, JointSpec, LinkSpec, ObjectSpec, Primitive, ShapeSpec};
+pub use fixture::{FixtureContact, FixtureSpec};
 pub use torsion::{TorsionReading, TorsionSpring};
 pub use world::Sim;
 

@@ -24,10 +24,16 @@ const G_FINGER: Group = Group::GROUP_2;
 /// Collision group of fingertip links.
 const G_TIP: Group = Group::GROUP_3;
 /// Collision group of the object.
-const G_OBJECT: Group = Group::GROUP_4;
+pub(crate) const G_OBJECT: Group = Group::GROUP_4;
+/// Collision group of the fixtures (`super::fixture`): they touch the object only.
+pub(crate) const G_FIXTURE: Group = Group::GROUP_5;
 
 /// `user_data` of the object's collider (hand colliders store their link index).
 pub(crate) const OBJECT_USER_DATA: u128 = u128::MAX;
+/// `user_data` of fixture 0's collider; fixture `i` has `FIXTURE_USER_DATA − i`.
+pub(crate) const FIXTURE_USER_DATA: u128 = u128::MAX - 1;
+/// Hand colliders' `user_data` (link indices) are below this.
+pub(crate) const LINK_USER_DATA_END: u128 = u128::MAX / 2;
 
 #[derive(Debug, Clone)]
 pub(crate) struct LinkRt {
@@ -102,6 +108,8 @@ pub struct Sim {
     torques: Vec<f64>,
     /// Per link: its soft contact's pad (`super::torsion`), if it has one.
     pub(crate) torsion: Vec<Option<super::torsion::TorsionState>>,
+    /// Kinematic fixtures the object touches (`super::fixture`).
+    pub(crate) fixtures: Vec<super::fixture::FixtureRt>,
     steps: u64,
 }
 
@@ -116,6 +124,11 @@ fn check_finite(what: &str, xs: &[f64]) -> Result<(), SimError> {
     }
 }
 
+/// [`check_pose`] for the sibling modules.
+pub(crate) fn check_pose_pub(what: &str, x: &Isometry3<f64>) -> Result<(), SimError> {
+    check_pose(what, x)
+}
+
 fn check_pose(what: &str, x: &Isometry3<f64>) -> Result<(), SimError> {
     if isometry_is_finite(x) {
         Ok(())
@@ -128,7 +141,7 @@ fn check_pose(what: &str, x: &Isometry3<f64>) -> Result<(), SimError> {
     }
 }
 
-fn groups(member: Group, filter: Group) -> InteractionGroups {
+pub(crate) fn groups(member: Group, filter: Group) -> InteractionGroups {
     InteractionGroups::new(member, filter, InteractionTestMode::And)
 }
 
@@ -474,6 +487,7 @@ impl Sim {
             object: object.clone(),
             torques: vec![0.0; n_joints],
             torsion: vec![None; spec.links.len()],
+            fixtures: Vec::new(),
             steps: 0,
         })
     }
@@ -757,6 +771,7 @@ impl Sim {
         if obj.is_kinematic() {
             obj.set_next_kinematic_position(target);
         }
+        self.drive_fixtures();
         for j in 0..self.joints.len() {
             let tau = self.torques[j];
             if tau == 0.0 {
