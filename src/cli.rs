@@ -140,6 +140,9 @@ pub fn summary_table(r: &Report) -> String {
         for d in &g.disturbance {
             write_disturbance(&mut s, d);
         }
+        if let Some(ins) = &g.insertion {
+            write_insertion(&mut s, ins);
+        }
         for f in &g.failures {
             let _ = writeln!(s, "  FAILURE: {f}");
         }
@@ -368,6 +371,36 @@ fn write_target(s: &mut String, g: &crate::report::GraspReport) {
                 .map_or(String::new(), |v| format!(
                     " ({v:.2e} at the requested centre)"
                 ))
+        );
+    }
+}
+
+/// The insertion trials, one line each.
+fn write_insertion(s: &mut String, ins: &crate::report::InsertionReport) {
+    let inserted = ins
+        .trials
+        .iter()
+        .filter(|t| t.outcome == "inserted")
+        .count();
+    let _ = writeln!(
+        *s,
+        "  insertion into a {:.1} mm hole ({:.1} mm chamfer): {inserted}/{} inserted to {:.1} mm",
+        ins.hole_side_m * 1e3,
+        ins.chamfer_width_m * 1e3,
+        ins.trials.len(),
+        ins.target_depth_m * 1e3
+    );
+    for t in &ins.trials {
+        let _ = writeln!(
+            *s,
+            "    e {:+.2} mm, θ {:+.2}°: {} in {:.2} s, peak {:.3} N along, {:.3} N across ({})",
+            t.lateral_error_m * 1e3,
+            t.angular_error_rad.to_degrees(),
+            t.outcome,
+            t.time_s,
+            t.peak_force_n,
+            t.peak_lateral_force_n,
+            t.reason
         );
     }
 }

@@ -635,6 +635,74 @@ pub struct GraspReport {
     /// tendons saturated, …); `None` when it ran to the end or was not simulated.
     #[serde(default)]
     pub execution_failure: Option<String>,
+    /// The peg-in-hole insertion protocol (`protocols.insertion`): one trial per error pair.
+    #[serde(default)]
+    pub insertion: Option<InsertionReport>,
+}
+
+/// The peg-in-hole insertion (`harness::insertion`, thesis Fig. 3.7): the hole and its trials.
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+pub struct InsertionReport {
+    /// The square hole's side, m.
+    pub hole_side_m: f64,
+    /// The hole's depth, m.
+    pub depth_m: f64,
+    /// The chamfer's width on each side of the mouth, m.
+    pub chamfer_width_m: f64,
+    /// The chamfer's angle from the hole's axis, rad.
+    pub chamfer_angle_rad: f64,
+    /// The depth that counts as inserted, m.
+    pub target_depth_m: f64,
+    /// The hole's speed against the peg, m/s.
+    pub speed_m_per_s: f64,
+    /// The force against the insertion that counts as a jam, N.
+    pub max_force_n: f64,
+    /// The trials, lateral errors outer, angular inner, in the file's order.
+    pub trials: Vec<InsertionTrialReport>,
+}
+
+/// One insertion trial, from a fresh grasp.
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+pub struct InsertionTrialReport {
+    /// The hole's lateral offset from the tip, m.
+    pub lateral_error_m: f64,
+    /// The hole's tilt against the peg's axis, rad.
+    pub angular_error_rad: f64,
+    /// `inserted`, `jammed`, `slipped` or `stuck`.
+    pub outcome: String,
+    /// Why it ended, in words.
+    pub reason: String,
+    /// Its duration, s.
+    pub time_s: f64,
+    /// The largest force against the insertion, N.
+    pub peak_force_n: f64,
+    /// The largest force across the hole's axis, N.
+    pub peak_lateral_force_n: f64,
+    /// The depth of the tip below the mouth at the end, m.
+    pub depth_m: f64,
+    /// The force profile, every `harness::insertion::SAMPLE_EVERY` steps and the last.
+    pub samples: Vec<InsertionSampleReport>,
+}
+
+/// A sample of an insertion trial.
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+pub struct InsertionSampleReport {
+    /// Time since the trial started, s.
+    pub t_s: f64,
+    /// The tip's depth below the mouth, m (negative: above it).
+    pub depth_m: f64,
+    /// The hole's force on the peg against the insertion, N.
+    pub insertion_force_n: f64,
+    /// Its magnitude across the hole's axis, N.
+    pub lateral_force_n: f64,
+    /// The magnitude of its moment about the tip, N·m.
+    pub moment_n_m: f64,
+    /// The angle between the peg's axis and the hole's, rad.
+    pub tilt_rad: f64,
+    /// The fingertips' largest slip on the peg since the start, m.
+    pub slip_m: f64,
+    /// How many faces of the hole the peg touches.
+    pub faces_touched: usize,
 }
 
 /// The grasp search of an `Auto` grasp (`harness::search`): the ranked region sets of the

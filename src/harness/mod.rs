@@ -6,6 +6,7 @@
 
 pub use crate::hand::damping;
 pub mod growth;
+pub mod insertion;
 pub mod model;
 mod protocols;
 pub mod realization;
@@ -391,6 +392,7 @@ struct Measurement {
     slip: Vec<SlipReport>,
     disturbance: Vec<DisturbanceReport>,
     servo_limit: Option<crate::report::ServoLimitReport>,
+    insertion: Option<InsertionReport>,
 }
 
 /// Plans, simulates and judges grasp `gi`. An infeasible grasp is an answer: its report
@@ -492,6 +494,7 @@ fn run_planned(
         slip: m.slip,
         disturbance: m.disturbance,
         servo_limit: m.servo_limit,
+        insertion: m.insertion,
         failures,
         execution_failure,
     })
@@ -592,6 +595,7 @@ fn judge_simulation(
         slip: sim.slip.clone(),
         disturbance: sim.disturbance.clone(),
         servo_limit: sim.servo_limit.clone(),
+        insertion: sim.insertion.clone(),
         ..Default::default()
     };
     if let Some(Km) = sim.K_measured.first() {
@@ -1170,6 +1174,7 @@ fn infeasible_grasp(label: &str, why: &InfeasibleGrasp) -> GraspReport {
         failures: vec![format!("infeasible: {why}")],
         servo_limit: None,
         execution_failure: None,
+        insertion: None,
     }
 }
 
@@ -1258,6 +1263,8 @@ pub struct SimResult {
     pub disturbance: Vec<DisturbanceReport>,
     /// The servo-limit protocol.
     pub servo_limit: Option<crate::report::ServoLimitReport>,
+    /// The insertion protocol.
+    pub insertion: Option<InsertionReport>,
 }
 
 #[cfg(test)]

@@ -17,7 +17,8 @@ use crate::contact::ContactModel;
 use crate::hand::HandModel;
 use crate::report::{
     AfterSlipReport, BOUNDED_PEAK_RATIO, DisturbanceReport, GROWTH_FIT_RATIO, GrowthReport,
-    ServoLimitReport, ServoTrialReport, SlipReport, StabilityAxis, StabilityLimit, StabilityReport,
+    InsertionReport, InsertionSampleReport, InsertionTrialReport, ServoLimitReport,
+    ServoTrialReport, SlipReport, StabilityAxis, StabilityLimit, StabilityReport,
     TURNED_AWAY_PEAK_RATIO,
 };
 use crate::scenario::{
@@ -310,6 +311,10 @@ fn simulate_on(
         Some(p) => Some(servo_protocol(&mut s, p, &settled, obs)?),
         None => None,
     };
+    let insertion = match &scn.protocols.insertion {
+        Some(p) => Some(insertion_protocol(&mut s, p, obs)?),
+        None => None,
+    };
     Ok(SimResult {
         K_measured,
         amplitudes,
@@ -320,6 +325,75 @@ fn simulate_on(
         slip,
         disturbance,
         servo_limit,
+        insertion,
+    })
+}
+
+/// The insertion protocol (thesis Fig. 3.7; [`super::insertion`]): one trial per pair of the
+/// errors' grid, each from a fresh grasp.
+fn insertion_protocol(
+    s: &mut Session<'_>,
+    p: &crate::scenario::InsertionProtocol,
+    obs: &mut run::Continued<'_>,
+) -> Result<InsertionReport, RunError> {
+    use super::insertion::{InsertionErrors, InsertionSetup, run_trial};
+    let g = s.g;
+    let setup = InsertionSetup {
+        tip_O: p.tip_O,
+        axis_O: p.axis_O.into_inner(),
+        hole_side: p.hole_side,
+        depth: p.depth,
+        chamfer_width: p.chamfer_width,
+        chamfer_angle: p.chamfer_angle,
+        target_depth: p.target_depth,
+        speed: p.speed,
+        gap: p.gap,
+        max_force: p.max_force,
+        mu: p.mu,
+    };
+    let mut trials = Vec::new();
+    for &lateral in &p.lateral_errors {
+        for &angular in &p.angular_errors {
+            if s.dirty {
+                s.ex = g.execute(obs, Some(&s.ex.sim))?;
+            }
+            s.dirty = true;
+            let t = run_trial(&mut s.ex, &setup, InsertionErrors { lateral, angular }, obs)?;
+            trials.push(InsertionTrialReport {
+                lateral_error_m: lateral,
+                angular_error_rad: angular,
+                outcome: t.outcome.name().into(),
+                reason: t.reason,
+                time_s: t.time_s,
+                peak_force_n: t.peak_force,
+                peak_lateral_force_n: t.peak_lateral_force,
+                depth_m: t.depth,
+                samples: t
+                    .samples
+                    .iter()
+                    .map(|x| InsertionSampleReport {
+                        t_s: x.t,
+                        depth_m: x.depth,
+                        insertion_force_n: x.insertion_force,
+                        lateral_force_n: x.lateral_force,
+                        moment_n_m: x.moment,
+                        tilt_rad: x.tilt,
+                        slip_m: x.slip,
+                        faces_touched: x.faces_touched,
+                    })
+                    .collect(),
+            });
+        }
+    }
+    Ok(InsertionReport {
+        hole_side_m: p.hole_side,
+        depth_m: p.depth,
+        chamfer_width_m: p.chamfer_width,
+        chamfer_angle_rad: p.chamfer_angle,
+        target_depth_m: p.target_depth,
+        speed_m_per_s: p.speed,
+        max_force_n: p.max_force,
+        trials,
     })
 }
 

@@ -487,6 +487,70 @@ pub struct ProtocolsFile {
     /// sampled loop loses stability, measured by bisection and predicted.
     #[serde(default)]
     pub servo: Option<ServoProtocolFile>,
+    /// The peg-in-hole insertion protocol (thesis Fig. 3.7, §3.3.3): the grasped object pushed
+    /// into a chamfered square hole from a grid of lateral and angular errors.
+    #[serde(default)]
+    pub insertion: Option<InsertionProtocolFile>,
+}
+
+/// The peg-in-hole insertion protocol: one trial per (lateral error, angular error), each from
+/// a fresh grasp; the hole (a kinematic block the peg touches and the hand does not) moves
+/// against the peg along the insertion direction (`harness::insertion`).
+#[derive(Debug, Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct InsertionProtocolFile {
+    /// The peg's tip in O, m, within [`super::MAX_CENTER_DISTANCE_SIZES`] object sizes of its centre.
+    pub tip_O: (f64, f64, f64),
+    /// The insertion direction in O (out of the tip; normalized).
+    pub axis_O: (f64, f64, f64),
+    /// The square hole's side, m, in (0, the object's size].
+    pub hole_side: f64,
+    /// The hole's depth, m, in (0, the object's size].
+    pub depth: f64,
+    /// The chamfer's width across the mouth on each side, m, in [0, the object's size / 4]
+    /// (default 0: none).
+    #[serde(default)]
+    pub chamfer_width: f64,
+    /// The chamfer's angle from the hole's axis, degrees, in [5, 85] (default 45).
+    #[serde(default = "forty_five")]
+    pub chamfer_angle_deg: f64,
+    /// Insert to this depth below the mouth, m, in (0, depth].
+    pub target_depth: f64,
+    /// The hole's speed against the peg, m/s, in [1e-4, 0.5] (default 0.02).
+    #[serde(default = "insertion_speed")]
+    pub speed: f64,
+    /// The initial distance from the tip to the mouth, m, in [0, the object's size / 4]
+    /// (default 2 mm).
+    #[serde(default = "insertion_gap")]
+    pub gap: f64,
+    /// The force against the insertion past which a trial is jammed, N, in
+    /// [[`super::MIN_FORCE_N`], [`super::MAX_FORCE_N`]].
+    pub max_force: f64,
+    /// The Coulomb coefficient between the peg and the hole, in [0, [`super::MAX_MU`]]
+    /// (default 0.2; with a frictionless grasp the hole is frictionless too).
+    #[serde(default = "hole_mu")]
+    pub mu: f64,
+    /// Lateral errors, m, each in [−size/4, size/4]; at least one.
+    pub lateral_errors: Vec<f64>,
+    /// Angular errors, degrees, each in [−30, 30]; at least one. The trials are the grid of
+    /// both lists, at most [`super::MAX_INSERTION_TRIALS`].
+    pub angular_errors_deg: Vec<f64>,
+}
+
+fn hole_mu() -> f64 {
+    0.2
+}
+
+fn forty_five() -> f64 {
+    45.0
+}
+
+fn insertion_speed() -> f64 {
+    0.02
+}
+
+fn insertion_gap() -> f64 {
+    0.002
 }
 
 impl Default for ProtocolsFile {
@@ -497,6 +561,7 @@ impl Default for ProtocolsFile {
             slip: None,
             disturbance: None,
             servo: None,
+            insertion: None,
         }
     }
 }

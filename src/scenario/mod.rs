@@ -26,8 +26,9 @@ pub use locate::{FieldLocation, locate, locate_nearest};
 pub use mesh::{MeshError, MeshFormat, MeshVertex, read_mesh_vertices};
 pub use model::{
     AutoGrasp, ComplianceCenterSpec, Control, DisturbanceProtocol, Grasp, GraspPoint, GraspPoints,
-    Outputs, PassCriteria, Protocols, Realization, Scenario, ServoProtocol, Shape, SignExpectation,
-    SimSettings, SlipProtocol, SpringSynthesis, StabilityProtocol, StiffnessProtocol,
+    InsertionProtocol, Outputs, PassCriteria, Protocols, Realization, Scenario, ServoProtocol,
+    Shape, SignExpectation, SimSettings, SlipProtocol, SpringSynthesis, StabilityProtocol,
+    StiffnessProtocol,
 };
 
 /// A scenario error: where (file, line, column, field) and what.
@@ -80,6 +81,9 @@ pub enum ScenarioError {
 
 /// Number of fingers of the hand; every grasp names one point per finger.
 pub const FINGERS: usize = 3;
+
+/// The most trials an insertion protocol's grid may have (lateral × angular errors).
+pub const MAX_INSERTION_TRIALS: usize = 400;
 
 /// The fewest fingers a placed grasp may use (thesis §3.3.2: two fingers on parallel faces).
 pub const MIN_FINGERS: usize = 2;
@@ -318,11 +322,15 @@ impl Scenario {
             .servo
             .as_ref()
             .map_or(0.0, |s| (2 * SERVO_WIDENINGS + 2 + s.bisections) as f64);
+        let insertion_trials = p.insertion.as_ref().map_or(0.0, |i| {
+            (i.lateral_errors.len() * i.angular_errors.len()) as f64
+        });
         let executions = 1.0
             + 2.0 * released
             + f64::from(u8::from(p.disturbance.is_some()))
             + f64::from(u8::from(p.slip.is_some()))
-            + servo_trials;
+            + servo_trials
+            + insertion_trials;
         let mut t = executions * GRASP_EXECUTION_MAX_S;
         if let Some(st) = &p.stiffness {
             let pairs = st.translation.len().min(st.rotation.len()) as f64;
@@ -340,6 +348,11 @@ impl Scenario {
         }
         if let Some(sl) = &p.slip {
             t += phase(sl.max_force / sl.rate_n_per_s) + PROTOCOL_OVERHEAD_S;
+        }
+        if let Some(i) = &p.insertion {
+            // A trial ends when the hole has travelled twice the distance to the target.
+            t += insertion_trials
+                * (phase(2.0 * (i.gap + i.target_depth) / i.speed) + PROTOCOL_OVERHEAD_S);
         }
         if let Some(s) = &p.servo {
             // A trial watches at least 30 servo periods (`harness::run::SERVO_TRIAL_TICKS`).

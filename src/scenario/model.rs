@@ -331,6 +331,40 @@ pub struct Protocols {
     pub disturbance: Option<DisturbanceProtocol>,
     /// The servo-limit protocol (`None` when the object is held in its fixture).
     pub servo: Option<ServoProtocol>,
+    /// The peg-in-hole insertion protocol (`None` when the object is held in its fixture).
+    pub insertion: Option<InsertionProtocol>,
+}
+
+/// The peg-in-hole insertion protocol (thesis Fig. 3.7, §3.3.3; `harness::insertion`), validated:
+/// lengths in m, angles in rad.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InsertionProtocol {
+    /// The peg's tip in O.
+    pub tip_O: Point3<f64>,
+    /// The insertion direction in O, unit.
+    pub axis_O: Unit<Vector3<f64>>,
+    /// The square hole's side.
+    pub hole_side: f64,
+    /// The hole's depth.
+    pub depth: f64,
+    /// The chamfer's width on each side.
+    pub chamfer_width: f64,
+    /// The chamfer's angle from the hole's axis.
+    pub chamfer_angle: f64,
+    /// The depth that counts as inserted.
+    pub target_depth: f64,
+    /// The hole's speed, m/s.
+    pub speed: f64,
+    /// The initial tip-to-mouth distance.
+    pub gap: f64,
+    /// The jam force, N.
+    pub max_force: f64,
+    /// The peg–hole Coulomb coefficient.
+    pub mu: f64,
+    /// Lateral errors.
+    pub lateral_errors: Vec<f64>,
+    /// Angular errors.
+    pub angular_errors: Vec<f64>,
 }
 
 /// The servo-limit protocol (thesis §3.4.2): each trial closes a fresh grasp, releases it,

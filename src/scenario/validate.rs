@@ -9,10 +9,10 @@ use super::model::*;
 use super::{
     DT_RANGE_S, FINGERS, MASS_RANGE_KG, MAX_ANGLE_DEG, MAX_ANGULAR_IMPULSE_N_M_S,
     MAX_AUTO_CANDIDATES, MAX_CENTER_DISTANCE_SIZES, MAX_CONTACT_HZ_DT, MAX_DAMPING_RATIO,
-    MAX_DURATION_S, MAX_FORCE_N, MAX_GRAVITY_M_PER_S2, MAX_IMPULSE_N_S, MAX_LABEL_LEN,
-    MAX_MOMENT_N_M, MAX_MU, MAX_OBSERVE_S, MAX_POSITION_M, MAX_PRISM_SIDES, MAX_RAMP_RATE_N_PER_S,
-    MAX_REL_TOL, MAX_ROTATION_AMPLITUDE_RAD, MAX_RUN_STEPS, MAX_SERVO_BISECTIONS,
-    MAX_SOLVER_ITERATIONS, MAX_STIFFNESS_N_PER_M, MAX_TORSION_N_M_PER_RAD,
+    MAX_DURATION_S, MAX_FORCE_N, MAX_GRAVITY_M_PER_S2, MAX_IMPULSE_N_S, MAX_INSERTION_TRIALS,
+    MAX_LABEL_LEN, MAX_MOMENT_N_M, MAX_MU, MAX_OBSERVE_S, MAX_POSITION_M, MAX_PRISM_SIDES,
+    MAX_RAMP_RATE_N_PER_S, MAX_REL_TOL, MAX_ROTATION_AMPLITUDE_RAD, MAX_RUN_STEPS,
+    MAX_SERVO_BISECTIONS, MAX_SOLVER_ITERATIONS, MAX_STIFFNESS_N_PER_M, MAX_TORSION_N_M_PER_RAD,
     MAX_TRANSLATION_AMPLITUDE_SIZES, MIN_CONTACT_HZ, MIN_FINGERS, MIN_FORCE_N,
     MIN_ROTATION_AMPLITUDE_RAD, MIN_STIFFNESS_N_PER_M, MIN_TORSION_N_M_PER_RAD,
     MIN_TRANSLATION_AMPLITUDE_M, OBJECT_SIZE_RANGE_M, STIFFNESS_SCALE_RANGE, ScenarioError,
@@ -1343,12 +1343,100 @@ impl Validator<'_> {
             }
             None => None,
         };
+        let insertion = match &p.insertion {
+            Some(_) if held => return Err(contradicts("protocols.insertion")),
+            Some(i) => Some(self.insertion_protocol(i, obj)?),
+            None => None,
+        };
         Ok(Protocols {
             stiffness,
             stability,
             slip,
             disturbance,
             servo,
+            insertion,
+        })
+    }
+
+    /// The insertion protocol: lengths against the object's size, the grid's size capped.
+    fn insertion_protocol(
+        &self,
+        i: &InsertionProtocolFile,
+        obj: &CheckedShape,
+    ) -> Result<InsertionProtocol, ScenarioError> {
+        let f = |k: &str| format!("protocols.insertion.{k}");
+        let size = obj.size;
+        let tip_O = self.near_object(&f("tip_O"), i.tip_O, obj)?;
+        let axis_O = self.direction(&f("axis_O"), i.axis_O)?;
+        let hole_side = self.within(
+            &f("hole_side"),
+            i.hole_side,
+            (0.0, size),
+            "m",
+            "the object's size",
+        )?;
+        let depth = self.within(&f("depth"), i.depth, (0.0, size), "m", "the object's size")?;
+        let chamfer_width = self.at_most(&f("chamfer_width"), i.chamfer_width, size / 4.0, "m")?;
+        let chamfer = self.within(
+            &f("chamfer_angle_deg"),
+            i.chamfer_angle_deg,
+            (5.0, 85.0),
+            "°",
+            "",
+        )?;
+        let target_depth = self.within(
+            &f("target_depth"),
+            i.target_depth,
+            (0.0, depth),
+            "m",
+            "at most the hole's depth",
+        )?;
+        let speed = self.within(&f("speed"), i.speed, (1e-4, 0.5), "m/s", "")?;
+        let gap = self.at_most(&f("gap"), i.gap, size / 4.0, "m")?;
+        let max_force = self.within(
+            &f("max_force"),
+            i.max_force,
+            (MIN_FORCE_N, MAX_FORCE_N),
+            "N",
+            "",
+        )?;
+        let mu = self.at_most(&f("mu"), i.mu, MAX_MU, "")?;
+        for (name, list, hi, unit) in [
+            ("lateral_errors", &i.lateral_errors, size / 4.0, "m"),
+            ("angular_errors_deg", &i.angular_errors_deg, 30.0, "°"),
+        ] {
+            if list.is_empty() {
+                return Err(self.err(&f(name), "give at least one error (0 for none)"));
+            }
+            for (k, &e) in list.iter().enumerate() {
+                self.within(&format!("{}[{k}]", f(name)), e, (-hi, hi), unit, "")?;
+            }
+        }
+        let n = i.lateral_errors.len() * i.angular_errors_deg.len();
+        if n > MAX_INSERTION_TRIALS {
+            return Err(self.err(
+                &f("lateral_errors"),
+                format!("{n} trials (lateral × angular errors): at most {MAX_INSERTION_TRIALS}"),
+            ));
+        }
+        Ok(InsertionProtocol {
+            tip_O: Point3::from(tip_O),
+            axis_O,
+            hole_side,
+            depth,
+            chamfer_width,
+            chamfer_angle: chamfer.to_radians(),
+            target_depth,
+            speed,
+            gap,
+            max_force,
+            mu,
+            lateral_errors: i.lateral_errors.clone(),
+            angular_errors: i
+                .angular_errors_deg
+                .iter()
+                .map(|d| d.to_radians())
+                .collect(),
         })
     }
 

@@ -4,7 +4,7 @@
 //! reported apart from the hand's ([`Sim::fixture_contacts`]): they are the task's forces, not
 //! the grasp's.
 
-use super::convert::{p, pose, to_na, to_na_point};
+use super::convert::{pose, to_na, to_na_point};
 use super::world::{FIXTURE_USER_DATA, G_FIXTURE, G_OBJECT, groups};
 use super::{Sim, SimError};
 use crate::screw::Wrench;
@@ -23,6 +23,11 @@ pub struct FixtureSpec {
     pub pieces_F: Vec<Vec<Point3<f64>>>,
     /// Initial pose, F in W.
     pub X_WF: Isometry3<f64>,
+    /// The Coulomb coefficient between the object and the fixture (≥ 0). The object's
+    /// collider carries the grasp's μ with the `Max` rule; the fixture's takes precedence with
+    /// the geometric mean, its own coefficient chosen so that the pair has this one (0 when
+    /// the grasp is frictionless: the mean of anything with 0).
+    pub friction: f64,
 }
 
 /// One contact between the object and a fixture over the last step.
@@ -34,6 +39,8 @@ pub struct FixtureContact {
     pub n_W: Unit<Vector3<f64>>,
     /// The force the fixture exerts on the object (impulse / dt), in W, N.
     pub force_on_object_W: Vector3<f64>,
+    /// Signed distance at the step's collision detection (negative = penetration), m.
+    pub separation: f64,
 }
 
 #[derive(Debug, Clone)]
@@ -56,21 +63,52 @@ impl Sim {
         }
         let mut shapes = Vec::with_capacity(spec.pieces_F.len());
         for (i, piece) in spec.pieces_F.iter().enumerate() {
-            if piece.iter().any(|q| !q.coords.iter().all(|x| x.is_finite())) {
+            if piece
+                .iter()
+                .any(|q| !q.coords.iter().all(|x| x.is_finite()))
+            {
                 return Err(SimError::InvalidInput {
                     what: format!("fixture.pieces_F[{i}]"),
                     value: f64::NAN,
                     reason: "points must be finite",
                 });
             }
-            let pts: Vec<Vector> = piece.iter().map(p).collect();
-            let shape = SharedShape::convex_hull(&pts).ok_or_else(|| SimError::InvalidObject {
+            // Rounded like the object (eroded, then the border radius added back): sharp
+            // parallel edges otherwise meet in parry's "conformal" edge–edge manifolds with a
+            // separation measured along the wrong axis (docs/simulation-fidelity.md).
+            let r = self.cfg.round_radius;
+            let pts: Vec<Vector> = super::hull::eroded_vertices(piece, r).map_err(|_| {
+                SimError::InvalidObject {
+                    field: format!("fixture.pieces_F[{i}]"),
+                    value: piece.len() as f64,
+                    reason: "the piece is degenerate, or thinner than twice sim.round_radius",
+                }
+            })?;
+            let shape = if r > 0.0 {
+                SharedShape::round_convex_hull(&pts, r)
+            } else {
+                SharedShape::convex_hull(&pts)
+            };
+            let shape = shape.ok_or_else(|| SimError::InvalidObject {
                 field: format!("fixture.pieces_F[{i}]"),
                 value: piece.len() as f64,
                 reason: "the convex hull of this piece is degenerate",
             })?;
             shapes.push((Pose::IDENTITY, shape));
         }
+        if !(spec.friction.is_finite() && spec.friction >= 0.0) {
+            return Err(SimError::InvalidInput {
+                what: "fixture.friction".into(),
+                value: spec.friction,
+                reason: "must be finite and ≥ 0",
+            });
+        }
+        // √(μ_object · c) = friction.
+        let c = if self.cfg.friction > 0.0 {
+            spec.friction * spec.friction / self.cfg.friction
+        } else {
+            0.0
+        };
         let id = self.fixtures.len();
         let body = self.world.insert_body(
             RigidBodyBuilder::kinematic_position_based()
@@ -79,8 +117,8 @@ impl Sim {
         );
         self.world.insert_collider(
             ColliderBuilder::compound(shapes)
-                .friction(self.cfg.friction)
-                .friction_combine_rule(CoefficientCombineRule::Max)
+                .friction(c)
+                .friction_combine_rule(CoefficientCombineRule::GeometricMean)
                 .restitution(0.0)
                 .collision_groups(groups(G_FIXTURE, G_OBJECT))
                 .user_data(FIXTURE_USER_DATA - id as u128),
@@ -106,7 +144,11 @@ impl Sim {
 
     /// The pose fixture `id` reaches at the end of the next step (and holds after). A jump is
     /// an impact: ramp it.
-    pub fn set_fixture_target_pose(&mut self, id: usize, X_WF: &Isometry3<f64>) -> Result<(), SimError> {
+    pub fn set_fixture_target_pose(
+        &mut self,
+        id: usize,
+        X_WF: &Isometry3<f64>,
+    ) -> Result<(), SimError> {
         super::world::check_pose_pub("X_WF", X_WF)?;
         self.fixture(id)?;
         self.fixtures[id].target = pose(X_WF);
@@ -135,7 +177,11 @@ impl Sim {
         let mut out = Vec::new();
         for pair in self.world.contact_pairs_with(self.object_collider) {
             let object_is_1 = pair.collider1 == self.object_collider;
-            let other = if object_is_1 { pair.collider2 } else { pair.collider1 };
+            let other = if object_is_1 {
+                pair.collider2
+            } else {
+                pair.collider1
+            };
             let (Some(co_obj), Some(co_other)) =
                 (colliders.get(self.object_collider), colliders.get(other))
             else {
@@ -156,11 +202,15 @@ impl Sim {
                         continue;
                     };
                     let d = &pt.data;
-                    if d.impulse == 0.0 && d.tangent_impulse[0] == 0.0 && d.tangent_impulse[1] == 0.0 {
+                    if d.impulse == 0.0
+                        && d.tangent_impulse[0] == 0.0
+                        && d.tangent_impulse[1] == 0.0
+                    {
                         continue;
                     }
                     // The impulse on collider 1 (Rapier's manifold normal points from 1 to 2).
-                    let impulse1 = dir1 * d.impulse + t1 * d.tangent_impulse[0] + t2 * d.tangent_impulse[1];
+                    let impulse1 =
+                        dir1 * d.impulse + t1 * d.tangent_impulse[0] + t2 * d.tangent_impulse[1];
                     let (f, n, local_p) = if object_is_1 {
                         (impulse1 * inv_dt, normal, pt.local_p1)
                     } else {
@@ -171,6 +221,7 @@ impl Sim {
                         // The object's outward normal, negated: the fixture's, at the object.
                         n_W: Unit::new_normalize(-to_na(n)),
                         force_on_object_W: to_na(f),
+                        separation: pt.dist,
                     });
                 }
             }
@@ -186,5 +237,105 @@ impl Sim {
             .iter()
             .map(|c| Wrench::from_force_at(c.force_on_object_W, &Point3::from(c.p_W - about_W)))
             .sum())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::fixtures::palm;
+    use crate::sim::{ArticulationSpec, ObjectSpec, SimConfig};
+
+    /// A plate 10 × 10 × 1 cm in F, top face at z = 0.
+    fn plate() -> Vec<Vec<Point3<f64>>> {
+        let mut pts = Vec::new();
+        for k in 0..8 {
+            let s = |bit: usize, a: f64, b: f64| if k & bit == 0 { a } else { b };
+            pts.push(Point3::new(
+                s(1, -0.05, 0.05),
+                s(2, -0.05, 0.05),
+                s(4, -0.01, 0.0),
+            ));
+        }
+        vec![pts]
+    }
+
+    /// A box resting on a fixture plate: the fixture's contacts carry its weight (Σ f = m·g up,
+    /// to 1e-9), the hand reports none of them, and raising the plate lifts the box with it;
+    /// bad input names the field.
+    #[test]
+    fn a_fixture_carries_the_object_and_moves_it() {
+        let (m, g) = (0.2, 9.81);
+        let hand = ArticulationSpec {
+            links: vec![palm(Vec::new())],
+            joints: vec![],
+        };
+        let cube = ObjectSpec::cuboid(
+            Vector3::repeat(0.02),
+            m,
+            Isometry3::translation(0.0, 0.0, 0.0202),
+        );
+        let cfg = SimConfig {
+            friction: 0.5,
+            ..SimConfig::default()
+        };
+        let mut sim = Sim::new(cfg, &hand, Isometry3::translation(0.0, 0.0, 1.0), &cube).unwrap();
+        let spec = FixtureSpec {
+            pieces_F: plate(),
+            X_WF: Isometry3::identity(),
+            friction: 0.3,
+        };
+        let id = sim.add_fixture(&spec).unwrap();
+        for _ in 0..500 {
+            sim.step().unwrap();
+        }
+        assert!(
+            sim.contacts().is_empty(),
+            "the fixture is not a hand contact"
+        );
+        let com = sim.object_pose() * cube.com_O;
+        let w = sim.fixture_wrench(id, &com).unwrap();
+        assert!(
+            (w.force - Vector3::new(0.0, 0.0, m * g)).norm() < 1e-9 * m * g,
+            "{}",
+            w.force
+        );
+        let cs = sim.fixture_contacts(id).unwrap();
+        assert!(
+            cs.len() >= 4 && cs.iter().all(|c| c.n_W.z > 1.0 - 1e-9),
+            "{cs:?}"
+        );
+        // Raise the plate by 1 cm over 0.5 s: the box rides up with it.
+        let z0 = sim.object_pose().translation.z;
+        for k in 1..=500 {
+            let X = Isometry3::translation(0.0, 0.0, 0.01 * k as f64 / 500.0);
+            sim.set_fixture_target_pose(id, &X).unwrap();
+            sim.step().unwrap();
+        }
+        for _ in 0..200 {
+            sim.step().unwrap();
+        }
+        let dz = sim.object_pose().translation.z - z0;
+        assert!((dz - 0.01).abs() < 1e-5, "the box rose {dz} m");
+        assert!((sim.fixture_pose(id).unwrap().translation.z - 0.01).abs() < 1e-12);
+        // Bad input.
+        assert!(sim.fixture_contacts(3).is_err());
+        let flat = FixtureSpec {
+            pieces_F: vec![vec![Point3::origin(); 4]],
+            X_WF: Isometry3::identity(),
+            friction: 0.3,
+        };
+        assert!(
+            sim.add_fixture(&flat)
+                .unwrap_err()
+                .to_string()
+                .contains("pieces_F[0]")
+        );
+        let none = FixtureSpec {
+            pieces_F: Vec::new(),
+            X_WF: Isometry3::identity(),
+            friction: 0.3,
+        };
+        assert!(sim.add_fixture(&none).is_err());
     }
 }

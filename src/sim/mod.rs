@@ -62,8 +62,8 @@ pub use clearance::{ClearanceShapes, LinkClearance, link_clearances};
 pub use config::{CollisionFilter, ContactSoftness, JointModel, SimConfig};
 pub use contacts::SimContact;
 pub use error::SimError;
-pub use spec::{ArticulationSpec, JointSpec, LinkSpec, ObjectSpec, Primitive, ShapeSpec};
 pub use fixture::{FixtureContact, FixtureSpec};
+pub use spec::{ArticulationSpec, JointSpec, LinkSpec, ObjectSpec, Primitive, ShapeSpec};
 pub use torsion::{TorsionReading, TorsionSpring};
 pub use world::Sim;
 

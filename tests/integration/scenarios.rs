@@ -102,9 +102,21 @@ fn check(name: &str) -> graspbench::report::Report {
             t.realization, "Compensated",
             "{name}: the default realization"
         );
+        // The compensation fits the matrix (`harness::realization`: its weighted residual never
+        // grows); for the springs' K that has also held per eigenvalue. A desired K with a
+        // compliance centre puts the centre first, and its eigenvalues may trade a little
+        // (peg_insertion's `centroid`: 0.04% worse at λ0, its matrix residual 0.2% better).
         let worst = |v: &[f64]| v.iter().fold(0.0f64, |a, b| a.max(*b));
+        if let (Some(r), Some(r0)) = (t.weighted_residual, t.thesis_mapping_weighted_residual) {
+            assert!(
+                r <= r0 * (1.0 + 1e-12) + 1e-12,
+                "{name}/{}: compensated residual {r} worse than the thesis mapping's {r0}",
+                g.label
+            );
+        }
         assert!(
-            worst(&t.predicted_rel_err) <= worst(&t.thesis_mapping_rel_err) + 1e-12,
+            t.kind == "desired"
+                || worst(&t.predicted_rel_err) <= worst(&t.thesis_mapping_rel_err) + 1e-12,
             "{name}/{}: compensated {:?} worse than the thesis mapping {:?}",
             g.label,
             t.predicted_rel_err,
@@ -216,6 +228,7 @@ const TESTED: &[&str] = &[
     "hexprism",
     "pebble",
     "pebble_soft",
+    "peg_insertion",
     "pegs",
     "tetrahedron",
     "triangle_ring",
@@ -531,6 +544,65 @@ fn cube_two_fingers() {
     let m = &g.measured.as_ref().unwrap().eigenvalues;
     assert!(m[0] < 0.0 && m[1] < 0.0 && m[2] == 0.0, "{m:?}");
     turned_away(release(&report, "flip", 5), 0.1);
+}
+
+/// Issue 17 (thesis Fig. 3.7): the `pegs` grasp with three compliance centres, pushed into a
+/// chamfered square hole (0.5 mm clearance per side). Every trial ends with an outcome and a
+/// force profile; with no error the peg enters without touching the hole (no force); the
+/// tip-centred grasp inserts from a lateral error inside the chamfer with a small angular
+/// error; a jam stops where the chamfer meets the wall or before, against one or two faces.
+#[test]
+fn peg_insertion() {
+    let report = check("peg_insertion");
+    for g in &report.grasps {
+        let ins = g.insertion.as_ref().expect("the insertion protocol ran");
+        assert_eq!(ins.trials.len(), 6, "{}", g.label);
+        for t in &ins.trials {
+            assert!(
+                !t.samples.is_empty() && t.time_s > 0.0,
+                "{}: {t:#?}",
+                g.label
+            );
+            assert!(
+                ["inserted", "jammed", "slipped", "stuck"].contains(&t.outcome.as_str()),
+                "{}",
+                t.outcome
+            );
+            if t.lateral_error_m == 0.0 {
+                assert_eq!(t.outcome, "inserted", "{}: {t:#?}", g.label);
+                assert!(
+                    t.peak_force_n == 0.0,
+                    "{}: touched the hole: {}",
+                    g.label,
+                    t.peak_force_n
+                );
+            }
+            if t.outcome == "jammed" {
+                let last = t.samples.last().unwrap();
+                assert!(last.insertion_force_n > ins.max_force_n && last.faces_touched >= 1);
+                assert!(
+                    t.depth_m <= ins.chamfer_width_m + 1e-3,
+                    "{}: jammed at {} m",
+                    g.label,
+                    t.depth_m
+                );
+            }
+        }
+    }
+    let tip = report.grasps.iter().find(|g| g.label == "tip").unwrap();
+    let t = tip
+        .insertion
+        .as_ref()
+        .unwrap()
+        .trials
+        .iter()
+        .find(|t| t.lateral_error_m == 0.002 && t.angular_error_rad > 0.0)
+        .unwrap();
+    assert_eq!(t.outcome, "inserted", "{t:#?}");
+    assert!(t.peak_force_n > 0.0 && t.depth_m >= 0.01);
+    // The profile: the depth grows as the hole rises.
+    let depths: Vec<f64> = t.samples.iter().map(|s| s.depth_m).collect();
+    assert!(depths.windows(2).all(|w| w[1] >= w[0] - 1e-4), "{depths:?}");
 }
 
 /// Issue 16 item 4: a soft-finger grasp chosen by the search (Thm 2.4 pairs) on a mesh runs end to

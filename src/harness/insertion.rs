@@ -1,0 +1,463 @@
+#![allow(non_snake_case)]
+//! Peg-in-hole insertion with the grasp's compliance (thesis Fig. 3.7, §3.3.3, §3.5: "stably
+//! grasp the peg, put the compliance center at the mouth of the hole, and push the peg into the
+//! hole" — the Remote Center Compliance of Whitney 1982, by active stiffness).
+//!
+//! The hole is a kinematic fixture (`sim::FixtureSpec`) the peg touches and the hand does not:
+//! a square hole of side `hole_side` and depth `depth` through a block, its mouth chamfered
+//! (`chamfer_width` across, at `chamfer_angle_deg` from the hole's axis). Its frame F has its
+//! origin at the mouth's centre and z out of the hole. A trial places the mouth `gap` beyond
+//! the peg's tip along the insertion direction, offset by the lateral error `e` (along F's x)
+//! and tilted by the angular error `θ` (about F's y, through the mouth), then moves the hole
+//! at `speed` against the peg along the nominal insertion direction (the hand stays put: a
+//! fixed multibody root cannot be driven at a velocity in Rapier 0.36, README) until
+//! - the tip reaches `target_depth` below the mouth: **inserted**;
+//! - the force resisting the insertion exceeds `max_force`: **jammed** (the hole is then
+//!   stopped: a jam is a result), with the number of walls the peg touches (two-point contact
+//!   is where Whitney's jamming and wedging happen);
+//! - a fingertip slid on the peg by more than [`SLIP_LIMIT_M`], or let go: **slipped**;
+//! - the hole travelled twice the distance to the target depth without getting there:
+//!   **stuck**.
+//!
+//! Every step records the depth, the insertion force, the lateral force, the moment about
+//! the tip, the peg's tilt against the hole's axis and the fingers' largest slip on the peg
+//! (decimated to [`SAMPLE_EVERY`] steps in the report).
+
+use super::RunError;
+use super::run::{Execution, Observer};
+use crate::screw::Wrench;
+use crate::sim::FixtureSpec;
+use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
+
+/// A fingertip sliding on the peg by more than this (m) ends the trial: slipped.
+pub const SLIP_LIMIT_M: f64 = 1e-3;
+
+/// Every how many physics steps a trial's sample is kept in the report.
+pub const SAMPLE_EVERY: u64 = 10;
+
+/// The hole and how a trial drives it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InsertionSetup {
+    /// The peg's tip in O, m.
+    pub tip_O: Point3<f64>,
+    /// The insertion direction in O (unit, out of the tip).
+    pub axis_O: Vector3<f64>,
+    /// The square hole's side, m.
+    pub hole_side: f64,
+    /// The hole's depth, m.
+    pub depth: f64,
+    /// The chamfer's width across the mouth on each side, m (0: none).
+    pub chamfer_width: f64,
+    /// The chamfer's angle from the hole's axis, rad.
+    pub chamfer_angle: f64,
+    /// Insert to this depth below the mouth, m.
+    pub target_depth: f64,
+    /// The hole's speed against the peg, m/s.
+    pub speed: f64,
+    /// The initial distance from the tip to the mouth along the insertion direction, m.
+    pub gap: f64,
+    /// The force resisting the insertion past which the trial is jammed, N.
+    pub max_force: f64,
+    /// The Coulomb coefficient between the peg and the hole.
+    pub mu: f64,
+}
+
+/// A trial's errors: the hole's lateral offset along F's x (m) and tilt about F's y (rad).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InsertionErrors {
+    /// Lateral error, m.
+    pub lateral: f64,
+    /// Angular error, rad.
+    pub angular: f64,
+}
+
+/// How a trial ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InsertionOutcome {
+    /// The tip reached the target depth.
+    Inserted,
+    /// The insertion force passed the limit.
+    Jammed,
+    /// A fingertip slid on the peg past [`SLIP_LIMIT_M`], or let go.
+    Slipped,
+    /// The hole travelled twice the distance to the target without getting there.
+    Stuck,
+}
+
+impl InsertionOutcome {
+    /// The report's name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Inserted => "inserted",
+            Self::Jammed => "jammed",
+            Self::Slipped => "slipped",
+            Self::Stuck => "stuck",
+        }
+    }
+}
+
+/// One sample of a trial.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InsertionSample {
+    /// Time since the trial started, s.
+    pub t: f64,
+    /// The tip's depth below the mouth along the hole's axis, m (negative: above it).
+    pub depth: f64,
+    /// The hole's force on the peg against the insertion, N.
+    pub insertion_force: f64,
+    /// Its magnitude across the hole's axis, N.
+    pub lateral_force: f64,
+    /// The magnitude of its moment about the tip, N·m.
+    pub moment: f64,
+    /// The angle between the peg's axis and the hole's, rad.
+    pub tilt: f64,
+    /// The largest slip of a fingertip on the peg since the start, m.
+    pub slip: f64,
+    /// How many of the hole's faces the peg touches.
+    pub faces_touched: usize,
+}
+
+/// A finished trial.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InsertionTrial {
+    /// The errors it started from.
+    pub errors: InsertionErrors,
+    /// How it ended.
+    pub outcome: InsertionOutcome,
+    /// Why, in words.
+    pub reason: String,
+    /// Its duration, s.
+    pub time_s: f64,
+    /// The largest insertion force, N.
+    pub peak_force: f64,
+    /// The largest lateral force, N.
+    pub peak_lateral_force: f64,
+    /// The depth reached, m.
+    pub depth: f64,
+    /// Samples every [`SAMPLE_EVERY`] steps and the last.
+    pub samples: Vec<InsertionSample>,
+}
+
+/// The hole block's convex pieces in F (z out of the hole, the mouth at z = 0): four walls,
+/// each with its chamfer cut from the mouth's edge, and a floor at `depth`. The walls are
+/// 1 cm thick beyond the chamfer.
+pub fn hole_pieces(setup: &InsertionSetup) -> Vec<Vec<Point3<f64>>> {
+    let h = 0.5 * setup.hole_side;
+    let w = setup.chamfer_width;
+    let dz = if w > 0.0 {
+        w / setup.chamfer_angle.tan()
+    } else {
+        0.0
+    };
+    let a = h + w + 0.01;
+    let d = setup.depth;
+    // The +x wall's cross-section in (x, z), extruded over y ∈ [−a, a]; the others by turning
+    // it about z.
+    let section = [(h, -d), (a, -d), (a, 0.0), (h + w, 0.0), (h, -dz)];
+    let mut pieces = Vec::new();
+    for k in 0..4 {
+        let R =
+            Rotation3::from_axis_angle(&Vector3::z_axis(), k as f64 * std::f64::consts::FRAC_PI_2);
+        let mut pts = Vec::new();
+        for &(x, z) in &section {
+            for y in [-a, a] {
+                pts.push(R * Point3::new(x, y, z));
+            }
+        }
+        pieces.push(pts);
+    }
+    let mut floor = Vec::new();
+    for x in [-a, a] {
+        for y in [-a, a] {
+            for z in [-d - 0.01, -d] {
+                floor.push(Point3::new(x, y, z));
+            }
+        }
+    }
+    pieces.push(floor);
+    pieces
+}
+
+/// The hole's pose for a trial: the mouth `gap` beyond the tip along the insertion direction
+/// `a_W`, its sides parallel to the peg's (F's x along the peg's `x_W` across the axis: a
+/// square hole turned about its axis against the peg is narrower than its side), offset by
+/// the lateral error along F's x and tilted by the angular error about F's y.
+fn hole_pose(
+    tip_W: &Point3<f64>,
+    a_W: &Vector3<f64>,
+    x_W: &Vector3<f64>,
+    setup: &InsertionSetup,
+    e: InsertionErrors,
+) -> Isometry3<f64> {
+    let z = -a_W;
+    let across = x_W - z * x_W.dot(&z);
+    let x = if across.norm() > 1e-9 {
+        across.normalize()
+    } else {
+        crate::contact::tangent_basis(&z).0
+    };
+    let y = z.cross(&x);
+    let R = Rotation3::from_basis_unchecked(&[x, y, z])
+        * Rotation3::from_axis_angle(&Vector3::y_axis(), e.angular);
+    let mouth = tip_W + a_W * setup.gap + x * e.lateral;
+    Isometry3::from_parts(
+        Translation3::from(mouth.coords),
+        UnitQuaternion::from_rotation_matrix(&R),
+    )
+}
+
+/// Runs one trial on the settled grasp of `ex` (object released, held by the fingers).
+pub fn run_trial(
+    ex: &mut Execution<'_>,
+    setup: &InsertionSetup,
+    errors: InsertionErrors,
+    obs: &mut dyn Observer,
+) -> Result<InsertionTrial, RunError> {
+    let X_WO0 = ex.sim.object_pose();
+    let tip_W0 = X_WO0 * setup.tip_O;
+    let a_W = X_WO0.rotation * setup.axis_O;
+    // The peg's first axis across the insertion direction lines the hole's sides up with it.
+    let across_O = if setup.axis_O.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let X_WF0 = hole_pose(&tip_W0, &a_W, &(X_WO0.rotation * across_O), setup, errors);
+    let id = ex
+        .sim
+        .add_fixture(&FixtureSpec {
+            pieces_F: hole_pieces(setup),
+            X_WF: X_WF0,
+            friction: setup.mu,
+        })
+        .map_err(RunError::Sim)?;
+    // The settled grasp holds the peg kinematically between protocols: let it go.
+    ex.sim.set_object_kinematic(false);
+    let dt = ex.sim.config().dt;
+    let travel_max = 2.0 * (setup.gap + setup.target_depth);
+    let points0 = ex.contact_points_O();
+    let t0 = ex.sim.time();
+    let mut samples = Vec::new();
+    let (mut peak, mut peak_lat) = (0.0f64, 0.0f64);
+    let mut k: u64 = 0;
+    let finish =
+        |outcome, reason: String, samples: Vec<InsertionSample>, t, peak, peak_lat, depth| {
+            InsertionTrial {
+                errors,
+                outcome,
+                reason,
+                time_s: t,
+                peak_force: peak,
+                peak_lateral_force: peak_lat,
+                depth,
+                samples,
+            }
+        };
+    loop {
+        let t = ex.sim.time() - t0;
+        let travel = setup.speed * (t + dt);
+        let X_WF = Translation3::from(-a_W * travel) * X_WF0;
+        ex.sim
+            .set_fixture_target_pose(id, &X_WF)
+            .map_err(RunError::Sim)?;
+        ex.step(obs)?;
+        k += 1;
+        let s = sample(ex, id, setup, &points0, t + dt)?;
+        peak = peak.max(s.insertion_force);
+        peak_lat = peak_lat.max(s.lateral_force);
+        let depth = s.depth;
+        let end = if s.depth >= setup.target_depth {
+            Some((
+                InsertionOutcome::Inserted,
+                format!("reached {:.2} mm", s.depth * 1e3),
+            ))
+        } else if s.insertion_force > setup.max_force {
+            Some((
+                InsertionOutcome::Jammed,
+                format!(
+                    "{:.2} N against the insertion (limit {:.2} N) at {:.2} mm, touching {} face(s) of the hole",
+                    s.insertion_force,
+                    setup.max_force,
+                    s.depth * 1e3,
+                    s.faces_touched
+                ),
+            ))
+        } else if s.slip.is_nan() || s.slip > SLIP_LIMIT_M {
+            Some((
+                InsertionOutcome::Slipped,
+                if s.slip.is_nan() {
+                    "a finger let go of the peg".to_string()
+                } else {
+                    format!("a fingertip slid {:.2} mm on the peg", s.slip * 1e3)
+                },
+            ))
+        } else if travel > travel_max {
+            Some((
+                InsertionOutcome::Stuck,
+                format!(
+                    "the hole travelled {:.1} mm; the tip is at {:.2} mm",
+                    travel * 1e3,
+                    s.depth * 1e3
+                ),
+            ))
+        } else {
+            None
+        };
+        if k.is_multiple_of(SAMPLE_EVERY) || end.is_some() {
+            samples.push(s);
+        }
+        if let Some((outcome, reason)) = end {
+            // Leave the hole where it is: a jam is a result, not a motion to continue.
+            let X = ex.sim.fixture_pose(id).map_err(RunError::Sim)?;
+            ex.sim
+                .set_fixture_target_pose(id, &X)
+                .map_err(RunError::Sim)?;
+            return Ok(finish(
+                outcome,
+                reason,
+                samples,
+                t + dt,
+                peak,
+                peak_lat,
+                depth,
+            ));
+        }
+    }
+}
+
+/// The trial's state after a step.
+fn sample(
+    ex: &Execution<'_>,
+    id: usize,
+    setup: &InsertionSetup,
+    points0: &[Option<Point3<f64>>],
+    t: f64,
+) -> Result<InsertionSample, RunError> {
+    let X_WO = ex.sim.object_pose();
+    let X_WF = ex.sim.fixture_pose(id).map_err(RunError::Sim)?;
+    let tip_W = X_WO * setup.tip_O;
+    let into = X_WF.rotation * -Vector3::z();
+    let depth = (tip_W - Point3::from(X_WF.translation.vector)).dot(&into);
+    let contacts = ex.sim.fixture_contacts(id).map_err(RunError::Sim)?;
+    let w: Wrench = contacts
+        .iter()
+        .map(|c| Wrench::from_force_at(c.force_on_object_W, &Point3::from(c.p_W - tip_W)))
+        .sum();
+    let axial = w.force.dot(&into);
+    let lateral = (w.force - into * axial).norm();
+    // Faces touched: distinct normals (in F: ±x, ±y walls, their chamfers, the floor).
+    let mut normals: Vec<Vector3<f64>> = Vec::new();
+    for c in &contacts {
+        let n = c.n_W.into_inner();
+        if !normals.iter().any(|m| m.dot(&n) > 0.999) {
+            normals.push(n);
+        }
+    }
+    let peg_axis = X_WO.rotation * setup.axis_O;
+    let tilt = peg_axis.dot(&into).clamp(-1.0, 1.0).acos();
+    let now = ex.contact_points_O();
+    let mut slip = 0.0f64;
+    for (a, b) in points0.iter().zip(&now) {
+        match (a, b) {
+            (Some(a), Some(b)) => slip = slip.max((b - a).norm()),
+            (Some(_), None) => slip = f64::NAN,
+            _ => {}
+        }
+    }
+    Ok(InsertionSample {
+        t,
+        depth,
+        insertion_force: -axial,
+        lateral_force: lateral,
+        moment: w.moment.norm(),
+        tilt,
+        slip,
+        faces_touched: normals.len(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn setup() -> InsertionSetup {
+        InsertionSetup {
+            tip_O: Point3::new(0.0, 0.0, 0.04),
+            axis_O: Vector3::z(),
+            hole_side: 0.041,
+            depth: 0.03,
+            chamfer_width: 0.003,
+            chamfer_angle: std::f64::consts::FRAC_PI_4,
+            target_depth: 0.01,
+            speed: 0.02,
+            gap: 0.002,
+            max_force: 5.0,
+            mu: 0.2,
+        }
+    }
+
+    /// The block leaves exactly the hole open: points inside the hole (below the chamfer) and
+    /// in the chamfer's opening are in no piece; points in the walls, the chamfer's material
+    /// and the floor are in one.
+    #[test]
+    fn the_hole_is_open_where_it_should_be() {
+        let s = setup();
+        let pieces = hole_pieces(&s);
+        let inside = |q: Point3<f64>| {
+            pieces.iter().any(|p| {
+                let pts: Vec<Vector3<f64>> = p.iter().map(|q| q.coords).collect();
+                let hull = crate::geometry::Polyhedron::from_points(&pts).expect("a convex piece");
+                hull.contains(&q.coords)
+            })
+        };
+        let h = 0.5 * s.hole_side;
+        // Open: the hole's axis, near the walls below the chamfer, the chamfer's mouth.
+        for q in [
+            Point3::new(0.0, 0.0, -0.01),
+            Point3::new(h - 1e-4, 0.0, -0.02),
+            Point3::new(h + 0.0029, 0.0, -1e-5),
+            Point3::new(h + 0.001, h + 0.001, -0.001),
+        ] {
+            assert!(!inside(q), "{q} should be open");
+        }
+        // Material: inside the wall, the chamfer's solid part, the floor.
+        for q in [
+            Point3::new(h + 1e-4, 0.0, -0.02),
+            Point3::new(h + 0.001, 0.0, -0.0025),
+            Point3::new(0.0, 0.0, -0.0305),
+            Point3::new(0.0, -h - 0.005, -0.001),
+        ] {
+            assert!(inside(q), "{q} should be solid");
+        }
+    }
+
+    /// The hole's pose: its mouth `gap` beyond the tip along the insertion direction, offset
+    /// along its x by the lateral error, its axis tilted by the angular error.
+    #[test]
+    fn the_hole_is_placed_from_the_errors() {
+        let s = setup();
+        let tip = Point3::new(0.1, 0.0, 0.15);
+        let a = -Vector3::z();
+        let e = InsertionErrors {
+            lateral: 1e-3,
+            angular: 0.02,
+        };
+        let X = hole_pose(&tip, &a, &Vector3::new(1.0, 0.2, 0.3), &s, e);
+        let x = X.rotation * Vector3::x();
+        let mouth = Point3::from(X.translation.vector);
+        let offset = (mouth - tip) - a * s.gap;
+        assert!(
+            (offset.norm() - 1e-3).abs() < 1e-15 && offset.dot(&a).abs() < 1e-15,
+            "{offset}"
+        );
+        // The tilt is about F's y, which is perpendicular to the offset: x leans by θ.
+        assert!((offset.normalize().dot(&x) - 0.02f64.cos()).abs() < 1e-12);
+        // The sides are parallel to the peg's x, projected across the axis.
+        assert!(
+            (offset.normalize() - Vector3::new(1.0, 0.2, 0.0).normalize()).norm() < 1e-12,
+            "{offset}"
+        );
+        let axis = X.rotation * Vector3::z();
+        assert!((axis.dot(&-a).acos() - 0.02).abs() < 1e-12);
+    }
+}
