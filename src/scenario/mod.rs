@@ -470,6 +470,75 @@ mod tests {
         );
     }
 
+    /// The insertion protocol: defaults filled, lengths against the object's size, the
+    /// target within the hole, at least one error per list, the grid capped, and no holding.
+    #[test]
+    fn insertion_protocols_are_validated_field_by_field() {
+        let ins = |body: &str| {
+            MINIMAL.replace(
+                "\n)",
+                &format!("\n    protocols: (insertion: Some(({body}))),\n)"),
+            )
+        };
+        let ok = "tip_O: (0.0, 0.0, 0.02), axis_O: (0.0, 0.0, 2.0), hole_side: 0.041, depth: 0.03, \
+                  target_depth: 0.01, max_force: 1.5, lateral_errors: [0.0, 0.002], angular_errors_deg: [1.0]";
+        let s = Scenario::from_str(&ins(ok), Path::new("t.ron")).expect("valid");
+        let p = s.protocols.insertion.expect("insertion");
+        assert_eq!(
+            (p.gap, p.speed, p.mu, p.chamfer_width),
+            (0.002, 0.02, 0.2, 0.0)
+        );
+        assert!((p.chamfer_angle - std::f64::consts::FRAC_PI_4).abs() < 1e-15);
+        assert_eq!(p.axis_O.into_inner(), Vector3::z());
+        assert!((p.angular_errors[0] - 1f64.to_radians()).abs() < 1e-15);
+        for (from, to, field) in [
+            (
+                "target_depth: 0.01",
+                "target_depth: 0.05",
+                "protocols.insertion.target_depth",
+            ),
+            (
+                "hole_side: 0.041",
+                "hole_side: -1.0",
+                "protocols.insertion.hole_side",
+            ),
+            (
+                "lateral_errors: [0.0, 0.002]",
+                "lateral_errors: []",
+                "protocols.insertion.lateral_errors",
+            ),
+            (
+                "angular_errors_deg: [1.0]",
+                "angular_errors_deg: [45.0]",
+                "protocols.insertion.angular_errors_deg[0]",
+            ),
+            (
+                "axis_O: (0.0, 0.0, 2.0)",
+                "axis_O: (0.0, 0.0, 0.0)",
+                "protocols.insertion.axis_O",
+            ),
+            (
+                "max_force: 1.5",
+                "max_force: NaN",
+                "protocols.insertion.max_force",
+            ),
+        ] {
+            assert!(ok.contains(from), "{from}");
+            assert_names(&err_of(&ins(&ok.replace(from, to))), field, &[]);
+        }
+        let many = ok.replace(
+            "lateral_errors: [0.0, 0.002]",
+            &format!("lateral_errors: [{}]", vec!["0.0"; 401].join(", ")),
+        );
+        assert_names(
+            &err_of(&ins(&many)),
+            "protocols.insertion.lateral_errors",
+            &["401 trials"],
+        );
+        let held = ins(ok).replace("mass: 0.1)", "mass: 0.1, hold_in_fixture: true)");
+        assert_names(&err_of(&held), "protocols.insertion", &["hold_in_fixture"]);
+    }
+
     #[test]
     fn wrong_finger_count_is_rejected() {
         let one = MINIMAL.replace(r#", (face: "-x"), (face: "+y")"#, "");

@@ -77,13 +77,12 @@ impl Sim {
             // parallel edges otherwise meet in parry's "conformal" edge–edge manifolds with a
             // separation measured along the wrong axis (docs/simulation-fidelity.md).
             let r = self.cfg.round_radius;
-            let pts: Vec<Vector> = super::hull::eroded_vertices(piece, r).map_err(|_| {
-                SimError::InvalidObject {
+            let pts: Vec<Vector> =
+                super::hull::eroded_vertices(piece, r).map_err(|_| SimError::InvalidObject {
                     field: format!("fixture.pieces_F[{i}]"),
                     value: piece.len() as f64,
                     reason: "the piece is degenerate, or thinner than twice sim.round_radius",
-                }
-            })?;
+                })?;
             let shape = if r > 0.0 {
                 SharedShape::round_convex_hull(&pts, r)
             } else {
