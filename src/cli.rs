@@ -79,6 +79,7 @@ pub fn run_and_record(
     }
     if scn.outputs.svg {
         write_region_figures(scn, out)?;
+        write_insertion_figures(&report, out)?;
     }
     let path = out.join("report.json");
     let json = serde_json::to_string_pretty(&report).expect("report serializes");
@@ -87,6 +88,22 @@ pub fn run_and_record(
         source,
     })?;
     Ok(report)
+}
+
+/// Writes `insertion_map.svg` (each trial's outcome at its errors, per grasp) and
+/// `insertion_force.svg` (the force against depth) when a grasp ran the insertion protocol.
+fn write_insertion_figures(report: &Report, out: &Path) -> Result<(), CliError> {
+    for (name, write) in [
+        ("insertion_map.svg", crate::insertion_map::write_success_map as fn(&Path, &str, &[crate::report::GraspReport]) -> Result<bool, String>),
+        ("insertion_force.svg", crate::insertion_map::write_force_profile),
+    ] {
+        let path = out.join(name);
+        write(&path, &report.scenario, &report.grasps).map_err(|e| CliError::Io {
+            path: path.display().to_string(),
+            source: std::io::Error::other(e),
+        })?;
+    }
+    Ok(())
 }
 
 /// The terminal summary: predicted vs measured eigenvalues of K̃, errors, pass/fail, timings.

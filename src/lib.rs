@@ -24,6 +24,7 @@ pub mod equilibrium;
 pub mod geometry;
 pub mod hand;
 pub mod harness;
+pub mod insertion_map;
 mod numeric;
 pub mod record;
 pub mod regions;
