@@ -18,7 +18,11 @@ fn scenario() -> Scenario {
     let mut scn = Scenario::load(&path).expect("shipped scenario loads");
     scn.grasps.truncate(1);
     scn.protocols.stiffness = None;
-    let ins = scn.protocols.insertion.as_mut().expect("an insertion protocol");
+    let ins = scn
+        .protocols
+        .insertion
+        .as_mut()
+        .expect("an insertion protocol");
     ins.lateral_errors = vec![0.002];
     ins.angular_errors = vec![1f64.to_radians()];
     scn

@@ -94,8 +94,15 @@ pub fn run_and_record(
 /// `insertion_force.svg` (the force against depth) when a grasp ran the insertion protocol.
 fn write_insertion_figures(report: &Report, out: &Path) -> Result<(), CliError> {
     for (name, write) in [
-        ("insertion_map.svg", crate::insertion_map::write_success_map as fn(&Path, &str, &[crate::report::GraspReport]) -> Result<bool, String>),
-        ("insertion_force.svg", crate::insertion_map::write_force_profile),
+        (
+            "insertion_map.svg",
+            crate::insertion_map::write_success_map
+                as fn(&Path, &str, &[crate::report::GraspReport]) -> Result<bool, String>,
+        ),
+        (
+            "insertion_force.svg",
+            crate::insertion_map::write_force_profile,
+        ),
     ] {
         let path = out.join(name);
         write(&path, &report.scenario, &report.grasps).map_err(|e| CliError::Io {

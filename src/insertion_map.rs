@@ -29,15 +29,26 @@ fn with_insertion(grasps: &[GraspReport]) -> Vec<(&str, &InsertionReport)> {
 
 /// Writes the success map to `path`: one panel per grasp, lateral error (mm) across, angular
 /// error (°) up, a disc per trial in its outcome's colour. Nothing when no grasp ran it.
-pub fn write_success_map(path: &Path, scenario: &str, grasps: &[GraspReport]) -> Result<bool, String> {
+pub fn write_success_map(
+    path: &Path,
+    scenario: &str,
+    grasps: &[GraspReport],
+) -> Result<bool, String> {
     let runs = with_insertion(grasps);
     if runs.is_empty() {
         return Ok(false);
     }
     // The range of a coordinate over every trial, padded; `top` more above (the legend's room).
     let e = |f: &dyn Fn(&crate::report::InsertionTrialReport) -> f64, top: f64| {
-        let v: Vec<f64> = runs.iter().flat_map(|(_, i)| i.trials.iter().map(f)).collect();
-        let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| (a.min(*x), b.max(*x)));
+        let v: Vec<f64> = runs
+            .iter()
+            .flat_map(|(_, i)| i.trials.iter().map(f))
+            .collect();
+        let (lo, hi) = v
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+                (a.min(*x), b.max(*x))
+            });
         let pad = ((hi - lo) * 0.1).max(0.25);
         (lo - pad, hi + pad + top * (hi - lo).max(1.0))
     };
@@ -47,7 +58,10 @@ pub fn write_success_map(path: &Path, scenario: &str, grasps: &[GraspReport]) ->
     let root = SVGBackend::new(path, (w.max(400), 360)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let root = root
-        .titled(&format!("{scenario}: insertion outcomes"), ("sans-serif", 18))
+        .titled(
+            &format!("{scenario}: insertion outcomes"),
+            ("sans-serif", 18),
+        )
         .map_err(|e| e.to_string())?;
     let panels = root.split_evenly((1, runs.len()));
     for (panel, (label, ins)) in panels.iter().zip(&runs) {
@@ -97,12 +111,18 @@ pub fn write_success_map(path: &Path, scenario: &str, grasps: &[GraspReport]) ->
 /// panel per grasp, each trial's line in its outcome's colour, the force axis up to twice the
 /// jam limit (a peg landing on the block's top passes it within a step). Nothing when no
 /// grasp ran it.
-pub fn write_force_profile(path: &Path, scenario: &str, grasps: &[GraspReport]) -> Result<bool, String> {
+pub fn write_force_profile(
+    path: &Path,
+    scenario: &str,
+    grasps: &[GraspReport],
+) -> Result<bool, String> {
     let runs = with_insertion(grasps);
     if runs.is_empty() {
         return Ok(false);
     }
-    let samples = runs.iter().flat_map(|(_, i)| i.trials.iter().flat_map(|t| t.samples.iter()));
+    let samples = runs
+        .iter()
+        .flat_map(|(_, i)| i.trials.iter().flat_map(|t| t.samples.iter()));
     let (mut d0, mut d1, mut f1) = (f64::INFINITY, f64::NEG_INFINITY, 0.0f64);
     for s in samples {
         d0 = d0.min(s.depth_m * 1e3);
@@ -115,7 +135,10 @@ pub fn write_force_profile(path: &Path, scenario: &str, grasps: &[GraspReport]) 
     let root = SVGBackend::new(path, (w.max(400), 360)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| e.to_string())?;
     let root = root
-        .titled(&format!("{scenario}: force against the insertion"), ("sans-serif", 18))
+        .titled(
+            &format!("{scenario}: force against the insertion"),
+            ("sans-serif", 18),
+        )
         .map_err(|e| e.to_string())?;
     let panels = root.split_evenly((1, runs.len()));
     for (panel, (label, ins)) in panels.iter().zip(&runs) {
@@ -136,7 +159,9 @@ pub fn write_force_profile(path: &Path, scenario: &str, grasps: &[GraspReport]) 
             let (color, _) = style(&t.outcome);
             chart
                 .draw_series(LineSeries::new(
-                    t.samples.iter().map(|s| (s.depth_m * 1e3, s.insertion_force_n)),
+                    t.samples
+                        .iter()
+                        .map(|s| (s.depth_m * 1e3, s.insertion_force_n)),
                     color.stroke_width(1),
                 ))
                 .map_err(|e| e.to_string())?;
