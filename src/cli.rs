@@ -415,9 +415,24 @@ fn write_insertion(s: &mut String, ins: &crate::report::InsertionReport) {
         ins.target_depth_m * 1e3
     );
     for t in &ins.trials {
+        let whitney = t
+            .chamfer
+            .as_ref()
+            .and_then(|c| {
+                let (p, m, d) = (
+                    c.predicted_insertion_force_n?,
+                    c.measured_insertion_force_n?,
+                    c.at_depth_m?,
+                );
+                Some(format!(
+                    "; chamfer at {:.2} mm: {m:.3} N, Whitney {p:.3} N",
+                    d * 1e3
+                ))
+            })
+            .unwrap_or_default();
         let _ = writeln!(
             *s,
-            "    e {:+.2} mm, θ {:+.2}°: {} in {:.2} s, peak {:.3} N along, {:.3} N across ({})",
+            "    e {:+.2} mm, θ {:+.2}°: {} in {:.2} s, peak {:.3} N along, {:.3} N across ({}){whitney}",
             t.lateral_error_m * 1e3,
             t.angular_error_rad.to_degrees(),
             t.outcome,

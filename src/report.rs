@@ -682,6 +682,37 @@ pub struct InsertionTrialReport {
     pub depth_m: f64,
     /// The force profile, every `harness::insertion::SAMPLE_EVERY` steps and the last.
     pub samples: Vec<InsertionSampleReport>,
+    /// Whitney's chamfer crossing against the trial (trials without angular error only).
+    #[serde(default)]
+    pub chamfer: Option<ChamferReport>,
+}
+
+/// Whitney's quasi-static chamfer crossing (`harness::insertion::chamfer_crossing`) for a
+/// trial, from the full model's lateral compliance at the tip, against the trial's last
+/// sample within the chamfer.
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+pub struct ChamferReport {
+    /// The lateral stiffness at the tip along the error (the peg free to turn), N/m.
+    pub lateral_stiffness_n_per_m: f64,
+    /// The depth at which the peg meets the chamfer, m (null: it does not).
+    pub contact_depth_m: Option<f64>,
+    /// The error is beyond the chamfer: the peg lands on the block's top.
+    pub lands_on_top: bool,
+    /// The sample compared: the last within the chamfer's depth, m (null: none touched).
+    pub at_depth_m: Option<f64>,
+    /// The predicted force against the insertion there, N.
+    pub predicted_insertion_force_n: Option<f64>,
+    /// The measured one, N.
+    pub measured_insertion_force_n: Option<f64>,
+    /// The predicted and measured lateral forces there, N.
+    pub predicted_lateral_force_n: Option<f64>,
+    /// The measured lateral force there, N.
+    pub measured_lateral_force_n: Option<f64>,
+    /// `measured / predicted − 1` of the force against the insertion.
+    pub rel_err: Option<f64>,
+    /// The fingertips' slip on the peg there, m: a grasp that slides yields where Whitney's
+    /// rigid support would not.
+    pub slip_m: Option<f64>,
 }
 
 /// A sample of an insertion trial.

@@ -138,6 +138,89 @@ pub struct InsertionTrial {
     pub samples: Vec<InsertionSample>,
 }
 
+/// Whitney's quasi-static chamfer crossing (Whitney 1982, "Quasi-static assembly of compliantly
+/// supported rigid parts", §3) for a trial without angular error: the peg, supported with the
+/// lateral compliance `c_lat` at its tip (m/N, for a force at the tip with the peg free to
+/// turn: the translational block of `K⁻¹` about the tip, along the error), meets the chamfer
+/// where its side reaches it and is pushed across as the hole rises.
+/// - The side at `half_width` from the axis meets the chamfer at the depth
+///   `d₀ = (h + w − e − half_width)/tan α` (h the hole's half-side, w the chamfer's width, e the
+///   lateral error, α the chamfer's angle from the axis); with `e ≤ c = h − half_width` it
+///   never touches.
+/// - At depth `d ∈ [d₀, w/tan α]` the tip is displaced `δ = (d − d₀)·tan α`, so the lateral force
+///   is `F_x = δ/c_lat`, and the chamfer's normal force with sliding friction μ gives
+///   `F_z = F_x·(tan α + μ)/(1 − μ·tan α)`.
+/// - Beyond the chamfer (`e > c + w`) the peg lands on the block's top: a jam.
+///
+/// The prediction is for rigid support. A grasp whose fingers slide on the peg (the
+/// report's `slip_m`) yields instead.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChamferCrossing {
+    /// The depth at which the peg first touches the chamfer, m (`None`: it does not).
+    pub contact_depth: Option<f64>,
+    /// The lateral force at the end of the chamfer, N.
+    pub lateral_force: f64,
+    /// The force against the insertion at the end of the chamfer, N.
+    pub insertion_force: f64,
+    /// The peg lands on the block's top (the error is beyond the chamfer).
+    pub lands_on_top: bool,
+}
+
+/// The lateral compliance at the tip `tip_O` along the unit `u` (m/N), from `K` about `from`
+/// (both in O): a force at the tip with the peg free to turn displaces the tip by
+/// `uᵀ·C_tt·u` per newton, `C_tt` the translational block of `K⁻¹` about the tip. `None`
+/// when `K` is singular or not positive along `u`.
+pub fn lateral_compliance(
+    K: &nalgebra::Matrix6<f64>,
+    from: &Point3<f64>,
+    tip_O: &Point3<f64>,
+    u: &Vector3<f64>,
+) -> Option<f64> {
+    let K = crate::stiffness::change_reference(K, from, tip_O);
+    let C = ((K + K.transpose()) * 0.5).try_inverse()?;
+    let c = (u.transpose() * C.fixed_view::<3, 3>(0, 0) * u)[0];
+    (c.is_finite() && c > 0.0).then_some(c)
+}
+
+/// [`ChamferCrossing`] for `setup`, a peg of `half_width` along the error, the lateral
+/// compliance `c_lat` (m/N) at its tip, and the lateral error `e` (m, either sign).
+pub fn chamfer_crossing(
+    setup: &InsertionSetup,
+    half_width: f64,
+    c_lat: f64,
+    e: f64,
+) -> ChamferCrossing {
+    let (h, w) = (0.5 * setup.hole_side, setup.chamfer_width);
+    let e = e.abs();
+    let clearance = h - half_width;
+    let none = ChamferCrossing {
+        contact_depth: None,
+        lateral_force: 0.0,
+        insertion_force: 0.0,
+        lands_on_top: false,
+    };
+    if e <= clearance {
+        return none;
+    }
+    if e > clearance + w || w == 0.0 {
+        return ChamferCrossing {
+            lands_on_top: true,
+            ..none
+        };
+    }
+    let tan = setup.chamfer_angle.tan();
+    let d0 = (h + w - e - half_width) / tan;
+    let delta = e - clearance;
+    let lateral = delta / c_lat;
+    let ratio = (tan + setup.mu) / (1.0 - setup.mu * tan);
+    ChamferCrossing {
+        contact_depth: Some(d0),
+        lateral_force: lateral,
+        insertion_force: lateral * ratio,
+        lands_on_top: false,
+    }
+}
+
 /// The hole block's convex pieces in F (z out of the hole, the mouth at z = 0): four walls,
 /// each with its chamfer cut from the mouth's edge, and a floor at `depth`. The walls are
 /// 1 cm thick beyond the chamfer.
@@ -429,6 +512,55 @@ mod tests {
         ] {
             assert!(inside(q), "{q} should be solid");
         }
+    }
+
+    /// The chamfer crossing by hand: a 40 mm peg in a 41 mm hole (c = 0.5 mm) with a 4 mm × 45°
+    /// chamfer and μ = 0.2, supported at 500 N/m: from 2 mm it touches at 2.5 mm deep, is pushed
+    /// 1.5 mm across (0.75 N) and the chamfer resists with 0.75·1.2/0.8 = 1.125 N; within the
+    /// clearance nothing; beyond the chamfer on the top. Without friction at 30° from the axis
+    /// `F_z = F_x·tan 30°`.
+    #[test]
+    fn the_chamfer_crossing_is_whitneys() {
+        let mut s = setup();
+        s.hole_side = 0.041;
+        s.chamfer_width = 0.004;
+        let c = 1.0 / 500.0;
+        let x = chamfer_crossing(&s, 0.02, c, 0.002);
+        assert!((x.contact_depth.unwrap() - 0.0025).abs() < 1e-12);
+        assert!(
+            (x.lateral_force - 0.75).abs() < 1e-12 && (x.insertion_force - 1.125).abs() < 1e-12
+        );
+        assert_eq!(chamfer_crossing(&s, 0.02, c, -0.0004).contact_depth, None);
+        assert!(chamfer_crossing(&s, 0.02, c, 0.0046).lands_on_top);
+        s.mu = 0.0;
+        s.chamfer_angle = 30f64.to_radians();
+        let x = chamfer_crossing(&s, 0.02, c, 0.002);
+        assert!((x.insertion_force / x.lateral_force - 30f64.to_radians().tan()).abs() < 1e-12);
+        // d₀ = (h + w − e − half)/tan α, here 2.5 mm / tan 30°.
+        assert!((x.contact_depth.unwrap() - 0.0025 / 30f64.to_radians().tan()).abs() < 1e-12);
+    }
+
+    /// A peg held by a lateral spring k at a point L above the tip and an angular spring k_r
+    /// there: at the tip a lateral force sees `1/k + L²/k_r` (the peg turns about the spring's
+    /// point); with the springs at the tip, `1/k`; the reference `K` is given about does not
+    /// matter.
+    #[test]
+    fn the_lateral_compliance_at_the_tip() {
+        let (k, kr, L) = (300.0, 0.3, 0.06);
+        let K = nalgebra::Matrix6::from_diagonal(&nalgebra::Vector6::new(k, k, 5000.0, kr, kr, kr));
+        let above = Point3::new(0.0, 0.0, -L);
+        let tip = Point3::origin();
+        let c = lateral_compliance(&K, &above, &tip, &Vector3::x()).unwrap();
+        assert!((c - (1.0 / k + L * L / kr)).abs() < 1e-12 * c, "{c}");
+        let at_tip = lateral_compliance(&K, &tip, &tip, &Vector3::x()).unwrap();
+        assert!((at_tip - 1.0 / k).abs() < 1e-15);
+        let elsewhere = Point3::new(0.1, -0.2, 0.3);
+        let moved = crate::stiffness::change_reference(&K, &tip, &elsewhere);
+        let again = lateral_compliance(&moved, &elsewhere, &tip, &Vector3::x()).unwrap();
+        assert!((again - at_tip).abs() < 1e-12 * at_tip);
+        assert!(
+            lateral_compliance(&nalgebra::Matrix6::zeros(), &tip, &tip, &Vector3::x()).is_none()
+        );
     }
 
     /// The hole's pose: its mouth `gap` beyond the tip along the insertion direction, offset

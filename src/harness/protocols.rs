@@ -312,7 +312,7 @@ fn simulate_on(
         None => None,
     };
     let insertion = match &scn.protocols.insertion {
-        Some(p) => Some(insertion_protocol(&mut s, p, obs)?),
+        Some(p) => Some(insertion_protocol(&mut s, p, &K_full, obs)?),
         None => None,
     };
     Ok(SimResult {
@@ -329,15 +329,84 @@ fn simulate_on(
     })
 }
 
+/// The full model's lateral compliance at the peg's tip along the insertion's lateral error
+/// (m/N; the translational block of `K⁻¹` about the tip: the peg free to turn), and the peg's
+/// half-width along it (its support from the tip), for Whitney's chamfer crossing. The error's
+/// direction is the hole's x, as `insertion::run_trial` lines the hole up.
+fn tip_compliance(
+    g: &Grasping<'_>,
+    p: &crate::scenario::InsertionProtocol,
+    K_full: &nalgebra::Matrix6<f64>,
+) -> (Option<f64>, f64) {
+    let a = p.axis_O.into_inner();
+    let across = if a.x.abs() < 0.9 {
+        Vector3::x()
+    } else {
+        Vector3::y()
+    };
+    let u = (across - a * across.dot(&a)).normalize();
+    let half_width = g
+        .object
+        .poly
+        .vertices()
+        .iter()
+        .map(|v| u.dot(&(v - p.tip_O.coords)))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let c = super::insertion::lateral_compliance(K_full, &g.plan.reference_O, &p.tip_O, &u);
+    (c, half_width)
+}
+
+/// Whitney's chamfer crossing against a trial's last sample within the chamfer's depth.
+fn chamfer_report(
+    setup: &super::insertion::InsertionSetup,
+    t: &super::insertion::InsertionTrial,
+    half_width: f64,
+    c_lat: Option<f64>,
+) -> Option<crate::report::ChamferReport> {
+    let c = c_lat?;
+    let x = super::insertion::chamfer_crossing(setup, half_width, c, t.errors.lateral);
+    let dz = if setup.chamfer_width > 0.0 {
+        setup.chamfer_width / setup.chamfer_angle.tan()
+    } else {
+        0.0
+    };
+    let at = t
+        .samples
+        .iter()
+        .rfind(|s| s.depth <= dz && s.faces_touched > 0);
+    let predicted = |s: &super::insertion::InsertionSample| {
+        let d0 = x.contact_depth?;
+        let frac = ((s.depth - d0) / (dz - d0)).clamp(0.0, 1.0);
+        Some((x.insertion_force * frac, x.lateral_force * frac))
+    };
+    let pred = at.and_then(predicted);
+    Some(crate::report::ChamferReport {
+        lateral_stiffness_n_per_m: 1.0 / c,
+        contact_depth_m: x.contact_depth,
+        lands_on_top: x.lands_on_top,
+        at_depth_m: at.map(|s| s.depth),
+        predicted_insertion_force_n: pred.map(|p| p.0),
+        measured_insertion_force_n: at.map(|s| s.insertion_force),
+        predicted_lateral_force_n: pred.map(|p| p.1),
+        measured_lateral_force_n: at.map(|s| s.lateral_force),
+        rel_err: pred
+            .zip(at)
+            .and_then(|(p, s)| (p.0 > 0.0).then(|| s.insertion_force / p.0 - 1.0)),
+        slip_m: at.map(|s| s.slip),
+    })
+}
+
 /// The insertion protocol (thesis Fig. 3.7; [`super::insertion`]): one trial per pair of the
 /// errors' grid, each from a fresh grasp.
 fn insertion_protocol(
     s: &mut Session<'_>,
     p: &crate::scenario::InsertionProtocol,
+    K_full: &nalgebra::Matrix6<f64>,
     obs: &mut run::Continued<'_>,
 ) -> Result<InsertionReport, RunError> {
     use super::insertion::{InsertionErrors, InsertionSetup, run_trial};
     let g = s.g;
+    let (c_lat, half_width) = tip_compliance(g, p, K_full);
     let setup = InsertionSetup {
         tip_O: p.tip_O,
         axis_O: p.axis_O.into_inner(),
@@ -359,6 +428,9 @@ fn insertion_protocol(
             }
             s.dirty = true;
             let t = run_trial(&mut s.ex, &setup, InsertionErrors { lateral, angular }, obs)?;
+            let chamfer = (angular == 0.0)
+                .then(|| chamfer_report(&setup, &t, half_width, c_lat))
+                .flatten();
             trials.push(InsertionTrialReport {
                 lateral_error_m: lateral,
                 angular_error_rad: angular,
@@ -382,6 +454,7 @@ fn insertion_protocol(
                         faces_touched: x.faces_touched,
                     })
                     .collect(),
+                chamfer,
             });
         }
     }

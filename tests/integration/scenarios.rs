@@ -603,6 +603,28 @@ fn peg_insertion() {
     // The profile: the depth grows as the hole rises.
     let depths: Vec<f64> = t.samples.iter().map(|s| s.depth_m).collect();
     assert!(depths.windows(2).all(|w| w[1] >= w[0] - 1e-4), "{depths:?}");
+    // Whitney's chamfer crossing: within the clearance no contact is predicted; from 2 mm the
+    // tip-centred grasp (its fingers holding) meets the prediction within 25% (README: +3%).
+    let trials = &tip.insertion.as_ref().unwrap().trials;
+    let straight = |e: f64| {
+        trials
+            .iter()
+            .find(|t| t.lateral_error_m == e && t.angular_error_rad == 0.0)
+            .and_then(|t| t.chamfer.clone())
+            .unwrap()
+    };
+    assert!(straight(0.0).contact_depth_m.is_none());
+    let c = straight(0.002);
+    assert!((c.contact_depth_m.unwrap() - 0.0025).abs() < 1e-9, "{c:#?}");
+    assert!(
+        c.rel_err.unwrap().abs() < 0.25 && c.slip_m.unwrap() < 2.5e-4,
+        "{c:#?}"
+    );
+    assert!(
+        trials
+            .iter()
+            .all(|t| (t.angular_error_rad == 0.0) == t.chamfer.is_some())
+    );
 }
 
 /// Issue 16 item 4: a soft-finger grasp chosen by the search (Thm 2.4 pairs) on a mesh runs end to
