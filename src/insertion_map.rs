@@ -19,6 +19,49 @@ fn style(outcome: &str) -> (RGBColor, &'static str) {
 
 const OUTCOMES: [&str; 4] = ["inserted", "jammed", "slipped", "stuck"];
 
+type Area<'a> = DrawingArea<SVGBackend<'a>, plotters::coord::Shift>;
+type Chart<'a, 'b> = ChartContext<
+    'b,
+    SVGBackend<'a>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// A white figure at `path` titled `title`, and its `n` panels side by side (300 px each).
+fn panels<'a>(path: &'a Path, title: &str, n: usize) -> Result<(Area<'a>, Vec<Area<'a>>), String> {
+    let w = 300 * n as u32;
+    let root = SVGBackend::new(path, (w.max(400), 360)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| e.to_string())?;
+    let root = root
+        .titled(title, ("sans-serif", 18))
+        .map_err(|e| e.to_string())?;
+    let panels = root.split_evenly((1, n));
+    Ok((root, panels))
+}
+
+/// A panel's chart: its grasp's label, the ranges, the axes' `(x, y)` descriptions, the mesh.
+fn chart<'a, 'b>(
+    panel: &'b Area<'a>,
+    label: &str,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    (x_desc, y_desc): (&str, &str),
+) -> Result<Chart<'a, 'b>, String> {
+    let mut chart = ChartBuilder::on(panel)
+        .caption(label, ("sans-serif", 15))
+        .margin(10)
+        .x_label_area_size(36)
+        .y_label_area_size(44)
+        .build_cartesian_2d(x, y)
+        .map_err(|e| e.to_string())?;
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .draw()
+        .map_err(|e| e.to_string())?;
+    Ok(chart)
+}
+
 /// The grasps that ran the insertion protocol, with their reports.
 fn with_insertion(grasps: &[GraspReport]) -> Vec<(&str, &InsertionReport)> {
     grasps
@@ -54,30 +97,10 @@ pub fn write_success_map(
     };
     let (x0, x1) = e(&|t| t.lateral_error_m * 1e3, 0.0);
     let (y0, y1) = e(&|t| t.angular_error_rad.to_degrees(), 0.35);
-    let w = 300 * runs.len() as u32;
-    let root = SVGBackend::new(path, (w.max(400), 360)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let root = root
-        .titled(
-            &format!("{scenario}: insertion outcomes"),
-            ("sans-serif", 18),
-        )
-        .map_err(|e| e.to_string())?;
-    let panels = root.split_evenly((1, runs.len()));
+    let (root, panels) = panels(path, &format!("{scenario}: insertion outcomes"), runs.len())?;
     for (panel, (label, ins)) in panels.iter().zip(&runs) {
-        let mut chart = ChartBuilder::on(panel)
-            .caption(*label, ("sans-serif", 15))
-            .margin(10)
-            .x_label_area_size(36)
-            .y_label_area_size(44)
-            .build_cartesian_2d(x0..x1, y0..y1)
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .x_desc("lateral error, mm")
-            .y_desc("angular error, °")
-            .draw()
-            .map_err(|e| e.to_string())?;
+        let axes = ("lateral error, mm", "angular error, °");
+        let mut chart = chart(panel, label, x0..x1, y0..y1, axes)?;
         for o in OUTCOMES {
             let (color, name) = style(o);
             let pts: Vec<(f64, f64)> = ins
@@ -131,30 +154,11 @@ pub fn write_force_profile(
     }
     let limit = runs.iter().fold(0.0f64, |a, (_, i)| a.max(i.max_force_n));
     let f1 = (f1 * 1.1).min(2.0 * limit).max(0.1);
-    let w = 300 * runs.len() as u32;
-    let root = SVGBackend::new(path, (w.max(400), 360)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| e.to_string())?;
-    let root = root
-        .titled(
-            &format!("{scenario}: force against the insertion"),
-            ("sans-serif", 18),
-        )
-        .map_err(|e| e.to_string())?;
-    let panels = root.split_evenly((1, runs.len()));
+    let title = format!("{scenario}: force against the insertion");
+    let (root, panels) = panels(path, &title, runs.len())?;
     for (panel, (label, ins)) in panels.iter().zip(&runs) {
-        let mut chart = ChartBuilder::on(panel)
-            .caption(*label, ("sans-serif", 15))
-            .margin(10)
-            .x_label_area_size(36)
-            .y_label_area_size(44)
-            .build_cartesian_2d(d0..d1, 0.0..f1)
-            .map_err(|e| e.to_string())?;
-        chart
-            .configure_mesh()
-            .x_desc("tip depth below the mouth, mm")
-            .y_desc("force, N")
-            .draw()
-            .map_err(|e| e.to_string())?;
+        let axes = ("tip depth below the mouth, mm", "force, N");
+        let mut chart = chart(panel, label, d0..d1, 0.0..f1, axes)?;
         for t in &ins.trials {
             let (color, _) = style(&t.outcome);
             chart

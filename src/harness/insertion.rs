@@ -25,6 +25,7 @@
 
 use super::RunError;
 use super::run::{Execution, Observer};
+use crate::scenario::InsertionProtocol;
 use crate::screw::Wrench;
 use crate::sim::FixtureSpec;
 use nalgebra::{Isometry3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
@@ -34,33 +35,6 @@ pub const SLIP_LIMIT_M: f64 = 1e-3;
 
 /// Every how many physics steps a trial's sample is kept in the report.
 pub const SAMPLE_EVERY: u64 = 10;
-
-/// The hole and how a trial drives it.
-#[derive(Debug, Clone, PartialEq)]
-pub struct InsertionSetup {
-    /// The peg's tip in O, m.
-    pub tip_O: Point3<f64>,
-    /// The insertion direction in O (unit, out of the tip).
-    pub axis_O: Vector3<f64>,
-    /// The square hole's side, m.
-    pub hole_side: f64,
-    /// The hole's depth, m.
-    pub depth: f64,
-    /// The chamfer's width across the mouth on each side, m (0: none).
-    pub chamfer_width: f64,
-    /// The chamfer's angle from the hole's axis, rad.
-    pub chamfer_angle: f64,
-    /// Insert to this depth below the mouth, m.
-    pub target_depth: f64,
-    /// The hole's speed against the peg, m/s.
-    pub speed: f64,
-    /// The initial distance from the tip to the mouth along the insertion direction, m.
-    pub gap: f64,
-    /// The force resisting the insertion past which the trial is jammed, N.
-    pub max_force: f64,
-    /// The Coulomb coefficient between the peg and the hole.
-    pub mu: f64,
-}
 
 /// A trial's errors: the hole's lateral offset along F's x (m) and tilt about F's y (rad).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -185,7 +159,7 @@ pub fn lateral_compliance(
 /// [`ChamferCrossing`] for `setup`, a peg of `half_width` along the error, the lateral
 /// compliance `c_lat` (m/N) at its tip, and the lateral error `e` (m, either sign).
 pub fn chamfer_crossing(
-    setup: &InsertionSetup,
+    setup: &InsertionProtocol,
     half_width: f64,
     c_lat: f64,
     e: f64,
@@ -224,14 +198,10 @@ pub fn chamfer_crossing(
 /// The hole block's convex pieces in F (z out of the hole, the mouth at z = 0): four walls,
 /// each with its chamfer cut from the mouth's edge, and a floor at `depth`. The walls are
 /// 1 cm thick beyond the chamfer.
-pub fn hole_pieces(setup: &InsertionSetup) -> Vec<Vec<Point3<f64>>> {
+pub fn hole_pieces(setup: &InsertionProtocol) -> Vec<Vec<Point3<f64>>> {
     let h = 0.5 * setup.hole_side;
     let w = setup.chamfer_width;
-    let dz = if w > 0.0 {
-        w / setup.chamfer_angle.tan()
-    } else {
-        0.0
-    };
+    let dz = setup.chamfer_depth();
     let a = h + w + 0.01;
     let d = setup.depth;
     // The +x wall's cross-section in (x, z), extruded over y ∈ [−a, a]; the others by turning
@@ -269,7 +239,7 @@ fn hole_pose(
     tip_W: &Point3<f64>,
     a_W: &Vector3<f64>,
     x_W: &Vector3<f64>,
-    setup: &InsertionSetup,
+    setup: &InsertionProtocol,
     e: InsertionErrors,
 ) -> Isometry3<f64> {
     let z = -a_W;
@@ -292,20 +262,21 @@ fn hole_pose(
 /// Runs one trial on the settled grasp of `ex` (object released, held by the fingers).
 pub fn run_trial(
     ex: &mut Execution<'_>,
-    setup: &InsertionSetup,
+    setup: &InsertionProtocol,
     errors: InsertionErrors,
     obs: &mut dyn Observer,
 ) -> Result<InsertionTrial, RunError> {
     let X_WO0 = ex.sim.object_pose();
     let tip_W0 = X_WO0 * setup.tip_O;
-    let a_W = X_WO0.rotation * setup.axis_O;
+    let a_W = X_WO0.rotation * setup.axis_O.into_inner();
     // The peg's first axis across the insertion direction lines the hole's sides up with it.
-    let across_O = if setup.axis_O.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
-    let X_WF0 = hole_pose(&tip_W0, &a_W, &(X_WO0.rotation * across_O), setup, errors);
+    let X_WF0 = hole_pose(
+        &tip_W0,
+        &a_W,
+        &(X_WO0.rotation * setup.across_O()),
+        setup,
+        errors,
+    );
     let id = ex
         .sim
         .add_fixture(&FixtureSpec {
@@ -412,7 +383,7 @@ pub fn run_trial(
 fn sample(
     ex: &Execution<'_>,
     id: usize,
-    setup: &InsertionSetup,
+    setup: &InsertionProtocol,
     points0: &[Option<Point3<f64>>],
     t: f64,
 ) -> Result<InsertionSample, RunError> {
@@ -436,7 +407,7 @@ fn sample(
             normals.push(n);
         }
     }
-    let peg_axis = X_WO.rotation * setup.axis_O;
+    let peg_axis = X_WO.rotation * setup.axis_O.into_inner();
     let tilt = peg_axis.dot(&into).clamp(-1.0, 1.0).acos();
     let now = ex.contact_points_O();
     let mut slip = 0.0f64;
@@ -463,10 +434,10 @@ fn sample(
 mod tests {
     use super::*;
 
-    fn setup() -> InsertionSetup {
-        InsertionSetup {
+    fn setup() -> InsertionProtocol {
+        InsertionProtocol {
             tip_O: Point3::new(0.0, 0.0, 0.04),
-            axis_O: Vector3::z(),
+            axis_O: Vector3::z_axis(),
             hole_side: 0.041,
             depth: 0.03,
             chamfer_width: 0.003,
@@ -476,6 +447,8 @@ mod tests {
             gap: 0.002,
             max_force: 5.0,
             mu: 0.2,
+            lateral_errors: vec![0.0],
+            angular_errors: vec![0.0],
         }
     }
 

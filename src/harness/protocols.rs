@@ -339,11 +339,7 @@ fn tip_compliance(
     K_full: &nalgebra::Matrix6<f64>,
 ) -> (Option<f64>, f64) {
     let a = p.axis_O.into_inner();
-    let across = if a.x.abs() < 0.9 {
-        Vector3::x()
-    } else {
-        Vector3::y()
-    };
+    let across = p.across_O();
     let u = (across - a * across.dot(&a)).normalize();
     let half_width = g
         .object
@@ -358,18 +354,14 @@ fn tip_compliance(
 
 /// Whitney's chamfer crossing against a trial's last sample within the chamfer's depth.
 fn chamfer_report(
-    setup: &super::insertion::InsertionSetup,
+    setup: &crate::scenario::InsertionProtocol,
     t: &super::insertion::InsertionTrial,
     half_width: f64,
     c_lat: Option<f64>,
 ) -> Option<crate::report::ChamferReport> {
     let c = c_lat?;
     let x = super::insertion::chamfer_crossing(setup, half_width, c, t.errors.lateral);
-    let dz = if setup.chamfer_width > 0.0 {
-        setup.chamfer_width / setup.chamfer_angle.tan()
-    } else {
-        0.0
-    };
+    let dz = setup.chamfer_depth();
     let at = t
         .samples
         .iter()
@@ -404,22 +396,9 @@ fn insertion_protocol(
     K_full: &nalgebra::Matrix6<f64>,
     obs: &mut run::Continued<'_>,
 ) -> Result<InsertionReport, RunError> {
-    use super::insertion::{InsertionErrors, InsertionSetup, run_trial};
+    use super::insertion::{InsertionErrors, run_trial};
     let g = s.g;
     let (c_lat, half_width) = tip_compliance(g, p, K_full);
-    let setup = InsertionSetup {
-        tip_O: p.tip_O,
-        axis_O: p.axis_O.into_inner(),
-        hole_side: p.hole_side,
-        depth: p.depth,
-        chamfer_width: p.chamfer_width,
-        chamfer_angle: p.chamfer_angle,
-        target_depth: p.target_depth,
-        speed: p.speed,
-        gap: p.gap,
-        max_force: p.max_force,
-        mu: p.mu,
-    };
     let mut trials = Vec::new();
     for &lateral in &p.lateral_errors {
         for &angular in &p.angular_errors {
@@ -427,9 +406,9 @@ fn insertion_protocol(
                 s.ex = g.execute(obs, Some(&s.ex.sim))?;
             }
             s.dirty = true;
-            let t = run_trial(&mut s.ex, &setup, InsertionErrors { lateral, angular }, obs)?;
+            let t = run_trial(&mut s.ex, p, InsertionErrors { lateral, angular }, obs)?;
             let chamfer = (angular == 0.0)
-                .then(|| chamfer_report(&setup, &t, half_width, c_lat))
+                .then(|| chamfer_report(p, &t, half_width, c_lat))
                 .flatten();
             trials.push(InsertionTrialReport {
                 lateral_error_m: lateral,

@@ -258,20 +258,11 @@ pub fn planned(
     sticking: bool,
     M_Q: &Matrix6<f64>,
 ) -> Option<PlannedLoop> {
-    use super::model::{FullModel, ModelFinger};
+    use super::model::FullModel;
     let model_fingers = plan
         .fingers
         .iter()
-        .map(|pf| ModelFinger {
-            finger: hand.fingers[pf.index].clone(),
-            theta0: pf.theta_touch,
-            K_theta: pf.K_theta,
-            theta_d: pf.theta_d,
-            n_O: pf.contact.n.into_inner(),
-            k_contact: f64::INFINITY,
-            sticking,
-            k_torsion: pf.k_torsion,
-        })
+        .map(|pf| pf.model_finger(hand, f64::INFINITY, sticking))
         .collect();
     let model = FullModel::new(model_fingers, *X_HO, plan.reference_O).ok()?;
     of_model(&model, hand, plan, M_Q)

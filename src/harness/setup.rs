@@ -227,6 +227,29 @@ pub struct PlannedFinger {
     pub k_torsion: f64,
 }
 
+impl PlannedFinger {
+    /// This finger in the full model at its planned equilibrium (the touch posture, its law and
+    /// torsional pad), with the series contact stiffness `k_contact` (N/m; `f64::INFINITY`
+    /// rigid) and sticking (friction) or sliding.
+    pub fn model_finger(
+        &self,
+        hand: &HandModel,
+        k_contact: f64,
+        sticking: bool,
+    ) -> super::model::ModelFinger {
+        super::model::ModelFinger {
+            finger: hand.fingers[self.index].clone(),
+            theta0: self.theta_touch,
+            K_theta: self.K_theta,
+            theta_d: self.theta_d,
+            n_O: self.contact.n.into_inner(),
+            k_contact,
+            sticking,
+            k_torsion: self.k_torsion,
+        }
+    }
+}
+
 /// A finger the grasp does not use (thesis §3.3.2: two fingers), held by its stiffness law at
 /// a posture clear of the object (`park_finger`).
 #[derive(Debug, Clone)]
@@ -403,21 +426,12 @@ fn realize(
     fingers: &mut [PlannedFinger],
     target: &super::realization::Target<'_>,
 ) -> Result<super::realization::Realized, RunError> {
-    use super::model::{FullModel, ModelFinger};
+    use super::model::FullModel;
     use super::realization::{RealizationStatus, compensate};
     let sticking = !matches!(scn.contact, ContactModel::Frictionless);
     let model_fingers = fingers
         .iter()
-        .map(|pf| ModelFinger {
-            finger: hand.fingers[pf.index].clone(),
-            theta0: pf.theta_touch,
-            K_theta: pf.K_theta,
-            theta_d: pf.theta_d,
-            n_O: pf.contact.n.into_inner(),
-            k_contact: f64::INFINITY,
-            sticking,
-            k_torsion: pf.k_torsion,
-        })
+        .map(|pf| pf.model_finger(hand, f64::INFINITY, sticking))
         .collect();
     let model = FullModel::new(model_fingers, scn.X_HO, target.reference_O)?;
     let J: Vec<Matrix3<f64>> = fingers

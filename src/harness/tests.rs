@@ -588,19 +588,11 @@ fn planned_model(
     plan: &setup::PlannedGrasp,
     k_contact: f64,
 ) -> model::FullModel {
+    let sticking = !matches!(scn.contact, ContactModel::Frictionless);
     let fingers = plan
         .fingers
         .iter()
-        .map(|pf| model::ModelFinger {
-            finger: hand.fingers[pf.index].clone(),
-            theta0: pf.theta_touch,
-            K_theta: pf.K_theta,
-            theta_d: pf.theta_d,
-            n_O: pf.contact.n.into_inner(),
-            k_contact,
-            sticking: !matches!(scn.contact, ContactModel::Frictionless),
-            k_torsion: pf.k_torsion,
-        })
+        .map(|pf| pf.model_finger(hand, k_contact, sticking))
         .collect();
     model::FullModel::new(fingers, scn.X_HO, plan.reference_O).unwrap()
 }
@@ -756,20 +748,11 @@ fn the_hold_time_constant_is_the_sliding_fingers_relaxation() {
         let object = setup::build_object(&scn.shape).unwrap();
         let hand = HandModel::load(&scn.urdf, &scn.tendons).unwrap();
         let plan = setup::plan_grasp(&scn, gi, &object, &hand).unwrap();
-        let fingers = hand
+        let sticking = !matches!(scn.contact, ContactModel::Frictionless);
+        let fingers = plan
             .fingers
             .iter()
-            .zip(&plan.fingers)
-            .map(|(f, pf)| model::ModelFinger {
-                finger: f.clone(),
-                theta0: pf.theta_touch,
-                K_theta: pf.K_theta,
-                theta_d: pf.theta_d,
-                n_O: pf.contact.n.into_inner(),
-                k_contact: 2e6,
-                sticking: !matches!(scn.contact, ContactModel::Frictionless),
-                k_torsion: pf.k_torsion,
-            })
+            .map(|pf| pf.model_finger(&hand, 2e6, sticking))
             .collect();
         let full = model::FullModel::new(fingers, scn.X_HO, plan.reference_O).unwrap();
         protocols::hold_time_constant(&full, &plan, &scn.X_HO)

@@ -367,6 +367,28 @@ pub struct InsertionProtocol {
     pub angular_errors: Vec<f64>,
 }
 
+impl InsertionProtocol {
+    /// The peg's axis in O the hole's sides line up with (its x, or y when the insertion is
+    /// along x): the lateral error's direction before projection across the insertion axis.
+    pub fn across_O(&self) -> Vector3<f64> {
+        if self.axis_O.x.abs() < 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        }
+    }
+
+    /// How deep the chamfer reaches below the mouth, m: `chamfer_width / tan(chamfer_angle)`
+    /// (0 without a chamfer).
+    pub fn chamfer_depth(&self) -> f64 {
+        if self.chamfer_width > 0.0 {
+            self.chamfer_width / self.chamfer_angle.tan()
+        } else {
+            0.0
+        }
+    }
+}
+
 /// The servo-limit protocol (thesis §3.4.2): each trial closes a fresh grasp, releases it,
 /// scales every finger's joint stiffness by a factor (damping and force unchanged), kicks the
 /// object and watches whether the motion grows; the factors bracket the limit and bisect it.

@@ -40,14 +40,63 @@ pub struct SimContact {
     pub separation: f64,
 }
 
+/// One solver contact of the object ([`Sim::object_contact_points`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ObjectContactPoint {
+    /// On the object's surface, in W, m.
+    pub p_W: Point3<f64>,
+    /// The object's outward normal, in W.
+    pub n_W: Unit<Vector3<f64>>,
+    /// The force on the object, in W, N.
+    pub force_on_object_W: Vector3<f64>,
+    /// Signed distance at the step's collision detection, m.
+    pub separation: f64,
+}
+
 impl Sim {
     /// The contacts between the hand and the object over the last step (empty before the
     /// first step). Exact: the sum of their forces is the contact force Rapier applied
     /// (module docs; checked against `m·g` for a resting box).
     pub fn contacts(&self) -> Vec<SimContact> {
         let mut out = Vec::new();
+        for (tag, points) in self.object_contact_points() {
+            if tag == OBJECT_USER_DATA || tag >= super::world::LINK_USER_DATA_END {
+                continue; // the object itself, or a fixture (`Sim::fixture_contacts`)
+            }
+            let link = tag as usize;
+            let link_body = self.links[link].body;
+            let link_com = self.link_world_inertia(link).1;
+            let obj_com = self.object_world_inertia().1;
+            for c in points {
+                let (p_W, n, f) = (c.p_W, c.n_W, c.force_on_object_W);
+                let f_n = -f.dot(&n);
+                let f_t = f + n.as_ref() * f_n;
+                let v_rel = self.velocity_of(link_body, &link_com, &p_W)
+                    - self.velocity_of(self.object_body, &obj_com, &p_W);
+                let v_t = v_rel - n.as_ref() * v_rel.dot(&n);
+                out.push(SimContact {
+                    link,
+                    p_W,
+                    n_W: n,
+                    force_on_object_W: f,
+                    normal_force: f_n,
+                    tangential_force: f_t.norm(),
+                    sliding_velocity_W: v_t,
+                    separation: c.separation,
+                });
+            }
+        }
+        out
+    }
+
+    /// Every force-carrying solver contact of the object over the last step, per contact pair
+    /// with the other collider's `user_data` (a hand link's index, or a fixture's tag): the
+    /// point on the object's surface, the object's outward normal and the force on the
+    /// object (impulse / dt), in W. Speculative contacts (no impulse) are left out.
+    pub(crate) fn object_contact_points(&self) -> Vec<(u128, Vec<ObjectContactPoint>)> {
         let inv_dt = 1.0 / self.cfg.dt;
         let colliders = &self.world.colliders;
+        let mut out = Vec::new();
         for pair in self.world.contact_pairs_with(self.object_collider) {
             let object_is_1 = pair.collider1 == self.object_collider;
             let other = if object_is_1 {
@@ -60,16 +109,8 @@ impl Sim {
             else {
                 continue;
             };
-            if co_other.user_data == OBJECT_USER_DATA
-                || co_other.user_data >= super::world::LINK_USER_DATA_END
-            {
-                continue; // the object itself, or a fixture (`Sim::fixture_contacts`)
-            }
-            let link = co_other.user_data as usize;
             let X_W_obj = co_obj.position();
-            let link_body = self.links[link].body;
-            let link_com = self.link_world_inertia(link).1;
-            let obj_com = self.object_world_inertia().1;
+            let mut points = Vec::new();
             for m in pair.solver_manifolds() {
                 let normal = m.data.normal;
                 let dir1 = -normal;
@@ -94,26 +135,15 @@ impl Sim {
                     } else {
                         (-impulse1 * inv_dt, -normal, pt.local_p2)
                     };
-                    let f = to_na(f);
-                    let n = Unit::new_normalize(to_na(n));
-                    let p_W = to_na_point(X_W_obj * local_p);
-                    let f_n = -f.dot(&n);
-                    let f_t = f + n.as_ref() * f_n;
-                    let v_rel = self.velocity_of(link_body, &link_com, &p_W)
-                        - self.velocity_of(self.object_body, &obj_com, &p_W);
-                    let v_t = v_rel - n.as_ref() * v_rel.dot(&n);
-                    out.push(SimContact {
-                        link,
-                        p_W,
-                        n_W: n,
-                        force_on_object_W: f,
-                        normal_force: f_n,
-                        tangential_force: f_t.norm(),
-                        sliding_velocity_W: v_t,
+                    points.push(ObjectContactPoint {
+                        p_W: to_na_point(X_W_obj * local_p),
+                        n_W: Unit::new_normalize(to_na(n)),
+                        force_on_object_W: to_na(f),
                         separation: pt.dist,
                     });
                 }
             }
+            out.push((co_other.user_data, points));
         }
         out
     }

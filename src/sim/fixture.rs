@@ -4,17 +4,15 @@
 //! reported apart from the hand's ([`Sim::fixture_contacts`]): they are the task's forces, not
 //! the grasp's.
 
-use super::convert::{pose, to_na, to_na_point};
+use super::convert::pose;
 use super::world::{FIXTURE_USER_DATA, G_FIXTURE, G_OBJECT, groups};
 use super::{Sim, SimError};
 use crate::screw::Wrench;
 use nalgebra::{Isometry3, Point3, Unit, Vector3};
-use rapier3d_f64::geometry::NEW_CONTACT_BIT;
 use rapier3d_f64::math::{Pose, Vector};
 use rapier3d_f64::prelude::{
     CoefficientCombineRule, ColliderBuilder, RigidBodyBuilder, RigidBodyHandle, SharedShape,
 };
-use rapier3d_f64::utils::OrthonormalBasis;
 
 /// A fixture: convex pieces (each the hull of its points, in the fixture frame F) at `X_WF`.
 #[derive(Debug, Clone, PartialEq)]
@@ -171,61 +169,19 @@ impl Sim {
     pub fn fixture_contacts(&self, id: usize) -> Result<Vec<FixtureContact>, SimError> {
         self.fixture(id)?;
         let tag = FIXTURE_USER_DATA - id as u128;
-        let inv_dt = 1.0 / self.cfg.dt;
-        let colliders = &self.world.colliders;
-        let mut out = Vec::new();
-        for pair in self.world.contact_pairs_with(self.object_collider) {
-            let object_is_1 = pair.collider1 == self.object_collider;
-            let other = if object_is_1 {
-                pair.collider2
-            } else {
-                pair.collider1
-            };
-            let (Some(co_obj), Some(co_other)) =
-                (colliders.get(self.object_collider), colliders.get(other))
-            else {
-                continue;
-            };
-            if co_other.user_data != tag {
-                continue;
-            }
-            let X_W_obj = co_obj.position();
-            for m in pair.solver_manifolds() {
-                let normal = m.data.normal;
-                let dir1 = -normal;
-                let t1 = dir1.orthonormal_vector();
-                let t2 = dir1.cross(t1);
-                for sc in &m.data.solver_contacts {
-                    let cid = (sc.contact_id[0] & !NEW_CONTACT_BIT) as usize;
-                    let Some(pt) = m.points.get(cid) else {
-                        continue;
-                    };
-                    let d = &pt.data;
-                    if d.impulse == 0.0
-                        && d.tangent_impulse[0] == 0.0
-                        && d.tangent_impulse[1] == 0.0
-                    {
-                        continue;
-                    }
-                    // The impulse on collider 1 (Rapier's manifold normal points from 1 to 2).
-                    let impulse1 =
-                        dir1 * d.impulse + t1 * d.tangent_impulse[0] + t2 * d.tangent_impulse[1];
-                    let (f, n, local_p) = if object_is_1 {
-                        (impulse1 * inv_dt, normal, pt.local_p1)
-                    } else {
-                        (-impulse1 * inv_dt, -normal, pt.local_p2)
-                    };
-                    out.push(FixtureContact {
-                        p_W: to_na_point(X_W_obj * local_p),
-                        // The object's outward normal, negated: the fixture's, at the object.
-                        n_W: Unit::new_normalize(-to_na(n)),
-                        force_on_object_W: to_na(f),
-                        separation: pt.dist,
-                    });
-                }
-            }
-        }
-        Ok(out)
+        Ok(self
+            .object_contact_points()
+            .into_iter()
+            .filter(|(t, _)| *t == tag)
+            .flat_map(|(_, points)| points)
+            .map(|c| FixtureContact {
+                p_W: c.p_W,
+                // The object's outward normal, negated: the fixture's, at the object.
+                n_W: -c.n_W,
+                force_on_object_W: c.force_on_object_W,
+                separation: c.separation,
+            })
+            .collect())
     }
 
     /// The total wrench fixture `id` exerts on the object over the last step, moment about the

@@ -835,7 +835,7 @@ impl Sim {
         if self.torsion.iter().all(Option::is_none) {
             return;
         }
-        let contacts = self.contacts();
+        let contacts = self.object_contact_points();
         let dt = self.cfg.dt;
         let w_obj = to_na(self.world.bodies[self.object_body].angvel());
         for l in 0..self.torsion.len() {
@@ -844,12 +844,14 @@ impl Sim {
                 continue;
             };
             let (mut f_n, mut n) = (0.0, Vector3::zeros());
-            for c in contacts
-                .iter()
-                .filter(|c| c.link == l && c.normal_force > 0.0)
-            {
-                f_n += c.normal_force;
-                n += c.n_W.into_inner() * c.normal_force;
+            // The link's contacts (its collider's `user_data` is its index) that push.
+            let mine = contacts.iter().filter(|(tag, _)| *tag == l as u128);
+            for c in mine.flat_map(|(_, points)| points) {
+                let push = -c.force_on_object_W.dot(&c.n_W);
+                if push > 0.0 {
+                    f_n += push;
+                    n += c.n_W.into_inner() * push;
+                }
             }
             if f_n <= 0.0 || n.norm() == 0.0 {
                 st.release();
