@@ -670,6 +670,8 @@ struct RecordingObserver {
     last_step: u64,
     /// Object pose at the first logged step of the current phase (for the scalar plots).
     phase_pose: Option<nalgebra::Isometry3<f64>>,
+    /// The scene's fixtures, by name.
+    fixtures: Vec<String>,
     error: Option<crate::record::RecordError>,
 }
 
@@ -704,6 +706,16 @@ impl RecordingObserver {
                 tips.push(f.distal_link());
             }
         }
+        if let Some(p) = &scn.protocols.insertion {
+            let (vertices, triangles) = harness::insertion::hole_mesh(p);
+            scene.fixtures.push(r::FixtureMesh {
+                name: harness::insertion::HOLE.into(),
+                vertices_X: vertices,
+                triangles,
+            });
+            scene.insertion = true;
+        }
+        let fixtures = scene.fixtures.iter().map(|f| f.name.clone()).collect();
         let mut cfg = r::RecordConfig::new(out, scn.name.clone());
         cfg.seed = opts.seed;
         cfg.decimation = scn.outputs.decimation as u64;
@@ -722,6 +734,7 @@ impl RecordingObserver {
             last_time: 0.0,
             last_step: 0,
             phase_pose: None,
+            fixtures,
             error: None,
         })
     }
@@ -772,14 +785,60 @@ impl RecordingObserver {
 impl harness::run::Observer for RecordingObserver {
     fn phase(&mut self, name: &str, step: u64, time: f64) {
         use crate::record::{PhaseKind, Stamp};
-        let kind = if name.starts_with("stiffness") {
+        let kind = if name.starts_with("stiffness") || name.starts_with("insertion") {
             PhaseKind::Protocol
         } else {
             PhaseKind::Setup
         };
-        let r = self.rec.phase(Stamp::new(step, time), name, kind);
+        let at = Stamp::new(step, time);
+        // A fixture belongs to the phase that posed it (an insertion trial): the next phase
+        // starts from a fresh grasp without it.
+        for i in 0..self.fixtures.len() {
+            let r = self.rec.fixture_pose(at, i, None);
+            self.keep(r);
+        }
+        let r = self.rec.phase(at, name, kind);
         self.keep(r);
         self.phase_pose = None;
+    }
+
+    #[allow(non_snake_case)]
+    fn fixture(
+        &mut self,
+        name: &str,
+        step: u64,
+        time: f64,
+        X_WF: Option<&nalgebra::Isometry3<f64>>,
+    ) {
+        if let Some(i) = self.fixtures.iter().position(|f| f == name) {
+            let r = self
+                .rec
+                .fixture_pose(crate::record::Stamp::new(step, time), i, X_WF);
+            self.keep(r);
+        }
+    }
+
+    fn insertion(
+        &mut self,
+        trial: &str,
+        (step, time): (u64, f64),
+        s: &harness::insertion::InsertionSample,
+        last: bool,
+    ) {
+        let frame = crate::record::InsertionFrame {
+            trial,
+            depth: s.depth,
+            insertion_force: s.insertion_force,
+            lateral_force: s.lateral_force,
+            moment: s.moment,
+            tilt: s.tilt,
+            slip: s.slip.is_finite().then_some(s.slip),
+            last,
+        };
+        let r = self
+            .rec
+            .insertion(crate::record::Stamp::new(step, time), &frame);
+        self.keep(r);
     }
 
     fn step(&mut self, s: &harness::run::StepSample<'_>) {

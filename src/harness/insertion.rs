@@ -36,6 +36,9 @@ pub const SLIP_LIMIT_M: f64 = 1e-3;
 /// Every how many physics steps a trial's sample is kept in the report.
 pub const SAMPLE_EVERY: u64 = 10;
 
+/// The hole's name for the observer (the recordings' frame and entity).
+pub const HOLE: &str = "hole";
+
 /// A trial's errors: the hole's lateral offset along F's x (m) and tilt about F's y (rad).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct InsertionErrors {
@@ -231,6 +234,32 @@ pub fn hole_pieces(setup: &InsertionProtocol) -> Vec<Vec<Point3<f64>>> {
     pieces
 }
 
+/// The hole block's surface in F (the pieces of [`hole_pieces`], unrounded): vertices and
+/// outward triangles, for the recordings.
+pub fn hole_mesh(setup: &InsertionProtocol) -> (Vec<Point3<f64>>, Vec<[u32; 3]>) {
+    let (mut vertices, mut triangles) = (Vec::new(), Vec::new());
+    for piece in hole_pieces(setup) {
+        let pts: Vec<Vector3<f64>> = piece.iter().map(|p| p.coords).collect();
+        let Ok(hull) = crate::geometry::Polyhedron::from_points(&pts) else {
+            continue;
+        };
+        let m = hull.triangle_mesh();
+        let base = vertices.len() as u32;
+        vertices.extend(m.vertices.iter().map(|v| Point3::from(*v)));
+        triangles.extend(m.triangles.iter().map(|t| t.map(|i| i + base)));
+    }
+    (vertices, triangles)
+}
+
+/// A trial's label: its errors, `e=2.0mm θ=1.0°`.
+pub fn trial_label(e: InsertionErrors) -> String {
+    format!(
+        "e={:.1}mm θ={:.1}°",
+        e.lateral * 1e3,
+        e.angular.to_degrees()
+    )
+}
+
 /// The hole's pose for a trial: the mouth `gap` beyond the tip along the insertion direction
 /// `a_W`, its sides parallel to the peg's (F's x along the peg's `x_W` across the axis: a
 /// square hole turned about its axis against the peg is narrower than its side), offset by
@@ -259,11 +288,15 @@ fn hole_pose(
     )
 }
 
-/// Runs one trial on the settled grasp of `ex` (object released, held by the fingers).
+/// Runs one trial on the settled grasp of `ex` (object released, held by the fingers), as
+/// the phase `insertion <label>`; the observer sees the hole after every step and the trial's
+/// samples under `label`. The hole stays where the trial ended it (the execution is done
+/// with: the next trial grasps afresh).
 pub fn run_trial(
     ex: &mut Execution<'_>,
     setup: &InsertionProtocol,
     errors: InsertionErrors,
+    label: &str,
     obs: &mut dyn Observer,
 ) -> Result<InsertionTrial, RunError> {
     let X_WO0 = ex.sim.object_pose();
@@ -287,6 +320,7 @@ pub fn run_trial(
         .map_err(RunError::Sim)?;
     // The settled grasp holds the peg kinematically between protocols: let it go.
     ex.sim.set_object_kinematic(false);
+    ex.phase(obs, &format!("insertion {label}"));
     let dt = ex.sim.config().dt;
     let travel_max = 2.0 * (setup.gap + setup.target_depth);
     let points0 = ex.contact_points_O();
@@ -317,6 +351,8 @@ pub fn run_trial(
         ex.step(obs)?;
         k += 1;
         let s = sample(ex, id, setup, &points0, t + dt)?;
+        let (step, time) = (ex.sim.steps(), ex.sim.time());
+        obs.fixture(HOLE, step, time, Some(&X_WF));
         peak = peak.max(s.insertion_force);
         peak_lat = peak_lat.max(s.lateral_force);
         let depth = s.depth;
@@ -357,6 +393,7 @@ pub fn run_trial(
         } else {
             None
         };
+        obs.insertion(label, (step, time), &s, end.is_some());
         if k.is_multiple_of(SAMPLE_EVERY) || end.is_some() {
             samples.push(s);
         }

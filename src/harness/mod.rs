@@ -248,6 +248,9 @@ pub fn run_scenario(
     let mut grasps = Vec::new();
     let mut searches = Vec::new();
     let mut clock = Clock::default();
+    // Every grasp simulates from step 0: one after the other on the observer's timeline.
+    let mut sequenced = run::Sequenced::new(obs);
+    let obs: &mut dyn run::Observer = &mut sequenced;
     for gi in 0..scn.grasps.len() {
         match &scn.grasps[gi].points {
             crate::scenario::GraspPoints::Placed(_) => {

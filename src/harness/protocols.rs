@@ -396,7 +396,7 @@ fn insertion_protocol(
     K_full: &nalgebra::Matrix6<f64>,
     obs: &mut run::Continued<'_>,
 ) -> Result<InsertionReport, RunError> {
-    use super::insertion::{InsertionErrors, run_trial};
+    use super::insertion::{InsertionErrors, run_trial, trial_label};
     let g = s.g;
     let (c_lat, half_width) = tip_compliance(g, p, K_full);
     let mut trials = Vec::new();
@@ -406,7 +406,9 @@ fn insertion_protocol(
                 s.ex = g.execute(obs, Some(&s.ex.sim))?;
             }
             s.dirty = true;
-            let t = run_trial(&mut s.ex, p, InsertionErrors { lateral, angular }, obs)?;
+            let e = InsertionErrors { lateral, angular };
+            let label = format!("{} {}", g.plan.label, trial_label(e));
+            let t = run_trial(&mut s.ex, p, e, &label, obs)?;
             let chamfer = (angular == 0.0)
                 .then(|| chamfer_report(p, &t, half_width, c_lat))
                 .flatten();

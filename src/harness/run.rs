@@ -17,6 +17,7 @@
 //! explosion (the simulator's divergence check), tendon saturation (the controller's verdict).
 
 use super::RunError;
+use super::insertion::InsertionSample;
 use super::setup::PlannedGrasp;
 use crate::hand::{
     Actuation, ControllerConfig, FingerLaw, FingerState, HandController, HandError, HandModel,
@@ -57,6 +58,11 @@ pub trait Observer {
     fn phase(&mut self, _name: &str, _step: u64, _time: f64) {}
     /// A physics step finished.
     fn step(&mut self, _s: &StepSample<'_>) {}
+    /// After a step: the fixture `name` (the insertion's hole) is at `X_WF`, or gone (`None`).
+    #[allow(non_snake_case)]
+    fn fixture(&mut self, _name: &str, _step: u64, _time: f64, _X_WF: Option<&Isometry3<f64>>) {}
+    /// After a step: a sample of the insertion trial `trial` (`last`: the trial ends there).
+    fn insertion(&mut self, _trial: &str, _at: (u64, f64), _s: &InsertionSample, _last: bool) {}
 }
 
 impl Observer for () {}
@@ -115,6 +121,74 @@ impl Observer for Continued<'_> {
             time: self.time0 + s.time,
             ..*s
         });
+    }
+
+    #[allow(non_snake_case)]
+    fn fixture(&mut self, name: &str, step: u64, time: f64, X_WF: Option<&Isometry3<f64>>) {
+        self.inner
+            .fixture(name, self.step0 + step, self.time0 + time, X_WF);
+    }
+
+    fn insertion(&mut self, trial: &str, at: (u64, f64), s: &InsertionSample, last: bool) {
+        let at = (self.step0 + at.0, self.time0 + at.1);
+        self.inner.insertion(trial, at, s, last);
+    }
+}
+
+/// An observer putting timelines that restart one after the other: each grasp of a scenario
+/// simulates from step 0 (its own [`Continued`]), and a step that goes back (below the last
+/// one seen) starts a timeline that continues where the last one ended, so that a recording of
+/// several grasps shows them in turn rather than on top of each other.
+pub struct Sequenced<'o> {
+    inner: &'o mut dyn Observer,
+    /// Added to the current timeline's stamps.
+    offset: (u64, f64),
+    /// The current timeline's last stamp, before and after the offset.
+    last: (u64, f64),
+    last_out: (u64, f64),
+}
+
+impl<'o> Sequenced<'o> {
+    /// Forwards to `inner`, the first timeline from zero.
+    pub fn new(inner: &'o mut dyn Observer) -> Self {
+        Self {
+            inner,
+            offset: (0, 0.0),
+            last: (0, 0.0),
+            last_out: (0, 0.0),
+        }
+    }
+
+    fn at(&mut self, step: u64, time: f64) -> (u64, f64) {
+        if step < self.last.0 {
+            self.offset = self.last_out;
+        }
+        self.last = (step, time);
+        self.last_out = (self.offset.0 + step, self.offset.1 + time);
+        self.last_out
+    }
+}
+
+impl Observer for Sequenced<'_> {
+    fn phase(&mut self, name: &str, step: u64, time: f64) {
+        let (step, time) = self.at(step, time);
+        self.inner.phase(name, step, time);
+    }
+
+    fn step(&mut self, s: &StepSample<'_>) {
+        let (step, time) = self.at(s.step, s.time);
+        self.inner.step(&StepSample { step, time, ..*s });
+    }
+
+    #[allow(non_snake_case)]
+    fn fixture(&mut self, name: &str, step: u64, time: f64, X_WF: Option<&Isometry3<f64>>) {
+        let (step, time) = self.at(step, time);
+        self.inner.fixture(name, step, time, X_WF);
+    }
+
+    fn insertion(&mut self, trial: &str, at: (u64, f64), s: &InsertionSample, last: bool) {
+        let at = self.at(at.0, at.1);
+        self.inner.insertion(trial, at, s, last);
     }
 }
 
@@ -329,7 +403,7 @@ impl<'h> Execution<'h> {
     }
 
     /// Announces a protocol phase to the observer and remembers it for the watchdog.
-    fn phase(&mut self, obs: &mut dyn Observer, name: &str) {
+    pub(super) fn phase(&mut self, obs: &mut dyn Observer, name: &str) {
         obs.phase(name, self.sim.steps(), self.sim.time());
         name.clone_into(&mut self.phase);
     }
@@ -1351,5 +1425,52 @@ pub fn object_spec(object: &super::setup::Object, mass: f64, X_WO: Isometry3<f64
         com_O: object.com,
         inertia_O: object.unit_inertia * density,
         pieces_O: object.pieces.clone(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Records the stamps it is given.
+    #[derive(Default)]
+    struct Stamps(Vec<(String, u64, f64)>);
+
+    impl Observer for Stamps {
+        fn phase(&mut self, name: &str, step: u64, time: f64) {
+            self.0.push((name.into(), step, time));
+        }
+        #[allow(non_snake_case)]
+        fn fixture(&mut self, name: &str, step: u64, time: f64, _X_WF: Option<&Isometry3<f64>>) {
+            self.0.push((name.into(), step, time));
+        }
+    }
+
+    /// Two grasps, each from step 0: the second starts where the first ended, and what comes
+    /// within a timeline keeps its own spacing.
+    #[test]
+    fn sequenced_timelines_follow_each_other() {
+        let mut tape = Stamps::default();
+        {
+            let mut seq = Sequenced::new(&mut tape);
+            seq.phase("a approach", 0, 0.0);
+            seq.fixture("hole", 30, 0.03, None);
+            seq.phase("a hold", 50, 0.05);
+            seq.phase("b approach", 0, 0.0);
+            seq.fixture("hole", 20, 0.02, None);
+            seq.phase("c approach", 0, 0.0);
+        }
+        let got: Vec<(u64, f64)> = tape.0.iter().map(|(_, s, t)| (*s, *t)).collect();
+        assert_eq!(
+            got,
+            [
+                (0, 0.0),
+                (30, 0.03),
+                (50, 0.05),
+                (50, 0.05),
+                (70, 0.07),
+                (70, 0.07)
+            ]
+        );
     }
 }

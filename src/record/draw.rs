@@ -167,6 +167,113 @@ impl Ellipsoid {
     }
 }
 
+/// A chart of curves `(x, y)` drawn in a 2D view (Rerun has no x–y plot): axes from the
+/// origin (or the curves' least x and y), ticks at round steps with their labels, and the
+/// curves mapped into a box of [`CHART_WIDTH`] × [`CHART_HEIGHT`] drawing units, y up (the 2D
+/// view's y points down). The box does not depend on the data, so a view fitted to the first
+/// chart still fits a later one.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Chart {
+    /// The two axes, as strips.
+    pub(crate) axes: Vec<Vec<[f32; 2]>>,
+    /// Tick marks, as two-point strips.
+    pub(crate) ticks: Vec<Vec<[f32; 2]>>,
+    /// Labels (tick values and axis titles) and where they go.
+    pub(crate) labels: Vec<([f32; 2], String)>,
+    /// The curves, in the order given.
+    pub(crate) curves: Vec<Vec<[f32; 2]>>,
+}
+
+/// The chart's box, in drawing units.
+pub(crate) const CHART_WIDTH: f64 = 100.0;
+/// See [`CHART_WIDTH`].
+pub(crate) const CHART_HEIGHT: f64 = 60.0;
+
+/// A round step (1, 2 or 5 × 10ᵏ) giving about `n` intervals over `span` (> 0).
+pub(crate) fn nice_step(span: f64, n: f64) -> f64 {
+    let raw = span / n;
+    let k = 10f64.powf(raw.log10().floor());
+    let m = raw / k;
+    k * if m <= 1.0 {
+        1.0
+    } else if m <= 2.0 {
+        2.0
+    } else if m <= 5.0 {
+        5.0
+    } else {
+        10.0
+    }
+}
+
+/// The chart of `curves` (finite points): tick labels are the values, the last of each axis
+/// followed by its unit (`x_unit`, `y_unit`), so that no title needs room beyond the axes.
+pub(crate) fn chart(curves: &[&[(f64, f64)]], x_unit: &str, y_unit: &str) -> Chart {
+    let pts = || curves.iter().flat_map(|c| c.iter());
+    // The ranges end on a tick; an empty or flat range is 0 to 1.
+    let range = |v0: f64, v1: f64| {
+        let v1 = if v1 - v0 > 1e-12 * v0.abs().max(1.0) {
+            v1
+        } else {
+            v0 + 1.0
+        };
+        let d = nice_step(v1 - v0, 5.0);
+        ((v0 / d).floor() * d, (v1 / d).ceil() * d)
+    };
+    let (x0, x1) = range(
+        pts().map(|p| p.0).fold(0.0f64, f64::min),
+        pts().map(|p| p.0).fold(0.0f64, f64::max),
+    );
+    let (y0, y1) = range(
+        pts().map(|p| p.1).fold(0.0f64, f64::min),
+        pts().map(|p| p.1).fold(0.0f64, f64::max),
+    );
+    let (wx, wy) = (x1 - x0, y1 - y0);
+    let at = |x: f64, y: f64| {
+        [
+            ((x - x0) / wx * CHART_WIDTH) as f32,
+            (-(y - y0) / wy * CHART_HEIGHT) as f32,
+        ]
+    };
+    let (dx, dy) = (nice_step(wx, 5.0), nice_step(wy, 5.0));
+    let tick = 0.015 * CHART_WIDTH;
+    let mut c = Chart {
+        axes: vec![vec![at(x0, y0), at(x1, y0)], vec![at(x0, y0), at(x0, y1)]],
+        ticks: Vec::new(),
+        labels: Vec::new(),
+        curves: curves
+            .iter()
+            .map(|c| c.iter().map(|&(x, y)| at(x, y)).collect())
+            .collect(),
+    };
+    let digits = |step: f64| (-step.log10().floor()).max(0.0) as usize;
+    // The ticks of one axis: values from v0 to v1 by d (−0 printed as 0).
+    let ticks = |v0: f64, v1: f64, d: f64| {
+        let n = ((v1 - v0) / d + 1e-9).floor() as usize;
+        (0..=n).map(move |i| (v0 / d).ceil() * d + i as f64 * d + 0.0)
+    };
+    let xs: Vec<f64> = ticks(x0, x1, dx).collect();
+    for (i, &x) in xs.iter().enumerate() {
+        let p = at(x, y0);
+        c.ticks.push(vec![p, [p[0], p[1] + tick as f32]]);
+        let unit = if i + 1 == xs.len() { x_unit } else { "" };
+        c.labels.push((
+            [p[0], p[1] + 3.0 * tick as f32],
+            format!("{:.*}{unit}", digits(dx), x),
+        ));
+    }
+    let ys: Vec<f64> = ticks(y0, y1, dy).collect();
+    for (i, &y) in ys.iter().enumerate() {
+        let p = at(x0, y);
+        c.ticks.push(vec![p, [p[0] - tick as f32, p[1]]]);
+        let unit = if i + 1 == ys.len() { y_unit } else { "" };
+        c.labels.push((
+            [p[0] - 4.0 * tick as f32, p[1]],
+            format!("{:.*}{unit}", digits(dy), y),
+        ));
+    }
+    c
+}
+
 pub(crate) fn f32x3(v: &Vector3<f64>) -> [f32; 3] {
     [v.x as f32, v.y as f32, v.z as f32]
 }
@@ -328,6 +435,55 @@ mod tests {
         assert!(
             pts.iter().all(|p| (p.z - 0.01).abs() < 1e-15),
             "lifted along +z"
+        );
+    }
+
+    /// The chart's ticks sit where the curves put their values: a point at x = 5, y = 1.5
+    /// is drawn at the x of the tick labelled `5` and the y of the tick labelled `1.5`
+    /// (y up: the 2D view's y points down); round steps of 1, 2 or 5.
+    #[test]
+    fn the_chart_puts_values_at_their_ticks() {
+        let curve = [(-2.0, 0.0), (5.0, 1.5), (10.0, 2.3)];
+        let c = chart(&[&curve], " mm", " N");
+        let label = |s: &str| c.labels.iter().find(|(_, l)| l == s).map(|(p, _)| *p);
+        let p = c.curves[0][1];
+        let x4 = label("5").expect("a tick at 5 mm");
+        let y15 = label("1.5").expect("a tick at 1.5 N");
+        assert!(
+            label("0").is_some() && label("-0").is_none(),
+            "{:?}",
+            c.labels
+        );
+        assert!((p[0] - x4[0]).abs() < 1e-5, "{p:?} {x4:?}");
+        assert!((p[1] - y15[1]).abs() < 1e-5, "{p:?} {y15:?}");
+        assert!(c.curves[0][2][1] < c.curves[0][0][1], "y up");
+        // The box is the same whatever the data's scale, its ranges ending on ticks.
+        for k in [1.0, 1e3] {
+            let scaled: Vec<(f64, f64)> = curve.iter().map(|&(x, y)| (k * x, k * y)).collect();
+            let c = chart(&[&scaled], "", "");
+            let xs = c.curves[0].iter().map(|p| f64::from(p[0]));
+            let ys = c.curves[0].iter().map(|p| f64::from(p[1]));
+            // x from −2 (a tick: −5, 0, 5, 10) to 10, y to 2.3 (ticks to 2.5).
+            assert!((xs.clone().fold(f64::MAX, f64::min) - 0.2 * CHART_WIDTH).abs() < 1e-4);
+            assert!((xs.fold(0.0, f64::max) - CHART_WIDTH).abs() < 1e-4);
+            assert!((ys.fold(0.0, f64::min) + 2.3 / 2.5 * CHART_HEIGHT).abs() < 1e-4);
+        }
+        // Flat curves (a peg that never touched) get a 0–1 range, not a division by zero.
+        let flat = chart(&[&[(0.0, 0.0), (10.0, 0.0)]], "", "");
+        assert!(flat.curves[0].iter().all(|p| p[1] == 0.0));
+        assert!(
+            flat.labels.iter().any(|(_, l)| l == "1.0"),
+            "{:?}",
+            flat.labels
+        );
+        assert_eq!(nice_step(12.0, 5.0), 5.0);
+        assert_eq!(nice_step(2.3, 5.0), 0.5);
+        assert_eq!(nice_step(0.9, 5.0), 0.2);
+        // The last ticks carry the units: 10 mm, 2.5 N.
+        assert!(
+            label("10 mm").is_some() && label("2.5 N").is_some(),
+            "{:?}",
+            c.labels
         );
     }
 }

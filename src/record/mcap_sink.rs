@@ -15,7 +15,10 @@ use serde::ser::{SerializeMap, SerializeSeq, Serializer};
 use serde_json::json;
 
 use super::draw::{self, Ellipsoid};
-use super::{Layout, PhaseKind, Primitive, RecordConfig, RecordError, Scene, Stamp, StepFrame};
+use super::{
+    FixtureMesh, InsertionFrame, Layout, PhaseKind, Primitive, RecordConfig, RecordError, Scene,
+    Stamp, StepFrame,
+};
 
 /// Root frame of every transform.
 pub(crate) const WORLD_FRAME: &str = "world";
@@ -180,8 +183,17 @@ struct Log<'a> {
 
 #[derive(Serialize)]
 struct SceneUpdate {
-    deletions: Empty,
+    deletions: Vec<Deletion>,
     entities: Vec<SceneEntity>,
+}
+
+/// `foxglove.SceneEntityDeletion`: type 0 removes the entity with `id`.
+#[derive(Serialize)]
+struct Deletion {
+    timestamp: Time,
+    #[serde(rename = "type")]
+    kind: u8,
+    id: String,
 }
 
 /// An always-empty JSON array (the Foxglove schemas require every array field).
@@ -432,6 +444,17 @@ struct EigenMsg<'a> {
 }
 
 #[derive(Serialize)]
+struct InsertionMsg<'a> {
+    trial: &'a str,
+    depth: f64,
+    insertion_force: f64,
+    lateral_force: f64,
+    moment: f64,
+    tilt: f64,
+    slip: Option<f64>,
+}
+
+#[derive(Serialize)]
 struct ReportMsg<'a> {
     timestamp: Time,
     markdown: &'a str,
@@ -502,6 +525,9 @@ const PALETTE: [[u8; 4]; 6] = [
     [60, 200, 190, 255],
 ];
 
+/// Fixtures (the hole block) in both sinks: a dull blue-grey, translucent to show the peg.
+pub(crate) const FIXTURE_COLOR: [u8; 4] = [120, 130, 150, 140];
+
 pub(crate) fn palette(i: usize) -> [u8; 4] {
     PALETTE[i % PALETTE.len()]
 }
@@ -512,6 +538,12 @@ pub(crate) struct McapSink {
     counts_path: PathBuf,
     ch: Channels,
     scalar_channels: BTreeMap<String, Chan>,
+    /// `/scene/fixtures` and `/insertion`, added on first use (a run without fixtures or
+    /// insertion trials has neither).
+    fixture_channel: Option<Chan>,
+    insertion_channel: Option<Chan>,
+    /// The scene's fixtures.
+    fixtures: Vec<FixtureMesh>,
     /// Next sequence number and message count, per channel id.
     seq: BTreeMap<u16, u32>,
     topics: BTreeMap<u16, String>,
@@ -674,6 +706,9 @@ impl McapSink {
             counts_path: counts_path.into(),
             ch,
             scalar_channels: BTreeMap::new(),
+            fixture_channel: None,
+            insertion_channel: None,
+            fixtures: scene.fixtures.clone(),
             seq,
             topics,
             phases: Vec::new(),
@@ -825,7 +860,7 @@ impl McapSink {
             ));
         }
         let update = SceneUpdate {
-            deletions: Empty,
+            deletions: Vec::new(),
             entities: vec![contacts, springs],
         };
         self.write(self.ch.scene_contacts, t, &update)?;
@@ -958,7 +993,7 @@ impl McapSink {
             .collect();
         ent.texts.push(Text::at(&e.center_O, label.to_owned()));
         let update = SceneUpdate {
-            deletions: Empty,
+            deletions: Vec::new(),
             entities: vec![ent],
         };
         self.write(self.ch.scene_stiffness, t, &update)
@@ -977,6 +1012,117 @@ impl McapSink {
             report,
         };
         self.write(self.ch.report, t, &msg)
+    }
+
+    /// A channel added after the fixed ones, with its own schema when it has one.
+    fn lazy_channel(&mut self, topic: &str, schema: (&str, Vec<u8>)) -> Result<Chan, RecordError> {
+        let id = self
+            .writer
+            .add_schema(schema.0, "jsonschema", &schema.1)
+            .map_err(mcap_err("add_schema"))?;
+        let ch = self
+            .writer
+            .add_channel(id, topic, "json", &BTreeMap::new())
+            .map_err(mcap_err("add_channel"))?;
+        self.topics.insert(ch, topic.to_owned());
+        Ok(Chan(ch))
+    }
+
+    /// Fixture `index` shown at `X_WX` (its frame on `/tf`; when it was hidden, its mesh on
+    /// `/scene/fixtures`) or hidden (`None`: its entity deleted).
+    #[allow(non_snake_case)]
+    pub(crate) fn fixture_pose(
+        &mut self,
+        at: Stamp,
+        index: usize,
+        X_WX: Option<&Isometry3<f64>>,
+        was_shown: bool,
+    ) -> Result<(), RecordError> {
+        let t = stamp_ns(at);
+        let ts = Time::from_ns(t);
+        let ch = match self.fixture_channel {
+            Some(c) => c,
+            None => {
+                let c = self.lazy_channel(
+                    "/scene/fixtures",
+                    ("foxglove.SceneUpdate", SCENE_UPDATE.as_bytes().to_vec()),
+                )?;
+                self.fixture_channel = Some(c);
+                c
+            }
+        };
+        match X_WX {
+            Some(x) => {
+                let name = self.fixtures[index].name.clone();
+                self.write_tf(ts, t, &name, x)?;
+                if !was_shown {
+                    let mesh = &self.fixtures[index];
+                    let mut e = SceneEntity::new(ts, &name, name.clone());
+                    e.triangles.push(Triangles {
+                        pose: Pose::IDENTITY,
+                        points: mesh.vertices_X.iter().map(V3::from).collect(),
+                        color: Color::rgba(FIXTURE_COLOR),
+                        colors: Empty,
+                        indices: mesh.triangles.iter().flatten().copied().collect(),
+                    });
+                    let update = SceneUpdate {
+                        deletions: Vec::new(),
+                        entities: vec![e],
+                    };
+                    self.write(ch, t, &update)?;
+                }
+                Ok(())
+            }
+            None => {
+                let update = SceneUpdate {
+                    deletions: vec![Deletion {
+                        timestamp: ts,
+                        kind: 0,
+                        id: self.fixtures[index].name.clone(),
+                    }],
+                    entities: Vec::new(),
+                };
+                self.write(ch, t, &update)
+            }
+        }
+    }
+
+    /// One insertion sample on `/insertion` (`graspbench.Insertion`).
+    pub(crate) fn insertion(
+        &mut self,
+        at: Stamp,
+        f: &InsertionFrame<'_>,
+    ) -> Result<(), RecordError> {
+        let ch = match self.insertion_channel {
+            Some(c) => c,
+            None => {
+                let number = json!({"type": "number"});
+                let schema = sampled_schema(
+                    "graspbench.Insertion",
+                    json!({"trial": {"type": "string"}, "depth": number,
+                           "insertion_force": number, "lateral_force": number,
+                           "moment": number, "tilt": number,
+                           "slip": {"type": ["number", "null"]}}),
+                );
+                let c = self.lazy_channel(
+                    "/insertion",
+                    ("graspbench.Insertion", schema.to_string().into_bytes()),
+                )?;
+                self.insertion_channel = Some(c);
+                c
+            }
+        };
+        let t = stamp_ns(at);
+        let msg = InsertionMsg {
+            trial: f.trial,
+            depth: f.depth,
+            insertion_force: f.insertion_force,
+            lateral_force: f.lateral_force,
+            moment: f.moment,
+            tilt: f.tilt,
+            slip: f.slip,
+        };
+        self.write(ch, t, &Sampled::new(Time::from_ns(t), at, &msg))
     }
 
     fn last_time(&self) -> u64 {
@@ -1188,7 +1334,7 @@ fn static_scene(scene: &Scene) -> SceneUpdate {
         entities.push(ent);
     }
     SceneUpdate {
-        deletions: Empty,
+        deletions: Vec::new(),
         entities,
     }
 }

@@ -402,6 +402,47 @@ pub struct Scene {
     pub cones: Vec<ConeSpec>,
     /// Virtual springs as synthesized.
     pub springs: Vec<SpringSpec>,
+    /// Bodies of the world the object meets (a hole block): hidden until
+    /// [`Recorder::fixture_pose`] shows one.
+    pub fixtures: Vec<FixtureMesh>,
+    /// Whether the run has insertion trials ([`Recorder::insertion`]): the Rerun layout then
+    /// has their plot tab.
+    pub insertion: bool,
+}
+
+/// A body of the world the object touches and the hand does not (a hole block): its surface
+/// as triangles in its own frame X, posed over time by [`Recorder::fixture_pose`].
+#[allow(non_snake_case)]
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FixtureMesh {
+    /// Name (unique, not a link's, `world` or `object`): the MCAP frame id and Rerun entity.
+    pub name: String,
+    /// Vertices in X, m.
+    pub vertices_X: Vec<Point3<f64>>,
+    /// Triangles as vertex indices, counter-clockwise seen from outside.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+/// One sample of a peg-in-hole insertion trial (`harness::insertion`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InsertionFrame<'a> {
+    /// The trial's label (a series name: no `/`): one force-against-depth curve each.
+    pub trial: &'a str,
+    /// The tip's depth below the hole's mouth, m (negative: above it).
+    pub depth: f64,
+    /// The hole's force on the peg against the insertion, N.
+    pub insertion_force: f64,
+    /// Its magnitude across the hole's axis, N.
+    pub lateral_force: f64,
+    /// The magnitude of its moment about the tip, N·m.
+    pub moment: f64,
+    /// The angle between the peg's axis and the hole's, rad.
+    pub tilt: f64,
+    /// The largest slip of a fingertip on the peg since the trial started, m (`None`: a
+    /// finger let go).
+    pub slip: Option<f64>,
+    /// The trial's last sample: logged whatever the decimation (a jam's force is there).
+    pub last: bool,
 }
 
 /// A contact at one step, in the world frame W.
@@ -535,6 +576,8 @@ struct Inner {
     decimation: u64,
     phase_start: Option<u64>,
     layout: Layout,
+    /// Per fixture of the scene: whether it is shown.
+    fixture_shown: Vec<bool>,
     mcap: Option<McapSink>,
     rerun: Option<RerunSink>,
     files: RecordFiles,
@@ -580,6 +623,7 @@ impl Recorder {
             inner: Some(Inner {
                 decimation: config.decimation,
                 phase_start: None,
+                fixture_shown: vec![false; layout.fixtures.len()],
                 layout,
                 mcap,
                 rerun,
@@ -659,6 +703,82 @@ impl Recorder {
         }
         if let Some(s) = &mut inner.rerun {
             s.scalar(at, name, value);
+        }
+        Ok(())
+    }
+
+    /// Poses fixture `index` of the scene at `X_WX` from `at` on (`Some`: shown; it appears
+    /// at its first pose), or hides it (`None`; a no-op when hidden). Poses are decimated like
+    /// steps ([`Self::wants_step`]); showing and hiding are not.
+    #[allow(non_snake_case)]
+    pub fn fixture_pose(
+        &mut self,
+        at: Stamp,
+        index: usize,
+        X_WX: Option<&Isometry3<f64>>,
+    ) -> Result<(), RecordError> {
+        let wants = self.wants_step(at.step);
+        let Some(inner) = &mut self.inner else {
+            return Ok(());
+        };
+        check_stamp(at)?;
+        let n = inner.layout.fixtures.len();
+        if index >= n {
+            return Err(RecordError::IndexOutOfRange {
+                field: "fixture_pose.index",
+                index: 0,
+                value: index,
+                len: n,
+            });
+        }
+        if let Some(x) = X_WX {
+            validate::check_pose("fixture_pose.X_WX", index, x)?;
+        }
+        let shown = inner.fixture_shown[index];
+        match (X_WX, shown) {
+            // Nothing to hide, or a move decimated away.
+            (None, false) => return Ok(()),
+            (Some(_), true) if !wants => return Ok(()),
+            _ => {}
+        }
+        inner.fixture_shown[index] = X_WX.is_some();
+        if let Some(s) = &mut inner.mcap {
+            s.fixture_pose(at, index, X_WX, shown)?;
+        }
+        if let Some(s) = &mut inner.rerun {
+            s.fixture_pose(at, index, X_WX, shown)?;
+        }
+        Ok(())
+    }
+
+    /// Logs a sample of an insertion trial at `at`, decimated like steps
+    /// ([`Self::wants_step`]) but for its last: the forces against time, and the insertion force against depth
+    /// (Rerun: a chart in a 2D view, redrawn when a trial ends; MCAP: `/insertion`).
+    pub fn insertion(&mut self, at: Stamp, f: &InsertionFrame<'_>) -> Result<(), RecordError> {
+        if !f.last && !self.wants_step(at.step) {
+            return Ok(());
+        }
+        let Some(inner) = &mut self.inner else {
+            return Ok(());
+        };
+        check_stamp(at)?;
+        check_series_name("insertion.trial", f.trial)?;
+        check_all_finite(
+            "insertion",
+            &[
+                f.depth,
+                f.insertion_force,
+                f.lateral_force,
+                f.moment,
+                f.tilt,
+                f.slip.unwrap_or(0.0),
+            ],
+        )?;
+        if let Some(s) = &mut inner.mcap {
+            s.insertion(at, f)?;
+        }
+        if let Some(s) = &mut inner.rerun {
+            s.insertion(at, f);
         }
         Ok(())
     }
@@ -954,6 +1074,7 @@ mod tests {
                 stiffness: 1000.0,
                 compression: 0.001,
             }],
+            ..Scene::default()
         }
     }
 
@@ -1289,6 +1410,138 @@ mod tests {
         let msg = crate::cli::error_chain(&e);
         assert!(msg.to_lowercase().contains("too long"), "{msg}");
         assert!(msg.len() < 300, "{} characters: {msg}", msg.len());
+    }
+
+    /// An insertion: the hole appears at its first pose, moves with decimated poses on `/tf`,
+    /// is deleted when hidden (once: hiding a hidden fixture is a no-op), and every sample
+    /// is on `/insertion` (decimated like steps), a finger that let go as `slip: null`. The
+    /// Rerun file has the hole's mesh under its frame and the insertion's plot tab shows data.
+    #[test]
+    fn an_insertion_is_recorded_with_its_hole() {
+        let dir = out_dir("insertion");
+        let mut rec = Recorder::new(config(&dir), &insertion_scene()).expect("recorder");
+        run_insertion(&mut rec).expect("run");
+        let files = rec.finish().expect("finish");
+        let (counts, payloads) = read_mcap(&files.mcap.expect("mcap"));
+        // Steps 300, 310, …, 340: five poses and samples; one show and one deletion.
+        // (The last sample, at 340, is also on a decimated step.)
+        assert_eq!(counts["/scene/fixtures"], 2, "{counts:?}");
+        assert_eq!(counts["/insertion"], 5, "{counts:?}");
+        let on = |topic: &str| -> Vec<serde_json::Value> {
+            payloads
+                .iter()
+                .filter(|(t, _)| t == topic)
+                .map(|(_, b)| serde_json::from_slice(b).expect("json"))
+                .collect()
+        };
+        let hole_tf = on("/tf")
+            .into_iter()
+            .filter(|m| m["child_frame_id"] == "hole")
+            .count();
+        assert_eq!(hole_tf, 5);
+        let updates = on("/scene/fixtures");
+        assert_eq!(updates[0]["entities"][0]["frame_id"], "hole");
+        assert_eq!(
+            updates[0]["entities"][0]["triangles"][0]["indices"]
+                .as_array()
+                .map(Vec::len),
+            Some(36)
+        );
+        assert_eq!(updates[1]["deletions"][0]["id"], "hole");
+        let samples = on("/insertion");
+        assert_eq!(samples[4]["slip"], serde_json::Value::Null);
+        assert!((samples[2]["insertion_force"].as_f64().unwrap() - 0.2).abs() < 1e-12);
+    }
+
+    /// The synthetic scene with a hole (a 10 cm cube) and insertion trials.
+    pub(super) fn insertion_scene() -> Scene {
+        let mut sc = scene();
+        sc.fixtures.push(FixtureMesh {
+            name: "hole".into(),
+            vertices_X: cube_mesh(0.05).vertices_O,
+            triangles: cube_mesh(0.05).triangles,
+        });
+        sc.insertion = true;
+        sc
+    }
+
+    /// [`run`], then one insertion trial of 41 steps (the hole shown from its first step,
+    /// hidden after the last, twice), the last sample with a finger let go.
+    pub(super) fn run_insertion(rec: &mut Recorder) -> Result<(), RecordError> {
+        run(rec, None)?;
+        rec.phase(
+            Stamp::new(STEPS, STEPS as f64 * DT),
+            "insertion e=0mm",
+            PhaseKind::Protocol,
+        )?;
+        for k in 0..=40_u64 {
+            let step = STEPS + k;
+            let at = Stamp::new(step, step as f64 * DT);
+            let X = Isometry3::translation(0.0, 0.0, -1e-4 * k as f64);
+            rec.fixture_pose(at, 0, Some(&X))?;
+            let f = InsertionFrame {
+                trial: "tip e=0mm",
+                depth: 1e-4 * k as f64,
+                insertion_force: 0.01 * k as f64,
+                lateral_force: 0.0,
+                moment: 0.0,
+                tilt: 0.0,
+                slip: (k < 40).then_some(1e-6),
+                last: k == 40,
+            };
+            rec.insertion(at, &f)?;
+        }
+        let end = Stamp::new(STEPS + 41, (STEPS + 41) as f64 * DT);
+        rec.fixture_pose(end, 0, None)?;
+        rec.fixture_pose(end, 0, None)
+    }
+
+    /// Fixtures are named like frames: not `object`, not a link; their triangles index their
+    /// vertices; a pose names an existing fixture.
+    #[test]
+    fn bad_fixtures_are_refused_by_name_and_index() {
+        let mut sc = scene();
+        sc.fixtures.push(FixtureMesh {
+            name: "palm".into(),
+            ..FixtureMesh::default()
+        });
+        let dir = out_dir("bad_fixture");
+        let e = Recorder::new(config(&dir), &sc).expect_err("a link's name");
+        assert!(
+            matches!(
+                e,
+                RecordError::InvalidName {
+                    field: "fixtures",
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        sc.fixtures[0] = FixtureMesh {
+            name: "hole".into(),
+            vertices_X: vec![Point3::origin()],
+            triangles: vec![[0, 0, 1]],
+        };
+        let e = Recorder::new(config(&dir), &sc).expect_err("an index past the vertices");
+        assert!(
+            matches!(
+                e,
+                RecordError::IndexOutOfRange {
+                    field: "fixtures.triangles",
+                    value: 1,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        let mut rec = Recorder::new(config(&dir), &scene()).expect("recorder");
+        let e = rec
+            .fixture_pose(Stamp::new(0, 0.0), 0, Some(&Isometry3::identity()))
+            .expect_err("no fixture 0");
+        assert!(
+            matches!(e, RecordError::IndexOutOfRange { len: 0, .. }),
+            "{e:?}"
+        );
     }
 
     #[test]

@@ -21,17 +21,37 @@ mod rerun {
 
 use nalgebra::Isometry3;
 use rerun::blueprint::{
-    Blueprint, Horizontal, Spatial3DView, Tabs, TextDocumentView, TextLogView, TimePanel,
-    TimeSeriesView, Vertical,
+    Blueprint, Horizontal, Spatial2DView, Spatial3DView, Tabs, TextDocumentView, TextLogView,
+    TimePanel, TimeSeriesView, Vertical,
 };
 use rerun::{EntityPath, EntityPathPart, RecordingStream, RecordingStreamBuilder, TimeColumn};
 
 use super::draw::{self, Ellipsoid, f32x3, p32, q32};
-use super::mcap_sink::{contact_marker_diameter, ellipsoid_color, force_arrow, palette, rel_err};
-use super::{Layout, PhaseKind, Primitive, RecordConfig, RecordError, Scene, Stamp, StepFrame};
+use super::mcap_sink::{
+    FIXTURE_COLOR, contact_marker_diameter, ellipsoid_color, force_arrow, palette, rel_err,
+};
+use super::{
+    FixtureMesh, InsertionFrame, Layout, PhaseKind, Primitive, RecordConfig, RecordError, Scene,
+    Stamp, StepFrame,
+};
 
 const STEP: &str = "step";
 const SIM_TIME: &str = "sim_time";
+/// The insertion trials' force against depth, a chart in a 2D view (x in mm, y scaled).
+const INSERTION_CHART: &str = "insertion_chart";
+/// The insertion's forces (`plots/insertion`), drawn red, green, blue: across the hole, the
+/// moment, along it.
+const INSERTION_FORCES: [&str; 3] = [
+    "lateral force (N)",
+    "moment about the tip (N·m)",
+    "insertion force (N)",
+];
+/// The insertion's depth, tilt and slip, with the other scalars (`plots/scalars`).
+const INSERTION_SCALARS: [&str; 3] = [
+    "insertion depth (m)",
+    "peg tilt (rad)",
+    "fingertip slip on the peg (m)",
+];
 
 fn rr_err<E: std::error::Error + Send + Sync + 'static>(
     op: &'static str,
@@ -223,6 +243,12 @@ pub(crate) struct RerunSink {
     phase_series: usize,
     /// Series created on first use (scalars), by entity path string.
     named: BTreeMap<String, Series>,
+    /// The scene's fixtures, their entities and buffered poses.
+    fixtures: Vec<(FixtureMesh, PoseColumn)>,
+    /// Per insertion trial, in order: its label and (depth mm, force N) samples.
+    against_depth: Vec<(String, Vec<(f64, f64)>)>,
+    /// How many of them the chart shows.
+    charted: usize,
     /// Eigenvalue comparisons so far: label → (predicted, measured).
     eigen: BTreeMap<String, (Vec<f64>, Vec<f64>)>,
     eigen_doc: EntityPath,
@@ -256,6 +282,8 @@ pub(crate) fn recording_id(name: &str, seed: u64) -> String {
 pub(crate) enum ViewKind {
     /// The 3D scene.
     Spatial3D,
+    /// A 2D view (the insertion's chart).
+    Spatial2D,
     /// A time-series plot.
     TimeSeries,
     /// One text document (Rerun shows only one per view).
@@ -276,6 +304,8 @@ pub(crate) enum Slot {
     Hand,
     /// Bottom right tabs: the report.
     Text,
+    /// One tab of the hand's strip, side by side: the insertion trials.
+    Insertion,
 }
 
 /// One view of the saved layout: the single list [`blueprint`] builds from and the tests
@@ -290,10 +320,11 @@ pub(crate) struct ViewSpec {
     pub(crate) contents: Vec<&'static str>,
 }
 
-/// The views of the saved layout, in layout order.
-pub(crate) fn blueprint_views() -> Vec<ViewSpec> {
-    use Slot::{Hand, Motion, Scene, Text};
-    use ViewKind::{Spatial3D, TextDocument, TextLog, TimeSeries};
+/// The views of the saved layout, in layout order; with `insertion`, the insertion trials'
+/// forces against time beside the chart of the force against depth.
+pub(crate) fn blueprint_views(insertion: bool) -> Vec<ViewSpec> {
+    use Slot::{Hand, Insertion, Motion, Scene, Text};
+    use ViewKind::{Spatial2D, Spatial3D, TextDocument, TextLog, TimeSeries};
     let view = |kind, slot, name, origin| ViewSpec {
         kind,
         slot,
@@ -301,7 +332,7 @@ pub(crate) fn blueprint_views() -> Vec<ViewSpec> {
         origin,
         contents: vec!["$origin/**"],
     };
-    vec![
+    let mut views = vec![
         view(Spatial3D, Scene, "scene", "/world"),
         view(TimeSeries, Motion, "force", "/plots/wrench/force"),
         view(TimeSeries, Motion, "moment", "/plots/wrench/moment"),
@@ -315,19 +346,33 @@ pub(crate) fn blueprint_views() -> Vec<ViewSpec> {
         view(TextDocument, Text, "eigenvalues", "/report/eigenvalues"),
         view(TextDocument, Text, "report JSON", "/report/json"),
         view(TextLog, Text, "phases", "/log"),
-    ]
+    ];
+    if insertion {
+        // One more tab of the hand's strip (it has room for a fifth short name; the motion's
+        // does not): the forces against time beside the force against depth.
+        views.insert(9, view(TimeSeries, Insertion, "forces", "/plots/insertion"));
+        views.insert(
+            10,
+            view(Spatial2D, Insertion, "force vs depth", "/insertion_chart"),
+        );
+    }
+    views
 }
 
 /// The saved layout: the scene on the left; on the right, three tab strips of at most four
 /// short names each, so that every tab is in sight: the object's motion (restoring force first),
 /// the hand, and the report (the verdict first).
-fn blueprint() -> Blueprint {
-    let (mut scene, mut motion, mut hand, mut text) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    for v in blueprint_views() {
+fn blueprint(insertion: bool) -> Blueprint {
+    let (mut scene, mut motion, mut hand, mut text, mut trials) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for v in blueprint_views(insertion) {
         let c = v.contents.iter().copied();
         let view: rerun::blueprint::ContainerLike = match v.kind {
             ViewKind::Spatial3D => Spatial3DView::new(v.name)
+                .with_origin(v.origin)
+                .with_contents(c)
+                .into(),
+            ViewKind::Spatial2D => Spatial2DView::new(v.name)
                 .with_origin(v.origin)
                 .with_contents(c)
                 .into(),
@@ -349,7 +394,11 @@ fn blueprint() -> Blueprint {
             Slot::Motion => motion.push(view),
             Slot::Hand => hand.push(view),
             Slot::Text => text.push(view),
+            Slot::Insertion => trials.push(view),
         }
+    }
+    if !trials.is_empty() {
+        hand.push(Horizontal::new(trials).with_name("insertion").into());
     }
     let left = if scene.len() == 1 {
         scene.remove(0)
@@ -387,7 +436,7 @@ impl RerunSink {
             .send_properties(true)
             .recording_name(config.name.clone())
             .recording_started(rerun::components::Timestamp::from(0_i64))
-            .with_blueprint(blueprint())
+            .with_blueprint(blueprint(scene.insertion))
             .save(path)
             .map_err(rr_err("create file"))?;
         rec.set_log_time_enabled(false);
@@ -434,6 +483,16 @@ impl RerunSink {
             finger0,
             phase_series,
             named: BTreeMap::new(),
+            fixtures: scene
+                .fixtures
+                .iter()
+                .map(|f| {
+                    let e = entity(&["world", "fixtures", &f.name]);
+                    (f.clone(), PoseColumn::new(e))
+                })
+                .collect(),
+            against_depth: Vec::new(),
+            charted: 0,
             eigen: BTreeMap::new(),
             eigen_doc: entity(&["report", "eigenvalues"]),
             contacts: child(&world, "contacts"),
@@ -510,6 +569,15 @@ impl RerunSink {
             for (a, axis) in ["x", "y", "z"].into_iter().enumerate() {
                 let e = &self.series[self.wrench0 + 3 * k + a].entity;
                 style(e, format!("{what}_{axis} ({unit})"), xyz[a])?;
+            }
+        }
+        if scene.insertion {
+            for (name, c) in INSERTION_FORCES.iter().zip(xyz) {
+                style(
+                    &entity(&["plots", "insertion", name]),
+                    (*name).to_owned(),
+                    c,
+                )?;
             }
         }
         for (i, f) in scene.fingers.iter().enumerate() {
@@ -719,6 +787,9 @@ impl RerunSink {
         for s in self.series.iter_mut().chain(self.named.values_mut()) {
             s.send(&self.rec)?;
         }
+        for (_, c) in &mut self.fixtures {
+            c.send(&self.rec)?;
+        }
         self.contact_columns
             .send(&self.rec, &self.contacts, &self.forces, &self.springs)
     }
@@ -837,6 +908,136 @@ impl RerunSink {
             .push(at, value);
     }
 
+    /// Fixture `index` posed at `X_WX` (its mesh logged when it appears) or hidden (`None`:
+    /// cleared, and the insertion force series broken there).
+    #[allow(non_snake_case)]
+    pub(crate) fn fixture_pose(
+        &mut self,
+        at: Stamp,
+        index: usize,
+        X_WX: Option<&Isometry3<f64>>,
+        was_shown: bool,
+    ) -> Result<(), RecordError> {
+        let err = rr_err::<rerun::RecordingStreamError>;
+        let (mesh, column) = &mut self.fixtures[index];
+        match X_WX {
+            Some(x) => {
+                column.push(at, x);
+                if !was_shown {
+                    let (pos, nrm) = draw::flat_soup(&super::ObjectMesh {
+                        name: mesh.name.clone(),
+                        vertices_O: mesh.vertices_X.clone(),
+                        triangles: mesh.triangles.clone(),
+                    });
+                    let [r, g, b, a] = FIXTURE_COLOR;
+                    let path = child(&column.entity, "mesh");
+                    self.set_time(at);
+                    self.rec
+                        .log(
+                            path,
+                            &rerun::Mesh3D::new(pos)
+                                .with_vertex_normals(nrm)
+                                .with_albedo_factor(rerun::Rgba32::from_unmultiplied_rgba(
+                                    r, g, b, a,
+                                )),
+                        )
+                        .map_err(err("log fixture mesh"))?;
+                }
+                Ok(())
+            }
+            None => {
+                let path = column.entity.clone();
+                // The buffered poses and forces first: the clear comes after them.
+                self.send_buffered()?;
+                self.set_time(at);
+                self.rec
+                    .log(path, &rerun::Clear::recursive())
+                    .map_err(err("clear fixture"))?;
+                self.rec
+                    .log(entity(&["plots", "insertion"]), &rerun::Clear::recursive())
+                    .map_err(err("break insertion series"))?;
+                for name in INSERTION_SCALARS {
+                    self.rec
+                        .log(entity(&["plots", "scalars", name]), &rerun::Clear::flat())
+                        .map_err(err("break insertion series"))?;
+                }
+                self.draw_chart(at)
+            }
+        }
+    }
+
+    /// One insertion sample: the forces against time (`plots/insertion`), the depth, tilt
+    /// and slip with the scalars, and the insertion force against depth per trial.
+    pub(crate) fn insertion(&mut self, at: Stamp, f: &InsertionFrame<'_>) {
+        for (name, v) in INSERTION_FORCES
+            .iter()
+            .zip([f.lateral_force, f.moment, f.insertion_force])
+        {
+            self.named_series(&["plots", "insertion", name]).push(at, v);
+        }
+        for (name, v) in INSERTION_SCALARS
+            .iter()
+            .zip([Some(f.depth), Some(f.tilt), f.slip])
+        {
+            if let Some(v) = v {
+                self.scalar(at, name, v);
+            }
+        }
+        if self.against_depth.last().is_none_or(|(t, _)| t != f.trial) {
+            self.against_depth.push((f.trial.to_owned(), Vec::new()));
+        }
+        if let Some((_, c)) = self.against_depth.last_mut() {
+            c.push((f.depth * 1e3, f.insertion_force));
+        }
+    }
+
+    /// The force-against-depth chart of every trial so far, at `at` (when a trial ends; the
+    /// axes fit them all, so every curve is drawn again).
+    fn draw_chart(&mut self, at: Stamp) -> Result<(), RecordError> {
+        if self.charted == self.against_depth.len() {
+            return Ok(());
+        }
+        self.charted = self.against_depth.len();
+        let err = rr_err::<rerun::RecordingStreamError>;
+        let curves: Vec<&[(f64, f64)]> = self
+            .against_depth
+            .iter()
+            .map(|(_, c)| c.as_slice())
+            .collect();
+        let c = draw::chart(&curves, " mm deep", " N against");
+        self.set_time(at);
+        let root = entity(&[INSERTION_CHART]);
+        let grey = rerun::Color::from_rgb(160, 160, 160);
+        self.rec
+            .log(
+                child(&root, "axes"),
+                &rerun::LineStrips2D::new(c.axes.iter().chain(&c.ticks).cloned())
+                    .with_colors([grey]),
+            )
+            .map_err(err("log chart axes"))?;
+        let (pos, text): (Vec<[f32; 2]>, Vec<String>) = c.labels.into_iter().unzip();
+        self.rec
+            .log(
+                child(&root, "labels"),
+                &rerun::Points2D::new(pos)
+                    .with_radii([0.0])
+                    .with_labels(text)
+                    .with_show_labels(true),
+            )
+            .map_err(err("log chart labels"))?;
+        for (i, ((trial, _), strip)) in self.against_depth.iter().zip(c.curves).enumerate() {
+            self.rec
+                .log(
+                    child(&child(&root, "trials"), trial),
+                    // The trial's name is its entity's (hover): a label on every curve
+                    // would bury them.
+                    &rerun::LineStrips2D::new([strip]).with_colors([color(palette(i))]),
+                )
+                .map_err(err("log chart curve"))?;
+        }
+        Ok(())
+    }
+
     /// Keeps the comparison under `label` and re-logs the eigenvalue table with every label
     /// so far: twelve numbers at one instant are a table, not a time series.
     pub(crate) fn eigenvalues(
@@ -900,6 +1101,10 @@ impl RerunSink {
         if let (Some(last), Some(index)) = (self.last, self.phase_count.checked_sub(1)) {
             self.series[self.phase_series].push(last, index as f64);
         }
+        // A trial still on at the end (its hole shown) is charted there.
+        if let Some(last) = self.last {
+            self.draw_chart(last)?;
+        }
         self.send_buffered()?;
         self.rec.flush_blocking().map_err(rr_err("flush"))?;
         Ok(())
@@ -935,7 +1140,7 @@ mod tests {
     use std::collections::BTreeSet;
 
     use super::super::Recorder;
-    use super::super::tests::{config, out_dir, run, scene};
+    use super::super::tests::{config, insertion_scene, out_dir, run, run_insertion, scene};
     use super::*;
     use rerun::EntityPathFilter;
     use rerun::external::re_log_encoding::DecoderApp;
@@ -1091,6 +1296,7 @@ mod tests {
     fn shows(kind: ViewKind) -> Option<&'static str> {
         match kind {
             ViewKind::Spatial3D => None,
+            ViewKind::Spatial2D => Some("LineStrips2D"),
             ViewKind::TimeSeries => Some("Scalars"),
             ViewKind::TextDocument => Some("TextDocument"),
             ViewKind::TextLog => Some("TextLog"),
@@ -1109,7 +1315,52 @@ mod tests {
         let files = rec.finish().expect("finish");
         let logged = logged_entities(&files.rrd.expect("rrd on"));
         assert!(logged.len() > 10, "{logged:?}");
-        let views = blueprint_views();
+        assert_views_show_logged_data(&blueprint_views(false), &logged);
+    }
+
+    /// With insertion trials the layout has their tab, and it shows them: the forces against
+    /// time and, per trial, the force against depth; the hole's mesh is under its frame.
+    #[test]
+    fn the_insertion_tab_shows_the_trials() {
+        let dir = out_dir("blueprint_insertion");
+        let mut rec = Recorder::new(config(&dir), &insertion_scene()).expect("recorder");
+        run_insertion(&mut rec).expect("run");
+        let files = rec.finish().expect("finish");
+        let path = files.rrd.expect("rrd on");
+        let logged = logged_entities(&path);
+        let views = blueprint_views(true);
+        assert!(views.iter().any(|v| v.slot == Slot::Insertion));
+        assert!(
+            !blueprint_views(false)
+                .iter()
+                .any(|v| v.slot == Slot::Insertion)
+        );
+        assert_views_show_logged_data(&views, &logged);
+        for e in [
+            "/world/fixtures/hole/mesh",
+            "/insertion_chart/trials/tip e=0mm",
+            "/insertion_chart/axes",
+            "/insertion_chart/labels",
+            "/plots/insertion/insertion force (N)",
+            "/plots/scalars/insertion depth (m)",
+        ] {
+            assert!(
+                logged.contains_key(&EntityPath::from(e)),
+                "{e}: {:?}",
+                logged.keys()
+            );
+        }
+        // The trial's curve is drawn when it ends (the hole hidden at step 341).
+        let curve = EntityPath::from("/insertion_chart/trials/tip e=0mm");
+        assert_eq!(steps_of(&path, &curve), [341]);
+    }
+
+    /// Every view shows at least one entity of the archetype it draws, a text-document view
+    /// exactly one document, and every logged time series is in some plot.
+    fn assert_views_show_logged_data(
+        views: &[ViewSpec],
+        logged: &BTreeMap<EntityPath, BTreeSet<&'static str>>,
+    ) {
         let filters: Vec<_> = views
             .iter()
             .map(|v| {
@@ -1137,7 +1388,7 @@ mod tests {
                 assert_eq!(shown.len(), 1, "view `{}` gets {shown:?}", v.name);
             }
         }
-        for (e, a) in &logged {
+        for (e, a) in logged {
             if a.contains("Scalars") {
                 assert!(
                     views

@@ -14,6 +14,7 @@ pub(super) struct Layout {
     pub(super) fingers: Vec<String>,
     pub(super) joints: Vec<String>,
     pub(super) tendons: Vec<String>,
+    pub(super) fixtures: Vec<String>,
 }
 
 pub(super) fn check_finite(field: &'static str, index: usize, v: f64) -> Result<(), RecordError> {
@@ -55,7 +56,11 @@ fn check_unit(
     }
 }
 
-fn check_pose(field: &'static str, index: usize, x: &Isometry3<f64>) -> Result<(), RecordError> {
+pub(super) fn check_pose(
+    field: &'static str,
+    index: usize,
+    x: &Isometry3<f64>,
+) -> Result<(), RecordError> {
     check_vector(field, index, &x.translation.vector)?;
     let q = x.rotation.quaternion();
     q.coords
@@ -237,12 +242,44 @@ pub(super) fn validate_scene(scene: &Scene) -> Result<Layout, RecordError> {
             }
         }
     }
+    let fixtures = validate_fixtures(scene, &links)?;
     Ok(Layout {
         links,
         fingers,
         joints: scene.joints.clone(),
         tendons: scene.tendons.clone(),
+        fixtures,
     })
+}
+
+/// The fixtures' names (unique, not a frame already taken) and meshes (finite, indices in range).
+fn validate_fixtures(scene: &Scene, links: &[String]) -> Result<Vec<String>, RecordError> {
+    let names: Vec<String> = scene.fixtures.iter().map(|f| f.name.clone()).collect();
+    check_unique("fixtures", &names)?;
+    for n in &names {
+        if n == mcap_sink::WORLD_FRAME || n == mcap_sink::OBJECT_FRAME || links.contains(n) {
+            return Err(RecordError::InvalidName {
+                field: "fixtures",
+                name: n.clone(),
+                reason: "a frame of that name exists",
+            });
+        }
+    }
+    for (i, f) in scene.fixtures.iter().enumerate() {
+        for p in &f.vertices_X {
+            check_point("fixtures.vertices_X", i, p)?;
+        }
+        let nv = f.vertices_X.len();
+        if let Some(&v) = f.triangles.iter().flatten().find(|&&v| v as usize >= nv) {
+            return Err(RecordError::IndexOutOfRange {
+                field: "fixtures.triangles",
+                index: i,
+                value: v as usize,
+                len: nv,
+            });
+        }
+    }
+    Ok(names)
 }
 
 pub(super) fn validate_frame(layout: &Layout, f: &StepFrame<'_>) -> Result<(), RecordError> {
