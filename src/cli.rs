@@ -430,9 +430,27 @@ fn write_insertion(s: &mut String, ins: &crate::report::InsertionReport) {
                 ))
             })
             .unwrap_or_default();
+        let mm = |d: Option<f64>| d.map_or("none".to_string(), |d| format!("{:.2} mm", d * 1e3));
+        let two = t
+            .two_point
+            .as_ref()
+            .filter(|x| x.predicted_depth_m.is_some() || x.measured_depth_m.is_some())
+            .map(|x| {
+                format!(
+                    "; two-point contact at {}, Whitney {}{}",
+                    mm(x.measured_depth_m),
+                    mm(x.predicted_depth_m),
+                    if x.wedging_predicted {
+                        " (wedging)"
+                    } else {
+                        ""
+                    }
+                )
+            })
+            .unwrap_or_default();
         let _ = writeln!(
             *s,
-            "    e {:+.2} mm, θ {:+.2}°: {} in {:.2} s, peak {:.3} N along, {:.3} N across ({}){whitney}",
+            "    e {:+.2} mm, θ {:+.2}°: {} in {:.2} s, peak {:.3} N along, {:.3} N across ({}){whitney}{two}",
             t.lateral_error_m * 1e3,
             t.angular_error_rad.to_degrees(),
             t.outcome,

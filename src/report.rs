@@ -685,6 +685,29 @@ pub struct InsertionTrialReport {
     /// Whitney's chamfer crossing against the trial (trials without angular error only).
     #[serde(default)]
     pub chamfer: Option<ChamferReport>,
+    /// Whitney's two-point contact against the trial.
+    #[serde(default)]
+    pub two_point: Option<TwoPointReport>,
+}
+
+/// Whitney's two-point contact (`harness::insertion::two_point_contact`) for a trial, from the
+/// full model's compliance about the tip, against the first step the peg touched two
+/// opposite walls.
+#[derive(Debug, Clone, Serialize, Deserialize, JsonSchema)]
+pub struct TwoPointReport {
+    /// The predicted depth of two-point contact, m (null: none within the hole).
+    pub predicted_depth_m: Option<f64>,
+    /// The predicted tilt of the peg against the hole then, rad.
+    pub predicted_tilt_rad: Option<f64>,
+    /// The predicted normal force of the first wall then, N.
+    pub predicted_wall_force_n: Option<f64>,
+    /// Whitney's wedging condition holds at the predicted depth.
+    pub wedging_predicted: bool,
+    /// The measured depth, m (null: the trial ended before).
+    pub measured_depth_m: Option<f64>,
+    /// measured / predicted − 1 of the depths below the wall's edge (the chamfer's depth),
+    /// where both exist.
+    pub rel_err: Option<f64>,
 }
 
 /// Whitney's quasi-static chamfer crossing (`harness::insertion::chamfer_crossing`) for a

@@ -92,10 +92,13 @@ pub struct InsertionSample {
     pub slip: f64,
     /// How many of the hole's faces the peg touches.
     pub faces_touched: usize,
+    /// Whether it touches two opposite walls (Whitney's two-point contact).
+    pub two_point: bool,
 }
 
 /// A finished trial.
 #[derive(Debug, Clone, PartialEq)]
+#[allow(non_snake_case)]
 pub struct InsertionTrial {
     /// The errors it started from.
     pub errors: InsertionErrors,
@@ -113,6 +116,12 @@ pub struct InsertionTrial {
     pub depth: f64,
     /// Samples every [`SAMPLE_EVERY`] steps and the last.
     pub samples: Vec<InsertionSample>,
+    /// The depth at which the peg first touched two opposite walls, m (every step checked).
+    pub two_point_depth: Option<f64>,
+    /// The peg's pose at the start, in W.
+    pub X_WO0: Isometry3<f64>,
+    /// The hole's pose at the start, in W.
+    pub X_WF0: Isometry3<f64>,
 }
 
 /// Whitney's quasi-static chamfer crossing (Whitney 1982, "Quasi-static assembly of compliantly
@@ -195,6 +204,91 @@ pub fn chamfer_crossing(
         lateral_force: lateral,
         insertion_force: lateral * ratio,
         lands_on_top: false,
+    }
+}
+
+/// Whitney's two-point contact (Whitney 1982, §4) predicted for a trial: the depth at which
+/// the peg, pinned against one wall below the chamfer, meets the opposite wall.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TwoPointContact {
+    /// The tip's depth below the mouth then, m.
+    pub depth: f64,
+    /// The peg's tilt against the hole's axis then, rad (leaning away from the wall it is
+    /// pinned on).
+    pub tilt: f64,
+    /// The first wall's normal force then, N.
+    pub wall_force: f64,
+    /// Whitney's wedging condition: two-point contact within μ·D below the wall's edge (D
+    /// the hole's side), where the two contacts' friction cones can hold the peg.
+    pub wedging: bool,
+}
+
+/// Whitney's one-point contact followed to two-point contact, quasi-statically, in the hole's
+/// frame F at the start of the trial (the peg's tip at `tip_F`, its axis and the insertion
+/// direction `a_F` into the hole, its side `half_width` from the axis along F's x; `C_F` the
+/// grasp's compliance about the tip in F's axes, `K⁻¹` of the stiffness about the tip).
+///
+/// The hole travels along `a_F`; free, the tip's lateral position is `x(l)` at depth `l`.
+/// Below the chamfer, once the peg's side reaches a wall (`|x| + b > h`), the wall holds it
+/// there with the normal force N and the friction μN against the insertion, applied at the
+/// tip's edge: N is what displaces the tip back by `|x| + b − h` through `C_F`, and the same
+/// wrench turns the peg by `δθ` about F's y. The peg, leaning away from that wall by φ,
+/// meets the opposite wall's edge (at the chamfer's depth `d_c`) when
+/// `(l − d_c)·tan φ ≥ 2(h − b)`: Whitney's `l₂`. `None` when it does not within the hole's
+/// depth (or the compliance is not positive against the wall).
+#[allow(non_snake_case)]
+pub fn two_point_contact(
+    setup: &InsertionProtocol,
+    half_width: f64,
+    tip_F: &Point3<f64>,
+    a_F: &nalgebra::Unit<Vector3<f64>>,
+    C_F: &nalgebra::Matrix6<f64>,
+) -> Option<TwoPointContact> {
+    let h = 0.5 * setup.hole_side;
+    let b = half_width;
+    let dz = setup.chamfer_depth();
+    let clearance = h - b;
+    let a = a_F.into_inner();
+    let into = -Vector3::z();
+    let up = -a;
+    let step = 2e-5;
+    if a.dot(&into) <= 0.1 {
+        return None;
+    }
+    let mut s = 0.0;
+    loop {
+        let tip = tip_F + a * s;
+        let l = tip.coords.dot(&into);
+        if l > setup.depth {
+            return None;
+        }
+        s += step;
+        let x = tip.x;
+        let overlap = x.abs() + b - h;
+        if l < dz || overlap <= 0.0 {
+            continue;
+        }
+        let side = x.signum();
+        let f = Vector3::new(-side, 0.0, setup.mu);
+        let m = Vector3::new(side * b, 0.0, 0.0).cross(&f);
+        let w = nalgebra::Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z);
+        let d = C_F * w;
+        let push = -side * d[0];
+        if push <= 0.0 {
+            return None;
+        }
+        let N = overlap / push;
+        let turn = N * d[4];
+        let u = Rotation3::from_axis_angle(&Vector3::y_axis(), turn) * up;
+        let phi = (-side * u.x).atan2(u.z);
+        if phi > 0.0 && (l - dz) * phi.tan() >= 2.0 * clearance {
+            return Some(TwoPointContact {
+                depth: l,
+                tilt: phi,
+                wall_force: N,
+                wedging: l - dz < setup.mu * setup.hole_side,
+            });
+        }
     }
 }
 
@@ -326,21 +420,9 @@ pub fn run_trial(
     let points0 = ex.contact_points_O();
     let t0 = ex.sim.time();
     let mut samples = Vec::new();
+    let mut two_point_depth = None;
     let (mut peak, mut peak_lat) = (0.0f64, 0.0f64);
     let mut k: u64 = 0;
-    let finish =
-        |outcome, reason: String, samples: Vec<InsertionSample>, t, peak, peak_lat, depth| {
-            InsertionTrial {
-                errors,
-                outcome,
-                reason,
-                time_s: t,
-                peak_force: peak,
-                peak_lateral_force: peak_lat,
-                depth,
-                samples,
-            }
-        };
     loop {
         let t = ex.sim.time() - t0;
         let travel = setup.speed * (t + dt);
@@ -355,6 +437,9 @@ pub fn run_trial(
         obs.fixture(HOLE, step, time, Some(&X_WF));
         peak = peak.max(s.insertion_force);
         peak_lat = peak_lat.max(s.lateral_force);
+        if s.two_point && two_point_depth.is_none() {
+            two_point_depth = Some(s.depth);
+        }
         let depth = s.depth;
         let end = if s.depth >= setup.target_depth {
             Some((
@@ -403,15 +488,19 @@ pub fn run_trial(
             ex.sim
                 .set_fixture_target_pose(id, &X)
                 .map_err(RunError::Sim)?;
-            return Ok(finish(
+            return Ok(InsertionTrial {
+                errors,
                 outcome,
                 reason,
-                samples,
-                t + dt,
-                peak,
-                peak_lat,
+                time_s: t + dt,
+                peak_force: peak,
+                peak_lateral_force: peak_lat,
                 depth,
-            ));
+                samples,
+                two_point_depth,
+                X_WO0,
+                X_WF0,
+            });
         }
     }
 }
@@ -436,7 +525,9 @@ fn sample(
         .sum();
     let axial = w.force.dot(&into);
     let lateral = (w.force - into * axial).norm();
-    // Faces touched: distinct normals (in F: ±x, ±y walls, their chamfers, the floor).
+    // Faces touched: distinct normals (in F: ±x, ±y walls, their chamfers, the floor); two
+    // of them opposite (two walls facing each other, within 20°: a wall's edge on the tilted
+    // peg's face has the face's normal) is two-point contact.
     let mut normals: Vec<Vector3<f64>> = Vec::new();
     for c in &contacts {
         let n = c.n_W.into_inner();
@@ -444,6 +535,11 @@ fn sample(
             normals.push(n);
         }
     }
+    let two_point = normals.iter().enumerate().any(|(i, n)| {
+        normals[i + 1..]
+            .iter()
+            .any(|m| m.dot(n) < -(20f64.to_radians().cos()))
+    });
     let peg_axis = X_WO.rotation * setup.axis_O.into_inner();
     let tilt = peg_axis.dot(&into).clamp(-1.0, 1.0).acos();
     let now = ex.contact_points_O();
@@ -464,6 +560,7 @@ fn sample(
         tilt,
         slip,
         faces_touched: normals.len(),
+        two_point,
     })
 }
 
@@ -601,5 +698,83 @@ mod tests {
         );
         let axis = X.rotation * Vector3::z();
         assert!((axis.dot(&-a).acos() - 0.02).abs() < 1e-12);
+    }
+
+    /// Two-point contact, rigid in rotation: the peg keeps its tilt θ, its tip drifts into a
+    /// wall and slides down it, and meets the opposite wall's edge at
+    /// `l₂ = d_c + 2(h − b)/tan θ` (the geometry alone: Whitney's l₂ = cD/θ).
+    #[test]
+    fn two_point_contact_of_a_peg_that_does_not_turn() {
+        let mut s = setup();
+        s.depth = 0.06;
+        let th = 3f64.to_radians();
+        // Compliant across (1/500 m/N), rigid in rotation.
+        let mut C = nalgebra::Matrix6::zeros();
+        for i in 0..3 {
+            C[(i, i)] = 1.0 / 500.0;
+        }
+        let a = nalgebra::Unit::new_normalize(Vector3::new(th.sin(), 0.0, -th.cos()));
+        let tip = Point3::new(0.0, 0.0, 0.002);
+        let x = two_point_contact(&s, 0.02, &tip, &a, &C).expect("two-point contact");
+        let l2 = s.chamfer_depth() + 2.0 * (0.5 * s.hole_side - 0.02) / th.tan();
+        assert!((x.depth - l2).abs() < 5e-5, "{} vs {l2}", x.depth);
+        assert!((x.tilt - th).abs() < 1e-12);
+        assert!(!x.wedging);
+        // Straight in, nothing touches.
+        let down = -Vector3::z_axis();
+        assert_eq!(two_point_contact(&s, 0.02, &tip, &down, &C), None);
+    }
+
+    /// Two-point contact of a peg supported at L from its tip (springs k, k_r there), pushed
+    /// sideways by a lateral error beyond the clearance. By an independent path (the wall's
+    /// wrench moved to the support, `K⁻¹` there, the tip's motion from the support's): the
+    /// wall force N displaces the tip by the overlap and turns the peg by φ = N·δθ₁.
+    /// - Supported above the tip (inside the peg, the usual grasp): the peg leans onto the
+    ///   wall it is pushed from (φ < 0), and never meets the opposite one.
+    /// - Supported below it (a remote centre beyond the tip): it leans away, and meets the
+    ///   opposite wall's edge at `l₂ = d_c + 2c/tan φ`.
+    #[test]
+    fn two_point_contact_of_a_peg_supported_away_from_its_tip() {
+        let mut s = setup();
+        s.depth = 0.2;
+        let (k, kr, b, e) = (300.0, 0.3, 0.02, 0.0015);
+        let c = 0.5 * s.hole_side - b;
+        let tip = Point3::origin();
+        let start = Point3::new(e, 0.0, 0.002);
+        let down = -Vector3::z_axis();
+        for L in [0.06, -0.06] {
+            let K =
+                nalgebra::Matrix6::from_diagonal(&nalgebra::Vector6::new(k, k, 5000.0, kr, kr, kr));
+            let support = Point3::new(0.0, 0.0, L);
+            let K_tip = crate::stiffness::change_reference(&K, &support, &tip);
+            let C = K_tip.try_inverse().expect("invertible");
+            let x = two_point_contact(&s, b, &start, &down, &C);
+            // Independently: the unit wall wrench at the tip's +x edge, moved to the support.
+            let f = Vector3::new(-1.0, 0.0, s.mu);
+            let r = tip - support;
+            let m = Vector3::new(b, 0.0, 0.0).cross(&f) + r.cross(&f);
+            let w = nalgebra::Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z);
+            let d = K.try_inverse().expect("invertible") * w;
+            let turn = Vector3::new(d[3], d[4], d[5]);
+            let tip_move = Vector3::new(d[0], d[1], d[2]) + turn.cross(&r);
+            let N = (e - c) / -tip_move.x;
+            // Leaning away from the +x wall: the axis' top towards −x, a turn about −y.
+            let phi = -(N * turn.y);
+            if L > 0.0 {
+                assert!(phi < 0.0, "supported above, it leans onto the wall: {phi}");
+                assert_eq!(x, None);
+            } else {
+                let x = x.expect("two-point contact");
+                let l2 = s.chamfer_depth() + 2.0 * c / phi.tan();
+                assert!(phi > 0.0, "{phi}");
+                assert!(
+                    (x.wall_force - N).abs() < 1e-9 * N,
+                    "{} vs {N}",
+                    x.wall_force
+                );
+                assert!((x.depth - l2).abs() < 5e-5, "{} vs {l2}", x.depth);
+                assert!((x.tilt - phi).abs() < 1e-9, "{} vs {phi}", x.tilt);
+            }
+        }
     }
 }

@@ -352,6 +352,39 @@ fn tip_compliance(
     (c, half_width)
 }
 
+/// Whitney's two-point contact for a trial (from the full model's compliance about the tip,
+/// turned into the hole's axes at the trial's start) against the depth it was measured at.
+#[allow(non_snake_case)]
+fn two_point_report(
+    g: &Grasping<'_>,
+    p: &crate::scenario::InsertionProtocol,
+    t: &super::insertion::InsertionTrial,
+    half_width: f64,
+    K_full: &nalgebra::Matrix6<f64>,
+) -> Option<crate::report::TwoPointReport> {
+    let K_tip = crate::stiffness::change_reference(K_full, &g.plan.reference_O, &p.tip_O);
+    let C_O = ((K_tip + K_tip.transpose()) * 0.5).try_inverse()?;
+    let R = (t.X_WF0.rotation.inverse() * t.X_WO0.rotation).to_rotation_matrix();
+    let mut T = nalgebra::Matrix6::zeros();
+    T.fixed_view_mut::<3, 3>(0, 0).copy_from(R.matrix());
+    T.fixed_view_mut::<3, 3>(3, 3).copy_from(R.matrix());
+    let C_F = T * C_O * T.transpose();
+    let tip_F = t.X_WF0.inverse() * (t.X_WO0 * p.tip_O);
+    let a_F = R * p.axis_O;
+    let x = super::insertion::two_point_contact(p, half_width, &tip_F, &a_F, &C_F);
+    let dz = p.chamfer_depth();
+    Some(crate::report::TwoPointReport {
+        predicted_depth_m: x.map(|x| x.depth),
+        predicted_tilt_rad: x.map(|x| x.tilt),
+        predicted_wall_force_n: x.map(|x| x.wall_force),
+        wedging_predicted: x.is_some_and(|x| x.wedging),
+        measured_depth_m: t.two_point_depth,
+        rel_err: x
+            .zip(t.two_point_depth)
+            .and_then(|(x, m)| (x.depth > dz).then(|| (m - dz) / (x.depth - dz) - 1.0)),
+    })
+}
+
 /// Whitney's chamfer crossing against a trial's last sample within the chamfer's depth.
 fn chamfer_report(
     setup: &crate::scenario::InsertionProtocol,
@@ -412,6 +445,7 @@ fn insertion_protocol(
             let chamfer = (angular == 0.0)
                 .then(|| chamfer_report(p, &t, half_width, c_lat))
                 .flatten();
+            let two_point = two_point_report(g, p, &t, half_width, K_full);
             trials.push(InsertionTrialReport {
                 lateral_error_m: lateral,
                 angular_error_rad: angular,
@@ -436,6 +470,7 @@ fn insertion_protocol(
                     })
                     .collect(),
                 chamfer,
+                two_point,
             });
         }
     }

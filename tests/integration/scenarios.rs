@@ -229,6 +229,7 @@ const TESTED: &[&str] = &[
     "pebble",
     "pebble_soft",
     "peg_insertion",
+    "peg_two_point",
     "pegs",
     "tetrahedron",
     "triangle_ring",
@@ -544,6 +545,57 @@ fn cube_two_fingers() {
     let m = &g.measured.as_ref().unwrap().eigenvalues;
     assert!(m[0] < 0.0 && m[1] < 0.0 && m[2] == 0.0, "{m:?}");
     turned_away(release(&report, "flip", 5), 0.1);
+}
+
+/// Issue 17, Whitney's two-point contact: pushed 40 mm from angular errors, every trial
+/// inserts (no jam, no wedging predicted); from pure angular errors (the fingers slide at most
+/// 0.25 mm before it, and not across) the peg meets the opposite wall's edge at the depth
+/// `two_point_contact` predicts from the full model's compliance, within 10% below the edge
+/// (README: +2.8% and +3.9% for the tip-centred grasp at 2° and 3°), and the tip-centred
+/// grasp, which does not turn the peg, meets it at 2° and 3° both.
+#[test]
+fn peg_two_point() {
+    let report = check("peg_two_point");
+    let mut compared = 0;
+    for g in &report.grasps {
+        let ins = g.insertion.as_ref().expect("the insertion protocol ran");
+        assert_eq!(ins.trials.len(), 4, "{}", g.label);
+        let edge = ins.chamfer_width_m; // 45°: the chamfer is as deep as it is wide
+        for t in &ins.trials {
+            assert_eq!(t.outcome, "inserted", "{}: {t:#?}", g.label);
+            let tp = t.two_point.as_ref().expect("a two-point prediction");
+            assert!(!tp.wedging_predicted, "{tp:#?}");
+            if let Some(d) = tp.measured_depth_m {
+                assert!(d > edge && d < ins.target_depth_m, "{}: {d}", g.label);
+            }
+            if t.lateral_error_m != 0.0 {
+                continue;
+            }
+            if g.label == "tip" {
+                assert!(tp.measured_depth_m.is_some(), "{t:#?}");
+            }
+            if let Some(e) = tp.rel_err {
+                let before = t
+                    .samples
+                    .iter()
+                    .filter(|s| s.depth_m <= tp.measured_depth_m.unwrap())
+                    .map(|s| s.slip_m)
+                    .fold(0.0, f64::max);
+                assert!(before < 2.5e-4, "{}: slid {before} m", g.label);
+                assert!(e.abs() < 0.1, "{}: {tp:#?}", g.label);
+                compared += 1;
+            } else {
+                // Neither predicted nor measured, or both.
+                assert_eq!(
+                    tp.predicted_depth_m.is_some(),
+                    tp.measured_depth_m.is_some(),
+                    "{}: {tp:#?}",
+                    g.label
+                );
+            }
+        }
+    }
+    assert!(compared >= 3, "{compared} trials compared");
 }
 
 /// Issue 17 (thesis Fig. 3.7): the `pegs` grasp with three compliance centres, pushed into a
