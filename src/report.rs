@@ -699,8 +699,12 @@ pub struct TwoPointReport {
     pub predicted_depth_m: Option<f64>,
     /// The predicted tilt of the peg against the hole then, rad.
     pub predicted_tilt_rad: Option<f64>,
-    /// The predicted normal force of the first wall then, N.
+    /// The predicted normal force of the first contact then, N.
     pub predicted_wall_force_n: Option<f64>,
+    /// The predicted first contact: `tip` (the tip's edge on a wall) or `edge` (a wall's edge
+    /// on the peg's side).
+    #[serde(default)]
+    pub predicted_pinned: Option<String>,
     /// Whitney's wedging condition holds at the predicted depth.
     pub wedging_predicted: bool,
     /// The measured depth, m (null: the trial ended before).
@@ -753,8 +757,12 @@ pub struct InsertionSampleReport {
     pub moment_n_m: f64,
     /// The angle between the peg's axis and the hole's, rad.
     pub tilt_rad: f64,
-    /// The fingertips' largest slip on the peg since the start, m.
+    /// The fingertips' largest contact-point migration on the peg since the start, m
+    /// (sliding and rolling).
     pub slip_m: f64,
+    /// The fingertips' largest net sliding on the peg since the start, m (rolling excluded).
+    #[serde(default)]
+    pub sliding_m: f64,
     /// How many faces of the hole the peg touches.
     pub faces_touched: usize,
 }

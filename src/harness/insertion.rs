@@ -88,8 +88,12 @@ pub struct InsertionSample {
     pub moment: f64,
     /// The angle between the peg's axis and the hole's, rad.
     pub tilt: f64,
-    /// The largest slip of a fingertip on the peg since the start, m.
+    /// The largest migration of a fingertip's contact point on the peg since the start, m
+    /// (sliding and rolling both move it).
     pub slip: f64,
+    /// The largest net sliding of a fingertip on the peg since the start, m: the vector
+    /// integral of the contact's tangential velocity (rolling does not slide).
+    pub sliding: f64,
     /// How many of the hole's faces the peg touches.
     pub faces_touched: usize,
     /// Whether it touches two opposite walls (Whitney's two-point contact).
@@ -207,17 +211,27 @@ pub fn chamfer_crossing(
     }
 }
 
+/// Where the peg touches a wall in Whitney's one-point contact.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OnePoint {
+    /// The tip's edge on a wall.
+    Tip,
+    /// A wall's edge (below the chamfer) on the peg's side.
+    Edge,
+}
+
 /// Whitney's two-point contact (Whitney 1982, §4) predicted for a trial: the depth at which
-/// the peg, pinned against one wall below the chamfer, meets the opposite wall.
+/// the peg, pinned against one wall below the chamfer, meets the opposite one.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TwoPointContact {
     /// The tip's depth below the mouth then, m.
     pub depth: f64,
-    /// The peg's tilt against the hole's axis then, rad (leaning away from the wall it is
-    /// pinned on).
+    /// The peg's tilt against the hole's axis then, rad.
     pub tilt: f64,
-    /// The first wall's normal force then, N.
+    /// The first contact's normal force then, N.
     pub wall_force: f64,
+    /// The first contact.
+    pub pinned: OnePoint,
     /// Whitney's wedging condition: two-point contact within μ·D below the wall's edge (D
     /// the hole's side), where the two contacts' friction cones can hold the peg.
     pub wedging: bool,
@@ -225,17 +239,20 @@ pub struct TwoPointContact {
 
 /// Whitney's one-point contact followed to two-point contact, quasi-statically, in the hole's
 /// frame F at the start of the trial (the peg's tip at `tip_F`, its axis and the insertion
-/// direction `a_F` into the hole, its side `half_width` from the axis along F's x; `C_F` the
-/// grasp's compliance about the tip in F's axes, `K⁻¹` of the stiffness about the tip).
+/// direction `a_F` into the hole, its side `half_width` = b from the axis along F's x; `C_F`
+/// the grasp's compliance about the tip in F's axes, `K⁻¹` of the stiffness about the tip).
 ///
-/// The hole travels along `a_F`; free, the tip's lateral position is `x(l)` at depth `l`.
-/// Below the chamfer, once the peg's side reaches a wall (`|x| + b > h`), the wall holds it
-/// there with the normal force N and the friction μN against the insertion, applied at the
-/// tip's edge: N is what displaces the tip back by `|x| + b − h` through `C_F`, and the same
-/// wrench turns the peg by `δθ` about F's y. The peg, leaning away from that wall by φ,
-/// meets the opposite wall's edge (at the chamfer's depth `d_c`) when
-/// `(l − d_c)·tan φ ≥ 2(h − b)`: Whitney's `l₂`. `None` when it does not within the hole's
-/// depth (or the compliance is not positive against the wall).
+/// The hole travels along `a_F`; free, the tip is at `x(l)` across at depth `l` and the peg
+/// leans by φ₀ (its top towards −x). Below the chamfer (depth `d_c`) the peg can touch a wall
+/// (at ±h) with the tip's edge or a wall's edge with its side, `z = l − d_c` above the tip:
+/// the point at height z of the side facing ±x is at `x − z·tan φ ± b`. The deepest overlap
+/// is the one-point contact: the wall's normal force N and friction μN against the insertion,
+/// at that point, displace it back by the overlap through `C_F` and turn the peg (x and φ
+/// change with the same wrench). Two-point contact is where the corrected peg overlaps the
+/// opposite wall at the other height (tip ↔ edge): Whitney's `l₂` (cD/θ when the peg does not
+/// turn). Quasi-static and elastic: the state at a depth depends only on the contacts there.
+/// `None` when it does not happen within the hole's depth (or the compliance is not positive
+/// against a wall).
 #[allow(non_snake_case)]
 pub fn two_point_contact(
     setup: &InsertionProtocol,
@@ -247,46 +264,67 @@ pub fn two_point_contact(
     let h = 0.5 * setup.hole_side;
     let b = half_width;
     let dz = setup.chamfer_depth();
-    let clearance = h - b;
     let a = a_F.into_inner();
     let into = -Vector3::z();
-    let up = -a;
-    let step = 2e-5;
     if a.dot(&into) <= 0.1 {
         return None;
     }
+    // Free lean: the axis' top (−a) towards −x.
+    let phi0 = (a.x).atan2(-a.z);
+    // Overlap of the peg's side facing `side`·x at height z with the wall there.
+    let overlap = |side: f64, z: f64, x: f64, phi: f64| side * (x - z * phi.tan()) + b - h;
+    let step = 2e-5;
     let mut s = 0.0;
     loop {
         let tip = tip_F + a * s;
+        s += step;
         let l = tip.coords.dot(&into);
         if l > setup.depth {
             return None;
         }
-        s += step;
-        let x = tip.x;
-        let overlap = x.abs() + b - h;
-        if l < dz || overlap <= 0.0 {
+        if l < dz {
             continue;
         }
-        let side = x.signum();
-        let f = Vector3::new(-side, 0.0, setup.mu);
-        let m = Vector3::new(side * b, 0.0, 0.0).cross(&f);
-        let w = nalgebra::Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z);
-        let d = C_F * w;
-        let push = -side * d[0];
-        if push <= 0.0 {
-            return None;
+        let ze = l - dz;
+        // The one-point contact: a point of the side that overlaps and, once the wall has
+        // pushed it back, leaves the side's other point (tip or edge) clear.
+        let mut pinned = None;
+        for (side, z) in [(1.0, 0.0), (1.0, ze), (-1.0, 0.0), (-1.0, ze)] {
+            let o = overlap(side, z, tip.x, phi0);
+            if o <= 0.0 {
+                continue;
+            }
+            let f = Vector3::new(-side, 0.0, setup.mu);
+            let m = Vector3::new(side * b, 0.0, z).cross(&f);
+            let d = C_F * nalgebra::Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z);
+            // A turn θ about y moves the point at height z by θ·z along x.
+            let push = -side * (d[0] + d[4] * z);
+            if push <= 0.0 {
+                return None;
+            }
+            let N = o / push;
+            let (x, phi) = (tip.x + N * d[0], phi0 - N * d[4]);
+            let z_other = if z == 0.0 { ze } else { 0.0 };
+            if overlap(side, z_other, x, phi) <= 1e-12 {
+                pinned = Some((side, z, N, x, phi));
+                break;
+            }
         }
-        let N = overlap / push;
-        let turn = N * d[4];
-        let u = Rotation3::from_axis_angle(&Vector3::y_axis(), turn) * up;
-        let phi = (-side * u.x).atan2(u.z);
-        if phi > 0.0 && (l - dz) * phi.tan() >= 2.0 * clearance {
+        let Some((side, z, N, x, phi)) = pinned else {
+            continue;
+        };
+        let other = if z == 0.0 { ze } else { 0.0 };
+        if overlap(-side, other, x, phi) >= 0.0 {
             return Some(TwoPointContact {
                 depth: l,
-                tilt: phi,
+                tilt: phi.abs(),
                 wall_force: N,
-                wedging: l - dz < setup.mu * setup.hole_side,
+                pinned: if z == 0.0 {
+                    OnePoint::Tip
+                } else {
+                    OnePoint::Edge
+                },
+                wedging: ze < setup.mu * setup.hole_side,
             });
         }
     }
@@ -418,6 +456,13 @@ pub fn run_trial(
     let dt = ex.sim.config().dt;
     let travel_max = 2.0 * (setup.gap + setup.target_depth);
     let points0 = ex.contact_points_O();
+    let tips: Vec<usize> = ex
+        .plan
+        .fingers
+        .iter()
+        .map(|pf| ex.hand.fingers[pf.index].distal_link())
+        .collect();
+    let mut slid_O = vec![Vector3::zeros(); tips.len()];
     let t0 = ex.sim.time();
     let mut samples = Vec::new();
     let mut two_point_depth = None;
@@ -432,7 +477,9 @@ pub fn run_trial(
             .map_err(RunError::Sim)?;
         ex.step(obs)?;
         k += 1;
-        let s = sample(ex, id, setup, &points0, t + dt)?;
+        ex.accumulate_slip(&tips, &mut slid_O, 0.0);
+        let mut s = sample(ex, id, setup, &points0, t + dt)?;
+        s.sliding = slid_O.iter().map(|v| v.norm()).fold(0.0, f64::max);
         let (step, time) = (ex.sim.steps(), ex.sim.time());
         obs.fixture(HOLE, step, time, Some(&X_WF));
         peak = peak.max(s.insertion_force);
@@ -559,6 +606,7 @@ fn sample(
         moment: w.moment.norm(),
         tilt,
         slip,
+        sliding: 0.0,
         faces_touched: normals.len(),
         two_point,
     })
@@ -720,6 +768,14 @@ mod tests {
         assert!((x.depth - l2).abs() < 5e-5, "{} vs {l2}", x.depth);
         assert!((x.tilt - th).abs() < 1e-12);
         assert!(!x.wedging);
+        assert_eq!(x.pinned, OnePoint::Tip);
+        // Started 0.8 mm the other way, the −x wall's edge meets the peg's side first and
+        // holds it; the tip reaches the +x wall at the same l₂ (the peg does not turn, and
+        // the edge's overlap, −x₀ − d_c·tan θ − c, stays what it was).
+        let start = Point3::new(-0.0008, 0.0, 0.002);
+        let y = two_point_contact(&s, 0.02, &start, &a, &C).expect("two-point contact");
+        assert_eq!(y.pinned, OnePoint::Edge);
+        assert!((y.depth - l2).abs() < 5e-5, "{} vs {l2}", y.depth);
         // Straight in, nothing touches.
         let down = -Vector3::z_axis();
         assert_eq!(two_point_contact(&s, 0.02, &tip, &down, &C), None);

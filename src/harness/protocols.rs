@@ -377,6 +377,13 @@ fn two_point_report(
         predicted_depth_m: x.map(|x| x.depth),
         predicted_tilt_rad: x.map(|x| x.tilt),
         predicted_wall_force_n: x.map(|x| x.wall_force),
+        predicted_pinned: x.map(|x| {
+            match x.pinned {
+                super::insertion::OnePoint::Tip => "tip",
+                super::insertion::OnePoint::Edge => "edge",
+            }
+            .to_string()
+        }),
         wedging_predicted: x.is_some_and(|x| x.wedging),
         measured_depth_m: t.two_point_depth,
         rel_err: x
@@ -466,6 +473,7 @@ fn insertion_protocol(
                         moment_n_m: x.moment,
                         tilt_rad: x.tilt,
                         slip_m: x.slip,
+                        sliding_m: x.sliding,
                         faces_touched: x.faces_touched,
                     })
                     .collect(),

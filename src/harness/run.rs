@@ -1031,7 +1031,7 @@ impl Execution<'_> {
     /// would also count the solver's jitter, which goes back and forth). Returns, per finger,
     /// `None` when its tip does not press on the object (no contact with f_n > 1e-9 N), else the
     /// largest current `|f_t| / (μ f_n)` of its contacts (`∞` for μ = 0: any motion slides).
-    fn accumulate_slip(
+    pub(super) fn accumulate_slip(
         &self,
         tips: &[usize],
         slip_O: &mut [Vector3<f64>],

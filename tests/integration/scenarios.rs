@@ -547,12 +547,13 @@ fn cube_two_fingers() {
     turned_away(release(&report, "flip", 5), 0.1);
 }
 
-/// Issue 17, Whitney's two-point contact: pushed 40 mm from angular errors, every trial
-/// inserts (no jam, no wedging predicted); from pure angular errors (the fingers slide at most
-/// 0.25 mm before it, and not across) the peg meets the opposite wall's edge at the depth
-/// `two_point_contact` predicts from the full model's compliance, within 10% below the edge
-/// (README: +2.8% and +3.9% for the tip-centred grasp at 2° and 3°), and the tip-centred
-/// grasp, which does not turn the peg, meets it at 2° and 3° both.
+/// Issue 17, Whitney's two-point contact: pushed 40 mm from angular errors (and 1 mm across),
+/// every trial inserts, no wedging is predicted, until two-point contact the fingers slide
+/// less than 0.05 mm (their contacts move more: the tips roll), and wherever the peg meets the opposite wall (measured
+/// or predicted) it does at the depth `two_point_contact` predicts from the full model's
+/// compliance, within 10% below the wall's edge (README: 0.01–6.1%), after the one-point
+/// contact it predicts (the tip on a wall without lateral error, a wall's edge on the peg's
+/// side with it). The tip-centred grasp, which does not turn the peg, meets it in every trial.
 #[test]
 fn peg_two_point() {
     let report = check("peg_two_point");
@@ -564,38 +565,38 @@ fn peg_two_point() {
         for t in &ins.trials {
             assert_eq!(t.outcome, "inserted", "{}: {t:#?}", g.label);
             let tp = t.two_point.as_ref().expect("a two-point prediction");
+            let until = tp.measured_depth_m.unwrap_or(f64::INFINITY);
+            let sliding = t
+                .samples
+                .iter()
+                .filter(|s| s.depth_m <= until)
+                .map(|s| s.sliding_m)
+                .fold(0.0, f64::max);
+            assert!(sliding < 5e-5, "{}: slid {sliding} m", g.label);
             assert!(!tp.wedging_predicted, "{tp:#?}");
-            if let Some(d) = tp.measured_depth_m {
-                assert!(d > edge && d < ins.target_depth_m, "{}: {d}", g.label);
-            }
-            if t.lateral_error_m != 0.0 {
-                continue;
-            }
+            assert_eq!(
+                tp.predicted_depth_m.is_some(),
+                tp.measured_depth_m.is_some(),
+                "{}: {tp:#?}",
+                g.label
+            );
             if g.label == "tip" {
                 assert!(tp.measured_depth_m.is_some(), "{t:#?}");
             }
-            if let Some(e) = tp.rel_err {
-                let before = t
-                    .samples
-                    .iter()
-                    .filter(|s| s.depth_m <= tp.measured_depth_m.unwrap())
-                    .map(|s| s.slip_m)
-                    .fold(0.0, f64::max);
-                assert!(before < 2.5e-4, "{}: slid {before} m", g.label);
-                assert!(e.abs() < 0.1, "{}: {tp:#?}", g.label);
-                compared += 1;
+            let Some(e) = tp.rel_err else { continue };
+            let d = tp.measured_depth_m.unwrap();
+            assert!(d > edge && d < ins.target_depth_m, "{}: {d}", g.label);
+            assert!(e.abs() < 0.1, "{}: {tp:#?}", g.label);
+            let pinned = if t.lateral_error_m == 0.0 {
+                "tip"
             } else {
-                // Neither predicted nor measured, or both.
-                assert_eq!(
-                    tp.predicted_depth_m.is_some(),
-                    tp.measured_depth_m.is_some(),
-                    "{}: {tp:#?}",
-                    g.label
-                );
-            }
+                "edge"
+            };
+            assert_eq!(tp.predicted_pinned.as_deref(), Some(pinned), "{tp:#?}");
+            compared += 1;
         }
     }
-    assert!(compared >= 3, "{compared} trials compared");
+    assert!(compared >= 8, "{compared} trials compared");
 }
 
 /// Issue 17 (thesis Fig. 3.7): the `pegs` grasp with three compliance centres, pushed into a
