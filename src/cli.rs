@@ -434,7 +434,10 @@ fn write_insertion(s: &mut String, ins: &crate::report::InsertionReport) {
         let two = t
             .two_point
             .as_ref()
-            .filter(|x| x.predicted_depth_m.is_some() || x.measured_depth_m.is_some())
+            // A prediction beyond where the trial went is not compared.
+            .filter(|x| {
+                x.measured_depth_m.is_some() || x.predicted_depth_m.is_some_and(|d| d <= t.depth_m)
+            })
             .map(|x| {
                 format!(
                     "; two-point contact at {}, Whitney {}{}",
