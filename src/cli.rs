@@ -439,15 +439,25 @@ fn write_insertion(s: &mut String, ins: &crate::report::InsertionReport) {
                 x.measured_depth_m.is_some() || x.predicted_depth_m.is_some_and(|d| d <= t.depth_m)
             })
             .map(|x| {
+                let force = match (
+                    x.at_depth_m,
+                    x.measured_insertion_force_n,
+                    x.predicted_insertion_force_n,
+                ) {
+                    (Some(d), Some(m), Some(p)) => {
+                        format!(", at {:.2} mm {m:.3} N against, Whitney {p:.3} N", d * 1e3)
+                    }
+                    _ => String::new(),
+                };
+                let wedge = if x.wedging_predicted {
+                    " (wedging)"
+                } else {
+                    ""
+                };
                 format!(
-                    "; two-point contact at {}, Whitney {}{}",
+                    "; two-point contact at {}, Whitney {}{wedge}{force}",
                     mm(x.measured_depth_m),
                     mm(x.predicted_depth_m),
-                    if x.wedging_predicted {
-                        " (wedging)"
-                    } else {
-                        ""
-                    }
                 )
             })
             .unwrap_or_default();

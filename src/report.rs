@@ -712,6 +712,19 @@ pub struct TwoPointReport {
     /// measured / predicted − 1 of the depths below the wall's edge (the chamfer's depth),
     /// where both exist.
     pub rel_err: Option<f64>,
+    /// The depth at which the two-point phase's force against the insertion would pass the
+    /// protocol's jam limit, m (null: not within the hole).
+    #[serde(default)]
+    pub predicted_jam_depth_m: Option<f64>,
+    /// The trial's last sample in two-point contact (null: none): its depth, m.
+    #[serde(default)]
+    pub at_depth_m: Option<f64>,
+    /// The two-point phase's predicted force against the insertion there, N.
+    #[serde(default)]
+    pub predicted_insertion_force_n: Option<f64>,
+    /// The measured one, N.
+    #[serde(default)]
+    pub measured_insertion_force_n: Option<f64>,
 }
 
 /// Whitney's quasi-static chamfer crossing (`harness::insertion::chamfer_crossing`) for a

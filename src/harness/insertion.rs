@@ -232,6 +232,8 @@ pub struct TwoPointContact {
     pub wall_force: f64,
     /// The first contact.
     pub pinned: OnePoint,
+    /// The wall it is on: +1 at F's +x, −1 at −x.
+    pub side: f64,
     /// Whitney's wedging condition: two-point contact within μ·D below the wall's edge (D
     /// the hole's side), where the two contacts' friction cones can hold the peg.
     pub wedging: bool,
@@ -324,10 +326,75 @@ pub fn two_point_contact(
                 } else {
                     OnePoint::Edge
                 },
+                side,
                 wedging: ze < setup.mu * setup.hole_side,
             });
         }
     }
+}
+
+/// The forces of Whitney's two-point phase at a depth (Whitney 1982, §4): the two contact
+/// normal forces and the force against the insertion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TwoPointForces {
+    /// The first contact's normal force, N.
+    pub first: f64,
+    /// The opposite contact's, N.
+    pub second: f64,
+    /// Their friction against the insertion, μ·(first + second), N.
+    pub insertion_force: f64,
+}
+
+/// Whitney's two-point phase at depth `l` after `contact` (the same inputs as
+/// [`two_point_contact`]): the two contacts (the first where it was, the opposite at the other
+/// height) fix the peg across and in tilt, `tan φ = 2s·c/(z₂ − z₁)` and `x = s·c + z₁·tan φ`
+/// (s the first wall's side, c the clearance); the grasp's deformation from the free pose is
+/// the two contacts' wrenches (normal and sliding friction) through `C_F`, which gives their
+/// normal forces; the insertion is resisted by their friction. `None` where one of them would
+/// pull (the peg is not in two-point contact there) or `l` is above the wall's edge.
+#[allow(non_snake_case)]
+pub fn two_point_forces(
+    setup: &InsertionProtocol,
+    half_width: f64,
+    tip_F: &Point3<f64>,
+    a_F: &nalgebra::Unit<Vector3<f64>>,
+    C_F: &nalgebra::Matrix6<f64>,
+    contact: &TwoPointContact,
+    l: f64,
+) -> Option<TwoPointForces> {
+    let (b, c) = (half_width, 0.5 * setup.hole_side - half_width);
+    let dz = setup.chamfer_depth();
+    let a = a_F.into_inner();
+    let ze = l - dz;
+    let along = a.dot(&-Vector3::z());
+    if ze <= 0.0 || along <= 0.1 {
+        return None;
+    }
+    // The free pose at that depth.
+    let tip = tip_F + a * ((l + tip_F.z) / along);
+    let phi0 = (a.x).atan2(-a.z);
+    let s1 = contact.side;
+    let (z1, z2) = match contact.pinned {
+        OnePoint::Tip => (0.0, ze),
+        OnePoint::Edge => (ze, 0.0),
+    };
+    let t = 2.0 * s1 * c / (z2 - z1);
+    let x = s1 * c + z1 * t;
+    let (dx, dphi) = (x - tip.x, t.atan() - phi0);
+    let unit = |side: f64, z: f64| {
+        let f = Vector3::new(-side, 0.0, setup.mu);
+        let m = Vector3::new(side * b, 0.0, z).cross(&f);
+        C_F * nalgebra::Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z)
+    };
+    let (d1, d2) = (unit(s1, z1), unit(-s1, z2));
+    // Tip across: Σ Nᵢ·dᵢ[0]; tilt (top towards −x): −Σ Nᵢ·dᵢ[4].
+    let A = nalgebra::Matrix2::new(d1[0], d2[0], -d1[4], -d2[4]);
+    let n = A.try_inverse()? * nalgebra::Vector2::new(dx, dphi);
+    (n[0] >= 0.0 && n[1] >= 0.0).then(|| TwoPointForces {
+        first: n[0],
+        second: n[1],
+        insertion_force: setup.mu * (n[0] + n[1]),
+    })
 }
 
 /// The hole block's convex pieces in F (z out of the hole, the mouth at z = 0): four walls,
@@ -832,5 +899,55 @@ mod tests {
                 assert!((x.tilt - phi).abs() < 1e-9, "{} vs {phi}", x.tilt);
             }
         }
+    }
+
+    /// The two-point phase without friction and with a compliance decoupled at the tip
+    /// (`c_x` across, `c_r` in rotation): by hand, the tip's wall force only moves the tip
+    /// (its line passes through it), the edge's force at height z₂ also turns the peg by
+    /// `N₂·z₂·c_r`, so `N₂ = −Δφ/(s·z₂·c_r)` and `N₁ = N₂ − Δx/(s·c_x)`, Δx and Δφ what the two
+    /// walls impose on the free pose (`tan φ = 2s·c/z₂`, `x = s·c`). No friction: no force
+    /// against the insertion.
+    #[test]
+    fn two_point_forces_by_hand() {
+        let mut s = setup();
+        s.mu = 0.0;
+        s.depth = 0.06;
+        let (cx, cr, b) = (1.0 / 400.0, 1.0 / 0.5, 0.02);
+        let mut C = nalgebra::Matrix6::zeros();
+        for i in 0..3 {
+            C[(i, i)] = cx;
+            C[(i + 3, i + 3)] = cr;
+        }
+        let th = 3f64.to_radians();
+        let a = nalgebra::Unit::new_normalize(Vector3::new(th.sin(), 0.0, -th.cos()));
+        let tip = Point3::new(0.0, 0.0, 0.002);
+        let contact = TwoPointContact {
+            depth: 0.02,
+            tilt: th,
+            wall_force: 0.0,
+            pinned: OnePoint::Tip,
+            side: 1.0,
+            wedging: false,
+        };
+        let l = 0.03;
+        let f = two_point_forces(&s, b, &tip, &a, &C, &contact, l).expect("in two-point contact");
+        let c = 0.5 * s.hole_side - b;
+        let z2 = l - s.chamfer_depth();
+        let along = th.cos();
+        let x_free = tip.x + th.sin() * (l + tip.z) / along;
+        let (dx, dphi) = (c - x_free, (2.0 * c / z2).atan() - th);
+        let n2 = -dphi / (z2 * cr);
+        let n1 = n2 - dx / cx;
+        assert!(
+            (f.second - n2).abs() < 1e-9 * n2.abs().max(1.0),
+            "{f:?} vs {n2}"
+        );
+        assert!(
+            (f.first - n1).abs() < 1e-9 * n1.abs().max(1.0),
+            "{f:?} vs {n1}"
+        );
+        assert_eq!(f.insertion_force, 0.0);
+        // Above the wall's edge there is no two-point phase.
+        assert_eq!(two_point_forces(&s, b, &tip, &a, &C, &contact, 0.002), None);
     }
 }

@@ -373,6 +373,18 @@ fn two_point_report(
     let a_F = R * p.axis_O;
     let x = super::insertion::two_point_contact(p, half_width, &tip_F, &a_F, &C_F);
     let dz = p.chamfer_depth();
+    let forces = |l: f64| {
+        x.and_then(|x| super::insertion::two_point_forces(p, half_width, &tip_F, &a_F, &C_F, &x, l))
+    };
+    // The jam limit passed within the hole, in 0.1 mm steps from two-point contact.
+    let jam = x.and_then(|x| {
+        (0..)
+            .map(|k| x.depth + 1e-4 * f64::from(k))
+            .take_while(|&l| l <= p.depth)
+            .find(|&l| forces(l).is_some_and(|f| f.insertion_force > p.max_force))
+    });
+    let last = t.samples.iter().rfind(|s| s.two_point);
+    let at = last.and_then(|s| forces(s.depth).map(|f| (s, f)));
     Some(crate::report::TwoPointReport {
         predicted_depth_m: x.map(|x| x.depth),
         predicted_tilt_rad: x.map(|x| x.tilt),
@@ -389,6 +401,10 @@ fn two_point_report(
         rel_err: x
             .zip(t.two_point_depth)
             .and_then(|(x, m)| (x.depth > dz).then(|| (m - dz) / (x.depth - dz) - 1.0)),
+        predicted_jam_depth_m: jam,
+        at_depth_m: at.map(|(s, _)| s.depth),
+        predicted_insertion_force_n: at.map(|(_, f)| f.insertion_force),
+        measured_insertion_force_n: at.map(|(s, _)| s.insertion_force),
     })
 }
 

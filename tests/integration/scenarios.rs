@@ -554,10 +554,12 @@ fn cube_two_fingers() {
 /// compliance, within 10% below the wall's edge (README: 0.01–6.1%), after the one-point
 /// contact it predicts (the tip on a wall without lateral error, a wall's edge on the peg's
 /// side with it). The tip-centred grasp, which does not turn the peg, meets it in every trial.
+/// No jam is predicted and none happens; the two-point phase's force against the insertion
+/// at the end is within 50% where the fingers did not slide.
 #[test]
 fn peg_two_point() {
     let report = check("peg_two_point");
-    let mut compared = 0;
+    let (mut compared, mut forces) = (0, 0);
     for g in &report.grasps {
         let ins = g.insertion.as_ref().expect("the insertion protocol ran");
         assert_eq!(ins.trials.len(), 4, "{}", g.label);
@@ -574,6 +576,21 @@ fn peg_two_point() {
                 .fold(0.0, f64::max);
             assert!(sliding < 5e-5, "{}: slid {sliding} m", g.label);
             assert!(!tp.wedging_predicted, "{tp:#?}");
+            // No jam predicted, none happened; where the fingers did not slide, the two-point
+            // phase's force against the insertion at the end within 50% (README: +9% to +44%,
+            // measured / predicted − 1; the compliance is the small-motion one, and the tips
+            // roll 0.1–0.5 mm).
+            assert_eq!(tp.predicted_jam_depth_m, None, "{tp:#?}");
+            let slid = t.samples.iter().map(|s| s.sliding_m).fold(0.0, f64::max);
+            if let (Some(m), Some(p)) = (
+                tp.measured_insertion_force_n,
+                tp.predicted_insertion_force_n,
+            ) && slid < 5e-5
+                && m > 0.05
+            {
+                assert!((m / p - 1.0).abs() < 0.5, "{}: {m} N vs {p} N", g.label);
+                forces += 1;
+            }
             assert_eq!(
                 tp.predicted_depth_m.is_some(),
                 tp.measured_depth_m.is_some(),
@@ -597,6 +614,7 @@ fn peg_two_point() {
         }
     }
     assert!(compared >= 8, "{compared} trials compared");
+    assert!(forces >= 5, "{forces} forces compared");
 }
 
 /// Issue 17 (thesis Fig. 3.7): the `pegs` grasp with three compliance centres, pushed into a
