@@ -166,10 +166,36 @@ pub fn lateral_compliance(
     tip_O: &Point3<f64>,
     u: &Vector3<f64>,
 ) -> Option<f64> {
-    let K = crate::stiffness::change_reference(K, from, tip_O);
-    let C = ((K + K.transpose()) * 0.5).try_inverse()?;
+    let C = compliance_about(K, from, tip_O)?;
     let c = (u.transpose() * C.fixed_view::<3, 3>(0, 0) * u)[0];
     (c.is_finite() && c > 0.0).then_some(c)
+}
+
+/// The compliance about `to` of the stiffness `K` about `from` (both in O): the inverse of
+/// `K`'s symmetric part moved to `to`; `None` when it is singular.
+pub fn compliance_about(
+    K: &nalgebra::Matrix6<f64>,
+    from: &Point3<f64>,
+    to: &Point3<f64>,
+) -> Option<nalgebra::Matrix6<f64>> {
+    let K = crate::stiffness::change_reference(K, from, to);
+    ((K + K.transpose()) * 0.5).try_inverse()
+}
+
+/// The peg's motion under a unit wall force at its side facing `side`·x (F's axes), `z` above
+/// the tip: the normal −side·x and the sliding friction μ against the insertion, at
+/// (side·b, 0, z), through the compliance `C_F` about the tip (translation, then rotation).
+#[allow(non_snake_case)]
+fn wall_response(
+    C_F: &nalgebra::Matrix6<f64>,
+    mu: f64,
+    b: f64,
+    side: f64,
+    z: f64,
+) -> nalgebra::Vector6<f64> {
+    let f = Vector3::new(-side, 0.0, mu);
+    let m = Vector3::new(side * b, 0.0, z).cross(&f);
+    C_F * nalgebra::Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z)
 }
 
 /// [`ChamferCrossing`] for `setup`, a peg of `half_width` along the error, the lateral
@@ -296,9 +322,7 @@ pub fn two_point_contact(
             if o <= 0.0 {
                 continue;
             }
-            let f = Vector3::new(-side, 0.0, setup.mu);
-            let m = Vector3::new(side * b, 0.0, z).cross(&f);
-            let d = C_F * nalgebra::Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z);
+            let d = wall_response(C_F, setup.mu, b, side, z);
             // A turn θ about y moves the point at height z by θ·z along x.
             let push = -side * (d[0] + d[4] * z);
             if push <= 0.0 {
@@ -381,12 +405,8 @@ pub fn two_point_forces(
     let t = 2.0 * s1 * c / (z2 - z1);
     let x = s1 * c + z1 * t;
     let (dx, dphi) = (x - tip.x, t.atan() - phi0);
-    let unit = |side: f64, z: f64| {
-        let f = Vector3::new(-side, 0.0, setup.mu);
-        let m = Vector3::new(side * b, 0.0, z).cross(&f);
-        C_F * nalgebra::Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z)
-    };
-    let (d1, d2) = (unit(s1, z1), unit(-s1, z2));
+    let d1 = wall_response(C_F, setup.mu, b, s1, z1);
+    let d2 = wall_response(C_F, setup.mu, b, -s1, z2);
     // Tip across: Σ Nᵢ·dᵢ[0]; tilt (top towards −x): −Σ Nᵢ·dᵢ[4].
     let A = nalgebra::Matrix2::new(d1[0], d2[0], -d1[4], -d2[4]);
     let n = A.try_inverse()? * nalgebra::Vector2::new(dx, dphi);
@@ -545,8 +565,8 @@ pub fn run_trial(
         ex.step(obs)?;
         k += 1;
         ex.accumulate_slip(&tips, &mut slid_O, 0.0);
-        let mut s = sample(ex, id, setup, &points0, t + dt)?;
-        s.sliding = slid_O.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        let sliding = slid_O.iter().map(|v| v.norm()).fold(0.0, f64::max);
+        let s = sample(ex, id, setup, &points0, sliding, t + dt)?;
         let (step, time) = (ex.sim.steps(), ex.sim.time());
         obs.fixture(HOLE, step, time, Some(&X_WF));
         peak = peak.max(s.insertion_force);
@@ -625,6 +645,7 @@ fn sample(
     id: usize,
     setup: &InsertionProtocol,
     points0: &[Option<Point3<f64>>],
+    sliding: f64,
     t: f64,
 ) -> Result<InsertionSample, RunError> {
     let X_WO = ex.sim.object_pose();
@@ -673,7 +694,7 @@ fn sample(
         moment: w.moment.norm(),
         tilt,
         slip,
-        sliding: 0.0,
+        sliding,
         faces_touched: normals.len(),
         two_point,
     })

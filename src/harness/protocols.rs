@@ -362,8 +362,7 @@ fn two_point_report(
     half_width: f64,
     K_full: &nalgebra::Matrix6<f64>,
 ) -> Option<crate::report::TwoPointReport> {
-    let K_tip = crate::stiffness::change_reference(K_full, &g.plan.reference_O, &p.tip_O);
-    let C_O = ((K_tip + K_tip.transpose()) * 0.5).try_inverse()?;
+    let C_O = super::insertion::compliance_about(K_full, &g.plan.reference_O, &p.tip_O)?;
     let R = (t.X_WF0.rotation.inverse() * t.X_WO0.rotation).to_rotation_matrix();
     let mut T = nalgebra::Matrix6::zeros();
     T.fixed_view_mut::<3, 3>(0, 0).copy_from(R.matrix());

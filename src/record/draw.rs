@@ -48,11 +48,14 @@ pub(crate) fn object_size(mesh: &ObjectMesh) -> f64 {
 
 /// Flat-shaded triangle soup of a mesh: three vertices and three copies of the face normal per
 /// triangle, so shared vertices do not smooth the edges of a polyhedron.
-pub(crate) fn flat_soup(mesh: &ObjectMesh) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
-    let mut pos = Vec::with_capacity(3 * mesh.triangles.len());
-    let mut nrm = Vec::with_capacity(3 * mesh.triangles.len());
-    for t in &mesh.triangles {
-        let [a, b, c] = t.map(|i| mesh.vertices_O[i as usize]);
+pub(crate) fn flat_soup(
+    vertices: &[Point3<f64>],
+    triangles: &[[u32; 3]],
+) -> (Vec<[f32; 3]>, Vec<[f32; 3]>) {
+    let mut pos = Vec::with_capacity(3 * triangles.len());
+    let mut nrm = Vec::with_capacity(3 * triangles.len());
+    for t in triangles {
+        let [a, b, c] = t.map(|i| vertices[i as usize]);
         let n = Unit::try_new((b - a).cross(&(c - a)), 1e-300).map_or([0.0; 3], |n| f32x3(&n));
         for p in [a, b, c] {
             pos.push(f32x3(&p.coords));

@@ -599,7 +599,7 @@ impl RerunSink {
         let thin = (0.002 * size) as f32;
 
         if !scene.object.triangles.is_empty() {
-            let (pos, nrm) = draw::flat_soup(&scene.object);
+            let (pos, nrm) = draw::flat_soup(&scene.object.vertices_O, &scene.object.triangles);
             rec.log_static(
                 child(object, "mesh"),
                 &rerun::Mesh3D::new(pos)
@@ -924,11 +924,7 @@ impl RerunSink {
             Some(x) => {
                 column.push(at, x);
                 if !was_shown {
-                    let (pos, nrm) = draw::flat_soup(&super::ObjectMesh {
-                        name: mesh.name.clone(),
-                        vertices_O: mesh.vertices_X.clone(),
-                        triangles: mesh.triangles.clone(),
-                    });
+                    let (pos, nrm) = draw::flat_soup(&mesh.vertices_X, &mesh.triangles);
                     let [r, g, b, a] = FIXTURE_COLOR;
                     let path = child(&column.entity, "mesh");
                     self.set_time(at);
