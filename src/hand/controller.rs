@@ -280,7 +280,7 @@ pub fn plan_finger_grasp(
 }
 
 /// The hand's servo controller (see the module docs).
-#[derive(Debug)]
+#[derive(Debug, Clone)]
 pub struct HandController {
     fingers: [Finger; 3],
     routing: TendonRouting,

@@ -95,6 +95,17 @@ pub struct TensionDistributor {
     q: Vec<f64>,
 }
 
+/// A distributor set up afresh for the same routing and method. Every call overwrites the
+/// solvers' `q` and `b` (their `P` and `A` never change, nor the equilibration Clarabel sets
+/// up from them), and Clarabel does not warm-start, so a clone distributes bit-identically to
+/// the original (`harness::run`'s fork test covers it).
+impl Clone for TensionDistributor {
+    fn clone(&self) -> Self {
+        Self::with_method(&self.routing, self.method)
+            .expect("the routing set up this distributor, so it sets up another")
+    }
+}
+
 impl std::fmt::Debug for TensionDistributor {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("TensionDistributor")

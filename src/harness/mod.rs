@@ -5,6 +5,7 @@
 #![allow(non_snake_case)]
 
 pub use crate::hand::damping;
+mod fork;
 pub mod growth;
 pub mod insertion;
 pub mod model;

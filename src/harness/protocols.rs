@@ -444,7 +444,7 @@ fn chamfer_report(
 }
 
 /// The insertion protocol (thesis Fig. 3.7; [`super::insertion`]): one trial per pair of the
-/// errors' grid, each from a fresh grasp.
+/// errors' grid, each from the same settled grasp on a fork of its own (all cores).
 fn insertion_protocol(
     s: &mut Session<'_>,
     p: &crate::scenario::InsertionProtocol,
@@ -454,48 +454,56 @@ fn insertion_protocol(
     use super::insertion::{InsertionErrors, run_trial, trial_label};
     let g = s.g;
     let (c_lat, half_width) = tip_compliance(g, p, K_full);
+    let grid: Vec<InsertionErrors> = p
+        .lateral_errors
+        .iter()
+        .flat_map(|&lateral| {
+            p.angular_errors
+                .iter()
+                .map(move |&angular| InsertionErrors { lateral, angular })
+        })
+        .collect();
+    s.fresh_if_dirty(obs)?;
+    // Every trial spends its grasp.
+    s.dirty = true;
+    let runs = s.ex.fork_each(&grid, obs, |ex, &e, obs| {
+        let label = format!("{} {}", g.plan.label, trial_label(e));
+        run_trial(ex, p, e, &label, obs)
+    })?;
     let mut trials = Vec::new();
-    for &lateral in &p.lateral_errors {
-        for &angular in &p.angular_errors {
-            if s.dirty {
-                s.ex = g.execute(obs, Some(&s.ex.sim))?;
-            }
-            s.dirty = true;
-            let e = InsertionErrors { lateral, angular };
-            let label = format!("{} {}", g.plan.label, trial_label(e));
-            let t = run_trial(&mut s.ex, p, e, &label, obs)?;
-            let chamfer = (angular == 0.0)
-                .then(|| chamfer_report(p, &t, half_width, c_lat))
-                .flatten();
-            let two_point = two_point_report(g, p, &t, half_width, K_full);
-            trials.push(InsertionTrialReport {
-                lateral_error_m: lateral,
-                angular_error_rad: angular,
-                outcome: t.outcome.name().into(),
-                reason: t.reason,
-                time_s: t.time_s,
-                peak_force_n: t.peak_force,
-                peak_lateral_force_n: t.peak_lateral_force,
-                depth_m: t.depth,
-                samples: t
-                    .samples
-                    .iter()
-                    .map(|x| InsertionSampleReport {
-                        t_s: x.t,
-                        depth_m: x.depth,
-                        insertion_force_n: x.insertion_force,
-                        lateral_force_n: x.lateral_force,
-                        moment_n_m: x.moment,
-                        tilt_rad: x.tilt,
-                        slip_m: x.slip,
-                        sliding_m: x.sliding,
-                        faces_touched: x.faces_touched,
-                    })
-                    .collect(),
-                chamfer,
-                two_point,
-            });
-        }
+    for (e, t) in grid.iter().zip(runs) {
+        let (lateral, angular) = (e.lateral, e.angular);
+        let chamfer = (angular == 0.0)
+            .then(|| chamfer_report(p, &t, half_width, c_lat))
+            .flatten();
+        let two_point = two_point_report(g, p, &t, half_width, K_full);
+        trials.push(InsertionTrialReport {
+            lateral_error_m: lateral,
+            angular_error_rad: angular,
+            outcome: t.outcome.name().into(),
+            reason: t.reason,
+            time_s: t.time_s,
+            peak_force_n: t.peak_force,
+            peak_lateral_force_n: t.peak_lateral_force,
+            depth_m: t.depth,
+            samples: t
+                .samples
+                .iter()
+                .map(|x| InsertionSampleReport {
+                    t_s: x.t,
+                    depth_m: x.depth,
+                    insertion_force_n: x.insertion_force,
+                    lateral_force_n: x.lateral_force,
+                    moment_n_m: x.moment,
+                    tilt_rad: x.tilt,
+                    slip_m: x.slip,
+                    sliding_m: x.sliding,
+                    faces_touched: x.faces_touched,
+                })
+                .collect(),
+            chamfer,
+            two_point,
+        });
     }
     Ok(InsertionReport {
         hole_side_m: p.hole_side,
@@ -734,25 +742,28 @@ fn stability_protocol(
         st.axes.clone()
     };
     let observe = s.g.observe_window(st.observe_s, slowest);
-    let mut out = Vec::new();
-    for a in list {
-        s.fresh_if_dirty(obs)?;
-        let amp = if a < 3 { st.translation } else { st.rotation };
-        let r = s.ex.release_from(
-            a,
-            amp,
-            free.observe_window(a, amp, observe),
-            &free.note(a, amp),
-            obs,
-        )?;
-        // A release the object did not return from, or one that slid sticking fingers past the
-        // slip onset, leaves a grasp other than the planned one: the next release starts from a
-        // fresh grasp. (Without this, `cube` at μ = 0.3 released along x slides its fingers by
-        // 4.5 µm and stays 13 µm off; released about x from there it sticks at 78% of the
-        // rotation, while from a fresh grasp it returns: `tests/integration/scenarios.rs`.)
-        s.dirty = !r.returned || free.slipped(&r);
-        out.push(free.judge(a, amp, &r));
+    s.fresh_if_dirty(obs)?;
+    let amplitude = |a: usize| if a < 3 { st.translation } else { st.rotation };
+    // Every release starts from the same hold state, on a fork of its own (all cores): none
+    // sees a grasp an earlier release left. (From the grasp a release left, `cube` at μ = 0.3,
+    // released along x, slides its fingers by 4.5 µm and stays 13 µm off; released about x
+    // from there it sticks at 78% of the rotation, while from the hold state it returns:
+    // `tests/integration/scenarios.rs`.)
+    let releases = s.ex.fork_each(&list, obs, |ex, &a, obs| {
+        let amp = amplitude(a);
+        let window = free.observe_window(a, amp, observe);
+        ex.release_from(a, amp, window, &free.note(a, amp), obs)
+    })?;
+    // What follows continues from the last release, which may have left the grasp: a release
+    // the object did not return from, or one that slid sticking fingers past the slip onset.
+    if let Some(r) = releases.last() {
+        s.dirty = !r.returned || free.slipped(r);
     }
+    let out = list
+        .iter()
+        .zip(&releases)
+        .map(|(&a, r)| free.judge(a, amplitude(a), r))
+        .collect();
     Ok(StabilityReport {
         axes: out,
         limits: Vec::new(),

@@ -63,9 +63,17 @@ pub trait Observer {
     fn fixture(&mut self, _name: &str, _step: u64, _time: f64, _X_WF: Option<&Isometry3<f64>>) {}
     /// After a step: a sample of the insertion trial `trial` (`last`: the trial ends there).
     fn insertion(&mut self, _trial: &str, _at: (u64, f64), _s: &InsertionSample, _last: bool) {}
+    /// Whether it uses the step samples (`()` does not, and forks then keep none of theirs).
+    fn wants_steps(&self) -> bool {
+        true
+    }
 }
 
-impl Observer for () {}
+impl Observer for () {
+    fn wants_steps(&self) -> bool {
+        false
+    }
+}
 
 /// An observer continuing one timeline across executions: each fresh [`Execution`] restarts
 /// its simulator's step and time at zero, and [`Continued::advance`] adds the finished one's.
@@ -92,6 +100,13 @@ impl<'o> Continued<'o> {
         self.step0 += sim.steps();
         self.time0 += sim.time();
         self.restarts += 1;
+    }
+
+    /// What follows comes `shift` (steps, seconds) later: forks that ran before the current
+    /// execution on the timeline (`Execution::fork_each`).
+    pub(super) fn skip(&mut self, shift: (u64, f64)) {
+        self.step0 += shift.0;
+        self.time0 += shift.1;
     }
 
     /// How many executions ended before the current one.
@@ -132,6 +147,10 @@ impl Observer for Continued<'_> {
     fn insertion(&mut self, trial: &str, at: (u64, f64), s: &InsertionSample, last: bool) {
         let at = (self.step0 + at.0, self.time0 + at.1);
         self.inner.insertion(trial, at, s, last);
+    }
+
+    fn wants_steps(&self) -> bool {
+        self.inner.wants_steps()
     }
 }
 
@@ -189,6 +208,10 @@ impl Observer for Sequenced<'_> {
     fn insertion(&mut self, trial: &str, at: (u64, f64), s: &InsertionSample, last: bool) {
         let at = self.at(at.0, at.1);
         self.inner.insertion(trial, at, s, last);
+    }
+
+    fn wants_steps(&self) -> bool {
+        self.inner.wants_steps()
     }
 }
 
@@ -300,7 +323,10 @@ fn soft_pads(
     Ok(())
 }
 
-/// A grasp being executed.
+/// A grasp being executed. A clone is a fork: it continues bit-identically to the original
+/// (`Sim`'s and `HandController`'s clones), so protocols can run from one settled state on
+/// several cores.
+#[derive(Clone)]
 pub struct Execution<'h> {
     /// The simulator.
     pub sim: Sim,
@@ -402,6 +428,33 @@ impl<'h> Execution<'h> {
         self.tripped
     }
 
+    /// Stops the execution: the run's budget is spent at `step`, in `phase` (the current
+    /// phase if `None`).
+    pub(super) fn watchdog_at(&mut self, step: u64, phase: Option<String>) -> RunError {
+        self.tripped = true;
+        RunError::Execution {
+            step,
+            reason: format!(
+                "watchdog: the run's budget of {} physics steps (twice the scenario's \
+                 longest protocols, Scenario::simulated_seconds / dt) is spent in phase `{}`: \
+                 a phase did not end when its duration said",
+                self.budget,
+                phase.as_deref().unwrap_or(&self.phase)
+            ),
+        }
+    }
+
+    /// The simulator's step count this execution may not reach (the watchdog).
+    pub(super) fn step_limit(&self) -> u64 {
+        self.step_limit
+    }
+
+    /// Charges `steps` physics steps simulated on other forks of this execution (those that
+    /// come before it on the timeline, `fork_each`) to the watchdog's budget.
+    pub(super) fn charge(&mut self, steps: u64) {
+        self.step_limit = self.step_limit.saturating_sub(steps);
+    }
+
     /// Announces a protocol phase to the observer and remembers it for the watchdog.
     pub(super) fn phase(&mut self, obs: &mut dyn Observer, name: &str) {
         obs.phase(name, self.sim.steps(), self.sim.time());
@@ -427,16 +480,7 @@ impl<'h> Execution<'h> {
     /// execution failure (tendon saturated), not a silent clip.
     pub fn step(&mut self, obs: &mut dyn Observer) -> Result<(), RunError> {
         if self.sim.steps() >= self.step_limit {
-            self.tripped = true;
-            return Err(RunError::Execution {
-                step: self.sim.steps(),
-                reason: format!(
-                    "watchdog: the run's budget of {} physics steps (twice the scenario's \
-                     longest protocols, Scenario::simulated_seconds / dt) is spent in phase `{}`: \
-                     a phase did not end when its duration said",
-                    self.budget, self.phase
-                ),
-            });
+            return Err(self.watchdog_at(self.sim.steps(), None));
         }
         let q = self.sim.joint_positions();
         let q_prev = std::mem::replace(&mut self.q_prev, q.clone());
@@ -665,7 +709,8 @@ impl<'h> Execution<'h> {
 
     /// The stiffness protocol: ± ramps along each axis about Q, for each amplitude pair;
     /// central differences. Returns one K per amplitude pair and the loading/unloading
-    /// hysteresis.
+    /// hysteresis. Every (amplitude, axis) starts from the hold state on a fork of its own, on
+    /// all cores (`harness::fork`); they come in that order on the timeline.
     #[allow(clippy::too_many_arguments)]
     pub fn measure_stiffness(
         &mut self,
@@ -674,39 +719,59 @@ impl<'h> Execution<'h> {
         ramp: f64,
         settle: f64,
         average: f64,
-        obs: &mut dyn Observer,
+        obs: &mut Continued<'_>,
     ) -> Result<(Vec<Matrix6<f64>>, f64), RunError> {
         let X_hold = self.sim.object_pose();
-        let mut Ks = Vec::new();
+        let jobs: Vec<(usize, f64)> = amplitudes
+            .iter()
+            .flat_map(|&(at, ar)| axes.iter().map(move |&a| (a, if a < 3 { at } else { ar })))
+            .collect();
+        let ramps = self.fork_each(&jobs, obs, |ex, &(a, amp), obs| {
+            ex.phase(obs, &format!("stiffness axis {a} ±{amp}"));
+            ex.stiffness_ramps(&X_hold, a, amp, (ramp, settle, average), obs)
+        })?;
         let mut hyst: f64 = 0.0;
-        for &(at, ar) in amplitudes {
-            let mut K = Matrix6::zeros();
-            for &a in axes {
-                self.phase(
-                    obs,
-                    &format!("stiffness axis {a} ±{}", if a < 3 { at } else { ar }),
-                );
-                let amp = if a < 3 { at } else { ar };
-                let zero = Vector6::zeros();
-                let mut xp = Vector6::zeros();
-                xp[a] = amp;
-                let w0 = self.average_wrench(average, obs)?;
-                self.ramp_to(&X_hold, &zero, &xp, ramp, obs)?;
-                self.run_for(settle, obs)?;
-                let wp = self.average_wrench(average, obs)?;
-                self.ramp_to(&X_hold, &xp, &(-xp), 2.0 * ramp, obs)?;
-                self.run_for(settle, obs)?;
-                let wm = self.average_wrench(average, obs)?;
-                self.ramp_to(&X_hold, &(-xp), &zero, ramp, obs)?;
-                self.run_for(settle, obs)?;
-                let w1 = self.average_wrench(average, obs)?;
-                K.set_column(a, &(-(wp - wm) / (2.0 * amp)));
-                let span = (wp - wm).norm().max(1e-300);
-                hyst = hyst.max((w1 - w0).norm() / span);
-            }
-            Ks.push(K);
-        }
+        let Ks = (0..amplitudes.len())
+            .map(|pair| {
+                let mut K = Matrix6::zeros();
+                for (j, &a) in axes.iter().enumerate() {
+                    let (column, h) = &ramps[pair * axes.len() + j];
+                    K.set_column(a, column);
+                    hyst = hyst.max(*h);
+                }
+                K
+            })
+            .collect();
         Ok((Ks, hyst))
+    }
+
+    /// One axis of the stiffness protocol from the hold pose `X_hold`: the wrench averaged at
+    /// rest, after a ramp to `+amp`, to `−amp` and back to rest (`times`: ramp, settle and
+    /// average, s). Returns the column `−(w₊ − w₋)/(2·amp)` of K and the hysteresis
+    /// `|w₁ − w₀| / |w₊ − w₋|`.
+    fn stiffness_ramps(
+        &mut self,
+        X_hold: &Isometry3<f64>,
+        a: usize,
+        amp: f64,
+        (ramp, settle, average): (f64, f64, f64),
+        obs: &mut dyn Observer,
+    ) -> Result<(Vector6<f64>, f64), RunError> {
+        let zero = Vector6::zeros();
+        let mut xp = Vector6::zeros();
+        xp[a] = amp;
+        let w0 = self.average_wrench(average, obs)?;
+        self.ramp_to(X_hold, &zero, &xp, ramp, obs)?;
+        self.run_for(settle, obs)?;
+        let wp = self.average_wrench(average, obs)?;
+        self.ramp_to(X_hold, &xp, &(-xp), 2.0 * ramp, obs)?;
+        self.run_for(settle, obs)?;
+        let wm = self.average_wrench(average, obs)?;
+        self.ramp_to(X_hold, &(-xp), &zero, ramp, obs)?;
+        self.run_for(settle, obs)?;
+        let w1 = self.average_wrench(average, obs)?;
+        let span = (wp - wm).norm().max(1e-300);
+        Ok((-(wp - wm) / (2.0 * amp), (w1 - w0).norm() / span))
     }
 }
 

@@ -581,6 +581,100 @@ fn the_watchdog_stops_a_run_at_its_step_budget_with_the_recording_complete() {
     assert!(budget > 4 * 25_513, "budget {budget} steps");
 }
 
+/// The cube's quick run on `threads` threads, watched by a [`Tape`], within `budget` steps.
+fn cube_on_threads(threads: usize, budget: Option<u64>) -> (Result<SimResult, RunError>, Tape) {
+    let scn = scenario("cube");
+    let object = setup::build_object(&scn.shape).unwrap();
+    let hand = HandModel::load(&scn.urdf, &scn.tendons).unwrap();
+    let plan = setup::plan_grasp(&scn, 0, &object, &hand).unwrap();
+    let opts = RunOptions {
+        quick: true,
+        no_sim: false,
+        seed: 0,
+        region_samples: 0,
+    };
+    let budget = budget.unwrap_or_else(|| protocols::step_budget(&scn));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let mut tape = Tape::default();
+        let r = protocols::simulate_within(
+            &scn,
+            &opts,
+            &object,
+            &hand,
+            plan,
+            &SPATIAL_AXES,
+            &mut tape,
+            budget,
+        );
+        (r, tape)
+    })
+}
+
+/// The protocols that run on forks of one settled state (the stiffness axes, the stability
+/// releases: `harness::fork`) give bit-identical results on one thread and on two, and the
+/// same timeline: every step once, in order, the phases in the serial order.
+#[test]
+fn forked_protocols_do_not_depend_on_the_threads() {
+    let (one, tape_one) = cube_on_threads(1, None);
+    let (two, tape_two) = cube_on_threads(2, None);
+    let (one, two) = (one.unwrap(), two.unwrap());
+    assert_eq!(one.K_measured, two.K_measured);
+    assert_eq!(one.hysteresis.to_bits(), two.hysteresis.to_bits());
+    assert_eq!(one.steps, two.steps);
+    let json = |r: &SimResult| serde_json::to_string(&r.stability).unwrap();
+    assert_eq!(json(&one), json(&two));
+    assert_eq!(tape_one.steps, (1..=one.steps).collect::<Vec<u64>>());
+    assert_eq!(tape_one.steps, tape_two.steps);
+    assert_eq!(tape_one.phases, tape_two.phases);
+    let names: Vec<String> = tape_one.phases.iter().map(|p| p.0.clone()).collect();
+    let axis = |a: usize| {
+        names
+            .iter()
+            .position(|n| n.starts_with(&format!("stiffness axis {a} ")))
+    };
+    let axes: Vec<usize> = (0..6)
+        .map(|a| axis(a).expect("every axis is measured"))
+        .collect();
+    assert!(axes.windows(2).all(|w| w[0] < w[1]), "{names:?}");
+    assert!(
+        names.iter().any(|n| n.starts_with("stability axis 5")),
+        "{names:?}"
+    );
+}
+
+/// The watchdog counts a fork's steps after those of the forks before it: a budget that runs
+/// out within the third stiffness axis stops the run at that step, in that axis' phase, with
+/// every step before it observed, on two threads as on one.
+#[test]
+fn the_watchdog_charges_the_forks_in_their_order() {
+    let (_, tape) = cube_on_threads(1, None);
+    let start = |a: usize| {
+        tape.phases
+            .iter()
+            .find(|p| p.0.starts_with(&format!("stiffness axis {a} ")))
+            .map(|p| p.1)
+            .unwrap()
+    };
+    let budget = (start(2) + start(3)) / 2;
+    for threads in [1, 2] {
+        let (r, tape) = cube_on_threads(threads, Some(budget));
+        match r {
+            Err(RunError::Execution { step, reason }) => {
+                assert_eq!(step, budget, "{reason}");
+                assert!(reason.contains("`stiffness axis 2 "), "{reason}");
+            }
+            Err(e) => panic!("expected the watchdog, got {e}"),
+            Ok(_) => panic!("expected the watchdog to stop the run"),
+        }
+        assert_eq!(tape.steps, (1..=budget).collect::<Vec<u64>>());
+        assert_eq!(tape.phases.last().unwrap().1, start(2));
+    }
+}
+
 /// The full model of a plan at its planned equilibrium, with the plan's joint stiffness.
 fn planned_model(
     scn: &Scenario,

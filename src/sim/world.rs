@@ -113,6 +113,51 @@ pub struct Sim {
     steps: u64,
 }
 
+/// A copy of the simulation that continues bit-identically to the original (test
+/// `sim::world::tests::a_copy_continues_bit_identically`): every set Rapier keeps between steps
+/// is cloned (bodies, colliders, joints, the broad phase's tree, the narrow phase's manifolds
+/// with their warm-start impulses, the islands); the pipelines are new, since between two
+/// steps they hold only workspace (the broad phase's deferred tree optimization is joined, and
+/// the moved colliders' AABBs fed to it, within the step that made them).
+impl Clone for Sim {
+    fn clone(&self) -> Self {
+        let w = &self.world;
+        let world = PhysicsWorld {
+            gravity: w.gravity,
+            integration_parameters: w.integration_parameters,
+            physics_pipeline: rapier3d_f64::prelude::PhysicsPipeline::new(),
+            collision_pipeline: rapier3d_f64::prelude::CollisionPipeline::new(),
+            islands: w.islands.clone(),
+            broad_phase: w.broad_phase.clone(),
+            narrow_phase: w.narrow_phase.clone(),
+            bodies: w.bodies.clone(),
+            colliders: w.colliders.clone(),
+            impulse_joints: w.impulse_joints.clone(),
+            multibody_joints: w.multibody_joints.clone(),
+            soft_bodies: w.soft_bodies.clone(),
+            ccd_solver: w.ccd_solver.clone(),
+        };
+        Self {
+            cfg: self.cfg.clone(),
+            world,
+            links: self.links.clone(),
+            joints: self.joints.clone(),
+            order: self.order.clone(),
+            parent_joint: self.parent_joint.clone(),
+            palm_target: self.palm_target,
+            mounts: self.mounts.clone(),
+            object_body: self.object_body,
+            object_collider: self.object_collider,
+            object: self.object.clone(),
+            object_target: self.object_target,
+            torques: self.torques.clone(),
+            torsion: self.torsion.clone(),
+            fixtures: self.fixtures.clone(),
+            steps: self.steps,
+        }
+    }
+}
+
 fn check_finite(what: &str, xs: &[f64]) -> Result<(), SimError> {
     match xs.iter().enumerate().find(|(_, x)| !x.is_finite()) {
         None => Ok(()),
@@ -1449,6 +1494,49 @@ mod tests {
         for (k, (x, y)) in a.iter().zip(&b).enumerate() {
             assert_eq!(x.to_homogeneous(), y.to_homogeneous(), "body {k} differs");
         }
+    }
+
+    /// A copy taken in contact continues bit-identically to the original, and leaves it
+    /// untouched.
+    #[test]
+    fn a_copy_continues_bit_identically() {
+        let spec = three_finger_hand(0.045);
+        let cube = ObjectSpec::cuboid(
+            Vector3::repeat(0.02),
+            0.1,
+            Isometry3::translation(0.0, 0.0, 0.03),
+        );
+        let mut sim = Sim::new(SimConfig::default(), &spec, Isometry3::identity(), &cube).unwrap();
+        let tau = [0.02, 0.01, 0.005].repeat(3);
+        let run = |sim: &mut Sim, steps: usize| {
+            for _ in 0..steps {
+                sim.set_joint_torques(&tau).unwrap();
+                sim.step().unwrap();
+            }
+        };
+        run(&mut sim, 600);
+        assert!(
+            !sim.contacts().is_empty(),
+            "the copy must be taken in contact"
+        );
+        let mut copy = sim.clone();
+        assert_eq!(copy.steps(), sim.steps());
+        run(&mut sim, 400);
+        run(&mut copy, 400);
+        let state = |s: &Sim| {
+            let mut poses = s.link_poses();
+            poses.push(s.object_pose());
+            let v = s.object_velocity();
+            (poses, v.translation, v.rotation, s.contacts())
+        };
+        let (a, va, wa, ca) = state(&sim);
+        let (b, vb, wb, cb) = state(&copy);
+        for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+            assert_eq!(x.to_homogeneous(), y.to_homogeneous(), "body {k} differs");
+        }
+        assert_eq!((va, wa), (vb, wb));
+        assert_eq!(ca, cb);
+        assert_eq!(sim.joint_positions(), copy.joint_positions());
     }
 
     /// Kinematic object: follows its target exactly; switching back to dynamic keeps the pose
