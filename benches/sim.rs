@@ -6,15 +6,23 @@
 //! sweeps), neighbouring multibody settings, and impulse-joint fingers at the old scenario
 //! setting 8 × 32 (the fidelity setting before issue #5) and at 4 × 4.
 //!
+//! Also the shipped hand holding `cube`'s grasp (`hand_scene/cube_held`).
+//!
 //! `cargo bench --bench sim -- --warm-up-time 1 --measurement-time 3`
+//! (its MuJoCo peer: `benches/peers/mujoco_hand.py`).
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use graspbench::hand::HandModel;
+use graspbench::harness::run::{Execution, object_spec};
+use graspbench::harness::setup;
+use graspbench::scenario::Scenario;
 use graspbench::sim::{
     ArticulationSpec, JointModel, JointSpec, LinkSpec, ObjectSpec, Primitive, ShapeSpec, Sim,
     SimConfig,
 };
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
 use std::hint::black_box;
+use std::path::PathBuf;
 
 fn hand() -> ArticulationSpec {
     let palm = LinkSpec {
@@ -138,5 +146,38 @@ fn bench_steps(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_steps);
+/// The shipped hand (`assets/hand/graspbench_hand.urdf`: cylinder links, sphere tips) holding
+/// `cube`'s grasp at rest, the object free, as every protocol runs it: one `Execution::step`
+/// (the stiffness controller's tick and tendons, one physics step, the contacts and the wrench
+/// for the observer).
+fn bench_held_cube(c: &mut Criterion) {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("scenarios/cube.ron");
+    let scn = Scenario::load(&path).expect("shipped scenario loads");
+    let object = setup::build_object(&scn.shape).expect("object");
+    let hand = HandModel::load(&scn.urdf, &scn.tendons).expect("hand");
+    let plan = setup::plan_grasp(&scn, 0, &object, &hand).expect("plan");
+    let mut ex = Execution::new(
+        graspbench::harness::sim_config(&scn),
+        &hand,
+        plan,
+        scn.X_WH,
+        object_spec(&object, scn.mass, scn.X_WH * scn.X_HO),
+        scn.control.servo_rate_hz,
+        object.size,
+    )
+    .expect("execution");
+    ex.grasp(true, true, &mut ()).expect("the grasp settles");
+    assert!(
+        ex.sim.contacts().len() >= 3,
+        "the fingers must hold the cube"
+    );
+    let mut group = c.benchmark_group("hand_scene");
+    group.throughput(Throughput::Elements(1));
+    group.bench_function("cube_held/execution_step", |b| {
+        b.iter(|| black_box(ex.step(&mut ())).expect("stable"))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench_steps, bench_held_cube);
 criterion_main!(benches);

@@ -10,6 +10,7 @@ pub mod growth;
 pub mod insertion;
 pub mod model;
 mod protocols;
+pub use protocols::sim_config;
 pub mod realization;
 pub mod run;
 pub mod sampled;

@@ -91,7 +91,7 @@ pub(super) fn simulate_within(
 }
 
 /// The simulator's settings for a scenario.
-fn sim_config(scn: &Scenario) -> SimConfig {
+pub fn sim_config(scn: &Scenario) -> SimConfig {
     let softness = crate::sim::ContactSoftness {
         natural_frequency: scn.sim.contact_hz,
         damping_ratio: 1.0,

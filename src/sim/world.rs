@@ -28,6 +28,10 @@ pub(crate) const G_OBJECT: Group = Group::GROUP_4;
 /// Collision group of the fixtures (`super::fixture`): they touch the object only.
 pub(crate) const G_FIXTURE: Group = Group::GROUP_5;
 
+/// A multibody joint's limit is armed within this angle of it (plus four steps of travel at
+/// the joint's rate; `Sim::arm_limits`), rad.
+const LIMIT_ARM_RAD: f64 = 0.02;
+
 /// `user_data` of the object's collider (hand colliders store their link index).
 pub(crate) const OBJECT_USER_DATA: u128 = u128::MAX;
 /// `user_data` of fixture 0's collider; fixture `i` has `FIXTURE_USER_DATA − i`.
@@ -817,6 +821,7 @@ impl Sim {
             obj.set_next_kinematic_position(target);
         }
         self.drive_fixtures();
+        self.arm_limits();
         for j in 0..self.joints.len() {
             let tau = self.torques[j];
             if tau == 0.0 {
@@ -839,6 +844,41 @@ impl Sim {
         self.torques.fill(0.0);
         self.steps += 1;
         self.check_divergence()
+    }
+
+    /// Arms a multibody joint's limit only when the joint is near it: within
+    /// [`LIMIT_ARM_RAD`] plus four steps of travel at its current rate. Rapier sets a limited
+    /// joint's limit constraint up at every substep, with impulse bounds that are zero unless
+    /// the joint is past the limit, and iterates it with the contacts; away from its limits it
+    /// is inert and only costs solver work. A joint cannot cross the margin within one step
+    /// unless an impact multiplies its rate by four, so the limit holds as before
+    /// (`tests::limits_are_respected`) and nothing else changes.
+    fn arm_limits(&mut self) {
+        let dt = self.cfg.dt;
+        for jr in &self.joints {
+            let JointHandle::Multibody(h) = jr.handle else {
+                continue;
+            };
+            let Some((mb, id)) = self.world.multibody_joints.get_mut(h) else {
+                continue;
+            };
+            let Some((q, dof)) = mb.link(id).map(|l| (l.joint.coords()[3], l.assembly_id())) else {
+                continue;
+            };
+            let rate = mb
+                .generalized_velocity()
+                .get(dof)
+                .map_or(f64::INFINITY, |w| w.abs());
+            let margin = LIMIT_ARM_RAD + 4.0 * rate * dt;
+            // A non-finite state arms it (the divergence check reports the state).
+            let near = !(q - jr.lower > margin && jr.upper - q > margin);
+            if let Some(link) = mb.link_mut(id) {
+                let axes = &mut link.joint.data.limit_axes;
+                if near != axes.contains(JointAxesMask::ANG_X) {
+                    axes.set(JointAxesMask::ANG_X, near);
+                }
+            }
+        }
     }
 
     /// Gives link `link`'s contacts with the object a soft finger's pad (`None`: a hard
