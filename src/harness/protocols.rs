@@ -145,6 +145,13 @@ impl<'a> Grasping<'a> {
             self.scn.control.servo_rate_hz,
             self.object.size,
         )?;
+        if self.scn.planar {
+            // Planar grasps (thesis Ch. 2–3) move in their plane: the object on a
+            // frictionless table, its out-of-plane motion locked.
+            ex.sim
+                .set_object_planar(&nalgebra::Vector3::z())
+                .map_err(RunError::Sim)?;
+        }
         ex.set_step_budget(self.budget.saturating_sub(obs.offset()), self.budget);
         ex.grasp(self.opts.quick, !self.scn.hold_in_fixture, obs)?;
         Ok(ex)

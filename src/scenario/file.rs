@@ -62,7 +62,9 @@ pub struct ObjectFile {
     /// Mass, kg, in [`super::MASS_RANGE_KG`] (1e-6 to 1e4).
     pub mass: f64,
     /// Constrain the object to planar motion (x, y translation and rotation about z of O):
-    /// only those axes are perturbed and compared (the planar triangular-ring scenario).
+    /// only those axes are perturbed and compared (the planar triangular-ring scenario), and
+    /// the simulator locks the other three once the object is released. O's z axis must then
+    /// lie along a world axis (with the hand's and the object's poses).
     #[serde(default)]
     pub planar: bool,
     /// Keep the object in its fixture (kinematic) after the grasp closes instead of releasing

@@ -444,6 +444,28 @@ mod tests {
         assert_eq!(s.contact, ContactModel::HardFinger { mu: 0.8 });
     }
 
+    /// A planar object moves in its plane, which the simulator locks by world axes: the
+    /// plane must be normal to one (here tilted 30° about x by the object's pose).
+    #[test]
+    fn a_planar_object_lies_in_a_world_plane() {
+        let planar = MINIMAL.replace("mass: 0.1)", "mass: 0.1, planar: true)");
+        Scenario::from_str(&planar, Path::new("t.ron")).expect("the identity poses are aligned");
+        let tilted = planar.replace(
+            "planar: true)",
+            "planar: true, pose: (position: (0.0, 0.0, 0.1), rpy_deg: (30.0, 0.0, 0.0)))",
+        );
+        assert_names(
+            &err_of(&tilted),
+            "object.planar",
+            &["world axis", "(0.0000, -0.5000, 0.8660)"],
+        );
+        let turned = planar.replace(
+            "planar: true)",
+            "planar: true, pose: (position: (0.0, 0.0, 0.1), rpy_deg: (90.0, 30.0, 0.0)))",
+        );
+        Scenario::from_str(&turned, Path::new("t.ron")).expect("the plane normal along world y");
+    }
+
     #[test]
     fn unknown_field_names_line_and_column() {
         let src = MINIMAL.replace("mu: 0.8", "frction: 0.8");

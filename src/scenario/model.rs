@@ -25,7 +25,8 @@ pub struct Scenario {
     /// Object mass, kg, in [`super::MASS_RANGE_KG`].
     pub mass: f64,
     /// Planar-constrained object: only x, y and rotation about z of O are perturbed and
-    /// compared.
+    /// compared, and in the simulator it moves in its plane (`Sim::set_object_planar`; O's z
+    /// axis lies along a world axis, validated).
     pub planar: bool,
     /// Measure in the fixture (no release); then [`Protocols::slip`] and
     /// [`Protocols::disturbance`] are `None`.

@@ -599,6 +599,20 @@ impl Validator<'_> {
         };
         let contact = self.contact(&f.contact, &obj)?;
         let (urdf, tendons, X_WH) = self.hand(&f.hand)?;
+        if f.object.planar {
+            let n_W = (X_WH * X_HO).rotation * nalgebra::Vector3::z();
+            if crate::sim::world_axis(&n_W).is_none() {
+                return Err(self.err(
+                    "object.planar",
+                    format!(
+                        "the object's plane must be normal to a world axis (its z axis is \
+                         ({:.4}, {:.4}, {:.4}) in the world with these poses): the simulator \
+                         keeps a planar object in its plane by locking world axes",
+                        n_W.x, n_W.y, n_W.z
+                    ),
+                ));
+            }
+        }
         let mut grasps = self.grasps(&f.grasps, contact, &obj)?;
         self.auto_grasps(&mut grasps, &f.object)?;
         let control = self.control(&f.control)?;

@@ -65,7 +65,7 @@ pub use error::SimError;
 pub use fixture::{FixtureContact, FixtureSpec};
 pub use spec::{ArticulationSpec, JointSpec, LinkSpec, ObjectSpec, Primitive, ShapeSpec};
 pub use torsion::{TorsionReading, TorsionSpring};
-pub use world::Sim;
+pub use world::{PLANE_ALIGNMENT_TOL, Sim, world_axis};
 
 #[cfg(test)]
 pub(crate) mod fixtures;

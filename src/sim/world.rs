@@ -28,6 +28,19 @@ pub(crate) const G_OBJECT: Group = Group::GROUP_4;
 /// Collision group of the fixtures (`super::fixture`): they touch the object only.
 pub(crate) const G_FIXTURE: Group = Group::GROUP_5;
 
+/// A planar object's normal may be this far (1 − cos of the angle) from a world axis
+/// (`Sim::set_object_planar`).
+pub const PLANE_ALIGNMENT_TOL: f64 = 1e-9;
+
+/// The world axis (0, 1, 2 for x, y, z) that `n_W` lies along, within
+/// [`PLANE_ALIGNMENT_TOL`]; `None` if it lies along none (or is zero or not finite).
+pub fn world_axis(n_W: &Vector3<f64>) -> Option<usize> {
+    let norm = n_W.norm();
+    let k = (0..3).max_by(|&a, &b| n_W[a].abs().total_cmp(&n_W[b].abs()))?;
+    (norm.is_finite() && norm > 0.0 && 1.0 - n_W[k].abs() / norm <= PLANE_ALIGNMENT_TOL)
+        .then_some(k)
+}
+
 /// A multibody joint's limit is armed within this angle of it (plus four steps of travel at
 /// the joint's rate; `Sim::arm_limits`), rad.
 const LIMIT_ARM_RAD: f64 = 0.02;
@@ -1049,6 +1062,43 @@ impl Sim {
         }
     }
 
+    /// Constrains the object to move in the plane normal to `normal_O` (a planar object,
+    /// thesis Ch. 2–3, on a frictionless table): no translation along the normal, no rotation
+    /// about the two axes in the plane; nothing while it is kinematic. Rapier locks world axes,
+    /// so at the current pose the normal must lie along a world axis, within
+    /// [`PLANE_ALIGNMENT_TOL`]. The object's inertia about its centre must have no products
+    /// coupling the normal with the plane (an extruded shape's has none), or the locked
+    /// dynamics are not the planar ones.
+    pub fn set_object_planar(&mut self, normal_O: &Vector3<f64>) -> Result<(), SimError> {
+        let n = self.object_pose().rotation * normal_O;
+        let Some(k) = world_axis(&n) else {
+            return Err(SimError::InvalidInput {
+                what: "planar object's normal in W".into(),
+                value: n.amax(),
+                reason: "must lie along a world axis (Rapier locks world axes)",
+            });
+        };
+        use rapier3d_f64::prelude::LockedAxes;
+        let translation = [
+            LockedAxes::TRANSLATION_LOCKED_X,
+            LockedAxes::TRANSLATION_LOCKED_Y,
+            LockedAxes::TRANSLATION_LOCKED_Z,
+        ];
+        let rotation = [
+            LockedAxes::ROTATION_LOCKED_X,
+            LockedAxes::ROTATION_LOCKED_Y,
+            LockedAxes::ROTATION_LOCKED_Z,
+        ];
+        let mut locked = translation[k];
+        for (a, r) in rotation.into_iter().enumerate() {
+            if a != k {
+                locked |= r;
+            }
+        }
+        self.world.bodies[self.object_body].set_locked_axes(locked, true);
+        Ok(())
+    }
+
     /// The pose the kinematic object reaches at the end of the next step (and holds after).
     /// Ignored while the object is dynamic. A jump is an impact: ramp it.
     pub fn set_object_target_pose(&mut self, X_WO: &Isometry3<f64>) -> Result<(), SimError> {
@@ -1577,6 +1627,54 @@ mod tests {
         assert_eq!((va, wa), (vb, wb));
         assert_eq!(ca, cb);
         assert_eq!(sim.joint_positions(), copy.joint_positions());
+    }
+
+    /// A planar object pushed out of its plane (a wrench with every component) moves only in
+    /// it; a plane whose normal is not along a world axis is refused.
+    #[test]
+    fn a_planar_object_stays_in_its_plane() {
+        let spec = ArticulationSpec {
+            links: vec![palm(vec![])],
+            joints: vec![],
+        };
+        // O's z along world −y: the plane is world x–z.
+        let X0 = Isometry3::from_parts(
+            Translation3::new(0.0, 0.0, 0.1),
+            UnitQuaternion::from_euler_angles(std::f64::consts::FRAC_PI_2, 0.3, 0.0),
+        );
+        let cube = ObjectSpec::cuboid(Vector3::repeat(0.02), 0.1, X0);
+        let mut sim = Sim::new(no_gravity(), &spec, Isometry3::identity(), &cube).unwrap();
+        sim.set_object_planar(&Vector3::z()).unwrap();
+        let push = Wrench::new(Vector3::new(0.1, 0.2, 0.3), Vector3::new(1e-3, 2e-3, 3e-3));
+        for _ in 0..100 {
+            let c = sim.object_pose() * Point3::new(0.005, 0.0, 0.0);
+            sim.apply_object_wrench(&push, &c).unwrap();
+            sim.step().unwrap();
+        }
+        let X = sim.object_pose();
+        let moved = X.translation.vector - X0.translation.vector;
+        assert!(
+            moved.x > 1e-3 && moved.z > 1e-3,
+            "it moves in the plane: {moved:?}"
+        );
+        assert_eq!(moved.y, 0.0, "not along the normal");
+        let turn = (X0.rotation.inverse() * X.rotation).scaled_axis();
+        assert!(turn.z.abs() > 1e-2, "it turns about the normal: {turn:?}");
+        let normal_W = X.rotation * Vector3::z();
+        assert!(
+            (normal_W + Vector3::y()).norm() < 1e-12,
+            "the normal stays: {normal_W:?}"
+        );
+        let tilted = Isometry3::from_parts(
+            Translation3::new(0.0, 0.0, 0.1),
+            UnitQuaternion::from_euler_angles(0.3, 0.0, 0.0),
+        );
+        let cube = ObjectSpec::cuboid(Vector3::repeat(0.02), 0.1, tilted);
+        let mut sim = Sim::new(no_gravity(), &spec, Isometry3::identity(), &cube).unwrap();
+        assert!(matches!(
+            sim.set_object_planar(&Vector3::z()),
+            Err(SimError::InvalidInput { .. })
+        ));
     }
 
     /// Kinematic object: follows its target exactly; switching back to dynamic keeps the pose

@@ -465,6 +465,16 @@ fn triangle_ring() {
     let kept = release(&report, "outside-in", 5);
     assert!(kept.bounded && kept.growth.is_none(), "{kept:#?}");
     turned_away(release(&report, "inside-out", 5), 0.1);
+    // The planar ring stays in its plane: released along x and y, the inside-out grasp's
+    // translations (stable: Ks > 0) come back; out of the plane its contacts above the
+    // mid-plane would tilt it.
+    for axis in [0, 1] {
+        let r = release(&report, "inside-out", axis);
+        assert!(
+            r.returned && r.residual.abs() < 1e-3 * r.amplitude,
+            "{r:#?}"
+        );
+    }
 }
 
 /// Thesis §3.2.2/§3.3.2, "the reverse holds with friction" (issue 16 item 2): sticking
