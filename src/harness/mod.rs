@@ -1127,11 +1127,8 @@ fn servo_report(
         damping: D,
     } = sampled::planned(hand, plan, &scn.X_HO, sticking, &M_Q)?;
     let hz = scn.control.servo_rate_hz;
-    let continuous_stable = plant
-        .continuous_loop(&K)
-        .complex_eigenvalues()
-        .iter()
-        .all(|z| z.re < 0.0);
+    let continuous_stable = crate::numeric::eigenvalues(&plant.continuous_loop(&K))
+        .is_some_and(|ev| ev.iter().all(|z| z.re < 0.0));
     let (rho, limit) = if continuous_stable {
         sampled::limit(&plant, &K, &D, 1.0 / hz, sampled::Damping::Modal)
     } else {

@@ -257,8 +257,7 @@ pub(super) fn hold_time_constant(
         A.fixed_view_mut::<3, 3>(3, 0).copy_from(&(-M_inv * K));
         A.fixed_view_mut::<3, 3>(3, 3)
             .copy_from(&(-M_inv * pf.damping));
-        let rate = A
-            .complex_eigenvalues()
+        let rate = crate::numeric::eigenvalues(&A)?
             .iter()
             .map(|s| -s.re)
             .fold(f64::INFINITY, f64::min);

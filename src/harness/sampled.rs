@@ -237,10 +237,10 @@ impl SampledPlant {
     pub fn spectral_radius(&self, K_theta: &[Matrix3<f64>], T: f64) -> f64 {
         let (Phi, Gamma) = self.discretize(T);
         let cl = Phi + Gamma * self.gain(K_theta) * &self.C_theta;
-        cl.complex_eigenvalues()
-            .iter()
-            .map(|z| z.norm())
-            .fold(0.0, f64::max)
+        // A loop whose eigenvalues cannot be computed is not shown stable.
+        crate::numeric::eigenvalues(&cl).map_or(f64::INFINITY, |ev| {
+            ev.iter().map(|z| z.norm()).fold(0.0, f64::max)
+        })
     }
 }
 
