@@ -29,6 +29,7 @@ use crate::regions::{SpatialGrasp, SpatialModel, synthesize_spatial_top};
 use crate::report::{CandidateReport, SearchReport};
 use crate::scenario::{AutoGrasp, GraspPoint, GraspPoints, Scenario};
 use nalgebra::{Isometry3, Matrix3, Point3, Translation3, UnitQuaternion, Vector3};
+use rayon::prelude::*;
 
 /// Angular margin of the regions, rad: every contact force of the regions' grasps stays this
 /// far inside its friction cone (thesis §2.4's margin θ − ε), so that a grasp at a region's rim
@@ -585,35 +586,43 @@ fn choose_poses(
     });
     let coarse = |x: &[f64; 4]| reach_score(hand, object, &pose(x), &centres, &n, backoff);
     let fine = |x: &[f64; 4]| reach_score(hand, object, &pose(x), &rims, &n, backoff);
-    let mut grid: Vec<(f64, [f64; 4])> = Vec::new();
-    for yaw_step in -6..=6 {
-        for dz_step in -4..=4 {
-            let x = [
-                f64::from(yaw_step) * 10f64.to_radians(),
-                0.0,
-                0.0,
-                f64::from(dz_step) * 7.5e-3,
-            ];
-            grid.push((coarse(&x), x));
-        }
-    }
+    // The grid's points, and the refinements of its three best, are independent: they are
+    // scored on all cores (rayon), in their order, so the poses do not depend on the threads.
+    let points: Vec<[f64; 4]> = (-6..=6)
+        .flat_map(|yaw_step| {
+            (-4..=4).map(move |dz_step| {
+                [
+                    f64::from(yaw_step) * 10f64.to_radians(),
+                    0.0,
+                    0.0,
+                    f64::from(dz_step) * 7.5e-3,
+                ]
+            })
+        })
+        .collect();
+    let mut grid: Vec<(f64, [f64; 4])> = points.par_iter().map(|x| (coarse(x), *x)).collect();
     grid.sort_by(|a, b| b.0.total_cmp(&a.0));
-    let mut out: Vec<(f64, [f64; 4])> = Vec::new();
-    for (s, x) in grid.into_iter().take(3) {
-        if s < 0.0 {
-            break;
-        }
-        let refined = refine(&fine, x, fine(&x));
-        if refined.0 >= 0.0 {
-            out.push(refined);
-        }
-    }
+    let starts: Vec<[f64; 4]> = grid
+        .iter()
+        .take(3)
+        .take_while(|(s, _)| *s >= 0.0)
+        .map(|(_, x)| *x)
+        .collect();
+    let mut out: Vec<(f64, [f64; 4])> = starts
+        .par_iter()
+        .map(|x| refine(&fine, *x, fine(x)))
+        .filter(|refined| refined.0 >= 0.0)
+        .collect();
     out.sort_by(|a, b| b.0.total_cmp(&a.0));
     out.into_iter().map(|(_, x)| pose(&x)).collect()
 }
 
 /// Compass search from `x` (score `s`): steps of 5° and 5 mm halved four times.
-fn refine(score: &dyn Fn(&[f64; 4]) -> f64, mut x: [f64; 4], mut s: f64) -> (f64, [f64; 4]) {
+fn refine(
+    score: &(dyn Fn(&[f64; 4]) -> f64 + Sync),
+    mut x: [f64; 4],
+    mut s: f64,
+) -> (f64, [f64; 4]) {
     let mut step = [5f64.to_radians(), 5e-3, 5e-3, 5e-3];
     for _ in 0..4 {
         let mut improved = true;

@@ -646,6 +646,28 @@ fn forked_protocols_do_not_depend_on_the_threads() {
     );
 }
 
+/// The grasp search scores its pose grid and refines its best poses on all cores: the duck's
+/// search (and its synthesis-only report) is the same on one thread and on two.
+#[test]
+fn the_grasp_search_does_not_depend_on_the_threads() {
+    let scn = scenario("duck");
+    let on = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let mut r = pool.install(|| run_scenario(&scn, &no_sim(), &mut ()).unwrap());
+        r.timing = Default::default();
+        for s in &mut r.searches {
+            s.search_s = 0.0;
+        }
+        serde_json::to_string(&r).unwrap()
+    };
+    let one = on(1);
+    assert!(one.contains("\"verdict\":\"found\""), "{one}");
+    assert_eq!(one, on(2));
+}
+
 /// The watchdog counts a fork's steps after those of the forks before it: a budget that runs
 /// out within the third stiffness axis stops the run at that step, in that axis' phase, with
 /// every step before it observed, on two threads as on one.
