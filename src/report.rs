@@ -461,6 +461,18 @@ pub struct StabilityLimit {
     /// or the slip protocol may have left the fingers slipped).
     #[serde(default)]
     pub fresh_grasp: bool,
+    /// The amplitude the model predicts the grasp stops returning at (`harness::limits`,
+    /// thesis Cor. 4.3: a sliding contact leaving its face, or the full model no longer
+    /// restoring); `None` when none lies within the search's reach.
+    #[serde(default)]
+    pub predicted: Option<f64>,
+    /// What ends the predicted limit.
+    #[serde(default)]
+    pub predicted_by: Option<String>,
+    /// Whether the bracket was bisected (`protocols.stability.bisections`): the limit is then
+    /// judged against the prediction.
+    #[serde(default)]
+    pub bisected: bool,
 }
 
 /// Stability along one axis.

@@ -8,6 +8,7 @@ pub use crate::hand::damping;
 mod fork;
 pub mod growth;
 pub mod insertion;
+pub mod limits;
 pub mod model;
 mod protocols;
 pub use protocols::sim_config;
@@ -565,6 +566,11 @@ fn judge_simulation(
             sliding,
             scn.pass.growth_rate_rel_tol,
         ));
+        failures.extend(limit_failures(
+            &plan.label,
+            st,
+            scn.pass.release_limit_rel_tol,
+        ));
     }
     if let Some(sv) = &sim.servo_limit {
         failures.extend(servo_failure(&plan.label, sv, scn.pass.servo_limit_rel_tol));
@@ -718,6 +724,31 @@ fn neutral_failures(label: &str, measured: &[f64], full: &[f64]) -> Vec<String> 
                 ZERO_EIGENVALUE_REL,
                 ZERO_EIGENVALUE_REL * lmax
             )
+        })
+        .collect()
+}
+
+/// Release limits (thesis Cor. 4.3): a bisected limit must agree with the model's prediction
+/// within `tol`: the prediction no further than `tol` outside the measured bracket (the largest
+/// returned and the first failed amplitude; the largest returned alone when every release
+/// returned). A predicted limit that no release reached is not judged.
+fn limit_failures(label: &str, st: &StabilityReport, tol: f64) -> Vec<String> {
+    st.limits
+        .iter()
+        .filter(|l| l.bisected)
+        .filter_map(|l| {
+            let p = l.predicted?.abs();
+            let lo = l.largest_returned.map_or(0.0, f64::abs);
+            let hi = l.first_failed.map_or(f64::INFINITY, f64::abs);
+            let inside = lo <= p * (1.0 + tol) && p * (1.0 - tol) <= hi;
+            (!inside).then(|| {
+                format!(
+                    "grasp `{label}`: release limit along axis {}: returned up to {lo:.4e}, failed from {hi:.4e}, predicted {p:.4e} ({}), beyond {:.0}%",
+                    l.axis,
+                    l.predicted_by.as_deref().unwrap_or(""),
+                    100.0 * tol
+                )
+            })
         })
         .collect()
 }

@@ -394,6 +394,20 @@ impl FullModel {
         Ok(Wrench::new(Rt * w.force, Rt * w.moment))
     }
 
+    /// Where each finger touches its face after displacement `x`, in O: a sticking contact
+    /// stays at its material point, a frictionless one slides to where its finger's statics
+    /// put it (the tangential unknowns `s` of the module docs).
+    pub fn contact_points_O(&self, x: &Vector6<f64>) -> Result<Vec<Point3<f64>>, ModelError> {
+        let X = self.displaced_pose(x);
+        (0..self.fingers.len())
+            .map(|i| {
+                let y = self.solve_finger(i, &X, x)?;
+                let (t1o, t2o) = crate::contact::tangent_basis(&self.fingers[i].n_O);
+                Ok(self.eq[i].p_O + t1o * y[3] + t2o * y[4])
+            })
+            .collect()
+    }
+
     /// Finger `i`'s wrench on the object for the unknowns `y = (θ, s, F)` with the object at
     /// `X`, about `Q` (in H), in H axes.
     fn finger_wrench_H(&self, i: usize, y: &Y, X: &Isometry3<f64>, Q: &Point3<f64>) -> Wrench {

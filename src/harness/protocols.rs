@@ -307,7 +307,7 @@ fn simulate_on(
     // The largest-return search runs last; each axis whose predecessor (or the slip protocol)
     // may have left the fingers slipped starts from a fresh grasp.
     if let (Some(st), Some(rep)) = (&scn.protocols.stability, stability.as_mut()) {
-        stability_limits(&mut s, st, &free, rep, slowest, obs)?;
+        stability_limits(&mut s, st, &free, &settled, rep, slowest, obs)?;
     }
     if let Some(rep) = stability.as_mut() {
         rep.regrasps = obs.restarts();
@@ -1291,20 +1291,31 @@ fn inside_stick_region(
 }
 
 /// The largest-return search: along each released axis, the amplitude doubles (at most
-/// `doublings` times, once with `--quick`) until the object no longer returns.
+/// `doublings` times, once with `--quick`) until the object no longer returns; then, where a
+/// returned and a failed amplitude bracket the limit, `bisections` geometric bisections (at
+/// most 2 with `--quick`). Each axis also gets the model's predicted limit
+/// ([`super::limits::predicted_limit`], thesis Cor. 4.3).
 fn stability_limits(
     s: &mut Session<'_>,
     st: &StabilityProtocol,
     free: &FreeMotion,
+    settled: &Settled,
     rep: &mut StabilityReport,
     slowest: Option<f64>,
     obs: &mut run::Continued<'_>,
 ) -> Result<(), RunError> {
-    let doublings = if s.g.opts.quick {
+    let quick = s.g.opts.quick;
+    let doublings = if quick {
         st.doublings.min(1)
     } else {
         st.doublings
     };
+    let bisections = if quick {
+        st.bisections.min(2)
+    } else {
+        st.bisections
+    };
+    let sliding = matches!(s.g.scn.contact, ContactModel::Frictionless);
     let observe = s.g.observe_window(st.observe_s, slowest);
     if doublings == 0 {
         return Ok(());
@@ -1317,17 +1328,38 @@ fn stability_limits(
             trials: Vec::new(),
             stopped_by: None,
             fresh_grasp: false,
+            predicted: None,
+            predicted_by: None,
+            bisected: false,
         };
+        // As far as the search can reach: the base amplitude doubled `doublings` times, and
+        // for a rotation at most the release's turn-away bound.
+        let reach = base.amplitude.abs() * 2f64.powi(doublings as i32 + 1);
+        let reach = if base.axis >= 3 {
+            reach.min(crate::scenario::MAX_ROTATION_AMPLITUDE_RAD)
+        } else {
+            reach.min(crate::scenario::MAX_TRANSLATION_AMPLITUDE_SIZES * s.g.object.size)
+        };
+        if let Some(p) = super::limits::predicted_limit(
+            &settled.full,
+            s.g.object,
+            s.g.plan,
+            sliding,
+            base.axis,
+            reach,
+        ) {
+            limit.predicted = Some(p.amplitude);
+            limit.predicted_by = Some(p.reason);
+        }
         if limit.first_failed.is_none() {
             limit.fresh_grasp = s.fresh_if_dirty(obs)?;
         }
         let mut amp = base.amplitude;
-        // A release past these bounds ends at once (the object counts as dropped, or as turned
-        // away): the search stops there instead of reporting it as the limit.
+        // The largest amplitudes a scenario may ask for: the search stops there.
         let bound = if base.axis < 3 {
             crate::scenario::MAX_TRANSLATION_AMPLITUDE_SIZES * s.g.object.size
         } else {
-            run::MAX_FREE_ROTATION_RAD
+            crate::scenario::MAX_ROTATION_AMPLITUDE_RAD
         };
         for _ in 0..doublings {
             if limit.first_failed.is_some() {
@@ -1336,47 +1368,130 @@ fn stability_limits(
             amp *= 2.0;
             if amp.abs() > bound {
                 limit.stopped_by = Some(format!(
-                    "the next amplitude, {:.4e}, is beyond what a release can observe ({bound:.4e}: \
-                     the object would count as {})",
-                    amp.abs(),
-                    if base.axis < 3 {
-                        "dropped"
-                    } else {
-                        "turned away"
-                    }
+                    "the next amplitude, {:.4e}, is beyond the largest release ({bound:.4e})",
+                    amp.abs()
                 ));
                 break;
             }
-            // A trial that slipped the fingers leaves another grasp: the next starts afresh.
-            s.fresh_if_dirty(obs)?;
-            let r =
-                match s
-                    .ex
-                    .release_from(base.axis, amp, observe, &free.note(base.axis, amp), obs)
-                {
-                    Ok(r) => r,
-                    // The watchdog ends the run, not just this axis' search.
-                    Err(e) if s.ex.watchdog_tripped() => return Err(e),
-                    Err(e) => {
-                        // The execution cannot go on (e.g. a tendon goes slack as the object is
-                        // pushed back): this amplitude is past the limit; the search on this
-                        // axis ends, and the next starts from a fresh grasp.
-                        limit.first_failed = Some(amp);
-                        limit.stopped_by = Some(e.to_string());
-                        s.dirty = true;
-                        break;
-                    }
-                };
-            limit.trials.push(free.judge(base.axis, amp, &r));
-            if r.returned {
-                limit.largest_returned = Some(amp);
-                s.dirty = free.slipped(&r);
-            } else {
-                limit.first_failed = Some(amp);
-                s.dirty = true;
-            }
+            limit_trial(s, free, base.axis, amp, observe, &mut limit, obs)?;
+        }
+        if bisections > 0 {
+            bracket_limit(
+                s,
+                free,
+                base.axis,
+                (observe, bound),
+                bisections,
+                &mut limit,
+                obs,
+            )?;
         }
         rep.limits.push(limit);
+    }
+    Ok(())
+}
+
+/// Factor between the bracket's first releases and the predicted limit, and of each widening.
+const LIMIT_BRACKET: f64 = 1.25;
+/// Most widenings of the bracket on each side.
+const LIMIT_WIDENINGS: usize = 4;
+
+/// Brackets the release limit along `axis` and bisects it: from the predicted limit ÷ and ×
+/// [`LIMIT_BRACKET`] (widened until one release returns and one does not) when there is a
+/// prediction, else from what the doublings found; then `bisections` geometric bisections.
+/// No release goes beyond `bound`.
+fn bracket_limit(
+    s: &mut Session<'_>,
+    free: &FreeMotion,
+    axis: usize,
+    (observe, bound): (f64, f64),
+    bisections: usize,
+    limit: &mut StabilityLimit,
+    obs: &mut run::Continued<'_>,
+) -> Result<(), RunError> {
+    let sign = limit.trials.first().map_or(1.0, |t| t.amplitude.signum());
+    if let Some(p) = limit.predicted {
+        // A returned release at or above `a`; a failed one at or below it.
+        let returned =
+            |l: &StabilityLimit, a: f64| l.largest_returned.is_some_and(|r| r.abs() >= a);
+        let failed = |l: &StabilityLimit, a: f64| l.first_failed.is_some_and(|f| f.abs() <= a);
+        let mut a = p / LIMIT_BRACKET;
+        for _ in 0..=LIMIT_WIDENINGS {
+            if !returned(limit, a) {
+                limit_trial(s, free, axis, a * sign, observe, limit, obs)?;
+            }
+            if returned(limit, a) {
+                break;
+            }
+            a /= LIMIT_BRACKET;
+        }
+        let mut a = p * LIMIT_BRACKET;
+        for _ in 0..=LIMIT_WIDENINGS {
+            if a > bound {
+                break;
+            }
+            if !failed(limit, a) {
+                limit_trial(s, free, axis, a * sign, observe, limit, obs)?;
+            }
+            if failed(limit, a) {
+                break;
+            }
+            a *= LIMIT_BRACKET;
+        }
+    }
+    for _ in 0..bisections {
+        let (Some(lo), Some(hi)) = (limit.largest_returned, limit.first_failed) else {
+            break;
+        };
+        if hi.abs() <= lo.abs() {
+            break;
+        }
+        let mid = (lo * hi).abs().sqrt() * sign;
+        limit_trial(s, free, axis, mid, observe, limit, obs)?;
+        limit.bisected = true;
+    }
+    Ok(())
+}
+
+/// One release of the largest-return search at `amp`: it narrows `limit` (the largest returned
+/// or the first failed amplitude). A release that stops the execution (e.g. a tendon goes
+/// slack as the object is pushed back) is past the limit, and the next starts from a fresh
+/// grasp, as does the next after one that slipped the fingers.
+fn limit_trial(
+    s: &mut Session<'_>,
+    free: &FreeMotion,
+    axis: usize,
+    amp: f64,
+    observe: f64,
+    limit: &mut StabilityLimit,
+    obs: &mut run::Continued<'_>,
+) -> Result<(), RunError> {
+    s.fresh_if_dirty(obs)?;
+    let r = match s
+        .ex
+        .release_from(axis, amp, observe, &free.note(axis, amp), obs)
+    {
+        Ok(r) => r,
+        // The watchdog ends the run, not just this axis' search.
+        Err(e) if s.ex.watchdog_tripped() => return Err(e),
+        Err(e) => {
+            limit.first_failed = Some(limit.first_failed.map_or(amp, |f| f.min(amp)));
+            limit.stopped_by = Some(e.to_string());
+            s.dirty = true;
+            return Ok(());
+        }
+    };
+    limit.trials.push(free.judge(axis, amp, &r));
+    // Back; or, for sliding fingers (nothing damps the released object), swinging about the
+    // hold pose within BOUNDED_PEAK_RATIO of the amplitude. A large release that stays where
+    // it was left is bounded too, but it does not cross the hold pose.
+    let kept = !free.sticking && r.peak_ratio <= BOUNDED_PEAK_RATIO && r.crossings >= 2;
+    if r.returned || kept {
+        limit.largest_returned = Some(limit.largest_returned.map_or(amp, |l| l.max(amp)));
+        s.dirty = free.slipped(&r);
+    } else {
+        limit.first_failed = Some(limit.first_failed.map_or(amp, |f| f.min(amp)));
+        s.dirty = true;
     }
     Ok(())
 }

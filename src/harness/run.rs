@@ -801,8 +801,9 @@ pub struct Release {
 /// is held where it is instead of being brought back through a grasp it has left.
 pub const TURNED_AWAY_RATIO: f64 = 20.0;
 
-/// A free rotation beyond this (rad) ends the observation, as a translation of a tenth of the
-/// object's size does: the fingers are far from their faces' planned points.
+/// A free rotation beyond this (rad) from where the object was released ends the observation,
+/// as a translation of a tenth of the object's size does: the fingers are far from their
+/// faces' planned points.
 pub const MAX_FREE_ROTATION_RAD: f64 = 0.5;
 
 impl Execution<'_> {
@@ -866,8 +867,11 @@ impl Execution<'_> {
                 (false, Some(_)) => settle_time = None,
                 _ => {}
             }
-            if moved.fixed_rows::<3>(0).norm() > 0.1 * self.size
-                || moved.fixed_rows::<3>(3).norm() > MAX_FREE_ROTATION_RAD
+            // Farther from the hold pose than where it was released: a large release (thesis
+            // Cor. 4.3) starts far from the hold pose, and may come back all the way.
+            if moved.fixed_rows::<3>(0).norm() > x.fixed_rows::<3>(0).norm() + 0.1 * self.size
+                || moved.fixed_rows::<3>(3).norm()
+                    > x.fixed_rows::<3>(3).norm() + MAX_FREE_ROTATION_RAD
                 || residual.abs() > TURNED_AWAY_RATIO * amp.abs()
             {
                 break;

@@ -434,8 +434,45 @@ fn an_unstable_release_must_turn_away_at_the_predicted_rate() {
         trials: vec![unstable_release(1.0, Some(20.0))],
         stopped_by: None,
         fresh_grasp: false,
+        predicted: None,
+        predicted_by: None,
+        bisected: false,
     });
     assert_eq!(stability_failures("g", &rep, true, 0.1).len(), 1);
+}
+
+/// A bisected release limit (thesis Cor. 4.3) must bracket the prediction within the
+/// tolerance; one not bisected, or without a prediction, is not judged.
+#[test]
+fn a_bisected_release_limit_must_match_its_prediction() {
+    let limit = |lo: Option<f64>, hi: Option<f64>, predicted: Option<f64>, bisected: bool| {
+        let mut rep = stability(Vec::new());
+        rep.limits.push(StabilityLimit {
+            axis: 0,
+            largest_returned: lo,
+            first_failed: hi,
+            trials: Vec::new(),
+            stopped_by: None,
+            fresh_grasp: false,
+            predicted,
+            predicted_by: Some("a contact leaves its face".into()),
+            bisected,
+        });
+        limit_failures("g", &rep, 0.1).len()
+    };
+    // Inside [61.7, 64] mm, or within 10% of it.
+    assert_eq!(limit(Some(0.0617), Some(0.064), Some(0.062), true), 0);
+    assert_eq!(limit(Some(0.0617), Some(0.064), Some(0.060), true), 0);
+    assert_eq!(limit(Some(0.0617), Some(0.064), Some(0.069), true), 0);
+    // Beyond 10% on either side.
+    assert_eq!(limit(Some(0.0617), Some(0.064), Some(0.050), true), 1);
+    assert_eq!(limit(Some(0.0617), Some(0.064), Some(0.080), true), 1);
+    // Every release returned: only the largest bounds it.
+    assert_eq!(limit(Some(0.0617), None, Some(0.2), true), 0);
+    assert_eq!(limit(Some(0.0617), None, Some(0.05), true), 1);
+    // Not bisected, or nothing predicted: not judged.
+    assert_eq!(limit(Some(0.0617), Some(0.064), Some(0.050), false), 0);
+    assert_eq!(limit(Some(0.0617), Some(0.064), None, true), 0);
 }
 
 fn slip(full: Option<(f64, EventKind)>, onset: Option<f64>, loss: Option<f64>) -> SlipReport {

@@ -623,6 +623,12 @@ pub struct StabilityProtocolFile {
     /// `--quick` does at most 1).
     #[serde(default)]
     pub doublings: usize,
+    /// Then, where the doublings bracket the limit (a returned and a failed amplitude), this
+    /// many bisections of the bracket (geometric means; at most 10, `--quick` at most 2); with
+    /// any, the measured limit is judged against the predicted one
+    /// (`pass.release_limit_rel_tol`; `harness::limits`, thesis Cor. 4.3).
+    #[serde(default)]
+    pub bisections: usize,
 }
 
 /// Slip protocol: a ramped external force on the object until a finger slips.
@@ -698,6 +704,9 @@ pub struct PassFile {
     /// Relative tolerance of the measured servo limit vs the sampled loop's prediction
     /// (default 10%), in (0, [`super::MAX_REL_TOL`]].
     pub servo_limit_rel_tol: f64,
+    /// Relative tolerance of a bisected release limit vs the predicted one (default 10%), in
+    /// (0, [`super::MAX_REL_TOL`]].
+    pub release_limit_rel_tol: f64,
 }
 
 impl Default for PassFile {
@@ -707,6 +716,7 @@ impl Default for PassFile {
             slip_onset_rel_tol: 0.05,
             growth_rate_rel_tol: 0.1,
             servo_limit_rel_tol: 0.1,
+            release_limit_rel_tol: 0.1,
         }
     }
 }

@@ -125,10 +125,12 @@ pub const MIN_TRANSLATION_AMPLITUDE_M: f64 = 1e-6;
 /// the fingertip lever arms).
 pub const MIN_ROTATION_AMPLITUDE_RAD: f64 = 1e-5;
 /// Largest translation amplitude of the stiffness and stability protocols, in object sizes
-/// (the harness counts a move of a tenth of the size as a dropped object).
-pub const MAX_TRANSLATION_AMPLITUDE_SIZES: f64 = 0.1;
-/// Largest rotation amplitude of the stiffness and stability protocols, rad.
-pub const MAX_ROTATION_AMPLITUDE_RAD: f64 = 0.5;
+/// (the large releases of thesis Cor. 4.3; a released object that moves a tenth of its size
+/// from where it was released counts as dropped).
+pub const MAX_TRANSLATION_AMPLITUDE_SIZES: f64 = 0.5;
+/// Largest rotation amplitude of the stiffness and stability protocols, rad (the large
+/// rotations of thesis Cor. 4.3).
+pub const MAX_ROTATION_AMPLITUDE_RAD: f64 = 1.5;
 /// Longest grasp label (labels name output files).
 pub const MAX_LABEL_LEN: usize = 64;
 
@@ -325,8 +327,18 @@ impl Scenario {
         let insertion_trials = p.insertion.as_ref().map_or(0.0, |i| {
             (i.lateral_errors.len() * i.angular_errors.len()) as f64
         });
+        // The bracketing releases of a bisected search (`harness::protocols::bracket_limit`:
+        // at most 5 each way) and its bisections, each from a fresh grasp.
+        let bisected = p.stability.as_ref().map_or(0.0, |s| {
+            if s.bisections == 0 {
+                0.0
+            } else {
+                released * (10 + s.bisections) as f64
+            }
+        });
         let executions = 1.0
             + 2.0 * released
+            + bisected
             + f64::from(u8::from(p.disturbance.is_some()))
             + f64::from(u8::from(p.slip.is_some()))
             + servo_trials
@@ -341,7 +353,7 @@ impl Scenario {
         }
         let observe = |o: f64| phase(o.max(MAX_OBSERVE_S)) + PROTOCOL_OVERHEAD_S;
         if let Some(st) = &p.stability {
-            t += released * (1.0 + st.doublings as f64) * observe(st.observe_s);
+            t += (released * (1.0 + st.doublings as f64) + bisected) * observe(st.observe_s);
         }
         if let Some(d) = &p.disturbance {
             t += 4.0 * observe(d.observe_s);

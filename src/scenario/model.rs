@@ -444,6 +444,8 @@ pub struct StabilityProtocol {
     pub axes: Vec<usize>,
     /// Largest-return search: per axis, the amplitude is doubled up to this many times, 0..=10.
     pub doublings: usize,
+    /// Then bisections of the bracket, 0..=10; with any, the limit is judged.
+    pub bisections: usize,
 }
 
 /// Slip protocol: a ramped external force on the object until a finger slips.
@@ -493,6 +495,9 @@ pub struct PassCriteria {
     /// Relative tolerance of the measured servo limit vs the sampled loop's prediction, in
     /// (0, [`super::MAX_REL_TOL`]] (`report::ServoLimitReport`).
     pub servo_limit_rel_tol: f64,
+    /// Relative tolerance of a bisected release limit vs the predicted one, in
+    /// (0, [`super::MAX_REL_TOL`]] (`report::StabilityLimit`).
+    pub release_limit_rel_tol: f64,
 }
 
 /// Outputs.

@@ -1557,11 +1557,10 @@ impl Validator<'_> {
                 ));
             }
         }
-        if st.doublings > 10 {
-            return Err(self.err(
-                &format!("{p}.doublings"),
-                format!("must be at most 10, got {}", st.doublings),
-            ));
+        for (f, v) in [("doublings", st.doublings), ("bisections", st.bisections)] {
+            if v > 10 {
+                return Err(self.err(&format!("{p}.{f}"), format!("must be at most 10, got {v}")));
+            }
         }
         Ok(StabilityProtocol {
             translation: st.translation,
@@ -1569,6 +1568,7 @@ impl Validator<'_> {
             observe_s: st.observe_s,
             axes: st.axes.clone(),
             doublings: st.doublings,
+            bisections: st.bisections,
         })
     }
 
@@ -1675,6 +1675,7 @@ impl Validator<'_> {
             ("pass.slip_onset_rel_tol", p.slip_onset_rel_tol),
             ("pass.growth_rate_rel_tol", p.growth_rate_rel_tol),
             ("pass.servo_limit_rel_tol", p.servo_limit_rel_tol),
+            ("pass.release_limit_rel_tol", p.release_limit_rel_tol),
         ] {
             self.within(field, v, (0.0, MAX_REL_TOL), "", why)?;
         }
@@ -1683,6 +1684,7 @@ impl Validator<'_> {
             slip_onset_rel_tol: p.slip_onset_rel_tol,
             growth_rate_rel_tol: p.growth_rate_rel_tol,
             servo_limit_rel_tol: p.servo_limit_rel_tol,
+            release_limit_rel_tol: p.release_limit_rel_tol,
         })
     }
 
@@ -1722,7 +1724,7 @@ impl Amplitudes {
             t_why: format!(
                 "below {MIN_TRANSLATION_AMPLITUDE_M:e} m the simulator's contact creep, ~1e-8 m, \
                  is measured instead of the grasp; above {MAX_TRANSLATION_AMPLITUDE_SIZES} object \
-                 sizes the object counts as dropped"
+                 sizes the fingers leave the object's faces"
             ),
             r_why: format!(
                 "below {MIN_ROTATION_AMPLITUDE_RAD:e} rad the simulator's contact creep is \

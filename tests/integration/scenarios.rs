@@ -234,6 +234,7 @@ const TESTED: &[&str] = &[
     "tetrahedron",
     "triangle_ring",
     "triangle_ring_friction",
+    "triangle_ring_large",
 ];
 
 /// A mesh scenario with `points: Auto` and no object pose: the search finds a grasp, chooses
@@ -498,6 +499,47 @@ fn triangle_ring_friction() {
     assert!(
         kept.growth.is_none() && kept.bounded && kept.crossings >= 2,
         "{kept:#?}"
+    );
+}
+
+/// Thesis Cor. 4.3 (issue 16 item 6): the frictionless outside-in ring returns from large
+/// translations until a fingertip leaves its face, and the full protocol (not `--quick`)
+/// brackets and bisects that limit within 10% of the model's (a contact leaving its face at
+/// the full model's finger statics, 60 mm); about z it returns from the largest release,
+/// 1.5 rad, and the model predicts no limit below it.
+#[test]
+fn triangle_ring_large() {
+    check("triangle_ring_large");
+    let path = root().join("scenarios/triangle_ring_large.ron");
+    let scn = Scenario::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    let opts = RunOptions {
+        quick: false,
+        no_sim: false,
+        seed: 0,
+        region_samples: 0,
+    };
+    let report = run_scenario(&scn, &opts, &mut ()).unwrap_or_else(|e| panic!("{e}"));
+    assert!(report.failures.is_empty(), "{:#?}", report.failures);
+    let st = report.grasps[0].stability.as_ref().expect("stability");
+    let limit = |axis: usize| st.limits.iter().find(|l| l.axis == axis).expect("searched");
+    let x = limit(0);
+    let (lo, hi, p) = (
+        x.largest_returned.expect("returned"),
+        x.first_failed.expect("a failure brackets it"),
+        x.predicted.expect("a prediction"),
+    );
+    assert!(x.bisected && lo >= 0.04 && lo < hi, "{x:#?}");
+    assert!((p - 0.06).abs() < 1e-6, "the face's end: {x:#?}");
+    assert!(p <= hi && lo <= 1.1 * p, "{x:#?}");
+    let rz = limit(5);
+    assert_eq!(
+        rz.largest_returned,
+        Some(graspbench::scenario::MAX_ROTATION_AMPLITUDE_RAD),
+        "{rz:#?}"
+    );
+    assert!(
+        rz.first_failed.is_none() && rz.predicted.is_none(),
+        "{rz:#?}"
     );
 }
 
@@ -773,13 +815,13 @@ fn cube_servo() {
     assert!(servo.stiffness_limit.unwrap() > 1.0);
 }
 
-/// The largest-return search stops at what a release can observe (a tenth of the object's size
-/// in translation: the object would count as dropped) and says so, instead of reporting the
-/// doubled amplitude as the limit.
+/// The largest-return search stops at the largest release a scenario may ask for (half the
+/// object's size in translation) and says so, instead of reporting the doubled amplitude as
+/// the limit.
 #[test]
 fn the_largest_return_search_stops_at_the_release_bound() {
-    // The ring's outside-in grasp comes back from 8 mm along x (frictionless fingers slide,
-    // the fingers' dampers settle it); 16 mm is beyond 0.1 sizes (14.4 mm).
+    // The ring's outside-in grasp comes back from 48 mm along x (frictionless fingers slide,
+    // the fingers' dampers settle it); 96 mm is beyond 0.5 sizes (72 mm).
     let src = r#"(
         name: "ring_bound",
         object: (shape: TriangularRing(outer_edge: 0.12, inner_edge: 0.075, height: 0.04),
@@ -791,7 +833,7 @@ fn the_largest_return_search_stops_at_the_release_bound() {
                   internal_force: 3.0, springs: PerContact(k_normal: 1000.0))],
         protocols: (
             stiffness: None,
-            stability: Some((translation: 8e-3, rotation: 0.02, observe_s: 0.3, axes: [0], doublings: 2)),
+            stability: Some((translation: 48e-3, rotation: 0.02, observe_s: 0.3, axes: [0], doublings: 2)),
         ),
     )"#;
     let scn =
@@ -801,12 +843,9 @@ fn the_largest_return_search_stops_at_the_release_bound() {
     assert!(st.axes[0].returned, "{:#?}", st.axes[0]);
     let l = &st.limits[0];
     assert!(l.trials.is_empty() && l.first_failed.is_none(), "{l:#?}");
-    assert_eq!(l.largest_returned, Some(8e-3));
+    assert_eq!(l.largest_returned, Some(48e-3));
     let why = l.stopped_by.as_deref().unwrap_or_default();
-    assert!(
-        why.contains("beyond what a release can observe") && why.contains("dropped"),
-        "{why}"
-    );
+    assert!(why.contains("beyond the largest release"), "{why}");
 }
 
 /// Issue 16: `cube` at μ = 0.3 did not return on axis 3 (residual 80%) while its fingers did
