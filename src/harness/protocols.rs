@@ -1332,14 +1332,15 @@ fn stability_limits(
             predicted_by: None,
             bisected: false,
         };
-        // As far as the search can reach: the base amplitude doubled `doublings` times, and
-        // for a rotation at most the release's turn-away bound.
-        let reach = base.amplitude.abs() * 2f64.powi(doublings as i32 + 1);
-        let reach = if base.axis >= 3 {
-            reach.min(crate::scenario::MAX_ROTATION_AMPLITUDE_RAD)
+        // The largest amplitudes a scenario may ask for: the search stops there.
+        let bound = if base.axis < 3 {
+            crate::scenario::MAX_TRANSLATION_AMPLITUDE_SIZES * s.g.object.size
         } else {
-            reach.min(crate::scenario::MAX_TRANSLATION_AMPLITUDE_SIZES * s.g.object.size)
+            crate::scenario::MAX_ROTATION_AMPLITUDE_RAD
         };
+        // As far as the search can reach: the base amplitude doubled `doublings` times, within
+        // the bound.
+        let reach = (base.amplitude.abs() * 2f64.powi(doublings as i32 + 1)).min(bound);
         if let Some(p) = super::limits::predicted_limit(
             &settled.full,
             s.g.object,
@@ -1355,12 +1356,6 @@ fn stability_limits(
             limit.fresh_grasp = s.fresh_if_dirty(obs)?;
         }
         let mut amp = base.amplitude;
-        // The largest amplitudes a scenario may ask for: the search stops there.
-        let bound = if base.axis < 3 {
-            crate::scenario::MAX_TRANSLATION_AMPLITUDE_SIZES * s.g.object.size
-        } else {
-            crate::scenario::MAX_ROTATION_AMPLITUDE_RAD
-        };
         for _ in 0..doublings {
             if limit.first_failed.is_some() {
                 break;
